@@ -1,0 +1,82 @@
+//! The controller interface: a controller is a dynamic system.
+//!
+//! A controller has an internal state (a caller-owned `[f64]` of length
+//! [`Controller::state_dimension`]), an output map giving its command from
+//! `(t, state, reference, measurement)`, and a state derivative. The runner can
+//! integrate plant and controller jointly (RK4, "continuous") or advance the
+//! controller with forward Euler at a sample rate ("sampled") with one
+//! implementation of each controller.
+
+use nalgebra::Vector3;
+
+use crate::{ControlError, ReferenceSample};
+
+/// What the controller measures: pose `q = (x, y, theta)` and velocity `qdot`
+/// in the world frame (m, m, rad; m/s, m/s, rad/s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    /// `q = (x1, x2, x3)`.
+    pub pose: Vector3<f64>,
+    /// `qdot = (x4, x5, x6)`.
+    pub velocity: Vector3<f64>,
+}
+
+impl Measurement {
+    /// Fails if any entry is NaN or infinite.
+    pub fn check_finite(&self) -> Result<(), ControlError> {
+        if self.pose.iter().chain(self.velocity.iter()).all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(ControlError::NonFinite { what: "measurement" })
+        }
+    }
+}
+
+/// The result of one output evaluation, kept for the state derivative.
+pub trait ControlEvaluation {
+    /// The 3-D command `taubar = (taubar_4, taubar_5, taubar_6)` of the design
+    /// model (18), m/s^2 and rad/s^2. The runner maps it to wheel torques by (17).
+    fn command(&self) -> Vector3<f64>;
+    /// The observer's disturbance estimate `dhat`.
+    fn disturbance_estimate(&self) -> Vector3<f64>;
+}
+
+/// A trajectory-tracking controller as a dynamic system.
+pub trait Controller {
+    /// Output data reused by [`Controller::state_derivative`].
+    type Evaluation: ControlEvaluation;
+
+    /// Length of the controller's state vector.
+    fn state_dimension(&self) -> usize;
+
+    /// Writes the initial state for a run starting at `t0`.
+    fn initialize(
+        &self,
+        t0: f64,
+        reference: &ReferenceSample,
+        measurement: &Measurement,
+        state: &mut [f64],
+    ) -> Result<(), ControlError>;
+
+    /// The output map: command and cached intermediates at `(t, state)`.
+    fn evaluate(
+        &self,
+        t: f64,
+        state: &[f64],
+        reference: &ReferenceSample,
+        measurement: &Measurement,
+    ) -> Result<Self::Evaluation, ControlError>;
+
+    /// The state derivative, given the evaluation at the same `(t, state)` and
+    /// the input the wheels actually received mapped back to the design model
+    /// (`taubar_applied = R J M^-1 tau_sat`).
+    fn state_derivative(
+        &self,
+        t: f64,
+        state: &[f64],
+        evaluation: &Self::Evaluation,
+        measurement: &Measurement,
+        applied_input: &Vector3<f64>,
+        state_derivative: &mut [f64],
+    );
+}

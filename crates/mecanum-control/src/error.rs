@@ -1,0 +1,194 @@
+//! Error types of the controller core: small `Copy` enums carrying data.
+
+use core::fmt;
+
+/// Which quantity a [`ParameterError`] is about, for messages.
+pub type ParameterName = &'static str;
+
+/// A parameter that fails a validity check (NOTES.md section 5 list).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ParameterError {
+    /// A value that must be finite and strictly positive is not.
+    NotPositive {
+        /// The parameter's name (as in the scenario file).
+        name: ParameterName,
+        /// The value given.
+        value: f64,
+    },
+    /// A value that must be finite and non-negative is not.
+    Negative {
+        /// The parameter's name.
+        name: ParameterName,
+        /// The value given.
+        value: f64,
+    },
+    /// A value that must be finite is NaN or infinite.
+    NotFinite {
+        /// The parameter's name.
+        name: ParameterName,
+    },
+    /// `2q - 1 = numerator / denominator` is not a ratio of odd integers > 1.
+    OddPower {
+        /// Numerator given.
+        numerator: u32,
+        /// Denominator given.
+        denominator: u32,
+    },
+    /// A fixed-time exponent outside its range (`0 < mu < 1 < nu`).
+    ExponentRange {
+        /// The parameter's name.
+        name: ParameterName,
+        /// The value given.
+        value: f64,
+    },
+    /// `mu2 != 2 mu1 - 1` or `nu2 != 2 nu1 - 1` (the FXESO of (33)).
+    ExponentRelation {
+        /// The dependent exponent's name (`mu2` or `nu2`).
+        name: ParameterName,
+        /// The value given.
+        value: f64,
+        /// The value required by the relation.
+        required: f64,
+    },
+    /// An observer error matrix `P1` or `P2` is not Hurwitz.
+    NotHurwitz {
+        /// `"P1"` or `"P2"`.
+        matrix: ParameterName,
+    },
+    /// The funnel needs `eta0 > eta_inf > 0`.
+    FunnelOrder {
+        /// `eta0` given.
+        eta0: f64,
+        /// `eta_inf` given.
+        eta_inf: f64,
+    },
+    /// A fuzzy input has no sets, or more than the supported maximum.
+    FuzzySetCount {
+        /// Input index (0 = theta, 1 = xdot, 2 = ydot, 3 = thetadot).
+        input: usize,
+        /// The count given.
+        count: usize,
+        /// The supported maximum.
+        max: usize,
+    },
+    /// The full rule grid is larger than supported.
+    FuzzyRuleCount {
+        /// Rules requested.
+        rules: usize,
+        /// The supported maximum.
+        max: usize,
+    },
+    /// A caller-provided state buffer has the wrong length.
+    StateLength {
+        /// Length given.
+        given: usize,
+        /// Length required.
+        required: usize,
+    },
+}
+
+impl fmt::Display for ParameterError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            ParameterError::NotPositive { name, value } => {
+                write!(f, "`{name}` must be finite and > 0, got {value}")
+            }
+            ParameterError::Negative { name, value } => {
+                write!(f, "`{name}` must be finite and >= 0, got {value}")
+            }
+            ParameterError::NotFinite { name } => write!(f, "`{name}` must be finite"),
+            ParameterError::OddPower { numerator, denominator } => write!(
+                f,
+                "2q - 1 = {numerator}/{denominator} must be a ratio of odd integers greater than 1 (e.g. 5/3)"
+            ),
+            ParameterError::ExponentRange { name, value } => write!(
+                f,
+                "`{name}` = {value} is out of range: need 0 < mu1, mu2 < 1 < nu1, nu2"
+            ),
+            ParameterError::ExponentRelation { name, value, required } => write!(
+                f,
+                "`{name}` = {value} breaks the FXESO relation: it must equal {required} (mu2 = 2 mu1 - 1, nu2 = 2 nu1 - 1)"
+            ),
+            ParameterError::NotHurwitz { matrix } => write!(
+                f,
+                "observer matrix {matrix} is not Hurwitz: its gains must both be > 0"
+            ),
+            ParameterError::FunnelOrder { eta0, eta_inf } => write!(
+                f,
+                "funnel needs eta0 > eta_inf > 0, got eta0 = {eta0}, eta_inf = {eta_inf}"
+            ),
+            ParameterError::FuzzySetCount { input, count, max } => write!(
+                f,
+                "fuzzy input {input} has {count} sets; allowed 1..={max}"
+            ),
+            ParameterError::FuzzyRuleCount { rules, max } => write!(
+                f,
+                "fuzzy grid has {rules} rules; at most {max} are supported"
+            ),
+            ParameterError::StateLength { given, required } => {
+                write!(f, "state buffer has length {given}, {required} required")
+            }
+        }
+    }
+}
+
+impl core::error::Error for ParameterError {}
+
+/// Axis names, indexed 0..3.
+pub const AXIS_NAMES: [&str; 3] = ["x", "y", "theta"];
+
+/// A failure while evaluating a controller.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ControlError {
+    /// The transformed error left `(-1, 1)`: `|e_i| >= eta_i` (the funnel of (8)
+    /// is violated), so (20) is undefined.
+    FunnelViolated {
+        /// Axis index (0 = x, 1 = y, 2 = theta).
+        axis: usize,
+        /// `z_i = e_i / eta_i` at the failure.
+        z: f64,
+    },
+    /// An input (measurement, reference or state) is NaN or infinite.
+    NonFinite {
+        /// What was non-finite.
+        what: &'static str,
+    },
+}
+
+impl fmt::Display for ControlError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            ControlError::FunnelViolated { axis, z } => write!(
+                f,
+                "tracking error on axis {} left its prescribed bound (|z| = {:.6} >= 1)",
+                AXIS_NAMES[axis],
+                z.abs()
+            ),
+            ControlError::NonFinite { what } => write!(f, "{what} is not finite"),
+        }
+    }
+}
+
+impl core::error::Error for ControlError {}
+
+/// Checks that `value` is finite and `> 0`.
+pub fn require_positive(name: ParameterName, value: f64) -> Result<(), ParameterError> {
+    if !value.is_finite() {
+        Err(ParameterError::NotFinite { name })
+    } else if value <= 0.0 {
+        Err(ParameterError::NotPositive { name, value })
+    } else {
+        Ok(())
+    }
+}
+
+/// Checks that `value` is finite and `>= 0`.
+pub fn require_non_negative(name: ParameterName, value: f64) -> Result<(), ParameterError> {
+    if !value.is_finite() {
+        Err(ParameterError::NotFinite { name })
+    } else if value < 0.0 {
+        Err(ParameterError::Negative { name, value })
+    } else {
+        Ok(())
+    }
+}

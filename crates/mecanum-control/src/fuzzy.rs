@@ -1,0 +1,308 @@
+//! The fuzzy basis `xi(x)` of (5) and (29): Gaussian memberships on a full grid
+//! over `(theta, xdot, ydot, thetadot)`, product inference, centre-average
+//! defuzzification.
+//!
+//! ```text
+//! mu_i^l(x_i) = exp(-((x_i - c_i^l) / s_i^l)^2 / 2)
+//! xi^{l1 l2 l3 l4}(x) = prod_i mu_i^{li}(x_i) / sum_{l1..l4} prod_i mu_i^{li}(x_i)      (5)
+//! ```
+//!
+//! On a full grid the denominator factorises, `sum prod = prod_i sum_l mu_i^l`,
+//! so `xi` is the product of per-input normalised memberships. Each input is
+//! normalised relative to its nearest centre, so `xi` is finite and sums to
+//! one for every finite input, even where every membership underflows.
+//!
+//! The membership functions are not printed in the paper; the defaults
+//! (3 sets per input, centres {-1, 0, 1}, spread 1, 81 rules) are the
+//! project's (NOTES.md section 5). Rules are indexed with `theta` slowest and
+//! `thetadot` fastest: `k = ((l1 n2 + l2) n3 + l3) n4 + l4`.
+
+use crate::ParameterError;
+
+/// Number of fuzzy inputs: `(theta, xdot, ydot, thetadot)` = `(x3, x4, x5, x6)`.
+pub const FUZZY_INPUTS: usize = 4;
+/// Most membership sets one input may have.
+pub const MAX_SETS_PER_INPUT: usize = 15;
+/// Most rules the full grid may have (the adaptive state holds 3 weights per rule).
+pub const MAX_RULES: usize = 10_000;
+
+/// The Gaussian sets of one input.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MembershipSets {
+    count: usize,
+    centres: [f64; MAX_SETS_PER_INPUT],
+    spreads: [f64; MAX_SETS_PER_INPUT],
+}
+
+impl MembershipSets {
+    /// Sets with the given centres and spreads (same length, 1..=[`MAX_SETS_PER_INPUT`]).
+    /// `input` is the input's index, used in errors.
+    pub fn new(input: usize, centres: &[f64], spreads: &[f64]) -> Result<Self, ParameterError> {
+        let count = centres.len();
+        if count == 0 || count > MAX_SETS_PER_INPUT || spreads.len() != count {
+            return Err(ParameterError::FuzzySetCount {
+                input,
+                count: if spreads.len() != count { spreads.len().min(count) } else { count },
+                max: MAX_SETS_PER_INPUT,
+            });
+        }
+        let mut sets = MembershipSets {
+            count,
+            centres: [0.0; MAX_SETS_PER_INPUT],
+            spreads: [1.0; MAX_SETS_PER_INPUT],
+        };
+        for l in 0..count {
+            if !centres[l].is_finite() {
+                return Err(ParameterError::NotFinite { name: "fuzzy centre" });
+            }
+            crate::error::require_positive("fuzzy spread", spreads[l])?;
+            sets.centres[l] = centres[l];
+            sets.spreads[l] = spreads[l];
+        }
+        Ok(sets)
+    }
+
+    /// The paper-project default: centres {-1, 0, 1}, spread 1.
+    pub fn project_default() -> Self {
+        Self::new(0, &[-1.0, 0.0, 1.0], &[1.0, 1.0, 1.0]).expect("valid default")
+    }
+
+    /// Number of sets.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Centres of the sets.
+    pub fn centres(&self) -> &[f64] {
+        &self.centres[..self.count]
+    }
+
+    /// Spreads of the sets.
+    pub fn spreads(&self) -> &[f64] {
+        &self.spreads[..self.count]
+    }
+
+    /// Memberships normalised to sum to one, written into `out[..count]`.
+    #[inline]
+    fn normalised(&self, x: f64, out: &mut [f64; MAX_SETS_PER_INPUT]) {
+        let n = self.count;
+        let mut dist = [0.0; MAX_SETS_PER_INPUT];
+        let mut nearest = f64::INFINITY;
+        for l in 0..n {
+            let d = libm::fabs((x - self.centres[l]) / self.spreads[l]);
+            let d = if d.is_nan() { f64::INFINITY } else { d };
+            dist[l] = d;
+            if d < nearest {
+                nearest = d;
+            }
+        }
+        let mut sum = 0.0;
+        for l in 0..n {
+            // exp(-(d^2 - d_min^2)/2) written so it never forms inf - inf.
+            let gap = dist[l] - nearest;
+            let m = if gap == 0.0 || nearest == f64::INFINITY {
+                1.0
+            } else {
+                libm::exp(-0.5 * gap * (dist[l] + nearest))
+            };
+            out[l] = m;
+            sum += m;
+        }
+        let inv = 1.0 / sum; // sum >= 1: the nearest set contributes exactly 1
+        for v in out.iter_mut().take(n) {
+            *v *= inv;
+        }
+    }
+}
+
+/// The full-grid fuzzy basis over the four inputs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FuzzyBasis {
+    inputs: [MembershipSets; FUZZY_INPUTS],
+}
+
+impl Default for FuzzyBasis {
+    /// 3 sets per input, centres {-1, 0, 1}, spread 1: 81 rules (project default).
+    fn default() -> Self {
+        FuzzyBasis {
+            inputs: [MembershipSets::project_default(); FUZZY_INPUTS],
+        }
+    }
+}
+
+impl FuzzyBasis {
+    /// A basis from the four inputs' sets; refuses grids over [`MAX_RULES`].
+    pub fn new(inputs: [MembershipSets; FUZZY_INPUTS]) -> Result<Self, ParameterError> {
+        let rules: usize = inputs.iter().map(|s| s.count).product();
+        if rules > MAX_RULES {
+            return Err(ParameterError::FuzzyRuleCount { rules, max: MAX_RULES });
+        }
+        Ok(FuzzyBasis { inputs })
+    }
+
+    /// The sets of each input.
+    pub fn inputs(&self) -> &[MembershipSets; FUZZY_INPUTS] {
+        &self.inputs
+    }
+
+    /// Number of rules, `prod_i n_i`.
+    pub fn rule_count(&self) -> usize {
+        self.inputs.iter().map(|s| s.count).product()
+    }
+
+    /// Evaluates the per-input normalised memberships at `x = (theta, xdot, ydot, thetadot)`.
+    #[inline]
+    pub fn evaluate(&self, x: &[f64; FUZZY_INPUTS]) -> BasisValues {
+        let mut values = BasisValues {
+            counts: [0; FUZZY_INPUTS],
+            memberships: [[0.0; MAX_SETS_PER_INPUT]; FUZZY_INPUTS],
+        };
+        for i in 0..FUZZY_INPUTS {
+            values.counts[i] = self.inputs[i].count;
+            self.inputs[i].normalised(x[i], &mut values.memberships[i]);
+        }
+        values
+    }
+}
+
+/// `xi(x)` in factored form: per-input normalised memberships.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BasisValues {
+    counts: [usize; FUZZY_INPUTS],
+    memberships: [[f64; MAX_SETS_PER_INPUT]; FUZZY_INPUTS],
+}
+
+impl BasisValues {
+    /// Number of rules.
+    pub fn len(&self) -> usize {
+        self.counts.iter().product()
+    }
+
+    /// Always false: a basis has at least one rule.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Calls `f(k, xi_k)` for every rule `k` in index order.
+    #[inline]
+    pub fn for_each(&self, mut f: impl FnMut(usize, f64)) {
+        let [n1, n2, n3, n4] = self.counts;
+        let m = &self.memberships;
+        let mut k = 0;
+        for a in 0..n1 {
+            for b in 0..n2 {
+                let pab = m[0][a] * m[1][b];
+                for c in 0..n3 {
+                    let pabc = pab * m[2][c];
+                    for d in 0..n4 {
+                        f(k, pabc * m[3][d]);
+                        k += 1;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Writes `xi` into `out[..len]`.
+    #[inline]
+    pub fn write_to(&self, out: &mut [f64]) {
+        self.for_each(|k, v| out[k] = v);
+    }
+
+    /// `theta^T xi` for a weight vector of length [`BasisValues::len`]. Paper: Eq. (5).
+    #[inline]
+    pub fn dot(&self, theta: &[f64]) -> f64 {
+        let mut s = 0.0;
+        self.for_each(|k, v| s += theta[k] * v);
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn sum(values: &BasisValues) -> (f64, bool) {
+        let mut s = 0.0;
+        let mut finite = true;
+        values.for_each(|_, v| {
+            s += v;
+            finite &= v.is_finite() && v >= 0.0 && v <= 1.0;
+        });
+        (s, finite)
+    }
+
+    #[test]
+    fn default_has_81_rules_and_sums_to_one() {
+        let b = FuzzyBasis::default();
+        assert_eq!(b.rule_count(), 81);
+        let v = b.evaluate(&[0.3, -0.2, 1.5, 0.0]);
+        assert_eq!(v.len(), 81);
+        let (s, finite) = sum(&v);
+        assert!(finite);
+        assert!((s - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn matches_the_direct_formula() {
+        let b = FuzzyBasis::default();
+        let x = [0.7, -1.3, 0.2, 2.0];
+        let v = b.evaluate(&x);
+        let mu = |xi: f64, c: f64| libm::exp(-0.5 * (xi - c) * (xi - c));
+        let c = [-1.0, 0.0, 1.0];
+        let mut direct = [0.0; 81];
+        let mut total = 0.0;
+        for a in 0..3 {
+            for bb in 0..3 {
+                for cc in 0..3 {
+                    for d in 0..3 {
+                        let k = ((a * 3 + bb) * 3 + cc) * 3 + d;
+                        direct[k] = mu(x[0], c[a]) * mu(x[1], c[bb]) * mu(x[2], c[cc]) * mu(x[3], c[d]);
+                        total += direct[k];
+                    }
+                }
+            }
+        }
+        v.for_each(|k, val| assert!((val - direct[k] / total).abs() < 1e-15, "rule {k}"));
+    }
+
+    #[test]
+    fn extreme_inputs_stay_finite() {
+        let b = FuzzyBasis::default();
+        for x in [1e300, -1e300, f64::MAX, -f64::MAX, 40.0, -38.5] {
+            let v = b.evaluate(&[x, -x, x, 0.0]);
+            let (s, finite) = sum(&v);
+            assert!(finite, "{x}");
+            assert!((s - 1.0).abs() < 1e-14, "{x}: {s}");
+        }
+        // Far out on the right, the rightmost set takes everything (at 1e300 the
+        // three centres are indistinguishable in f64 and share equally).
+        let v = b.evaluate(&[1e6, 1e6, 1e6, 1e6]);
+        let mut w = [0.0; 81];
+        v.write_to(&mut w);
+        assert_eq!(w[80], 1.0);
+    }
+
+    #[test]
+    fn refuses_absurd_grids() {
+        let sets = MembershipSets::new(0, &[0.0; 12], &[1.0; 12]).unwrap();
+        assert!(matches!(
+            FuzzyBasis::new([sets; 4]),
+            Err(ParameterError::FuzzyRuleCount { rules: 20736, .. })
+        ));
+        assert!(MembershipSets::new(1, &[], &[]).is_err());
+        assert!(MembershipSets::new(1, &[0.0], &[0.0]).is_err());
+        assert!(MembershipSets::new(1, &[0.0], &[-1.0]).is_err());
+    }
+
+    proptest! {
+        #[test]
+        fn partition_of_unity(x in prop::array::uniform4(-1e6..1e6f64)) {
+            let v = FuzzyBasis::default().evaluate(&x);
+            let (s, finite) = sum(&v);
+            prop_assert!(finite);
+            prop_assert!((s - 1.0).abs() < 1e-13);
+        }
+    }
+}

@@ -1,0 +1,437 @@
+//! FXAFC-G and FXAFC: the fixed-time observer-based adaptive fuzzy controller,
+//! with (FXAFC-G) or without (FXAFC) the prescribed-performance transform.
+//!
+//! Per axis `i = 1..3` (`x, y, theta`), `j = i + 3`:
+//!
+//! ```text
+//! e_i      = x_i - x_id
+//! alpha_i  = xdot_id + e_i etadot_i/eta_i - a_i v_i - b_i v_i^(2q-1)            (24)
+//! psi alphabar_i' + alphabar_i = alpha_i,   alphabar_i(0) = alpha_i(0)          (30)
+//! e_j      = x_j - alpha_i
+//! taubar_j = -v_i sigma_i - thetahat_j^T xi - dhat_j + alphabar_i'
+//!            - a_j e_j - b_j e_j^(2q-1)                                         (31)
+//! thetahat_j' = lambda_f e_j xi - gamma_f thetahat_j - kappa_f thetahat_j^(2q-1) (32)
+//! ```
+//!
+//! with `v_i`, `sigma_i` from (20)-(21) (FXAFC-G) or `v_i = e_i`, `sigma_i = 1`
+//! (FXAFC, NOTES.md section 6), and `dhat_j` from the observer (33).
+//!
+//! State layout: `[alphabar (3) | xhat (3) | dhat (3) | thetahat_4 (R) | thetahat_5 (R) | thetahat_6 (R)]`.
+//! `gamma_f` and `kappa_f` are not printed in the paper (empty cells of
+//! Table 1); the project default is 0.1 for both.
+
+use nalgebra::Vector3;
+
+use crate::controller::{ControlEvaluation, Controller, Measurement};
+use crate::error::{require_non_negative, require_positive};
+use crate::fuzzy::{BasisValues, FuzzyBasis};
+use crate::math::OddPower;
+use crate::observer::{ExtendedStateObserver, Fxeso, Observer, ObserverInput};
+use crate::{ControlError, ParameterError, PrescribedPerformance, ReferenceSample};
+
+/// Gains of FXAFC-G / FXAFC (Table 1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FxafcGains {
+    /// `a_1..a_3`: linear gain of the virtual control (24), 1/s (2; 10 for FXAFC).
+    pub a_position: [f64; 3],
+    /// `b_1..b_3`: gain of the odd-power term of (24) (2; 10 for FXAFC).
+    pub b_position: [f64; 3],
+    /// `a_4..a_6`: linear gain of the control (31), 1/s (100).
+    pub a_velocity: [f64; 3],
+    /// `b_4..b_6`: gain of the odd-power term of (31) (100).
+    pub b_velocity: [f64; 3],
+    /// `lambda_f`: adaptation rate of (32) (100); 0 switches adaptation off.
+    pub lambda_f: f64,
+    /// `gamma_f`: linear leakage of (32). Not printed in the paper: project default 0.1.
+    pub gamma_f: f64,
+    /// `kappa_f`: odd-power leakage of (32). Not printed in the paper: project default 0.1.
+    pub kappa_f: f64,
+    /// `psi`: time constant of the command filter (30), s (0.02).
+    pub psi: f64,
+    /// `2q - 1` as a ratio of odd integers (5/3).
+    pub power: OddPower,
+}
+
+impl FxafcGains {
+    /// Table 1's FXAFC-G gains (`gamma_f = kappa_f = 0.1` are project defaults).
+    pub const PAPER_FXAFC_G: FxafcGains = FxafcGains {
+        a_position: [2.0; 3],
+        b_position: [2.0; 3],
+        a_velocity: [100.0; 3],
+        b_velocity: [100.0; 3],
+        lambda_f: 100.0,
+        gamma_f: 0.1,
+        kappa_f: 0.1,
+        psi: 0.02,
+        power: OddPower::PAPER,
+    };
+
+    /// Table 1's FXAFC gains: the "(10)" entries, `a_1..3 = b_1..3 = 10`.
+    pub const PAPER_FXAFC: FxafcGains = FxafcGains {
+        a_position: [10.0; 3],
+        b_position: [10.0; 3],
+        ..FxafcGains::PAPER_FXAFC_G
+    };
+
+    /// Checks every gain: `a > 0`, `b >= 0`, `lambda_f, gamma_f, kappa_f >= 0`, `psi > 0`, `2q - 1` odd ratio.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        for i in 0..3 {
+            require_positive("a_position", self.a_position[i])?;
+            require_non_negative("b_position", self.b_position[i])?;
+            require_positive("a_velocity", self.a_velocity[i])?;
+            require_non_negative("b_velocity", self.b_velocity[i])?;
+        }
+        require_non_negative("lambda_f", self.lambda_f)?;
+        require_non_negative("gamma_f", self.gamma_f)?;
+        require_non_negative("kappa_f", self.kappa_f)?;
+        require_positive("psi", self.psi)?;
+        self.power.validate()
+    }
+}
+
+/// FXAFC-G (with a funnel) or FXAFC (without). Paper: Eqs. (24), (30)-(33).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fxafc<O: ExtendedStateObserver = Observer> {
+    gains: FxafcGains,
+    funnel: Option<[PrescribedPerformance; 3]>,
+    basis: FuzzyBasis,
+    observer: O,
+    observer_input: ObserverInput,
+    rules: usize,
+}
+
+/// Offsets into the FXAFC state vector.
+const FILTER: usize = 0;
+const XHAT: usize = 3;
+const DHAT: usize = 6;
+const WEIGHTS: usize = 9;
+
+/// The evaluation of FXAFC at one `(t, state)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FxafcEvaluation {
+    /// `taubar` (31).
+    pub command: Vector3<f64>,
+    /// `dhat` from the observer state.
+    pub disturbance_estimate: Vector3<f64>,
+    /// `e_1..e_3`.
+    pub tracking_error: Vector3<f64>,
+    /// `e_4..e_6 = x_j - alpha_i`.
+    pub velocity_error: Vector3<f64>,
+    /// `alpha_1..alpha_3` (24).
+    pub virtual_control: Vector3<f64>,
+    /// `alphabar'` = `(alpha - alphabar) / psi` (30).
+    pub filter_rate: Vector3<f64>,
+    /// `thetahat_j^T xi`, the fuzzy estimate of `f_j`.
+    pub fuzzy_estimate: Vector3<f64>,
+    /// `xi` in factored form.
+    pub basis: BasisValues,
+}
+
+impl ControlEvaluation for FxafcEvaluation {
+    fn command(&self) -> Vector3<f64> {
+        self.command
+    }
+    fn disturbance_estimate(&self) -> Vector3<f64> {
+        self.disturbance_estimate
+    }
+}
+
+impl Fxafc<Observer> {
+    /// The paper's FXAFC-G: Table 1 gains, funnel `(100 - 0.01) e^{-t} + 0.01`, FXESO, 81 rules.
+    pub fn paper_fxafc_g() -> Self {
+        Fxafc::new(
+            FxafcGains::PAPER_FXAFC_G,
+            Some([PrescribedPerformance::PAPER; 3]),
+            FuzzyBasis::default(),
+            Observer::FixedTime(Fxeso::default()),
+            ObserverInput::Applied,
+        )
+        .expect("paper gains are valid")
+    }
+
+    /// The paper's FXAFC: as FXAFC-G without the transform, `a_1..3 = b_1..3 = 10`.
+    pub fn paper_fxafc() -> Self {
+        Fxafc::new(
+            FxafcGains::PAPER_FXAFC,
+            None,
+            FuzzyBasis::default(),
+            Observer::FixedTime(Fxeso::default()),
+            ObserverInput::Applied,
+        )
+        .expect("paper gains are valid")
+    }
+}
+
+impl<O: ExtendedStateObserver> Fxafc<O> {
+    /// Builds the controller; `funnel = None` gives FXAFC. Checks every
+    /// parameter (NOTES.md section 5 list) and returns the first problem.
+    pub fn new(
+        gains: FxafcGains,
+        funnel: Option<[PrescribedPerformance; 3]>,
+        basis: FuzzyBasis,
+        observer: O,
+        observer_input: ObserverInput,
+    ) -> Result<Self, ParameterError> {
+        gains.validate()?;
+        if let Some(f) = &funnel {
+            for axis in f {
+                axis.validate()?;
+            }
+        }
+        observer.validate()?;
+        Ok(Fxafc {
+            gains,
+            funnel,
+            basis,
+            observer,
+            observer_input,
+            rules: basis.rule_count(),
+        })
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &FxafcGains {
+        &self.gains
+    }
+
+    /// The funnels, if the transform is on (FXAFC-G).
+    pub fn funnel(&self) -> Option<&[PrescribedPerformance; 3]> {
+        self.funnel.as_ref()
+    }
+
+    /// The fuzzy basis.
+    pub fn basis(&self) -> &FuzzyBasis {
+        &self.basis
+    }
+
+    /// Number of fuzzy rules `R` per axis.
+    pub fn rule_count(&self) -> usize {
+        self.rules
+    }
+
+    /// The adaptive weights `thetahat_j` (axis 0..3) inside a state vector.
+    pub fn weights<'a>(&self, state: &'a [f64], axis: usize) -> &'a [f64] {
+        &state[WEIGHTS + axis * self.rules..WEIGHTS + (axis + 1) * self.rules]
+    }
+
+    /// The virtual control `alpha` (24) and the transformed error terms `(v sigma)`.
+    #[inline]
+    fn virtual_control(
+        &self,
+        t: f64,
+        e: &Vector3<f64>,
+        reference: &ReferenceSample,
+    ) -> Result<(Vector3<f64>, Vector3<f64>), ControlError> {
+        let g = &self.gains;
+        let mut alpha = Vector3::zeros();
+        let mut v_sigma = Vector3::zeros();
+        for i in 0..3 {
+            match &self.funnel {
+                Some(f) => {
+                    let (eta, eta_dot) = f[i].bound(t);
+                    let tr = PrescribedPerformance::transform(e[i], eta, i)?;
+                    let v = tr.transformed;
+                    alpha[i] = reference.velocity[i] + e[i] * eta_dot / eta
+                        - g.a_position[i] * v
+                        - g.b_position[i] * g.power.apply(v); // (24)
+                    v_sigma[i] = v * tr.sensitivity;
+                }
+                None => {
+                    alpha[i] = reference.velocity[i] - g.a_position[i] * e[i] - g.b_position[i] * g.power.apply(e[i]);
+                    v_sigma[i] = e[i];
+                }
+            }
+        }
+        Ok((alpha, v_sigma))
+    }
+}
+
+impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
+    type Evaluation = FxafcEvaluation;
+
+    fn state_dimension(&self) -> usize {
+        WEIGHTS + 3 * self.rules
+    }
+
+    fn initialize(
+        &self,
+        t0: f64,
+        reference: &ReferenceSample,
+        measurement: &Measurement,
+        state: &mut [f64],
+    ) -> Result<(), ControlError> {
+        measurement.check_finite()?;
+        let e = measurement.pose - reference.pose;
+        if let Some(f) = &self.funnel {
+            for (i, axis) in f.iter().enumerate() {
+                let eta = axis.bound(t0).0;
+                if !(e[i].abs() < eta) {
+                    return Err(ControlError::FunnelViolated { axis: i, z: e[i] / eta });
+                }
+            }
+        }
+        let (alpha, _) = self.virtual_control(t0, &e, reference)?;
+        state.fill(0.0); // thetahat(0) = 0, dhat(0) = 0
+        for i in 0..3 {
+            state[FILTER + i] = alpha[i]; // alphabar(0) = alpha(0)
+            state[XHAT + i] = measurement.velocity[i]; // xhat(0) = measured velocity
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn evaluate(
+        &self,
+        t: f64,
+        state: &[f64],
+        reference: &ReferenceSample,
+        measurement: &Measurement,
+    ) -> Result<FxafcEvaluation, ControlError> {
+        measurement.check_finite()?;
+        let g = &self.gains;
+        let e = measurement.pose - reference.pose;
+        let (alpha, v_sigma) = self.virtual_control(t, &e, reference)?;
+        let v = &measurement.velocity;
+        let basis = self.basis.evaluate(&[measurement.pose.z, v.x, v.y, v.z]);
+        let mut command = Vector3::zeros();
+        let mut velocity_error = Vector3::zeros();
+        let mut filter_rate = Vector3::zeros();
+        let mut fuzzy_estimate = Vector3::zeros();
+        let mut dhat = Vector3::zeros();
+        for i in 0..3 {
+            filter_rate[i] = (alpha[i] - state[FILTER + i]) / g.psi; // (30)
+            let ej = v[i] - alpha[i];
+            velocity_error[i] = ej;
+            fuzzy_estimate[i] = basis.dot(self.weights(state, i));
+            dhat[i] = state[DHAT + i];
+            command[i] = -v_sigma[i] - fuzzy_estimate[i] - dhat[i] + filter_rate[i]
+                - g.a_velocity[i] * ej
+                - g.b_velocity[i] * g.power.apply(ej); // (31)
+        }
+        Ok(FxafcEvaluation {
+            command,
+            disturbance_estimate: dhat,
+            tracking_error: e,
+            velocity_error,
+            virtual_control: alpha,
+            filter_rate,
+            fuzzy_estimate,
+            basis,
+        })
+    }
+
+    #[inline]
+    fn state_derivative(
+        &self,
+        _t: f64,
+        state: &[f64],
+        ev: &FxafcEvaluation,
+        measurement: &Measurement,
+        applied_input: &Vector3<f64>,
+        dstate: &mut [f64],
+    ) {
+        let g = &self.gains;
+        let input = match self.observer_input {
+            ObserverInput::Applied => *applied_input,
+            ObserverInput::Command => ev.command,
+        };
+        for i in 0..3 {
+            dstate[FILTER + i] = ev.filter_rate[i]; // (30)
+            let xtilde = measurement.velocity[i] - state[XHAT + i];
+            let (dx, dd) = self
+                .observer
+                .derivative(xtilde, ev.fuzzy_estimate[i], input[i], state[DHAT + i]); // (33)
+            dstate[XHAT + i] = dx;
+            dstate[DHAT + i] = dd;
+        }
+        let r = self.rules;
+        let (w4, rest) = state[WEIGHTS..WEIGHTS + 3 * r].split_at(r);
+        let (w5, w6) = rest.split_at(r);
+        let (d4, rest) = dstate[WEIGHTS..WEIGHTS + 3 * r].split_at_mut(r);
+        let (d5, d6) = rest.split_at_mut(r);
+        let gain = ev.velocity_error * g.lambda_f;
+        let (gamma, kappa, power) = (g.gamma_f, g.kappa_f, g.power);
+        ev.basis.for_each(|k, xi| {
+            // (32), elementwise
+            d4[k] = gain[0] * xi - gamma * w4[k] - kappa * power.apply(w4[k]);
+            d5[k] = gain[1] * xi - gamma * w5[k] - kappa * power.apply(w5[k]);
+            d6[k] = gain[2] * xi - gamma * w6[k] - kappa * power.apply(w6[k]);
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Lemniscate;
+    use crate::Reference;
+
+    fn measurement() -> Measurement {
+        Measurement { pose: Vector3::zeros(), velocity: Vector3::zeros() }
+    }
+
+    #[test]
+    fn initial_state_follows_the_paper() {
+        let c = Fxafc::paper_fxafc_g();
+        assert_eq!(c.state_dimension(), 9 + 3 * 81);
+        let r = Lemniscate::default().sample(0.0);
+        let mut s = [1.0; 9 + 243];
+        c.initialize(0.0, &r, &measurement(), &mut s).unwrap();
+        let ev = c.evaluate(0.0, &s, &r, &measurement()).unwrap();
+        for i in 0..3 {
+            assert_eq!(s[FILTER + i], ev.virtual_control[i]);
+            assert_eq!(ev.filter_rate[i], 0.0);
+        }
+        assert!(s[3..].iter().all(|&v| v == 0.0));
+        // e1(0) = -5 and the funnel's own rate dominate alpha_1(0).
+        assert!(ev.virtual_control[0] > 4.9);
+    }
+
+    #[test]
+    fn infeasible_start_is_refused() {
+        let mut funnel = [PrescribedPerformance::PAPER; 3];
+        funnel[0].initial = 4.0; // |e1(0)| = 5 >= 4
+        let c = Fxafc::new(
+            FxafcGains::PAPER_FXAFC_G,
+            Some(funnel),
+            FuzzyBasis::default(),
+            Observer::FixedTime(Fxeso::default()),
+            ObserverInput::Applied,
+        )
+        .unwrap();
+        let r = Lemniscate::default().sample(0.0);
+        let mut s = [0.0; 252];
+        assert!(matches!(
+            c.initialize(0.0, &r, &measurement(), &mut s),
+            Err(ControlError::FunnelViolated { axis: 0, .. })
+        ));
+    }
+
+    #[test]
+    fn without_transform_velocity_target_is_plain_feedback() {
+        let c = Fxafc::paper_fxafc();
+        let r = Lemniscate::default().sample(0.0);
+        let mut s = [0.0; 252];
+        c.initialize(0.0, &r, &measurement(), &mut s).unwrap();
+        let ev = c.evaluate(0.0, &s, &r, &measurement()).unwrap();
+        let e = -5.0f64;
+        let expected = -10.0 * e - 10.0 * (-(5.0f64.powf(5.0 / 3.0)));
+        assert!((ev.virtual_control[0] - expected).abs() < 1e-9);
+    }
+
+    #[test]
+    fn adaptation_drives_weights_along_xi() {
+        let c = Fxafc::paper_fxafc_g();
+        let r = Lemniscate::default().sample(0.0);
+        let mut s = [0.0; 252];
+        c.initialize(0.0, &r, &measurement(), &mut s).unwrap();
+        let ev = c.evaluate(0.0, &s, &r, &measurement()).unwrap();
+        let mut ds = [0.0; 252];
+        c.state_derivative(0.0, &s, &ev, &measurement(), &ev.command, &mut ds);
+        let mut xi = [0.0; 81];
+        ev.basis.write_to(&mut xi);
+        for k in 0..81 {
+            assert!((ds[WEIGHTS + k] - 100.0 * ev.velocity_error[0] * xi[k]).abs() < 1e-12);
+        }
+    }
+}

@@ -1,0 +1,83 @@
+//! # mecanum-control
+//!
+//! The controller core of **mecanum**: a `no_std`, allocation-free
+//! implementation of the robot model and controllers of
+//!
+//! > *Fixed-time observer-based adaptive fuzzy tracking control for
+//! > Mecanum-wheel mobile robots with guaranteed transient performance*
+//! > (FXAFC-G), as pinned down by the project's `NOTES.md`.
+//!
+//! Equation numbers `(n)` in the docs are the paper's.
+//!
+//! ## The model
+//!
+//! With pose $q = (x, y, \theta)$, wheel speeds $w \in \mathbb{R}^4$ and
+//! $R(\theta)$ the body-to-world rotation,
+//!
+//! $$\dot q = R(\theta) J w, \qquad M \dot w + D(t) w = \tau_{sat} + d(t) \tag{15}$$
+//!
+//! with $M = J^\top \mathrm{diag}(m, m, I_z) J + I_M I_4$. Mapping the 3-D
+//! command through $\tau = M J^+ R(\theta)^\top \bar\tau$ (17) gives the design model
+//!
+//! $$\ddot q = F(\theta) \dot q + \bar\tau + \bar d, \qquad F(\theta) = -R J M^{-1} D J^+ R^\top. \tag{18}$$
+//!
+//! ## The controllers
+//!
+//! * [`Fxafc`] with a funnel: FXAFC-G, (24), (30)-(33); without: FXAFC.
+//! * [`Stsmc`]: the super-twisting baseline (reconstruction, NOTES.md section 7).
+//!
+//! Each is a dynamic system ([`Controller`]): its state lives in a caller-owned
+//! `[f64]`, its output and state derivative are pure functions. Observers
+//! ([`Fxeso`], [`LinearEso`]) share one interface, [`ExtendedStateObserver`].
+//!
+//! ## Departures from the paper (NOTES.md)
+//!
+//! * Rotation convention corrected: `qdot = R(theta) qdot_r` (the paper prints the inverse).
+//! * `M` derived from `J` (the printed `M` has wheels 3 and 4 swapped).
+//! * `gamma_f = kappa_f = 0.1`, the fuzzy sets, and the STSMC law are project choices.
+//!
+//! ## Symbol table
+//!
+//! | paper | Rust |
+//! |---|---|
+//! | `L1, L2, r, Iz, I_M, m` | [`RobotParameters`] `half_length`, `half_width`, `wheel_radius`, `yaw_inertia`, `wheel_inertia`, `mass` |
+//! | `J`, `J+` | [`MecanumKinematics`] `jacobian`, `pseudo_inverse` |
+//! | `M`, `M_q` | [`RobotModel`] `inertia`, `world_inertia` |
+//! | `F(theta) qdot` | [`RobotModel::drift`] |
+//! | `eta0, eta_inf, a_eta` | [`PrescribedPerformance`] `initial`, `terminal`, `decay_rate` |
+//! | `z, v, sigma` | [`performance::TransformedError`] `normalised`, `transformed`, `sensitivity` |
+//! | `a_1..3, b_1..3, a_4..6, b_4..6` | [`FxafcGains`] `a_position`, `b_position`, `a_velocity`, `b_velocity` |
+//! | `lambda_f, gamma_f, kappa_f, psi, 2q-1` | [`FxafcGains`] `lambda_f`, `gamma_f`, `kappa_f`, `psi`, `power` |
+//! | `k4, h4, kd, hd, wd, mu1, mu2, nu1, nu2` | [`Fxeso`] `k_x`, `h_x`, `k_d`, `h_d`, `w_d`, `mu1`, `mu2`, `nu1`, `nu2` |
+//! | `xi(x)`, `thetahat` | [`fuzzy::BasisValues`], [`Fxafc::weights`] |
+//! | `K1, K2, lambda, beta1, beta2` | [`StsmcGains`] `k1`, `k2`, `lambda`; [`LinearEso`] `beta1`, `beta2` |
+#![no_std]
+#![deny(missing_docs)]
+
+pub mod controller;
+pub mod dynamics;
+pub mod error;
+pub mod fuzzy;
+pub mod fxafc;
+pub mod integrate;
+pub mod kinematics;
+pub mod math;
+pub mod observer;
+pub mod params;
+pub mod performance;
+pub mod reference;
+pub mod stsmc;
+
+pub use controller::{ControlEvaluation, Controller, Measurement};
+pub use dynamics::RobotModel;
+pub use error::{ControlError, ParameterError};
+pub use fuzzy::{FuzzyBasis, MembershipSets};
+pub use fxafc::{Fxafc, FxafcEvaluation, FxafcGains};
+pub use kinematics::MecanumKinematics;
+pub use observer::{ExtendedStateObserver, Fxeso, LinearEso, Observer, ObserverInput};
+pub use params::RobotParameters;
+pub use performance::PrescribedPerformance;
+pub use reference::{AnyReference, Circle, ConstantPose, Lemniscate, Reference, ReferenceSample};
+pub use stsmc::{Stsmc, StsmcEvaluation, StsmcGains};
+
+pub use nalgebra;

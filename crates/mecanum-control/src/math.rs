@@ -1,0 +1,193 @@
+//! Small scalar helpers used across the controllers: `sig`, odd powers, saturation.
+//!
+//! All functions are `#[inline]`, branch-light and use [`libm`] so that std and
+//! no_std builds give the same bits.
+
+/// Sign of `x` with `sign(0) = 0` (NOTES.md section 7).
+///
+/// ```
+/// use mecanum_control::math::sign;
+/// assert_eq!(sign(-3.0), -1.0);
+/// assert_eq!(sign(0.0), 0.0);
+/// assert_eq!(sign(2.5), 1.0);
+/// ```
+#[inline]
+pub fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// `sig^p(s) = |s|^p sign(s)`, the signed power of the FXESO (33) and STSMC.
+///
+/// ```
+/// use mecanum_control::math::sig;
+/// assert!((sig(-4.0, 0.5) + 2.0).abs() < 1e-15);
+/// assert_eq!(sig(0.0, 0.8), 0.0);
+/// ```
+#[inline]
+pub fn sig(s: f64, p: f64) -> f64 {
+    if s == 0.0 {
+        0.0
+    } else {
+        sign(s) * libm::pow(libm::fabs(s), p)
+    }
+}
+
+/// Fast cube root for finite `x`, correct to about 1 ulp.
+///
+/// A bit-level first guess (exponent divided by three) refined by three Newton
+/// steps; no branches on the value, so it vectorises. Returns `x` itself for
+/// `0`, subnormals and non-finite input (where `libm::cbrt` is used instead).
+#[inline]
+pub fn fast_cbrt(x: f64) -> f64 {
+    let a = libm::fabs(x);
+    if !(a >= f64::MIN_POSITIVE && a <= f64::MAX) {
+        return libm::cbrt(x);
+    }
+    // Initial guess: divide the biased exponent by 3 (Kahan's magic constant).
+    let bits = a.to_bits();
+    let mut y = f64::from_bits(bits / 3 + 0x2a9f_7893_782d_a1ce);
+    // Newton: y <- y - (y^3 - a) / (3 y^2) = (2 y + a / y^2) / 3
+    y = (2.0 * y + a / (y * y)) * (1.0 / 3.0);
+    y = (2.0 * y + a / (y * y)) * (1.0 / 3.0);
+    y = (2.0 * y + a / (y * y)) * (1.0 / 3.0);
+    y = (2.0 * y + a / (y * y)) * (1.0 / 3.0);
+    if x < 0.0 { -y } else { y }
+}
+
+/// A power `x^(n/d)` with `n`, `d` odd positive integers, `n > d`: the
+/// sign-preserving `x^(2q-1)` of (24), (31) and (32).
+///
+/// Paper: "2q - 1 = q1/q2 ... q1 > q2 are odd numbers" below (24).
+/// Because `n` and `d` are odd, `x^(n/d)` is real and odd for negative `x`:
+/// `x^(n/d) = sign(x) |x|^(n/d)`. The paper's `5/3` uses a fast path
+/// `x * cbrt(x)^2`.
+///
+/// ```
+/// use mecanum_control::math::OddPower;
+/// let p = OddPower::PAPER;
+/// assert!((p.apply(8.0) - 32.0).abs() < 1e-12);
+/// assert!((p.apply(-8.0) + 32.0).abs() < 1e-12);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OddPower {
+    /// Numerator `q1` (odd, > denominator).
+    pub numerator: u32,
+    /// Denominator `q2` (odd, >= 1).
+    pub denominator: u32,
+}
+
+impl OddPower {
+    /// The paper's `2q - 1 = 5/3` (Table 1), i.e. `q = 4/3`.
+    pub const PAPER: OddPower = OddPower { numerator: 5, denominator: 3 };
+
+    /// The exponent `2q - 1` as a float.
+    #[inline]
+    pub fn exponent(&self) -> f64 {
+        self.numerator as f64 / self.denominator as f64
+    }
+
+    /// `q` itself, `q = (exponent + 1) / 2`.
+    pub fn q(&self) -> f64 {
+        0.5 * (self.exponent() + 1.0)
+    }
+
+    /// Checks that both are odd and `numerator > denominator >= 1`.
+    pub fn validate(&self) -> Result<(), crate::ParameterError> {
+        if self.numerator % 2 == 1 && self.denominator % 2 == 1 && self.numerator > self.denominator {
+            Ok(())
+        } else {
+            Err(crate::ParameterError::OddPower {
+                numerator: self.numerator,
+                denominator: self.denominator,
+            })
+        }
+    }
+
+    /// `sign(x) |x|^(n/d)`.
+    #[inline]
+    pub fn apply(&self, x: f64) -> f64 {
+        if self.numerator == 5 && self.denominator == 3 {
+            pow_five_thirds(x)
+        } else {
+            sig(x, self.exponent())
+        }
+    }
+}
+
+/// `x^(5/3) = x cbrt(x)^2`, sign-preserving (the paper's `pow_odd`).
+///
+/// ```
+/// use mecanum_control::math::pow_five_thirds;
+/// assert!((pow_five_thirds(27.0) - 243.0).abs() < 1e-10);
+/// ```
+#[inline]
+pub fn pow_five_thirds(x: f64) -> f64 {
+    let c = fast_cbrt(x);
+    x * c * c
+}
+
+/// Clamps `x` to `[-limit, limit]`: per-wheel torque saturation.
+#[inline]
+pub fn saturate(x: f64, limit: f64) -> f64 {
+    if x > limit {
+        limit
+    } else if x < -limit {
+        -limit
+    } else {
+        x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_cbrt_matches_libm() {
+        let mut x = 1e-300_f64;
+        while x < 1e300 {
+            for v in [x, -x, x * 1.7, x * 3.3] {
+                let r = fast_cbrt(v);
+                let e = libm::cbrt(v);
+                assert!(((r - e) / e).abs() < 4e-16, "{v}: {r} vs {e}");
+            }
+            x *= 7.3;
+        }
+        assert_eq!(fast_cbrt(0.0), 0.0);
+        assert!(fast_cbrt(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn pow_odd_is_odd_and_matches_powf() {
+        for i in -200..=200 {
+            let x = i as f64 * 0.173;
+            let p = OddPower::PAPER.apply(x);
+            assert_eq!(p, -OddPower::PAPER.apply(-x));
+            let reference = sign(x) * libm::pow(x.abs(), 5.0 / 3.0);
+            assert!((p - reference).abs() <= 1e-14 * reference.abs().max(1.0));
+        }
+        let seven_fifths = OddPower { numerator: 7, denominator: 5 };
+        assert!((seven_fifths.apply(-32.0) + 128.0).abs() < 1e-10);
+    }
+
+    #[test]
+    fn odd_power_validation() {
+        assert!(OddPower::PAPER.validate().is_ok());
+        assert!(OddPower { numerator: 4, denominator: 3 }.validate().is_err());
+        assert!(OddPower { numerator: 3, denominator: 5 }.validate().is_err());
+        assert!(OddPower { numerator: 3, denominator: 3 }.validate().is_err());
+    }
+
+    #[test]
+    fn saturation_clamps() {
+        assert_eq!(saturate(13.0, 12.0), 12.0);
+        assert_eq!(saturate(-13.0, 12.0), -12.0);
+        assert_eq!(saturate(1.5, 12.0), 1.5);
+    }
+}

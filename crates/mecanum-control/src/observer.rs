@@ -1,0 +1,282 @@
+//! Extended state observers: the fixed-time ESO (33) and a linear ESO.
+//!
+//! Both estimate, per axis `j`, the velocity `x_j` and the lumped disturbance
+//! of `xdot_j = f_j + u_j + d_j`, where the controller supplies its model
+//! term `f_j` (fuzzy estimate or nominal drift) and the input `u_j`:
+//!
+//! ```text
+//! FXESO (33):  xt = x - xhat
+//!   xhat' = f + u + dhat + k4 sig^mu1(xt) + h4 sig^nu1(xt)
+//!   dhat' = kd sig^mu2(xt) + hd sig^nu2(xt) + wd tanh(xt)
+//! linear ESO (NOTES.md section 7):
+//!   xhat' = f + u + dhat + beta1 xt
+//!   dhat' = beta2 xt
+//! ```
+
+use crate::ParameterError;
+use crate::error::{require_non_negative, require_positive};
+
+/// An ESO for one scalar channel `xdot = f + u + d`.
+pub trait ExtendedStateObserver {
+    /// `(xhat', dhat')` for the estimation error `xt = x - xhat`, the model
+    /// term `f`, the input `u` and the current estimate `dhat`.
+    fn derivative(&self, xtilde: f64, model: f64, input: f64, dhat: f64) -> (f64, f64);
+    /// Checks the observer's gains.
+    fn validate(&self) -> Result<(), ParameterError>;
+}
+
+/// The fixed-time extended state observer. Paper: Eq. (33), gains of Table 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fxeso {
+    /// `k4`: gain on `sig^mu1`, 1/s (10).
+    pub k_x: f64,
+    /// `h4`: gain on `sig^nu1` (10).
+    pub h_x: f64,
+    /// `kd`: gain on `sig^mu2` (150).
+    pub k_d: f64,
+    /// `hd`: gain on `sig^nu2` (150).
+    pub h_d: f64,
+    /// `wd` (`omega_d`): gain on `tanh`, must exceed the bound of `ddot` (10).
+    pub w_d: f64,
+    /// `mu1` in (0, 1) (0.8).
+    pub mu1: f64,
+    /// `mu2 = 2 mu1 - 1` (0.6).
+    pub mu2: f64,
+    /// `nu1 > 1` (1.2).
+    pub nu1: f64,
+    /// `nu2 = 2 nu1 - 1` (1.4).
+    pub nu2: f64,
+}
+
+impl Default for Fxeso {
+    /// Table 1's gains.
+    fn default() -> Self {
+        Fxeso {
+            k_x: 10.0,
+            h_x: 10.0,
+            k_d: 150.0,
+            h_d: 150.0,
+            w_d: 10.0,
+            mu1: 0.8,
+            mu2: 0.6,
+            nu1: 1.2,
+            nu2: 1.4,
+        }
+    }
+}
+
+/// Tolerance for the relations `mu2 = 2 mu1 - 1`, `nu2 = 2 nu1 - 1`.
+const RELATION_TOLERANCE: f64 = 1e-9;
+
+impl ExtendedStateObserver for Fxeso {
+    #[inline]
+    fn derivative(&self, xt: f64, model: f64, input: f64, dhat: f64) -> (f64, f64) {
+        // One logarithm serves the four signed powers of |xt|.
+        let (p_mu1, p_nu1, p_mu2, p_nu2) = if xt == 0.0 {
+            (0.0, 0.0, 0.0, 0.0)
+        } else {
+            let s = crate::math::sign(xt);
+            let l = libm::log(libm::fabs(xt));
+            (
+                s * libm::exp(self.mu1 * l),
+                s * libm::exp(self.nu1 * l),
+                s * libm::exp(self.mu2 * l),
+                s * libm::exp(self.nu2 * l),
+            )
+        };
+        (
+            model + input + dhat + self.k_x * p_mu1 + self.h_x * p_nu1, // (33)
+            self.k_d * p_mu2 + self.h_d * p_nu2 + self.w_d * libm::tanh(xt), // (33)
+        )
+    }
+
+    fn validate(&self) -> Result<(), ParameterError> {
+        for (name, v) in [("k4", self.k_x), ("kd", self.k_d), ("h4", self.h_x), ("hd", self.h_d)] {
+            if !v.is_finite() {
+                return Err(ParameterError::NotFinite { name });
+            }
+        }
+        // P1 = [[-k4, 1], [-kd, 0]] has characteristic polynomial s^2 + k4 s + kd:
+        // Hurwitz iff k4 > 0 and kd > 0. Likewise P2 with h4, hd.
+        if !(self.k_x > 0.0 && self.k_d > 0.0) {
+            return Err(ParameterError::NotHurwitz { matrix: "P1" });
+        }
+        if !(self.h_x > 0.0 && self.h_d > 0.0) {
+            return Err(ParameterError::NotHurwitz { matrix: "P2" });
+        }
+        require_non_negative("wd", self.w_d)?;
+        for (name, v) in [("mu1", self.mu1), ("mu2", self.mu2)] {
+            if !(v > 0.0 && v < 1.0) {
+                return Err(ParameterError::ExponentRange { name, value: v });
+            }
+        }
+        for (name, v) in [("nu1", self.nu1), ("nu2", self.nu2)] {
+            if !(v > 1.0 && v.is_finite()) {
+                return Err(ParameterError::ExponentRange { name, value: v });
+            }
+        }
+        if libm::fabs(self.mu2 - (2.0 * self.mu1 - 1.0)) > RELATION_TOLERANCE {
+            return Err(ParameterError::ExponentRelation {
+                name: "mu2",
+                value: self.mu2,
+                required: 2.0 * self.mu1 - 1.0,
+            });
+        }
+        if libm::fabs(self.nu2 - (2.0 * self.nu1 - 1.0)) > RELATION_TOLERANCE {
+            return Err(ParameterError::ExponentRelation {
+                name: "nu2",
+                value: self.nu2,
+                required: 2.0 * self.nu1 - 1.0,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A linear ESO with gains `beta1 = 2 w0`, `beta2 = w0^2` (NOTES.md section 7).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearEso {
+    /// `beta1`, 1/s (20 in the paper's STSMC).
+    pub beta1: f64,
+    /// `beta2`, 1/s^2 (100 in the paper's STSMC).
+    pub beta2: f64,
+}
+
+impl LinearEso {
+    /// The STSMC observer of the paper: `beta1 = 20`, `beta2 = 100` (`w0 = 10`).
+    pub const PAPER: LinearEso = LinearEso { beta1: 20.0, beta2: 100.0 };
+
+    /// Gains from an observer bandwidth `w0` (rad/s): `beta1 = 2 w0`, `beta2 = w0^2`.
+    pub fn from_bandwidth(w0: f64) -> Self {
+        LinearEso { beta1: 2.0 * w0, beta2: w0 * w0 }
+    }
+}
+
+impl ExtendedStateObserver for LinearEso {
+    #[inline]
+    fn derivative(&self, xt: f64, model: f64, input: f64, dhat: f64) -> (f64, f64) {
+        (model + input + dhat + self.beta1 * xt, self.beta2 * xt)
+    }
+
+    fn validate(&self) -> Result<(), ParameterError> {
+        // [[-beta1, 1], [-beta2, 0]] is Hurwitz iff both gains are positive.
+        require_positive("beta1", self.beta1).map_err(|_| ParameterError::NotHurwitz { matrix: "linear ESO" })?;
+        require_positive("beta2", self.beta2).map_err(|_| ParameterError::NotHurwitz { matrix: "linear ESO" })?;
+        Ok(())
+    }
+}
+
+/// Either observer, chosen by configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Observer {
+    /// [`Fxeso`].
+    FixedTime(Fxeso),
+    /// [`LinearEso`].
+    Linear(LinearEso),
+}
+
+impl ExtendedStateObserver for Observer {
+    #[inline]
+    fn derivative(&self, xt: f64, model: f64, input: f64, dhat: f64) -> (f64, f64) {
+        match self {
+            Observer::FixedTime(o) => o.derivative(xt, model, input, dhat),
+            Observer::Linear(o) => o.derivative(xt, model, input, dhat),
+        }
+    }
+
+    fn validate(&self) -> Result<(), ParameterError> {
+        match self {
+            Observer::FixedTime(o) => o.validate(),
+            Observer::Linear(o) => o.validate(),
+        }
+    }
+}
+
+/// Which input the observer is fed (NOTES.md sections 5 and 7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ObserverInput {
+    /// The torque the wheels received after saturation, mapped back:
+    /// `taubar_applied = R J M^-1 tau_sat` (project default).
+    #[default]
+    Applied,
+    /// The controller's own command `taubar`, before saturation.
+    Command,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Open-loop estimate of `d(t) = 2 + 0.5 sin(3 t)` on `xdot = u + d`.
+    fn estimate_error(observer: &impl ExtendedStateObserver) -> f64 {
+        let d = |t: f64| 2.0 + 0.5 * libm::sin(3.0 * t);
+        let u = |t: f64| libm::cos(t);
+        let (mut x, mut xhat, mut dhat) = (0.0f64, 0.0f64, 0.0f64);
+        let h = 1e-4;
+        let mut worst: f64 = 0.0;
+        for k in 0..100_000 {
+            let t = k as f64 * h;
+            // RK4 on (x, xhat, dhat) jointly.
+            let f = |t: f64, s: [f64; 3]| {
+                let (dx, dd) = observer.derivative(s[0] - s[1], 0.0, u(t), s[2]);
+                [u(t) + d(t), dx, dd]
+            };
+            let s = [x, xhat, dhat];
+            let k1 = f(t, s);
+            let add = |s: [f64; 3], k: [f64; 3], a: f64| [s[0] + a * k[0], s[1] + a * k[1], s[2] + a * k[2]];
+            let k2 = f(t + h / 2.0, add(s, k1, h / 2.0));
+            let k3 = f(t + h / 2.0, add(s, k2, h / 2.0));
+            let k4 = f(t + h, add(s, k3, h));
+            x += h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]);
+            xhat += h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]);
+            dhat += h / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]);
+            if t > 5.0 {
+                worst = worst.max((dhat - d(t + h)).abs());
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn fxeso_estimates_constant_plus_sinusoid() {
+        let e = estimate_error(&Fxeso::default());
+        assert!(e < 0.05, "FXESO worst error {e}");
+    }
+
+    /// Steady-state error amplitude of a linear ESO on `0.5 sin(3 t)`:
+    /// `dhat/d = beta2 / (s^2 + beta1 s + beta2)`, so the error is `0.5 |1 - H(3j)|`.
+    fn linear_eso_theory(o: &LinearEso) -> f64 {
+        let w: f64 = 3.0;
+        let (re, im) = (o.beta2 - w * w, o.beta1 * w);
+        0.5 * libm::sqrt(w.powi(4) + im * im) / libm::sqrt(re * re + im * im)
+    }
+
+    #[test]
+    fn linear_eso_estimates_constant_plus_sinusoid() {
+        // The constant part is estimated exactly; the sinusoid with the
+        // analytic gain and phase lag of the second-order ESO.
+        for o in [LinearEso::PAPER, LinearEso::from_bandwidth(50.0)] {
+            let e = estimate_error(&o);
+            let theory = linear_eso_theory(&o);
+            assert!((e - theory).abs() < 0.02 * theory, "{o:?}: {e} vs {theory}");
+        }
+    }
+
+    #[test]
+    fn validation_catches_bad_gains() {
+        assert!(Fxeso::default().validate().is_ok());
+        let mut o = Fxeso::default();
+        o.k_d = -1.0;
+        assert_eq!(o.validate(), Err(ParameterError::NotHurwitz { matrix: "P1" }));
+        let mut o = Fxeso::default();
+        o.h_x = 0.0;
+        assert_eq!(o.validate(), Err(ParameterError::NotHurwitz { matrix: "P2" }));
+        let mut o = Fxeso::default();
+        o.mu2 = 0.5;
+        assert!(matches!(o.validate(), Err(ParameterError::ExponentRelation { name: "mu2", .. })));
+        let mut o = Fxeso::default();
+        o.nu1 = 0.9;
+        assert!(matches!(o.validate(), Err(ParameterError::ExponentRange { name: "nu1", .. })));
+        assert!(LinearEso { beta1: 0.0, beta2: 1.0 }.validate().is_err());
+    }
+}

@@ -1,0 +1,144 @@
+//! Prescribed performance: the funnel (8) and the error transformation (20)-(21).
+//!
+//! ```text
+//! eta(t)  = (eta0 - eta_inf) exp(-a_eta t) + eta_inf                (8)
+//! z       = e / eta,   must stay in (-1, 1)
+//! v       = 0.5 ln((1 + z) / (1 - z)) = atanh z                     (20)
+//! sigma   = 1 / ((1 - z^2) eta)                                     (21)
+//! ```
+
+use crate::error::{ControlError, ParameterError, require_positive};
+
+/// A symmetric exponential funnel `|e(t)| < eta(t)`. Paper: Eq. (8).
+///
+/// ```
+/// use mecanum_control::PrescribedPerformance;
+/// let f = PrescribedPerformance::PAPER;
+/// assert_eq!(f.bound(0.0).0, 100.0);
+/// assert!((f.bound(100.0).0 - 0.01).abs() < 1e-12);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PrescribedPerformance {
+    /// `eta0`: initial bound (m or rad), 100 in the paper.
+    pub initial: f64,
+    /// `eta_inf`: final bound (m or rad), 0.01 in the paper.
+    pub terminal: f64,
+    /// `a_eta`: decay rate, 1/s, 1 in the paper.
+    pub decay_rate: f64,
+}
+
+/// The transformed error of one axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TransformedError {
+    /// `z = e / eta`, in `(-1, 1)`.
+    pub normalised: f64,
+    /// `v = atanh z`. Paper: Eq. (20).
+    pub transformed: f64,
+    /// `sigma = dv/de = 1 / ((1 - z^2) eta)`. Paper: Eq. (21).
+    pub sensitivity: f64,
+}
+
+impl PrescribedPerformance {
+    /// The paper's funnel: `eta = (100 - 0.01) e^{-t} + 0.01`.
+    pub const PAPER: PrescribedPerformance = PrescribedPerformance {
+        initial: 100.0,
+        terminal: 0.01,
+        decay_rate: 1.0,
+    };
+
+    /// Checks `eta0 > eta_inf > 0` and `a_eta > 0`.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        require_positive("eta_inf", self.terminal)?;
+        require_positive("eta0", self.initial)?;
+        require_positive("a_eta", self.decay_rate)?;
+        if self.initial <= self.terminal {
+            return Err(ParameterError::FunnelOrder {
+                eta0: self.initial,
+                eta_inf: self.terminal,
+            });
+        }
+        Ok(())
+    }
+
+    /// `(eta(t), etadot(t))`. Paper: Eq. (8).
+    #[inline]
+    pub fn bound(&self, t: f64) -> (f64, f64) {
+        let decay = (self.initial - self.terminal) * libm::exp(-self.decay_rate * t);
+        (decay + self.terminal, -self.decay_rate * decay) // (8)
+    }
+
+    /// Transforms an error `e` against the bound `eta`; `axis` names it in the error.
+    /// Paper: Eqs. (20), (21).
+    #[inline]
+    pub fn transform(e: f64, eta: f64, axis: usize) -> Result<TransformedError, ControlError> {
+        let z = e / eta;
+        if !(z > -1.0 && z < 1.0) {
+            if z.is_nan() {
+                return Err(ControlError::NonFinite { what: "tracking error" });
+            }
+            return Err(ControlError::FunnelViolated { axis, z });
+        }
+        Ok(TransformedError {
+            normalised: z,
+            transformed: libm::atanh(z),             // (20)
+            sensitivity: 1.0 / ((1.0 - z * z) * eta), // (21)
+        })
+    }
+
+    /// The error that a transformed value `v` stands for: `e = eta tanh v`.
+    pub fn inverse(v: f64, eta: f64) -> f64 {
+        eta * libm::tanh(v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn leaving_the_funnel_is_an_error() {
+        assert!(matches!(
+            PrescribedPerformance::transform(1.0, 1.0, 2),
+            Err(ControlError::FunnelViolated { axis: 2, .. })
+        ));
+        assert!(PrescribedPerformance::transform(-2.0, 1.0, 0).is_err());
+        assert!(PrescribedPerformance::transform(f64::NAN, 1.0, 0).is_err());
+    }
+
+    #[test]
+    fn validation() {
+        assert!(PrescribedPerformance::PAPER.validate().is_ok());
+        let bad = PrescribedPerformance { initial: 0.01, terminal: 0.01, decay_rate: 1.0 };
+        assert!(matches!(bad.validate(), Err(ParameterError::FunnelOrder { .. })));
+        let bad = PrescribedPerformance { initial: 1.0, terminal: 0.0, decay_rate: 1.0 };
+        assert!(bad.validate().is_err());
+    }
+
+    #[test]
+    fn bound_derivative_matches_finite_difference() {
+        let f = PrescribedPerformance::PAPER;
+        for t in [0.0, 0.5, 3.0, 10.0] {
+            let h = 1e-6;
+            let fd = (f.bound(t + h).0 - f.bound(t - h).0) / (2.0 * h);
+            assert!((fd - f.bound(t).1).abs() < 1e-5 * fd.abs().max(1e-3));
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn round_trip(z in -0.999..0.999f64, eta in 0.01..100.0f64) {
+            let e = z * eta;
+            let t = PrescribedPerformance::transform(e, eta, 0).unwrap();
+            prop_assert!((PrescribedPerformance::inverse(t.transformed, eta) - e).abs() < 1e-9 * eta);
+            // sigma is dv/de
+            let h = 1e-7 * eta;
+            if (e + h).abs() < 0.9999 * eta && (e - h).abs() < 0.9999 * eta {
+                let a = PrescribedPerformance::transform(e + h, eta, 0).unwrap().transformed;
+                let b = PrescribedPerformance::transform(e - h, eta, 0).unwrap().transformed;
+                let fd = (a - b) / (2.0 * h);
+                prop_assert!((fd - t.sensitivity).abs() < 1e-4 * t.sensitivity);
+            }
+        }
+    }
+}

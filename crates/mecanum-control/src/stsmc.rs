@@ -1,0 +1,218 @@
+//! STSMC: the observer-based super-twisting sliding-mode baseline (the paper's
+//! reference [40]), as reconstructed in NOTES.md section 7.
+//!
+//! The paper prints only the gains (`K1 = 2, K2 = 0.1, lambda = 2, beta1 = 20,
+//! beta2 = 100`); the law below is the project's reconstruction on the design
+//! model (18) with the nominal drift `F0(theta) qdot` evaluated with `D0`:
+//!
+//! ```text
+//! s_i      = edot_i + lambda e_i,     edot_i = x_j - xdot_id
+//! taubar_j = xddot_id - lambda edot_i - (F0(theta) qdot)_i - dhat_j
+//!            - K1 sig^(1/2)(s_i) + nu_i,          nu_i' = -K2 sign(s_i)
+//! linear ESO: xhat_j' = (F0 qdot)_i + taubar_j + dhat_j + beta1 (x_j - xhat_j)
+//!             dhat_j' = beta2 (x_j - xhat_j)
+//! ```
+//!
+//! State layout: `[nu (3) | xhat (3) | dhat (3)]`, `nu(0) = 0`, `sign(0) = 0`.
+
+use nalgebra::{Vector3, Vector4};
+
+use crate::controller::{ControlEvaluation, Controller, Measurement};
+use crate::error::require_positive;
+use crate::math::sign;
+use crate::observer::{ExtendedStateObserver, LinearEso, Observer, ObserverInput};
+use crate::{ControlError, ParameterError, ReferenceSample, RobotModel};
+
+/// STSMC gains (Table 1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StsmcGains {
+    /// `K1`: gain of `sig^(1/2)(s)` (2).
+    pub k1: f64,
+    /// `K2`: gain of the integrated `sign(s)` (0.1).
+    pub k2: f64,
+    /// `lambda`: slope of the sliding surface, 1/s (2).
+    pub lambda: f64,
+}
+
+impl StsmcGains {
+    /// Table 1's STSMC gains.
+    pub const PAPER: StsmcGains = StsmcGains { k1: 2.0, k2: 0.1, lambda: 2.0 };
+}
+
+/// The STSMC baseline with its ESO.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stsmc<O: ExtendedStateObserver = Observer> {
+    gains: StsmcGains,
+    observer: O,
+    observer_input: ObserverInput,
+    model: RobotModel,
+    nominal_friction: Vector4<f64>,
+}
+
+/// The paper's nominal friction for STSMC, `D0 = diag(0.3, 0.4, 0.35, 0.45)`
+/// (the printed "diag([0, 3, 0.4, 0.35, 0, 45])" is a typo, NOTES.md section 3).
+pub const PAPER_NOMINAL_FRICTION: [f64; 4] = [0.3, 0.4, 0.35, 0.45];
+
+/// The evaluation of STSMC at one `(t, state)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StsmcEvaluation {
+    /// `taubar`.
+    pub command: Vector3<f64>,
+    /// `dhat`.
+    pub disturbance_estimate: Vector3<f64>,
+    /// The sliding variable `s`.
+    pub sliding: Vector3<f64>,
+    /// The nominal drift `F0(theta) qdot`.
+    pub nominal_drift: Vector3<f64>,
+}
+
+impl ControlEvaluation for StsmcEvaluation {
+    fn command(&self) -> Vector3<f64> {
+        self.command
+    }
+    fn disturbance_estimate(&self) -> Vector3<f64> {
+        self.disturbance_estimate
+    }
+}
+
+const NU: usize = 0;
+const XHAT: usize = 3;
+const DHAT: usize = 6;
+
+impl Stsmc<Observer> {
+    /// The paper's STSMC: Table 1 gains, linear ESO (20, 100), `D0` nominal.
+    pub fn paper(model: RobotModel) -> Self {
+        Stsmc::new(
+            StsmcGains::PAPER,
+            Observer::Linear(LinearEso::PAPER),
+            ObserverInput::Applied,
+            model,
+            Vector4::from(PAPER_NOMINAL_FRICTION),
+        )
+        .expect("paper gains are valid")
+    }
+}
+
+impl<O: ExtendedStateObserver> Stsmc<O> {
+    /// Builds the controller on the nominal `model` and friction `D0`.
+    pub fn new(
+        gains: StsmcGains,
+        observer: O,
+        observer_input: ObserverInput,
+        model: RobotModel,
+        nominal_friction: Vector4<f64>,
+    ) -> Result<Self, ParameterError> {
+        require_positive("k1", gains.k1)?;
+        crate::error::require_non_negative("k2", gains.k2)?;
+        require_positive("lambda", gains.lambda)?;
+        for d in nominal_friction.iter() {
+            crate::error::require_non_negative("nominal_friction", *d)?;
+        }
+        observer.validate()?;
+        Ok(Stsmc { gains, observer, observer_input, model, nominal_friction })
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &StsmcGains {
+        &self.gains
+    }
+}
+
+impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
+    type Evaluation = StsmcEvaluation;
+
+    fn state_dimension(&self) -> usize {
+        9
+    }
+
+    fn initialize(
+        &self,
+        _t0: f64,
+        _reference: &ReferenceSample,
+        measurement: &Measurement,
+        state: &mut [f64],
+    ) -> Result<(), ControlError> {
+        measurement.check_finite()?;
+        state.fill(0.0); // nu(0) = 0, dhat(0) = 0
+        for i in 0..3 {
+            state[XHAT + i] = measurement.velocity[i];
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn evaluate(
+        &self,
+        _t: f64,
+        state: &[f64],
+        reference: &ReferenceSample,
+        measurement: &Measurement,
+    ) -> Result<StsmcEvaluation, ControlError> {
+        measurement.check_finite()?;
+        let g = &self.gains;
+        let e = measurement.pose - reference.pose;
+        let edot = measurement.velocity - reference.velocity;
+        let drift = self
+            .model
+            .drift(measurement.pose.z, &self.nominal_friction, &measurement.velocity);
+        let mut command = Vector3::zeros();
+        let mut sliding = Vector3::zeros();
+        let mut dhat = Vector3::zeros();
+        for i in 0..3 {
+            let s = edot[i] + g.lambda * e[i];
+            sliding[i] = s;
+            dhat[i] = state[DHAT + i];
+            command[i] = reference.acceleration[i] - g.lambda * edot[i] - drift[i] - dhat[i]
+                - g.k1 * sign(s) * libm::sqrt(libm::fabs(s))
+                + state[NU + i];
+        }
+        Ok(StsmcEvaluation { command, disturbance_estimate: dhat, sliding, nominal_drift: drift })
+    }
+
+    #[inline]
+    fn state_derivative(
+        &self,
+        _t: f64,
+        state: &[f64],
+        ev: &StsmcEvaluation,
+        measurement: &Measurement,
+        applied_input: &Vector3<f64>,
+        dstate: &mut [f64],
+    ) {
+        let input = match self.observer_input {
+            ObserverInput::Applied => *applied_input,
+            ObserverInput::Command => ev.command,
+        };
+        for i in 0..3 {
+            dstate[NU + i] = -self.gains.k2 * sign(ev.sliding[i]);
+            let xtilde = measurement.velocity[i] - state[XHAT + i];
+            let (dx, dd) = self
+                .observer
+                .derivative(xtilde, ev.nominal_drift[i], input[i], state[DHAT + i]);
+            dstate[XHAT + i] = dx;
+            dstate[DHAT + i] = dd;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Lemniscate, Reference, RobotParameters};
+
+    #[test]
+    fn on_the_reference_with_exact_drift_the_command_is_feedforward() {
+        let model = RobotModel::new(RobotParameters::default()).unwrap();
+        let c = Stsmc::paper(model);
+        let r = Lemniscate::default().sample(3.0);
+        let m = Measurement { pose: r.pose, velocity: r.velocity };
+        let mut s = [0.0; 9];
+        c.initialize(3.0, &r, &m, &mut s).unwrap();
+        let ev = c.evaluate(3.0, &s, &r, &m).unwrap();
+        let drift = model.drift(r.pose.z, &Vector4::from(PAPER_NOMINAL_FRICTION), &r.velocity);
+        assert!((ev.command - (r.acceleration - drift)).norm() < 1e-12);
+        let mut ds = [1.0; 9];
+        c.state_derivative(3.0, &s, &ev, &m, &ev.command, &mut ds);
+        assert_eq!(&ds[0..3], &[0.0, 0.0, 0.0]); // sign(0) = 0
+    }
+}

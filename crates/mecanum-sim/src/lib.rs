@@ -1,0 +1,14 @@
+//! # mecanum-sim
+//!
+//! The simulator of **mecanum**: plant models, friction and disturbance
+//! signals, scenario files, the closed-loop runner, the response object,
+//! metrics and writers. Built on the `no_std` core `mecanum-control`.
+#![deny(missing_docs)]
+
+pub mod disturbance;
+pub mod friction;
+pub mod plant;
+
+pub use disturbance::{Sinusoid, WheelDisturbance};
+pub use friction::ViscousFriction;
+pub use plant::{Plant, PlantKind};
