@@ -1,1 +1,42 @@
-fn main() {}
+//! The `mecanum` command-line tool: reproduce the paper, run a scenario,
+//! replay a torque log.
+
+mod commands;
+mod error;
+mod report;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Simulate and compare robust trajectory-tracking controllers for
+/// four-Mecanum-wheel robots (FXAFC-G, FXAFC, STSMC).
+#[derive(Parser, Debug)]
+#[command(name = "mecanum", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Reproduce the paper's Section 4: 3 controllers x 2 scenarios, figures, metrics, claims.
+    Reproduce(commands::reproduce::Args),
+    /// Run one scenario with one controller.
+    Run(commands::run::Args),
+    /// Drive a plant open-loop with a logged torque time series.
+    Replay(commands::replay::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Reproduce(args) => commands::reproduce::execute(args),
+        Command::Run(args) => commands::run::execute(args),
+        Command::Replay(args) => commands::replay::execute(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => e.report(),
+    }
+}

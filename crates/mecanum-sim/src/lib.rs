@@ -12,3 +12,16 @@ pub mod plant;
 pub use disturbance::{Sinusoid, WheelDisturbance};
 pub use friction::ViscousFriction;
 pub use plant::{Plant, PlantKind};
+pub mod closed_loop;
+pub mod metrics;
+pub mod response;
+pub mod runner;
+pub mod scenario;
+
+pub use metrics::Metrics;
+pub use response::{SimulationResponse, TraceSample};
+pub use runner::{RunError, RunFailure, RunSettings, run_scenario, run_scenario_with};
+pub use scenario::{ControllerKind, Scenario, ScenarioError};
+pub mod replay;
+pub mod writers;
+pub mod claims;

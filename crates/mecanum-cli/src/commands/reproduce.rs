@@ -1,0 +1,196 @@
+//! `mecanum reproduce`: the paper's Section 4 end to end.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
+use mecanum_plot::{FigureSet, paper_figures};
+use mecanum_sim::claims::{ClaimCriteria, RunRecord, evaluate_claims};
+use mecanum_sim::writers::{write_atomic, write_json, write_trace_csv};
+use mecanum_sim::{ControllerKind, RunSettings, Scenario, SimulationResponse, run_scenario_with};
+use rayon::prelude::*;
+
+use crate::error::CliError;
+use crate::report::{claims_document, metrics_json, metrics_markdown, step_study_markdown};
+
+/// Arguments of `mecanum reproduce`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Output directory.
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+    /// RK4 step, s (default: the scenario files', 1e-4).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Horizon, s (default: the scenario files', 100).
+    #[arg(long)]
+    pub t_end: Option<f64>,
+    /// Step multipliers of the step-size study (e.g. 2,0.5); empty to skip.
+    #[arg(long, default_value = "2,0.5", value_delimiter = ',')]
+    pub step_study: Vec<f64>,
+    /// Scenario A file.
+    #[arg(long)]
+    pub nominal: Option<PathBuf>,
+    /// Scenario B file.
+    #[arg(long)]
+    pub disturbed: Option<PathBuf>,
+    /// Overwrite files in a non-empty output directory.
+    #[arg(long)]
+    pub force: bool,
+}
+
+struct Job<'a> {
+    scenario: &'a Scenario,
+    kind: ControllerKind,
+    settings: RunSettings,
+}
+
+fn settings_for(s: &Scenario, dt: Option<f64>, t_end: Option<f64>) -> Result<RunSettings, CliError> {
+    let mut set = RunSettings::from_scenario(s);
+    if let Some(dt) = dt {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(CliError::Input(format!("--dt {dt}: must be a finite number > 0")));
+        }
+        set.dt = dt;
+    }
+    if let Some(t) = t_end {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(CliError::Input(format!("--t-end {t}: must be a finite number > 0")));
+        }
+        set.t_end = t;
+    }
+    if set.dt > set.t_end {
+        return Err(CliError::Input(format!("step {} s is larger than the horizon {} s", set.dt, set.t_end)));
+    }
+    let n = (set.t_end / set.dt).round();
+    if (n * set.dt - set.t_end).abs() > 1e-9 * set.t_end {
+        return Err(CliError::Input(format!("the horizon {} s is not a whole number of steps of {} s", set.t_end, set.dt)));
+    }
+    // Keep the record interval a multiple of the step.
+    let stride = (set.record_interval / set.dt).round().max(1.0);
+    set.record_interval = stride * set.dt;
+    set.steady_state_from = set.steady_state_from.min(0.5 * set.t_end);
+    Ok(set)
+}
+
+fn progress(len: usize, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{msg:>12} [{bar:30}] {pos}/{len} runs, {elapsed} elapsed, ETA {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+type Outcome = Result<SimulationResponse, Box<mecanum_sim::RunFailure>>;
+
+fn run_all(jobs: &[Job<'_>], what: &str) -> Vec<Outcome> {
+    let bar = progress(jobs.len(), what);
+    let out: Vec<Outcome> = jobs
+        .par_iter()
+        .progress_with(bar.clone())
+        .map(|j| run_scenario_with(j.scenario, j.kind, &j.settings))
+        .collect();
+    bar.finish();
+    out
+}
+
+fn record(r: &SimulationResponse) -> RunRecord {
+    RunRecord { controller: r.controller.clone(), scenario: r.scenario.clone(), dt: r.dt, t_end: r.t_end, metrics: r.metrics }
+}
+
+/// Runs the command.
+pub fn execute(args: Args) -> Result<(), CliError> {
+    let started = Instant::now();
+    let nominal_path = args.nominal.clone().unwrap_or_else(|| super::shipped_scenario("paper-nominal.toml"));
+    let disturbed_path = args.disturbed.clone().unwrap_or_else(|| super::shipped_scenario("paper-disturbed.toml"));
+    let scenarios = [Scenario::load(&nominal_path)?, Scenario::load(&disturbed_path)?];
+    for f in &args.step_study {
+        if !(f.is_finite() && *f > 0.0) {
+            return Err(CliError::Input(format!("--step-study {f}: multipliers must be > 0")));
+        }
+    }
+    let mut jobs = Vec::new();
+    for s in &scenarios {
+        let settings = settings_for(s, args.dt, args.t_end)?;
+        for kind in ControllerKind::ALL {
+            if s.build_controller(kind).is_err() {
+                return Err(CliError::Input(format!("scenario {} has no valid [{}] table", s.name, kind.section())));
+            }
+            jobs.push(Job { scenario: s, kind, settings });
+        }
+    }
+    super::prepare_output(&args.out, args.force)?;
+    let failed = |e: mecanum_sim::writers::WriteError| CliError::Failed(e.to_string());
+
+    let outcomes = run_all(&jobs, "paper");
+    let mut failures = Vec::new();
+    let mut responses = Vec::new();
+    for o in outcomes {
+        match o {
+            Ok(r) => {
+                write_trace_csv(&args.out.join(format!("{}-{}.csv", r.scenario, r.controller)), &r.trace).map_err(failed)?;
+                responses.push(r);
+            }
+            Err(f) => {
+                let stem = format!("{}-{}", f.partial.scenario, f.partial.controller);
+                write_trace_csv(&args.out.join(format!("{stem}.partial.csv")), &f.partial.trace).map_err(failed)?;
+                write_atomic(&args.out.join(format!("{stem}.partial.reason.txt")), format!("{}\n", f.error).as_bytes()).map_err(failed)?;
+                failures.push(format!("{stem}: {} (trace up to then in {stem}.partial.csv)", f.error));
+            }
+        }
+    }
+    let records: Vec<RunRecord> = responses.iter().map(record).collect();
+
+    // Step-size study.
+    let mut study_jobs = Vec::new();
+    for &factor in &args.step_study {
+        for j in &jobs {
+            let mut settings = j.settings;
+            settings.dt *= factor;
+            settings.record_interval = settings.t_end; // metrics only
+            settings.detail_window = None;
+            study_jobs.push(Job { scenario: j.scenario, kind: j.kind, settings });
+        }
+    }
+    let study: Vec<RunRecord> = run_all(&study_jobs, "step study")
+        .into_iter()
+        .filter_map(|o| match o {
+            Ok(r) => Some(record(&r)),
+            Err(f) => {
+                failures.push(format!("step study {}-{} at dt = {}: {}", f.partial.scenario, f.partial.controller, f.partial.dt, f.error));
+                None
+            }
+        })
+        .collect();
+
+    write_json(&args.out.join("metrics.json"), &metrics_json(&records)).map_err(failed)?;
+    write_atomic(&args.out.join("metrics.md"), metrics_markdown(&records).as_bytes()).map_err(failed)?;
+    let claims = evaluate_claims(&records, &ClaimCriteria { torque_limit: scenarios[0].robot.torque_limit, ..ClaimCriteria::default() });
+    let document = claims_document(&claims, &step_study_markdown(&records, &study), &failures);
+    write_atomic(&args.out.join("claims.md"), document.as_bytes()).map_err(failed)?;
+
+    let set = FigureSet {
+        nominal: responses.iter().filter(|r| r.scenario == scenarios[0].name).collect(),
+        disturbed: responses.iter().filter(|r| r.scenario == scenarios[1].name).collect(),
+    };
+    let ss = jobs[0].settings.steady_state_from;
+    let figures = paper_figures(&set, &args.out, ss).map_err(|e| CliError::Failed(e.to_string()))?;
+
+    println!("\n{}", metrics_markdown(&records));
+    println!("{}", mecanum_sim::claims::claims_markdown(&claims));
+    println!(
+        "wrote {} traces, {} figures, metrics.json, metrics.md and claims.md to {} in {:.1} s",
+        responses.len(),
+        figures.len(),
+        args.out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(CliError::Failed(format!("{} run(s) failed:\n  {}", failures.len(), failures.join("\n  "))))
+    }
+}

@@ -1,0 +1,95 @@
+//! The closed loop as one ODE: plant state and controller state side by side.
+//!
+//! One evaluation follows the data flow of ARCHITECTURE.md:
+//! reference -> measurement -> controller -> input map (17) -> saturation ->
+//! plant -> (integrator). The observer is fed the applied input
+//! `taubar_applied = R J M^-1 tau_sat` computed with the controller's model.
+
+use mecanum_control::integrate::OdeSystem;
+use mecanum_control::math::saturate;
+use mecanum_control::{
+    AnyReference, ControlError, ControlEvaluation, Controller, Measurement, Reference, ReferenceSample, RobotModel,
+};
+use nalgebra::{Vector3, Vector4};
+
+use crate::Plant;
+
+/// Plant, controller and reference wired together.
+#[derive(Clone, Copy, Debug)]
+pub struct ClosedLoop<'a, C> {
+    /// The plant (the truth).
+    pub plant: &'a Plant,
+    /// The controller.
+    pub controller: &'a C,
+    /// The reference.
+    pub reference: &'a AnyReference,
+    /// The controller's model of the robot, for the input map (17).
+    pub input_model: &'a RobotModel,
+    /// Per-wheel torque limit, N m.
+    pub torque_limit: f64,
+}
+
+/// Everything one evaluation of the closed loop computed.
+#[derive(Clone, Copy, Debug)]
+pub struct StageSample<E> {
+    /// Time, s.
+    pub t: f64,
+    /// What the controller measured.
+    pub measurement: Measurement,
+    /// The reference sample.
+    pub reference: ReferenceSample,
+    /// The controller's evaluation.
+    pub evaluation: E,
+    /// `tau = M J+ R^T taubar`, before saturation.
+    pub torque_command: Vector4<f64>,
+    /// `tau_sat`.
+    pub torque: Vector4<f64>,
+    /// `taubar_applied`.
+    pub applied_input: Vector3<f64>,
+}
+
+impl<C: Controller> ClosedLoop<'_, C> {
+    /// Length of the joint state.
+    pub fn dimension(&self) -> usize {
+        self.plant.dimension() + self.controller.state_dimension()
+    }
+
+    /// Writes the joint initial state.
+    pub fn initialize(&self, t0: f64, pose: &Vector3<f64>, velocity: &Vector3<f64>, x: &mut [f64]) -> Result<(), ControlError> {
+        let (xp, xc) = x.split_at_mut(self.plant.dimension());
+        self.plant.initial_state(pose, velocity, xp);
+        let m = self.plant.measure(xp);
+        self.controller.initialize(t0, &self.reference.sample(t0), &m, xc)
+    }
+
+    /// Evaluates the loop at `(t, x)`, writing the joint derivative into `dx`.
+    #[inline]
+    pub fn evaluate(&self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<StageSample<C::Evaluation>, ControlError> {
+        let n = self.plant.dimension();
+        let (xp, xc) = x.split_at(n);
+        let (dxp, dxc) = dx.split_at_mut(n);
+        let reference = self.reference.sample(t);
+        let measurement = self.plant.measure(xp);
+        let evaluation = self.controller.evaluate(t, xc, &reference, &measurement)?;
+        let theta = measurement.pose.z;
+        let torque_command = self.input_model.wheel_torques(theta, &evaluation.command()); // (17)
+        let torque = torque_command.map(|v| saturate(v, self.torque_limit));
+        if !torque.iter().all(|v| v.is_finite()) {
+            return Err(ControlError::NonFinite { what: "wheel torque command" });
+        }
+        let applied_input = self.input_model.applied_input(theta, &torque);
+        self.plant.derivative(t, xp, &torque, dxp);
+        self.controller
+            .state_derivative(t, xc, &evaluation, &measurement, &applied_input, dxc);
+        Ok(StageSample { t, measurement, reference, evaluation, torque_command, torque, applied_input })
+    }
+}
+
+impl<C: Controller> OdeSystem for ClosedLoop<'_, C> {
+    type Error = ControlError;
+
+    #[inline]
+    fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ControlError> {
+        self.evaluate(t, x, dx).map(|_| ())
+    }
+}

@@ -1,0 +1,253 @@
+//! Metrics computed from every integration step `t_k = k dt` (not from the
+//! decimated trace), accumulated in one pass with bounded memory.
+
+use serde::{Deserialize, Serialize};
+
+/// Metrics of one axis.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxisMetrics {
+    /// RMS error over the whole run.
+    pub rmse: f64,
+    /// RMS error over `t >= steady_state_from`.
+    pub ss_rmse: f64,
+    /// Largest `|e|` over `t >= steady_state_from`.
+    pub ss_max_abs: f64,
+    /// First time after which `|e| < threshold` for the rest of the run (None if never).
+    pub settle_time: Option<f64>,
+    /// `min_t (eta(t) - |e(t)|)` with the FXAFC-G funnel (negative = violated).
+    pub bound_margin: f64,
+    /// `max_t |e| / eta`.
+    pub max_abs_z: f64,
+}
+
+/// Metrics over the three axes together.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OverallMetrics {
+    /// `sqrt(mean(e1^2 + e2^2 + e3^2))`.
+    pub rmse: f64,
+    /// The same over `t >= steady_state_from`.
+    pub ss_rmse: f64,
+    /// Settle time of all three axes together.
+    pub settle_time: Option<f64>,
+}
+
+/// Torque metrics.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TorqueMetrics {
+    /// Largest applied `|tau_i|`, N m.
+    pub max_abs_tau: f64,
+    /// Largest commanded `|tau_i|` before saturation, N m.
+    pub max_abs_tau_cmd: f64,
+    /// Share of steps with any wheel saturated.
+    pub sat_fraction: f64,
+    /// `sum_wheels sum_{t_k >= t_ss} |tau(t_{k+1}) - tau(t_k)|` / window length, N m/s.
+    pub chattering_tv_rate: f64,
+    /// `sum_wheels sum_k tau^2 dt`, N^2 m^2 s.
+    pub energy: f64,
+}
+
+/// All metrics of one run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Per axis `x, y, theta`.
+    pub axes: [AxisMetrics; 3],
+    /// Over all axes.
+    pub overall: OverallMetrics,
+    /// Torques.
+    pub torque: TorqueMetrics,
+    /// Steps integrated.
+    pub steps: u64,
+    /// Wall time of the run, s.
+    pub wall_time_s: f64,
+    /// Steps per second of wall time.
+    pub steps_per_s: f64,
+}
+
+/// One-pass accumulator of [`Metrics`].
+#[derive(Clone, Debug)]
+pub struct MetricsAccumulator {
+    steady_state_from: f64,
+    threshold: f64,
+    dt: f64,
+    samples: u64,
+    ss_samples: u64,
+    sum_sq: [f64; 3],
+    ss_sum_sq: [f64; 3],
+    ss_max: [f64; 3],
+    last_violation: [Option<f64>; 3],
+    first_time: Option<f64>,
+    next_after_violation: [Option<f64>; 3],
+    pending: [bool; 3],
+    bound_margin: [f64; 3],
+    max_z: [f64; 3],
+    max_tau: f64,
+    max_tau_cmd: f64,
+    saturated: u64,
+    tv: f64,
+    previous_torque: Option<[f64; 4]>,
+    energy: f64,
+    last_t: f64,
+}
+
+impl MetricsAccumulator {
+    /// A fresh accumulator for steps of `dt`.
+    pub fn new(dt: f64, steady_state_from: f64, threshold: f64) -> Self {
+        MetricsAccumulator {
+            steady_state_from,
+            threshold,
+            dt,
+            samples: 0,
+            ss_samples: 0,
+            sum_sq: [0.0; 3],
+            ss_sum_sq: [0.0; 3],
+            ss_max: [0.0; 3],
+            last_violation: [None; 3],
+            first_time: None,
+            next_after_violation: [None; 3],
+            pending: [false; 3],
+            bound_margin: [f64::INFINITY; 3],
+            max_z: [0.0; 3],
+            max_tau: 0.0,
+            max_tau_cmd: 0.0,
+            saturated: 0,
+            tv: 0.0,
+            previous_torque: None,
+            energy: 0.0,
+            last_t: 0.0,
+        }
+    }
+
+    /// Adds the step at time `t`.
+    pub fn push(&mut self, t: f64, error: &[f64; 3], bound: &[f64; 3], torque: &[f64; 4], torque_command: &[f64; 4], limit: f64) {
+        self.first_time.get_or_insert(t);
+        let in_ss = t >= self.steady_state_from;
+        self.samples += 1;
+        if in_ss {
+            self.ss_samples += 1;
+        }
+        for i in 0..3 {
+            let e = error[i];
+            self.sum_sq[i] += e * e;
+            if in_ss {
+                self.ss_sum_sq[i] += e * e;
+                self.ss_max[i] = self.ss_max[i].max(e.abs());
+            }
+            if self.pending[i] {
+                self.next_after_violation[i] = Some(t);
+                self.pending[i] = false;
+            }
+            if !(e.abs() < self.threshold) {
+                self.last_violation[i] = Some(t);
+                self.next_after_violation[i] = None;
+                self.pending[i] = true;
+            }
+            self.bound_margin[i] = self.bound_margin[i].min(bound[i] - e.abs());
+            self.max_z[i] = self.max_z[i].max(e.abs() / bound[i]);
+        }
+        let mut any_saturated = false;
+        for w in 0..4 {
+            self.max_tau = self.max_tau.max(torque[w].abs());
+            self.max_tau_cmd = self.max_tau_cmd.max(torque_command[w].abs());
+            any_saturated |= torque_command[w].abs() > limit;
+        }
+        if any_saturated {
+            self.saturated += 1;
+        }
+        if let Some(prev) = self.previous_torque {
+            if self.last_t >= self.steady_state_from {
+                for w in 0..4 {
+                    self.tv += (torque[w] - prev[w]).abs();
+                }
+            }
+            // Rectangle rule: the torque at t_k held over [t_k, t_k+1).
+            for w in 0..4 {
+                self.energy += prev[w] * prev[w] * self.dt;
+            }
+        }
+        self.previous_torque = Some(*torque);
+        self.last_t = t;
+    }
+
+    /// The metrics; `wall_time_s` measured by the caller.
+    pub fn finish(&self, wall_time_s: f64) -> Metrics {
+        let n = self.samples.max(1) as f64;
+        let nss = self.ss_samples.max(1) as f64;
+        let start = self.first_time.unwrap_or(0.0);
+        let settle = |i: usize| -> Option<f64> {
+            match self.last_violation[i] {
+                None => Some(start),
+                Some(_) => self.next_after_violation[i],
+            }
+        };
+        let axes = std::array::from_fn(|i| AxisMetrics {
+            rmse: (self.sum_sq[i] / n).sqrt(),
+            ss_rmse: (self.ss_sum_sq[i] / nss).sqrt(),
+            ss_max_abs: self.ss_max[i],
+            settle_time: settle(i),
+            bound_margin: self.bound_margin[i],
+            max_abs_z: self.max_z[i],
+        });
+        let overall_settle = (0..3).map(settle).try_fold(start, |acc, s| s.map(|s| acc.max(s)));
+        let window = (self.last_t - self.steady_state_from).max(self.dt);
+        let steps = self.samples.saturating_sub(1);
+        Metrics {
+            axes,
+            overall: OverallMetrics {
+                rmse: (self.sum_sq.iter().sum::<f64>() / n).sqrt(),
+                ss_rmse: (self.ss_sum_sq.iter().sum::<f64>() / nss).sqrt(),
+                settle_time: overall_settle,
+            },
+            torque: TorqueMetrics {
+                max_abs_tau: self.max_tau,
+                max_abs_tau_cmd: self.max_tau_cmd,
+                sat_fraction: self.saturated as f64 / n,
+                chattering_tv_rate: self.tv / window,
+                energy: self.energy,
+            },
+            steps,
+            wall_time_s,
+            steps_per_s: if wall_time_s > 0.0 { steps as f64 / wall_time_s } else { 0.0 },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn known_signal() {
+        // e = 1 until t = 2, then 0.01; torque alternates +-1 after t >= 3.
+        let dt = 0.5;
+        let mut acc = MetricsAccumulator::new(dt, 3.0, 0.05);
+        for k in 0..=10 {
+            let t = k as f64 * dt;
+            let e = if t < 2.0 { 1.0 } else { 0.01 };
+            let tau = if k % 2 == 0 { 1.0 } else { -1.0 };
+            acc.push(t, &[e, 0.0, -e], &[2.0; 3], &[tau, 0.0, 0.0, 0.0], &[2.0 * tau, 0.0, 0.0, 0.0], 1.5);
+        }
+        let m = acc.finish(1.0);
+        assert_eq!(m.axes[0].settle_time, Some(2.0));
+        assert_eq!(m.axes[1].settle_time, Some(0.0));
+        assert_eq!(m.overall.settle_time, Some(2.0));
+        assert!((m.axes[0].ss_max_abs - 0.01).abs() < 1e-15);
+        assert!((m.axes[0].rmse - ((4.0 + 7.0 * 1e-4) / 11.0f64).sqrt()).abs() < 1e-12);
+        assert!((m.axes[0].bound_margin - 1.0).abs() < 1e-15);
+        assert!((m.axes[0].max_abs_z - 0.5).abs() < 1e-15);
+        // Steps from t = 3.0 .. 4.5 onwards each change by 2: 4 changes over a 2 s window.
+        assert!((m.torque.chattering_tv_rate - 8.0 / 2.0).abs() < 1e-12);
+        assert_eq!(m.torque.sat_fraction, 1.0);
+        assert!((m.torque.energy - 10.0 * dt).abs() < 1e-12);
+        assert_eq!(m.steps, 10);
+    }
+
+    #[test]
+    fn never_settles() {
+        let mut acc = MetricsAccumulator::new(1.0, 0.0, 0.05);
+        for k in 0..5 {
+            acc.push(k as f64, &[1.0, 0.0, 0.0], &[2.0; 3], &[0.0; 4], &[0.0; 4], 12.0);
+        }
+        assert_eq!(acc.finish(1.0).axes[0].settle_time, None);
+        assert_eq!(acc.finish(1.0).overall.settle_time, None);
+    }
+}

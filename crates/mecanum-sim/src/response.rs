@@ -1,0 +1,94 @@
+//! The response object: what a run records, kept apart from plotting.
+
+use serde::Serialize;
+
+use crate::metrics::Metrics;
+
+/// One recorded sample of a closed-loop run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct TraceSample {
+    /// Time, s.
+    pub t: f64,
+    /// `q = (x, y, theta)`.
+    pub pose: [f64; 3],
+    /// `qdot`.
+    pub velocity: [f64; 3],
+    /// `q_d`.
+    pub reference: [f64; 3],
+    /// `e = q - q_d`.
+    pub error: [f64; 3],
+    /// The scoring funnel `eta(t)` (FXAFC-G's), per axis.
+    pub bound: [f64; 3],
+    /// Applied (saturated) wheel torques, N m.
+    pub torque: [f64; 4],
+    /// Commanded wheel torques before saturation, N m.
+    pub torque_command: [f64; 4],
+    /// The 3-D command `taubar`.
+    pub command: [f64; 3],
+    /// `taubar_applied = R J M^-1 tau_sat`.
+    pub applied_input: [f64; 3],
+    /// The observer's `dhat`.
+    pub disturbance_estimate: [f64; 3],
+    /// The true lumped disturbance `qddot - F(theta) qdot - taubar_applied`.
+    pub lumped_disturbance: [f64; 3],
+    /// Wheel speeds, rad/s.
+    pub wheel_speeds: [f64; 4],
+}
+
+impl TraceSample {
+    /// CSV column names, in the order of [`TraceSample::values`].
+    pub const COLUMNS: [&'static str; 40] = [
+        "t", "x", "y", "theta", "xdot", "ydot", "thetadot", "x_ref", "y_ref", "theta_ref", "e1", "e2", "e3",
+        "eta1", "eta2", "eta3", "tau1", "tau2", "tau3", "tau4", "tau_cmd1", "tau_cmd2", "tau_cmd3", "tau_cmd4",
+        "taubar1", "taubar2", "taubar3", "taubar_applied1", "taubar_applied2", "taubar_applied3", "dhat1",
+        "dhat2", "dhat3", "dtrue1", "dtrue2", "dtrue3", "w1", "w2", "w3", "w4",
+    ];
+
+    /// Number of meaningful columns.
+    pub const WIDTH: usize = 40;
+
+    /// The values, in the order of [`TraceSample::COLUMNS`].
+    pub fn values(&self) -> [f64; Self::WIDTH] {
+        let mut out = [0.0; Self::WIDTH];
+        let mut i = 0;
+        let mut put = |xs: &[f64]| {
+            for &x in xs {
+                out[i] = x;
+                i += 1;
+            }
+        };
+        put(&[self.t]);
+        put(&self.pose);
+        put(&self.velocity);
+        put(&self.reference);
+        put(&self.error);
+        put(&self.bound);
+        put(&self.torque);
+        put(&self.torque_command);
+        put(&self.command);
+        put(&self.applied_input);
+        put(&self.disturbance_estimate);
+        put(&self.lumped_disturbance);
+        put(&self.wheel_speeds);
+        out
+    }
+}
+
+/// Everything one closed-loop run produced.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SimulationResponse {
+    /// Scenario name.
+    pub scenario: String,
+    /// Controller name.
+    pub controller: String,
+    /// Step, s.
+    pub dt: f64,
+    /// Horizon, s.
+    pub t_end: f64,
+    /// Samples every `record_interval`.
+    pub trace: Vec<TraceSample>,
+    /// Samples at every step inside the detail window.
+    pub detail: Vec<TraceSample>,
+    /// Metrics from every integration step.
+    pub metrics: Metrics,
+}

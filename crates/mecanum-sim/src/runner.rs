@@ -1,0 +1,232 @@
+//! The closed-loop runner ("continuous" mode): plant and every controller
+//! state integrated jointly by RK4 at a fixed step, the controller evaluated
+//! at every stage, metrics from every step, a decimated trace.
+
+use std::time::Instant;
+
+use mecanum_control::integrate::{Rk4, step_time};
+use mecanum_control::{AnyReference, ControlError, ControlEvaluation, Controller, PrescribedPerformance, RobotModel};
+use nalgebra::Vector3;
+
+use crate::closed_loop::{ClosedLoop, StageSample};
+use crate::metrics::MetricsAccumulator;
+use crate::response::{SimulationResponse, TraceSample};
+use crate::scenario::{BuiltController, ControllerKind, Scenario};
+use crate::Plant;
+
+/// Step, horizon and recording of one run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunSettings {
+    /// Step, s.
+    pub dt: f64,
+    /// Horizon, s.
+    pub t_end: f64,
+    /// Interval between trace rows, s.
+    pub record_interval: f64,
+    /// Start of the steady-state window, s.
+    pub steady_state_from: f64,
+    /// `settle_time` threshold.
+    pub settle_threshold: f64,
+    /// Window recorded at every step.
+    pub detail_window: Option<[f64; 2]>,
+    /// Per-wheel torque limit, N m.
+    pub torque_limit: f64,
+    /// The funnel every controller is scored against.
+    pub scoring_funnel: PrescribedPerformance,
+}
+
+impl RunSettings {
+    /// The settings a scenario file gives.
+    pub fn from_scenario(s: &Scenario) -> Self {
+        RunSettings {
+            dt: s.simulation.dt,
+            t_end: s.simulation.t_end,
+            record_interval: s.simulation.record_interval,
+            steady_state_from: s.simulation.steady_state_from,
+            settle_threshold: s.simulation.settle_threshold,
+            detail_window: s.simulation.detail_window,
+            torque_limit: s.robot.torque_limit,
+            scoring_funnel: s.scoring_funnel(),
+        }
+    }
+
+    /// Number of steps, `round(t_end / dt)`.
+    pub fn steps(&self) -> u64 {
+        (self.t_end / self.dt).round() as u64
+    }
+}
+
+/// Why a run stopped early.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RunError {
+    /// The controller failed (funnel left, non-finite input).
+    #[error("{controller} stopped at t = {t:.6} s: {source}")]
+    Control {
+        /// Controller name.
+        controller: String,
+        /// Time of the failure, s.
+        t: f64,
+        /// The cause.
+        source: ControlError,
+    },
+    /// The joint state became NaN or infinite.
+    #[error("{controller} diverged at t = {t:.6} s: the {what} became non-finite")]
+    Diverged {
+        /// Controller name.
+        controller: String,
+        /// Time, s.
+        t: f64,
+        /// Which part of the state.
+        what: String,
+    },
+}
+
+/// A run that stopped early, with what it recorded until then.
+#[derive(Clone, Debug)]
+pub struct RunFailure {
+    /// The cause.
+    pub error: RunError,
+    /// The trace and metrics up to the failure.
+    pub partial: SimulationResponse,
+}
+
+/// Runs a scenario with one of its controllers.
+pub fn run_scenario(scenario: &Scenario, kind: ControllerKind) -> Result<SimulationResponse, Box<RunFailure>> {
+    run_scenario_with(scenario, kind, &RunSettings::from_scenario(scenario))
+}
+
+/// Runs a scenario with one of its controllers and explicit settings (e.g. another `dt`).
+pub fn run_scenario_with(
+    scenario: &Scenario,
+    kind: ControllerKind,
+    settings: &RunSettings,
+) -> Result<SimulationResponse, Box<RunFailure>> {
+    let plant = scenario.plant();
+    let reference = scenario.reference.build();
+    let model = scenario.robot_model();
+    let (pose, velocity) = scenario.initial_state();
+    let job = Job { scenario: &scenario.name, controller: kind.name(), plant: &plant, reference: &reference, input_model: &model, pose, velocity, settings };
+    match scenario.build_controller(kind).expect("scenario validated at load") {
+        BuiltController::Fxafc(c) => simulate(&job, c.as_ref()),
+        BuiltController::Stsmc(c) => simulate(&job, c.as_ref()),
+    }
+}
+
+/// Everything a run needs besides the controller.
+#[derive(Clone, Copy, Debug)]
+pub struct Job<'a> {
+    /// Scenario name.
+    pub scenario: &'a str,
+    /// Controller name.
+    pub controller: &'a str,
+    /// The plant.
+    pub plant: &'a Plant,
+    /// The reference.
+    pub reference: &'a AnyReference,
+    /// The controller's model, for (17).
+    pub input_model: &'a RobotModel,
+    /// Initial pose.
+    pub pose: Vector3<f64>,
+    /// Initial world velocity.
+    pub velocity: Vector3<f64>,
+    /// Step and recording.
+    pub settings: &'a RunSettings,
+}
+
+/// Integrates the closed loop from t = 0 to `t_end`.
+pub fn simulate<C: Controller>(job: &Job<'_>, controller: &C) -> Result<SimulationResponse, Box<RunFailure>> {
+    let started = Instant::now();
+    let s = job.settings;
+    let system = ClosedLoop {
+        plant: job.plant,
+        controller,
+        reference: job.reference,
+        input_model: job.input_model,
+        torque_limit: s.torque_limit,
+    };
+    let n = system.dimension();
+    let mut x = vec![0.0; n];
+    let mut rk4 = Rk4::new(std::array::from_fn(|_| vec![0.0; n]));
+    let steps = s.steps();
+    let stride = ((s.record_interval / s.dt).round() as u64).max(1);
+    let mut metrics = MetricsAccumulator::new(s.dt, s.steady_state_from, s.settle_threshold);
+    let mut response = SimulationResponse {
+        scenario: job.scenario.to_string(),
+        controller: job.controller.to_string(),
+        dt: s.dt,
+        t_end: s.t_end,
+        trace: Vec::with_capacity((steps / stride + 2) as usize),
+        detail: Vec::new(),
+        metrics: metrics.finish(0.0),
+    };
+    let fail = |error: RunError, mut response: SimulationResponse, metrics: &MetricsAccumulator| {
+        response.metrics = metrics.finish(started.elapsed().as_secs_f64());
+        Box::new(RunFailure { error, partial: response })
+    };
+    let control_error = |t: f64, source: ControlError| RunError::Control { controller: job.controller.to_string(), t, source };
+    if let Err(e) = system.initialize(0.0, &job.pose, &job.velocity, &mut x) {
+        return Err(fail(control_error(0.0, e), response, &metrics));
+    }
+    let mut sys = system;
+    for k in 0..=steps {
+        let t = step_time(0.0, s.dt, k);
+        let stage = match sys.evaluate(t, &x, rk4.k1_mut(n)) {
+            Ok(stage) => stage,
+            Err(e) => return Err(fail(control_error(t, e), response, &metrics)),
+        };
+        let bound = [s.scoring_funnel.bound(t).0; 3];
+        let error: [f64; 3] = (stage.measurement.pose - stage.reference.pose).into();
+        metrics.push(t, &error, &bound, &stage.torque.into(), &stage.torque_command.into(), s.torque_limit);
+        let in_detail = s.detail_window.is_some_and(|[a, b]| t >= a && t <= b);
+        if k % stride == 0 || in_detail {
+            let sample = trace_sample(job.plant, &x, rk4.k1_mut(n), &stage, bound, error);
+            if k % stride == 0 {
+                response.trace.push(sample);
+            }
+            if in_detail {
+                response.detail.push(sample);
+            }
+        }
+        if k == steps {
+            break;
+        }
+        if let Err(e) = rk4.step_given_k1(&mut sys, t, s.dt, &mut x) {
+            return Err(fail(control_error(t, e), response, &metrics));
+        }
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            let what = if i < job.plant.dimension() { "plant state" } else { "controller state" };
+            let error = RunError::Diverged { controller: job.controller.to_string(), t: step_time(0.0, s.dt, k + 1), what: what.to_string() };
+            return Err(fail(error, response, &metrics));
+        }
+    }
+    response.metrics = metrics.finish(started.elapsed().as_secs_f64());
+    Ok(response)
+}
+
+fn trace_sample<E: ControlEvaluation>(
+    plant: &Plant,
+    x: &[f64],
+    dx: &[f64],
+    stage: &StageSample<E>,
+    bound: [f64; 3],
+    error: [f64; 3],
+) -> TraceSample {
+    let n = plant.dimension();
+    let acceleration = plant.world_acceleration(&x[..n], &dx[..n]);
+    let lumped = plant.lumped_disturbance(stage.t, &stage.measurement, &acceleration, &stage.torque);
+    TraceSample {
+        t: stage.t,
+        pose: stage.measurement.pose.into(),
+        velocity: stage.measurement.velocity.into(),
+        reference: stage.reference.pose.into(),
+        error,
+        bound,
+        torque: stage.torque.into(),
+        torque_command: stage.torque_command.into(),
+        command: stage.evaluation.command().into(),
+        applied_input: stage.applied_input.into(),
+        disturbance_estimate: stage.evaluation.disturbance_estimate().into(),
+        lumped_disturbance: lumped.into(),
+        wheel_speeds: plant.wheel_speeds(&x[..n]).into(),
+    }
+}
