@@ -47,17 +47,32 @@ impl CliError {
                 ExitCode::from(2)
             }
             CliError::Scenario(e) => {
-                let key = if e.key.is_empty() { "here".to_string() } else { e.key.clone() };
-                let message = if e.key.is_empty() { e.message.clone() } else { format!("`{}`: {}", e.key, e.message) };
+                let key = if e.key.is_empty() {
+                    "here".to_string()
+                } else {
+                    e.key.clone()
+                };
+                let message = if e.key.is_empty() {
+                    e.message.clone()
+                } else {
+                    format!("`{}`: {}", e.key, e.message)
+                };
                 let report = ScenarioReport {
                     file: e.file.clone(),
                     line: e.line,
                     column: e.column,
                     message,
                     source_code: NamedSource::new(e.file.clone(), e.source_text.clone()),
-                    span: e.span.clone().map(|s| SourceSpan::from(s.start..s.end.max(s.start + 1).min(e.source_text.len().max(1)))),
+                    span: e.span.clone().map(|s| {
+                        SourceSpan::from(
+                            s.start..s.end.max(s.start + 1).min(e.source_text.len().max(1)),
+                        )
+                    }),
                     key,
                 };
+                let _ = miette::set_hook(Box::new(|_| {
+                    Box::new(miette::MietteHandlerOpts::new().width(120).build())
+                }));
                 eprintln!("{:?}", miette::Report::new(report));
                 ExitCode::from(2)
             }

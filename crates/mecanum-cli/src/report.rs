@@ -44,7 +44,8 @@ pub fn metrics_json(runs: &[RunRecord]) -> Value {
 }
 
 fn opt(t: Option<f64>) -> String {
-    t.map(|t| format!("{t:.3}")).unwrap_or_else(|| "never".into())
+    t.map(|t| format!("{t:.3}"))
+        .unwrap_or_else(|| "never".into())
 }
 
 /// The metrics of every run as a Markdown table.
@@ -82,11 +83,22 @@ pub fn step_study_markdown(base: &[RunRecord], others: &[RunRecord]) -> String {
         "| scenario | controller | dt (s) | ss_rmse | settle (s) | TV rate (N m/s) | change of ss_rmse vs default dt | change of TV rate |\n|---|---|---|---|---|---|---|---|\n",
     );
     let mut all: Vec<&RunRecord> = base.iter().chain(others.iter()).collect();
-    all.sort_by(|a, b| (&a.scenario, &a.controller, a.dt.to_bits()).cmp(&(&b.scenario, &b.controller, b.dt.to_bits())));
+    all.sort_by(|a, b| {
+        (&a.scenario, &a.controller, a.dt.to_bits()).cmp(&(
+            &b.scenario,
+            &b.controller,
+            b.dt.to_bits(),
+        ))
+    });
     for r in all {
-        let reference = base.iter().find(|b| b.scenario == r.scenario && b.controller == r.controller);
+        let reference = base
+            .iter()
+            .find(|b| b.scenario == r.scenario && b.controller == r.controller);
         let rel = |f: fn(&Metrics) -> f64| match reference {
-            Some(b) if b.dt != r.dt => format!("{:+.2}%", 100.0 * (f(&r.metrics) - f(&b.metrics)) / f(&b.metrics)),
+            Some(b) if b.dt != r.dt => format!(
+                "{:+.2}%",
+                100.0 * (f(&r.metrics) - f(&b.metrics)) / f(&b.metrics)
+            ),
             _ => "(default)".into(),
         };
         out.push_str(&format!(

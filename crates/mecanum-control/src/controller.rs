@@ -24,10 +24,17 @@ pub struct Measurement {
 impl Measurement {
     /// Fails if any entry is NaN or infinite.
     pub fn check_finite(&self) -> Result<(), ControlError> {
-        if self.pose.iter().chain(self.velocity.iter()).all(|v| v.is_finite()) {
+        if self
+            .pose
+            .iter()
+            .chain(self.velocity.iter())
+            .all(|v| v.is_finite())
+        {
             Ok(())
         } else {
-            Err(ControlError::NonFinite { what: "measurement" })
+            Err(ControlError::NonFinite {
+                what: "measurement",
+            })
         }
     }
 }

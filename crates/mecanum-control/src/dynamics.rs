@@ -49,10 +49,14 @@ impl RobotModel {
         let j = kinematics.jacobian;
         let inertia = j.transpose() * body * j + Matrix4::identity() * p.wheel_inertia;
         // M is symmetric positive definite (I_M > 0), so the inverse exists.
-        let inertia_inverse = inertia
-            .cholesky()
-            .map(|c| c.inverse())
-            .ok_or(ParameterError::NotPositive { name: "wheel_inertia", value: p.wheel_inertia })?;
+        let inertia_inverse =
+            inertia
+                .cholesky()
+                .map(|c| c.inverse())
+                .ok_or(ParameterError::NotPositive {
+                    name: "wheel_inertia",
+                    value: p.wheel_inertia,
+                })?;
         let r2 = p.wheel_radius * p.wheel_radius;
         let l = p.lever();
         let world_inertia = Vector3::new(
@@ -81,10 +85,22 @@ impl RobotModel {
         let b = p.mass * r2 / 8.0;
         let d = a + b + p.wheel_inertia;
         Matrix4::new(
-            d, -a, a, b - a, //
-            -a, d, b - a, a, //
-            a, b - a, d, -a, //
-            b - a, a, -a, d,
+            d,
+            -a,
+            a,
+            b - a, //
+            -a,
+            d,
+            b - a,
+            a, //
+            a,
+            b - a,
+            d,
+            -a, //
+            b - a,
+            a,
+            -a,
+            d,
         )
     }
 
@@ -105,8 +121,15 @@ impl RobotModel {
     /// The drift `F(theta) qdot = -R J M^-1 D J+ R^T qdot` of the design model
     /// for the viscous coefficients `friction = diag(D)`. Paper: Eq. (18).
     #[inline]
-    pub fn drift(&self, theta: f64, friction: &Vector4<f64>, world_velocity: &Vector3<f64>) -> Vector3<f64> {
-        let w = self.kinematics.wheel_speeds_from_world(theta, world_velocity);
+    pub fn drift(
+        &self,
+        theta: f64,
+        friction: &Vector4<f64>,
+        world_velocity: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        let w = self
+            .kinematics
+            .wheel_speeds_from_world(theta, world_velocity);
         let friction_torque = friction.component_mul(&w);
         -rotate(theta, &(self.jacobian_inertia_inverse * friction_torque)) // (18)
     }
@@ -152,13 +175,29 @@ mod tests {
         let b = p.mass * r2 / 8.0;
         let d = a + b + p.wheel_inertia;
         let expected = Matrix4::new(
-            d, -a, b - a, a, //
-            -a, d, a, b - a, //
-            b - a, a, d, -a, //
-            a, b - a, -a, d,
+            d,
+            -a,
+            b - a,
+            a, //
+            -a,
+            d,
+            a,
+            b - a, //
+            b - a,
+            a,
+            d,
+            -a, //
+            a,
+            b - a,
+            -a,
+            d,
         );
         assert_relative_eq!(m.inertia, expected, epsilon = 1e-15);
-        assert_relative_eq!(m.inertia * m.inertia_inverse, Matrix4::identity(), epsilon = 1e-12);
+        assert_relative_eq!(
+            m.inertia * m.inertia_inverse,
+            Matrix4::identity(),
+            epsilon = 1e-12
+        );
     }
 
     #[test]
@@ -168,7 +207,11 @@ mod tests {
         for (i, j) in [(0, 0), (1, 1), (2, 3), (3, 2)] {
             swap[(i, j)] = 1.0;
         }
-        assert_relative_eq!(swap * m.printed_inertia() * swap, m.inertia, epsilon = 1e-15);
+        assert_relative_eq!(
+            swap * m.printed_inertia() * swap,
+            m.inertia,
+            epsilon = 1e-15
+        );
         assert!((m.printed_inertia() - m.inertia).abs().max() > 1e-4);
     }
 
@@ -179,8 +222,16 @@ mod tests {
         let j = m.kinematics.pseudo_inverse;
         let mq = Matrix3::from_diagonal(&Vector3::new(p.mass, p.mass, p.yaw_inertia))
             + j.transpose() * j * p.wheel_inertia;
-        assert_relative_eq!(mq, Matrix3::from_diagonal(&m.world_inertia), epsilon = 1e-10);
-        assert_relative_eq!(m.world_inertia, Vector3::new(328.0, 328.0, 0.1 + 4.0 * 0.2 * 0.36 / 0.0025), epsilon = 1e-10);
+        assert_relative_eq!(
+            mq,
+            Matrix3::from_diagonal(&m.world_inertia),
+            epsilon = 1e-10
+        );
+        assert_relative_eq!(
+            m.world_inertia,
+            Vector3::new(328.0, 328.0, 0.1 + 4.0 * 0.2 * 0.36 / 0.0025),
+            epsilon = 1e-10
+        );
     }
 
     #[test]
@@ -211,9 +262,17 @@ mod tests {
         let d = Vector4::new(0.3, 0.4, 0.35, 0.45);
         let qdot = Vector3::new(0.2, -0.5, 0.3);
         for theta in [0.0, 1.0, -2.5] {
-            assert_relative_eq!(m.drift(theta, &d, &qdot), m.drift_matrix(theta, &d) * qdot, epsilon = 1e-14);
+            assert_relative_eq!(
+                m.drift(theta, &d, &qdot),
+                m.drift_matrix(theta, &d) * qdot,
+                epsilon = 1e-14
+            );
             let r = rotation(theta);
-            let f = -r * m.jacobian_inertia_inverse * Matrix4::from_diagonal(&d) * m.kinematics.pseudo_inverse * r.transpose();
+            let f = -r
+                * m.jacobian_inertia_inverse
+                * Matrix4::from_diagonal(&d)
+                * m.kinematics.pseudo_inverse
+                * r.transpose();
             assert_relative_eq!(m.drift_matrix(theta, &d), f, epsilon = 1e-14);
         }
     }

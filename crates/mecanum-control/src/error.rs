@@ -97,7 +97,10 @@ impl fmt::Display for ParameterError {
                 write!(f, "`{name}` must be finite and >= 0, got {value}")
             }
             ParameterError::NotFinite { name } => write!(f, "`{name}` must be finite"),
-            ParameterError::OddPower { numerator, denominator } => write!(
+            ParameterError::OddPower {
+                numerator,
+                denominator,
+            } => write!(
                 f,
                 "2q - 1 = {numerator}/{denominator} must be a ratio of odd integers greater than 1 (e.g. 5/3)"
             ),
@@ -105,7 +108,11 @@ impl fmt::Display for ParameterError {
                 f,
                 "`{name}` = {value} is out of range: need 0 < mu1, mu2 < 1 < nu1, nu2"
             ),
-            ParameterError::ExponentRelation { name, value, required } => write!(
+            ParameterError::ExponentRelation {
+                name,
+                value,
+                required,
+            } => write!(
                 f,
                 "`{name}` = {value} breaks the FXESO relation: it must equal {required} (mu2 = 2 mu1 - 1, nu2 = 2 nu1 - 1)"
             ),
@@ -117,10 +124,9 @@ impl fmt::Display for ParameterError {
                 f,
                 "funnel needs eta0 > eta_inf > 0, got eta0 = {eta0}, eta_inf = {eta_inf}"
             ),
-            ParameterError::FuzzySetCount { input, count, max } => write!(
-                f,
-                "fuzzy input {input} has {count} sets; allowed 1..={max}"
-            ),
+            ParameterError::FuzzySetCount { input, count, max } => {
+                write!(f, "fuzzy input {input} has {count} sets; allowed 1..={max}")
+            }
             ParameterError::FuzzyRuleCount { rules, max } => write!(
                 f,
                 "fuzzy grid has {rules} rules; at most {max} are supported"

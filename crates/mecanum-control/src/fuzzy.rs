@@ -42,7 +42,11 @@ impl MembershipSets {
         if count == 0 || count > MAX_SETS_PER_INPUT || spreads.len() != count {
             return Err(ParameterError::FuzzySetCount {
                 input,
-                count: if spreads.len() != count { spreads.len().min(count) } else { count },
+                count: if spreads.len() != count {
+                    spreads.len().min(count)
+                } else {
+                    count
+                },
                 max: MAX_SETS_PER_INPUT,
             });
         }
@@ -53,7 +57,9 @@ impl MembershipSets {
         };
         for l in 0..count {
             if !centres[l].is_finite() {
-                return Err(ParameterError::NotFinite { name: "fuzzy centre" });
+                return Err(ParameterError::NotFinite {
+                    name: "fuzzy centre",
+                });
             }
             crate::error::require_positive("fuzzy spread", spreads[l])?;
             sets.centres[l] = centres[l];
@@ -135,7 +141,10 @@ impl FuzzyBasis {
     pub fn new(inputs: [MembershipSets; FUZZY_INPUTS]) -> Result<Self, ParameterError> {
         let rules: usize = inputs.iter().map(|s| s.count).product();
         if rules > MAX_RULES {
-            return Err(ParameterError::FuzzyRuleCount { rules, max: MAX_RULES });
+            return Err(ParameterError::FuzzyRuleCount {
+                rules,
+                max: MAX_RULES,
+            });
         }
         Ok(FuzzyBasis { inputs })
     }
@@ -228,7 +237,7 @@ mod tests {
         let mut finite = true;
         values.for_each(|_, v| {
             s += v;
-            finite &= v.is_finite() && v >= 0.0 && v <= 1.0;
+            finite &= v.is_finite() && (0.0..=1.0).contains(&v);
         });
         (s, finite)
     }
@@ -258,7 +267,8 @@ mod tests {
                 for cc in 0..3 {
                     for d in 0..3 {
                         let k = ((a * 3 + bb) * 3 + cc) * 3 + d;
-                        direct[k] = mu(x[0], c[a]) * mu(x[1], c[bb]) * mu(x[2], c[cc]) * mu(x[3], c[d]);
+                        direct[k] =
+                            mu(x[0], c[a]) * mu(x[1], c[bb]) * mu(x[2], c[cc]) * mu(x[3], c[d]);
                         total += direct[k];
                     }
                 }

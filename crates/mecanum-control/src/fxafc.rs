@@ -237,7 +237,9 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
                     v_sigma[i] = v * tr.sensitivity;
                 }
                 None => {
-                    alpha[i] = reference.velocity[i] - g.a_position[i] * e[i] - g.b_position[i] * g.power.apply(e[i]);
+                    alpha[i] = reference.velocity[i]
+                        - g.a_position[i] * e[i]
+                        - g.b_position[i] * g.power.apply(e[i]);
                     v_sigma[i] = e[i];
                 }
             }
@@ -266,7 +268,10 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
             for (i, axis) in f.iter().enumerate() {
                 let eta = axis.bound(t0).0;
                 if !(e[i].abs() < eta) {
-                    return Err(ControlError::FunnelViolated { axis: i, z: e[i] / eta });
+                    return Err(ControlError::FunnelViolated {
+                        axis: i,
+                        z: e[i] / eta,
+                    });
                 }
             }
         }
@@ -338,9 +343,9 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
         for i in 0..3 {
             dstate[FILTER + i] = ev.filter_rate[i]; // (30)
             let xtilde = measurement.velocity[i] - state[XHAT + i];
-            let (dx, dd) = self
-                .observer
-                .derivative(xtilde, ev.fuzzy_estimate[i], input[i], state[DHAT + i]); // (33)
+            let (dx, dd) =
+                self.observer
+                    .derivative(xtilde, ev.fuzzy_estimate[i], input[i], state[DHAT + i]); // (33)
             dstate[XHAT + i] = dx;
             dstate[DHAT + i] = dd;
         }
@@ -367,7 +372,10 @@ mod tests {
     use crate::Reference;
 
     fn measurement() -> Measurement {
-        Measurement { pose: Vector3::zeros(), velocity: Vector3::zeros() }
+        Measurement {
+            pose: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+        }
     }
 
     #[test]

@@ -56,7 +56,13 @@ impl<S: AsMut<[f64]>> Rk4<S> {
     }
 
     /// One RK4 step of size `h` from `(t, x)`, in place.
-    pub fn step<O: OdeSystem>(&mut self, system: &mut O, t: f64, h: f64, x: &mut [f64]) -> Result<(), O::Error> {
+    pub fn step<O: OdeSystem>(
+        &mut self,
+        system: &mut O,
+        t: f64,
+        h: f64,
+        x: &mut [f64],
+    ) -> Result<(), O::Error> {
         let n = x.len();
         system.derivative(t, x, &mut self.buffers[0].as_mut()[..n])?;
         self.step_given_k1(system, t, h, x)
@@ -113,7 +119,13 @@ impl<S: AsMut<[f64]>> Euler<S> {
     }
 
     /// One Euler step of size `h` from `(t, x)`, in place.
-    pub fn step<O: OdeSystem>(&mut self, system: &mut O, t: f64, h: f64, x: &mut [f64]) -> Result<(), O::Error> {
+    pub fn step<O: OdeSystem>(
+        &mut self,
+        system: &mut O,
+        t: f64,
+        h: f64,
+        x: &mut [f64],
+    ) -> Result<(), O::Error> {
         let n = x.len();
         let dx = &mut self.derivative.as_mut()[..n];
         system.derivative(t, x, dx)?;
@@ -144,7 +156,8 @@ mod tests {
         let mut x = [1.0, 0.0];
         let n = (2.0 / h).round() as u64;
         for k in 0..n {
-            rk4.step(&mut Oscillator, step_time(0.0, h, k), h, &mut x).unwrap();
+            rk4.step(&mut Oscillator, step_time(0.0, h, k), h, &mut x)
+                .unwrap();
         }
         let t = step_time(0.0, h, n);
         ((x[0] - libm::cos(2.0 * t)).powi(2) + (x[1] + 2.0 * libm::sin(2.0 * t)).powi(2)).sqrt()
@@ -165,7 +178,8 @@ mod tests {
             let mut x = [1.0, 0.0];
             let n = (1.0 / h).round() as u64;
             for k in 0..n {
-                e.step(&mut Oscillator, step_time(0.0, h, k), h, &mut x).unwrap();
+                e.step(&mut Oscillator, step_time(0.0, h, k), h, &mut x)
+                    .unwrap();
             }
             (x[0] - libm::cos(2.0)).abs()
         };

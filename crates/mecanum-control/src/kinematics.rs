@@ -103,7 +103,11 @@ impl MecanumKinematics {
 
     /// Wheel speeds from world velocity, `w = J+ R(theta)^T qdot`. Paper: Eq. (14) with (10) corrected.
     #[inline]
-    pub fn wheel_speeds_from_world(&self, theta: f64, world_velocity: &Vector3<f64>) -> Vector4<f64> {
+    pub fn wheel_speeds_from_world(
+        &self,
+        theta: f64,
+        world_velocity: &Vector3<f64>,
+    ) -> Vector4<f64> {
         self.wheel_speeds_from_body(&rotate_back(theta, world_velocity))
     }
 }
@@ -122,7 +126,11 @@ mod tests {
     #[test]
     fn right_inverse_is_identity() {
         let (k, _) = kin();
-        assert_relative_eq!(k.jacobian * k.pseudo_inverse, Matrix3::identity(), epsilon = 1e-14);
+        assert_relative_eq!(
+            k.jacobian * k.pseudo_inverse,
+            Matrix3::identity(),
+            epsilon = 1e-14
+        );
     }
 
     #[test]
@@ -149,7 +157,11 @@ mod tests {
         let l = p.lever();
         let r2 = p.wheel_radius * p.wheel_radius;
         let expected = Matrix3::from_diagonal(&Vector3::new(4.0, 4.0, 4.0 * l * l)) / r2;
-        assert_relative_eq!(k.pseudo_inverse.transpose() * k.pseudo_inverse, expected, epsilon = 1e-10);
+        assert_relative_eq!(
+            k.pseudo_inverse.transpose() * k.pseudo_inverse,
+            expected,
+            epsilon = 1e-10
+        );
     }
 
     #[test]
@@ -159,7 +171,11 @@ mod tests {
         let w = k.wheel_speeds_from_body(&Vector3::new(1.0, 0.0, 0.0));
         let v = k.world_velocity(theta, &w);
         assert_relative_eq!(v, Vector3::new(0.0, 1.0, 0.0), epsilon = 1e-14);
-        assert_relative_eq!(rotation(theta) * Vector3::new(1.0, 0.0, 0.0), v, epsilon = 1e-14);
+        assert_relative_eq!(
+            rotation(theta) * Vector3::new(1.0, 0.0, 0.0),
+            v,
+            epsilon = 1e-14
+        );
     }
 
     proptest! {

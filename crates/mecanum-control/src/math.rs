@@ -46,7 +46,7 @@ pub fn sig(s: f64, p: f64) -> f64 {
 #[inline]
 pub fn fast_cbrt(x: f64) -> f64 {
     let a = libm::fabs(x);
-    if !(a >= f64::MIN_POSITIVE && a <= f64::MAX) {
+    if !(f64::MIN_POSITIVE..=f64::MAX).contains(&a) {
         return libm::cbrt(x);
     }
     // Initial guess: divide the biased exponent by 3 (Kahan's magic constant).
@@ -84,7 +84,10 @@ pub struct OddPower {
 
 impl OddPower {
     /// The paper's `2q - 1 = 5/3` (Table 1), i.e. `q = 4/3`.
-    pub const PAPER: OddPower = OddPower { numerator: 5, denominator: 3 };
+    pub const PAPER: OddPower = OddPower {
+        numerator: 5,
+        denominator: 3,
+    };
 
     /// The exponent `2q - 1` as a float.
     #[inline]
@@ -99,7 +102,8 @@ impl OddPower {
 
     /// Checks that both are odd and `numerator > denominator >= 1`.
     pub fn validate(&self) -> Result<(), crate::ParameterError> {
-        if self.numerator % 2 == 1 && self.denominator % 2 == 1 && self.numerator > self.denominator {
+        if self.numerator % 2 == 1 && self.denominator % 2 == 1 && self.numerator > self.denominator
+        {
             Ok(())
         } else {
             Err(crate::ParameterError::OddPower {
@@ -172,16 +176,40 @@ mod tests {
             let reference = sign(x) * libm::pow(x.abs(), 5.0 / 3.0);
             assert!((p - reference).abs() <= 1e-14 * reference.abs().max(1.0));
         }
-        let seven_fifths = OddPower { numerator: 7, denominator: 5 };
+        let seven_fifths = OddPower {
+            numerator: 7,
+            denominator: 5,
+        };
         assert!((seven_fifths.apply(-32.0) + 128.0).abs() < 1e-10);
     }
 
     #[test]
     fn odd_power_validation() {
         assert!(OddPower::PAPER.validate().is_ok());
-        assert!(OddPower { numerator: 4, denominator: 3 }.validate().is_err());
-        assert!(OddPower { numerator: 3, denominator: 5 }.validate().is_err());
-        assert!(OddPower { numerator: 3, denominator: 3 }.validate().is_err());
+        assert!(
+            OddPower {
+                numerator: 4,
+                denominator: 3
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            OddPower {
+                numerator: 3,
+                denominator: 5
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            OddPower {
+                numerator: 3,
+                denominator: 3
+            }
+            .validate()
+            .is_err()
+        );
     }
 
     #[test]

@@ -91,7 +91,12 @@ impl ExtendedStateObserver for Fxeso {
     }
 
     fn validate(&self) -> Result<(), ParameterError> {
-        for (name, v) in [("k4", self.k_x), ("kd", self.k_d), ("h4", self.h_x), ("hd", self.h_d)] {
+        for (name, v) in [
+            ("k4", self.k_x),
+            ("kd", self.k_d),
+            ("h4", self.h_x),
+            ("hd", self.h_d),
+        ] {
             if !v.is_finite() {
                 return Err(ParameterError::NotFinite { name });
             }
@@ -144,11 +149,17 @@ pub struct LinearEso {
 
 impl LinearEso {
     /// The STSMC observer of the paper: `beta1 = 20`, `beta2 = 100` (`w0 = 10`).
-    pub const PAPER: LinearEso = LinearEso { beta1: 20.0, beta2: 100.0 };
+    pub const PAPER: LinearEso = LinearEso {
+        beta1: 20.0,
+        beta2: 100.0,
+    };
 
     /// Gains from an observer bandwidth `w0` (rad/s): `beta1 = 2 w0`, `beta2 = w0^2`.
     pub fn from_bandwidth(w0: f64) -> Self {
-        LinearEso { beta1: 2.0 * w0, beta2: w0 * w0 }
+        LinearEso {
+            beta1: 2.0 * w0,
+            beta2: w0 * w0,
+        }
     }
 }
 
@@ -160,8 +171,12 @@ impl ExtendedStateObserver for LinearEso {
 
     fn validate(&self) -> Result<(), ParameterError> {
         // [[-beta1, 1], [-beta2, 0]] is Hurwitz iff both gains are positive.
-        require_positive("beta1", self.beta1).map_err(|_| ParameterError::NotHurwitz { matrix: "linear ESO" })?;
-        require_positive("beta2", self.beta2).map_err(|_| ParameterError::NotHurwitz { matrix: "linear ESO" })?;
+        require_positive("beta1", self.beta1).map_err(|_| ParameterError::NotHurwitz {
+            matrix: "linear ESO",
+        })?;
+        require_positive("beta2", self.beta2).map_err(|_| ParameterError::NotHurwitz {
+            matrix: "linear ESO",
+        })?;
         Ok(())
     }
 }
@@ -223,7 +238,9 @@ mod tests {
             };
             let s = [x, xhat, dhat];
             let k1 = f(t, s);
-            let add = |s: [f64; 3], k: [f64; 3], a: f64| [s[0] + a * k[0], s[1] + a * k[1], s[2] + a * k[2]];
+            let add = |s: [f64; 3], k: [f64; 3], a: f64| {
+                [s[0] + a * k[0], s[1] + a * k[1], s[2] + a * k[2]]
+            };
             let k2 = f(t + h / 2.0, add(s, k1, h / 2.0));
             let k3 = f(t + h / 2.0, add(s, k2, h / 2.0));
             let k4 = f(t + h, add(s, k3, h));
@@ -265,18 +282,45 @@ mod tests {
     #[test]
     fn validation_catches_bad_gains() {
         assert!(Fxeso::default().validate().is_ok());
-        let mut o = Fxeso::default();
-        o.k_d = -1.0;
-        assert_eq!(o.validate(), Err(ParameterError::NotHurwitz { matrix: "P1" }));
-        let mut o = Fxeso::default();
-        o.h_x = 0.0;
-        assert_eq!(o.validate(), Err(ParameterError::NotHurwitz { matrix: "P2" }));
-        let mut o = Fxeso::default();
-        o.mu2 = 0.5;
-        assert!(matches!(o.validate(), Err(ParameterError::ExponentRelation { name: "mu2", .. })));
-        let mut o = Fxeso::default();
-        o.nu1 = 0.9;
-        assert!(matches!(o.validate(), Err(ParameterError::ExponentRange { name: "nu1", .. })));
-        assert!(LinearEso { beta1: 0.0, beta2: 1.0 }.validate().is_err());
+        let o = Fxeso {
+            k_d: -1.0,
+            ..Fxeso::default()
+        };
+        assert_eq!(
+            o.validate(),
+            Err(ParameterError::NotHurwitz { matrix: "P1" })
+        );
+        let o = Fxeso {
+            h_x: 0.0,
+            ..Fxeso::default()
+        };
+        assert_eq!(
+            o.validate(),
+            Err(ParameterError::NotHurwitz { matrix: "P2" })
+        );
+        let o = Fxeso {
+            mu2: 0.5,
+            ..Fxeso::default()
+        };
+        assert!(matches!(
+            o.validate(),
+            Err(ParameterError::ExponentRelation { name: "mu2", .. })
+        ));
+        let o = Fxeso {
+            nu1: 0.9,
+            ..Fxeso::default()
+        };
+        assert!(matches!(
+            o.validate(),
+            Err(ParameterError::ExponentRange { name: "nu1", .. })
+        ));
+        assert!(
+            LinearEso {
+                beta1: 0.0,
+                beta2: 1.0
+            }
+            .validate()
+            .is_err()
+        );
     }
 }

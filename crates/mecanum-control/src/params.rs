@@ -66,16 +66,26 @@ mod tests {
 
     #[test]
     fn rejects_bad_values() {
-        let mut p = RobotParameters::default();
-        p.mass = 0.0;
+        let mut p = RobotParameters {
+            mass: 0.0,
+            ..RobotParameters::default()
+        };
         assert_eq!(
             p.validate(),
-            Err(ParameterError::NotPositive { name: "mass", value: 0.0 })
+            Err(ParameterError::NotPositive {
+                name: "mass",
+                value: 0.0
+            })
         );
         p.mass = f64::NAN;
-        assert_eq!(p.validate(), Err(ParameterError::NotFinite { name: "mass" }));
-        let mut p = RobotParameters::default();
-        p.wheel_radius = -0.05;
+        assert_eq!(
+            p.validate(),
+            Err(ParameterError::NotFinite { name: "mass" })
+        );
+        let p = RobotParameters {
+            wheel_radius: -0.05,
+            ..RobotParameters::default()
+        };
         assert!(p.validate().is_err());
     }
 }

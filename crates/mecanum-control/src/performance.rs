@@ -74,13 +74,15 @@ impl PrescribedPerformance {
         let z = e / eta;
         if !(z > -1.0 && z < 1.0) {
             if z.is_nan() {
-                return Err(ControlError::NonFinite { what: "tracking error" });
+                return Err(ControlError::NonFinite {
+                    what: "tracking error",
+                });
             }
             return Err(ControlError::FunnelViolated { axis, z });
         }
         Ok(TransformedError {
             normalised: z,
-            transformed: libm::atanh(z),             // (20)
+            transformed: libm::atanh(z),              // (20)
             sensitivity: 1.0 / ((1.0 - z * z) * eta), // (21)
         })
     }
@@ -109,9 +111,20 @@ mod tests {
     #[test]
     fn validation() {
         assert!(PrescribedPerformance::PAPER.validate().is_ok());
-        let bad = PrescribedPerformance { initial: 0.01, terminal: 0.01, decay_rate: 1.0 };
-        assert!(matches!(bad.validate(), Err(ParameterError::FunnelOrder { .. })));
-        let bad = PrescribedPerformance { initial: 1.0, terminal: 0.0, decay_rate: 1.0 };
+        let bad = PrescribedPerformance {
+            initial: 0.01,
+            terminal: 0.01,
+            decay_rate: 1.0,
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(ParameterError::FunnelOrder { .. })
+        ));
+        let bad = PrescribedPerformance {
+            initial: 1.0,
+            terminal: 0.0,
+            decay_rate: 1.0,
+        };
         assert!(bad.validate().is_err());
     }
 

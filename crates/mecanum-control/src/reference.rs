@@ -24,9 +24,17 @@ pub trait Reference {
 fn harmonic(amplitude: f64, omega: f64, t: f64, cosine: bool) -> (f64, f64, f64) {
     let (s, c) = libm::sincos(omega * t);
     if cosine {
-        (amplitude * c, -amplitude * omega * s, -amplitude * omega * omega * c)
+        (
+            amplitude * c,
+            -amplitude * omega * s,
+            -amplitude * omega * omega * c,
+        )
     } else {
-        (amplitude * s, amplitude * omega * c, -amplitude * omega * omega * s)
+        (
+            amplitude * s,
+            amplitude * omega * c,
+            -amplitude * omega * omega * s,
+        )
     }
 }
 
@@ -190,7 +198,9 @@ mod tests {
 
     #[test]
     fn constant_pose_is_still() {
-        let r = ConstantPose { pose: [1.0, 2.0, 3.0] };
+        let r = ConstantPose {
+            pose: [1.0, 2.0, 3.0],
+        };
         check_derivatives(&r);
         assert_eq!(r.sample(7.0).pose, Vector3::new(1.0, 2.0, 3.0));
     }

@@ -1,5 +1,5 @@
 //! STSMC: the observer-based super-twisting sliding-mode baseline (the paper's
-//! reference [40]), as reconstructed in NOTES.md section 7.
+//! reference \[40\]), as reconstructed in NOTES.md section 7.
 //!
 //! The paper prints only the gains (`K1 = 2, K2 = 0.1, lambda = 2, beta1 = 20,
 //! beta2 = 100`); the law below is the project's reconstruction on the design
@@ -36,7 +36,11 @@ pub struct StsmcGains {
 
 impl StsmcGains {
     /// Table 1's STSMC gains.
-    pub const PAPER: StsmcGains = StsmcGains { k1: 2.0, k2: 0.1, lambda: 2.0 };
+    pub const PAPER: StsmcGains = StsmcGains {
+        k1: 2.0,
+        k2: 0.1,
+        lambda: 2.0,
+    };
 }
 
 /// The STSMC baseline with its ESO.
@@ -109,7 +113,13 @@ impl<O: ExtendedStateObserver> Stsmc<O> {
             crate::error::require_non_negative("nominal_friction", *d)?;
         }
         observer.validate()?;
-        Ok(Stsmc { gains, observer, observer_input, model, nominal_friction })
+        Ok(Stsmc {
+            gains,
+            observer,
+            observer_input,
+            model,
+            nominal_friction,
+        })
     }
 
     /// The gains.
@@ -152,9 +162,11 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
         let g = &self.gains;
         let e = measurement.pose - reference.pose;
         let edot = measurement.velocity - reference.velocity;
-        let drift = self
-            .model
-            .drift(measurement.pose.z, &self.nominal_friction, &measurement.velocity);
+        let drift = self.model.drift(
+            measurement.pose.z,
+            &self.nominal_friction,
+            &measurement.velocity,
+        );
         let mut command = Vector3::zeros();
         let mut sliding = Vector3::zeros();
         let mut dhat = Vector3::zeros();
@@ -162,11 +174,19 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
             let s = edot[i] + g.lambda * e[i];
             sliding[i] = s;
             dhat[i] = state[DHAT + i];
-            command[i] = reference.acceleration[i] - g.lambda * edot[i] - drift[i] - dhat[i]
+            command[i] = reference.acceleration[i]
+                - g.lambda * edot[i]
+                - drift[i]
+                - dhat[i]
                 - g.k1 * sign(s) * libm::sqrt(libm::fabs(s))
                 + state[NU + i];
         }
-        Ok(StsmcEvaluation { command, disturbance_estimate: dhat, sliding, nominal_drift: drift })
+        Ok(StsmcEvaluation {
+            command,
+            disturbance_estimate: dhat,
+            sliding,
+            nominal_drift: drift,
+        })
     }
 
     #[inline]
@@ -186,9 +206,9 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
         for i in 0..3 {
             dstate[NU + i] = -self.gains.k2 * sign(ev.sliding[i]);
             let xtilde = measurement.velocity[i] - state[XHAT + i];
-            let (dx, dd) = self
-                .observer
-                .derivative(xtilde, ev.nominal_drift[i], input[i], state[DHAT + i]);
+            let (dx, dd) =
+                self.observer
+                    .derivative(xtilde, ev.nominal_drift[i], input[i], state[DHAT + i]);
             dstate[XHAT + i] = dx;
             dstate[DHAT + i] = dd;
         }
@@ -205,11 +225,18 @@ mod tests {
         let model = RobotModel::new(RobotParameters::default()).unwrap();
         let c = Stsmc::paper(model);
         let r = Lemniscate::default().sample(3.0);
-        let m = Measurement { pose: r.pose, velocity: r.velocity };
+        let m = Measurement {
+            pose: r.pose,
+            velocity: r.velocity,
+        };
         let mut s = [0.0; 9];
         c.initialize(3.0, &r, &m, &mut s).unwrap();
         let ev = c.evaluate(3.0, &s, &r, &m).unwrap();
-        let drift = model.drift(r.pose.z, &Vector4::from(PAPER_NOMINAL_FRICTION), &r.velocity);
+        let drift = model.drift(
+            r.pose.z,
+            &Vector4::from(PAPER_NOMINAL_FRICTION),
+            &r.velocity,
+        );
         assert!((ev.command - (r.acceleration - drift)).norm() < 1e-12);
         let mut ds = [1.0; 9];
         c.state_derivative(3.0, &s, &ev, &m, &ev.command, &mut ds);

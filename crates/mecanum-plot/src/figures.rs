@@ -10,7 +10,12 @@ use crate::panel::{Panel, PlotError, Series, render};
 /// Colours per controller and for the reference.
 const REFERENCE: RGBColor = RGBColor(0, 0, 0);
 const FUNNEL: RGBColor = RGBColor(150, 150, 150);
-const WHEELS: [RGBColor; 4] = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40)];
+const WHEELS: [RGBColor; 4] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+];
 
 fn controller_color(name: &str) -> RGBColor {
     match name {
@@ -35,7 +40,11 @@ pub struct FigureSet<'a> {
     pub disturbed: Vec<&'a SimulationResponse>,
 }
 
-fn series(r: &SimulationResponse, samples: &[TraceSample], f: impl Fn(&TraceSample) -> f64) -> Series {
+fn series(
+    r: &SimulationResponse,
+    samples: &[TraceSample],
+    f: impl Fn(&TraceSample) -> f64,
+) -> Series {
     Series {
         label: label(&r.controller),
         color: controller_color(&r.controller),
@@ -51,7 +60,11 @@ fn funnel(samples: &[TraceSample], axis: usize) -> [Series; 2] {
         width: 1,
         points: samples.iter().map(|s| (s.t, s.bound[axis])).collect(),
     };
-    let lower = Series { label: String::new(), points: upper.points.iter().map(|&(t, v)| (t, -v)).collect(), ..upper.clone() };
+    let lower = Series {
+        label: String::new(),
+        points: upper.points.iter().map(|&(t, v)| (t, -v)).collect(),
+        ..upper.clone()
+    };
     [upper, lower]
 }
 
@@ -63,21 +76,49 @@ fn trajectory(runs: &[&SimulationResponse], title: &str) -> Panel {
             label: "reference (48)".into(),
             color: REFERENCE,
             width: 1,
-            points: r.trace.iter().map(|s| (s.reference[0], s.reference[1])).collect(),
+            points: r
+                .trace
+                .iter()
+                .map(|s| (s.reference[0], s.reference[1]))
+                .collect(),
         });
     }
     for r in runs {
-        series.push(Series { points: r.trace.iter().map(|s| (s.pose[0], s.pose[1])).collect(), ..series_stub(r) });
+        series.push(Series {
+            points: r.trace.iter().map(|s| (s.pose[0], s.pose[1])).collect(),
+            ..series_stub(r)
+        });
     }
-    Panel { title: title.into(), x_label: "x (m)".into(), y_label: "y (m)".into(), series, ..Default::default() }
+    Panel {
+        title: title.into(),
+        x_label: "x (m)".into(),
+        y_label: "y (m)".into(),
+        series,
+        ..Default::default()
+    }
 }
 
 fn series_stub(r: &SimulationResponse) -> Series {
-    Series { label: label(&r.controller), color: controller_color(&r.controller), width: 2, points: vec![] }
+    Series {
+        label: label(&r.controller),
+        color: controller_color(&r.controller),
+        width: 2,
+        points: vec![],
+    }
 }
 
-fn error_panel(runs: &[&SimulationResponse], axis: usize, title: String, x_range: Option<(f64, f64)>, with_funnel: bool, y_range: Option<(f64, f64)>) -> Panel {
-    let mut s: Vec<Series> = runs.iter().map(|r| series(r, &r.trace, |t| t.error[axis])).collect();
+fn error_panel(
+    runs: &[&SimulationResponse],
+    axis: usize,
+    title: String,
+    x_range: Option<(f64, f64)>,
+    with_funnel: bool,
+    y_range: Option<(f64, f64)>,
+) -> Panel {
+    let mut s: Vec<Series> = runs
+        .iter()
+        .map(|r| series(r, &r.trace, |t| t.error[axis]))
+        .collect();
     if with_funnel {
         if let Some(r) = runs.first() {
             s.extend(funnel(&r.trace, axis));
@@ -104,11 +145,20 @@ fn error_extent(runs: &[&SimulationResponse], axis: usize, t0: f64, t1: f64) -> 
 }
 
 /// Writes every figure into `dir`; returns the files' stems.
-pub fn paper_figures(set: &FigureSet<'_>, dir: &Path, steady_state_from: f64) -> Result<Vec<PathBuf>, PlotError> {
+pub fn paper_figures(
+    set: &FigureSet<'_>,
+    dir: &Path,
+    steady_state_from: f64,
+) -> Result<Vec<PathBuf>, PlotError> {
     let mut written = Vec::new();
     let nominal = &set.nominal;
     let t_end = nominal.first().map(|r| r.t_end).unwrap_or(100.0);
-    let mut emit = |name: &str, title: &str, panels: Vec<Panel>, cols: usize, size: (u32, u32)| -> Result<(), PlotError> {
+    let mut emit = |name: &str,
+                    title: &str,
+                    panels: Vec<Panel>,
+                    cols: usize,
+                    size: (u32, u32)|
+     -> Result<(), PlotError> {
         let stem = dir.join(name);
         render(&stem, title, &panels, cols, size)?;
         written.push(stem);
@@ -116,19 +166,46 @@ pub fn paper_figures(set: &FigureSet<'_>, dir: &Path, steady_state_from: f64) ->
     };
 
     // Fig. 2
-    emit("fig2-trajectory", "Fig. 2: trajectory tracking, nominal scenario", vec![trajectory(nominal, "XY path")], 1, (900, 700))?;
+    emit(
+        "fig2-trajectory",
+        "Fig. 2: trajectory tracking, nominal scenario",
+        vec![trajectory(nominal, "XY path")],
+        1,
+        (900, 700),
+    )?;
 
     // Fig. 3
     let mut panels = vec![];
     for axis in 0..3 {
         let mut s = vec![];
         if let Some(r) = nominal.first() {
-            s.push(Series { label: "reference".into(), color: REFERENCE, width: 1, points: r.trace.iter().map(|t| (t.t, t.reference[axis])).collect() });
+            s.push(Series {
+                label: "reference".into(),
+                color: REFERENCE,
+                width: 1,
+                points: r.trace.iter().map(|t| (t.t, t.reference[axis])).collect(),
+            });
         }
-        s.extend(nominal.iter().map(|r| series(r, &r.trace, |t| t.pose[axis])));
-        panels.push(Panel { title: format!("{} against time", AXES[axis]), x_label: "t (s)".into(), y_label: format!("{} ({})", AXES[axis], UNITS[axis]), series: s, ..Default::default() });
+        s.extend(
+            nominal
+                .iter()
+                .map(|r| series(r, &r.trace, |t| t.pose[axis])),
+        );
+        panels.push(Panel {
+            title: format!("{} against time", AXES[axis]),
+            x_label: "t (s)".into(),
+            y_label: format!("{} ({})", AXES[axis], UNITS[axis]),
+            series: s,
+            ..Default::default()
+        });
     }
-    emit("fig3-states", "Fig. 3: tracking in x, y, theta (nominal)", panels, 1, (1100, 330))?;
+    emit(
+        "fig3-states",
+        "Fig. 3: tracking in x, y, theta (nominal)",
+        panels,
+        1,
+        (1100, 330),
+    )?;
 
     // Fig. 4: torques, full run and the detail window.
     let mut panels = vec![];
@@ -147,28 +224,74 @@ pub fn paper_figures(set: &FigureSet<'_>, dir: &Path, steady_state_from: f64) ->
             y_range: Some((-13.0, 13.0)),
             ..Default::default()
         });
-        let detail = if r.detail.is_empty() { &r.trace } else { &r.detail };
-        let (a, b) = (detail.first().map(|s| s.t).unwrap_or(0.0), detail.last().map(|s| s.t).unwrap_or(1.0));
+        let detail = if r.detail.is_empty() {
+            &r.trace
+        } else {
+            &r.detail
+        };
+        let (a, b) = (
+            detail.first().map(|s| s.t).unwrap_or(0.0),
+            detail.last().map(|s| s.t).unwrap_or(1.0),
+        );
         panels.push(Panel {
-            title: format!("(b) {}: zoom {a:.0}-{b:.0} s, every step", label(&r.controller)),
+            title: format!(
+                "(b) {}: zoom {a:.0}-{b:.0} s, every step",
+                label(&r.controller)
+            ),
             x_label: "t (s)".into(),
             y_label: "tau (N m)".into(),
             series: (0..4).map(|w| wheel(w, detail)).collect(),
             ..Default::default()
         });
     }
-    emit("fig4-torques", "Fig. 4: wheel torques (nominal)", panels, 2, (800, 320))?;
+    emit(
+        "fig4-torques",
+        "Fig. 4: wheel torques (nominal)",
+        panels,
+        2,
+        (800, 320),
+    )?;
 
     // Fig. 5: errors with the funnel: transient zoom, whole run, steady state.
     let mut panels = vec![];
     for axis in 0..3 {
         let early = error_extent(nominal, axis, 0.0, 10.0) * 1.1;
-        panels.push(error_panel(nominal, axis, format!("(a) e{} transient, 0-10 s", axis + 1), Some((0.0, 10.0)), true, Some((-early, early))));
-        panels.push(error_panel(nominal, axis, format!("(b) e{} whole run", axis + 1), None, false, None));
+        panels.push(error_panel(
+            nominal,
+            axis,
+            format!("(a) e{} transient, 0-10 s", axis + 1),
+            Some((0.0, 10.0)),
+            true,
+            Some((-early, early)),
+        ));
+        panels.push(error_panel(
+            nominal,
+            axis,
+            format!("(b) e{} whole run", axis + 1),
+            None,
+            false,
+            None,
+        ));
         let late = error_extent(nominal, axis, steady_state_from, t_end) * 1.2;
-        panels.push(error_panel(nominal, axis, format!("(c) e{} steady state, t >= {steady_state_from:.0} s", axis + 1), Some((steady_state_from, t_end)), false, Some((-late, late))));
+        panels.push(error_panel(
+            nominal,
+            axis,
+            format!(
+                "(c) e{} steady state, t >= {steady_state_from:.0} s",
+                axis + 1
+            ),
+            Some((steady_state_from, t_end)),
+            false,
+            Some((-late, late)),
+        ));
     }
-    emit("fig5-errors", "Fig. 5: tracking errors with the FXAFC-G funnel (nominal)", panels, 3, (620, 320))?;
+    emit(
+        "fig5-errors",
+        "Fig. 5: tracking errors with the FXAFC-G funnel (nominal)",
+        panels,
+        3,
+        (620, 320),
+    )?;
 
     // Fig. 6: disturbed scenario.
     let disturbed = &set.disturbed;
@@ -176,21 +299,49 @@ pub fn paper_figures(set: &FigureSet<'_>, dir: &Path, steady_state_from: f64) ->
         let mut panels = vec![trajectory(disturbed, "(a) XY path under disturbance")];
         for axis in 0..3 {
             let late = error_extent(disturbed, axis, steady_state_from, t_end) * 1.2;
-            panels.push(error_panel(disturbed, axis, format!("e{} steady state, t >= {steady_state_from:.0} s", axis + 1), Some((steady_state_from, t_end)), false, Some((-late, late))));
+            panels.push(error_panel(
+                disturbed,
+                axis,
+                format!("e{} steady state, t >= {steady_state_from:.0} s", axis + 1),
+                Some((steady_state_from, t_end)),
+                false,
+                Some((-late, late)),
+            ));
         }
-        emit("fig6-disturbed", "Fig. 6: tracking under d = [sin 5t, sin 4t, cos 5t, cos 4t] N m", panels, 2, (800, 420))?;
+        emit(
+            "fig6-disturbed",
+            "Fig. 6: tracking under d = [sin 5t, sin 4t, cos 5t, cos 4t] N m",
+            panels,
+            2,
+            (800, 420),
+        )?;
 
         // Observers: dhat against the true lumped disturbance, one window.
         let (w0, w1) = (steady_state_from, steady_state_from + 5.0);
         let mut panels = vec![];
         for axis in 0..3 {
             for r in disturbed {
-                let truth = Series { label: "true lumped".into(), color: REFERENCE, width: 1, points: r.trace.iter().map(|s| (s.t, s.lumped_disturbance[axis])).collect() };
-                let est = Series { label: format!("dhat ({})", label(&r.controller)), ..series(r, &r.trace, |s| s.disturbance_estimate[axis]) };
+                let truth = Series {
+                    label: "true lumped".into(),
+                    color: REFERENCE,
+                    width: 1,
+                    points: r
+                        .trace
+                        .iter()
+                        .map(|s| (s.t, s.lumped_disturbance[axis]))
+                        .collect(),
+                };
+                let est = Series {
+                    label: format!("dhat ({})", label(&r.controller)),
+                    ..series(r, &r.trace, |s| s.disturbance_estimate[axis])
+                };
                 panels.push(Panel {
                     title: format!("{}: axis {}", label(&r.controller), AXES[axis]),
                     x_label: "t (s)".into(),
-                    y_label: format!("disturbance ({})", if axis < 2 { "m/s^2" } else { "rad/s^2" }),
+                    y_label: format!(
+                        "disturbance ({})",
+                        if axis < 2 { "m/s^2" } else { "rad/s^2" }
+                    ),
                     series: vec![truth, est],
                     x_range: Some((w0, w1)),
                     y_range: None,
@@ -198,7 +349,13 @@ pub fn paper_figures(set: &FigureSet<'_>, dir: &Path, steady_state_from: f64) ->
             }
         }
         let cols = disturbed.len().max(1);
-        emit("fig-observers", "Observer estimates dhat against qddot - F(theta) qdot - taubar_applied (disturbed)", panels, cols, (560, 300))?;
+        emit(
+            "fig-observers",
+            "Observer estimates dhat against qddot - F(theta) qdot - taubar_applied (disturbed)",
+            panels,
+            cols,
+            (560, 300),
+        )?;
     }
     Ok(written)
 }

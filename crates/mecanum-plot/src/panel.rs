@@ -51,7 +51,11 @@ static FONT: Once = Once::new();
 /// Registers DejaVu Sans as "sans-serif", so text renders without system fonts.
 fn register_font() {
     FONT.call_once(|| {
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
     });
 }
 
@@ -63,7 +67,9 @@ impl Panel {
             x0 = x0.min(x);
             x1 = x1.max(x);
         }
-        let (x0, x1) = self.x_range.unwrap_or(if x0 < x1 { (x0, x1) } else { (0.0, 1.0) });
+        let (x0, x1) = self
+            .x_range
+            .unwrap_or(if x0 < x1 { (x0, x1) } else { (0.0, 1.0) });
         let y = self.y_range.unwrap_or_else(|| {
             let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
             for &(x, y) in all {
@@ -107,12 +113,20 @@ impl Panel {
         for s in &self.series {
             let color = s.color;
             // Clip to the x range so zoomed panels do not draw outside.
-            let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|(x, y)| *x >= x0 && *x <= x1 && y.is_finite()).collect();
-            chart
+            let pts: Vec<(f64, f64)> = s
+                .points
+                .iter()
+                .copied()
+                .filter(|(x, y)| *x >= x0 && *x <= x1 && y.is_finite())
+                .collect();
+            let drawn = chart
                 .draw_series(LineSeries::new(pts, color.stroke_width(s.width)))
-                .map_err(|e| e.to_string())?
-                .label(s.label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(3)));
+                .map_err(|e| e.to_string())?;
+            if !s.label.is_empty() {
+                drawn.label(s.label.clone()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(3))
+                });
+            }
         }
         if self.series.iter().any(|s| !s.label.is_empty()) {
             chart
@@ -130,7 +144,7 @@ impl Panel {
 
 fn format_tick(v: f64) -> String {
     let a = v.abs();
-    if a == 0.0 {
+    if a < 1e-12 {
         "0".into()
     } else if !(1e-3..1e4).contains(&a) {
         format!("{v:.1e}")
@@ -142,9 +156,16 @@ fn format_tick(v: f64) -> String {
     }
 }
 
-fn draw_grid<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, panels: &[Panel], cols: usize) -> Result<(), String> {
+fn draw_grid<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    panels: &[Panel],
+    cols: usize,
+) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let root = root.titled(title, ("sans-serif", 22)).map_err(|e| e.to_string())?;
+    let root = root
+        .titled(title, ("sans-serif", 22))
+        .map_err(|e| e.to_string())?;
     let rows = panels.len().div_ceil(cols);
     let areas = root.split_evenly((rows, cols));
     for (area, panel) in areas.iter().zip(panels) {
@@ -155,20 +176,44 @@ fn draw_grid<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, pane
 
 /// Renders `panels` on a grid with `cols` columns to `<stem>.png` and `<stem>.svg`,
 /// each written to a temporary name first and renamed into place.
-pub fn render(stem: &Path, title: &str, panels: &[Panel], cols: usize, panel_size: (u32, u32)) -> Result<(), PlotError> {
+pub fn render(
+    stem: &Path,
+    title: &str,
+    panels: &[Panel],
+    cols: usize,
+    panel_size: (u32, u32),
+) -> Result<(), PlotError> {
     register_font();
     let rows = panels.len().div_ceil(cols) as u32;
     let size = (panel_size.0 * cols as u32, panel_size.1 * rows + 40);
     for ext in ["png", "svg"] {
         let path = stem.with_extension(ext);
         let tmp = stem.with_extension(format!("tmp.{ext}"));
-        let err = |message: String| PlotError { path: path.clone(), message };
+        let err = |message: String| PlotError {
+            path: path.clone(),
+            message,
+        };
         if ext == "png" {
-            draw_grid(BitMapBackend::new(&tmp, size).into_drawing_area(), title, panels, cols).map_err(err)?;
+            draw_grid(
+                BitMapBackend::new(&tmp, size).into_drawing_area(),
+                title,
+                panels,
+                cols,
+            )
+            .map_err(err)?;
         } else {
-            draw_grid(SVGBackend::new(&tmp, size).into_drawing_area(), title, panels, cols).map_err(err)?;
+            draw_grid(
+                SVGBackend::new(&tmp, size).into_drawing_area(),
+                title,
+                panels,
+                cols,
+            )
+            .map_err(err)?;
         }
-        std::fs::rename(&tmp, &path).map_err(|e| PlotError { path: path.clone(), message: e.to_string() })?;
+        std::fs::rename(&tmp, &path).map_err(|e| PlotError {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
     }
     Ok(())
 }

@@ -5,11 +5,22 @@
 use mecanum_sim::{ControllerKind, RunSettings, Scenario, run_scenario_with};
 
 fn main() {
-    let dt: f64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(1e-3);
-    for file in ["scenarios/paper-nominal.toml", "scenarios/paper-disturbed.toml"] {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(file);
+    let dt: f64 = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1e-3);
+    for file in [
+        "scenarios/paper-nominal.toml",
+        "scenarios/paper-disturbed.toml",
+    ] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../..")
+            .join(file);
         let scenario = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        let settings = RunSettings { dt, ..RunSettings::from_scenario(&scenario) };
+        let settings = RunSettings {
+            dt,
+            ..RunSettings::from_scenario(&scenario)
+        };
         for kind in ControllerKind::ALL {
             match run_scenario_with(&scenario, kind, &settings) {
                 Ok(r) => {

@@ -62,11 +62,14 @@ impl Default for ClaimCriteria {
 }
 
 fn find<'a>(runs: &'a [RunRecord], scenario: &str, controller: &str) -> Option<&'a Metrics> {
-    runs.iter().find(|r| r.scenario == scenario && r.controller == controller).map(|r| &r.metrics)
+    runs.iter()
+        .find(|r| r.scenario == scenario && r.controller == controller)
+        .map(|r| &r.metrics)
 }
 
 fn fmt_opt(t: Option<f64>) -> String {
-    t.map(|t| format!("{t:.3} s")).unwrap_or_else(|| "never".to_string())
+    t.map(|t| format!("{t:.3} s"))
+        .unwrap_or_else(|| "never".to_string())
 }
 
 /// Decides each claim from the six runs (three controllers x two scenarios).
@@ -86,15 +89,30 @@ pub fn evaluate_claims(runs: &[RunRecord], c: &ClaimCriteria) -> Vec<Claim> {
     let s1 = "All three controllers track the reference (Figs. 2-3).";
     let worst: Option<Vec<(String, f64)>> = controllers
         .iter()
-        .map(|k| find(runs, "nominal", k).map(|m| (k.to_string(), m.axes.iter().map(|a| a.ss_max_abs).fold(0.0, f64::max))))
+        .map(|k| {
+            find(runs, "nominal", k).map(|m| {
+                (
+                    k.to_string(),
+                    m.axes.iter().map(|a| a.ss_max_abs).fold(0.0, f64::max),
+                )
+            })
+        })
         .collect();
     claims.push(match worst {
         Some(w) => Claim {
             number: 1,
             statement: s1.into(),
-            measured: w.iter().map(|(k, v)| format!("{k}: {v:.2e}")).collect::<Vec<_>>().join(", ") + " (max |e| for t >= 20 s, nominal)",
+            measured: w
+                .iter()
+                .map(|(k, v)| format!("{k}: {v:.2e}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+                + " (max |e| for t >= 20 s, nominal)",
             holds: w.iter().all(|(_, v)| *v < c.tracking_tolerance),
-            criterion: format!("steady-state max |e| < {} m/rad on every axis", c.tracking_tolerance),
+            criterion: format!(
+                "steady-state max |e| < {} m/rad on every axis",
+                c.tracking_tolerance
+            ),
         },
         None => missing(1, s1),
     });
@@ -107,7 +125,10 @@ pub fn evaluate_claims(runs: &[RunRecord], c: &ClaimCriteria) -> Vec<Claim> {
             find(runs, s, "fxafc-g").map(|m| {
                 (
                     s.to_string(),
-                    m.axes.iter().map(|a| a.bound_margin).fold(f64::INFINITY, f64::min),
+                    m.axes
+                        .iter()
+                        .map(|a| a.bound_margin)
+                        .fold(f64::INFINITY, f64::min),
                     m.axes.iter().map(|a| a.max_abs_z).fold(0.0, f64::max),
                 )
             })
@@ -117,9 +138,14 @@ pub fn evaluate_claims(runs: &[RunRecord], c: &ClaimCriteria) -> Vec<Claim> {
         Some(m) => Claim {
             number: 2,
             statement: s2.into(),
-            measured: m.iter().map(|(s, b, z)| format!("{s}: min(eta - |e|) = {b:.3e}, max |e|/eta = {z:.3}")).collect::<Vec<_>>().join("; "),
+            measured: m
+                .iter()
+                .map(|(s, b, z)| format!("{s}: min(eta - |e|) = {b:.3e}, max |e|/eta = {z:.3}"))
+                .collect::<Vec<_>>()
+                .join("; "),
             holds: m.iter().all(|(_, b, z)| *b > 0.0 && *z < 1.0),
-            criterion: "min over t and axes of eta(t) - |e(t)| > 0 at every integration step".into(),
+            criterion: "min over t and axes of eta(t) - |e(t)| > 0 at every integration step"
+                .into(),
         },
         None => missing(2, s2),
     });
@@ -135,9 +161,16 @@ pub fn evaluate_claims(runs: &[RunRecord], c: &ClaimCriteria) -> Vec<Claim> {
         Some(v) => Claim {
             number: 3,
             statement: s3.into(),
-            measured: v.iter().map(|(n, t)| format!("{n}: {}", fmt_opt(*t))).collect::<Vec<_>>().join(", "),
-            holds: v.iter().all(|(_, t)| t.is_some_and(|t| t < c.convergence_time)),
-            criterion: "settle time (all axes within 0.05 m/rad for the rest of the run) < 7.8 s".into(),
+            measured: v
+                .iter()
+                .map(|(n, t)| format!("{n}: {}", fmt_opt(*t)))
+                .collect::<Vec<_>>()
+                .join(", "),
+            holds: v
+                .iter()
+                .all(|(_, t)| t.is_some_and(|t| t < c.convergence_time)),
+            criterion: "settle time (all axes within 0.05 m/rad for the rest of the run) < 7.8 s"
+                .into(),
         },
         None => missing(3, s3),
     });
@@ -194,7 +227,14 @@ pub fn evaluate_claims(runs: &[RunRecord], c: &ClaimCriteria) -> Vec<Claim> {
     let s7 = "The wheel torques stay within (-12, 12).";
     let torques: Vec<(String, f64, f64, f64)> = runs
         .iter()
-        .map(|r| (format!("{} {}", r.controller, r.scenario), r.metrics.torque.max_abs_tau, r.metrics.torque.max_abs_tau_cmd, r.metrics.torque.sat_fraction))
+        .map(|r| {
+            (
+                format!("{} {}", r.controller, r.scenario),
+                r.metrics.torque.max_abs_tau,
+                r.metrics.torque.max_abs_tau_cmd,
+                r.metrics.torque.sat_fraction,
+            )
+        })
         .collect();
     let max_applied = torques.iter().map(|t| t.1).fold(0.0, f64::max);
     let max_cmd = torques.iter().map(|t| t.2).fold(0.0, f64::max);
@@ -213,7 +253,8 @@ pub fn evaluate_claims(runs: &[RunRecord], c: &ClaimCriteria) -> Vec<Claim> {
 
 /// The claims as a Markdown table.
 pub fn claims_markdown(claims: &[Claim]) -> String {
-    let mut out = String::from("| # | claim | measured | criterion | holds |\n|---|---|---|---|---|\n");
+    let mut out =
+        String::from("| # | claim | measured | criterion | holds |\n|---|---|---|---|---|\n");
     for c in claims {
         out.push_str(&format!(
             "| {} | {} | {} | {} | {} |\n",

@@ -8,7 +8,8 @@
 use mecanum_control::integrate::OdeSystem;
 use mecanum_control::math::saturate;
 use mecanum_control::{
-    AnyReference, ControlError, ControlEvaluation, Controller, Measurement, Reference, ReferenceSample, RobotModel,
+    AnyReference, ControlError, ControlEvaluation, Controller, Measurement, Reference,
+    ReferenceSample, RobotModel,
 };
 use nalgebra::{Vector3, Vector4};
 
@@ -55,16 +56,28 @@ impl<C: Controller> ClosedLoop<'_, C> {
     }
 
     /// Writes the joint initial state.
-    pub fn initialize(&self, t0: f64, pose: &Vector3<f64>, velocity: &Vector3<f64>, x: &mut [f64]) -> Result<(), ControlError> {
+    pub fn initialize(
+        &self,
+        t0: f64,
+        pose: &Vector3<f64>,
+        velocity: &Vector3<f64>,
+        x: &mut [f64],
+    ) -> Result<(), ControlError> {
         let (xp, xc) = x.split_at_mut(self.plant.dimension());
         self.plant.initial_state(pose, velocity, xp);
         let m = self.plant.measure(xp);
-        self.controller.initialize(t0, &self.reference.sample(t0), &m, xc)
+        self.controller
+            .initialize(t0, &self.reference.sample(t0), &m, xc)
     }
 
     /// Evaluates the loop at `(t, x)`, writing the joint derivative into `dx`.
     #[inline]
-    pub fn evaluate(&self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<StageSample<C::Evaluation>, ControlError> {
+    pub fn evaluate(
+        &self,
+        t: f64,
+        x: &[f64],
+        dx: &mut [f64],
+    ) -> Result<StageSample<C::Evaluation>, ControlError> {
         let n = self.plant.dimension();
         let (xp, xc) = x.split_at(n);
         let (dxp, dxc) = dx.split_at_mut(n);
@@ -75,13 +88,23 @@ impl<C: Controller> ClosedLoop<'_, C> {
         let torque_command = self.input_model.wheel_torques(theta, &evaluation.command()); // (17)
         let torque = torque_command.map(|v| saturate(v, self.torque_limit));
         if !torque.iter().all(|v| v.is_finite()) {
-            return Err(ControlError::NonFinite { what: "wheel torque command" });
+            return Err(ControlError::NonFinite {
+                what: "wheel torque command",
+            });
         }
         let applied_input = self.input_model.applied_input(theta, &torque);
         self.plant.derivative(t, xp, &torque, dxp);
         self.controller
             .state_derivative(t, xc, &evaluation, &measurement, &applied_input, dxc);
-        Ok(StageSample { t, measurement, reference, evaluation, torque_command, torque, applied_input })
+        Ok(StageSample {
+            t,
+            measurement,
+            reference,
+            evaluation,
+            torque_command,
+            torque,
+            applied_input,
+        })
     }
 }
 

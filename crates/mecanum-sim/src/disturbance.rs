@@ -36,9 +36,19 @@ impl WheelDisturbance {
     /// The paper's `d = [sin 5t, sin 4t, cos 5t, cos 4t]` N m (scenario B).
     pub fn paper() -> Self {
         let half_pi = core::f64::consts::FRAC_PI_2;
-        let term = |wheel, frequency, phase| Sinusoid { wheel, amplitude: 1.0, frequency, phase };
+        let term = |wheel, frequency, phase| Sinusoid {
+            wheel,
+            amplitude: 1.0,
+            frequency,
+            phase,
+        };
         WheelDisturbance {
-            sinusoids: vec![term(1, 5.0, 0.0), term(2, 4.0, 0.0), term(3, 5.0, half_pi), term(4, 4.0, half_pi)],
+            sinusoids: vec![
+                term(1, 5.0, 0.0),
+                term(2, 4.0, 0.0),
+                term(3, 5.0, half_pi),
+                term(4, 4.0, half_pi),
+            ],
         }
     }
 
@@ -62,7 +72,12 @@ mod tests {
         let d = WheelDisturbance::paper();
         let t = 0.77;
         let v = d.value(t);
-        let e = [(5.0 * t).sin(), (4.0 * t).sin(), (5.0 * t).cos(), (4.0 * t).cos()];
+        let e = [
+            (5.0 * t).sin(),
+            (4.0 * t).sin(),
+            (5.0 * t).cos(),
+            (4.0 * t).cos(),
+        ];
         for i in 0..4 {
             assert!((v[i] - e[i]).abs() < 1e-15);
         }

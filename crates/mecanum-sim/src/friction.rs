@@ -39,7 +39,12 @@ impl ViscousFriction {
 
     /// A constant `D = diag(base)`.
     pub fn constant(base: [f64; 4]) -> Self {
-        ViscousFriction { base, amplitude: [0.0; 4], frequency: [0.0; 4], phase: [0.0; 4] }
+        ViscousFriction {
+            base,
+            amplitude: [0.0; 4],
+            frequency: [0.0; 4],
+            phase: [0.0; 4],
+        }
     }
 
     /// `diag(D(t))`.
@@ -56,7 +61,9 @@ impl ViscousFriction {
 
     /// The smallest value any coefficient can take, `min_i (base_i - |amplitude_i|)`.
     pub fn lower_bound(&self) -> f64 {
-        (0..4).map(|i| self.base[i] - self.amplitude[i].abs()).fold(f64::INFINITY, f64::min)
+        (0..4)
+            .map(|i| self.base[i] - self.amplitude[i].abs())
+            .fold(f64::INFINITY, f64::min)
     }
 }
 

@@ -22,6 +22,6 @@ pub use metrics::Metrics;
 pub use response::{SimulationResponse, TraceSample};
 pub use runner::{RunError, RunFailure, RunSettings, run_scenario, run_scenario_with};
 pub use scenario::{ControllerKind, Scenario, ScenarioError};
+pub mod claims;
 pub mod replay;
 pub mod writers;
-pub mod claims;

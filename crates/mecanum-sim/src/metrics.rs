@@ -118,7 +118,15 @@ impl MetricsAccumulator {
     }
 
     /// Adds the step at time `t`.
-    pub fn push(&mut self, t: f64, error: &[f64; 3], bound: &[f64; 3], torque: &[f64; 4], torque_command: &[f64; 4], limit: f64) {
+    pub fn push(
+        &mut self,
+        t: f64,
+        error: &[f64; 3],
+        bound: &[f64; 3],
+        torque: &[f64; 4],
+        torque_command: &[f64; 4],
+        limit: f64,
+    ) {
         self.first_time.get_or_insert(t);
         let in_ss = t >= self.steady_state_from;
         self.samples += 1;
@@ -187,7 +195,9 @@ impl MetricsAccumulator {
             bound_margin: self.bound_margin[i],
             max_abs_z: self.max_z[i],
         });
-        let overall_settle = (0..3).map(settle).try_fold(start, |acc, s| s.map(|s| acc.max(s)));
+        let overall_settle = (0..3)
+            .map(settle)
+            .try_fold(start, |acc, s| s.map(|s| acc.max(s)));
         let window = (self.last_t - self.steady_state_from).max(self.dt);
         let steps = self.samples.saturating_sub(1);
         Metrics {
@@ -206,7 +216,11 @@ impl MetricsAccumulator {
             },
             steps,
             wall_time_s,
-            steps_per_s: if wall_time_s > 0.0 { steps as f64 / wall_time_s } else { 0.0 },
+            steps_per_s: if wall_time_s > 0.0 {
+                steps as f64 / wall_time_s
+            } else {
+                0.0
+            },
         }
     }
 }
@@ -224,7 +238,14 @@ mod tests {
             let t = k as f64 * dt;
             let e = if t < 2.0 { 1.0 } else { 0.01 };
             let tau = if k % 2 == 0 { 1.0 } else { -1.0 };
-            acc.push(t, &[e, 0.0, -e], &[2.0; 3], &[tau, 0.0, 0.0, 0.0], &[2.0 * tau, 0.0, 0.0, 0.0], 1.5);
+            acc.push(
+                t,
+                &[e, 0.0, -e],
+                &[2.0; 3],
+                &[tau, 0.0, 0.0, 0.0],
+                &[2.0 * tau, 0.0, 0.0, 0.0],
+                1.5,
+            );
         }
         let m = acc.finish(1.0);
         assert_eq!(m.axes[0].settle_time, Some(2.0));
@@ -245,7 +266,14 @@ mod tests {
     fn never_settles() {
         let mut acc = MetricsAccumulator::new(1.0, 0.0, 0.05);
         for k in 0..5 {
-            acc.push(k as f64, &[1.0, 0.0, 0.0], &[2.0; 3], &[0.0; 4], &[0.0; 4], 12.0);
+            acc.push(
+                k as f64,
+                &[1.0, 0.0, 0.0],
+                &[2.0; 3],
+                &[0.0; 4],
+                &[0.0; 4],
+                12.0,
+            );
         }
         assert_eq!(acc.finish(1.0).axes[0].settle_time, None);
         assert_eq!(acc.finish(1.0).overall.settle_time, None);

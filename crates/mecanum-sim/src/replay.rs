@@ -30,7 +30,9 @@ pub enum TorqueLogError {
         message: String,
     },
     /// A required column is missing from the header.
-    #[error("{file}: header has no `{column}` column; required columns are t,tau1,tau2,tau3,tau4 (found: {found})")]
+    #[error(
+        "{file}: header has no `{column}` column; required columns are t,tau1,tau2,tau3,tau4 (found: {found})"
+    )]
     MissingColumn {
         /// File.
         file: String,
@@ -63,27 +65,39 @@ impl TorqueLog {
     /// Reads a CSV file with a header containing `t,tau1,tau2,tau3,tau4` (any order, extra columns ignored).
     pub fn read(path: &Path) -> Result<TorqueLog, TorqueLogError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| TorqueLogError::Read { file: file.clone(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| TorqueLogError::Read {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
         Self::parse(&text, &file)
     }
 
     /// Parses CSV text; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<TorqueLog, TorqueLogError> {
-        let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_bytes());
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
         let headers = reader
             .headers()
-            .map_err(|e| TorqueLogError::Read { file: file.to_string(), message: e.to_string() })?
+            .map_err(|e| TorqueLogError::Read {
+                file: file.to_string(),
+                message: e.to_string(),
+            })?
             .clone();
         let mut index = [0usize; 5];
         for (slot, name) in index.iter_mut().zip(["t", "tau1", "tau2", "tau3", "tau4"]) {
-            *slot = headers.iter().position(|h| h == name).ok_or_else(|| TorqueLogError::MissingColumn {
-                file: file.to_string(),
-                column: name.to_string(),
-                found: headers.iter().collect::<Vec<_>>().join(","),
+            *slot = headers.iter().position(|h| h == name).ok_or_else(|| {
+                TorqueLogError::MissingColumn {
+                    file: file.to_string(),
+                    column: name.to_string(),
+                    found: headers.iter().collect::<Vec<_>>().join(","),
+                }
             })?;
         }
-        let mut log = TorqueLog { times: Vec::new(), torques: Vec::new() };
+        let mut log = TorqueLog {
+            times: Vec::new(),
+            torques: Vec::new(),
+        };
         for record in reader.records() {
             let record = record.map_err(|e| TorqueLogError::BadRow {
                 file: file.to_string(),
@@ -91,11 +105,23 @@ impl TorqueLog {
                 message: e.to_string(),
             })?;
             let line = record.position().map(|p| p.line() as usize).unwrap_or(0);
-            let bad = |message: String| TorqueLogError::BadRow { file: file.to_string(), line, message };
+            let bad = |message: String| TorqueLogError::BadRow {
+                file: file.to_string(),
+                line,
+                message,
+            };
             let mut values = [0.0; 5];
-            for (k, (&col, name)) in index.iter().zip(["t", "tau1", "tau2", "tau3", "tau4"]).enumerate() {
-                let cell = record.get(col).ok_or_else(|| bad(format!("missing `{name}` value")))?;
-                let v: f64 = cell.parse().map_err(|_| bad(format!("`{name}` = {cell:?} is not a number")))?;
+            for (k, (&col, name)) in index
+                .iter()
+                .zip(["t", "tau1", "tau2", "tau3", "tau4"])
+                .enumerate()
+            {
+                let cell = record
+                    .get(col)
+                    .ok_or_else(|| bad(format!("missing `{name}` value")))?;
+                let v: f64 = cell
+                    .parse()
+                    .map_err(|_| bad(format!("`{name}` = {cell:?} is not a number")))?;
                 if !v.is_finite() {
                     return Err(bad(format!("`{name}` = {cell} is not finite")));
                 }
@@ -103,14 +129,21 @@ impl TorqueLog {
             }
             if let Some(&last) = log.times.last() {
                 if values[0] <= last {
-                    return Err(bad(format!("time {} does not increase (previous row: {last})", values[0])));
+                    return Err(bad(format!(
+                        "time {} does not increase (previous row: {last})",
+                        values[0]
+                    )));
                 }
             }
             log.times.push(values[0]);
-            log.torques.push([values[1], values[2], values[3], values[4]]);
+            log.torques
+                .push([values[1], values[2], values[3], values[4]]);
         }
         if log.times.len() < 2 {
-            return Err(TorqueLogError::TooShort { file: file.to_string(), rows: log.times.len() });
+            return Err(TorqueLogError::TooShort {
+                file: file.to_string(),
+                rows: log.times.len(),
+            });
         }
         Ok(log)
     }
@@ -131,7 +164,10 @@ struct OpenLoop<'a> {
 impl OdeSystem for OpenLoop<'_> {
     type Error = core::convert::Infallible;
     fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Self::Error> {
-        let tau = self.log.torque_at(t).map(|v| mecanum_control::math::saturate(v, self.limit));
+        let tau = self
+            .log
+            .torque_at(t)
+            .map(|v| mecanum_control::math::saturate(v, self.limit));
         self.plant.derivative(t, x, &tau, dx);
         Ok(())
     }
@@ -147,11 +183,20 @@ pub struct ReplaySample {
 }
 
 /// Column names of a replay trace.
-pub const REPLAY_COLUMNS: [&str; 11] = ["t", "x", "y", "theta", "xdot", "ydot", "thetadot", "w1", "w2", "w3", "w4"];
+pub const REPLAY_COLUMNS: [&str; 11] = [
+    "t", "x", "y", "theta", "xdot", "ydot", "thetadot", "w1", "w2", "w3", "w4",
+];
 
 /// Integrates the plant from the log's first to its last time with RK4 steps
 /// of `dt`, torques saturated at `limit`, recording every `stride` steps.
-pub fn replay(plant: &Plant, log: &TorqueLog, dt: f64, limit: f64, stride: u64, pose: Vector3<f64>) -> Vec<ReplaySample> {
+pub fn replay(
+    plant: &Plant,
+    log: &TorqueLog,
+    dt: f64,
+    limit: f64,
+    stride: u64,
+    pose: Vector3<f64>,
+) -> Vec<ReplaySample> {
     let n = plant.dimension();
     let mut x = vec![0.0; n];
     plant.initial_state(&pose, &Vector3::zeros(), &mut x);
@@ -165,7 +210,18 @@ pub fn replay(plant: &Plant, log: &TorqueLog, dt: f64, limit: f64, stride: u64, 
         let w = plant.wheel_speeds(x);
         ReplaySample {
             t,
-            values: [m.pose.x, m.pose.y, m.pose.z, m.velocity.x, m.velocity.y, m.velocity.z, w[0], w[1], w[2], w[3]],
+            values: [
+                m.pose.x,
+                m.pose.y,
+                m.pose.z,
+                m.velocity.x,
+                m.velocity.y,
+                m.velocity.z,
+                w[0],
+                w[1],
+                w[2],
+                w[3],
+            ],
         }
     };
     let mut out = Vec::with_capacity((steps / stride.max(1) + 1) as usize);
@@ -202,14 +258,23 @@ mod tests {
     #[test]
     fn bad_files_name_the_row() {
         let e = TorqueLog::parse("t,tau1,tau2,tau3\n0,1,2,3\n", "f.csv").unwrap_err();
-        assert!(matches!(e, TorqueLogError::MissingColumn { ref column, .. } if column == "tau4"), "{e}");
-        let e = TorqueLog::parse("t,tau1,tau2,tau3,tau4\n0,1,2,3,4\n0.1,NaN,0,0,0\n", "f.csv").unwrap_err();
+        assert!(
+            matches!(e, TorqueLogError::MissingColumn { ref column, .. } if column == "tau4"),
+            "{e}"
+        );
+        let e = TorqueLog::parse("t,tau1,tau2,tau3,tau4\n0,1,2,3,4\n0.1,NaN,0,0,0\n", "f.csv")
+            .unwrap_err();
         assert!(matches!(e, TorqueLogError::BadRow { line: 3, .. }), "{e}");
         assert!(e.to_string().contains("tau1"));
-        let e = TorqueLog::parse("t,tau1,tau2,tau3,tau4\n0,1,2,3,4\n0.2,0,0,0,0\n0.1,0,0,0,0\n", "f.csv").unwrap_err();
+        let e = TorqueLog::parse(
+            "t,tau1,tau2,tau3,tau4\n0,1,2,3,4\n0.2,0,0,0,0\n0.1,0,0,0,0\n",
+            "f.csv",
+        )
+        .unwrap_err();
         assert!(matches!(e, TorqueLogError::BadRow { line: 4, .. }), "{e}");
         assert!(e.to_string().contains("does not increase"));
-        let e = TorqueLog::parse("t,tau1,tau2,tau3,tau4\ninf,1,2,3,4\n1,0,0,0,0\n", "f.csv").unwrap_err();
+        let e = TorqueLog::parse("t,tau1,tau2,tau3,tau4\ninf,1,2,3,4\n1,0,0,0,0\n", "f.csv")
+            .unwrap_err();
         assert!(matches!(e, TorqueLogError::BadRow { line: 2, .. }), "{e}");
         let e = TorqueLog::parse("t,tau1,tau2,tau3,tau4\n0,1,2,3,4\n", "f.csv").unwrap_err();
         assert!(matches!(e, TorqueLogError::TooShort { rows: 1, .. }));
@@ -217,7 +282,11 @@ mod tests {
 
     #[test]
     fn zero_order_hold() {
-        let log = TorqueLog::parse("t,tau1,tau2,tau3,tau4\n0,1,0,0,0\n1,2,0,0,0\n2,3,0,0,0\n", "f").unwrap();
+        let log = TorqueLog::parse(
+            "t,tau1,tau2,tau3,tau4\n0,1,0,0,0\n1,2,0,0,0\n2,3,0,0,0\n",
+            "f",
+        )
+        .unwrap();
         assert_eq!(log.torque_at(0.5)[0], 1.0);
         assert_eq!(log.torque_at(1.0)[0], 2.0);
         assert_eq!(log.torque_at(5.0)[0], 3.0);

@@ -5,14 +5,16 @@
 use std::time::Instant;
 
 use mecanum_control::integrate::{Rk4, step_time};
-use mecanum_control::{AnyReference, ControlError, ControlEvaluation, Controller, PrescribedPerformance, RobotModel};
+use mecanum_control::{
+    AnyReference, ControlError, ControlEvaluation, Controller, PrescribedPerformance, RobotModel,
+};
 use nalgebra::Vector3;
 
+use crate::Plant;
 use crate::closed_loop::{ClosedLoop, StageSample};
 use crate::metrics::MetricsAccumulator;
 use crate::response::{SimulationResponse, TraceSample};
 use crate::scenario::{BuiltController, ControllerKind, Scenario};
-use crate::Plant;
 
 /// Step, horizon and recording of one run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -91,7 +93,10 @@ pub struct RunFailure {
 }
 
 /// Runs a scenario with one of its controllers.
-pub fn run_scenario(scenario: &Scenario, kind: ControllerKind) -> Result<SimulationResponse, Box<RunFailure>> {
+pub fn run_scenario(
+    scenario: &Scenario,
+    kind: ControllerKind,
+) -> Result<SimulationResponse, Box<RunFailure>> {
     run_scenario_with(scenario, kind, &RunSettings::from_scenario(scenario))
 }
 
@@ -105,8 +110,20 @@ pub fn run_scenario_with(
     let reference = scenario.reference.build();
     let model = scenario.robot_model();
     let (pose, velocity) = scenario.initial_state();
-    let job = Job { scenario: &scenario.name, controller: kind.name(), plant: &plant, reference: &reference, input_model: &model, pose, velocity, settings };
-    match scenario.build_controller(kind).expect("scenario validated at load") {
+    let job = Job {
+        scenario: &scenario.name,
+        controller: kind.name(),
+        plant: &plant,
+        reference: &reference,
+        input_model: &model,
+        pose,
+        velocity,
+        settings,
+    };
+    match scenario
+        .build_controller(kind)
+        .expect("scenario validated at load")
+    {
         BuiltController::Fxafc(c) => simulate(&job, c.as_ref()),
         BuiltController::Stsmc(c) => simulate(&job, c.as_ref()),
     }
@@ -134,7 +151,10 @@ pub struct Job<'a> {
 }
 
 /// Integrates the closed loop from t = 0 to `t_end`.
-pub fn simulate<C: Controller>(job: &Job<'_>, controller: &C) -> Result<SimulationResponse, Box<RunFailure>> {
+pub fn simulate<C: Controller>(
+    job: &Job<'_>,
+    controller: &C,
+) -> Result<SimulationResponse, Box<RunFailure>> {
     let started = Instant::now();
     let s = job.settings;
     let system = ClosedLoop {
@@ -161,9 +181,16 @@ pub fn simulate<C: Controller>(job: &Job<'_>, controller: &C) -> Result<Simulati
     };
     let fail = |error: RunError, mut response: SimulationResponse, metrics: &MetricsAccumulator| {
         response.metrics = metrics.finish(started.elapsed().as_secs_f64());
-        Box::new(RunFailure { error, partial: response })
+        Box::new(RunFailure {
+            error,
+            partial: response,
+        })
     };
-    let control_error = |t: f64, source: ControlError| RunError::Control { controller: job.controller.to_string(), t, source };
+    let control_error = |t: f64, source: ControlError| RunError::Control {
+        controller: job.controller.to_string(),
+        t,
+        source,
+    };
     if let Err(e) = system.initialize(0.0, &job.pose, &job.velocity, &mut x) {
         return Err(fail(control_error(0.0, e), response, &metrics));
     }
@@ -176,7 +203,14 @@ pub fn simulate<C: Controller>(job: &Job<'_>, controller: &C) -> Result<Simulati
         };
         let bound = [s.scoring_funnel.bound(t).0; 3];
         let error: [f64; 3] = (stage.measurement.pose - stage.reference.pose).into();
-        metrics.push(t, &error, &bound, &stage.torque.into(), &stage.torque_command.into(), s.torque_limit);
+        metrics.push(
+            t,
+            &error,
+            &bound,
+            &stage.torque.into(),
+            &stage.torque_command.into(),
+            s.torque_limit,
+        );
         let in_detail = s.detail_window.is_some_and(|[a, b]| t >= a && t <= b);
         if k % stride == 0 || in_detail {
             let sample = trace_sample(job.plant, &x, rk4.k1_mut(n), &stage, bound, error);
@@ -194,8 +228,16 @@ pub fn simulate<C: Controller>(job: &Job<'_>, controller: &C) -> Result<Simulati
             return Err(fail(control_error(t, e), response, &metrics));
         }
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            let what = if i < job.plant.dimension() { "plant state" } else { "controller state" };
-            let error = RunError::Diverged { controller: job.controller.to_string(), t: step_time(0.0, s.dt, k + 1), what: what.to_string() };
+            let what = if i < job.plant.dimension() {
+                "plant state"
+            } else {
+                "controller state"
+            };
+            let error = RunError::Diverged {
+                controller: job.controller.to_string(),
+                t: step_time(0.0, s.dt, k + 1),
+                what: what.to_string(),
+            };
             return Err(fail(error, response, &metrics));
         }
     }
@@ -213,7 +255,8 @@ fn trace_sample<E: ControlEvaluation>(
 ) -> TraceSample {
     let n = plant.dimension();
     let acceleration = plant.world_acceleration(&x[..n], &dx[..n]);
-    let lumped = plant.lumped_disturbance(stage.t, &stage.measurement, &acceleration, &stage.torque);
+    let lumped =
+        plant.lumped_disturbance(stage.t, &stage.measurement, &acceleration, &stage.torque);
     TraceSample {
         t: stage.t,
         pose: stage.measurement.pose.into(),

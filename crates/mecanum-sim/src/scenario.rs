@@ -11,8 +11,8 @@ use mecanum_control::fuzzy::{FUZZY_INPUTS, MembershipSets};
 use mecanum_control::math::OddPower;
 use mecanum_control::{
     AnyReference, Circle, ConstantPose, FuzzyBasis, Fxafc, FxafcGains, Fxeso, Lemniscate,
-    LinearEso, Observer, ObserverInput, ParameterError, PrescribedPerformance, Reference, RobotModel,
-    RobotParameters, Stsmc, StsmcGains,
+    LinearEso, Observer, ObserverInput, ParameterError, PrescribedPerformance, Reference,
+    RobotModel, RobotParameters, Stsmc, StsmcGains,
 };
 use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
@@ -197,9 +197,19 @@ impl ReferenceSettings {
                 theta_amplitude,
                 theta_frequency,
             }),
-            ReferenceSettings::Circle { centre, radius, angular_rate, initial_heading, yaw_rate } => {
-                AnyReference::Circle(Circle { centre, radius, angular_rate, initial_heading, yaw_rate })
-            }
+            ReferenceSettings::Circle {
+                centre,
+                radius,
+                angular_rate,
+                initial_heading,
+                yaw_rate,
+            } => AnyReference::Circle(Circle {
+                centre,
+                radius,
+                angular_rate,
+                initial_heading,
+                yaw_rate,
+            }),
             ReferenceSettings::Constant { pose } => AnyReference::Constant(ConstantPose { pose }),
         }
     }
@@ -220,7 +230,11 @@ pub struct FunnelSettings {
 impl FunnelSettings {
     /// As the core type.
     pub fn build(&self) -> PrescribedPerformance {
-        PrescribedPerformance { initial: self.eta0, terminal: self.eta_inf, decay_rate: self.decay_rate }
+        PrescribedPerformance {
+            initial: self.eta0,
+            terminal: self.eta_inf,
+            decay_rate: self.decay_rate,
+        }
     }
 }
 
@@ -262,10 +276,30 @@ impl ObserverSettings {
     /// As the core type.
     pub fn build(&self) -> Observer {
         match *self {
-            ObserverSettings::Fxeso { k_x, h_x, k_d, h_d, w_d, mu1, mu2, nu1, nu2 } => {
-                Observer::FixedTime(Fxeso { k_x, h_x, k_d, h_d, w_d, mu1, mu2, nu1, nu2 })
+            ObserverSettings::Fxeso {
+                k_x,
+                h_x,
+                k_d,
+                h_d,
+                w_d,
+                mu1,
+                mu2,
+                nu1,
+                nu2,
+            } => Observer::FixedTime(Fxeso {
+                k_x,
+                h_x,
+                k_d,
+                h_d,
+                w_d,
+                mu1,
+                mu2,
+                nu1,
+                nu2,
+            }),
+            ObserverSettings::Linear { beta1, beta2 } => {
+                Observer::Linear(LinearEso { beta1, beta2 })
             }
-            ObserverSettings::Linear { beta1, beta2 } => Observer::Linear(LinearEso { beta1, beta2 }),
         }
     }
 
@@ -374,7 +408,11 @@ pub enum ControllerKind {
 
 impl ControllerKind {
     /// All three, in the paper's order.
-    pub const ALL: [ControllerKind; 3] = [ControllerKind::FxafcG, ControllerKind::Fxafc, ControllerKind::Stsmc];
+    pub const ALL: [ControllerKind; 3] = [
+        ControllerKind::FxafcG,
+        ControllerKind::Fxafc,
+        ControllerKind::Stsmc,
+    ];
 
     /// `fxafc-g`, `fxafc`, `stsmc`.
     pub fn name(&self) -> &'static str {
@@ -447,15 +485,31 @@ impl Scenario {
     /// Parses and validates scenario text; `file` names it in errors.
     pub fn from_toml(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
         let locate = |key: String, message: String, span: Option<Range<usize>>| {
-            let (line, column) = span.as_ref().map(|s| line_column(text, s.start)).unwrap_or((0, 0));
-            ScenarioError { file: file.to_string(), line, column, key, message, span, source_text: text.to_string() }
+            let (line, column) = span
+                .as_ref()
+                .map(|s| line_column(text, s.start))
+                .unwrap_or((0, 0));
+            ScenarioError {
+                file: file.to_string(),
+                line,
+                column,
+                key,
+                message,
+                span,
+                source_text: text.to_string(),
+            }
         };
-        let deserializer = toml::Deserializer::parse(text).map_err(|e| locate(String::new(), e.message().to_string(), e.span()))?;
+        let deserializer = toml::Deserializer::parse(text)
+            .map_err(|e| locate(String::new(), e.message().to_string(), e.span()))?;
         let scenario: Scenario = serde_path_to_error::deserialize(deserializer).map_err(|e| {
             let key = e.path().to_string();
             let inner = e.into_inner();
             let span = inner.span().or_else(|| key_span(text, &key));
-            locate(if key == "." { String::new() } else { key }, inner.message().to_string(), span)
+            locate(
+                if key == "." { String::new() } else { key },
+                inner.message().to_string(),
+                span,
+            )
         })?;
         scenario.validate().map_err(|(key, message)| {
             let span = key_span(text, &key);
@@ -468,58 +522,115 @@ impl Scenario {
     pub fn validate(&self) -> Result<(), (String, String)> {
         let bad = |key: &str, msg: String| Err((key.to_string(), msg));
         let s = &self.simulation;
-        for (key, v) in [("simulation.t_end", s.t_end), ("simulation.dt", s.dt), ("simulation.record_interval", s.record_interval)] {
+        for (key, v) in [
+            ("simulation.t_end", s.t_end),
+            ("simulation.dt", s.dt),
+            ("simulation.record_interval", s.record_interval),
+        ] {
             if !(v.is_finite() && v > 0.0) {
                 return bad(key, format!("must be a finite number > 0, got {v}"));
             }
         }
         if s.dt > s.t_end {
-            return bad("simulation.dt", format!("step {} s is larger than the horizon t_end = {} s", s.dt, s.t_end));
+            return bad(
+                "simulation.dt",
+                format!(
+                    "step {} s is larger than the horizon t_end = {} s",
+                    s.dt, s.t_end
+                ),
+            );
         }
         if !is_multiple(s.t_end, s.dt) {
-            return bad("simulation.t_end", format!("must be a whole number of steps dt = {} s", s.dt));
+            return bad(
+                "simulation.t_end",
+                format!("must be a whole number of steps dt = {} s", s.dt),
+            );
         }
         if !is_multiple(s.record_interval, s.dt) {
-            return bad("simulation.record_interval", format!("must be a whole multiple of dt = {} s", s.dt));
+            return bad(
+                "simulation.record_interval",
+                format!("must be a whole multiple of dt = {} s", s.dt),
+            );
         }
-        if !(s.steady_state_from.is_finite() && s.steady_state_from >= 0.0 && s.steady_state_from < s.t_end) {
-            return bad("simulation.steady_state_from", format!("must be in [0, t_end), got {}", s.steady_state_from));
+        if !(s.steady_state_from.is_finite()
+            && s.steady_state_from >= 0.0
+            && s.steady_state_from < s.t_end)
+        {
+            return bad(
+                "simulation.steady_state_from",
+                format!("must be in [0, t_end), got {}", s.steady_state_from),
+            );
         }
         if !(s.settle_threshold.is_finite() && s.settle_threshold > 0.0) {
-            return bad("simulation.settle_threshold", format!("must be > 0, got {}", s.settle_threshold));
+            return bad(
+                "simulation.settle_threshold",
+                format!("must be > 0, got {}", s.settle_threshold),
+            );
         }
         if let Some([a, b]) = s.detail_window {
             if !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b && b <= s.t_end) {
-                return bad("simulation.detail_window", format!("must satisfy 0 <= t0 < t1 <= t_end, got [{a}, {b}]"));
+                return bad(
+                    "simulation.detail_window",
+                    format!("must satisfy 0 <= t0 < t1 <= t_end, got [{a}, {b}]"),
+                );
             }
         }
         if let Err(e) = self.robot.parameters().validate() {
             return Err(locate_parameter("robot", &e));
         }
         if !(self.robot.torque_limit.is_finite() && self.robot.torque_limit > 0.0) {
-            return bad("robot.torque_limit", format!("must be a finite number > 0 N m, got {}", self.robot.torque_limit));
+            return bad(
+                "robot.torque_limit",
+                format!(
+                    "must be a finite number > 0 N m, got {}",
+                    self.robot.torque_limit
+                ),
+            );
         }
         let f = &self.friction;
         for i in 0..4 {
-            for (name, v) in [("base", f.base[i]), ("amplitude", f.amplitude[i]), ("frequency", f.frequency[i]), ("phase", f.phase[i])] {
+            for (name, v) in [
+                ("base", f.base[i]),
+                ("amplitude", f.amplitude[i]),
+                ("frequency", f.frequency[i]),
+                ("phase", f.phase[i]),
+            ] {
                 if !v.is_finite() {
-                    return bad(&format!("friction.{name}"), format!("entry {} must be finite, got {v}", i + 1));
+                    return bad(
+                        &format!("friction.{name}"),
+                        format!("entry {} must be finite, got {v}", i + 1),
+                    );
                 }
             }
         }
         if f.lower_bound() < 0.0 {
-            return bad("friction.base", format!("friction must stay >= 0: base - |amplitude| reaches {}", f.lower_bound()));
+            return bad(
+                "friction.base",
+                format!(
+                    "friction must stay >= 0: base - |amplitude| reaches {}",
+                    f.lower_bound()
+                ),
+            );
         }
         for (i, t) in self.disturbance.sinusoids.iter().enumerate() {
             let key = format!("disturbance.sinusoids[{i}]");
             if !(1..=4).contains(&t.wheel) {
-                return bad(&format!("{key}.wheel"), format!("wheel must be 1, 2, 3 or 4, got {}", t.wheel));
+                return bad(
+                    &format!("{key}.wheel"),
+                    format!("wheel must be 1, 2, 3 or 4, got {}", t.wheel),
+                );
             }
             if !(t.amplitude.is_finite() && t.frequency.is_finite() && t.phase.is_finite()) {
-                return bad(&key, "amplitude, frequency and phase must be finite".to_string());
+                return bad(
+                    &key,
+                    "amplitude, frequency and phase must be finite".to_string(),
+                );
             }
         }
-        for (key, arr) in [("initial.pose", self.initial.pose), ("initial.velocity", self.initial.velocity)] {
+        for (key, arr) in [
+            ("initial.pose", self.initial.pose),
+            ("initial.velocity", self.initial.velocity),
+        ] {
             if arr.iter().any(|v| !v.is_finite()) {
                 return bad(key, "entries must be finite".to_string());
             }
@@ -527,7 +638,13 @@ impl Scenario {
         let r = self.reference.build();
         for t in [0.0, s.t_end] {
             let smp = r.sample(t);
-            if smp.pose.iter().chain(smp.velocity.iter()).chain(smp.acceleration.iter()).any(|v| !v.is_finite()) {
+            if smp
+                .pose
+                .iter()
+                .chain(smp.velocity.iter())
+                .chain(smp.acceleration.iter())
+                .any(|v| !v.is_finite())
+            {
                 return bad("reference", "parameters must be finite".to_string());
             }
         }
@@ -549,7 +666,10 @@ impl Scenario {
 
     /// The controllers this scenario configures.
     pub fn controllers(&self) -> Vec<ControllerKind> {
-        ControllerKind::ALL.into_iter().filter(|k| self.section(*k)).collect()
+        ControllerKind::ALL
+            .into_iter()
+            .filter(|k| self.section(*k))
+            .collect()
     }
 
     /// The robot model (plant and controllers' nominal model).
@@ -579,19 +699,32 @@ impl Scenario {
 
     /// Initial pose and velocity.
     pub fn initial_state(&self) -> (Vector3<f64>, Vector3<f64>) {
-        (Vector3::from(self.initial.pose), Vector3::from(self.initial.velocity))
+        (
+            Vector3::from(self.initial.pose),
+            Vector3::from(self.initial.velocity),
+        )
     }
 
     /// Builds a controller, with located errors.
     pub fn build_controller(&self, kind: ControllerKind) -> Result<BuiltController, BuildError> {
         let section = kind.section();
         let missing = || BuildError {
-            located: (section.to_string(), format!("the scenario has no [{section}] table, needed for --controller {}", kind.name())),
+            located: (
+                section.to_string(),
+                format!(
+                    "the scenario has no [{section}] table, needed for --controller {}",
+                    kind.name()
+                ),
+            ),
         };
         match kind {
             ControllerKind::FxafcG | ControllerKind::Fxafc => {
-                let s = if kind == ControllerKind::FxafcG { self.fxafc_g.as_ref() } else { self.fxafc.as_ref() }
-                    .ok_or_else(missing)?;
+                let s = if kind == ControllerKind::FxafcG {
+                    self.fxafc_g.as_ref()
+                } else {
+                    self.fxafc.as_ref()
+                }
+                .ok_or_else(missing)?;
                 let c = build_fxafc(s, section).map_err(|located| BuildError { located })?;
                 if let Some(funnel) = c.funnel() {
                     let (pose, _) = self.initial_state();
@@ -622,13 +755,19 @@ impl Scenario {
                 let s = self.stsmc.as_ref().ok_or_else(missing)?;
                 let observer = s.observer.build();
                 let c = Stsmc::new(
-                    StsmcGains { k1: s.k1, k2: s.k2, lambda: s.lambda },
+                    StsmcGains {
+                        k1: s.k1,
+                        k2: s.k2,
+                        lambda: s.lambda,
+                    },
                     observer,
                     s.observer_input.build(),
                     self.robot_model(),
                     Vector4::from(s.nominal_friction),
                 )
-                .map_err(|e| BuildError { located: locate_controller_parameter(section, s.observer.key(), &e) })?;
+                .map_err(|e| BuildError {
+                    located: locate_controller_parameter(section, s.observer.key(), &e),
+                })?;
                 Ok(BuiltController::Stsmc(Box::new(c)))
             }
         }
@@ -652,7 +791,10 @@ fn build_fxafc(s: &FxafcSettings, section: &str) -> Result<Fxafc, (String, Strin
         gamma_f: s.gamma_f,
         kappa_f: s.kappa_f,
         psi: s.psi,
-        power: OddPower { numerator: s.power[0], denominator: s.power[1] },
+        power: OddPower {
+            numerator: s.power[0],
+            denominator: s.power[1],
+        },
     };
     let basis = match &s.fuzzy {
         None => FuzzyBasis::default(),
@@ -660,33 +802,57 @@ fn build_fxafc(s: &FxafcSettings, section: &str) -> Result<Fxafc, (String, Strin
             let mut sets = [MembershipSets::project_default(); FUZZY_INPUTS];
             for i in 0..FUZZY_INPUTS {
                 sets[i] = MembershipSets::new(i, &f.centres[i], &f.spreads[i]).map_err(|e| {
-                    let key = if f.centres[i].len() != f.spreads[i].len() || f.centres[i].is_empty() {
+                    let key = if f.centres[i].len() != f.spreads[i].len() || f.centres[i].is_empty()
+                    {
                         format!("{section}.fuzzy.centres")
-                    } else if matches!(e, ParameterError::NotPositive { .. } | ParameterError::NotFinite { name: "fuzzy spread" }) {
+                    } else if matches!(
+                        e,
+                        ParameterError::NotPositive { .. }
+                            | ParameterError::NotFinite {
+                                name: "fuzzy spread"
+                            }
+                    ) {
                         format!("{section}.fuzzy.spreads")
                     } else {
                         format!("{section}.fuzzy.centres")
                     };
                     let extra = if f.centres[i].len() != f.spreads[i].len() {
-                        format!(" (centres has {}, spreads has {})", f.centres[i].len(), f.spreads[i].len())
+                        format!(
+                            " (centres has {}, spreads has {})",
+                            f.centres[i].len(),
+                            f.spreads[i].len()
+                        )
                     } else {
                         String::new()
                     };
-                    (key, format!("input {} ({}): {e}{extra}", i, FUZZY_INPUT_NAMES[i]))
+                    (
+                        key,
+                        format!("input {} ({}): {e}{extra}", i, FUZZY_INPUT_NAMES[i]),
+                    )
                 })?;
             }
             FuzzyBasis::new(sets).map_err(|e| (format!("{section}.fuzzy"), e.to_string()))?
         }
     };
     let funnel = s.funnel.map(|f| [f.build(); 3]);
-    Fxafc::new(gains, funnel, basis, s.observer.build(), s.observer_input.build())
-        .map_err(|e| locate_controller_parameter(section, s.observer.key(), &e))
+    Fxafc::new(
+        gains,
+        funnel,
+        basis,
+        s.observer.build(),
+        s.observer_input.build(),
+    )
+    .map_err(|e| locate_controller_parameter(section, s.observer.key(), &e))
 }
 
 const FUZZY_INPUT_NAMES: [&str; 4] = ["theta", "xdot", "ydot", "thetadot"];
 
 /// The key path of a core parameter error inside a controller section.
-fn locate_controller_parameter(section: &str, observer: &str, e: &ParameterError) -> (String, String) {
+fn locate_controller_parameter(
+    section: &str,
+    observer: &str,
+    e: &ParameterError,
+) -> (String, String) {
     let field = match e {
         ParameterError::NotPositive { name, .. }
         | ParameterError::Negative { name, .. }
@@ -701,7 +867,9 @@ fn locate_controller_parameter(section: &str, observer: &str, e: &ParameterError
             "kd" => format!("observer.{observer}.k_d"),
             "hd" => format!("observer.{observer}.h_d"),
             "wd" => format!("observer.{observer}.w_d"),
-            n @ ("mu1" | "mu2" | "nu1" | "nu2" | "beta1" | "beta2") => format!("observer.{observer}.{n}"),
+            n @ ("mu1" | "mu2" | "nu1" | "nu2" | "beta1" | "beta2") => {
+                format!("observer.{observer}.{n}")
+            }
             n => n.to_string(),
         },
         ParameterError::OddPower { .. } => "power".to_string(),
@@ -711,7 +879,9 @@ fn locate_controller_parameter(section: &str, observer: &str, e: &ParameterError
             _ => format!("observer.{observer}.beta1"),
         },
         ParameterError::FunnelOrder { .. } => "funnel.eta0".to_string(),
-        ParameterError::FuzzySetCount { .. } | ParameterError::FuzzyRuleCount { .. } => "fuzzy".to_string(),
+        ParameterError::FuzzySetCount { .. } | ParameterError::FuzzyRuleCount { .. } => {
+            "fuzzy".to_string()
+        }
         ParameterError::StateLength { .. } => String::new(),
     };
     (format!("{section}.{field}"), e.to_string())
@@ -719,9 +889,9 @@ fn locate_controller_parameter(section: &str, observer: &str, e: &ParameterError
 
 fn locate_parameter(section: &str, e: &ParameterError) -> (String, String) {
     match e {
-        ParameterError::NotPositive { name, .. } | ParameterError::NotFinite { name } | ParameterError::Negative { name, .. } => {
-            (format!("{section}.{name}"), e.to_string())
-        }
+        ParameterError::NotPositive { name, .. }
+        | ParameterError::NotFinite { name }
+        | ParameterError::Negative { name, .. } => (format!("{section}.{name}"), e.to_string()),
         _ => (section.to_string(), e.to_string()),
     }
 }
@@ -736,7 +906,12 @@ fn is_multiple(a: f64, b: f64) -> bool {
 pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
     let line = before.matches('\n').count() + 1;
-    let column = before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0) + 1;
+    let column = before
+        .rsplit('\n')
+        .next()
+        .map(|l| l.chars().count())
+        .unwrap_or(0)
+        + 1;
     (line, column)
 }
 
@@ -748,7 +923,9 @@ pub fn key_span(text: &str, path: &str) -> Option<Range<usize>> {
     let mut parts: Vec<(String, Option<usize>)> = Vec::new();
     for seg in path.split('.').filter(|s| !s.is_empty()) {
         match seg.split_once('[') {
-            Some((name, idx)) => parts.push((name.to_string(), idx.trim_end_matches(']').parse().ok())),
+            Some((name, idx)) => {
+                parts.push((name.to_string(), idx.trim_end_matches(']').parse().ok()))
+            }
             None => parts.push((seg.to_string(), None)),
         }
     }

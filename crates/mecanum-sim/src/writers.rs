@@ -18,7 +18,10 @@ pub struct WriteError {
 
 /// Writes `bytes` to `path` atomically: `path.tmp` first, then a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
-    let err = |source| WriteError { path: path.to_path_buf(), source };
+    let err = |source| WriteError {
+        path: path.to_path_buf(),
+        source,
+    };
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
@@ -59,7 +62,10 @@ pub fn write_trace_csv(path: &Path, samples: &[TraceSample]) -> Result<(), Write
 
 /// Writes pretty JSON atomically.
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), WriteError> {
-    let text = serde_json::to_string_pretty(value).map_err(|e| WriteError { path: path.to_path_buf(), source: e.into() })?;
+    let text = serde_json::to_string_pretty(value).map_err(|e| WriteError {
+        path: path.to_path_buf(),
+        source: e.into(),
+    })?;
     write_atomic(path, text.as_bytes())
 }
 

@@ -22,7 +22,8 @@ pub fn prepare_output(dir: &Path, force: bool) -> Result<(), CliError> {
             )));
         }
     }
-    std::fs::create_dir_all(dir).map_err(|e| CliError::Failed(format!("cannot create {}: {e}", dir.display())))
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CliError::Failed(format!("cannot create {}: {e}", dir.display())))
 }
 
 /// Finds a file shipped in the repository's `scenarios/` folder, from the
@@ -32,5 +33,7 @@ pub fn shipped_scenario(name: &str) -> PathBuf {
     if local.exists() {
         return local;
     }
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name)
 }

@@ -2,11 +2,11 @@
 
 use std::path::PathBuf;
 
+use mecanum_control::nalgebra::Vector3;
 use mecanum_control::{RobotModel, RobotParameters};
 use mecanum_sim::replay::{TorqueLog, replay, replay_csv};
 use mecanum_sim::writers::write_atomic;
 use mecanum_sim::{Plant, PlantKind, Scenario, ViscousFriction, WheelDisturbance};
-use mecanum_control::nalgebra::Vector3;
 
 use crate::error::CliError;
 
@@ -47,9 +47,11 @@ fn parse_friction(s: &str) -> Result<ViscousFriction, CliError> {
         "paper" => Ok(ViscousFriction::paper()),
         "none" => Ok(ViscousFriction::constant([0.0; 4])),
         _ => {
-            let values = s
-                .strip_prefix("constant:")
-                .map(|v| v.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<Vec<_>, _>>());
+            let values = s.strip_prefix("constant:").map(|v| {
+                v.split(',')
+                    .map(|x| x.trim().parse::<f64>())
+                    .collect::<Result<Vec<_>, _>>()
+            });
             match values {
                 Some(Ok(v)) if v.len() == 4 && v.iter().all(|d| d.is_finite() && *d >= 0.0) => {
                     Ok(ViscousFriction::constant([v[0], v[1], v[2], v[3]]))
@@ -65,10 +67,16 @@ fn parse_friction(s: &str) -> Result<ViscousFriction, CliError> {
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
     let kind = PlantKind::from_name(&args.plant).ok_or_else(|| {
-        CliError::Input(format!("--plant {:?}: unknown plant; choose wheel-space, rigid-body or design", args.plant))
+        CliError::Input(format!(
+            "--plant {:?}: unknown plant; choose wheel-space, rigid-body or design",
+            args.plant
+        ))
     })?;
     if !(args.dt.is_finite() && args.dt > 0.0) {
-        return Err(CliError::Input(format!("--dt {}: must be a finite number > 0", args.dt)));
+        return Err(CliError::Input(format!(
+            "--dt {}: must be a finite number > 0",
+            args.dt
+        )));
     }
     if args.every == 0 {
         return Err(CliError::Input("--every must be at least 1".into()));
@@ -76,28 +84,55 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let (model, friction, disturbance, limit) = match &args.scenario {
         Some(path) => {
             let s = Scenario::load(path)?;
-            (s.robot_model(), s.friction.clone(), s.disturbance.clone(), s.robot.torque_limit)
+            (
+                s.robot_model(),
+                s.friction.clone(),
+                s.disturbance.clone(),
+                s.robot.torque_limit,
+            )
         }
         None => {
             if !(args.torque_limit.is_finite() && args.torque_limit > 0.0) {
-                return Err(CliError::Input(format!("--torque-limit {}: must be > 0", args.torque_limit)));
+                return Err(CliError::Input(format!(
+                    "--torque-limit {}: must be > 0",
+                    args.torque_limit
+                )));
             }
             let disturbance = match args.disturbance.as_str() {
                 "none" => WheelDisturbance::none(),
                 "paper" => WheelDisturbance::paper(),
-                d => return Err(CliError::Input(format!("--disturbance {d:?}: expected `none` or `paper`"))),
+                d => {
+                    return Err(CliError::Input(format!(
+                        "--disturbance {d:?}: expected `none` or `paper`"
+                    )));
+                }
             };
-            let model = RobotModel::new(RobotParameters::default()).expect("paper parameters are valid");
-            (model, parse_friction(&args.friction)?, disturbance, args.torque_limit)
+            let model =
+                RobotModel::new(RobotParameters::default()).expect("paper parameters are valid");
+            (
+                model,
+                parse_friction(&args.friction)?,
+                disturbance,
+                args.torque_limit,
+            )
         }
     };
     let log = TorqueLog::read(&args.torques).map_err(|e| CliError::Input(e.to_string()))?;
     if args.dt > log.times[log.times.len() - 1] - log.times[0] {
-        return Err(CliError::Input(format!("--dt {} is longer than the log's time span", args.dt)));
+        return Err(CliError::Input(format!(
+            "--dt {} is longer than the log's time span",
+            args.dt
+        )));
     }
-    let plant = Plant { kind, model, friction, disturbance };
+    let plant = Plant {
+        kind,
+        model,
+        friction,
+        disturbance,
+    };
     let samples = replay(&plant, &log, args.dt, limit, args.every, Vector3::zeros());
-    write_atomic(&args.out, replay_csv(&samples).as_bytes()).map_err(|e| CliError::Failed(e.to_string()))?;
+    write_atomic(&args.out, replay_csv(&samples).as_bytes())
+        .map_err(|e| CliError::Failed(e.to_string()))?;
     eprintln!("wrote {} rows to {}", samples.len(), args.out.display());
     Ok(())
 }

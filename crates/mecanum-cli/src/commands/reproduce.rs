@@ -45,26 +45,40 @@ struct Job<'a> {
     settings: RunSettings,
 }
 
-fn settings_for(s: &Scenario, dt: Option<f64>, t_end: Option<f64>) -> Result<RunSettings, CliError> {
+fn settings_for(
+    s: &Scenario,
+    dt: Option<f64>,
+    t_end: Option<f64>,
+) -> Result<RunSettings, CliError> {
     let mut set = RunSettings::from_scenario(s);
     if let Some(dt) = dt {
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(CliError::Input(format!("--dt {dt}: must be a finite number > 0")));
+            return Err(CliError::Input(format!(
+                "--dt {dt}: must be a finite number > 0"
+            )));
         }
         set.dt = dt;
     }
     if let Some(t) = t_end {
         if !(t.is_finite() && t > 0.0) {
-            return Err(CliError::Input(format!("--t-end {t}: must be a finite number > 0")));
+            return Err(CliError::Input(format!(
+                "--t-end {t}: must be a finite number > 0"
+            )));
         }
         set.t_end = t;
     }
     if set.dt > set.t_end {
-        return Err(CliError::Input(format!("step {} s is larger than the horizon {} s", set.dt, set.t_end)));
+        return Err(CliError::Input(format!(
+            "step {} s is larger than the horizon {} s",
+            set.dt, set.t_end
+        )));
     }
     let n = (set.t_end / set.dt).round();
     if (n * set.dt - set.t_end).abs() > 1e-9 * set.t_end {
-        return Err(CliError::Input(format!("the horizon {} s is not a whole number of steps of {} s", set.t_end, set.dt)));
+        return Err(CliError::Input(format!(
+            "the horizon {} s is not a whole number of steps of {} s",
+            set.t_end, set.dt
+        )));
     }
     // Keep the record interval a multiple of the step.
     let stride = (set.record_interval / set.dt).round().max(1.0);
@@ -76,9 +90,11 @@ fn settings_for(s: &Scenario, dt: Option<f64>, t_end: Option<f64>) -> Result<Run
 fn progress(len: usize, what: &str) -> ProgressBar {
     let bar = ProgressBar::new(len as u64);
     bar.set_style(
-        ProgressStyle::with_template("{msg:>12} [{bar:30}] {pos}/{len} runs, {elapsed} elapsed, ETA {eta}")
-            .expect("valid template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{msg:>12} [{bar:30}] {pos}/{len} runs, {elapsed} elapsed, ETA {eta}",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
     );
     bar.set_message(what.to_string());
     bar
@@ -98,18 +114,35 @@ fn run_all(jobs: &[Job<'_>], what: &str) -> Vec<Outcome> {
 }
 
 fn record(r: &SimulationResponse) -> RunRecord {
-    RunRecord { controller: r.controller.clone(), scenario: r.scenario.clone(), dt: r.dt, t_end: r.t_end, metrics: r.metrics }
+    RunRecord {
+        controller: r.controller.clone(),
+        scenario: r.scenario.clone(),
+        dt: r.dt,
+        t_end: r.t_end,
+        metrics: r.metrics,
+    }
 }
 
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
     let started = Instant::now();
-    let nominal_path = args.nominal.clone().unwrap_or_else(|| super::shipped_scenario("paper-nominal.toml"));
-    let disturbed_path = args.disturbed.clone().unwrap_or_else(|| super::shipped_scenario("paper-disturbed.toml"));
-    let scenarios = [Scenario::load(&nominal_path)?, Scenario::load(&disturbed_path)?];
+    let nominal_path = args
+        .nominal
+        .clone()
+        .unwrap_or_else(|| super::shipped_scenario("paper-nominal.toml"));
+    let disturbed_path = args
+        .disturbed
+        .clone()
+        .unwrap_or_else(|| super::shipped_scenario("paper-disturbed.toml"));
+    let scenarios = [
+        Scenario::load(&nominal_path)?,
+        Scenario::load(&disturbed_path)?,
+    ];
     for f in &args.step_study {
         if !(f.is_finite() && *f > 0.0) {
-            return Err(CliError::Input(format!("--step-study {f}: multipliers must be > 0")));
+            return Err(CliError::Input(format!(
+                "--step-study {f}: multipliers must be > 0"
+            )));
         }
     }
     let mut jobs = Vec::new();
@@ -117,9 +150,17 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         let settings = settings_for(s, args.dt, args.t_end)?;
         for kind in ControllerKind::ALL {
             if s.build_controller(kind).is_err() {
-                return Err(CliError::Input(format!("scenario {} has no valid [{}] table", s.name, kind.section())));
+                return Err(CliError::Input(format!(
+                    "scenario {} has no valid [{}] table",
+                    s.name,
+                    kind.section()
+                )));
             }
-            jobs.push(Job { scenario: s, kind, settings });
+            jobs.push(Job {
+                scenario: s,
+                kind,
+                settings,
+            });
         }
     }
     super::prepare_output(&args.out, args.force)?;
@@ -131,14 +172,31 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     for o in outcomes {
         match o {
             Ok(r) => {
-                write_trace_csv(&args.out.join(format!("{}-{}.csv", r.scenario, r.controller)), &r.trace).map_err(failed)?;
+                write_trace_csv(
+                    &args
+                        .out
+                        .join(format!("{}-{}.csv", r.scenario, r.controller)),
+                    &r.trace,
+                )
+                .map_err(failed)?;
                 responses.push(r);
             }
             Err(f) => {
                 let stem = format!("{}-{}", f.partial.scenario, f.partial.controller);
-                write_trace_csv(&args.out.join(format!("{stem}.partial.csv")), &f.partial.trace).map_err(failed)?;
-                write_atomic(&args.out.join(format!("{stem}.partial.reason.txt")), format!("{}\n", f.error).as_bytes()).map_err(failed)?;
-                failures.push(format!("{stem}: {} (trace up to then in {stem}.partial.csv)", f.error));
+                write_trace_csv(
+                    &args.out.join(format!("{stem}.partial.csv")),
+                    &f.partial.trace,
+                )
+                .map_err(failed)?;
+                write_atomic(
+                    &args.out.join(format!("{stem}.partial.reason.txt")),
+                    format!("{}\n", f.error).as_bytes(),
+                )
+                .map_err(failed)?;
+                failures.push(format!(
+                    "{stem}: {} (trace up to then in {stem}.partial.csv)",
+                    f.error
+                ));
             }
         }
     }
@@ -152,7 +210,11 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             settings.dt *= factor;
             settings.record_interval = settings.t_end; // metrics only
             settings.detail_window = None;
-            study_jobs.push(Job { scenario: j.scenario, kind: j.kind, settings });
+            study_jobs.push(Job {
+                scenario: j.scenario,
+                kind: j.kind,
+                settings,
+            });
         }
     }
     let study: Vec<RunRecord> = run_all(&study_jobs, "step study")
@@ -160,24 +222,44 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         .filter_map(|o| match o {
             Ok(r) => Some(record(&r)),
             Err(f) => {
-                failures.push(format!("step study {}-{} at dt = {}: {}", f.partial.scenario, f.partial.controller, f.partial.dt, f.error));
+                failures.push(format!(
+                    "step study {}-{} at dt = {}: {}",
+                    f.partial.scenario, f.partial.controller, f.partial.dt, f.error
+                ));
                 None
             }
         })
         .collect();
 
     write_json(&args.out.join("metrics.json"), &metrics_json(&records)).map_err(failed)?;
-    write_atomic(&args.out.join("metrics.md"), metrics_markdown(&records).as_bytes()).map_err(failed)?;
-    let claims = evaluate_claims(&records, &ClaimCriteria { torque_limit: scenarios[0].robot.torque_limit, ..ClaimCriteria::default() });
+    write_atomic(
+        &args.out.join("metrics.md"),
+        metrics_markdown(&records).as_bytes(),
+    )
+    .map_err(failed)?;
+    let claims = evaluate_claims(
+        &records,
+        &ClaimCriteria {
+            torque_limit: scenarios[0].robot.torque_limit,
+            ..ClaimCriteria::default()
+        },
+    );
     let document = claims_document(&claims, &step_study_markdown(&records, &study), &failures);
     write_atomic(&args.out.join("claims.md"), document.as_bytes()).map_err(failed)?;
 
     let set = FigureSet {
-        nominal: responses.iter().filter(|r| r.scenario == scenarios[0].name).collect(),
-        disturbed: responses.iter().filter(|r| r.scenario == scenarios[1].name).collect(),
+        nominal: responses
+            .iter()
+            .filter(|r| r.scenario == scenarios[0].name)
+            .collect(),
+        disturbed: responses
+            .iter()
+            .filter(|r| r.scenario == scenarios[1].name)
+            .collect(),
     };
     let ss = jobs[0].settings.steady_state_from;
-    let figures = paper_figures(&set, &args.out, ss).map_err(|e| CliError::Failed(e.to_string()))?;
+    let figures =
+        paper_figures(&set, &args.out, ss).map_err(|e| CliError::Failed(e.to_string()))?;
 
     println!("\n{}", metrics_markdown(&records));
     println!("{}", mecanum_sim::claims::claims_markdown(&claims));
@@ -191,6 +273,10 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     if failures.is_empty() {
         Ok(())
     } else {
-        Err(CliError::Failed(format!("{} run(s) failed:\n  {}", failures.len(), failures.join("\n  "))))
+        Err(CliError::Failed(format!(
+            "{} run(s) failed:\n  {}",
+            failures.len(),
+            failures.join("\n  ")
+        )))
     }
 }

@@ -27,8 +27,11 @@ pub struct Args {
 
 /// Parses a controller name.
 pub fn controller_kind(name: &str) -> Result<ControllerKind, CliError> {
-    ControllerKind::from_name(name)
-        .ok_or_else(|| CliError::Input(format!("--controller {name:?}: unknown controller; choose fxafc-g, fxafc or stsmc")))
+    ControllerKind::from_name(name).ok_or_else(|| {
+        CliError::Input(format!(
+            "--controller {name:?}: unknown controller; choose fxafc-g, fxafc or stsmc"
+        ))
+    })
 }
 
 /// Runs the command.
@@ -37,7 +40,10 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let scenario = Scenario::load(&args.scenario)?;
     if let Err(e) = scenario.build_controller(kind) {
         let (key, message) = e.located;
-        return Err(CliError::Input(format!("{}: `{key}`: {message}", args.scenario.display())));
+        return Err(CliError::Input(format!(
+            "{}: `{key}`: {message}",
+            args.scenario.display()
+        )));
     }
     super::prepare_output(&args.out, args.force)?;
     let stem = format!("{}-{}", scenario.name, kind.name());
@@ -45,15 +51,36 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     match run_scenario(&scenario, kind) {
         Ok(r) => {
             write_trace_csv(&args.out.join(format!("{stem}.csv")), &r.trace).map_err(failed)?;
-            let record = RunRecord { controller: r.controller.clone(), scenario: r.scenario.clone(), dt: r.dt, t_end: r.t_end, metrics: r.metrics };
-            write_json(&args.out.join("metrics.json"), &metrics_json(std::slice::from_ref(&record))).map_err(failed)?;
+            let record = RunRecord {
+                controller: r.controller.clone(),
+                scenario: r.scenario.clone(),
+                dt: r.dt,
+                t_end: r.t_end,
+                metrics: r.metrics,
+            };
+            write_json(
+                &args.out.join("metrics.json"),
+                &metrics_json(std::slice::from_ref(&record)),
+            )
+            .map_err(failed)?;
             print!("{}", metrics_markdown(&[record]));
             Ok(())
         }
         Err(f) => {
-            write_trace_csv(&args.out.join(format!("{stem}.partial.csv")), &f.partial.trace).map_err(failed)?;
-            write_atomic(&args.out.join(format!("{stem}.partial.reason.txt")), format!("{}\n", f.error).as_bytes()).map_err(failed)?;
-            Err(CliError::Failed(format!("{}; the trace up to then is in {stem}.partial.csv", f.error)))
+            write_trace_csv(
+                &args.out.join(format!("{stem}.partial.csv")),
+                &f.partial.trace,
+            )
+            .map_err(failed)?;
+            write_atomic(
+                &args.out.join(format!("{stem}.partial.reason.txt")),
+                format!("{}\n", f.error).as_bytes(),
+            )
+            .map_err(failed)?;
+            Err(CliError::Failed(format!(
+                "{}; the trace up to then is in {stem}.partial.csv",
+                f.error
+            )))
         }
     }
 }

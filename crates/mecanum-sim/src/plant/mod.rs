@@ -52,9 +52,13 @@ impl PlantKind {
 
     /// Parses a name as written in scenario files.
     pub fn from_name(name: &str) -> Option<Self> {
-        [PlantKind::WheelSpace, PlantKind::RigidBody, PlantKind::Design]
-            .into_iter()
-            .find(|k| k.name() == name)
+        [
+            PlantKind::WheelSpace,
+            PlantKind::RigidBody,
+            PlantKind::Design,
+        ]
+        .into_iter()
+        .find(|k| k.name() == name)
     }
 }
 
@@ -85,10 +89,15 @@ impl Plant {
         state[..3].copy_from_slice(pose.as_slice());
         match self.kind {
             PlantKind::WheelSpace => {
-                let w = self.model.kinematics.wheel_speeds_from_world(pose.z, velocity);
+                let w = self
+                    .model
+                    .kinematics
+                    .wheel_speeds_from_world(pose.z, velocity);
                 state[3..7].copy_from_slice(w.as_slice());
             }
-            PlantKind::RigidBody | PlantKind::Design => state[3..6].copy_from_slice(velocity.as_slice()),
+            PlantKind::RigidBody | PlantKind::Design => {
+                state[3..6].copy_from_slice(velocity.as_slice())
+            }
         }
     }
 
@@ -112,7 +121,9 @@ impl Plant {
             PlantKind::WheelSpace => Vector4::new(state[3], state[4], state[5], state[6]),
             PlantKind::RigidBody | PlantKind::Design => {
                 let m = self.measure(state);
-                self.model.kinematics.wheel_speeds_from_world(m.pose.z, &m.velocity)
+                self.model
+                    .kinematics
+                    .wheel_speeds_from_world(m.pose.z, &m.velocity)
             }
         }
     }
@@ -123,9 +134,15 @@ impl Plant {
         let friction = self.friction.coefficients(t);
         let wheel_torque = torque + self.disturbance.value(t);
         match self.kind {
-            PlantKind::WheelSpace => wheel_space_derivative(&self.model, &friction, state, &wheel_torque, dstate),
-            PlantKind::RigidBody => rigid_body_derivative(&self.model, &friction, state, &wheel_torque, dstate),
-            PlantKind::Design => design_derivative(&self.model, &friction, state, &wheel_torque, dstate),
+            PlantKind::WheelSpace => {
+                wheel_space_derivative(&self.model, &friction, state, &wheel_torque, dstate)
+            }
+            PlantKind::RigidBody => {
+                rigid_body_derivative(&self.model, &friction, state, &wheel_torque, dstate)
+            }
+            PlantKind::Design => {
+                design_derivative(&self.model, &friction, state, &wheel_torque, dstate)
+            }
         }
     }
 
@@ -141,10 +158,13 @@ impl Plant {
                 let body = self.model.kinematics.body_velocity(&w);
                 let (s, c) = libm::sincos(theta);
                 let thetadot = body.z;
-                let turning = Vector3::new(-s * body.x - c * body.y, c * body.x - s * body.y, 0.0) * thetadot;
+                let turning =
+                    Vector3::new(-s * body.x - c * body.y, c * body.x - s * body.y, 0.0) * thetadot;
                 turning + rotate(theta, &self.model.kinematics.body_velocity(&wdot))
             }
-            PlantKind::RigidBody | PlantKind::Design => Vector3::new(dstate[3], dstate[4], dstate[5]),
+            PlantKind::RigidBody | PlantKind::Design => {
+                Vector3::new(dstate[3], dstate[4], dstate[5])
+            }
         }
     }
 
@@ -172,7 +192,9 @@ impl Plant {
         torque: &Vector4<f64>,
     ) -> Vector3<f64> {
         let theta = measurement.pose.z;
-        let drift = self.model.drift(theta, &self.friction.coefficients(t), &measurement.velocity);
+        let drift = self
+            .model
+            .drift(theta, &self.friction.coefficients(t), &measurement.velocity);
         acceleration - drift - self.model.applied_input(theta, torque)
     }
 }

@@ -30,7 +30,13 @@ fn plant(kind: PlantKind, friction: [f64; 4]) -> Plant {
 /// Integrates and returns the states at every step.
 fn run(p: &Plant, x0: &[f64], torque: Vector4<f64>, h: f64, steps: u64) -> Vec<Vec<f64>> {
     let n = p.dimension();
-    let mut rk4 = Rk4::new([vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]]);
+    let mut rk4 = Rk4::new([
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+    ]);
     let mut sys = OpenLoop { plant: p, torque };
     let mut x = x0.to_vec();
     let mut out = vec![x.clone()];
@@ -43,7 +49,11 @@ fn run(p: &Plant, x0: &[f64], torque: Vector4<f64>, h: f64, steps: u64) -> Vec<V
 
 fn spinning_start(p: &Plant) -> Vec<f64> {
     let mut x = vec![0.0; p.dimension()];
-    p.initial_state(&Vector3::new(0.0, 0.0, 0.3), &Vector3::new(0.8, -0.4, 1.5), &mut x);
+    p.initial_state(
+        &Vector3::new(0.0, 0.0, 0.3),
+        &Vector3::new(0.8, -0.4, 1.5),
+        &mut x,
+    );
     x
 }
 
@@ -55,10 +65,16 @@ fn kinetic_energy_never_increases_without_input() {
         let mut last = f64::INFINITY;
         for x in &states {
             let e = p.kinetic_energy(x);
-            assert!(e <= last * (1.0 + 1e-12), "{kind:?}: energy rose to {e} from {last}");
+            assert!(
+                e <= last * (1.0 + 1e-12),
+                "{kind:?}: energy rose to {e} from {last}"
+            );
             last = e;
         }
-        assert!(last < 0.9 * p.kinetic_energy(&states[0]), "{kind:?}: friction must dissipate");
+        assert!(
+            last < 0.9 * p.kinetic_energy(&states[0]),
+            "{kind:?}: friction must dissipate"
+        );
     }
 }
 
@@ -95,7 +111,13 @@ fn wheel_space_matches_exact_linear_solution() {
     let t = 10.0;
     let decay = Matrix4::from_diagonal(&eig.eigenvalues.map(|l| (-l * t).exp()));
     // M^-1 D = D^{-1/2} S D^{1/2}, so exp(-M^-1 D t) = D^{-1/2} V exp(-L t) V^T D^{1/2}.
-    let w_exact = w_ss + inv_sqrt_d * eig.eigenvectors * decay * eig.eigenvectors.transpose() * sqrt_d * (w0 - w_ss);
+    let w_exact = w_ss
+        + inv_sqrt_d
+            * eig.eigenvectors
+            * decay
+            * eig.eigenvectors.transpose()
+            * sqrt_d
+            * (w0 - w_ss);
     let w_rk4 = Vector4::from_column_slice(&states.last().unwrap()[3..7]);
     let err = (w_rk4 - w_exact).amax();
     assert!(err < 1e-9, "RK4 vs exact: {err:e}");
@@ -108,8 +130,8 @@ fn rigid_body_and_wheel_space_agree_without_rotation() {
     let pw = plant(PlantKind::WheelSpace, [0.4; 4]);
     let pr = plant(PlantKind::RigidBody, [0.4; 4]);
     let tau = pw.model.kinematics.pseudo_inverse * Vector3::new(1.0, 0.5, 0.0);
-    let sw = run(&pw, &vec![0.0; 7], tau, 1e-3, 5000);
-    let sr = run(&pr, &vec![0.0; 6], tau, 1e-3, 5000);
+    let sw = run(&pw, &[0.0; 7], tau, 1e-3, 5000);
+    let sr = run(&pr, &[0.0; 6], tau, 1e-3, 5000);
     for (a, b) in sw.iter().zip(&sr) {
         let (ma, mb) = (pw.measure(a), pr.measure(b));
         assert!((ma.pose - mb.pose).norm() < 1e-10);
@@ -135,15 +157,30 @@ fn rigid_body_and_wheel_space_differ_when_turning() {
     let h = t / steps as f64;
     let end_w = pw.measure(run(&pw, &xw, Vector4::zeros(), h, steps).last().unwrap());
     let end_r = pr.measure(run(&pr, &xr, Vector4::zeros(), h, steps).last().unwrap());
-    assert!((end_r.pose - Vector3::new(v * t, 0.0, omega * t)).norm() < 1e-8, "{:?}", end_r.pose);
+    assert!(
+        (end_r.pose - Vector3::new(v * t, 0.0, omega * t)).norm() < 1e-8,
+        "{:?}",
+        end_r.pose
+    );
     let radius = v / omega;
-    assert!((end_w.pose - Vector3::new(0.0, 2.0 * radius, omega * t)).norm() < 1e-8, "{:?}", end_w.pose);
+    assert!(
+        (end_w.pose - Vector3::new(0.0, 2.0 * radius, omega * t)).norm() < 1e-8,
+        "{:?}",
+        end_w.pose
+    );
 }
 
 #[test]
 fn design_plant_equals_rigid_body_plant() {
-    let pr = Plant { friction: ViscousFriction::paper(), disturbance: WheelDisturbance::paper(), ..plant(PlantKind::RigidBody, [0.0; 4]) };
-    let pd = Plant { kind: PlantKind::Design, ..pr.clone() };
+    let pr = Plant {
+        friction: ViscousFriction::paper(),
+        disturbance: WheelDisturbance::paper(),
+        ..plant(PlantKind::RigidBody, [0.0; 4])
+    };
+    let pd = Plant {
+        kind: PlantKind::Design,
+        ..pr.clone()
+    };
     let x = [0.3, -0.2, 1.1, 0.5, -0.7, 0.9];
     let tau = Vector4::new(3.0, -1.0, 7.0, 2.0);
     let (mut a, mut b) = ([0.0; 6], [0.0; 6]);
@@ -158,7 +195,10 @@ fn design_plant_equals_rigid_body_plant() {
 
 #[test]
 fn wheel_space_world_acceleration_matches_finite_difference() {
-    let p = Plant { friction: ViscousFriction::paper(), ..plant(PlantKind::WheelSpace, [0.0; 4]) };
+    let p = Plant {
+        friction: ViscousFriction::paper(),
+        ..plant(PlantKind::WheelSpace, [0.0; 4])
+    };
     let x0 = spinning_start(&p);
     let tau = Vector4::new(3.0, -1.0, 7.0, 2.0);
     let h = 1e-5;

@@ -1,0 +1,115 @@
+//! Integration tests: the paper's scenarios end to end, the claims that hold,
+//! and a golden test of one short run.
+//!
+//! They run at dt = 1e-3 instead of the default 1e-4: the step-size study of
+//! `mecanum reproduce` shows that the deciding figures change little between
+//! the two (the claims' verdicts do not change).
+
+use std::path::Path;
+
+use mecanum_sim::claims::{ClaimCriteria, RunRecord, evaluate_claims};
+use mecanum_sim::{ControllerKind, RunSettings, Scenario, run_scenario_with};
+
+fn scenario(name: &str) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name);
+    Scenario::load(&path).unwrap()
+}
+
+fn six_runs(dt: f64) -> Vec<RunRecord> {
+    let mut out = Vec::new();
+    for s in [
+        scenario("paper-nominal.toml"),
+        scenario("paper-disturbed.toml"),
+    ] {
+        let settings = RunSettings {
+            dt,
+            record_interval: 1.0,
+            detail_window: None,
+            ..RunSettings::from_scenario(&s)
+        };
+        for kind in ControllerKind::ALL {
+            let r =
+                run_scenario_with(&s, kind, &settings).unwrap_or_else(|f| panic!("{}", f.error));
+            out.push(RunRecord {
+                controller: r.controller,
+                scenario: r.scenario,
+                dt,
+                t_end: r.t_end,
+                metrics: r.metrics,
+            });
+        }
+    }
+    out
+}
+
+#[test]
+fn claims_that_hold_in_this_reproduction() {
+    let runs = six_runs(1e-3);
+    let claims = evaluate_claims(&runs, &ClaimCriteria::default());
+    for c in &claims {
+        eprintln!("claim {}: {} -> {}", c.number, c.measured, c.holds);
+    }
+    // Claims 1, 2, 3, 4, 6 and 7 hold; claim 5 (STSMC chatters) does not in
+    // continuous time: super-twisting is a continuous control law.
+    for n in [1, 2, 3, 4, 6, 7] {
+        assert!(
+            claims[n - 1].holds,
+            "claim {n} should hold: {}",
+            claims[n - 1].measured
+        );
+    }
+    assert!(
+        !claims[4].holds,
+        "claim 5 unexpectedly holds: {}",
+        claims[4].measured
+    );
+    // The funnel is never left, with margin: max |e|/eta stays below 0.95.
+    for r in runs.iter().filter(|r| r.controller == "fxafc-g") {
+        for a in &r.metrics.axes {
+            assert!(a.max_abs_z < 0.95, "{}: {}", r.scenario, a.max_abs_z);
+        }
+    }
+}
+
+/// Golden values of a 10 s nominal FXAFC-G run at dt = 1e-3, from this
+/// implementation (commit of the controllers issue). A change beyond the
+/// tolerance means the numerics changed: check it is intended.
+#[test]
+fn golden_short_run_metrics() {
+    let s = scenario("paper-nominal.toml");
+    let settings = RunSettings {
+        dt: 1e-3,
+        t_end: 10.0,
+        steady_state_from: 5.0,
+        record_interval: 1.0,
+        detail_window: None,
+        ..RunSettings::from_scenario(&s)
+    };
+    let r = run_scenario_with(&s, ControllerKind::FxafcG, &settings).unwrap();
+    let m = r.metrics;
+    let golden = GOLDEN;
+    let check = |name: &str, got: f64, want: f64| {
+        assert!(
+            (got - want).abs() <= 1e-6 * want.abs().max(1e-12),
+            "{name}: got {got:e}, golden {want:e}"
+        );
+    };
+    check("overall.rmse", m.overall.rmse, golden[0]);
+    check("axes[0].rmse", m.axes[0].rmse, golden[1]);
+    check("axes[1].rmse", m.axes[1].rmse, golden[2]);
+    check("axes[2].rmse", m.axes[2].rmse, golden[3]);
+    check("torque.energy", m.torque.energy, golden[4]);
+    check("settle", m.overall.settle_time.unwrap(), golden[5]);
+}
+
+/// overall rmse, rmse x, y, theta, torque energy, settle time (tolerance 1e-6 relative).
+const GOLDEN: [f64; 6] = [
+    2.159794867392553,
+    2.005006224526868,
+    0.7851319870648453,
+    0.16802283092287743,
+    2993.6415179007786,
+    6.011,
+];
