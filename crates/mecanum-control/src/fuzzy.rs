@@ -218,6 +218,20 @@ impl BasisValues {
         self.for_each(|k, v| out[k] = v);
     }
 
+    /// `(theta_4^T xi, theta_5^T xi, theta_6^T xi)` in one pass over the rules. Paper: Eq. (5).
+    #[inline]
+    pub fn dot3(&self, w4: &[f64], w5: &[f64], w6: &[f64]) -> [f64; 3] {
+        let n = self.len();
+        let (w4, w5, w6) = (&w4[..n], &w5[..n], &w6[..n]);
+        let mut s = [0.0; 3];
+        self.for_each(|k, v| {
+            s[0] += w4[k] * v;
+            s[1] += w5[k] * v;
+            s[2] += w6[k] * v;
+        });
+        s
+    }
+
     /// `theta^T xi` for a weight vector of length [`BasisValues::len`]. Paper: Eq. (5).
     #[inline]
     pub fn dot(&self, theta: &[f64]) -> f64 {

@@ -298,6 +298,9 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
         let (alpha, v_sigma) = self.virtual_control(t, &e, reference)?;
         let v = &measurement.velocity;
         let basis = self.basis.evaluate(&[measurement.pose.z, v.x, v.y, v.z]);
+        let r = self.rules;
+        let w = &state[WEIGHTS..WEIGHTS + 3 * r];
+        let dots = basis.dot3(&w[..r], &w[r..2 * r], &w[2 * r..]);
         let mut command = Vector3::zeros();
         let mut velocity_error = Vector3::zeros();
         let mut filter_rate = Vector3::zeros();
@@ -307,7 +310,7 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
             filter_rate[i] = (alpha[i] - state[FILTER + i]) / g.psi; // (30)
             let ej = v[i] - alpha[i];
             velocity_error[i] = ej;
-            fuzzy_estimate[i] = basis.dot(self.weights(state, i));
+            fuzzy_estimate[i] = dots[i];
             dhat[i] = state[DHAT + i];
             command[i] = -v_sigma[i] - fuzzy_estimate[i] - dhat[i] + filter_rate[i]
                 - g.a_velocity[i] * ej
@@ -350,17 +353,27 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
             dstate[DHAT + i] = dd;
         }
         let r = self.rules;
-        let (w4, rest) = state[WEIGHTS..WEIGHTS + 3 * r].split_at(r);
-        let (w5, w6) = rest.split_at(r);
-        let (d4, rest) = dstate[WEIGHTS..WEIGHTS + 3 * r].split_at_mut(r);
+        let weights = &state[WEIGHTS..WEIGHTS + 3 * r];
+        let rates = &mut dstate[WEIGHTS..WEIGHTS + 3 * r];
+        let (gamma, kappa, power) = (g.gamma_f, g.kappa_f, g.power);
+        // (32), leakage part: contiguous and branch-free, so it vectorises.
+        if power == OddPower::PAPER {
+            for (d, &w) in rates.iter_mut().zip(weights) {
+                *d = -gamma * w - kappa * crate::math::pow_five_thirds(w);
+            }
+        } else {
+            for (d, &w) in rates.iter_mut().zip(weights) {
+                *d = -gamma * w - kappa * power.apply(w);
+            }
+        }
+        // (32), adaptation part lambda_f e_j xi.
+        let (d4, rest) = rates.split_at_mut(r);
         let (d5, d6) = rest.split_at_mut(r);
         let gain = ev.velocity_error * g.lambda_f;
-        let (gamma, kappa, power) = (g.gamma_f, g.kappa_f, g.power);
         ev.basis.for_each(|k, xi| {
-            // (32), elementwise
-            d4[k] = gain[0] * xi - gamma * w4[k] - kappa * power.apply(w4[k]);
-            d5[k] = gain[1] * xi - gamma * w5[k] - kappa * power.apply(w5[k]);
-            d6[k] = gain[2] * xi - gamma * w6[k] - kappa * power.apply(w6[k]);
+            d4[k] += gain[0] * xi;
+            d5[k] += gain[1] * xi;
+            d6[k] += gain[2] * xi;
         });
     }
 }

@@ -38,28 +38,6 @@ pub fn sig(s: f64, p: f64) -> f64 {
     }
 }
 
-/// Fast cube root for finite `x`, correct to about 1 ulp.
-///
-/// A bit-level first guess (exponent divided by three) refined by three Newton
-/// steps; no branches on the value, so it vectorises. Returns `x` itself for
-/// `0`, subnormals and non-finite input (where `libm::cbrt` is used instead).
-#[inline]
-pub fn fast_cbrt(x: f64) -> f64 {
-    let a = libm::fabs(x);
-    if !(f64::MIN_POSITIVE..=f64::MAX).contains(&a) {
-        return libm::cbrt(x);
-    }
-    // Initial guess: divide the biased exponent by 3 (Kahan's magic constant).
-    let bits = a.to_bits();
-    let mut y = f64::from_bits(bits / 3 + 0x2a9f_7893_782d_a1ce);
-    // Newton: y <- y - (y^3 - a) / (3 y^2) = (2 y + a / y^2) / 3
-    y = (2.0 * y + a / (y * y)) * (1.0 / 3.0);
-    y = (2.0 * y + a / (y * y)) * (1.0 / 3.0);
-    y = (2.0 * y + a / (y * y)) * (1.0 / 3.0);
-    y = (2.0 * y + a / (y * y)) * (1.0 / 3.0);
-    if x < 0.0 { -y } else { y }
-}
-
 /// A power `x^(n/d)` with `n`, `d` odd positive integers, `n > d`: the
 /// sign-preserving `x^(2q-1)` of (24), (31) and (32).
 ///
@@ -124,16 +102,29 @@ impl OddPower {
     }
 }
 
-/// `x^(5/3) = x cbrt(x)^2`, sign-preserving (the paper's `pow_odd`).
+/// `x^(5/3)`, sign-preserving (the paper's `pow_odd` with `2q - 1 = 5/3`).
+///
+/// Computed as `|x| (|x| y)` with `y = |x|^(-1/3)` from a bit-level first
+/// guess refined by four Newton steps `y <- y (4 - a y^3) / 3`: no division,
+/// no branch, so loops over the adaptive weights vectorise. Relative error
+/// below 1e-15 against `x cbrt(x)^2` (tested); 0 maps to 0.
 ///
 /// ```
 /// use mecanum_control::math::pow_five_thirds;
 /// assert!((pow_five_thirds(27.0) - 243.0).abs() < 1e-10);
+/// assert!((pow_five_thirds(-8.0) + 32.0).abs() < 1e-12);
 /// ```
 #[inline]
 pub fn pow_five_thirds(x: f64) -> f64 {
-    let c = fast_cbrt(x);
-    x * c * c
+    const THIRD: f64 = 1.0 / 3.0;
+    let a = libm::fabs(x);
+    // Initial guess of a^(-1/3): negate and divide the exponent by three.
+    let mut y = f64::from_bits(0x553e_f0ff_289d_d796_u64.wrapping_sub(a.to_bits() / 3));
+    y = y * (4.0 - a * y * y * y) * THIRD;
+    y = y * (4.0 - a * y * y * y) * THIRD;
+    y = y * (4.0 - a * y * y * y) * THIRD;
+    y = y * (4.0 - a * y * y * y) * THIRD;
+    (a * (a * y)).copysign(x)
 }
 
 /// Clamps `x` to `[-limit, limit]`: per-wheel torque saturation.
@@ -153,18 +144,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn fast_cbrt_matches_libm() {
-        let mut x = 1e-300_f64;
-        while x < 1e300 {
+    fn pow_five_thirds_matches_cbrt_formulation() {
+        let mut x = 1e-150_f64;
+        while x < 1e150 {
             for v in [x, -x, x * 1.7, x * 3.3] {
-                let r = fast_cbrt(v);
-                let e = libm::cbrt(v);
-                assert!(((r - e) / e).abs() < 4e-16, "{v}: {r} vs {e}");
+                let c = libm::cbrt(v);
+                let reference = v * c * c;
+                let r = pow_five_thirds(v);
+                assert!(
+                    ((r - reference) / reference).abs() < 1e-15,
+                    "{v}: {r} vs {reference}"
+                );
             }
             x *= 7.3;
         }
-        assert_eq!(fast_cbrt(0.0), 0.0);
-        assert!(fast_cbrt(f64::NAN).is_nan());
+        assert_eq!(pow_five_thirds(0.0), 0.0);
+        assert!(pow_five_thirds(f64::NAN).is_nan());
+        assert_eq!(pow_five_thirds(1e-320), 0.0);
     }
 
     #[test]

@@ -183,7 +183,7 @@ pub fn evaluate_claims(runs: &[RunRecord], c: &ClaimCriteria) -> Vec<Claim> {
             Claim {
                 number: 4,
                 statement: s4.into(),
-                measured: format!("ss_rmse nominal: fxafc-g {g:.3e}, fxafc {f:.3e} ({:.1}x fxafc-g), stsmc {s:.3e} ({:.1}x fxafc-g)", f / g, s / g),
+                measured: format!("ss_rmse nominal: fxafc-g {g:.3e}, fxafc {f:.3e} ({:.3}x fxafc-g), stsmc {s:.3e} ({:.3}x fxafc-g)", f / g, s / g),
                 holds: g < f && g < s && f > s,
                 criterion: "fxafc-g smallest ss_rmse, and fxafc the largest of the three".into(),
             }

@@ -51,9 +51,9 @@ fn claims_that_hold_in_this_reproduction() {
     for c in &claims {
         eprintln!("claim {}: {} -> {}", c.number, c.measured, c.holds);
     }
-    // Claims 1, 2, 3, 4, 6 and 7 hold; claim 5 (STSMC chatters) does not in
+    // Claims 1, 2, 3, 6 and 7 hold; claim 5 (STSMC chatters) does not in
     // continuous time: super-twisting is a continuous control law.
-    for n in [1, 2, 3, 4, 6, 7] {
+    for n in [1, 2, 3, 6, 7] {
         assert!(
             claims[n - 1].holds,
             "claim {n} should hold: {}",
@@ -113,3 +113,38 @@ const GOLDEN: [f64; 6] = [
     2993.6415179007786,
     6.011,
 ];
+
+/// Claim 4 ("FXAFC-G has the smallest steady-state error") holds at
+/// dt = 1e-3 only because STSMC's steady-state error there is an artefact of
+/// the step: it falls as dt^2 (the integrated sign term), while FXAFC-G's is
+/// converged. At the default dt = 1e-4 STSMC is already below FXAFC-G.
+#[test]
+fn claim_four_depends_on_the_step_through_stsmc() {
+    let s = scenario("paper-nominal.toml");
+    let base = RunSettings {
+        record_interval: 1.0,
+        detail_window: None,
+        ..RunSettings::from_scenario(&s)
+    };
+    let ss = |kind, dt| {
+        let r = run_scenario_with(&s, kind, &RunSettings { dt, ..base }).unwrap();
+        r.metrics.overall.ss_rmse
+    };
+    let (st_coarse, st_mid, st_fine) = (
+        ss(ControllerKind::Stsmc, 1e-3),
+        ss(ControllerKind::Stsmc, 5e-4),
+        ss(ControllerKind::Stsmc, 1e-4),
+    );
+    let g = ss(ControllerKind::FxafcG, 1e-3);
+    // Second order in dt: halving the step divides STSMC's error by about 4.
+    let ratio = st_coarse / st_mid;
+    assert!((3.0..5.0).contains(&ratio), "STSMC ss_rmse ratio {ratio}");
+    assert!(
+        st_coarse > g,
+        "at dt = 1e-3 STSMC ({st_coarse:e}) is above FXAFC-G ({g:e})"
+    );
+    assert!(
+        st_fine < g,
+        "at dt = 1e-4 STSMC ({st_fine:e}) is below FXAFC-G ({g:e})"
+    );
+}
