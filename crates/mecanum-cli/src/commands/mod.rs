@@ -37,3 +37,24 @@ pub fn shipped_scenario(name: &str) -> PathBuf {
         .join("../../scenarios")
         .join(name)
 }
+
+/// Writes a failed run's trace as `<scenario>-<controller>.partial.csv` and its
+/// reason as `.partial.reason.txt`; returns the stem.
+pub fn write_partial(dir: &Path, failure: &mecanum_sim::RunFailure) -> Result<String, CliError> {
+    let failed = |e: mecanum_sim::writers::WriteError| CliError::Failed(e.to_string());
+    let stem = format!(
+        "{}-{}",
+        failure.partial.scenario, failure.partial.controller
+    );
+    mecanum_sim::writers::write_trace_csv(
+        &dir.join(format!("{stem}.partial.csv")),
+        &failure.partial.trace,
+    )
+    .map_err(failed)?;
+    mecanum_sim::writers::write_atomic(
+        &dir.join(format!("{stem}.partial.reason.txt")),
+        format!("{}\n", failure.error).as_bytes(),
+    )
+    .map_err(failed)?;
+    Ok(stem)
+}

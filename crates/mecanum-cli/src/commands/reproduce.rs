@@ -182,17 +182,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 responses.push(r);
             }
             Err(f) => {
-                let stem = format!("{}-{}", f.partial.scenario, f.partial.controller);
-                write_trace_csv(
-                    &args.out.join(format!("{stem}.partial.csv")),
-                    &f.partial.trace,
-                )
-                .map_err(failed)?;
-                write_atomic(
-                    &args.out.join(format!("{stem}.partial.reason.txt")),
-                    format!("{}\n", f.error).as_bytes(),
-                )
-                .map_err(failed)?;
+                let stem = super::write_partial(&args.out, &f)?;
                 failures.push(format!(
                     "{stem}: {} (trace up to then in {stem}.partial.csv)",
                     f.error

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use mecanum_sim::claims::RunRecord;
-use mecanum_sim::writers::{write_atomic, write_json, write_trace_csv};
+use mecanum_sim::writers::{write_json, write_trace_csv};
 use mecanum_sim::{ControllerKind, Scenario, run_scenario};
 
 use crate::error::CliError;
@@ -67,16 +67,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             Ok(())
         }
         Err(f) => {
-            write_trace_csv(
-                &args.out.join(format!("{stem}.partial.csv")),
-                &f.partial.trace,
-            )
-            .map_err(failed)?;
-            write_atomic(
-                &args.out.join(format!("{stem}.partial.reason.txt")),
-                format!("{}\n", f.error).as_bytes(),
-            )
-            .map_err(failed)?;
+            let stem = super::write_partial(&args.out, &f)?;
             Err(CliError::Failed(format!(
                 "{}; the trace up to then is in {stem}.partial.csv",
                 f.error
