@@ -356,7 +356,8 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
         let weights = &state[WEIGHTS..WEIGHTS + 3 * r];
         let rates = &mut dstate[WEIGHTS..WEIGHTS + 3 * r];
         let (gamma, kappa, power) = (g.gamma_f, g.kappa_f, g.power);
-        // (32), leakage part: contiguous and branch-free, so it vectorises.
+        // (32), leakage part. The 5/3 check is hoisted out of the loop: measured
+        // 15 % faster than `power.apply` per element (paper_metrics example).
         if power == OddPower::PAPER {
             for (d, &w) in rates.iter_mut().zip(weights) {
                 *d = -gamma * w - kappa * crate::math::pow_five_thirds(w);

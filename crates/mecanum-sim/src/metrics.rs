@@ -74,7 +74,7 @@ pub struct MetricsAccumulator {
     sum_sq: [f64; 3],
     ss_sum_sq: [f64; 3],
     ss_max: [f64; 3],
-    last_violation: [Option<f64>; 3],
+    violated: [bool; 3],
     first_time: Option<f64>,
     next_after_violation: [Option<f64>; 3],
     pending: [bool; 3],
@@ -101,7 +101,7 @@ impl MetricsAccumulator {
             sum_sq: [0.0; 3],
             ss_sum_sq: [0.0; 3],
             ss_max: [0.0; 3],
-            last_violation: [None; 3],
+            violated: [false; 3],
             first_time: None,
             next_after_violation: [None; 3],
             pending: [false; 3],
@@ -145,7 +145,7 @@ impl MetricsAccumulator {
                 self.pending[i] = false;
             }
             if !(e.abs() < self.threshold) {
-                self.last_violation[i] = Some(t);
+                self.violated[i] = true;
                 self.next_after_violation[i] = None;
                 self.pending[i] = true;
             }
@@ -182,9 +182,10 @@ impl MetricsAccumulator {
         let nss = self.ss_samples.max(1) as f64;
         let start = self.first_time.unwrap_or(0.0);
         let settle = |i: usize| -> Option<f64> {
-            match self.last_violation[i] {
-                None => Some(start),
-                Some(_) => self.next_after_violation[i],
+            if self.violated[i] {
+                self.next_after_violation[i]
+            } else {
+                Some(start)
             }
         };
         let axes = std::array::from_fn(|i| AxisMetrics {

@@ -157,7 +157,7 @@ pub fn simulate<C: Controller>(
 ) -> Result<SimulationResponse, Box<RunFailure>> {
     let started = Instant::now();
     let s = job.settings;
-    let system = ClosedLoop {
+    let mut system = ClosedLoop {
         plant: job.plant,
         controller,
         reference: job.reference,
@@ -194,10 +194,9 @@ pub fn simulate<C: Controller>(
     if let Err(e) = system.initialize(0.0, &job.pose, &job.velocity, &mut x) {
         return Err(fail(control_error(0.0, e), response, &metrics));
     }
-    let mut sys = system;
     for k in 0..=steps {
         let t = step_time(0.0, s.dt, k);
-        let stage = match sys.evaluate(t, &x, rk4.k1_mut(n)) {
+        let stage = match system.evaluate(t, &x, rk4.k1_mut(n)) {
             Ok(stage) => stage,
             Err(e) => return Err(fail(control_error(t, e), response, &metrics)),
         };
@@ -224,7 +223,7 @@ pub fn simulate<C: Controller>(
         if k == steps {
             break;
         }
-        if let Err(e) = rk4.step_given_k1(&mut sys, t, s.dt, &mut x) {
+        if let Err(e) = rk4.step_given_k1(&mut system, t, s.dt, &mut x) {
             return Err(fail(control_error(t, e), response, &metrics));
         }
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {

@@ -896,8 +896,9 @@ fn locate_parameter(section: &str, e: &ParameterError) -> (String, String) {
     }
 }
 
-/// True if `a / b` is an integer to 1e-9 relative precision.
-fn is_multiple(a: f64, b: f64) -> bool {
+/// True if `a / b` is a whole number >= 1, to 1e-9 relative precision
+/// (a horizon or record interval that is a whole number of steps).
+pub fn is_multiple(a: f64, b: f64) -> bool {
     let n = (a / b).round();
     n >= 1.0 && (n * b - a).abs() <= 1e-9 * a.abs().max(b)
 }

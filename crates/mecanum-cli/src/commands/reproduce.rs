@@ -73,8 +73,7 @@ fn settings_for(
             set.dt, set.t_end
         )));
     }
-    let n = (set.t_end / set.dt).round();
-    if (n * set.dt - set.t_end).abs() > 1e-9 * set.t_end {
+    if !mecanum_sim::scenario::is_multiple(set.t_end, set.dt) {
         return Err(CliError::Input(format!(
             "the horizon {} s is not a whole number of steps of {} s",
             set.t_end, set.dt
