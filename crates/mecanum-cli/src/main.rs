@@ -26,6 +26,8 @@ enum Command {
     Run(commands::run::Args),
     /// Drive a plant open-loop with a logged torque time series.
     Replay(commands::replay::Args),
+    /// Run FXAFC-G with one part changed at a time and tabulate the metrics.
+    Ablate(commands::ablate::Args),
 }
 
 fn main() -> ExitCode {
@@ -34,6 +36,7 @@ fn main() -> ExitCode {
         Command::Reproduce(args) => commands::reproduce::execute(args),
         Command::Run(args) => commands::run::execute(args),
         Command::Replay(args) => commands::replay::execute(args),
+        Command::Ablate(args) => commands::ablate::execute(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -134,3 +134,49 @@ pub fn claims_document(claims: &[Claim], step_study: &str, failures: &[String]) 
     out.push_str(step_study);
     out
 }
+
+/// One row of the ablation table.
+pub struct AblationRow {
+    /// Variant name.
+    pub name: &'static str,
+    /// What it changes.
+    pub change: String,
+    /// Its metrics (up to the failure, if it failed).
+    pub metrics: Metrics,
+    /// Why it stopped, if it did.
+    pub failure: Option<String>,
+}
+
+/// The ablation table, with each variant's ss_rmse and TV rate relative to the baseline's.
+pub fn ablation_markdown(rows: &[AblationRow]) -> String {
+    let mut out = String::from(
+        "| variant | change | rmse | ss_rmse | ss_rmse / baseline | settle (s) | min(eta - abs e) | max abs tau_cmd (N m) | saturated | TV rate (N m/s) | TV / baseline | energy | outcome |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let base = rows.first().map(|r| r.metrics);
+    for r in rows {
+        let m = &r.metrics;
+        let ratio = |f: fn(&Metrics) -> f64| match base {
+            Some(b) if f(&b) > 0.0 => format!("{:.3}", f(m) / f(&b)),
+            _ => "-".into(),
+        };
+        // A run that stopped early has no (or a truncated) steady-state window.
+        let steady = |v: String| if r.failure.is_some() { "-".to_string() } else { v };
+        out.push_str(&format!(
+            "| {} | {} | {:.4} | {} | {} | {} | {:.3e} | {:.1} | {:.2}% | {} | {} | {:.3e} | {} |\n",
+            r.name,
+            r.change,
+            m.overall.rmse,
+            steady(format!("{:.3e}", m.overall.ss_rmse)),
+            steady(ratio(|m| m.overall.ss_rmse)),
+            opt(m.overall.settle_time),
+            m.axes.iter().map(|a| a.bound_margin).fold(f64::INFINITY, f64::min),
+            m.torque.max_abs_tau_cmd,
+            100.0 * m.torque.sat_fraction,
+            steady(format!("{:.3}", m.torque.chattering_tv_rate)),
+            steady(ratio(|m| m.torque.chattering_tv_rate)),
+            m.torque.energy,
+            r.failure.as_deref().unwrap_or("completed"),
+        ));
+    }
+    out
+}

@@ -40,7 +40,10 @@ impl Measurement {
 }
 
 /// The result of one output evaluation, kept for the state derivative.
-pub trait ControlEvaluation {
+///
+/// A small value type (`Copy`): the sampled-data runner holds the latest one
+/// between samples (zero-order hold).
+pub trait ControlEvaluation: Copy {
     /// The 3-D command `taubar = (taubar_4, taubar_5, taubar_6)` of the design
     /// model (18), m/s^2 and rad/s^2. The runner maps it to wheel torques by (17).
     fn command(&self) -> Vector3<f64>;

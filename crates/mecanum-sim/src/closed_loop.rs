@@ -2,11 +2,13 @@
 //!
 //! One evaluation follows the data flow of ARCHITECTURE.md:
 //! reference -> measurement -> controller -> input map (17) -> saturation ->
-//! plant -> (integrator). The observer is fed the applied input
-//! `taubar_applied = R J M^-1 tau_sat` computed with the controller's model.
+//! drive (saturation, optional lag) -> plant -> (integrator). The observer is
+//! fed the applied input `taubar_applied = R J M^-1 tau_sat` computed with the
+//! controller's model from the saturated command.
+//!
+//! Joint state layout: `[plant | drive lag (0 or 4) | controller]`.
 
 use mecanum_control::integrate::OdeSystem;
-use mecanum_control::math::saturate;
 use mecanum_control::{
     AnyReference, ControlError, ControlEvaluation, Controller, Measurement, Reference,
     ReferenceSample, RobotModel,
@@ -14,6 +16,7 @@ use mecanum_control::{
 use nalgebra::{Vector3, Vector4};
 
 use crate::Plant;
+use crate::actuator::Actuator;
 
 /// Plant, controller and reference wired together.
 #[derive(Clone, Copy, Debug)]
@@ -26,8 +29,8 @@ pub struct ClosedLoop<'a, C> {
     pub reference: &'a AnyReference,
     /// The controller's model of the robot, for the input map (17).
     pub input_model: &'a RobotModel,
-    /// Per-wheel torque limit, N m.
-    pub torque_limit: f64,
+    /// Saturation and lag of the wheel drives.
+    pub actuator: Actuator,
 }
 
 /// Everything one evaluation of the closed loop computed.
@@ -43,7 +46,7 @@ pub struct StageSample<E> {
     pub evaluation: E,
     /// `tau = M J+ R^T taubar`, before saturation.
     pub torque_command: Vector4<f64>,
-    /// `tau_sat`.
+    /// The torque at the wheels: `sat(tau)`, or the lag state with a lagging drive.
     pub torque: Vector4<f64>,
     /// `taubar_applied`.
     pub applied_input: Vector3<f64>,
@@ -52,7 +55,12 @@ pub struct StageSample<E> {
 impl<C: Controller> ClosedLoop<'_, C> {
     /// Length of the joint state.
     pub fn dimension(&self) -> usize {
-        self.plant.dimension() + self.controller.state_dimension()
+        self.plant_dimension() + self.controller.state_dimension()
+    }
+
+    /// Length of the plant and drive part of the joint state.
+    pub fn plant_dimension(&self) -> usize {
+        self.plant.dimension() + self.actuator.dimension()
     }
 
     /// Writes the joint initial state.
@@ -63,8 +71,10 @@ impl<C: Controller> ClosedLoop<'_, C> {
         velocity: &Vector3<f64>,
         x: &mut [f64],
     ) -> Result<(), ControlError> {
-        let (xp, xc) = x.split_at_mut(self.plant.dimension());
+        let (xp, xc) = x.split_at_mut(self.plant_dimension());
+        let (xp, lag) = xp.split_at_mut(self.plant.dimension());
         self.plant.initial_state(pose, velocity, xp);
+        lag.fill(0.0);
         let m = self.plant.measure(xp);
         self.controller
             .initialize(t0, &self.reference.sample(t0), &m, xc)
@@ -79,21 +89,25 @@ impl<C: Controller> ClosedLoop<'_, C> {
         dx: &mut [f64],
     ) -> Result<StageSample<C::Evaluation>, ControlError> {
         let n = self.plant.dimension();
-        let (xp, xc) = x.split_at(n);
-        let (dxp, dxc) = dx.split_at_mut(n);
+        let (xp, xc) = x.split_at(self.plant_dimension());
+        let (dxp, dxc) = dx.split_at_mut(self.plant_dimension());
+        let (xp, lag) = xp.split_at(n);
+        let (dxp, dlag) = dxp.split_at_mut(n);
         let reference = self.reference.sample(t);
         let measurement = self.plant.measure(xp);
         let evaluation = self.controller.evaluate(t, xc, &reference, &measurement)?;
         let theta = measurement.pose.z;
         let torque_command = self.input_model.wheel_torques(theta, &evaluation.command()); // (17)
-        let torque = torque_command.map(|v| saturate(v, self.torque_limit));
-        if !torque.iter().all(|v| v.is_finite()) {
+        let saturated = self.actuator.saturate(&torque_command);
+        if !saturated.iter().all(|v| v.is_finite()) {
             return Err(ControlError::NonFinite {
                 what: "wheel torque command",
             });
         }
-        let applied_input = self.input_model.applied_input(theta, &torque);
+        let applied_input = self.input_model.applied_input(theta, &saturated);
+        let torque = self.actuator.wheel_torque(lag, &saturated);
         self.plant.derivative(t, xp, &torque, dxp);
+        self.actuator.lag_derivative(lag, &saturated, dlag);
         self.controller
             .state_derivative(t, xc, &evaluation, &measurement, &applied_input, dxc);
         Ok(StageSample {

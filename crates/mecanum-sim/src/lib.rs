@@ -12,7 +12,10 @@ pub mod plant;
 pub use disturbance::{Sinusoid, WheelDisturbance};
 pub use friction::ViscousFriction;
 pub use plant::{Plant, PlantKind};
+pub mod ablation;
+pub mod actuator;
 pub mod closed_loop;
+pub mod conditions;
 pub mod metrics;
 pub mod response;
 pub mod runner;
@@ -24,4 +27,6 @@ pub use runner::{RunError, RunFailure, RunSettings, run_scenario, run_scenario_w
 pub use scenario::{ControllerKind, Scenario, ScenarioError};
 pub mod claims;
 pub mod replay;
+pub mod sampled;
+pub mod sensor;
 pub mod writers;

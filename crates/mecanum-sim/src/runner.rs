@@ -1,6 +1,13 @@
-//! The closed-loop runner ("continuous" mode): plant and every controller
-//! state integrated jointly by RK4 at a fixed step, the controller evaluated
-//! at every stage, metrics from every step, a decimated trace.
+//! The closed-loop runner. Two modes, one implementation of each controller:
+//!
+//! - **continuous** (the paper's): plant, drive and every controller state
+//!   integrated jointly by RK4 at a fixed step, the controller evaluated at
+//!   every stage;
+//! - **sampled-data** ([`crate::sampled`]): the controller runs at a fixed rate
+//!   with a zero-order hold, its states advanced by forward Euler, the plant
+//!   integrated by RK4 substeps between samples.
+//!
+//! Both compute metrics from every plant step and record a decimated trace.
 
 use std::time::Instant;
 
@@ -11,10 +18,12 @@ use mecanum_control::{
 use nalgebra::Vector3;
 
 use crate::Plant;
+use crate::actuator::Actuator;
 use crate::closed_loop::{ClosedLoop, StageSample};
 use crate::metrics::MetricsAccumulator;
 use crate::response::{SimulationResponse, TraceSample};
 use crate::scenario::{BuiltController, ControllerKind, Scenario};
+use crate::sensor::SensorSettings;
 
 /// Step, horizon and recording of one run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -31,10 +40,28 @@ pub struct RunSettings {
     pub settle_threshold: f64,
     /// Window recorded at every step.
     pub detail_window: Option<[f64; 2]>,
-    /// Per-wheel torque limit, N m.
-    pub torque_limit: f64,
+    /// Torque limit, saturation mode and lag of the wheel drives.
+    pub actuator: Actuator,
     /// The funnel every controller is scored against.
     pub scoring_funnel: PrescribedPerformance,
+    /// Sampled-data mode: controller period and sensor; `None` = continuous.
+    pub sampling: Option<Sampling>,
+}
+
+/// The sampled-data mode of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sampling {
+    /// Controller sample period `Ts`, s (a whole multiple of `dt`).
+    pub period: f64,
+    /// What the controller measures.
+    pub sensor: SensorSettings,
+}
+
+impl Sampling {
+    /// Plant substeps per controller sample, `round(Ts / dt)`.
+    pub fn substeps(&self, dt: f64) -> u64 {
+        ((self.period / dt).round() as u64).max(1)
+    }
 }
 
 impl RunSettings {
@@ -47,8 +74,12 @@ impl RunSettings {
             steady_state_from: s.simulation.steady_state_from,
             settle_threshold: s.simulation.settle_threshold,
             detail_window: s.simulation.detail_window,
-            torque_limit: s.robot.torque_limit,
+            actuator: s.actuator(),
             scoring_funnel: s.scoring_funnel(),
+            sampling: s.sampling.map(|sampling| Sampling {
+                period: sampling.period(),
+                sensor: s.sensor.unwrap_or_default(),
+            }),
         }
     }
 
@@ -150,8 +181,19 @@ pub struct Job<'a> {
     pub settings: &'a RunSettings,
 }
 
-/// Integrates the closed loop from t = 0 to `t_end`.
+/// Integrates the closed loop from t = 0 to `t_end`, in the mode the settings give.
 pub fn simulate<C: Controller>(
+    job: &Job<'_>,
+    controller: &C,
+) -> Result<SimulationResponse, Box<RunFailure>> {
+    match &job.settings.sampling {
+        Some(sampling) => crate::sampled::simulate_sampled(job, controller, sampling),
+        None => simulate_continuous(job, controller),
+    }
+}
+
+/// Continuous mode: plant, drive and controller states integrated jointly by RK4.
+pub fn simulate_continuous<C: Controller>(
     job: &Job<'_>,
     controller: &C,
 ) -> Result<SimulationResponse, Box<RunFailure>> {
@@ -162,7 +204,7 @@ pub fn simulate<C: Controller>(
         controller,
         reference: job.reference,
         input_model: job.input_model,
-        torque_limit: s.torque_limit,
+        actuator: s.actuator,
     };
     let n = system.dimension();
     let mut x = vec![0.0; n];
@@ -208,7 +250,7 @@ pub fn simulate<C: Controller>(
             &bound,
             &stage.torque.into(),
             &stage.torque_command.into(),
-            s.torque_limit,
+            s.actuator.limit,
         );
         let in_detail = s.detail_window.is_some_and(|[a, b]| t >= a && t <= b);
         if k % stride == 0 || in_detail {
@@ -227,7 +269,7 @@ pub fn simulate<C: Controller>(
             return Err(fail(control_error(t, e), response, &metrics));
         }
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            let what = if i < job.plant.dimension() {
+            let what = if i < system.plant_dimension() {
                 "plant state"
             } else {
                 "controller state"
@@ -244,7 +286,8 @@ pub fn simulate<C: Controller>(
     Ok(response)
 }
 
-fn trace_sample<E: ControlEvaluation>(
+/// One trace row from the true plant state `x` (its derivative `dx`) and a stage.
+pub(crate) fn trace_sample<E: ControlEvaluation>(
     plant: &Plant,
     x: &[f64],
     dx: &[f64],

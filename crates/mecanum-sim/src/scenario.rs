@@ -17,6 +17,9 @@ use mecanum_control::{
 use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
+use crate::actuator::Actuator;
+use crate::conditions::{ActuatorSettings, MismatchSettings, SamplingSettings};
+use crate::sensor::SensorSettings;
 use crate::{Plant, PlantKind, ViscousFriction, WheelDisturbance};
 
 /// A complete simulation scenario.
@@ -49,6 +52,18 @@ pub struct Scenario {
     pub fxafc: Option<FxafcSettings>,
     /// STSMC settings (`--controller stsmc`).
     pub stsmc: Option<StsmcSettings>,
+    /// Sampled-data mode; absent = continuous (the paper).
+    #[serde(default)]
+    pub sampling: Option<SamplingSettings>,
+    /// Sensor noise, quantisation and delay (needs `[sampling]`).
+    #[serde(default)]
+    pub sensor: Option<SensorSettings>,
+    /// Wheel drives: saturation mode and lag.
+    #[serde(default)]
+    pub actuator: ActuatorSettings,
+    /// Plant parameters relative to the controllers' nominal ones.
+    #[serde(default)]
+    pub mismatch: MismatchSettings,
 }
 
 /// Step, horizon and what is recorded.
@@ -587,6 +602,7 @@ impl Scenario {
                 ),
             );
         }
+        self.validate_conditions()?;
         let f = &self.friction;
         for i in 0..4 {
             for (name, v) in [
@@ -656,6 +672,56 @@ impl Scenario {
         Ok(())
     }
 
+    fn validate_conditions(&self) -> Result<(), (String, String)> {
+        let s = &self.simulation;
+        if let Some(sampling) = &self.sampling {
+            let rate = sampling.rate;
+            if !(rate.is_finite() && rate > 0.0) {
+                return Err((
+                    "sampling.rate".into(),
+                    format!("must be a finite rate > 0 Hz, got {rate}"),
+                ));
+            }
+            let period = sampling.period();
+            if !is_multiple(period, s.dt) {
+                return Err((
+                    "sampling.rate".into(),
+                    format!(
+                        "the sample period 1/{rate} = {period} s must be a whole multiple of the plant step simulation.dt = {} s",
+                        s.dt
+                    ),
+                ));
+            }
+            if !is_multiple(s.t_end, period) {
+                return Err((
+                    "simulation.t_end".into(),
+                    format!("must be a whole number of sample periods 1/{rate} s"),
+                ));
+            }
+        }
+        if let Some(sensor) = &self.sensor {
+            if self.sampling.is_none() {
+                return Err((
+                    "sensor".into(),
+                    "a [sensor] table needs a [sampling] table: noise, quantisation and delay are defined per controller sample".into(),
+                ));
+            }
+            sensor
+                .validate()
+                .map_err(|(key, msg)| (format!("sensor.{key}"), msg))?;
+        }
+        let a = &self.actuator;
+        if !(a.time_constant.is_finite() && a.time_constant >= 0.0) {
+            return Err((
+                "actuator.time_constant".into(),
+                format!("must be a finite number >= 0 s, got {}", a.time_constant),
+            ));
+        }
+        self.mismatch
+            .validate()
+            .map_err(|(key, msg)| (format!("mismatch.{key}"), msg))
+    }
+
     fn section(&self, kind: ControllerKind) -> bool {
         match kind {
             ControllerKind::FxafcG => self.fxafc_g.is_some(),
@@ -677,13 +743,32 @@ impl Scenario {
         RobotModel::new(self.robot.parameters()).expect("validated")
     }
 
-    /// The plant.
+    /// The plant: the nominal robot scaled by `[mismatch]`.
     pub fn plant(&self) -> Plant {
+        let m = &self.mismatch;
+        let mut parameters = self.robot.parameters();
+        parameters.mass *= m.mass;
+        parameters.yaw_inertia *= m.yaw_inertia;
+        parameters.wheel_inertia *= m.wheel_inertia;
+        let mut friction = self.friction.clone();
+        for i in 0..4 {
+            friction.base[i] *= m.friction;
+            friction.amplitude[i] *= m.friction;
+        }
         Plant {
             kind: self.plant.model,
-            model: self.robot_model(),
-            friction: self.friction.clone(),
+            model: RobotModel::new(parameters).expect("validated"),
+            friction,
             disturbance: self.disturbance.clone(),
+        }
+    }
+
+    /// The wheel drives.
+    pub fn actuator(&self) -> Actuator {
+        Actuator {
+            limit: self.robot.torque_limit,
+            saturation: self.actuator.saturation,
+            time_constant: self.actuator.time_constant,
         }
     }
 

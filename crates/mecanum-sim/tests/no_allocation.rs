@@ -85,7 +85,7 @@ fn closed_loop_evaluation_allocates_nothing() {
         controller: c.as_ref(),
         reference: &reference,
         input_model: &model,
-        torque_limit: 12.0,
+        actuator: mecanum_sim::actuator::Actuator::ideal(12.0),
     };
     let n = sys.dimension();
     let mut x = vec![0.0; n];

@@ -1,5 +1,6 @@
 //! One file per subcommand.
 
+pub mod ablate;
 pub mod replay;
 pub mod reproduce;
 pub mod run;

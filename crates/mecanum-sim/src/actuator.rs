@@ -1,0 +1,150 @@
+//! The wheel drives between the controller's torque command and the plant:
+//! saturation (per wheel, as in the paper, or direction-preserving) and an
+//! optional first-order torque lag.
+//!
+//! With a lag of time constant `T > 0` the torque reaching the wheels is a
+//! state `tau_w` of the closed loop,
+//!
+//! ```text
+//! T tau_w' = sat(tau_cmd) - tau_w,
+//! ```
+//!
+//! so the drive adds four states; with `T = 0` it adds none and
+//! `tau_w = sat(tau_cmd)`. The controller's observer is always fed the
+//! saturated command (what the controller knows it asked for), never the
+//! lagged torque it cannot measure.
+
+use mecanum_control::math::saturate;
+use nalgebra::Vector4;
+use serde::{Deserialize, Serialize};
+
+/// How the wheel torque limit is applied.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SaturationMode {
+    /// `sat(tau_i) = sign(tau_i) min(|tau_i|, tau_max)`, each wheel on its own (the paper).
+    #[default]
+    PerWheel,
+    /// `tau tau_max / max_i |tau_i|` when any wheel exceeds the limit: the
+    /// whole vector is scaled, so its direction (the body wrench it asks for) is kept.
+    DirectionPreserving,
+}
+
+impl SaturationMode {
+    /// `per-wheel` or `direction-preserving`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            SaturationMode::PerWheel => "per-wheel",
+            SaturationMode::DirectionPreserving => "direction-preserving",
+        }
+    }
+}
+
+/// Torque limit, saturation mode and lag of the four wheel drives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Actuator {
+    /// Per-wheel torque limit `tau_max`, N m.
+    pub limit: f64,
+    /// How the limit is applied.
+    pub saturation: SaturationMode,
+    /// Time constant `T` of the first-order lag, s (0 = no lag).
+    pub time_constant: f64,
+}
+
+impl Actuator {
+    /// The paper's drive: per-wheel saturation at `limit`, no lag.
+    pub fn ideal(limit: f64) -> Self {
+        Actuator {
+            limit,
+            saturation: SaturationMode::PerWheel,
+            time_constant: 0.0,
+        }
+    }
+
+    /// Number of states the drive adds to the closed loop (4 with a lag, else 0).
+    pub fn dimension(&self) -> usize {
+        if self.has_lag() { 4 } else { 0 }
+    }
+
+    /// True if the torque reaching the wheels lags the command.
+    pub fn has_lag(&self) -> bool {
+        self.time_constant > 0.0
+    }
+
+    /// The saturated command `sat(tau_cmd)`.
+    #[inline]
+    pub fn saturate(&self, command: &Vector4<f64>) -> Vector4<f64> {
+        match self.saturation {
+            SaturationMode::PerWheel => command.map(|v| saturate(v, self.limit)),
+            SaturationMode::DirectionPreserving => {
+                let largest = command.amax();
+                if largest > self.limit {
+                    command * (self.limit / largest)
+                } else {
+                    *command
+                }
+            }
+        }
+    }
+
+    /// The torque at the wheels: the lag state if there is one, else the saturated command.
+    #[inline]
+    pub fn wheel_torque(&self, lag_state: &[f64], saturated: &Vector4<f64>) -> Vector4<f64> {
+        if self.has_lag() {
+            Vector4::from_column_slice(&lag_state[..4])
+        } else {
+            *saturated
+        }
+    }
+
+    /// Writes `tau_w' = (sat(tau_cmd) - tau_w) / T` (nothing without a lag).
+    #[inline]
+    pub fn lag_derivative(&self, lag_state: &[f64], saturated: &Vector4<f64>, dlag: &mut [f64]) {
+        if self.has_lag() {
+            for w in 0..4 {
+                dlag[w] = (saturated[w] - lag_state[w]) / self.time_constant;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn direction_preserving_keeps_direction_and_limit() {
+        let a = Actuator {
+            limit: 12.0,
+            saturation: SaturationMode::DirectionPreserving,
+            time_constant: 0.0,
+        };
+        let cmd = Vector4::new(30.0, -6.0, 15.0, -48.0);
+        let tau = a.saturate(&cmd);
+        assert!((tau.amax() - 12.0).abs() < 1e-12, "{tau}");
+        // Parallel to the command, same sense.
+        let cos = tau.dot(&cmd) / (tau.norm() * cmd.norm());
+        assert!((cos - 1.0).abs() < 1e-14, "{cos}");
+        // Per-wheel saturation changes the direction of the same command.
+        let per_wheel = Actuator::ideal(12.0).saturate(&cmd);
+        let cos_pw = per_wheel.dot(&cmd) / (per_wheel.norm() * cmd.norm());
+        assert!(cos_pw < 0.99, "{cos_pw}");
+        // Inside the limit the command passes unchanged.
+        let small = Vector4::new(1.0, -2.0, 3.0, -11.9);
+        assert_eq!(a.saturate(&small), small);
+    }
+
+    #[test]
+    fn lag_relaxes_towards_the_command() {
+        let a = Actuator {
+            limit: 12.0,
+            saturation: SaturationMode::PerWheel,
+            time_constant: 0.02,
+        };
+        assert_eq!(a.dimension(), 4);
+        let mut d = [0.0; 4];
+        a.lag_derivative(&[0.0, 1.0, 2.0, 3.0], &Vector4::new(20.0, 1.0, 0.0, 3.0), &mut d);
+        assert_eq!(d, [20.0 / 0.02, 0.0, -2.0 / 0.02, 0.0]);
+        assert_eq!(Actuator::ideal(12.0).dimension(), 0);
+    }
+}

@@ -1,0 +1,207 @@
+//! Sampled-data mode: the controller as it runs on a microcontroller.
+//!
+//! At every sample `t_j = j Ts`:
+//!
+//! 1. the sensor turns the true state into the measurement `y_j`
+//!    ([`crate::sensor`]: noise, quantisation, delay, differenced velocity);
+//! 2. the controller evaluates its output at `(t_j, x_c(t_j), r(t_j), y_j)`;
+//! 3. the command is mapped to wheel torques by (17) at the measured heading
+//!    and saturated; this `sat(tau_j)` is held until `t_{j+1}` (zero-order hold);
+//! 4. the controller's state is advanced by forward Euler with the applied
+//!    input `R J M^-1 sat(tau_j)`:
+//!    `x_c(t_{j+1}) = x_c(t_j) + Ts f_c(t_j, x_c(t_j), y_j, sat(tau_j))`;
+//! 5. the plant (and the drive lag, if any) is integrated from `t_j` to
+//!    `t_{j+1}` by `Ts / dt` RK4 substeps with the held torque.
+//!
+//! Metrics are taken at every plant substep from the true pose, so the two
+//! modes are scored alike. The controllers are the same objects as in
+//! continuous mode: only who integrates their state changes.
+
+use std::convert::Infallible;
+use std::time::Instant;
+
+use mecanum_control::integrate::{OdeSystem, Rk4, step_time};
+use mecanum_control::{ControlError, ControlEvaluation, Controller, Reference};
+use nalgebra::Vector4;
+
+use crate::Plant;
+use crate::actuator::Actuator;
+use crate::closed_loop::StageSample;
+use crate::metrics::MetricsAccumulator;
+use crate::response::SimulationResponse;
+use crate::runner::{Job, RunError, RunFailure, Sampling, trace_sample};
+use crate::sensor::Sensor;
+
+/// The plant and its drive with the torque command held.
+struct HeldInput<'a> {
+    plant: &'a Plant,
+    actuator: Actuator,
+    saturated: Vector4<f64>,
+}
+
+impl OdeSystem for HeldInput<'_> {
+    type Error = Infallible;
+
+    #[inline]
+    fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Infallible> {
+        let n = self.plant.dimension();
+        let (xp, lag) = x.split_at(n);
+        let (dxp, dlag) = dx.split_at_mut(n);
+        let torque = self.actuator.wheel_torque(lag, &self.saturated);
+        self.plant.derivative(t, xp, &torque, dxp);
+        self.actuator.lag_derivative(lag, &self.saturated, dlag);
+        Ok(())
+    }
+}
+
+/// Runs the job in sampled-data mode.
+pub fn simulate_sampled<C: Controller>(
+    job: &Job<'_>,
+    controller: &C,
+    sampling: &Sampling,
+) -> Result<SimulationResponse, Box<RunFailure>> {
+    let started = Instant::now();
+    let s = job.settings;
+    let plant = job.plant;
+    let np = plant.dimension() + s.actuator.dimension();
+    let nc = controller.state_dimension();
+    let mut xp = vec![0.0; np];
+    let mut xc = vec![0.0; nc];
+    let mut dxc = vec![0.0; nc];
+    plant.initial_state(&job.pose, &job.velocity, &mut xp[..plant.dimension()]);
+    let mut rk4 = Rk4::new(std::array::from_fn(|_| vec![0.0; np]));
+    let mut sensor = Sensor::new(sampling.sensor, sampling.period);
+    let mut drive = HeldInput {
+        plant,
+        actuator: s.actuator,
+        saturated: Vector4::zeros(),
+    };
+    let steps = s.steps();
+    let substeps = sampling.substeps(s.dt);
+    let ts = step_time(0.0, s.dt, substeps);
+    let stride = ((s.record_interval / s.dt).round() as u64).max(1);
+    let mut metrics = MetricsAccumulator::new(s.dt, s.steady_state_from, s.settle_threshold);
+    let mut response = SimulationResponse {
+        scenario: job.scenario.to_string(),
+        controller: job.controller.to_string(),
+        dt: s.dt,
+        t_end: s.t_end,
+        trace: Vec::with_capacity((steps / stride + 2) as usize),
+        detail: Vec::new(),
+        metrics: metrics.finish(0.0),
+    };
+    let fail = |error: RunError, mut response: SimulationResponse, metrics: &MetricsAccumulator| {
+        response.metrics = metrics.finish(started.elapsed().as_secs_f64());
+        Box::new(RunFailure {
+            error,
+            partial: response,
+        })
+    };
+    let control_error = |t: f64, source: ControlError| RunError::Control {
+        controller: job.controller.to_string(),
+        t,
+        source,
+    };
+    let diverged = |t: f64, what: &str| RunError::Diverged {
+        controller: job.controller.to_string(),
+        t,
+        what: what.to_string(),
+    };
+    // The latest sample, held between samples.
+    let mut held = None;
+    for k in 0..=steps {
+        let t = step_time(0.0, s.dt, k);
+        if k % substeps == 0 {
+            let truth = plant.measure(&xp);
+            let measured = sensor.sample(&truth);
+            let reference = job.reference.sample(t);
+            if k == 0 {
+                if let Err(e) = controller.initialize(t, &reference, &measured, &mut xc) {
+                    return Err(fail(control_error(t, e), response, &metrics));
+                }
+            }
+            let evaluation = match controller.evaluate(t, &xc, &reference, &measured) {
+                Ok(ev) => ev,
+                Err(e) => return Err(fail(control_error(t, e), response, &metrics)),
+            };
+            let theta = measured.pose.z;
+            let torque_command = job.input_model.wheel_torques(theta, &evaluation.command()); // (17)
+            let saturated = s.actuator.saturate(&torque_command);
+            if !saturated.iter().all(|v| v.is_finite()) {
+                let e = ControlError::NonFinite {
+                    what: "wheel torque command",
+                };
+                return Err(fail(control_error(t, e), response, &metrics));
+            }
+            let applied_input = job.input_model.applied_input(theta, &saturated);
+            if k < steps {
+                controller.state_derivative(
+                    t,
+                    &xc,
+                    &evaluation,
+                    &measured,
+                    &applied_input,
+                    &mut dxc,
+                );
+                for (x, d) in xc.iter_mut().zip(&dxc) {
+                    *x += ts * d;
+                }
+                if xc.iter().any(|v| !v.is_finite()) {
+                    let at = step_time(0.0, s.dt, k + substeps);
+                    return Err(fail(diverged(at, "controller state"), response, &metrics));
+                }
+            }
+            drive.saturated = saturated;
+            held = Some((evaluation, torque_command, applied_input));
+        }
+        let (evaluation, torque_command, applied_input) = held.expect("sampled at k = 0");
+        let lag = &xp[plant.dimension()..];
+        let torque = s.actuator.wheel_torque(lag, &drive.saturated);
+        let measurement = plant.measure(&xp);
+        let reference = job.reference.sample(t);
+        let bound = [s.scoring_funnel.bound(t).0; 3];
+        let error: [f64; 3] = (measurement.pose - reference.pose).into();
+        metrics.push(
+            t,
+            &error,
+            &bound,
+            &torque.into(),
+            &torque_command.into(),
+            s.actuator.limit,
+        );
+        let in_detail = s.detail_window.is_some_and(|[a, b]| t >= a && t <= b);
+        let record = k % stride == 0 || in_detail;
+        let k1 = rk4.k1_mut(np);
+        if record || k < steps {
+            let Ok(()) = drive.derivative(t, &xp, k1);
+        }
+        if record {
+            let stage = StageSample {
+                t,
+                measurement,
+                reference,
+                evaluation,
+                torque_command,
+                torque,
+                applied_input,
+            };
+            let sample = trace_sample(plant, &xp, rk4.k1_mut(np), &stage, bound, error);
+            if k % stride == 0 {
+                response.trace.push(sample);
+            }
+            if in_detail {
+                response.detail.push(sample);
+            }
+        }
+        if k == steps {
+            break;
+        }
+        let Ok(()) = rk4.step_given_k1(&mut drive, t, s.dt, &mut xp);
+        if xp.iter().any(|v| !v.is_finite()) {
+            let at = step_time(0.0, s.dt, k + 1);
+            return Err(fail(diverged(at, "plant state"), response, &metrics));
+        }
+    }
+    response.metrics = metrics.finish(started.elapsed().as_secs_f64());
+    Ok(response)
+}
