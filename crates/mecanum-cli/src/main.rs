@@ -1,5 +1,5 @@
 //! The `mecanum` command-line tool: reproduce the paper, run a scenario,
-//! replay a torque log.
+//! replay a torque log, ablate FXAFC-G, sweep and merge sweeps.
 
 mod commands;
 mod error;
@@ -28,6 +28,10 @@ enum Command {
     Replay(commands::replay::Args),
     /// Run FXAFC-G with one part changed at a time and tabulate the metrics.
     Ablate(commands::ablate::Args),
+    /// Monte Carlo robustness sweep over scenario parameters (resumable, shardable).
+    Sweep(commands::sweep::Args),
+    /// Merge the shard directories of one sweep.
+    SweepMerge(commands::sweep_merge::Args),
 }
 
 fn main() -> ExitCode {
@@ -37,6 +41,8 @@ fn main() -> ExitCode {
         Command::Run(args) => commands::run::execute(args),
         Command::Replay(args) => commands::replay::execute(args),
         Command::Ablate(args) => commands::ablate::execute(args),
+        Command::Sweep(args) => commands::sweep::execute(args),
+        Command::SweepMerge(args) => commands::sweep_merge::execute(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

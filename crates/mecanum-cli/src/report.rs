@@ -160,7 +160,13 @@ pub fn ablation_markdown(rows: &[AblationRow]) -> String {
             _ => "-".into(),
         };
         // A run that stopped early has no (or a truncated) steady-state window.
-        let steady = |v: String| if r.failure.is_some() { "-".to_string() } else { v };
+        let steady = |v: String| {
+            if r.failure.is_some() {
+                "-".to_string()
+            } else {
+                v
+            }
+        };
         out.push_str(&format!(
             "| {} | {} | {:.4} | {} | {} | {} | {:.3e} | {:.1} | {:.2}% | {} | {} | {:.3e} | {} |\n",
             r.name,

@@ -17,7 +17,7 @@ const WHEELS: [RGBColor; 4] = [
     RGBColor(214, 39, 40),
 ];
 
-fn controller_color(name: &str) -> RGBColor {
+pub(crate) fn controller_color(name: &str) -> RGBColor {
     match name {
         "fxafc-g" => RGBColor(214, 39, 40),
         "fxafc" => RGBColor(31, 119, 180),
@@ -25,7 +25,7 @@ fn controller_color(name: &str) -> RGBColor {
     }
 }
 
-fn label(name: &str) -> String {
+pub(crate) fn label(name: &str) -> String {
     name.to_uppercase()
 }
 
@@ -46,6 +46,7 @@ fn series(
     f: impl Fn(&TraceSample) -> f64,
 ) -> Series {
     Series {
+        markers: false,
         label: label(&r.controller),
         color: controller_color(&r.controller),
         width: 2,
@@ -55,12 +56,14 @@ fn series(
 
 fn funnel(samples: &[TraceSample], axis: usize) -> [Series; 2] {
     let upper = Series {
+        markers: false,
         label: "±eta (FXAFC-G)".into(),
         color: FUNNEL,
         width: 1,
         points: samples.iter().map(|s| (s.t, s.bound[axis])).collect(),
     };
     let lower = Series {
+        markers: false,
         label: String::new(),
         points: upper.points.iter().map(|&(t, v)| (t, -v)).collect(),
         ..upper.clone()
@@ -73,6 +76,7 @@ fn trajectory(runs: &[&SimulationResponse], title: &str) -> Panel {
     let mut series = vec![];
     if let Some(r) = runs.first() {
         series.push(Series {
+            markers: false,
             label: "reference (48)".into(),
             color: REFERENCE,
             width: 1,
@@ -100,6 +104,7 @@ fn trajectory(runs: &[&SimulationResponse], title: &str) -> Panel {
 
 fn series_stub(r: &SimulationResponse) -> Series {
     Series {
+        markers: false,
         label: label(&r.controller),
         color: controller_color(&r.controller),
         width: 2,
@@ -180,6 +185,7 @@ pub fn paper_figures(
         let mut s = vec![];
         if let Some(r) = nominal.first() {
             s.push(Series {
+                markers: false,
                 label: "reference".into(),
                 color: REFERENCE,
                 width: 1,
@@ -211,6 +217,7 @@ pub fn paper_figures(
     let mut panels = vec![];
     for r in nominal {
         let wheel = |w: usize, samples: &[TraceSample]| Series {
+            markers: false,
             label: format!("tau{}", w + 1),
             color: WHEELS[w],
             width: 1,
@@ -322,6 +329,7 @@ pub fn paper_figures(
         for axis in 0..3 {
             for r in disturbed {
                 let truth = Series {
+                    markers: false,
                     label: "true lumped".into(),
                     color: REFERENCE,
                     width: 1,
@@ -332,6 +340,7 @@ pub fn paper_figures(
                         .collect(),
                 };
                 let est = Series {
+                    markers: false,
                     label: format!("dhat ({})", label(&r.controller)),
                     ..series(r, &r.trace, |s| s.disturbance_estimate[axis])
                 };

@@ -1,11 +1,14 @@
 //! # mecanum-plot
 //!
 //! Figures (PNG and SVG) built from [`mecanum_sim::SimulationResponse`]s and
-//! nothing else: the paper's Figs. 2-6 and an observer figure.
+//! nothing else: the paper's Figs. 2-6, an observer figure, and the figures
+//! of a Monte Carlo sweep.
 #![deny(missing_docs)]
 
 pub mod figures;
 pub mod panel;
+pub mod sweep_figures;
 
 pub use figures::{FigureSet, paper_figures};
 pub use panel::{Panel, PlotError, Series};
+pub use sweep_figures::sweep_figures;

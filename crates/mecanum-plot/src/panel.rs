@@ -17,6 +17,8 @@ pub struct Series {
     pub width: u32,
     /// Points `(x, y)`.
     pub points: Vec<(f64, f64)>,
+    /// Draw the points as dots instead of joining them with a line.
+    pub markers: bool,
 }
 
 /// One chart: title, axis labels, lines, optional fixed ranges.
@@ -119,9 +121,19 @@ impl Panel {
                 .copied()
                 .filter(|(x, y)| *x >= x0 && *x <= x1 && y.is_finite())
                 .collect();
-            let drawn = chart
-                .draw_series(LineSeries::new(pts, color.stroke_width(s.width)))
-                .map_err(|e| e.to_string())?;
+            let drawn = if s.markers {
+                let size = s.width.max(2);
+                chart
+                    .draw_series(
+                        pts.into_iter()
+                            .map(|p| Circle::new(p, size, color.mix(0.7).filled())),
+                    )
+                    .map_err(|e| e.to_string())?
+            } else {
+                chart
+                    .draw_series(LineSeries::new(pts, color.stroke_width(s.width)))
+                    .map_err(|e| e.to_string())?
+            };
             if !s.label.is_empty() {
                 drawn.label(s.label.clone()).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(3))
@@ -151,7 +163,9 @@ fn format_tick(v: f64) -> String {
     } else if a >= 100.0 {
         format!("{v:.0}")
     } else {
-        let s = format!("{v:.3}");
+        // Enough decimals for two significant digits below 1 (0.0015, 0.25).
+        let decimals = (2 - a.log10().floor() as i32).max(3) as usize;
+        let s = format!("{v:.decimals$}");
         s.trim_end_matches('0').trim_end_matches('.').to_string()
     }
 }

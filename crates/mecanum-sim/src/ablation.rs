@@ -128,7 +128,10 @@ mod tests {
 
     #[test]
     fn each_ablation_changes_one_part() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/paper-nominal.toml");
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/paper-nominal.toml"
+        );
         let base = Scenario::load(std::path::Path::new(path)).unwrap();
         let all = ablations(&base).unwrap();
         let names: Vec<_> = all.iter().map(|a| a.name).collect();

@@ -143,7 +143,11 @@ mod tests {
         };
         assert_eq!(a.dimension(), 4);
         let mut d = [0.0; 4];
-        a.lag_derivative(&[0.0, 1.0, 2.0, 3.0], &Vector4::new(20.0, 1.0, 0.0, 3.0), &mut d);
+        a.lag_derivative(
+            &[0.0, 1.0, 2.0, 3.0],
+            &Vector4::new(20.0, 1.0, 0.0, 3.0),
+            &mut d,
+        );
         assert_eq!(d, [20.0 / 0.02, 0.0, -2.0 / 0.02, 0.0]);
         assert_eq!(Actuator::ideal(12.0).dimension(), 0);
     }

@@ -29,4 +29,5 @@ pub mod claims;
 pub mod replay;
 pub mod sampled;
 pub mod sensor;
+pub mod sweep;
 pub mod writers;

@@ -126,7 +126,10 @@ impl Sensor {
             *n = StandardNormal.sample(&mut self.rng);
         }
         let pose = Vector3::from_fn(|i, _| {
-            quantize(truth.pose[i] + s.pose_noise[i] * noise[i], s.pose_resolution[i])
+            quantize(
+                truth.pose[i] + s.pose_noise[i] * noise[i],
+                s.pose_resolution[i],
+            )
         });
         let velocity = if s.velocity_from_pose {
             match self.previous_pose {
@@ -187,7 +190,10 @@ mod tests {
         let a = run(42);
         let b = run(42);
         assert!(a.iter().zip(&b).all(|(x, y)| {
-            x.pose.iter().zip(y.pose.iter()).all(|(p, q)| p.to_bits() == q.to_bits())
+            x.pose
+                .iter()
+                .zip(y.pose.iter())
+                .all(|(p, q)| p.to_bits() == q.to_bits())
                 && x.velocity
                     .iter()
                     .zip(y.velocity.iter())
@@ -222,9 +228,16 @@ mod tests {
         // Afterwards, sample k returns what was measured at k - 2.
         assert!((out[5].pose.y - truth(3).pose.y).abs() < 1e-15);
         // x is quantised to 4 mm.
-        assert!(out.iter().all(|m| (m.pose.x / 0.004 - (m.pose.x / 0.004).round()).abs() < 1e-9));
+        assert!(
+            out.iter()
+                .all(|m| (m.pose.x / 0.004 - (m.pose.x / 0.004).round()).abs() < 1e-9)
+        );
         // The differenced y velocity is exact for a ramp (2 m/s), 0 at the first sample.
         assert_eq!(out[0].velocity, Vector3::zeros());
-        assert!((out[6].velocity.y - 2.0).abs() < 1e-9, "{}", out[6].velocity.y);
+        assert!(
+            (out[6].velocity.y - 2.0).abs() < 1e-9,
+            "{}",
+            out[6].velocity.y
+        );
     }
 }

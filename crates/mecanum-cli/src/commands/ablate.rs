@@ -71,7 +71,11 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             json!({"ablation": r.name, "change": r.change, "failure": r.failure, "run": run_json(&record)})
         })
         .collect();
-    write_json(&args.out.join("ablation.json"), &json!({ "ablations": records })).map_err(failed)?;
+    write_json(
+        &args.out.join("ablation.json"),
+        &json!({ "ablations": records }),
+    )
+    .map_err(failed)?;
     write_atomic(&args.out.join("ablation.md"), document.as_bytes()).map_err(failed)?;
     print!("{}", ablation_markdown(&rows));
     Ok(())

@@ -4,6 +4,8 @@ pub mod ablate;
 pub mod replay;
 pub mod reproduce;
 pub mod run;
+pub mod sweep;
+pub mod sweep_merge;
 
 use std::path::{Path, PathBuf};
 

@@ -1,0 +1,107 @@
+//! `mecanum sweep`: a Monte Carlo robustness sweep, resumable and shardable.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use mecanum_plot::sweep_figures;
+use mecanum_sim::sweep::{RunOptions, Shard, Sweep, SweepOutcome, run_sweep};
+
+use crate::error::CliError;
+
+/// Arguments of `mecanum sweep`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Sweep file (TOML), e.g. scenarios/sweep-disturbed.toml.
+    pub sweep: PathBuf,
+    /// Output directory; a sweep restarted on it resumes where it stopped.
+    #[arg(long, default_value = "sweep")]
+    pub out: PathBuf,
+    /// Run only the K-th of N deterministic slices of the samples (e.g. 3/8).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Start over in a directory that holds another sweep or other files.
+    #[arg(long)]
+    pub force: bool,
+    /// Stop after this many runs (to test resuming); run again to finish.
+    #[arg(long, hide = true)]
+    pub stop_after: Option<u64>,
+}
+
+/// Runs the command.
+pub fn execute(args: Args) -> Result<(), CliError> {
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s).map_err(CliError::Input)?,
+        None => Shard::WHOLE,
+    };
+    if args.threads == Some(0) {
+        return Err(CliError::Input(
+            "--threads 0: give at least one thread".into(),
+        ));
+    }
+    let sweep = Sweep::load(&args.sweep)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
+    let total = shard.range(sweep.samples).count() * sweep.controllers.len();
+    let bar = ProgressBar::new(total as u64).with_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {per_sec}, eta {eta}")
+            .expect("static template"),
+    );
+    let progress = |done: u64, _total: u64| bar.set_position(done);
+    let options = RunOptions {
+        force: args.force,
+        stop_after: args.stop_after,
+        interrupt: None,
+        progress: Some(&progress),
+    };
+    let started = Instant::now();
+    let outcome = pool
+        .install(|| run_sweep(&sweep, shard, &args.out, &options))
+        .map_err(|e| match e {
+            mecanum_sim::sweep::SweepError::Directory { .. } => CliError::Input(e.to_string()),
+            other => CliError::Failed(other.to_string()),
+        })?;
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    match outcome {
+        SweepOutcome::Stopped { done, total } => Err(CliError::Failed(format!(
+            "sweep stopped after {done} of {total} runs; run the same command again to resume"
+        ))),
+        SweepOutcome::Complete { rows, ran } => {
+            let controllers: Vec<String> = sweep
+                .controllers
+                .iter()
+                .map(|c| c.name().to_string())
+                .collect();
+            let title = format!(
+                "{} (shard {shard}, {} samples)",
+                sweep.file.display(),
+                shard.range(sweep.samples).count()
+            );
+            sweep_figures(&args.out, &title, &rows, &controllers, &sweep.keys())
+                .map_err(|e| CliError::Failed(e.to_string()))?;
+            let summary = std::fs::read_to_string(args.out.join("summary.md")).unwrap_or_default();
+            print!("{summary}");
+            if ran == 0 {
+                println!(
+                    "\nall {} runs were already in the journal; results rewritten in {}",
+                    rows.len(),
+                    args.out.display()
+                );
+            } else {
+                println!(
+                    "\n{ran} runs in {wall:.1} s ({:.0} runs/min on {} threads); results in {}",
+                    ran as f64 / wall * 60.0,
+                    pool.current_num_threads(),
+                    args.out.display()
+                );
+            }
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,115 @@
+//! Figures of a Monte Carlo sweep: the ECDF of the steady-state error per
+//! controller, and the error against each swept parameter.
+
+use std::path::{Path, PathBuf};
+
+use mecanum_sim::sweep::SweepRow;
+use plotters::style::RGBColor;
+
+use crate::figures::{controller_color, label};
+use crate::panel::{Panel, PlotError, Series, render};
+
+fn log_ss_rmse(r: &SweepRow) -> Option<f64> {
+    let v = r.metrics.as_ref()?.ss_rmse?;
+    (r.succeeded() && v > 0.0).then(|| v.log10())
+}
+
+/// Writes `sweep-ecdf` and `sweep-parameters` (PNG and SVG) into `dir`; returns the stems.
+pub fn sweep_figures(
+    dir: &Path,
+    title: &str,
+    rows: &[SweepRow],
+    controllers: &[String],
+    keys: &[String],
+) -> Result<Vec<PathBuf>, PlotError> {
+    let mut written = Vec::new();
+    let ecdf_series: Vec<Series> = controllers
+        .iter()
+        .map(|c| {
+            let mine: Vec<&SweepRow> = rows.iter().filter(|r| &r.controller == c).collect();
+            let mut values: Vec<f64> = mine.iter().filter_map(|r| log_ss_rmse(r)).collect();
+            values.sort_by(f64::total_cmp);
+            let n = mine.len().max(1) as f64;
+            // A staircase; failed runs never reach the curve, so it tops out at the success rate.
+            let mut points = Vec::with_capacity(2 * values.len());
+            for (i, v) in values.iter().enumerate() {
+                points.push((*v, i as f64 / n));
+                points.push((*v, (i + 1) as f64 / n));
+            }
+            Series {
+                label: format!(
+                    "{} ({} of {} succeeded)",
+                    label(c),
+                    values.len(),
+                    mine.len()
+                ),
+                color: controller_color(c),
+                width: 2,
+                points,
+                markers: false,
+            }
+        })
+        .collect();
+    let ecdf = Panel {
+        title: "ECDF of the steady-state RMSE (successful runs)".into(),
+        x_label: "log10 ss_rmse (m, rad)".into(),
+        y_label: "fraction of runs".into(),
+        series: ecdf_series,
+        y_range: Some((0.0, 1.02)),
+        ..Panel::default()
+    };
+    let stem = dir.join("sweep-ecdf");
+    render(&stem, title, &[ecdf], 1, (900, 520))?;
+    written.push(stem);
+    if !keys.is_empty() {
+        // Failed runs have no steady-state error: they are drawn in grey on a
+        // line above the successful ones, so the region where runs fail shows.
+        let top = rows
+            .iter()
+            .filter_map(log_ss_rmse)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let failed_at = if top.is_finite() { top + 0.25 } else { 0.0 };
+        let panels: Vec<Panel> = keys
+            .iter()
+            .map(|k| {
+                let mut series: Vec<Series> = controllers
+                    .iter()
+                    .map(|c| Series {
+                        label: label(c),
+                        color: controller_color(c),
+                        width: 2,
+                        points: rows
+                            .iter()
+                            .filter(|r| &r.controller == c)
+                            .filter_map(|r| Some((*r.parameters.get(k)?, log_ss_rmse(r)?)))
+                            .collect(),
+                        markers: true,
+                    })
+                    .collect();
+                series.push(Series {
+                    label: "failed run (any controller)".into(),
+                    color: RGBColor(120, 120, 120),
+                    width: 2,
+                    points: rows
+                        .iter()
+                        .filter(|r| !r.succeeded())
+                        .filter_map(|r| Some((*r.parameters.get(k)?, failed_at)))
+                        .collect(),
+                    markers: true,
+                });
+                Panel {
+                    title: format!("ss_rmse against {k}"),
+                    x_label: k.clone(),
+                    y_label: "log10 ss_rmse".into(),
+                    series,
+                    ..Panel::default()
+                }
+            })
+            .collect();
+        let cols = panels.len().min(2);
+        let stem = dir.join("sweep-parameters");
+        render(&stem, title, &panels, cols, (620, 380))?;
+        written.push(stem);
+    }
+    Ok(written)
+}

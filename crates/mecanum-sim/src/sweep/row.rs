@@ -1,0 +1,216 @@
+//! One result row per (sample, controller), in JSON lines and CSV.
+//!
+//! Rows carry no wall time, so a resumed or sharded sweep gives the same
+//! rows, byte for byte, as an uninterrupted one. JSON numbers are written in
+//! the shortest form that reads back to the same `f64` (serde_json with
+//! `float_roundtrip`); non-finite values are written as `null`.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::Metrics;
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RunStatus {
+    /// Ran to the end inside the funnel.
+    Ok,
+    /// The tracking error reached the FXAFC-G funnel (stopped, or scored outside it).
+    FunnelViolated,
+    /// A state or command became non-finite.
+    Diverged,
+    /// The sampled values do not make a valid scenario.
+    Invalid,
+}
+
+impl RunStatus {
+    /// `ok`, `funnel-violated`, `diverged`, `invalid`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            RunStatus::Ok => "ok",
+            RunStatus::FunnelViolated => "funnel-violated",
+            RunStatus::Diverged => "diverged",
+            RunStatus::Invalid => "invalid",
+        }
+    }
+}
+
+/// The metrics of a row (None where not finite or not defined).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RowMetrics {
+    /// Overall RMSE.
+    pub rmse: Option<f64>,
+    /// Overall steady-state RMSE.
+    pub ss_rmse: Option<f64>,
+    /// Steady-state RMSE of x, y, theta.
+    pub ss_rmse_axes: [Option<f64>; 3],
+    /// Overall settle time (None: never).
+    pub settle_time: Option<f64>,
+    /// `min_t min_i (eta - |e_i|)`.
+    pub bound_margin: Option<f64>,
+    /// `max |e| / eta`.
+    pub max_abs_z: Option<f64>,
+    /// Largest applied wheel torque, N m.
+    pub max_abs_tau: Option<f64>,
+    /// Largest commanded wheel torque, N m.
+    pub max_abs_tau_cmd: Option<f64>,
+    /// Share of steps with a wheel saturated.
+    pub sat_fraction: Option<f64>,
+    /// Torque variation rate, N m/s.
+    pub chattering_tv_rate: Option<f64>,
+    /// `sum tau^2 dt`.
+    pub energy: Option<f64>,
+    /// Steps integrated.
+    pub steps: u64,
+    /// Time the run stopped, if it stopped early, s.
+    pub stopped_at: Option<f64>,
+}
+
+fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+impl RowMetrics {
+    /// From a run's metrics.
+    pub fn from_metrics(m: &Metrics, stopped_at: Option<f64>) -> Self {
+        RowMetrics {
+            rmse: finite(m.overall.rmse),
+            ss_rmse: finite(m.overall.ss_rmse),
+            ss_rmse_axes: std::array::from_fn(|i| finite(m.axes[i].ss_rmse)),
+            settle_time: m.overall.settle_time,
+            bound_margin: finite(
+                m.axes
+                    .iter()
+                    .map(|a| a.bound_margin)
+                    .fold(f64::INFINITY, f64::min),
+            ),
+            max_abs_z: finite(m.axes.iter().map(|a| a.max_abs_z).fold(0.0, f64::max)),
+            max_abs_tau: finite(m.torque.max_abs_tau),
+            max_abs_tau_cmd: finite(m.torque.max_abs_tau_cmd),
+            sat_fraction: finite(m.torque.sat_fraction),
+            chattering_tv_rate: finite(m.torque.chattering_tv_rate),
+            energy: finite(m.torque.energy),
+            steps: m.steps,
+            stopped_at,
+        }
+    }
+}
+
+/// One (sample, controller) result.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepRow {
+    /// Sample index (0-based).
+    pub sample: u64,
+    /// Controller name.
+    pub controller: String,
+    /// How the run ended.
+    pub status: RunStatus,
+    /// Why it failed, if it did.
+    pub reason: Option<String>,
+    /// The sampled parameter values by key.
+    pub parameters: BTreeMap<String, f64>,
+    /// Metrics (up to the failure); None if the sample was invalid.
+    pub metrics: Option<RowMetrics>,
+}
+
+impl SweepRow {
+    /// True if the run succeeded: no divergence, funnel never violated.
+    pub fn succeeded(&self) -> bool {
+        self.status == RunStatus::Ok
+    }
+
+    /// One JSON line (no trailing newline).
+    pub fn to_json_line(&self) -> String {
+        serde_json::to_string(self).expect("rows serialise")
+    }
+}
+
+/// Sorts rows by sample, then by the position of their controller in `controllers`.
+pub fn sort_rows(rows: &mut [SweepRow], controllers: &[String]) {
+    let position = |c: &str| {
+        controllers
+            .iter()
+            .position(|n| n == c)
+            .unwrap_or(usize::MAX)
+    };
+    rows.sort_by(|a, b| {
+        (a.sample, position(&a.controller)).cmp(&(b.sample, position(&b.controller)))
+    });
+}
+
+/// All rows as JSON lines.
+pub fn rows_jsonl(rows: &[SweepRow]) -> String {
+    let mut out = String::new();
+    for r in rows {
+        out.push_str(&r.to_json_line());
+        out.push('\n');
+    }
+    out
+}
+
+/// All rows as CSV, one column per swept key (in `keys` order) and per metric.
+pub fn rows_csv(rows: &[SweepRow], keys: &[String]) -> String {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> = ["sample", "controller", "status", "reason"]
+        .map(String::from)
+        .to_vec();
+    header.extend(keys.iter().cloned());
+    header.extend(
+        [
+            "rmse",
+            "ss_rmse",
+            "ss_rmse_x",
+            "ss_rmse_y",
+            "ss_rmse_theta",
+            "settle_time",
+            "bound_margin",
+            "max_abs_z",
+            "max_abs_tau",
+            "max_abs_tau_cmd",
+            "sat_fraction",
+            "chattering_tv_rate",
+            "energy",
+            "steps",
+            "stopped_at",
+        ]
+        .map(String::from),
+    );
+    w.write_record(&header).expect("in memory");
+    let cell = |v: Option<f64>| v.map(|v| format!("{v:e}")).unwrap_or_default();
+    for r in rows {
+        let mut record = vec![
+            r.sample.to_string(),
+            r.controller.clone(),
+            r.status.name().to_string(),
+            r.reason.clone().unwrap_or_default(),
+        ];
+        record.extend(keys.iter().map(|k| cell(r.parameters.get(k).copied())));
+        match &r.metrics {
+            Some(m) => {
+                for v in [m.rmse, m.ss_rmse]
+                    .into_iter()
+                    .chain(m.ss_rmse_axes)
+                    .chain([
+                        m.settle_time,
+                        m.bound_margin,
+                        m.max_abs_z,
+                        m.max_abs_tau,
+                        m.max_abs_tau_cmd,
+                        m.sat_fraction,
+                        m.chattering_tv_rate,
+                        m.energy,
+                    ])
+                {
+                    record.push(cell(v));
+                }
+                record.push(m.steps.to_string());
+                record.push(cell(m.stopped_at));
+            }
+            None => record.extend(std::iter::repeat_n(String::new(), 15)),
+        }
+        w.write_record(&record).expect("in memory");
+    }
+    String::from_utf8(w.into_inner().expect("in memory")).expect("utf-8")
+}

@@ -1,0 +1,471 @@
+//! Running a sweep (or one shard of it) into an output directory, resumably.
+//!
+//! The directory holds:
+//!
+//! | file | written |
+//! |---|---|
+//! | `manifest.json` | at the start: fingerprint, shard, controllers, keys |
+//! | `journal.jsonl` | one line per finished run, appended and flushed as runs finish |
+//! | `runs.jsonl`, `runs.csv`, `summary.json`, `summary.md` | at the end, each to a temporary name and renamed |
+//!
+//! Restarted on the same directory, a sweep reads the journal (a torn last
+//! line from a kill is dropped), skips the runs it holds and runs the rest.
+//! The final files are built from the journal's rows sorted by (sample,
+//! controller), so a resumed sweep's files equal an uninterrupted one's.
+
+use std::collections::BTreeSet;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::sweep::row::{SweepRow, rows_csv, rows_jsonl, sort_rows};
+use crate::sweep::sample::{draw, run_sample};
+use crate::sweep::spec::Sweep;
+use crate::sweep::summary::{summarize, summary_markdown};
+use crate::writers::{WriteError, write_atomic, write_json};
+
+/// The `K/N` slice of a sweep: samples `[floor((K-1) S / N), floor(K S / N))`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// 1-based index `K`.
+    pub index: u64,
+    /// Number of shards `N`.
+    pub count: u64,
+}
+
+impl Shard {
+    /// The whole sweep, `1/1`.
+    pub const WHOLE: Shard = Shard { index: 1, count: 1 };
+
+    /// Parses `K/N` with `1 <= K <= N`.
+    pub fn parse(text: &str) -> Result<Shard, String> {
+        let bad = || {
+            format!(
+                "--shard {text:?}: expected K/N with 1 <= K <= N, e.g. 3/8 for the third of eight slices"
+            )
+        };
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let (index, count): (u64, u64) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if count == 0 || index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// The sample indices of this shard out of `samples`.
+    pub fn range(&self, samples: u64) -> std::ops::Range<u64> {
+        let at = |k: u64| ((k as u128 * samples as u128) / self.count as u128) as u64;
+        at(self.index - 1)..at(self.index)
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// What identifies a sweep's output directory.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// The sweep's fingerprint.
+    pub fingerprint: String,
+    /// The sweep file.
+    pub sweep_file: String,
+    /// Samples in the whole sweep.
+    pub samples: u64,
+    /// Sweep seed.
+    pub seed: u64,
+    /// The slice in this directory.
+    pub shard: Shard,
+    /// Controllers, in order.
+    pub controllers: Vec<String>,
+    /// Swept keys, in order.
+    pub keys: Vec<String>,
+}
+
+impl Manifest {
+    /// The manifest of one shard of a sweep.
+    pub fn new(sweep: &Sweep, shard: Shard) -> Self {
+        Manifest {
+            fingerprint: sweep.fingerprint.clone(),
+            sweep_file: sweep.file.display().to_string(),
+            samples: sweep.samples,
+            seed: sweep.seed,
+            shard,
+            controllers: sweep
+                .controllers
+                .iter()
+                .map(|c| c.name().to_string())
+                .collect(),
+            keys: sweep.keys(),
+        }
+    }
+
+    /// Reads `manifest.json` of a directory.
+    pub fn read(dir: &Path) -> Result<Manifest, SweepError> {
+        let path = dir.join(MANIFEST);
+        let text = std::fs::read_to_string(&path).map_err(|e| SweepError::Directory {
+            dir: dir.to_path_buf(),
+            message: format!("cannot read {MANIFEST}: {e}; is this a sweep output directory?"),
+        })?;
+        serde_json::from_str(&text).map_err(|e| SweepError::Directory {
+            dir: dir.to_path_buf(),
+            message: format!("{MANIFEST} is not a sweep manifest: {e}"),
+        })
+    }
+}
+
+/// File names in a sweep directory.
+pub const MANIFEST: &str = "manifest.json";
+/// The journal of finished runs.
+pub const JOURNAL: &str = "journal.jsonl";
+/// Final rows, JSON lines.
+pub const RUNS_JSONL: &str = "runs.jsonl";
+/// Final rows, CSV.
+pub const RUNS_CSV: &str = "runs.csv";
+
+/// Why a sweep could not run or finish.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// The output directory cannot be used.
+    #[error("{}: {message}", dir.display())]
+    Directory {
+        /// The directory.
+        dir: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// A file could not be written.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+}
+
+/// Options of one invocation.
+#[derive(Default)]
+pub struct RunOptions<'a> {
+    /// Start over in a directory that holds another sweep or other files.
+    pub force: bool,
+    /// Stop after this many runs in this invocation (for tests of resuming).
+    pub stop_after: Option<u64>,
+    /// Set from outside (e.g. on SIGINT) to stop after the runs in flight.
+    pub interrupt: Option<&'a AtomicBool>,
+    /// Called with (runs done, runs in the shard) after every run.
+    pub progress: Option<&'a (dyn Fn(u64, u64) + Sync)>,
+}
+
+/// How an invocation ended.
+#[derive(Debug)]
+pub enum SweepOutcome {
+    /// Every run of the shard is done; the final files are written.
+    Complete {
+        /// All rows, sorted.
+        rows: Vec<SweepRow>,
+        /// Runs done by this invocation (the rest came from the journal).
+        ran: u64,
+    },
+    /// Stopped early; run again on the same directory to resume.
+    Stopped {
+        /// Runs done so far (journal included).
+        done: u64,
+        /// Runs in the shard.
+        total: u64,
+    },
+}
+
+/// Runs (or resumes) one shard of a sweep in `dir`.
+pub fn run_sweep(
+    sweep: &Sweep,
+    shard: Shard,
+    dir: &Path,
+    options: &RunOptions<'_>,
+) -> Result<SweepOutcome, SweepError> {
+    let manifest = Manifest::new(sweep, shard);
+    let mut done = open_directory(dir, &manifest, options.force)?;
+    let wanted: Vec<(u64, usize)> = shard
+        .range(sweep.samples)
+        .flat_map(|i| (0..sweep.controllers.len()).map(move |c| (i, c)))
+        .collect();
+    let total = wanted.len() as u64;
+    let finished: BTreeSet<(u64, String)> = done
+        .iter()
+        .map(|r| (r.sample, r.controller.clone()))
+        .collect();
+    let pending: Vec<(u64, usize)> = wanted
+        .into_iter()
+        .filter(|(i, c)| !finished.contains(&(*i, sweep.controllers[*c].name().to_string())))
+        .collect();
+    let journal = std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(dir.join(JOURNAL))
+        .map_err(|e| directory(dir, format!("cannot open {JOURNAL}: {e}")))?;
+    let journal = Mutex::new(journal);
+    let counter = AtomicU64::new(done.len() as u64);
+    let ran = AtomicU64::new(0);
+    let new_rows = Mutex::new(Vec::new());
+    let write_failure = Mutex::new(None);
+    let stop = |ran: &AtomicU64| {
+        options
+            .stop_after
+            .is_some_and(|n| ran.load(Ordering::SeqCst) >= n)
+            || options.interrupt.is_some_and(|f| f.load(Ordering::SeqCst))
+    };
+    pending.par_iter().for_each(|&(i, c)| {
+        if stop(&ran) {
+            return;
+        }
+        if options.stop_after.is_some() {
+            // Claim a slot first so exactly `stop_after` runs finish.
+            if ran.fetch_add(1, Ordering::SeqCst) >= options.stop_after.unwrap_or(u64::MAX) {
+                return;
+            }
+        }
+        let row = run_sample(sweep, &draw(sweep, i), sweep.controllers[c]);
+        let line = format!("{}\n", row.to_json_line());
+        {
+            let mut file = journal.lock().expect("journal lock");
+            if let Err(e) = file.write_all(line.as_bytes()).and_then(|_| file.flush()) {
+                write_failure.lock().expect("lock").get_or_insert(e);
+                return;
+            }
+        }
+        if options.stop_after.is_none() {
+            ran.fetch_add(1, Ordering::SeqCst);
+        }
+        new_rows.lock().expect("rows lock").push(row);
+        let n = counter.fetch_add(1, Ordering::SeqCst) + 1;
+        if let Some(progress) = options.progress {
+            progress(n, total);
+        }
+    });
+    if let Some(e) = write_failure.into_inner().expect("lock") {
+        return Err(directory(dir, format!("cannot append to {JOURNAL}: {e}")));
+    }
+    let new_rows = new_rows.into_inner().expect("rows lock");
+    let ran = new_rows.len() as u64;
+    done.extend(new_rows);
+    if (done.len() as u64) < total {
+        return Ok(SweepOutcome::Stopped {
+            done: done.len() as u64,
+            total,
+        });
+    }
+    sort_rows(&mut done, &manifest.controllers);
+    write_results(dir, &manifest, &done)?;
+    Ok(SweepOutcome::Complete { rows: done, ran })
+}
+
+fn directory(dir: &Path, message: String) -> SweepError {
+    SweepError::Directory {
+        dir: dir.to_path_buf(),
+        message,
+    }
+}
+
+/// Prepares the directory; returns the rows its journal already holds.
+fn open_directory(
+    dir: &Path,
+    manifest: &Manifest,
+    force: bool,
+) -> Result<Vec<SweepRow>, SweepError> {
+    let entries: Vec<_> = match std::fs::read_dir(dir) {
+        Ok(entries) => entries.filter_map(|e| e.ok()).collect(),
+        Err(_) => Vec::new(),
+    };
+    let has_manifest = dir.join(MANIFEST).exists();
+    if !entries.is_empty() && !force {
+        if !has_manifest {
+            return Err(directory(
+                dir,
+                "exists, is not empty and holds no sweep; choose another --out or pass --force"
+                    .into(),
+            ));
+        }
+        let existing = Manifest::read(dir)?;
+        if &existing != manifest {
+            return Err(directory(
+                dir,
+                format!(
+                    "holds another sweep (fingerprint {}, shard {}) than this one (fingerprint {}, shard {}); choose another --out or pass --force to start over",
+                    existing.fingerprint, existing.shard, manifest.fingerprint, manifest.shard
+                ),
+            ));
+        }
+        return read_journal(dir, manifest);
+    }
+    std::fs::create_dir_all(dir).map_err(|e| directory(dir, format!("cannot create: {e}")))?;
+    for name in [
+        JOURNAL,
+        RUNS_JSONL,
+        RUNS_CSV,
+        "summary.json",
+        "summary.md",
+        MANIFEST,
+    ] {
+        let path = dir.join(name);
+        if path.exists() {
+            std::fs::remove_file(&path)
+                .map_err(|e| directory(dir, format!("cannot remove {name}: {e}")))?;
+        }
+    }
+    write_json(&dir.join(MANIFEST), manifest)?;
+    write_atomic(&dir.join(JOURNAL), b"")?;
+    Ok(Vec::new())
+}
+
+/// Reads the journal, keeping whole lines of this shard once each; rewrites it
+/// without a torn last line so appends start on a fresh line.
+fn read_journal(dir: &Path, manifest: &Manifest) -> Result<Vec<SweepRow>, SweepError> {
+    let path = dir.join(JOURNAL);
+    let text = std::fs::read_to_string(&path).unwrap_or_default();
+    let range = manifest.shard.range(manifest.samples);
+    let mut seen = BTreeSet::new();
+    let mut rows = Vec::new();
+    let mut torn = false;
+    for line in text.split_inclusive('\n') {
+        let parsed = line
+            .strip_suffix('\n')
+            .and_then(|l| serde_json::from_str::<SweepRow>(l).ok());
+        let Some(row) = parsed else {
+            torn = true;
+            break;
+        };
+        if range.contains(&row.sample)
+            && manifest.controllers.contains(&row.controller)
+            && seen.insert((row.sample, row.controller.clone()))
+        {
+            rows.push(row);
+        }
+    }
+    if torn {
+        write_atomic(&path, rows_jsonl(&rows).as_bytes())?;
+    }
+    Ok(rows)
+}
+
+/// Writes runs.jsonl, runs.csv, summary.json and summary.md for sorted, complete rows.
+pub fn write_results(dir: &Path, manifest: &Manifest, rows: &[SweepRow]) -> Result<(), WriteError> {
+    write_atomic(&dir.join(RUNS_JSONL), rows_jsonl(rows).as_bytes())?;
+    write_atomic(
+        &dir.join(RUNS_CSV),
+        rows_csv(rows, &manifest.keys).as_bytes(),
+    )?;
+    let summaries = summarize(rows, &manifest.controllers);
+    write_json(
+        &dir.join("summary.json"),
+        &serde_json::json!({
+            "sweep_file": manifest.sweep_file,
+            "fingerprint": manifest.fingerprint,
+            "samples": manifest.samples,
+            "seed": manifest.seed,
+            "shard": manifest.shard.to_string(),
+            "keys": manifest.keys,
+            "controllers": summaries,
+        }),
+    )?;
+    let failures: Vec<&SweepRow> = rows.iter().filter(|r| !r.succeeded()).collect();
+    let title = format!(
+        "Sweep `{}`: {} samples, shard {}, seed {}",
+        manifest.sweep_file, manifest.samples, manifest.shard, manifest.seed
+    );
+    write_atomic(
+        &dir.join("summary.md"),
+        summary_markdown(&title, &summaries, &failures).as_bytes(),
+    )
+}
+
+/// Reads the complete rows of a finished shard directory.
+pub fn read_results(dir: &Path) -> Result<(Manifest, Vec<SweepRow>), SweepError> {
+    let manifest = Manifest::read(dir)?;
+    let text = std::fs::read_to_string(dir.join(RUNS_JSONL)).map_err(|_| {
+        directory(
+            dir,
+            format!(
+                "has no {RUNS_JSONL}: shard {} is not finished; run it again to resume it",
+                manifest.shard
+            ),
+        )
+    })?;
+    let rows = text
+        .lines()
+        .enumerate()
+        .map(|(n, l)| {
+            serde_json::from_str(l)
+                .map_err(|e| directory(dir, format!("{RUNS_JSONL} line {}: {e}", n + 1)))
+        })
+        .collect::<Result<Vec<SweepRow>, _>>()?;
+    Ok((manifest, rows))
+}
+
+/// Merges finished shard directories into one complete sweep in `out`.
+pub fn merge_shards(
+    dirs: &[PathBuf],
+    out: &Path,
+    force: bool,
+) -> Result<Vec<SweepRow>, SweepError> {
+    let mut first: Option<Manifest> = None;
+    let mut seen_shards = BTreeSet::new();
+    let mut rows = Vec::new();
+    for dir in dirs {
+        let (m, r) = read_results(dir)?;
+        if let Some(f) = &first {
+            if f.fingerprint != m.fingerprint || f.shard.count != m.shard.count {
+                return Err(directory(
+                    dir,
+                    format!(
+                        "is shard {} of sweep {}, but {} is shard {} of sweep {}: only shards of one sweep merge",
+                        m.shard,
+                        m.fingerprint,
+                        dirs[0].display(),
+                        f.shard,
+                        f.fingerprint
+                    ),
+                ));
+            }
+        }
+        if !seen_shards.insert(m.shard.index) {
+            return Err(directory(dir, format!("shard {} is given twice", m.shard)));
+        }
+        first.get_or_insert(m);
+        rows.extend(r);
+    }
+    let Some(mut manifest) = first else {
+        return Err(directory(out, "no shard directories given".into()));
+    };
+    let missing: Vec<String> = (1..=manifest.shard.count)
+        .filter(|k| !seen_shards.contains(k))
+        .map(|k| format!("{k}/{}", manifest.shard.count))
+        .collect();
+    if !missing.is_empty() {
+        return Err(directory(
+            out,
+            format!("cannot merge: shard(s) {} missing", missing.join(", ")),
+        ));
+    }
+    manifest.shard = Shard::WHOLE;
+    if out.exists()
+        && std::fs::read_dir(out)
+            .map(|mut d| d.next().is_some())
+            .unwrap_or(false)
+        && !force
+    {
+        return Err(directory(
+            out,
+            "exists and is not empty; choose another --out or pass --force".into(),
+        ));
+    }
+    std::fs::create_dir_all(out).map_err(|e| directory(out, format!("cannot create: {e}")))?;
+    sort_rows(&mut rows, &manifest.controllers);
+    write_json(&out.join(MANIFEST), &manifest)?;
+    write_atomic(&out.join(JOURNAL), rows_jsonl(&rows).as_bytes())?;
+    write_results(out, &manifest, &rows)?;
+    Ok(rows)
+}

@@ -1,0 +1,120 @@
+//! Drawing sample `i` and running it: the result depends only on
+//! `(sweep seed, i)`, never on the thread, the shard or the order of runs.
+//!
+//! Sample `i` draws from stream `i` of a ChaCha8 generator seeded with the
+//! sweep seed: first a 63-bit seed for the scenario's sensor noise (used when
+//! the scenario has a `[sensor]` table), then one number per parameter in the
+//! file's order (a uniform `u` in `[0, 1)` for the uniform families, a
+//! standard normal `z` for the normal one).
+
+use std::collections::BTreeMap;
+
+use rand::{Rng, RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+use crate::runner::{RunError, run_scenario};
+use crate::scenario::{ControllerKind, Scenario};
+use crate::sweep::path::set_number;
+use crate::sweep::row::{RowMetrics, RunStatus, SweepRow};
+use crate::sweep::spec::{Distribution, Sweep, build_scenario};
+use mecanum_control::ControlError;
+
+/// The drawn values of one sample.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampleDraw {
+    /// Sample index.
+    pub index: u64,
+    /// Seed of the sensor noise.
+    pub noise_seed: u64,
+    /// One value per parameter, in the sweep's order.
+    pub values: Vec<f64>,
+}
+
+/// Draws sample `index`.
+pub fn draw(sweep: &Sweep, index: u64) -> SampleDraw {
+    let mut rng = ChaCha8Rng::seed_from_u64(sweep.seed);
+    rng.set_stream(index);
+    let noise_seed = rng.next_u64() >> 1;
+    let values = sweep
+        .parameters
+        .iter()
+        .map(|p| match p.distribution {
+            Distribution::Normal { .. } => p.distribution.value(0.0, rng.sample(StandardNormal)),
+            _ => p.distribution.value(rng.random::<f64>(), 0.0),
+        })
+        .collect();
+    SampleDraw {
+        index,
+        noise_seed,
+        values,
+    }
+}
+
+/// The scenario of a draw, or why it is not a valid scenario.
+pub fn realize(sweep: &Sweep, draw: &SampleDraw) -> Result<Scenario, String> {
+    let mut table = sweep.base.clone();
+    for (p, v) in sweep.parameters.iter().zip(&draw.values) {
+        set_number(&p.path, &mut table, *v)?;
+    }
+    if let Some(toml::Value::Table(sensor)) = table.get_mut("sensor") {
+        sensor.insert("seed".into(), toml::Value::Integer(draw.noise_seed as i64));
+    }
+    build_scenario(&table)
+}
+
+/// Runs one controller on one sample and records the outcome, whatever it is.
+pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerKind) -> SweepRow {
+    let parameters: BTreeMap<String, f64> = sweep
+        .parameters
+        .iter()
+        .zip(&draw.values)
+        .map(|(p, v)| (p.key.clone(), *v))
+        .collect();
+    let row = |status, reason: Option<String>, metrics: Option<RowMetrics>| SweepRow {
+        sample: draw.index,
+        controller: kind.name().to_string(),
+        status,
+        reason,
+        parameters: parameters.clone(),
+        metrics,
+    };
+    let scenario = match realize(sweep, draw) {
+        Ok(s) => s,
+        Err(message) => return row(RunStatus::Invalid, Some(message), None),
+    };
+    match run_scenario(&scenario, kind) {
+        Ok(r) => {
+            let metrics = RowMetrics::from_metrics(&r.metrics, None);
+            let margin = metrics.bound_margin.unwrap_or(f64::NEG_INFINITY);
+            if margin > 0.0 {
+                row(RunStatus::Ok, None, Some(metrics))
+            } else {
+                row(
+                    RunStatus::FunnelViolated,
+                    Some(format!(
+                        "the error left the FXAFC-G funnel (min eta - |e| = {margin:.3e})"
+                    )),
+                    Some(metrics),
+                )
+            }
+        }
+        Err(f) => {
+            let (status, t) = match &f.error {
+                RunError::Control {
+                    source: ControlError::FunnelViolated { .. },
+                    t,
+                    ..
+                } => (RunStatus::FunnelViolated, *t),
+                RunError::Control { t, .. } | RunError::Diverged { t, .. } => {
+                    (RunStatus::Diverged, *t)
+                }
+            };
+            row(
+                status,
+                Some(f.error.to_string()),
+                Some(RowMetrics::from_metrics(&f.partial.metrics, Some(t))),
+            )
+        }
+    }
+}

@@ -1,0 +1,428 @@
+//! The sweep file: which scenario, which controllers, how many samples, and
+//! the distributions of the swept parameters.
+//!
+//! ```toml
+//! scenario = "paper-disturbed-1khz.toml"   # relative to the sweep file
+//! controllers = ["fxafc-g", "fxafc", "stsmc"]
+//! samples = 200
+//! seed = 2026
+//!
+//! [overrides]                               # fixed changes to every sample
+//! "simulation.t_end" = 30.0
+//!
+//! [[parameter]]
+//! key = "mismatch.mass"                     # any numeric scenario value
+//! distribution = "uniform"                  # uniform | normal | log-uniform
+//! low = 0.8
+//! high = 1.2
+//! ```
+//!
+//! A key is a dotted path into the scenario file with `[i]` for array entries
+//! (`friction.base[2]`, `disturbance.sinusoids[0].amplitude`); tables absent
+//! from the scenario are created (`mismatch.mass`). Every parameter is checked
+//! when the sweep is loaded by building the scenario at the centre of its
+//! distribution, so a misspelt key is reported before any run.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::scenario::{ControllerKind, Scenario, ScenarioError, key_span, line_column};
+use crate::sweep::path::{KeyPath, set_number};
+
+/// The largest number of samples a sweep may ask for.
+pub const MAX_SAMPLES: u64 = 10_000_000;
+
+/// The sweep file as written.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// The base scenario, relative to the sweep file.
+    pub scenario: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Controllers run on every sample.
+    pub controllers: Vec<String>,
+    /// Number of samples.
+    pub samples: u64,
+    /// Sweep seed: sample `i` draws from stream `i` of ChaCha8 seeded with it.
+    pub seed: u64,
+    /// Fixed changes applied to every sample before the draws.
+    #[serde(default)]
+    pub overrides: toml::Table,
+    /// The swept parameters (`[[parameter]]`).
+    #[serde(default, rename = "parameter")]
+    pub parameters: Vec<ParameterSpec>,
+}
+
+/// One `[[parameter]]` as written.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParameterSpec {
+    /// Dotted key path into the scenario.
+    pub key: String,
+    /// `uniform`, `normal` or `log-uniform`.
+    pub distribution: DistributionKind,
+    /// Lower bound (uniform, log-uniform).
+    pub low: Option<f64>,
+    /// Upper bound (uniform, log-uniform).
+    pub high: Option<f64>,
+    /// Mean (normal).
+    pub mean: Option<f64>,
+    /// Standard deviation (normal).
+    pub std: Option<f64>,
+}
+
+/// The distribution families.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DistributionKind {
+    /// `U(low, high)`.
+    Uniform,
+    /// `N(mean, std^2)`.
+    Normal,
+    /// `exp(U(ln low, ln high))`.
+    LogUniform,
+}
+
+/// A checked distribution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Distribution {
+    /// `U(low, high)`, `low <= high`.
+    Uniform {
+        /// Lower bound.
+        low: f64,
+        /// Upper bound.
+        high: f64,
+    },
+    /// `N(mean, std^2)`, `std >= 0`.
+    Normal {
+        /// Mean.
+        mean: f64,
+        /// Standard deviation.
+        std: f64,
+    },
+    /// `exp(U(ln low, ln high))`, `0 < low <= high`.
+    LogUniform {
+        /// Lower bound (> 0).
+        low: f64,
+        /// Upper bound.
+        high: f64,
+    },
+}
+
+impl Distribution {
+    /// The value at `u` in `[0, 1)` (uniform families) or at the standard normal `z`.
+    pub fn value(&self, u: f64, z: f64) -> f64 {
+        match *self {
+            Distribution::Uniform { low, high } => low + (high - low) * u,
+            Distribution::Normal { mean, std } => mean + std * z,
+            Distribution::LogUniform { low, high } => (low.ln() + (high.ln() - low.ln()) * u).exp(),
+        }
+    }
+
+    /// The centre: mid-range, mean or geometric mean.
+    pub fn centre(&self) -> f64 {
+        match *self {
+            Distribution::Uniform { low, high } => 0.5 * (low + high),
+            Distribution::Normal { mean, .. } => mean,
+            Distribution::LogUniform { low, high } => (low * high).sqrt(),
+        }
+    }
+}
+
+/// A checked swept parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Parameter {
+    /// The key as written.
+    pub key: String,
+    /// The parsed path.
+    pub path: KeyPath,
+    /// Its distribution.
+    pub distribution: Distribution,
+}
+
+/// A loaded, checked sweep.
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// The sweep file.
+    pub file: PathBuf,
+    /// The base scenario file.
+    pub scenario_file: PathBuf,
+    /// The base scenario as a TOML table (overrides applied).
+    pub base: toml::Table,
+    /// Controllers, in the file's order.
+    pub controllers: Vec<ControllerKind>,
+    /// Number of samples.
+    pub samples: u64,
+    /// Sweep seed.
+    pub seed: u64,
+    /// The swept parameters, in the file's order.
+    pub parameters: Vec<Parameter>,
+    /// FNV-1a hash of the sweep and scenario texts: shards and resumed runs
+    /// must have the same.
+    pub fingerprint: String,
+}
+
+impl Sweep {
+    /// Reads and checks a sweep file and its base scenario.
+    pub fn load(path: &Path) -> Result<Sweep, ScenarioError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| unlocated(&file, format!("cannot read the file: {e}")))?;
+        let locate = |key: &str, message: String| {
+            let span = key_span(&text, key);
+            located(&file, &text, key, message, span)
+        };
+        let deserializer = toml::Deserializer::parse(&text)
+            .map_err(|e| located(&file, &text, "", e.message().to_string(), e.span()))?;
+        let spec: SweepFile = serde_path_to_error::deserialize(deserializer).map_err(|e| {
+            let key = e.path().to_string();
+            let inner = e.into_inner();
+            let span = inner.span().or_else(|| key_span(&text, &key));
+            let key = if key == "." { String::new() } else { key };
+            located(&file, &text, &key, inner.message().to_string(), span)
+        })?;
+        if spec.controllers.is_empty() {
+            return Err(locate(
+                "controllers",
+                "name at least one controller: fxafc-g, fxafc or stsmc".into(),
+            ));
+        }
+        let mut controllers = Vec::new();
+        for (i, name) in spec.controllers.iter().enumerate() {
+            let key = format!("controllers[{i}]");
+            let kind = ControllerKind::from_name(name).ok_or_else(|| {
+                locate(
+                    &key,
+                    format!("unknown controller {name:?}; choose fxafc-g, fxafc or stsmc"),
+                )
+            })?;
+            if controllers.contains(&kind) {
+                return Err(locate(&key, format!("controller {name:?} is listed twice")));
+            }
+            controllers.push(kind);
+        }
+        if !(1..=MAX_SAMPLES).contains(&spec.samples) {
+            return Err(locate(
+                "samples",
+                format!("must be between 1 and {MAX_SAMPLES}, got {}", spec.samples),
+            ));
+        }
+        let scenario_file = path.parent().unwrap_or(Path::new(".")).join(&spec.scenario);
+        let scenario_text = std::fs::read_to_string(&scenario_file).map_err(|e| {
+            locate(
+                "scenario",
+                format!(
+                    "cannot read the base scenario {}: {e}",
+                    scenario_file.display()
+                ),
+            )
+        })?;
+        // The base scenario must be valid on its own: errors point into its file.
+        let base_scenario =
+            Scenario::from_toml(&scenario_text, &scenario_file.display().to_string())?;
+        for kind in &controllers {
+            if base_scenario.build_controller(*kind).is_err() {
+                return Err(locate(
+                    "controllers",
+                    format!(
+                        "the base scenario has no valid [{}] table for {}",
+                        kind.section(),
+                        kind.name()
+                    ),
+                ));
+            }
+        }
+        let mut base: toml::Table = toml::from_str(&scenario_text)
+            .map_err(|e| locate("scenario", format!("cannot parse the base scenario: {e}")))?;
+        for (key, value) in &spec.overrides {
+            let path = KeyPath::parse(key)
+                .map_err(|m| locate("overrides", format!("key {key:?}: {m}")))?;
+            path.set(&mut base, value.clone())
+                .map_err(|m| locate("overrides", format!("key {key:?}: {m}")))?;
+        }
+        let overridden = build_scenario(&base);
+        if let Err(message) = overridden {
+            return Err(locate(
+                "overrides",
+                format!("the base scenario with these overrides is invalid: {message}"),
+            ));
+        }
+        let mut parameters: Vec<Parameter> = Vec::new();
+        for (i, p) in spec.parameters.iter().enumerate() {
+            let at = |field: &str| format!("parameter[{i}].{field}");
+            let path = KeyPath::parse(&p.key).map_err(|m| locate(&at("key"), m))?;
+            if parameters.iter().any(|q| q.key == p.key) {
+                return Err(locate(&at("key"), format!("{:?} is swept twice", p.key)));
+            }
+            let distribution = check_distribution(p).map_err(|(field, m)| locate(&at(field), m))?;
+            let mut probe = base.clone();
+            set_number(&path, &mut probe, distribution.centre())
+                .map_err(|m| locate(&at("key"), m))?;
+            build_scenario(&probe).map_err(|m| {
+                locate(
+                    &at("key"),
+                    format!(
+                        "the scenario with {} = {} is invalid: {m}",
+                        p.key,
+                        distribution.centre()
+                    ),
+                )
+            })?;
+            parameters.push(Parameter {
+                key: p.key.clone(),
+                path,
+                distribution,
+            });
+        }
+        let mut fingerprint = Fnv::default();
+        fingerprint.write(text.as_bytes());
+        fingerprint.write(&[0]);
+        fingerprint.write(scenario_text.as_bytes());
+        Ok(Sweep {
+            file: path.to_path_buf(),
+            scenario_file,
+            base,
+            controllers,
+            samples: spec.samples,
+            seed: spec.seed,
+            parameters,
+            fingerprint: format!("{:016x}", fingerprint.0),
+        })
+    }
+
+    /// The swept keys, in order.
+    pub fn keys(&self) -> Vec<String> {
+        self.parameters.iter().map(|p| p.key.clone()).collect()
+    }
+}
+
+/// Deserialises and validates a scenario table; the error names the key.
+pub fn build_scenario(table: &toml::Table) -> Result<Scenario, String> {
+    let scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table.clone()))
+        .map_err(|e| {
+            let key = e.path().to_string();
+            format!("`{key}`: {}", e.into_inner().message())
+        })?;
+    scenario
+        .validate()
+        .map_err(|(key, message)| format!("`{key}`: {message}"))?;
+    Ok(scenario)
+}
+
+fn check_distribution(p: &ParameterSpec) -> Result<Distribution, (&'static str, String)> {
+    let need = |field: &'static str, v: Option<f64>| -> Result<f64, (&'static str, String)> {
+        match v {
+            None => Err((
+                field,
+                format!("a {} distribution needs `{field}`", name(p.distribution)),
+            )),
+            Some(v) if !v.is_finite() => Err((field, format!("must be finite, got {v}"))),
+            Some(v) => Ok(v),
+        }
+    };
+    let refuse = |field: &'static str, v: Option<f64>| match v {
+        Some(_) => Err((
+            field,
+            format!(
+                "`{field}` is not a parameter of a {} distribution",
+                name(p.distribution)
+            ),
+        )),
+        None => Ok(()),
+    };
+    match p.distribution {
+        DistributionKind::Uniform | DistributionKind::LogUniform => {
+            refuse("mean", p.mean)?;
+            refuse("std", p.std)?;
+            let (low, high) = (need("low", p.low)?, need("high", p.high)?);
+            if low > high {
+                return Err(("low", format!("low = {low} is greater than high = {high}")));
+            }
+            if p.distribution == DistributionKind::LogUniform {
+                if !(low > 0.0) {
+                    return Err((
+                        "low",
+                        format!("a log-uniform distribution needs low > 0, got {low}"),
+                    ));
+                }
+                Ok(Distribution::LogUniform { low, high })
+            } else {
+                Ok(Distribution::Uniform { low, high })
+            }
+        }
+        DistributionKind::Normal => {
+            refuse("low", p.low)?;
+            refuse("high", p.high)?;
+            let (mean, std) = (need("mean", p.mean)?, need("std", p.std)?);
+            if std < 0.0 {
+                return Err(("std", format!("must be >= 0, got {std}")));
+            }
+            Ok(Distribution::Normal { mean, std })
+        }
+    }
+}
+
+fn name(kind: DistributionKind) -> &'static str {
+    match kind {
+        DistributionKind::Uniform => "uniform",
+        DistributionKind::Normal => "normal",
+        DistributionKind::LogUniform => "log-uniform",
+    }
+}
+
+fn unlocated(file: &str, message: String) -> ScenarioError {
+    ScenarioError {
+        file: file.to_string(),
+        line: 0,
+        column: 0,
+        key: String::new(),
+        message,
+        span: None,
+        source_text: String::new(),
+    }
+}
+
+fn located(
+    file: &str,
+    text: &str,
+    key: &str,
+    message: String,
+    span: Option<std::ops::Range<usize>>,
+) -> ScenarioError {
+    let (line, column) = span
+        .as_ref()
+        .map(|s| line_column(text, s.start))
+        .unwrap_or((0, 0));
+    ScenarioError {
+        file: file.to_string(),
+        line,
+        column,
+        key: key.to_string(),
+        message,
+        span,
+        source_text: text.to_string(),
+    }
+}
+
+/// 64-bit FNV-1a, for fingerprints (stable across platforms and versions).
+#[derive(Clone, Copy, Debug)]
+pub struct Fnv(pub u64);
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv {
+    /// Hashes more bytes.
+    pub fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 ^= u64::from(*b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}

@@ -1,0 +1,196 @@
+//! Per-controller summary of a sweep: success rate and quantiles.
+//!
+//! Success means the run reached the horizon with the tracking error inside
+//! the FXAFC-G funnel throughout (every controller is scored against it).
+//! Quantiles are over the successful runs only, with linear interpolation
+//! between order statistics (Hyndman and Fan type 7); a settle time that never
+//! came counts as infinite.
+
+use serde::{Deserialize, Serialize};
+
+use crate::sweep::row::{RunStatus, SweepRow};
+
+/// Quantiles of one figure.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Quantiles {
+    /// 5th percentile.
+    pub p05: Option<f64>,
+    /// Median.
+    pub p50: Option<f64>,
+    /// 95th percentile.
+    pub p95: Option<f64>,
+    /// Largest value.
+    pub max: Option<f64>,
+}
+
+impl Quantiles {
+    /// From values (infinite values allowed; None when empty).
+    pub fn of(mut values: Vec<f64>) -> Self {
+        values.sort_by(f64::total_cmp);
+        let q = |p: f64| -> Option<f64> {
+            let n = values.len();
+            if n == 0 {
+                return None;
+            }
+            let h = p * (n - 1) as f64;
+            let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+            let (a, b) = (values[lo], values[hi]);
+            let v = if lo == hi || a == b {
+                a
+            } else {
+                a + (h - lo as f64) * (b - a)
+            };
+            v.is_finite().then_some(v)
+        };
+        Quantiles {
+            p05: q(0.05),
+            p50: q(0.5),
+            p95: q(0.95),
+            max: q(1.0),
+        }
+    }
+}
+
+/// The summary of one controller.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerSummary {
+    /// Controller name.
+    pub controller: String,
+    /// Runs.
+    pub runs: usize,
+    /// Successful runs.
+    pub succeeded: usize,
+    /// `succeeded / runs`.
+    pub success_rate: f64,
+    /// Runs that left the funnel.
+    pub funnel_violated: usize,
+    /// Runs that diverged.
+    pub diverged: usize,
+    /// Samples that were not valid scenarios.
+    pub invalid: usize,
+    /// Steady-state RMSE.
+    pub ss_rmse: Quantiles,
+    /// Settle time, s.
+    pub settle_time: Quantiles,
+    /// Largest commanded wheel torque, N m.
+    pub max_abs_tau_cmd: Quantiles,
+    /// Torque variation rate, N m/s.
+    pub chattering_tv_rate: Quantiles,
+}
+
+/// Summaries per controller, in `controllers` order.
+pub fn summarize(rows: &[SweepRow], controllers: &[String]) -> Vec<ControllerSummary> {
+    controllers
+        .iter()
+        .map(|c| {
+            let mine: Vec<&SweepRow> = rows.iter().filter(|r| &r.controller == c).collect();
+            let ok: Vec<&SweepRow> = mine.iter().copied().filter(|r| r.succeeded()).collect();
+            let count = |s: RunStatus| mine.iter().filter(|r| r.status == s).count();
+            let figure = |f: fn(&crate::sweep::row::RowMetrics) -> Option<f64>, none: f64| {
+                Quantiles::of(
+                    ok.iter()
+                        .filter_map(|r| r.metrics.as_ref())
+                        .map(|m| f(m).unwrap_or(none))
+                        .collect(),
+                )
+            };
+            ControllerSummary {
+                controller: c.clone(),
+                runs: mine.len(),
+                succeeded: ok.len(),
+                success_rate: if mine.is_empty() {
+                    0.0
+                } else {
+                    ok.len() as f64 / mine.len() as f64
+                },
+                funnel_violated: count(RunStatus::FunnelViolated),
+                diverged: count(RunStatus::Diverged),
+                invalid: count(RunStatus::Invalid),
+                ss_rmse: figure(|m| m.ss_rmse, f64::NAN),
+                settle_time: figure(|m| m.settle_time, f64::INFINITY),
+                max_abs_tau_cmd: figure(|m| m.max_abs_tau_cmd, f64::NAN),
+                chattering_tv_rate: figure(|m| m.chattering_tv_rate, f64::NAN),
+            }
+        })
+        .collect()
+}
+
+fn cell(v: Option<f64>, digits: usize) -> String {
+    v.map(|v| format!("{v:.digits$e}"))
+        .unwrap_or_else(|| "-".into())
+}
+
+fn seconds(v: Option<f64>) -> String {
+    v.map(|v| format!("{v:.2}"))
+        .unwrap_or_else(|| "never".into())
+}
+
+/// The summary as Markdown.
+pub fn summary_markdown(
+    title: &str,
+    summaries: &[ControllerSummary],
+    failures: &[&SweepRow],
+) -> String {
+    let mut out = format!("# {title}\n\n");
+    out.push_str("Success = reached the horizon with the error inside the FXAFC-G funnel throughout. Quantiles over the successful runs (p05 / p50 / p95 / max).\n\n");
+    out.push_str("| controller | runs | success | funnel violated | diverged | invalid | ss_rmse | settle time (s) | max abs tau_cmd (N m) | TV rate (N m/s) |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    for s in summaries {
+        let q = |q: &Quantiles| {
+            format!(
+                "{} / {} / {} / {}",
+                cell(q.p05, 2),
+                cell(q.p50, 2),
+                cell(q.p95, 2),
+                cell(q.max, 2)
+            )
+        };
+        let t = &s.settle_time;
+        out.push_str(&format!(
+            "| {} | {} | {:.1}% | {} | {} | {} | {} | {} / {} / {} / {} | {} | {} |\n",
+            s.controller,
+            s.runs,
+            100.0 * s.success_rate,
+            s.funnel_violated,
+            s.diverged,
+            s.invalid,
+            q(&s.ss_rmse),
+            seconds(t.p05),
+            seconds(t.p50),
+            seconds(t.p95),
+            seconds(t.max),
+            q(&s.max_abs_tau_cmd),
+            q(&s.chattering_tv_rate),
+        ));
+    }
+    if !failures.is_empty() {
+        out.push_str(
+            "\n## Failed runs\n\n| sample | controller | status | reason |\n|---|---|---|---|\n",
+        );
+        for r in failures {
+            out.push_str(&format!(
+                "| {} | {} | {} | {} |\n",
+                r.sample,
+                r.controller,
+                r.status.name(),
+                r.reason.as_deref().unwrap_or("").replace('|', "\\|")
+            ));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn type_7_quantiles() {
+        let q = Quantiles::of(vec![4.0, 1.0, 3.0, 2.0, 5.0]);
+        assert_eq!(q.p50, Some(3.0));
+        assert_eq!(q.max, Some(5.0));
+        assert!((q.p05.unwrap() - 1.2).abs() < 1e-12);
+        assert!((q.p95.unwrap() - 4.8).abs() < 1e-12);
+        assert_eq!(Quantiles::of(vec![]).p50, None);
+        assert_eq!(Quantiles::of(vec![1.0, f64::INFINITY]).max, None);
+    }
+}

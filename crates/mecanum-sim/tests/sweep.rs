@@ -1,0 +1,195 @@
+//! Sweeps: determinism across threads, shards that merge into the full
+//! sweep byte for byte, and a killed sweep that resumes to the same files.
+
+use std::path::{Path, PathBuf};
+
+use mecanum_sim::sweep::{RunOptions, Shard, Sweep, SweepOutcome, merge_shards, run_sweep};
+
+fn workdir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("mecanum-sweep-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A small sweep: 9 samples x 3 controllers of 2 s at 1 kHz, noisy sensor.
+fn small_sweep(dir: &Path) -> Sweep {
+    let scenario =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-disturbed-1khz.toml");
+    let text = format!(
+        r#"
+scenario = "{}"
+controllers = ["fxafc-g", "fxafc", "stsmc"]
+samples = 9
+seed = 7
+
+[overrides]
+"simulation.t_end" = 2.0
+"simulation.dt" = 1e-3
+"simulation.steady_state_from" = 1.0
+"simulation.detail_window" = [0.0, 0.1]
+
+[[parameter]]
+key = "mismatch.friction"
+distribution = "log-uniform"
+low = 0.5
+high = 2.0
+
+[[parameter]]
+key = "sensor.pose_noise[0]"
+distribution = "uniform"
+low = 0.0
+high = 2e-3
+
+[[parameter]]
+key = "initial.pose[1]"
+distribution = "normal"
+mean = 0.0
+std = 0.3
+"#,
+        scenario.display()
+    );
+    let path = dir.join("sweep.toml");
+    std::fs::write(&path, text).unwrap();
+    Sweep::load(&path).unwrap()
+}
+
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    ["runs.jsonl", "runs.csv", "summary.json", "summary.md"]
+        .iter()
+        .map(|f| (f.to_string(), std::fs::read(dir.join(f)).unwrap()))
+        .collect()
+}
+
+fn complete(sweep: &Sweep, shard: Shard, dir: &Path, options: &RunOptions<'_>) {
+    match run_sweep(sweep, shard, dir, options).unwrap() {
+        SweepOutcome::Complete { .. } => {}
+        SweepOutcome::Stopped { done, total } => panic!("stopped at {done}/{total}"),
+    }
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+}
+
+#[test]
+fn shards_resume_and_threads_give_the_same_files() {
+    let root = workdir("all");
+    let sweep = small_sweep(&root);
+    let full = root.join("full");
+    pool(2).install(|| complete(&sweep, Shard::WHOLE, &full, &RunOptions::default()));
+    let reference = files(&full);
+    let rows = std::fs::read_to_string(full.join("runs.jsonl")).unwrap();
+    assert_eq!(rows.lines().count(), 27);
+
+    // One thread instead of two.
+    let single = root.join("single");
+    pool(1).install(|| complete(&sweep, Shard::WHOLE, &single, &RunOptions::default()));
+    assert_eq!(files(&single), reference);
+
+    // Three shards, merged.
+    let shard_dirs: Vec<PathBuf> = (1..=3).map(|k| root.join(format!("shard{k}"))).collect();
+    for (k, dir) in shard_dirs.iter().enumerate() {
+        let shard = Shard {
+            index: k as u64 + 1,
+            count: 3,
+        };
+        pool(2).install(|| complete(&sweep, shard, dir, &RunOptions::default()));
+    }
+    let merged = root.join("merged");
+    // Any order of the shard directories.
+    let reversed: Vec<PathBuf> = shard_dirs.iter().rev().cloned().collect();
+    merge_shards(&reversed, &merged, false).unwrap();
+    assert_eq!(files(&merged), reference);
+    // A missing shard is refused.
+    let err = merge_shards(&shard_dirs[..2], &root.join("partial-merge"), false).unwrap_err();
+    assert!(err.to_string().contains("3/3 missing"), "{err}");
+
+    // Killed after 5 runs (then a torn line, as from a kill mid-write), resumed.
+    let resumed = root.join("resumed");
+    let stopped = pool(2).install(|| {
+        run_sweep(
+            &sweep,
+            Shard::WHOLE,
+            &resumed,
+            &RunOptions {
+                stop_after: Some(5),
+                ..RunOptions::default()
+            },
+        )
+        .unwrap()
+    });
+    assert!(
+        matches!(stopped, SweepOutcome::Stopped { done: 5, total: 27 }),
+        "{stopped:?}"
+    );
+    assert!(
+        !resumed.join("runs.jsonl").exists(),
+        "no final file before the end"
+    );
+    use std::io::Write;
+    let mut journal = std::fs::OpenOptions::new()
+        .append(true)
+        .open(resumed.join("journal.jsonl"))
+        .unwrap();
+    journal.write_all(b"{\"sample\": 3, \"contr").unwrap();
+    drop(journal);
+    let outcome = pool(2)
+        .install(|| run_sweep(&sweep, Shard::WHOLE, &resumed, &RunOptions::default()).unwrap());
+    match outcome {
+        SweepOutcome::Complete { ran, .. } => assert_eq!(ran, 22),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(files(&resumed), reference);
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
+fn a_directory_of_another_sweep_is_refused() {
+    let root = workdir("refuse");
+    let sweep = small_sweep(&root);
+    let dir = root.join("out");
+    complete(
+        &sweep,
+        Shard { index: 1, count: 9 },
+        &dir,
+        &RunOptions::default(),
+    );
+    let err = run_sweep(
+        &sweep,
+        Shard { index: 2, count: 9 },
+        &dir,
+        &RunOptions::default(),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("holds another sweep"), "{err}");
+    // --force starts over.
+    complete(
+        &sweep,
+        Shard { index: 2, count: 9 },
+        &dir,
+        &RunOptions {
+            force: true,
+            ..RunOptions::default()
+        },
+    );
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
+fn shard_specs() {
+    assert_eq!(Shard::parse("3/8").unwrap(), Shard { index: 3, count: 8 });
+    for bad in ["3/2", "0/0", "0/3", "1", "a/b", "1/0", "-1/2"] {
+        let e = Shard::parse(bad).unwrap_err();
+        assert!(e.contains("1 <= K <= N"), "{bad}: {e}");
+    }
+    // The slices partition the samples.
+    let mut all = Vec::new();
+    for k in 1..=7 {
+        all.extend(Shard { index: k, count: 7 }.range(200));
+    }
+    assert_eq!(all, (0..200).collect::<Vec<_>>());
+}
