@@ -15,7 +15,7 @@ use crate::report::{AblationRow, ablation_markdown, run_json};
 /// Arguments of `mecanum ablate`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Scenario file with an [fxafc_g] table, e.g. scenarios/paper-disturbed.toml.
+    /// Scenario file with an `[fxafc_g]` table, e.g. scenarios/paper-disturbed.toml.
     pub scenario: PathBuf,
     /// Output directory (ablation.md, ablation.json).
     #[arg(long, default_value = "ablation")]

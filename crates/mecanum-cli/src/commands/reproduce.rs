@@ -79,6 +79,20 @@ fn settings_for(
             set.t_end, set.dt
         )));
     }
+    if let Some(sampling) = &set.sampling {
+        if !mecanum_sim::scenario::is_multiple(sampling.period, set.dt) {
+            return Err(CliError::Input(format!(
+                "--dt {}: the scenario's controller sample period {} s must be a whole multiple of the step",
+                set.dt, sampling.period
+            )));
+        }
+        if !mecanum_sim::scenario::is_multiple(set.t_end, sampling.period) {
+            return Err(CliError::Input(format!(
+                "--t-end {}: must be a whole number of controller sample periods ({} s)",
+                set.t_end, sampling.period
+            )));
+        }
+    }
     // Keep the record interval a multiple of the step.
     let stride = (set.record_interval / set.dt).round().max(1.0);
     set.record_interval = stride * set.dt;
