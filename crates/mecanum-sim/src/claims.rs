@@ -35,7 +35,7 @@ pub struct Claim {
 }
 
 /// Thresholds that turn the paper's words into tests.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ClaimCriteria {
     /// "Tracks": steady-state max |e| below this on every axis (m or rad).
     pub tracking_tolerance: f64,
@@ -47,6 +47,10 @@ pub struct ClaimCriteria {
     pub rejection_ratio: f64,
     /// The torque limit, N m.
     pub torque_limit: f64,
+    /// Scenario name of scenario A (`nominal`).
+    pub nominal: String,
+    /// Scenario name of scenario B (`disturbed`).
+    pub disturbed: String,
 }
 
 impl Default for ClaimCriteria {
@@ -57,6 +61,8 @@ impl Default for ClaimCriteria {
             chattering_ratio: 2.0,
             rejection_ratio: 10.0,
             torque_limit: 12.0,
+            nominal: "nominal".into(),
+            disturbed: "disturbed".into(),
         }
     }
 }
@@ -90,7 +96,7 @@ pub fn evaluate_claims(runs: &[RunRecord], c: &ClaimCriteria) -> Vec<Claim> {
     let worst: Option<Vec<(String, f64)>> = controllers
         .iter()
         .map(|k| {
-            find(runs, "nominal", k).map(|m| {
+            find(runs, &c.nominal, k).map(|m| {
                 (
                     k.to_string(),
                     m.axes.iter().map(|a| a.ss_max_abs).fold(0.0, f64::max),
@@ -119,7 +125,7 @@ pub fn evaluate_claims(runs: &[RunRecord], c: &ClaimCriteria) -> Vec<Claim> {
 
     // 2. Funnel.
     let s2 = "FXAFC-G keeps every tracking error inside its bound eta_i at all times.";
-    let margins: Option<Vec<(String, f64, f64)>> = ["nominal", "disturbed"]
+    let margins: Option<Vec<(String, f64, f64)>> = [c.nominal.as_str(), c.disturbed.as_str()]
         .iter()
         .map(|s| {
             find(runs, s, "fxafc-g").map(|m| {
@@ -152,7 +158,7 @@ pub fn evaluate_claims(runs: &[RunRecord], c: &ClaimCriteria) -> Vec<Claim> {
 
     // 3. Convergence before 7.8 s.
     let s3 = "FXAFC-G and FXAFC errors reach a neighbourhood of 0 before 7.8 s.";
-    let settles: Option<Vec<(String, Option<f64>)>> = ["nominal", "disturbed"]
+    let settles: Option<Vec<(String, Option<f64>)>> = [c.nominal.as_str(), c.disturbed.as_str()]
         .iter()
         .flat_map(|s| ["fxafc-g", "fxafc"].map(move |k| (s, k)))
         .map(|(s, k)| find(runs, s, k).map(|m| (format!("{k} {s}"), m.overall.settle_time)))
@@ -177,7 +183,7 @@ pub fn evaluate_claims(runs: &[RunRecord], c: &ClaimCriteria) -> Vec<Claim> {
 
     // 4. Steady-state error ranking.
     let s4 = "FXAFC-G has the smallest steady-state error; FXAFC has a large one.";
-    claims.push(match (find(runs, "nominal", "fxafc-g"), find(runs, "nominal", "fxafc"), find(runs, "nominal", "stsmc")) {
+    claims.push(match (find(runs, &c.nominal, "fxafc-g"), find(runs, &c.nominal, "fxafc"), find(runs, &c.nominal, "stsmc")) {
         (Some(g), Some(f), Some(s)) => {
             let (g, f, s) = (g.overall.ss_rmse, f.overall.ss_rmse, s.overall.ss_rmse);
             Claim {
@@ -193,7 +199,7 @@ pub fn evaluate_claims(runs: &[RunRecord], c: &ClaimCriteria) -> Vec<Claim> {
 
     // 5. Chattering.
     let s5 = "STSMC's torques chatter; the adaptive fuzzy controllers' do not (Fig. 4b).";
-    claims.push(match (find(runs, "nominal", "fxafc-g"), find(runs, "nominal", "fxafc"), find(runs, "nominal", "stsmc")) {
+    claims.push(match (find(runs, &c.nominal, "fxafc-g"), find(runs, &c.nominal, "fxafc"), find(runs, &c.nominal, "stsmc")) {
         (Some(g), Some(f), Some(s)) => {
             let (g, f, s) = (g.torque.chattering_tv_rate, f.torque.chattering_tv_rate, s.torque.chattering_tv_rate);
             Claim {
@@ -209,7 +215,7 @@ pub fn evaluate_claims(runs: &[RunRecord], c: &ClaimCriteria) -> Vec<Claim> {
 
     // 6. Disturbance rejection.
     let s6 = "Under disturbance (scenario B), FXAFC-G and FXAFC reject it far better than STSMC.";
-    claims.push(match (find(runs, "disturbed", "fxafc-g"), find(runs, "disturbed", "fxafc"), find(runs, "disturbed", "stsmc")) {
+    claims.push(match (find(runs, &c.disturbed, "fxafc-g"), find(runs, &c.disturbed, "fxafc"), find(runs, &c.disturbed, "stsmc")) {
         (Some(g), Some(f), Some(s)) => {
             let (g, f, s) = (g.overall.ss_rmse, f.overall.ss_rmse, s.overall.ss_rmse);
             Claim {

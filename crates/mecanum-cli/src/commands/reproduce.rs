@@ -26,8 +26,8 @@ pub struct Args {
     #[arg(long)]
     pub t_end: Option<f64>,
     /// Step multipliers of the step-size study (e.g. 2,0.5); empty to skip.
-    #[arg(long, default_value = "2,0.5", value_delimiter = ',')]
-    pub step_study: Vec<f64>,
+    #[arg(long, default_value = "2,0.5", value_parser = parse_multipliers)]
+    pub step_study: Multipliers,
     /// Scenario A file.
     #[arg(long)]
     pub nominal: Option<PathBuf>,
@@ -37,6 +37,24 @@ pub struct Args {
     /// Overwrite files in a non-empty output directory.
     #[arg(long)]
     pub force: bool,
+}
+
+/// Step multipliers of the step-size study.
+#[derive(Clone, Debug)]
+pub struct Multipliers(pub Vec<f64>);
+
+/// Parses `2,0.5`; an empty string means none.
+fn parse_multipliers(text: &str) -> Result<Multipliers, String> {
+    text.split(',')
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .map(|t| {
+            t.parse::<f64>().map_err(|_| {
+                format!("{t:?} is not a number; give multipliers like 2,0.5 or \"\" for none")
+            })
+        })
+        .collect::<Result<Vec<f64>, String>>()
+        .map(Multipliers)
 }
 
 struct Job<'a> {
@@ -151,7 +169,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         Scenario::load(&nominal_path)?,
         Scenario::load(&disturbed_path)?,
     ];
-    for f in &args.step_study {
+    for f in &args.step_study.0 {
         if !(f.is_finite() && *f > 0.0) {
             return Err(CliError::Input(format!(
                 "--step-study {f}: multipliers must be > 0"
@@ -207,7 +225,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
 
     // Step-size study.
     let mut study_jobs = Vec::new();
-    for &factor in &args.step_study {
+    for &factor in &args.step_study.0 {
         for j in &jobs {
             let mut settings = j.settings;
             settings.dt *= factor;
@@ -244,6 +262,8 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         &records,
         &ClaimCriteria {
             torque_limit: scenarios[0].robot.torque_limit,
+            nominal: scenarios[0].name.clone(),
+            disturbed: scenarios[1].name.clone(),
             ..ClaimCriteria::default()
         },
     );
