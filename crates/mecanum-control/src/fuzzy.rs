@@ -25,6 +25,10 @@ pub const FUZZY_INPUTS: usize = 4;
 pub const MAX_SETS_PER_INPUT: usize = 15;
 /// Most rules the full grid may have (the adaptive state holds 3 weights per rule).
 pub const MAX_RULES: usize = 10_000;
+/// Bases with at most this many rules are expanded into a stack buffer
+/// (2 KiB) so the per-rule loops run over contiguous memory and vectorise;
+/// larger bases are walked rule by rule.
+pub const EXPANDED_RULES: usize = 256;
 
 /// The Gaussian sets of one input.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -219,10 +223,24 @@ impl BasisValues {
     }
 
     /// `(theta_4^T xi, theta_5^T xi, theta_6^T xi)` in one pass over the rules. Paper: Eq. (5).
+    ///
+    /// For bases of at most [`EXPANDED_RULES`] rules the sums are taken over
+    /// the expanded `xi` with four partial sums per axis (vectorisable); the
+    /// result equals the rule-by-rule sum to rounding (tested to 1e-14 of
+    /// `sum |theta| xi`).
     #[inline]
     pub fn dot3(&self, w4: &[f64], w5: &[f64], w6: &[f64]) -> [f64; 3] {
         let n = self.len();
         let (w4, w5, w6) = (&w4[..n], &w5[..n], &w6[..n]);
+        if n <= EXPANDED_RULES {
+            let mut xi = [0.0; EXPANDED_RULES];
+            self.write_to(&mut xi[..n]);
+            return [
+                dot_expanded(&xi[..n], w4),
+                dot_expanded(&xi[..n], w5),
+                dot_expanded(&xi[..n], w6),
+            ];
+        }
         let mut s = [0.0; 3];
         self.for_each(|k, v| {
             s[0] += w4[k] * v;
@@ -239,6 +257,24 @@ impl BasisValues {
         self.for_each(|k, v| s += theta[k] * v);
         s
     }
+}
+
+/// `sum_k w_k xi_k` with four interleaved partial sums.
+#[inline]
+fn dot_expanded(xi: &[f64], w: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (xi_chunks, w_chunks) = (xi.chunks_exact(4), w.chunks_exact(4));
+    let (xi_rest, w_rest) = (xi_chunks.remainder(), w_chunks.remainder());
+    for (x, w) in xi_chunks.zip(w_chunks) {
+        for l in 0..4 {
+            acc[l] += w[l] * x[l];
+        }
+    }
+    let mut rest = 0.0;
+    for (x, w) in xi_rest.iter().zip(w_rest) {
+        rest += w * x;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + rest
 }
 
 #[cfg(test)]

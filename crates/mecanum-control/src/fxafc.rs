@@ -24,7 +24,7 @@ use nalgebra::Vector3;
 
 use crate::controller::{ControlEvaluation, Controller, Measurement};
 use crate::error::{require_non_negative, require_positive};
-use crate::fuzzy::{BasisValues, FuzzyBasis};
+use crate::fuzzy::{BasisValues, EXPANDED_RULES, FuzzyBasis};
 use crate::math::OddPower;
 use crate::observer::{ExtendedStateObserver, Fxeso, Observer, ObserverInput};
 use crate::{ControlError, ParameterError, PrescribedPerformance, ReferenceSample};
@@ -355,27 +355,115 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
         let r = self.rules;
         let weights = &state[WEIGHTS..WEIGHTS + 3 * r];
         let rates = &mut dstate[WEIGHTS..WEIGHTS + 3 * r];
-        let (gamma, kappa, power) = (g.gamma_f, g.kappa_f, g.power);
-        // (32), leakage part. The 5/3 check is hoisted out of the loop: measured
-        // 15 % faster than `power.apply` per element (paper_metrics example).
-        if power == OddPower::PAPER {
-            for (d, &w) in rates.iter_mut().zip(weights) {
-                *d = -gamma * w - kappa * crate::math::pow_five_thirds(w);
+        let gain = ev.velocity_error * g.lambda_f;
+        if r <= EXPANDED_RULES {
+            // (32) in one pass per axis over contiguous memory (vectorises).
+            let mut xi = [0.0; EXPANDED_RULES];
+            ev.basis.write_to(&mut xi[..r]);
+            let xi = &xi[..r];
+            for j in 0..3 {
+                let w = &weights[j * r..(j + 1) * r];
+                let d = &mut rates[j * r..(j + 1) * r];
+                weight_rates(w, d, xi, gain[j], g.gamma_f, g.kappa_f, g.power);
             }
         } else {
+            // (32), leakage part, then the adaptation part rule by rule.
             for (d, &w) in rates.iter_mut().zip(weights) {
-                *d = -gamma * w - kappa * power.apply(w);
+                *d = -g.gamma_f * w - g.kappa_f * g.power.apply(w);
             }
+            let (d4, rest) = rates.split_at_mut(r);
+            let (d5, d6) = rest.split_at_mut(r);
+            ev.basis.for_each(|k, xi| {
+                d4[k] += gain[0] * xi;
+                d5[k] += gain[1] * xi;
+                d6[k] += gain[2] * xi;
+            });
         }
-        // (32), adaptation part lambda_f e_j xi.
-        let (d4, rest) = rates.split_at_mut(r);
-        let (d5, d6) = rest.split_at_mut(r);
-        let gain = ev.velocity_error * g.lambda_f;
-        ev.basis.for_each(|k, xi| {
-            d4[k] += gain[0] * xi;
-            d5[k] += gain[1] * xi;
-            d6[k] += gain[2] * xi;
-        });
+    }
+}
+
+/// `thetahat' = -gamma thetahat - kappa thetahat^(2q-1) + lambda_f e xi` (32) for one axis.
+///
+/// With the `std` feature on x86_64 the loop runs in a copy compiled for
+/// AVX-512 or AVX2 when the CPU has it (detected at run time). The copies
+/// compute the same operations in the same order, element by element (no
+/// fused multiply-add, no reassociation), so the results are bit-identical.
+#[inline(always)]
+fn weight_rates(
+    weights: &[f64],
+    rates: &mut [f64],
+    xi: &[f64],
+    gain: f64,
+    gamma: f64,
+    kappa: f64,
+    power: OddPower,
+) {
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    {
+        if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512dq") {
+            // SAFETY: the CPU has the features the copy was compiled for.
+            return unsafe { weight_rates_avx512(weights, rates, xi, gain, gamma, kappa, power) };
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: as above.
+            return unsafe { weight_rates_avx2(weights, rates, xi, gain, gamma, kappa, power) };
+        }
+    }
+    weight_rates_portable(weights, rates, xi, gain, gamma, kappa, power)
+}
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[target_feature(enable = "avx512f,avx512dq")]
+unsafe fn weight_rates_avx512(
+    weights: &[f64],
+    rates: &mut [f64],
+    xi: &[f64],
+    gain: f64,
+    gamma: f64,
+    kappa: f64,
+    power: OddPower,
+) {
+    weight_rates_portable(weights, rates, xi, gain, gamma, kappa, power)
+}
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[target_feature(enable = "avx2")]
+unsafe fn weight_rates_avx2(
+    weights: &[f64],
+    rates: &mut [f64],
+    xi: &[f64],
+    gain: f64,
+    gamma: f64,
+    kappa: f64,
+    power: OddPower,
+) {
+    weight_rates_portable(weights, rates, xi, gain, gamma, kappa, power)
+}
+
+/// The loop of [`weight_rates`]; the 5/3 test is hoisted out of it so the
+/// body has no branch.
+#[inline(always)]
+fn weight_rates_portable(
+    weights: &[f64],
+    rates: &mut [f64],
+    xi: &[f64],
+    gain: f64,
+    gamma: f64,
+    kappa: f64,
+    power: OddPower,
+) {
+    let n = weights.len();
+    let (rates, xi) = (&mut rates[..n], &xi[..n]);
+    if power == OddPower::PAPER {
+        for k in 0..n {
+            let w = weights[k];
+            rates[k] = (-gamma * w - kappa * crate::math::pow_five_thirds(w)) + gain * xi[k];
+        }
+    } else {
+        for k in 0..n {
+            let w = weights[k];
+            rates[k] = (-gamma * w - kappa * power.apply(w)) + gain * xi[k];
+        }
     }
 }
 

@@ -54,6 +54,9 @@
 #![no_std]
 #![deny(missing_docs)]
 
+#[cfg(feature = "std")]
+extern crate std;
+
 pub mod controller;
 pub mod dynamics;
 pub mod error;

@@ -104,26 +104,33 @@ impl OddPower {
 
 /// `x^(5/3)`, sign-preserving (the paper's `pow_odd` with `2q - 1 = 5/3`).
 ///
-/// Computed as `|x| (|x| y)` with `y = |x|^(-1/3)` from a bit-level first
-/// guess refined by four Newton steps `y <- y (4 - a y^3) / 3`: no division,
-/// no branch, so loops over the adaptive weights vectorise. Relative error
-/// below 1e-15 against `x cbrt(x)^2` (tested); 0 maps to 0.
+/// Computed as `|x| (|x| y)` with `y = |x|^(-1/3)` from a first guess on the
+/// high 32 bits of `|x|` (negate the exponent and divide it by three, the
+/// fdlibm `cbrt` trick; `hi / 3` is a 32 x 32 -> 64-bit multiply and a shift)
+/// refined by four Newton steps `y <- y (4/3 - (a/3) y^3)`. No division, no
+/// branch and no 64-bit integer multiply: loops over the adaptive weights
+/// vectorise (SSE2 `pmuludq`). Relative error below 1e-15 against
+/// `x cbrt(x)^2` for `1e-150 <= |x| <= 1e150` (tested); 0 maps to 0.
 ///
 /// ```
 /// use mecanum_control::math::pow_five_thirds;
 /// assert!((pow_five_thirds(27.0) - 243.0).abs() < 1e-10);
 /// assert!((pow_five_thirds(-8.0) + 32.0).abs() < 1e-12);
 /// ```
-#[inline]
+#[inline(always)]
 pub fn pow_five_thirds(x: f64) -> f64 {
-    const THIRD: f64 = 1.0 / 3.0;
+    const FOUR_THIRDS: f64 = 4.0 / 3.0;
     let a = libm::fabs(x);
-    // Initial guess of a^(-1/3): negate and divide the exponent by three.
-    let mut y = f64::from_bits(0x553e_f0ff_289d_d796_u64.wrapping_sub(a.to_bits() / 3));
-    y = y * (4.0 - a * y * y * y) * THIRD;
-    y = y * (4.0 - a * y * y * y) * THIRD;
-    y = y * (4.0 - a * y * y * y) * THIRD;
-    y = y * (4.0 - a * y * y * y) * THIRD;
+    let a3 = a * (1.0 / 3.0);
+    let hi = a.to_bits() >> 32;
+    // hi / 3 for hi < 2^32, exactly: (hi * ceil(2^33 / 3)) >> 33.
+    let third_of_hi = (hi * 0xAAAA_AAAB) >> 33;
+    let mut y = f64::from_bits((0x553E_F0FF_u64 - third_of_hi) << 32);
+    // Newton for y^-3 = a: y <- y (4/3 - (a/3) y^3), five operations each.
+    y *= FOUR_THIRDS - (y * y) * (a3 * y);
+    y *= FOUR_THIRDS - (y * y) * (a3 * y);
+    y *= FOUR_THIRDS - (y * y) * (a3 * y);
+    y *= FOUR_THIRDS - (y * y) * (a3 * y);
     (a * (a * y)).copysign(x)
 }
 

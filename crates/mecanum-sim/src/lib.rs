@@ -13,6 +13,7 @@ pub use disturbance::{Sinusoid, WheelDisturbance};
 pub use friction::ViscousFriction;
 pub use plant::{Plant, PlantKind};
 pub mod ablation;
+pub mod bench;
 pub mod actuator;
 pub mod closed_loop;
 pub mod conditions;

@@ -1,0 +1,57 @@
+//! `cargo bench`: controller steps, plant derivatives, closed-loop RK4 steps
+//! and a 100 s run at dt = 1e-3, on the paper's scenario B.
+//! `mecanum bench` prints the same figures plus whole-run, reproduce and sweep
+//! timings without divan.
+
+use divan::{Bencher, black_box};
+use mecanum_sim::bench::{LoopFixture, PlantFixture};
+use mecanum_sim::{ControllerKind, PlantKind, RunSettings, run_scenario_with};
+
+fn main() {
+    divan::main();
+}
+
+const CONTROLLERS: [&str; 3] = ["fxafc-g", "fxafc", "stsmc"];
+const PLANTS: [&str; 3] = ["wheel-space", "rigid-body", "design"];
+
+fn kind(name: &str) -> ControllerKind {
+    ControllerKind::from_name(name).expect("known")
+}
+
+/// `evaluate` + `state_derivative` (81 rules for the fuzzy controllers).
+#[divan::bench(args = CONTROLLERS)]
+fn controller_step(bencher: Bencher, controller: &str) {
+    let mut fixture = LoopFixture::new(kind(controller));
+    bencher.bench_local(|| black_box(fixture.controller_step()));
+}
+
+/// One plant derivative.
+#[divan::bench(args = PLANTS)]
+fn plant_derivative(bencher: Bencher, plant: &str) {
+    let mut fixture = PlantFixture::new(PlantKind::from_name(plant).expect("known"));
+    bencher.bench_local(|| black_box(fixture.derivative(black_box(2.0))));
+}
+
+/// One closed-loop RK4 step (four evaluations of plant and controller).
+#[divan::bench(args = CONTROLLERS)]
+fn closed_loop_rk4_step(bencher: Bencher, controller: &str) {
+    let mut fixture = LoopFixture::new(kind(controller));
+    let mut rk4 = fixture.rk4();
+    let start = fixture.state.clone();
+    bencher.bench_local(|| black_box(fixture.closed_loop_rk4_step(&mut rk4, &start, 1e-3)));
+}
+
+/// A whole 100 s run at dt = 1e-3 (continuous mode, one thread).
+#[divan::bench(args = CONTROLLERS, sample_count = 5, sample_size = 1)]
+fn run_100_s_at_1e_3(bencher: Bencher, controller: &str) {
+    let scenario = mecanum_sim::bench::paper_disturbed();
+    let settings = RunSettings {
+        dt: 1e-3,
+        record_interval: 0.01,
+        detail_window: None,
+        ..RunSettings::from_scenario(&scenario)
+    };
+    bencher.bench_local(|| {
+        black_box(run_scenario_with(&scenario, kind(controller), &settings).expect("runs"))
+    });
+}

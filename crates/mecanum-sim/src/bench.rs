@@ -1,0 +1,199 @@
+//! Fixtures shared by the divan benchmarks (`cargo bench`) and `mecanum bench`:
+//! the paper's controllers, plants and closed loops in a state taken from a
+//! real run, so every benchmark times the same work.
+
+use mecanum_control::integrate::Rk4;
+use mecanum_control::{AnyReference, Controller, Measurement, Reference, ReferenceSample, RobotModel};
+use nalgebra::Vector4;
+
+use crate::actuator::Actuator;
+use crate::closed_loop::ClosedLoop;
+use crate::scenario::{BuiltController, ControllerKind, Scenario};
+use crate::{Plant, PlantKind};
+
+/// The paper's scenario A, as shipped in `scenarios/paper-nominal.toml`.
+pub const PAPER_NOMINAL: &str = include_str!("../../../scenarios/paper-nominal.toml");
+/// The paper's scenario B, as shipped in `scenarios/paper-disturbed.toml`.
+pub const PAPER_DISTURBED: &str = include_str!("../../../scenarios/paper-disturbed.toml");
+
+/// Scenario A parsed from the embedded text.
+pub fn paper_nominal() -> Scenario {
+    Scenario::from_toml(PAPER_NOMINAL, "scenarios/paper-nominal.toml").expect("shipped scenario is valid")
+}
+
+/// Scenario B parsed from the embedded text.
+pub fn paper_disturbed() -> Scenario {
+    Scenario::from_toml(PAPER_DISTURBED, "scenarios/paper-disturbed.toml").expect("shipped scenario is valid")
+}
+
+/// One controller of scenario B, with the joint state of a run at `t = 2 s`
+/// (weights and observer states away from their initial zeros).
+pub struct LoopFixture {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The plant.
+    pub plant: Plant,
+    /// The reference.
+    pub reference: AnyReference,
+    /// The controllers' model.
+    pub model: RobotModel,
+    /// The controller.
+    pub controller: BuiltController,
+    /// Joint state `[plant | controller]` at `t`.
+    pub state: Vec<f64>,
+    /// Scratch of the same length.
+    pub scratch: Vec<f64>,
+    /// Time of `state`, s.
+    pub t: f64,
+}
+
+/// Runs `$body` with `$c` bound to the concrete controller of a fixture.
+macro_rules! with_controller {
+    ($fixture:expr, $c:ident => $body:expr) => {
+        match &$fixture.controller {
+            BuiltController::Fxafc(boxed) => {
+                let $c = boxed.as_ref();
+                $body
+            }
+            BuiltController::Stsmc(boxed) => {
+                let $c = boxed.as_ref();
+                $body
+            }
+        }
+    };
+}
+
+impl LoopFixture {
+    /// The fixture for one controller, advanced to `t = 2 s` at `dt = 1e-3`.
+    pub fn new(kind: ControllerKind) -> Self {
+        let scenario = paper_disturbed();
+        let plant = scenario.plant();
+        let reference = scenario.reference.build();
+        let model = scenario.robot_model();
+        let controller = scenario.build_controller(kind).expect("valid");
+        let mut fixture = LoopFixture {
+            scenario,
+            plant,
+            reference,
+            model,
+            controller,
+            state: Vec::new(),
+            scratch: Vec::new(),
+            t: 0.0,
+        };
+        let dt = 1e-3;
+        let (pose, velocity) = fixture.scenario.initial_state();
+        with_controller!(fixture, c => {
+            let mut system = fixture.closed_loop(c);
+            let n = system.dimension();
+            let mut x = vec![0.0; n];
+            system.initialize(0.0, &pose, &velocity, &mut x).expect("feasible");
+            let mut rk4 = Rk4::new(std::array::from_fn(|_| vec![0.0; n]));
+            for k in 0..2000 {
+                rk4.step(&mut system, k as f64 * dt, dt, &mut x).expect("runs");
+            }
+            fixture.scratch = vec![0.0; n];
+            fixture.state = x;
+        });
+        fixture.t = 2.0;
+        fixture
+    }
+
+    fn closed_loop<'a, C: Controller>(&'a self, controller: &'a C) -> ClosedLoop<'a, C> {
+        ClosedLoop {
+            plant: &self.plant,
+            controller,
+            reference: &self.reference,
+            input_model: &self.model,
+            actuator: Actuator::ideal(self.scenario.robot.torque_limit),
+        }
+    }
+
+    /// The measurement and reference the controller sees at the fixture's state.
+    pub fn inputs(&self) -> (Measurement, ReferenceSample) {
+        (
+            self.plant.measure(&self.state),
+            self.reference.sample(self.t),
+        )
+    }
+
+    /// One controller step: `evaluate` and `state_derivative` at the fixture's
+    /// state (what a sampled-data controller does per sample). Returns the command.
+    #[inline(never)]
+    pub fn controller_step(&mut self) -> [f64; 3] {
+        let (measurement, reference) = self.inputs();
+        let n = self.plant.dimension();
+        let t = self.t;
+        let model = self.model;
+        let (state, scratch) = (&self.state, &mut self.scratch);
+        with_controller!(self, c => {
+            let ev = c.evaluate(t, &state[n..], &reference, &measurement).expect("inside the funnel");
+            let command = mecanum_control::ControlEvaluation::command(&ev);
+            let torque = model.wheel_torques(measurement.pose.z, &command);
+            let applied = model.applied_input(measurement.pose.z, &torque);
+            c.state_derivative(t, &state[n..], &ev, &measurement, &applied, &mut scratch[n..]);
+            command.into()
+        })
+    }
+
+    /// One closed-loop RK4 step of `dt` from the fixture's state (the state is
+    /// restored from `start` first, so repeated calls time the same step).
+    #[inline(never)]
+    pub fn closed_loop_rk4_step(&mut self, rk4: &mut Rk4<Vec<f64>>, start: &[f64], dt: f64) -> f64 {
+        self.scratch.copy_from_slice(start);
+        let t = self.t;
+        let mut x = std::mem::take(&mut self.scratch);
+        with_controller!(self, c => {
+            let mut system = self.closed_loop(c);
+            rk4.step(&mut system, t, dt, &mut x).expect("runs");
+        });
+        let out = x[0];
+        self.scratch = x;
+        out
+    }
+
+    /// Scratch buffers for [`LoopFixture::closed_loop_rk4_step`].
+    pub fn rk4(&self) -> Rk4<Vec<f64>> {
+        Rk4::new(std::array::from_fn(|_| vec![0.0; self.state.len()]))
+    }
+}
+
+/// A plant of scenario B in the state of a 2 s FXAFC-G run, for derivative timing.
+pub struct PlantFixture {
+    /// The plant.
+    pub plant: Plant,
+    /// Its state.
+    pub state: Vec<f64>,
+    /// Output buffer.
+    pub derivative: Vec<f64>,
+    /// A torque inside the limit.
+    pub torque: Vector4<f64>,
+}
+
+impl PlantFixture {
+    /// The fixture for one plant model.
+    pub fn new(kind: PlantKind) -> Self {
+        let mut scenario = paper_disturbed();
+        scenario.plant.model = kind;
+        let plant = scenario.plant();
+        let mut state = vec![0.0; plant.dimension()];
+        plant.initial_state(
+            &nalgebra::Vector3::new(0.3, -0.2, 0.4),
+            &nalgebra::Vector3::new(0.5, 0.1, 0.2),
+            &mut state,
+        );
+        PlantFixture {
+            derivative: vec![0.0; plant.dimension()],
+            plant,
+            state,
+            torque: Vector4::new(3.0, -2.0, 1.5, 4.0),
+        }
+    }
+
+    /// One derivative evaluation at `t`.
+    #[inline(never)]
+    pub fn derivative(&mut self, t: f64) -> f64 {
+        self.plant.derivative(t, &self.state, &self.torque, &mut self.derivative);
+        self.derivative[0]
+    }
+}
