@@ -36,6 +36,54 @@ pub struct MembershipSets {
     count: usize,
     centres: [f64; MAX_SETS_PER_INPUT],
     spreads: [f64; MAX_SETS_PER_INPUT],
+    uniform: Option<UniformGrid>,
+}
+
+/// Equally spaced centres with one spread: the memberships relative to the
+/// nearest set are `E^k exp(-k^2 q)` with one exponential `E = exp(u)`.
+///
+/// With spacing `D`, spread `s`, nearest centre `c_n` and `u = (x - c_n) D / s^2`,
+/// `q = D^2 / (2 s^2)`: `(d_{n+k}^2 - d_n^2) / 2 = k^2 q - k u`, so
+/// `mu_{n+-k} / mu_n = exp(+-k u) exp(-k^2 q)`. One exponential per input
+/// instead of one per set; equal to the direct formula to 1e-13 relative (tested).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct UniformGrid {
+    spacing: f64,
+    /// `D / s^2`.
+    rate: f64,
+    /// `exp(-k^2 q)` for `k = 0..count`.
+    falloff: [f64; MAX_SETS_PER_INPUT],
+}
+
+/// Largest `|u|` the uniform-grid path takes (beyond it, `x` is far outside
+/// the grid and the direct formula is used).
+const UNIFORM_MAX_EXPONENT: f64 = 20.0;
+
+impl UniformGrid {
+    fn detect(centres: &[f64], spreads: &[f64]) -> Option<UniformGrid> {
+        let n = centres.len();
+        if n < 2 || spreads.iter().any(|s| *s != spreads[0]) {
+            return None;
+        }
+        let spacing = (centres[n - 1] - centres[0]) / (n - 1) as f64;
+        let equal = centres
+            .windows(2)
+            .all(|w| w[1] - w[0] > 0.0 && libm::fabs((w[1] - w[0]) - spacing) <= 1e-15 * spacing);
+        if !equal || !spacing.is_finite() {
+            return None;
+        }
+        let s2 = spreads[0] * spreads[0];
+        let q = spacing * spacing / (2.0 * s2);
+        let mut falloff = [0.0; MAX_SETS_PER_INPUT];
+        for (k, f) in falloff.iter_mut().enumerate().take(n) {
+            *f = libm::exp(-((k * k) as f64) * q);
+        }
+        Some(UniformGrid {
+            spacing,
+            rate: spacing / s2,
+            falloff,
+        })
+    }
 }
 
 impl MembershipSets {
@@ -58,6 +106,7 @@ impl MembershipSets {
             count,
             centres: [0.0; MAX_SETS_PER_INPUT],
             spreads: [1.0; MAX_SETS_PER_INPUT],
+            uniform: None,
         };
         for l in 0..count {
             if !centres[l].is_finite() {
@@ -69,6 +118,7 @@ impl MembershipSets {
             sets.centres[l] = centres[l];
             sets.spreads[l] = spreads[l];
         }
+        sets.uniform = UniformGrid::detect(centres, spreads);
         Ok(sets)
     }
 
@@ -95,6 +145,64 @@ impl MembershipSets {
     /// Memberships normalised to sum to one, written into `out[..count]`.
     #[inline]
     fn normalised(&self, x: f64, out: &mut [f64; MAX_SETS_PER_INPUT]) {
+        if let Some(grid) = &self.uniform {
+            if self.normalised_uniform(grid, x, out) {
+                return;
+            }
+        }
+        self.normalised_direct(x, out);
+    }
+
+    /// The uniform-grid path; false (nothing written) when `x` is far outside the grid.
+    #[inline]
+    fn normalised_uniform(
+        &self,
+        grid: &UniformGrid,
+        x: f64,
+        out: &mut [f64; MAX_SETS_PER_INPUT],
+    ) -> bool {
+        let n = self.count;
+        let position = (x - self.centres[0]) / grid.spacing;
+        if !position.is_finite() {
+            return false;
+        }
+        let nearest = libm::round(position).clamp(0.0, (n - 1) as f64) as usize;
+        let u = (x - self.centres[nearest]) * grid.rate;
+        if !(libm::fabs(u) <= UNIFORM_MAX_EXPONENT) {
+            return false;
+        }
+        let (above, below) = (n - 1 - nearest, nearest);
+        let up = if above > 0 { libm::exp(u) } else { 0.0 };
+        let down = match (below > 0, above > 0) {
+            (false, _) => 0.0,
+            (true, true) => 1.0 / up,
+            (true, false) => libm::exp(-u),
+        };
+        out[nearest] = 1.0;
+        let mut power = 1.0;
+        for k in 1..=above {
+            power *= up;
+            out[nearest + k] = power * grid.falloff[k];
+        }
+        power = 1.0;
+        for k in 1..=below {
+            power *= down;
+            out[nearest - k] = power * grid.falloff[k];
+        }
+        let mut sum = 0.0;
+        for v in out.iter().take(n) {
+            sum += v;
+        }
+        let inv = 1.0 / sum;
+        for v in out.iter_mut().take(n) {
+            *v *= inv;
+        }
+        true
+    }
+
+    /// The direct formula, one exponential per set.
+    #[inline]
+    fn normalised_direct(&self, x: f64, out: &mut [f64; MAX_SETS_PER_INPUT]) {
         let n = self.count;
         let mut dist = [0.0; MAX_SETS_PER_INPUT];
         let mut nearest = f64::INFINITY;
@@ -281,6 +389,101 @@ fn dot_expanded(xi: &[f64], w: &[f64]) -> f64 {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn uniform_grid_path_equals_the_direct_formula(
+            x in -50.0f64..50.0,
+            count in 2usize..=15,
+            offset in 0u32..6,
+            spacing_exponent in -3i32..=1,
+            spread in 0.05f64..3.0,
+        ) {
+            // Dyadic spacings and offsets: the centres are exact, so the grid is uniform.
+            let spacing = libm::pow(2.0, f64::from(spacing_exponent));
+            let first = -f64::from(offset) * spacing;
+            let mut centres = [0.0; MAX_SETS_PER_INPUT];
+            for (l, c) in centres.iter_mut().enumerate() {
+                *c = first + l as f64 * spacing;
+            }
+            let spreads = [spread; MAX_SETS_PER_INPUT];
+            let sets = MembershipSets::new(0, &centres[..count], &spreads[..count]).unwrap();
+            prop_assert!(sets.uniform.is_some());
+            // Reference: exp(-((x-c_l)^2 - (x-c_n)^2) / (2 s^2)) with the
+            // difference of squares factored, (c_n - c_l)(2x - c_l - c_n),
+            // which does not cancel far from the grid (the direct path does).
+            let nearest = (0..count)
+                .min_by(|a, b| (x - centres[*a]).abs().total_cmp(&(x - centres[*b]).abs()))
+                .unwrap();
+            let cn = centres[nearest];
+            // Far outside the grid both calls take the direct path.
+            prop_assume!(((x - cn) * spacing / (spread * spread)).abs() <= UNIFORM_MAX_EXPONENT);
+            let mut direct = [0.0; MAX_SETS_PER_INPUT];
+            let mut sum = 0.0;
+            for l in 0..count {
+                let cl = centres[l];
+                direct[l] = libm::exp(-(cn - cl) * (2.0 * x - cl - cn) / (2.0 * spread * spread));
+                sum += direct[l];
+            }
+            for v in direct.iter_mut().take(count) {
+                *v /= sum;
+            }
+            let mut fast = [0.0; MAX_SETS_PER_INPUT];
+            sets.normalised(x, &mut fast);
+            // Both are exp(a) with |a| large for far sets: rounding of a gives
+            // each a relative error ~ |a| eps, so the tolerance grows with
+            // |ln mu|; the rounded centres differ from an exact grid by
+            // ~ulp(c), which the 1e-13 covers.
+            for l in 0..count {
+                let d = direct[l];
+                let tolerance = if d > 1e-300 { (1e-13 + 4e-15 * libm::fabs(libm::log(d))) * d } else { 1e-300 };
+                prop_assert!(
+                    (fast[l] - d).abs() <= tolerance,
+                    "l = {l}: {} vs {}", fast[l], d
+                );
+            }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn expanded_dot3_equals_the_rule_by_rule_sum(
+            x in proptest::array::uniform4(-3.0f64..3.0),
+            seed in 0u64..1000,
+        ) {
+            let basis = FuzzyBasis::default();
+            let values = basis.evaluate(&x);
+            let n = values.len();
+            let mut w = [[0.0; 81]; 3];
+            for (j, axis) in w.iter_mut().enumerate() {
+                for (k, v) in axis.iter_mut().enumerate() {
+                    // Mixed signs and magnitudes.
+                    let h = (seed.wrapping_mul(2654435761).wrapping_add((j * 81 + k) as u64 * 40503)) % 20011;
+                    *v = (h as f64 - 10005.0) * 1e-2;
+                }
+            }
+            let fast = values.dot3(&w[0], &w[1], &w[2]);
+            for j in 0..3 {
+                let (mut plain, mut scale) = (0.0, 0.0);
+                values.for_each(|k, xi| {
+                    plain += w[j][k] * xi;
+                    scale += (w[j][k] * xi).abs();
+                });
+                prop_assert!(n == 81);
+                prop_assert!((fast[j] - plain).abs() <= 1e-14 * scale, "{} vs {}", fast[j], plain);
+            }
+        }
+    }
+
+    #[test]
+    fn default_sets_take_the_uniform_path() {
+        let sets = MembershipSets::project_default();
+        assert!(sets.uniform.is_some());
+        let uneven = MembershipSets::new(0, &[-1.0, 0.0, 2.0], &[1.0, 1.0, 1.0]).unwrap();
+        assert!(uneven.uniform.is_none());
+        let mixed = MembershipSets::new(0, &[-1.0, 0.0, 1.0], &[1.0, 0.5, 1.0]).unwrap();
+        assert!(mixed.uniform.is_none());
+    }
 
     fn sum(values: &BasisValues) -> (f64, bool) {
         let mut s = 0.0;

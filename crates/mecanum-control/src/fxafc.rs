@@ -225,10 +225,21 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
         let g = &self.gains;
         let mut alpha = Vector3::zeros();
         let mut v_sigma = Vector3::zeros();
+        // The three funnels are usually equal: evaluate (8) once per distinct funnel.
+        let mut bounds = [(0.0, 0.0); 3];
+        if let Some(f) = &self.funnel {
+            for i in 0..3 {
+                bounds[i] = if i > 0 && f[i] == f[i - 1] {
+                    bounds[i - 1]
+                } else {
+                    f[i].bound(t)
+                };
+            }
+        }
         for i in 0..3 {
             match &self.funnel {
-                Some(f) => {
-                    let (eta, eta_dot) = f[i].bound(t);
+                Some(_) => {
+                    let (eta, eta_dot) = bounds[i];
                     let tr = PrescribedPerformance::transform(e[i], eta, i)?;
                     let v = tr.transformed;
                     alpha[i] = reference.velocity[i] + e[i] * eta_dot / eta
@@ -527,6 +538,28 @@ mod tests {
         let e = -5.0f64;
         let expected = -10.0 * e - 10.0 * (-(5.0f64.powf(5.0 / 3.0)));
         assert!((ev.virtual_control[0] - expected).abs() < 1e-9);
+    }
+
+    #[test]
+    fn dispatched_weight_rates_are_bit_identical_to_the_portable_loop() {
+        let n = 243;
+        let weights: [f64; 243] =
+            core::array::from_fn(|k| libm::sin(k as f64 * 0.37) * 10f64.powi((k % 7) as i32 - 3));
+        let xi: [f64; 243] = core::array::from_fn(|k| libm::cos(k as f64 * 0.11).abs() / 81.0);
+        for power in [
+            OddPower::PAPER,
+            OddPower {
+                numerator: 7,
+                denominator: 5,
+            },
+        ] {
+            let (mut fast, mut plain) = ([0.0; 243], [0.0; 243]);
+            weight_rates(&weights, &mut fast, &xi, 3.5, 0.1, 0.1, power);
+            weight_rates_portable(&weights, &mut plain, &xi, 3.5, 0.1, 0.1, power);
+            for k in 0..n {
+                assert_eq!(fast[k].to_bits(), plain[k].to_bits(), "{k}");
+            }
+        }
     }
 
     #[test]

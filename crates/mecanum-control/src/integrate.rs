@@ -76,6 +76,21 @@ impl<S: AsMut<[f64]>> Rk4<S> {
         h: f64,
         x: &mut [f64],
     ) -> Result<(), O::Error> {
+        self.step_given_k1_to(system, t, h, t + h, x)
+    }
+
+    /// As [`Rk4::step_given_k1`], with the time of the last stage given:
+    /// `t_end = t_{k+1} = (k + 1) h` from [`step_time`], so the last stage of
+    /// one step and the first of the next are at the same `f64` time (a
+    /// system can then reuse time-dependent inputs computed for it).
+    pub fn step_given_k1_to<O: OdeSystem>(
+        &mut self,
+        system: &mut O,
+        t: f64,
+        h: f64,
+        t_end: f64,
+        x: &mut [f64],
+    ) -> Result<(), O::Error> {
         let n = x.len();
         let [k1, k2, k3, k4, tmp] = &mut self.buffers;
         let (k1, k2, k3, k4, tmp) = (
@@ -97,7 +112,7 @@ impl<S: AsMut<[f64]>> Rk4<S> {
         for i in 0..n {
             tmp[i] = x[i] + h * k3[i];
         }
-        system.derivative(t + h, tmp, k4)?;
+        system.derivative(t_end, tmp, k4)?;
         let sixth = h / 6.0;
         for i in 0..n {
             x[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);

@@ -68,21 +68,37 @@ impl Default for Fxeso {
 /// Tolerance for the relations `mu2 = 2 mu1 - 1`, `nu2 = 2 nu1 - 1`.
 const RELATION_TOLERANCE: f64 = 1e-9;
 
+/// True if `second = 2 first - 1` to rounding (a few ulp), so that
+/// `a^second = (a^first)^2 / a` is the same number to rounding.
+#[inline]
+fn related(second: f64, first: f64) -> bool {
+    libm::fabs(second - (2.0 * first - 1.0)) <= 4.0 * f64::EPSILON
+}
+
 impl ExtendedStateObserver for Fxeso {
     #[inline]
     fn derivative(&self, xt: f64, model: f64, input: f64, dhat: f64) -> (f64, f64) {
-        // One logarithm serves the four signed powers of |xt|.
+        // One logarithm serves the four signed powers of |xt|. With the
+        // relations of Lemma 5 (mu2 = 2 mu1 - 1, nu2 = 2 nu1 - 1, to rounding)
+        // |xt|^mu2 = (|xt|^mu1)^2 / |xt|: two exponentials instead of four.
         let (p_mu1, p_nu1, p_mu2, p_nu2) = if xt == 0.0 {
             (0.0, 0.0, 0.0, 0.0)
         } else {
             let s = crate::math::sign(xt);
-            let l = libm::log(libm::fabs(xt));
-            (
-                s * libm::exp(self.mu1 * l),
-                s * libm::exp(self.nu1 * l),
-                s * libm::exp(self.mu2 * l),
-                s * libm::exp(self.nu2 * l),
-            )
+            let a = libm::fabs(xt);
+            let l = libm::log(a);
+            let (a_mu1, a_nu1) = (libm::exp(self.mu1 * l), libm::exp(self.nu1 * l));
+            let a_mu2 = if related(self.mu2, self.mu1) {
+                a_mu1 * a_mu1 / a
+            } else {
+                libm::exp(self.mu2 * l)
+            };
+            let a_nu2 = if related(self.nu2, self.nu1) {
+                a_nu1 * a_nu1 / a
+            } else {
+                libm::exp(self.nu2 * l)
+            };
+            (s * a_mu1, s * a_nu1, s * a_mu2, s * a_nu2)
         };
         (
             model + input + dhat + self.k_x * p_mu1 + self.h_x * p_nu1, // (33)
@@ -276,6 +292,25 @@ mod tests {
             let e = estimate_error(&o);
             let theory = linear_eso_theory(&o);
             assert!((e - theory).abs() < 0.02 * theory, "{o:?}: {e} vs {theory}");
+        }
+    }
+
+    #[test]
+    fn squared_power_shortcut_equals_the_direct_powers() {
+        let o = Fxeso::default();
+        for xt in [-3.7, -1e-6, 2e-9, 0.01, 0.7, 1.0, 12.5, 1e5] {
+            let (dx, dd) = o.derivative(xt, 0.3, -0.2, 0.1);
+            let p = |e: f64| crate::math::sign(xt) * libm::pow(libm::fabs(xt), e);
+            let want_dx = 0.3 - 0.2 + 0.1 + o.k_x * p(o.mu1) + o.h_x * p(o.nu1);
+            let want_dd = o.k_d * p(o.mu2) + o.h_d * p(o.nu2) + o.w_d * libm::tanh(xt);
+            assert!(
+                (dx - want_dx).abs() <= 1e-13 * want_dx.abs().max(1.0),
+                "{xt}: {dx} vs {want_dx}"
+            );
+            assert!(
+                (dd - want_dd).abs() <= 1e-13 * want_dd.abs().max(1.0),
+                "{xt}: {dd} vs {want_dd}"
+            );
         }
     }
 

@@ -10,7 +10,10 @@ fn main() {
         .next()
         .and_then(|n| ControllerKind::from_name(&n))
         .unwrap_or(ControllerKind::FxafcG);
-    let n: u64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(1_000_000);
+    let n: u64 = args
+        .next()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1_000_000);
     let mut fixture = LoopFixture::new(kind);
     let started = std::time::Instant::now();
     let mut sink = 0.0;

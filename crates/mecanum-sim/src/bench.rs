@@ -3,7 +3,9 @@
 //! real run, so every benchmark times the same work.
 
 use mecanum_control::integrate::Rk4;
-use mecanum_control::{AnyReference, Controller, Measurement, Reference, ReferenceSample, RobotModel};
+use mecanum_control::{
+    AnyReference, Controller, Measurement, Reference, ReferenceSample, RobotModel,
+};
 use nalgebra::Vector4;
 
 use crate::actuator::Actuator;
@@ -18,12 +20,14 @@ pub const PAPER_DISTURBED: &str = include_str!("../../../scenarios/paper-disturb
 
 /// Scenario A parsed from the embedded text.
 pub fn paper_nominal() -> Scenario {
-    Scenario::from_toml(PAPER_NOMINAL, "scenarios/paper-nominal.toml").expect("shipped scenario is valid")
+    Scenario::from_toml(PAPER_NOMINAL, "scenarios/paper-nominal.toml")
+        .expect("shipped scenario is valid")
 }
 
 /// Scenario B parsed from the embedded text.
 pub fn paper_disturbed() -> Scenario {
-    Scenario::from_toml(PAPER_DISTURBED, "scenarios/paper-disturbed.toml").expect("shipped scenario is valid")
+    Scenario::from_toml(PAPER_DISTURBED, "scenarios/paper-disturbed.toml")
+        .expect("shipped scenario is valid")
 }
 
 /// One controller of scenario B, with the joint state of a run at `t = 2 s`
@@ -100,13 +104,13 @@ impl LoopFixture {
     }
 
     fn closed_loop<'a, C: Controller>(&'a self, controller: &'a C) -> ClosedLoop<'a, C> {
-        ClosedLoop {
-            plant: &self.plant,
+        ClosedLoop::new(
+            &self.plant,
             controller,
-            reference: &self.reference,
-            input_model: &self.model,
-            actuator: Actuator::ideal(self.scenario.robot.torque_limit),
-        }
+            &self.reference,
+            &self.model,
+            Actuator::ideal(self.scenario.robot.torque_limit),
+        )
     }
 
     /// The measurement and reference the controller sees at the fixture's state.
@@ -193,7 +197,8 @@ impl PlantFixture {
     /// One derivative evaluation at `t`.
     #[inline(never)]
     pub fn derivative(&mut self, t: f64) -> f64 {
-        self.plant.derivative(t, &self.state, &self.torque, &mut self.derivative);
+        self.plant
+            .derivative(t, &self.state, &self.torque, &mut self.derivative);
         self.derivative[0]
     }
 }

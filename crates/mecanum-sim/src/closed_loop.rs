@@ -15,10 +15,14 @@ use mecanum_control::{
 };
 use nalgebra::{Vector3, Vector4};
 
-use crate::Plant;
 use crate::actuator::Actuator;
+use crate::time_cache::TimeCache;
+use crate::{Plant, PlantSignals};
 
 /// Plant, controller and reference wired together.
+///
+/// It remembers the reference and the plant's `D(t)`, `d(t)` at the last two
+/// times it was evaluated at (see [`TimeCache`]).
 #[derive(Clone, Copy, Debug)]
 pub struct ClosedLoop<'a, C> {
     /// The plant (the truth).
@@ -31,6 +35,8 @@ pub struct ClosedLoop<'a, C> {
     pub input_model: &'a RobotModel,
     /// Saturation and lag of the wheel drives.
     pub actuator: Actuator,
+    references: TimeCache<ReferenceSample>,
+    signals: TimeCache<PlantSignals>,
 }
 
 /// Everything one evaluation of the closed loop computed.
@@ -52,7 +58,27 @@ pub struct StageSample<E> {
     pub applied_input: Vector3<f64>,
 }
 
-impl<C: Controller> ClosedLoop<'_, C> {
+impl<'a, C: Controller> ClosedLoop<'a, C> {
+    /// Wires a plant, a controller and a reference; the controller's model
+    /// `input_model` maps its command to wheel torques (17).
+    pub fn new(
+        plant: &'a Plant,
+        controller: &'a C,
+        reference: &'a AnyReference,
+        input_model: &'a RobotModel,
+        actuator: Actuator,
+    ) -> Self {
+        ClosedLoop {
+            plant,
+            controller,
+            reference,
+            input_model,
+            actuator,
+            references: TimeCache::default(),
+            signals: TimeCache::default(),
+        }
+    }
+
     /// Length of the joint state.
     pub fn dimension(&self) -> usize {
         self.plant_dimension() + self.controller.state_dimension()
@@ -83,7 +109,7 @@ impl<C: Controller> ClosedLoop<'_, C> {
     /// Evaluates the loop at `(t, x)`, writing the joint derivative into `dx`.
     #[inline]
     pub fn evaluate(
-        &self,
+        &mut self,
         t: f64,
         x: &[f64],
         dx: &mut [f64],
@@ -93,7 +119,8 @@ impl<C: Controller> ClosedLoop<'_, C> {
         let (dxp, dxc) = dx.split_at_mut(self.plant_dimension());
         let (xp, lag) = xp.split_at(n);
         let (dxp, dlag) = dxp.split_at_mut(n);
-        let reference = self.reference.sample(t);
+        let source = self.reference;
+        let reference = self.references.get(t, |t| source.sample(t));
         let measurement = self.plant.measure(xp);
         let evaluation = self.controller.evaluate(t, xc, &reference, &measurement)?;
         let theta = measurement.pose.z;
@@ -106,7 +133,9 @@ impl<C: Controller> ClosedLoop<'_, C> {
         }
         let applied_input = self.input_model.applied_input(theta, &saturated);
         let torque = self.actuator.wheel_torque(lag, &saturated);
-        self.plant.derivative(t, xp, &torque, dxp);
+        let plant = self.plant;
+        let signals = self.signals.get(t, |t| plant.signals(t));
+        self.plant.derivative_with(&signals, xp, &torque, dxp);
         self.actuator.lag_derivative(lag, &saturated, dlag);
         self.controller
             .state_derivative(t, xc, &evaluation, &measurement, &applied_input, dxc);

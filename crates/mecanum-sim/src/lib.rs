@@ -11,10 +11,10 @@ pub mod plant;
 
 pub use disturbance::{Sinusoid, WheelDisturbance};
 pub use friction::ViscousFriction;
-pub use plant::{Plant, PlantKind};
+pub use plant::{Plant, PlantKind, PlantSignals};
 pub mod ablation;
-pub mod bench;
 pub mod actuator;
+pub mod bench;
 pub mod closed_loop;
 pub mod conditions;
 pub mod metrics;
@@ -31,4 +31,5 @@ pub mod replay;
 pub mod sampled;
 pub mod sensor;
 pub mod sweep;
+pub mod time_cache;
 pub mod writers;

@@ -199,13 +199,13 @@ pub fn simulate_continuous<C: Controller>(
 ) -> Result<SimulationResponse, Box<RunFailure>> {
     let started = Instant::now();
     let s = job.settings;
-    let mut system = ClosedLoop {
-        plant: job.plant,
+    let mut system = ClosedLoop::new(
+        job.plant,
         controller,
-        reference: job.reference,
-        input_model: job.input_model,
-        actuator: s.actuator,
-    };
+        job.reference,
+        job.input_model,
+        s.actuator,
+    );
     let n = system.dimension();
     let mut x = vec![0.0; n];
     let mut rk4 = Rk4::new(std::array::from_fn(|_| vec![0.0; n]));
@@ -265,7 +265,8 @@ pub fn simulate_continuous<C: Controller>(
         if k == steps {
             break;
         }
-        if let Err(e) = rk4.step_given_k1(&mut system, t, s.dt, &mut x) {
+        let t_next = step_time(0.0, s.dt, k + 1);
+        if let Err(e) = rk4.step_given_k1_to(&mut system, t, s.dt, t_next, &mut x) {
             return Err(fail(control_error(t, e), response, &metrics));
         }
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {

@@ -24,19 +24,21 @@ use mecanum_control::integrate::{OdeSystem, Rk4, step_time};
 use mecanum_control::{ControlError, ControlEvaluation, Controller, Reference};
 use nalgebra::Vector4;
 
-use crate::Plant;
 use crate::actuator::Actuator;
 use crate::closed_loop::StageSample;
 use crate::metrics::MetricsAccumulator;
 use crate::response::SimulationResponse;
 use crate::runner::{Job, RunError, RunFailure, Sampling, trace_sample};
 use crate::sensor::Sensor;
+use crate::time_cache::TimeCache;
+use crate::{Plant, PlantSignals};
 
 /// The plant and its drive with the torque command held.
 struct HeldInput<'a> {
     plant: &'a Plant,
     actuator: Actuator,
     saturated: Vector4<f64>,
+    signals: TimeCache<PlantSignals>,
 }
 
 impl OdeSystem for HeldInput<'_> {
@@ -48,7 +50,9 @@ impl OdeSystem for HeldInput<'_> {
         let (xp, lag) = x.split_at(n);
         let (dxp, dlag) = dx.split_at_mut(n);
         let torque = self.actuator.wheel_torque(lag, &self.saturated);
-        self.plant.derivative(t, xp, &torque, dxp);
+        let plant = self.plant;
+        let signals = self.signals.get(t, |t| plant.signals(t));
+        plant.derivative_with(&signals, xp, &torque, dxp);
         self.actuator.lag_derivative(lag, &self.saturated, dlag);
         Ok(())
     }
@@ -75,6 +79,7 @@ pub fn simulate_sampled<C: Controller>(
         plant,
         actuator: s.actuator,
         saturated: Vector4::zeros(),
+        signals: TimeCache::default(),
     };
     let steps = s.steps();
     let substeps = sampling.substeps(s.dt);
@@ -196,7 +201,8 @@ pub fn simulate_sampled<C: Controller>(
         if k == steps {
             break;
         }
-        let Ok(()) = rk4.step_given_k1(&mut drive, t, s.dt, &mut xp);
+        let t_next = step_time(0.0, s.dt, k + 1);
+        let Ok(()) = rk4.step_given_k1_to(&mut drive, t, s.dt, t_next, &mut xp);
         if xp.iter().any(|v| !v.is_finite()) {
             let at = step_time(0.0, s.dt, k + 1);
             return Err(fail(diverged(at, "plant state"), response, &metrics));

@@ -80,13 +80,13 @@ fn closed_loop_evaluation_allocates_nothing() {
     else {
         panic!("expected FXAFC-G")
     };
-    let sys = ClosedLoop {
-        plant: &plant,
-        controller: c.as_ref(),
-        reference: &reference,
-        input_model: &model,
-        actuator: mecanum_sim::actuator::Actuator::ideal(12.0),
-    };
+    let mut sys = ClosedLoop::new(
+        &plant,
+        c.as_ref(),
+        &reference,
+        &model,
+        mecanum_sim::actuator::Actuator::ideal(12.0),
+    );
     let n = sys.dimension();
     let mut x = vec![0.0; n];
     let mut dx = vec![0.0; n];

@@ -62,6 +62,15 @@ impl PlantKind {
     }
 }
 
+/// `D(t)` and `d(t)` at one time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantSignals {
+    /// Friction coefficients `D_i(t)`, N m s/rad.
+    pub friction: Vector4<f64>,
+    /// Wheel disturbance `d_i(t)`, N m.
+    pub disturbance: Vector4<f64>,
+}
+
 /// A plant: a model kind, the true robot, its friction and its disturbance.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plant {
@@ -131,8 +140,29 @@ impl Plant {
     /// The state derivative for the wheel torques `torque` (already saturated).
     #[inline]
     pub fn derivative(&self, t: f64, state: &[f64], torque: &Vector4<f64>, dstate: &mut [f64]) {
-        let friction = self.friction.coefficients(t);
-        let wheel_torque = torque + self.disturbance.value(t);
+        self.derivative_with(&self.signals(t), state, torque, dstate)
+    }
+
+    /// The time-dependent inputs of the plant at `t`: `D(t)` and `d(t)`.
+    #[inline]
+    pub fn signals(&self, t: f64) -> PlantSignals {
+        PlantSignals {
+            friction: self.friction.coefficients(t),
+            disturbance: self.disturbance.value(t),
+        }
+    }
+
+    /// The state derivative with `D(t)` and `d(t)` already evaluated.
+    #[inline]
+    pub fn derivative_with(
+        &self,
+        signals: &PlantSignals,
+        state: &[f64],
+        torque: &Vector4<f64>,
+        dstate: &mut [f64],
+    ) {
+        let friction = signals.friction;
+        let wheel_torque = torque + signals.disturbance;
         match self.kind {
             PlantKind::WheelSpace => {
                 wheel_space_derivative(&self.model, &friction, state, &wheel_torque, dstate)
