@@ -32,6 +32,8 @@ enum Command {
     Sweep(commands::sweep::Args),
     /// Merge the shard directories of one sweep.
     SweepMerge(commands::sweep_merge::Args),
+    /// Print the performance figures on this machine (controller step, runs, reproduce, sweep, memory).
+    Bench(commands::bench::Args),
 }
 
 fn main() -> ExitCode {
@@ -43,6 +45,7 @@ fn main() -> ExitCode {
         Command::Ablate(args) => commands::ablate::execute(args),
         Command::Sweep(args) => commands::sweep::execute(args),
         Command::SweepMerge(args) => commands::sweep_merge::execute(args),
+        Command::Bench(args) => commands::bench::execute(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -80,14 +80,23 @@ impl ExtendedStateObserver for Fxeso {
     fn derivative(&self, xt: f64, model: f64, input: f64, dhat: f64) -> (f64, f64) {
         // One logarithm serves the four signed powers of |xt|. With the
         // relations of Lemma 5 (mu2 = 2 mu1 - 1, nu2 = 2 nu1 - 1, to rounding)
-        // |xt|^mu2 = (|xt|^mu1)^2 / |xt|: two exponentials instead of four.
+        // |xt|^mu2 = (|xt|^mu1)^2 / |xt|, and with mu1 + nu1 = 2 one
+        // exponential gives both first powers: one exponential instead of four.
         let (p_mu1, p_nu1, p_mu2, p_nu2) = if xt == 0.0 {
             (0.0, 0.0, 0.0, 0.0)
         } else {
             let s = crate::math::sign(xt);
             let a = libm::fabs(xt);
             let l = libm::log(a);
-            let (a_mu1, a_nu1) = (libm::exp(self.mu1 * l), libm::exp(self.nu1 * l));
+            // The paper's mu1 = 0.8, nu1 = 1.2 are 1 -+ delta: a^(1 -+ delta) = a / r, a r
+            // with r = a^delta, one exponential for both.
+            let delta = self.nu1 - 1.0;
+            let (a_mu1, a_nu1) = if libm::fabs((1.0 - self.mu1) - delta) <= 4.0 * f64::EPSILON {
+                let r = libm::exp(delta * l);
+                (a / r, a * r)
+            } else {
+                (libm::exp(self.mu1 * l), libm::exp(self.nu1 * l))
+            };
             let a_mu2 = if related(self.mu2, self.mu1) {
                 a_mu1 * a_mu1 / a
             } else {

@@ -1,6 +1,7 @@
 //! One file per subcommand.
 
 pub mod ablate;
+pub mod bench;
 pub mod replay;
 pub mod reproduce;
 pub mod run;

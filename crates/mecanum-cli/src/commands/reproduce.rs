@@ -25,8 +25,9 @@ pub struct Args {
     /// Horizon, s (default: the scenario files', 100).
     #[arg(long)]
     pub t_end: Option<f64>,
-    /// Step multipliers of the step-size study (e.g. 2,0.5); empty to skip.
-    #[arg(long, default_value = "2,0.5", value_parser = parse_multipliers)]
+    /// Step multipliers of a step-size study, e.g. 2,0.5 (the same runs at 2 dt
+    /// and dt/2, reported in claims.md); none by default.
+    #[arg(long, default_value = "", value_parser = parse_multipliers)]
     pub step_study: Multipliers,
     /// Scenario A file.
     #[arg(long)]

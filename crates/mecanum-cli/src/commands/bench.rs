@@ -1,0 +1,234 @@
+//! `mecanum bench`: the performance figures of issue #5 on this machine.
+//!
+//! Per-call timings are the median over 7 batches of the mean time per call
+//! in a batch of at least 20 ms. Whole runs are timed once each (they are
+//! long); `reproduce` runs as a child process so its peak memory (maximum
+//! resident set size from `getrusage`) is its own.
+
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use mecanum_sim::bench::{LoopFixture, PlantFixture, paper_disturbed};
+use mecanum_sim::sweep::{RunOptions, Shard, Sweep, SweepOutcome, run_sweep};
+use mecanum_sim::{ControllerKind, PlantKind, RunSettings, run_scenario_with};
+
+use crate::error::CliError;
+
+/// Arguments of `mecanum bench`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Skip the slow parts (100 s runs at dt = 1e-4, reproduce) and use a small sweep.
+    #[arg(long)]
+    pub quick: bool,
+}
+
+/// Median over 7 batches of the mean ns per call of `f`.
+fn ns_per_call(mut f: impl FnMut()) -> f64 {
+    let mut batch = 1u64;
+    loop {
+        let t = Instant::now();
+        for _ in 0..batch {
+            f();
+        }
+        if t.elapsed() >= Duration::from_millis(20) {
+            break;
+        }
+        batch *= 2;
+    }
+    let mut samples: Vec<f64> = (0..7)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..batch {
+                f();
+            }
+            t.elapsed().as_nanos() as f64 / batch as f64
+        })
+        .collect();
+    samples.sort_by(f64::total_cmp);
+    samples[3]
+}
+
+fn verdict(value: f64, target: f64) -> &'static str {
+    if value <= target { "met" } else { "missed" }
+}
+
+/// Runs the command.
+pub fn execute(args: Args) -> Result<(), CliError> {
+    println!(
+        "# mecanum bench ({} threads available)\n",
+        rayon::current_num_threads()
+    );
+    println!("| figure | value | target | |\n|---|---|---|---|");
+    for kind in ControllerKind::ALL {
+        let mut fixture = LoopFixture::new(kind);
+        let ns = ns_per_call(|| {
+            black_box(fixture.controller_step());
+        });
+        let (target, mark) = match kind {
+            ControllerKind::FxafcG => ("<= 500 ns", verdict(ns, 500.0)),
+            _ => ("", ""),
+        };
+        println!(
+            "| controller step, {} (evaluate + state derivative) | {ns:.0} ns | {target} | {mark} |",
+            kind.name()
+        );
+    }
+    for plant in [
+        PlantKind::WheelSpace,
+        PlantKind::RigidBody,
+        PlantKind::Design,
+    ] {
+        let mut fixture = PlantFixture::new(plant);
+        let ns = ns_per_call(|| {
+            black_box(fixture.derivative(black_box(2.0)));
+        });
+        println!("| plant derivative, {} | {ns:.0} ns | | |", plant.name());
+    }
+    for kind in ControllerKind::ALL {
+        let mut fixture = LoopFixture::new(kind);
+        let mut rk4 = fixture.rk4();
+        let start = fixture.state.clone();
+        let ns = ns_per_call(|| {
+            black_box(fixture.closed_loop_rk4_step(&mut rk4, &start, 1e-3));
+        });
+        println!("| closed-loop RK4 step, {} | {ns:.0} ns | | |", kind.name());
+    }
+    let scenario = paper_disturbed();
+    let steps: &[f64] = if args.quick { &[1e-3] } else { &[1e-3, 1e-4] };
+    for &dt in steps {
+        for kind in ControllerKind::ALL {
+            let settings = RunSettings {
+                dt,
+                detail_window: None,
+                ..RunSettings::from_scenario(&scenario)
+            };
+            let t = Instant::now();
+            run_scenario_with(&scenario, kind, &settings)
+                .map_err(|f| CliError::Failed(f.error.to_string()))?;
+            let wall = t.elapsed().as_secs_f64();
+            let (target, mark) = match (kind, dt == 1e-3) {
+                (ControllerKind::FxafcG, true) => ("<= 75 ms", verdict(wall, 0.075)),
+                (ControllerKind::Stsmc, true) => ("<= 20 ms", verdict(wall, 0.020)),
+                _ => ("", ""),
+            };
+            println!(
+                "| 100 s run, {}, dt = {dt:e} (one thread) | {:.1} ms, real-time factor {:.0} | {target} | {mark} |",
+                kind.name(),
+                wall * 1e3,
+                100.0 / wall
+            );
+        }
+    }
+    let sweep = sweep_throughput(if args.quick { 8 } else { 40 })?;
+    println!(
+        "| sweep throughput, 30 s runs at dt = 1e-3, 3 controllers, all cores | {sweep:.0} runs/min | >= 500 runs/min | {} |",
+        if sweep >= 500.0 { "met" } else { "missed" }
+    );
+    if !args.quick {
+        let (wall, peak_mb) = reproduce_wall_and_memory()?;
+        println!(
+            "| `reproduce` at its defaults (6 runs x 100 s at dt = 1e-4) | {wall:.1} s | <= 3 s | {} |",
+            verdict(wall, 3.0)
+        );
+        match peak_mb {
+            Some(mb) => println!(
+                "| peak memory of `reproduce` (max RSS) | {mb:.0} MB | <= 100 MB | {} |",
+                verdict(mb, 100.0)
+            ),
+            None => println!(
+                "| peak memory of `reproduce` | not measured on this platform | <= 100 MB | |"
+            ),
+        }
+    }
+    Ok(())
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("mecanum-bench-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// Runs/minute of a sweep of `samples` x 3 controllers of 30 s at dt = 1e-3.
+fn sweep_throughput(samples: u64) -> Result<f64, CliError> {
+    let dir = temp_dir("sweep");
+    std::fs::create_dir_all(&dir).map_err(|e| CliError::Failed(e.to_string()))?;
+    let failed = |e: std::io::Error| CliError::Failed(e.to_string());
+    std::fs::write(dir.join("base.toml"), mecanum_sim::bench::PAPER_DISTURBED).map_err(failed)?;
+    let sweep_text = format!(
+        r#"scenario = "base.toml"
+controllers = ["fxafc-g", "fxafc", "stsmc"]
+samples = {samples}
+seed = 1
+[overrides]
+"simulation.t_end" = 30.0
+"simulation.dt" = 1e-3
+"simulation.detail_window" = [20.0, 20.01]
+[[parameter]]
+key = "mismatch.mass"
+distribution = "uniform"
+low = 0.9
+high = 1.1
+"#
+    );
+    std::fs::write(dir.join("sweep.toml"), sweep_text).map_err(failed)?;
+    let sweep = Sweep::load(&dir.join("sweep.toml"))?;
+    let t = Instant::now();
+    let outcome = run_sweep(
+        &sweep,
+        Shard::WHOLE,
+        &dir.join("out"),
+        &RunOptions::default(),
+    )
+    .map_err(|e| CliError::Failed(e.to_string()))?;
+    let wall = t.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&dir);
+    match outcome {
+        SweepOutcome::Complete { ran, .. } => Ok(ran as f64 / wall * 60.0),
+        SweepOutcome::Stopped { .. } => Err(CliError::Failed("the benchmark sweep stopped".into())),
+    }
+}
+
+/// Wall time and peak memory (MB) of `mecanum reproduce` at its defaults, as a child process.
+fn reproduce_wall_and_memory() -> Result<(f64, Option<f64>), CliError> {
+    let exe = std::env::current_exe().map_err(|e| CliError::Failed(e.to_string()))?;
+    let out = temp_dir("reproduce");
+    let t = Instant::now();
+    let status = Command::new(exe)
+        .args(["reproduce", "--out"])
+        .arg(&out)
+        .current_dir(repository_root())
+        .stdout(std::process::Stdio::null())
+        .status()
+        .map_err(|e| CliError::Failed(format!("cannot start reproduce: {e}")))?;
+    let wall = t.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&out);
+    if !status.success() {
+        return Err(CliError::Failed(format!("reproduce failed: {status}")));
+    }
+    Ok((wall, peak_child_memory_mb()))
+}
+
+fn repository_root() -> PathBuf {
+    let local = Path::new("scenarios");
+    if local.exists() {
+        return PathBuf::from(".");
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+#[cfg(unix)]
+fn peak_child_memory_mb() -> Option<f64> {
+    // SAFETY: getrusage writes into the struct we pass; RUSAGE_CHILDREN covers waited-for children.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let rc = unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut usage) };
+    // ru_maxrss is in kilobytes on Linux.
+    (rc == 0).then(|| usage.ru_maxrss as f64 / 1024.0)
+}
+
+#[cfg(not(unix))]
+fn peak_child_memory_mb() -> Option<f64> {
+    None
+}
