@@ -3,6 +3,7 @@
 
 mod commands;
 mod error;
+mod interrupt;
 mod report;
 
 use std::process::ExitCode;
@@ -32,12 +33,15 @@ enum Command {
     Sweep(commands::sweep::Args),
     /// Merge the shard directories of one sweep.
     SweepMerge(commands::sweep_merge::Args),
+    /// Validate a scenario without running it and print what the theory says about its gains.
+    Check(commands::check::Args),
     /// Print the performance figures on this machine (controller step, runs, reproduce, sweep, memory).
     Bench(commands::bench::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    interrupt::install();
     let result = match cli.command {
         Command::Reproduce(args) => commands::reproduce::execute(args),
         Command::Run(args) => commands::run::execute(args),
@@ -46,6 +50,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => commands::sweep::execute(args),
         Command::SweepMerge(args) => commands::sweep_merge::execute(args),
         Command::Bench(args) => commands::bench::execute(args),
+        Command::Check(args) => commands::check::execute(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

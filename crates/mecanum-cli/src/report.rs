@@ -43,6 +43,16 @@ pub fn metrics_json(runs: &[RunRecord]) -> Value {
     json!({ "runs": runs.iter().map(run_json).collect::<Vec<_>>() })
 }
 
+/// Fixed notation with `decimals`, or scientific when the value is huge or tiny
+/// (a diverging run must not print 200-digit numbers).
+fn fixed(v: f64, decimals: usize) -> String {
+    if v.is_finite() && (v == 0.0 || (1e-3..1e6).contains(&v.abs())) {
+        format!("{v:.decimals$}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
 fn opt(t: Option<f64>) -> String {
     t.map(|t| format!("{t:.3}"))
         .unwrap_or_else(|| "never".into())
@@ -56,19 +66,19 @@ pub fn metrics_markdown(runs: &[RunRecord]) -> String {
     for r in runs {
         let m = &r.metrics;
         out.push_str(&format!(
-            "| {} | {} | {:.4} | {:.3e} | {:.2e}, {:.2e}, {:.2e} | {} | {:.3e} | {:.1} | {:.2}% | {:.3} | {:.3e} | {:.2} |\n",
+            "| {} | {} | {} | {:.3e} | {:.2e}, {:.2e}, {:.2e} | {} | {:.3e} | {} | {:.2}% | {} | {:.3e} | {:.2} |\n",
             r.scenario,
             r.controller,
-            m.overall.rmse,
+            fixed(m.overall.rmse, 4),
             m.overall.ss_rmse,
             m.axes[0].ss_max_abs,
             m.axes[1].ss_max_abs,
             m.axes[2].ss_max_abs,
             opt(m.overall.settle_time),
             m.axes.iter().map(|a| a.bound_margin).fold(f64::INFINITY, f64::min),
-            m.torque.max_abs_tau_cmd,
+            fixed(m.torque.max_abs_tau_cmd, 1),
             100.0 * m.torque.sat_fraction,
-            m.torque.chattering_tv_rate,
+            fixed(m.torque.chattering_tv_rate, 3),
             m.torque.energy,
             m.wall_time_s,
         ));

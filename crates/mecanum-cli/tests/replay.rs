@@ -137,7 +137,7 @@ fn scenario_errors_point_at_file_line_column() {
         ),
         (
             text.replace("k_d = 150.0", "k_d = -150.0"),
-            "fxafc_g.observer.fxeso.k_x",
+            "fxafc_g.observer.fxeso.k_d",
             "P1",
         ),
         (

@@ -59,6 +59,12 @@ pub trait Controller {
     /// Length of the controller's state vector.
     fn state_dimension(&self) -> usize;
 
+    /// What state entry `index` is, as (name, axis or rule index), for
+    /// error messages: e.g. `("dhat", 1)` for the y-axis disturbance estimate.
+    fn state_label(&self, index: usize) -> (&'static str, usize) {
+        ("state", index)
+    }
+
     /// Writes the initial state for a run starting at `t0`.
     fn initialize(
         &self,

@@ -64,7 +64,7 @@ impl RobotModel {
             p.mass + 4.0 * p.wheel_inertia / r2,
             p.yaw_inertia + 4.0 * p.wheel_inertia * l * l / r2,
         );
-        Ok(RobotModel {
+        let model = RobotModel {
             parameters,
             kinematics,
             inertia,
@@ -72,7 +72,25 @@ impl RobotModel {
             world_inertia,
             jacobian_inertia_inverse: j * inertia_inverse,
             inertia_pseudo_inverse: inertia * kinematics.pseudo_inverse,
-        })
+        };
+        // Positive values far outside physical ranges (e.g. 1e-320 m) can
+        // still overflow or underflow the matrices: refuse them here.
+        let finite = model
+            .inertia
+            .iter()
+            .chain(model.inertia_inverse.iter())
+            .chain(model.world_inertia.iter())
+            .chain(model.jacobian_inertia_inverse.iter())
+            .chain(model.inertia_pseudo_inverse.iter())
+            .chain(model.kinematics.jacobian.iter())
+            .chain(model.kinematics.pseudo_inverse.iter())
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err(ParameterError::Degenerate {
+                what: "these robot parameters give a non-finite inertia or kinematics matrix (values far outside physical ranges)",
+            });
+        }
+        Ok(model)
     }
 
     /// The paper's printed `M` (with `A = Iz r^2 / (16 L^2)`, `B = m r^2 / 8`),

@@ -50,10 +50,19 @@ pub enum ParameterError {
         /// The value required by the relation.
         required: f64,
     },
-    /// An observer error matrix `P1` or `P2` is not Hurwitz.
+    /// Valid values that still give a singular or non-finite model (too small or too large).
+    Degenerate {
+        /// What cannot be built, and why.
+        what: ParameterName,
+    },
+    /// An observer error matrix `[[-g1, 1], [-g2, 0]]` is not Hurwitz.
     NotHurwitz {
-        /// `"P1"` or `"P2"`.
+        /// `"P1"`, `"P2"` or `"linear ESO"`.
         matrix: ParameterName,
+        /// Names of its two gains, e.g. `("k4", "kd")`.
+        gains: (ParameterName, ParameterName),
+        /// Their values.
+        values: (f64, f64),
     },
     /// The funnel needs `eta0 > eta_inf > 0`.
     FunnelOrder {
@@ -96,7 +105,10 @@ impl fmt::Display for ParameterError {
             ParameterError::Negative { name, value } => {
                 write!(f, "`{name}` must be finite and >= 0, got {value}")
             }
-            ParameterError::NotFinite { name } => write!(f, "`{name}` must be finite"),
+            ParameterError::NotFinite { name } => write!(
+                f,
+                "`{name}` must be a finite number (TOML's nan and inf are not allowed)"
+            ),
             ParameterError::OddPower {
                 numerator,
                 denominator,
@@ -116,9 +128,14 @@ impl fmt::Display for ParameterError {
                 f,
                 "`{name}` = {value} breaks the FXESO relation: it must equal {required} (mu2 = 2 mu1 - 1, nu2 = 2 nu1 - 1)"
             ),
-            ParameterError::NotHurwitz { matrix } => write!(
+            ParameterError::Degenerate { what } => write!(f, "{what}"),
+            ParameterError::NotHurwitz {
+                matrix,
+                gains: (a, b),
+                values: (va, vb),
+            } => write!(
                 f,
-                "observer matrix {matrix} is not Hurwitz: its gains must both be > 0"
+                "observer matrix {matrix} = [[-{a}, 1], [-{b}, 0]] is not Hurwitz with {a} = {va}, {b} = {vb}: its eigenvalues solve s^2 + {a} s + {b} = 0 and both have negative real parts only if {a} > 0 and {b} > 0"
             ),
             ParameterError::FunnelOrder { eta0, eta_inf } => write!(
                 f,
@@ -129,7 +146,7 @@ impl fmt::Display for ParameterError {
             }
             ParameterError::FuzzyRuleCount { rules, max } => write!(
                 f,
-                "fuzzy grid has {rules} rules; at most {max} are supported"
+                "fuzzy grid has {rules} rules (the product of the set counts); at most {max} are supported, since each rule adds 3 adaptive weights to the controller state and its RK4 buffers"
             ),
             ParameterError::StateLength { given, required } => {
                 write!(f, "state buffer has length {given}, {required} required")

@@ -266,6 +266,28 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
         WEIGHTS + 3 * self.rules
     }
 
+    fn state_label(&self, index: usize) -> (&'static str, usize) {
+        match index {
+            i if i < XHAT => ("alphabar (command filter, axis)", i - FILTER),
+            i if i < DHAT => ("xhat (observer velocity, axis)", i - XHAT),
+            i if i < WEIGHTS => ("dhat (observer disturbance, axis)", i - DHAT),
+            i => match (i - WEIGHTS) / self.rules {
+                0 => (
+                    "thetahat_4 (x fuzzy weight, rule)",
+                    (i - WEIGHTS) % self.rules,
+                ),
+                1 => (
+                    "thetahat_5 (y fuzzy weight, rule)",
+                    (i - WEIGHTS) % self.rules,
+                ),
+                _ => (
+                    "thetahat_6 (theta fuzzy weight, rule)",
+                    (i - WEIGHTS) % self.rules,
+                ),
+            },
+        }
+    }
+
     fn initialize(
         &self,
         t0: f64,
@@ -326,6 +348,11 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
             command[i] = -v_sigma[i] - fuzzy_estimate[i] - dhat[i] + filter_rate[i]
                 - g.a_velocity[i] * ej
                 - g.b_velocity[i] * g.power.apply(ej); // (31)
+        }
+        if !command.iter().all(|c| c.is_finite()) {
+            return Err(ControlError::NonFinite {
+                what: "FXAFC command (31)",
+            });
         }
         Ok(FxafcEvaluation {
             command,

@@ -14,7 +14,7 @@
 //! ```
 
 use crate::ParameterError;
-use crate::error::{require_non_negative, require_positive};
+use crate::error::require_non_negative;
 
 /// An ESO for one scalar channel `xdot = f + u + d`.
 pub trait ExtendedStateObserver {
@@ -129,10 +129,18 @@ impl ExtendedStateObserver for Fxeso {
         // P1 = [[-k4, 1], [-kd, 0]] has characteristic polynomial s^2 + k4 s + kd:
         // Hurwitz iff k4 > 0 and kd > 0. Likewise P2 with h4, hd.
         if !(self.k_x > 0.0 && self.k_d > 0.0) {
-            return Err(ParameterError::NotHurwitz { matrix: "P1" });
+            return Err(ParameterError::NotHurwitz {
+                matrix: "P1",
+                gains: ("k4", "kd"),
+                values: (self.k_x, self.k_d),
+            });
         }
         if !(self.h_x > 0.0 && self.h_d > 0.0) {
-            return Err(ParameterError::NotHurwitz { matrix: "P2" });
+            return Err(ParameterError::NotHurwitz {
+                matrix: "P2",
+                gains: ("h4", "hd"),
+                values: (self.h_x, self.h_d),
+            });
         }
         require_non_negative("wd", self.w_d)?;
         for (name, v) in [("mu1", self.mu1), ("mu2", self.mu2)] {
@@ -196,12 +204,22 @@ impl ExtendedStateObserver for LinearEso {
 
     fn validate(&self) -> Result<(), ParameterError> {
         // [[-beta1, 1], [-beta2, 0]] is Hurwitz iff both gains are positive.
-        require_positive("beta1", self.beta1).map_err(|_| ParameterError::NotHurwitz {
-            matrix: "linear ESO",
-        })?;
-        require_positive("beta2", self.beta2).map_err(|_| ParameterError::NotHurwitz {
-            matrix: "linear ESO",
-        })?;
+        if !(self.beta1.is_finite() && self.beta2.is_finite()) {
+            return Err(ParameterError::NotFinite {
+                name: if self.beta1.is_finite() {
+                    "beta2"
+                } else {
+                    "beta1"
+                },
+            });
+        }
+        if !(self.beta1 > 0.0 && self.beta2 > 0.0) {
+            return Err(ParameterError::NotHurwitz {
+                matrix: "linear ESO",
+                gains: ("beta1", "beta2"),
+                values: (self.beta1, self.beta2),
+            });
+        }
         Ok(())
     }
 }
@@ -332,7 +350,11 @@ mod tests {
         };
         assert_eq!(
             o.validate(),
-            Err(ParameterError::NotHurwitz { matrix: "P1" })
+            Err(ParameterError::NotHurwitz {
+                matrix: "P1",
+                gains: ("k4", "kd"),
+                values: (10.0, -1.0)
+            })
         );
         let o = Fxeso {
             h_x: 0.0,
@@ -340,7 +362,11 @@ mod tests {
         };
         assert_eq!(
             o.validate(),
-            Err(ParameterError::NotHurwitz { matrix: "P2" })
+            Err(ParameterError::NotHurwitz {
+                matrix: "P2",
+                gains: ("h4", "hd"),
+                values: (0.0, 150.0)
+            })
         );
         let o = Fxeso {
             mu2: 0.5,

@@ -135,6 +135,14 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
         9
     }
 
+    fn state_label(&self, index: usize) -> (&'static str, usize) {
+        match index {
+            i if i < XHAT => ("nu (super-twisting integral, axis)", i - NU),
+            i if i < DHAT => ("xhat (observer velocity, axis)", i - XHAT),
+            i => ("dhat (observer disturbance, axis)", i - DHAT),
+        }
+    }
+
     fn initialize(
         &self,
         _t0: f64,
@@ -180,6 +188,11 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
                 - dhat[i]
                 - g.k1 * sign(s) * libm::sqrt(libm::fabs(s))
                 + state[NU + i];
+        }
+        if !command.iter().all(|c| c.is_finite()) {
+            return Err(ControlError::NonFinite {
+                what: "STSMC command",
+            });
         }
         Ok(StsmcEvaluation {
             command,

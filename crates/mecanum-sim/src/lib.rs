@@ -31,5 +31,6 @@ pub mod replay;
 pub mod sampled;
 pub mod sensor;
 pub mod sweep;
+pub mod theory;
 pub mod time_cache;
 pub mod writers;

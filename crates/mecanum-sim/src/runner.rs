@@ -270,21 +270,42 @@ pub fn simulate_continuous<C: Controller>(
             return Err(fail(control_error(t, e), response, &metrics));
         }
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            let what = if i < system.plant_dimension() {
-                "plant state"
-            } else {
-                "controller state"
-            };
+            let what = state_description(job.plant, controller, system.plant_dimension(), i);
             let error = RunError::Diverged {
                 controller: job.controller.to_string(),
                 t: step_time(0.0, s.dt, k + 1),
-                what: what.to_string(),
+                what,
             };
             return Err(fail(error, response, &metrics));
         }
     }
     response.metrics = metrics.finish(started.elapsed().as_secs_f64());
     Ok(response)
+}
+
+/// Names joint-state entry `i` (`[plant | drive lag | controller]`) for errors.
+pub(crate) fn state_description<C: Controller>(
+    plant: &Plant,
+    controller: &C,
+    plant_dimension: usize,
+    i: usize,
+) -> String {
+    if i < plant.dimension() {
+        format!("plant state `{}`", plant.state_name(i))
+    } else if i < plant_dimension {
+        format!("drive torque lag of wheel {}", i - plant.dimension() + 1)
+    } else {
+        let (name, index) = controller.state_label(i - plant_dimension);
+        let axis = ["x", "y", "theta"];
+        if name.ends_with("axis)") {
+            format!(
+                "controller state {name} {}",
+                axis.get(index).unwrap_or(&"?")
+            )
+        } else {
+            format!("controller state {name} {index}")
+        }
+    }
 }
 
 /// One trace row from the true plant state `x` (its derivative `dx`) and a stage.

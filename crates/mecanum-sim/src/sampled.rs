@@ -28,7 +28,7 @@ use crate::actuator::Actuator;
 use crate::closed_loop::StageSample;
 use crate::metrics::MetricsAccumulator;
 use crate::response::SimulationResponse;
-use crate::runner::{Job, RunError, RunFailure, Sampling, trace_sample};
+use crate::runner::{Job, RunError, RunFailure, Sampling, state_description, trace_sample};
 use crate::sensor::Sensor;
 use crate::time_cache::TimeCache;
 use crate::{Plant, PlantSignals};
@@ -151,9 +151,10 @@ pub fn simulate_sampled<C: Controller>(
                 for (x, d) in xc.iter_mut().zip(&dxc) {
                     *x += ts * d;
                 }
-                if xc.iter().any(|v| !v.is_finite()) {
+                if let Some(i) = xc.iter().position(|v| !v.is_finite()) {
                     let at = step_time(0.0, s.dt, k + substeps);
-                    return Err(fail(diverged(at, "controller state"), response, &metrics));
+                    let what = state_description(plant, controller, np, np + i);
+                    return Err(fail(diverged(at, &what), response, &metrics));
                 }
             }
             drive.saturated = saturated;
@@ -203,9 +204,10 @@ pub fn simulate_sampled<C: Controller>(
         }
         let t_next = step_time(0.0, s.dt, k + 1);
         let Ok(()) = rk4.step_given_k1_to(&mut drive, t, s.dt, t_next, &mut xp);
-        if xp.iter().any(|v| !v.is_finite()) {
+        if let Some(i) = xp.iter().position(|v| !v.is_finite()) {
             let at = step_time(0.0, s.dt, k + 1);
-            return Err(fail(diverged(at, "plant state"), response, &metrics));
+            let what = state_description(plant, controller, np, i);
+            return Err(fail(diverged(at, &what), response, &metrics));
         }
     }
     response.metrics = metrics.finish(started.elapsed().as_secs_f64());

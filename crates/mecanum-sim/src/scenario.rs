@@ -522,7 +522,7 @@ impl Scenario {
             let span = inner.span().or_else(|| key_span(text, &key));
             locate(
                 if key == "." { String::new() } else { key },
-                inner.message().to_string(),
+                with_suggestion(inner.message()),
                 span,
             )
         })?;
@@ -591,6 +591,9 @@ impl Scenario {
             }
         }
         if let Err(e) = self.robot.parameters().validate() {
+            return Err(locate_parameter("robot", &e));
+        }
+        if let Err(e) = RobotModel::new(self.robot.parameters()) {
             return Err(locate_parameter("robot", &e));
         }
         if !(self.robot.torque_limit.is_finite() && self.robot.torque_limit > 0.0) {
@@ -719,7 +722,18 @@ impl Scenario {
         }
         self.mismatch
             .validate()
-            .map_err(|(key, msg)| (format!("mismatch.{key}"), msg))
+            .map_err(|(key, msg)| (format!("mismatch.{key}"), msg))?;
+        let m = &self.mismatch;
+        let mut scaled = self.robot.parameters();
+        scaled.mass *= m.mass;
+        scaled.yaw_inertia *= m.yaw_inertia;
+        scaled.wheel_inertia *= m.wheel_inertia;
+        RobotModel::new(scaled).map(|_| ()).map_err(|e| {
+            (
+                "mismatch".to_string(),
+                format!("the plant's parameters (robot x mismatch) are invalid: {e}"),
+            )
+        })
     }
 
     fn section(&self, kind: ControllerKind) -> bool {
@@ -886,6 +900,16 @@ fn build_fxafc(s: &FxafcSettings, section: &str) -> Result<Fxafc, (String, Strin
         Some(f) => {
             let mut sets = [MembershipSets::project_default(); FUZZY_INPUTS];
             for i in 0..FUZZY_INPUTS {
+                let (nc, ns) = (f.centres[i].len(), f.spreads[i].len());
+                if nc != ns {
+                    return Err((
+                        format!("{section}.fuzzy.spreads"),
+                        format!(
+                            "input {i} ({}): centres and spreads need the same number of entries, one spread per set: centres has {nc}, spreads has {ns}",
+                            FUZZY_INPUT_NAMES[i]
+                        ),
+                    ));
+                }
                 sets[i] = MembershipSets::new(i, &f.centres[i], &f.spreads[i]).map_err(|e| {
                     let key = if f.centres[i].len() != f.spreads[i].len() || f.centres[i].is_empty()
                     {
@@ -958,16 +982,19 @@ fn locate_controller_parameter(
             n => n.to_string(),
         },
         ParameterError::OddPower { .. } => "power".to_string(),
-        ParameterError::NotHurwitz { matrix } => match *matrix {
-            "P1" => format!("observer.{observer}.k_x"),
-            "P2" => format!("observer.{observer}.h_x"),
-            _ => format!("observer.{observer}.beta1"),
+        ParameterError::NotHurwitz { matrix, values, .. } => match (*matrix, values.0 > 0.0) {
+            ("P1", true) => format!("observer.{observer}.k_d"),
+            ("P1", false) => format!("observer.{observer}.k_x"),
+            ("P2", true) => format!("observer.{observer}.h_d"),
+            ("P2", false) => format!("observer.{observer}.h_x"),
+            (_, true) => format!("observer.{observer}.beta2"),
+            (_, false) => format!("observer.{observer}.beta1"),
         },
         ParameterError::FunnelOrder { .. } => "funnel.eta0".to_string(),
         ParameterError::FuzzySetCount { .. } | ParameterError::FuzzyRuleCount { .. } => {
             "fuzzy".to_string()
         }
-        ParameterError::StateLength { .. } => String::new(),
+        ParameterError::StateLength { .. } | ParameterError::Degenerate { .. } => String::new(),
     };
     (format!("{section}.{field}"), e.to_string())
 }
@@ -979,6 +1006,62 @@ fn locate_parameter(section: &str, e: &ParameterError) -> (String, String) {
         | ParameterError::Negative { name, .. } => (format!("{section}.{name}"), e.to_string()),
         _ => (section.to_string(), e.to_string()),
     }
+}
+
+/// Adds "did you mean `x`?" to serde's "unknown field/variant `y`, expected
+/// one of ..." messages when one of the allowed names is within two edits
+/// (three for names of six letters or more), or the same letters spelt
+/// differently (`wheelspace` for `wheel-space`).
+pub fn with_suggestion(message: &str) -> String {
+    let Some(rest) = message
+        .strip_prefix("unknown field `")
+        .or_else(|| message.strip_prefix("unknown variant `"))
+    else {
+        return message.to_string();
+    };
+    let Some((given, allowed)) = rest.split_once('`') else {
+        return message.to_string();
+    };
+    let candidates: Vec<&str> = allowed.split('`').skip(1).step_by(2).collect();
+    let squash = |s: &str| -> String {
+        s.chars()
+            .filter(|c| c.is_alphanumeric())
+            .flat_map(char::to_lowercase)
+            .collect()
+    };
+    let best = candidates
+        .iter()
+        .map(|c| {
+            let d = if squash(c) == squash(given) {
+                0
+            } else {
+                edit_distance(&given.to_lowercase(), &c.to_lowercase())
+            };
+            (d, *c)
+        })
+        .min_by_key(|(d, _)| *d);
+    match best {
+        Some((d, c)) if d <= 2 || (d <= 3 && given.chars().count() >= 6) => {
+            format!("{message}; did you mean `{c}`?")
+        }
+        _ => message.to_string(),
+    }
+}
+
+/// Levenshtein distance.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut previous = row[0];
+        row[0] = i + 1;
+        for j in 0..b.len() {
+            let substitution = previous + usize::from(ca != b[j]);
+            previous = row[j + 1];
+            row[j + 1] = substitution.min(row[j] + 1).min(row[j + 1] + 1);
+        }
+    }
+    row[b.len()]
 }
 
 /// True if `a / b` is a whole number >= 1, to 1e-9 relative precision

@@ -2,6 +2,7 @@
 
 pub mod ablate;
 pub mod bench;
+pub mod check;
 pub mod replay;
 pub mod reproduce;
 pub mod run;
@@ -27,7 +28,9 @@ pub fn prepare_output(dir: &Path, force: bool) -> Result<(), CliError> {
         }
     }
     std::fs::create_dir_all(dir)
-        .map_err(|e| CliError::Failed(format!("cannot create {}: {e}", dir.display())))
+        .map_err(|e| CliError::Failed(format!("cannot create {}: {e}", dir.display())))?;
+    crate::interrupt::watch(dir);
+    Ok(())
 }
 
 /// Finds a file shipped in the repository's `scenarios/` folder, from the

@@ -195,6 +195,30 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             });
         }
     }
+    let mut study_jobs = Vec::new();
+    for &factor in &args.step_study.0 {
+        for j in &jobs {
+            let mut settings = j.settings;
+            settings.dt *= factor;
+            settings.record_interval = settings.t_end; // metrics only
+            settings.detail_window = None;
+            let fits = mecanum_sim::scenario::is_multiple(settings.t_end, settings.dt)
+                && settings
+                    .sampling
+                    .is_none_or(|s| mecanum_sim::scenario::is_multiple(s.period, settings.dt));
+            if !fits {
+                return Err(CliError::Input(format!(
+                    "--step-study {factor}: the step {} s does not divide the horizon {} s (or the scenario's sample period)",
+                    settings.dt, settings.t_end
+                )));
+            }
+            study_jobs.push(Job {
+                scenario: j.scenario,
+                kind: j.kind,
+                settings,
+            });
+        }
+    }
     super::prepare_output(&args.out, args.force)?;
     let failed = |e: mecanum_sim::writers::WriteError| CliError::Failed(e.to_string());
 
@@ -224,21 +248,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     }
     let records: Vec<RunRecord> = responses.iter().map(record).collect();
 
-    // Step-size study.
-    let mut study_jobs = Vec::new();
-    for &factor in &args.step_study.0 {
-        for j in &jobs {
-            let mut settings = j.settings;
-            settings.dt *= factor;
-            settings.record_interval = settings.t_end; // metrics only
-            settings.detail_window = None;
-            study_jobs.push(Job {
-                scenario: j.scenario,
-                kind: j.kind,
-                settings,
-            });
-        }
-    }
+    // Step-size study (jobs checked before anything is written).
     let study: Vec<RunRecord> = run_all(&study_jobs, "step study")
         .into_iter()
         .filter_map(|o| match o {

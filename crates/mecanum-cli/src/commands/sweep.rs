@@ -59,6 +59,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         interrupt: None,
         progress: Some(&progress),
     };
+    crate::interrupt::watch(&args.out);
     let started = Instant::now();
     let outcome = pool
         .install(|| run_sweep(&sweep, shard, &args.out, &options))

@@ -110,6 +110,17 @@ impl Plant {
         }
     }
 
+    /// The name of state entry `index` (`x`, `theta`, `w2`, `ydot`, ...).
+    pub fn state_name(&self, index: usize) -> &'static str {
+        const WHEEL: [&str; 7] = ["x", "y", "theta", "w1", "w2", "w3", "w4"];
+        const WORLD: [&str; 6] = ["x", "y", "theta", "xdot", "ydot", "thetadot"];
+        let names: &[&str] = match self.kind {
+            PlantKind::WheelSpace => &WHEEL,
+            PlantKind::RigidBody | PlantKind::Design => &WORLD,
+        };
+        names.get(index).copied().unwrap_or("drive torque lag")
+    }
+
     /// Pose and world velocity (exact).
     #[inline]
     pub fn measure(&self, state: &[f64]) -> Measurement {

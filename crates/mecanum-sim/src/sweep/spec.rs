@@ -27,7 +27,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::scenario::{ControllerKind, Scenario, ScenarioError, key_span, line_column};
+use crate::scenario::{
+    ControllerKind, Scenario, ScenarioError, key_span, line_column, with_suggestion,
+};
 use crate::sweep::path::{KeyPath, set_number};
 
 /// The largest number of samples a sweep may ask for.
@@ -182,7 +184,7 @@ impl Sweep {
             let inner = e.into_inner();
             let span = inner.span().or_else(|| key_span(&text, &key));
             let key = if key == "." { String::new() } else { key };
-            located(&file, &text, &key, inner.message().to_string(), span)
+            located(&file, &text, &key, with_suggestion(inner.message()), span)
         })?;
         if spec.controllers.is_empty() {
             return Err(locate(
@@ -304,7 +306,7 @@ pub fn build_scenario(table: &toml::Table) -> Result<Scenario, String> {
     let scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table.clone()))
         .map_err(|e| {
             let key = e.path().to_string();
-            format!("`{key}`: {}", e.into_inner().message())
+            format!("`{key}`: {}", with_suggestion(e.into_inner().message()))
         })?;
     scenario
         .validate()

@@ -1,0 +1,223 @@
+//! `mecanum check`: validates a scenario without running it and prints what
+//! the theory says about its gains (see `mecanum_sim::theory` for the
+//! formulas and the quantities the paper leaves open).
+
+use std::path::PathBuf;
+
+use mecanum_control::nalgebra::Matrix2;
+use mecanum_sim::scenario::{ObserverSettings, Scenario};
+use mecanum_sim::theory::{
+    companion_poles, fixed_time_bound, lyapunov_rates, observer_bound, symmetric_extremes,
+};
+
+use crate::error::CliError;
+
+/// Arguments of `mecanum check`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// `p` of Lemma 1, 0 < p < 1 (not fixed by the paper).
+    #[arg(long, default_value_t = 0.5)]
+    pub p: f64,
+    /// `phi` of Lemma 1, 0 < phi < 1 (not fixed by the paper).
+    #[arg(long, default_value_t = 0.5)]
+    pub phi: f64,
+    /// Override `alpha` of Lemma 1 (default: from the gains, proof of Theorem 1).
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// Override `beta` of Lemma 1 (default: from the gains).
+    #[arg(long)]
+    pub beta: Option<f64>,
+    /// `Q1` of Lemma 5 as `q11,q12,q22` (default: identity).
+    #[arg(long)]
+    pub q1: Option<String>,
+    /// `Q2` of Lemma 5 as `q11,q12,q22` (default: identity).
+    #[arg(long)]
+    pub q2: Option<String>,
+    /// `varpi` of Lemma 5 (not defined in the paper; default: lambda_min(Omega_2)).
+    #[arg(long)]
+    pub varpi: Option<f64>,
+}
+
+fn open_unit(name: &str, v: f64) -> Result<f64, CliError> {
+    if v > 0.0 && v < 1.0 {
+        Ok(v)
+    } else {
+        Err(CliError::Input(format!("--{name} {v}: must be in (0, 1)")))
+    }
+}
+
+fn positive(name: &str, v: Option<f64>) -> Result<Option<f64>, CliError> {
+    match v {
+        Some(v) if !(v.is_finite() && v > 0.0) => Err(CliError::Input(format!(
+            "--{name} {v}: must be a finite number > 0"
+        ))),
+        other => Ok(other),
+    }
+}
+
+fn weight(name: &str, text: &Option<String>) -> Result<Matrix2<f64>, CliError> {
+    let Some(text) = text else {
+        return Ok(Matrix2::identity());
+    };
+    let bad = || {
+        CliError::Input(format!(
+            "--{name} {text:?}: give q11,q12,q22 of a symmetric positive definite matrix, e.g. 1,0,1"
+        ))
+    };
+    let v: Vec<f64> = text
+        .split(',')
+        .map(|s| s.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
+    let [a, b, c] = v[..] else { return Err(bad()) };
+    let m = Matrix2::new(a, b, b, c);
+    if !(m.iter().all(|x| x.is_finite()) && symmetric_extremes(&m).0 > 0.0) {
+        return Err(bad());
+    }
+    Ok(m)
+}
+
+fn poles(g1: f64, g2: f64) -> String {
+    companion_poles(g1, g2)
+        .iter()
+        .map(|(re, im)| {
+            if *im == 0.0 {
+                format!("{re:.4}")
+            } else {
+                format!(
+                    "{re:.4} {} {:.4}i",
+                    if *im < 0.0 { "-" } else { "+" },
+                    im.abs()
+                )
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Runs the command.
+pub fn execute(args: Args) -> Result<(), CliError> {
+    let p = open_unit("p", args.p)?;
+    let phi = open_unit("phi", args.phi)?;
+    let alpha_override = positive("alpha", args.alpha)?;
+    let beta_override = positive("beta", args.beta)?;
+    let varpi = positive("varpi", args.varpi)?;
+    let q1 = weight("q1", &args.q1)?;
+    let q2 = weight("q2", &args.q2)?;
+    let scenario = Scenario::load(&args.scenario)?;
+    let mut out = format!(
+        "# `mecanum check {}`: valid\n\nScenario `{}`: plant `{}`, dt = {} s, t_end = {} s, {}.\n",
+        args.scenario.display(),
+        scenario.name,
+        scenario.plant.model.name(),
+        scenario.simulation.dt,
+        scenario.simulation.t_end,
+        match &scenario.sampling {
+            Some(s) => format!("sampled at {} Hz", s.rate),
+            None => "continuous mode".into(),
+        }
+    );
+    let (pose, _) = scenario.initial_state();
+    let reference = scenario.reference.build();
+    let r0 = mecanum_control::Reference::sample(&reference, 0.0);
+    let sections = [
+        ("fxafc_g", "FXAFC-G", scenario.fxafc_g.as_ref()),
+        ("fxafc", "FXAFC", scenario.fxafc.as_ref()),
+    ];
+    for (section, label, settings) in sections {
+        let Some(s) = settings else { continue };
+        out.push_str(&format!("\n## {label} (`[{section}]`)\n\n"));
+        let q = (f64::from(s.power[0]) / f64::from(s.power[1]) + 1.0) / 2.0;
+        let sigma = match &s.funnel {
+            Some(f) => {
+                out.push_str("Funnel at t = 0 (must hold strictly on every axis):\n\n| axis | abs e(0) | eta(0) | margin |\n|---|---|---|---|\n");
+                for (i, axis) in ["x", "y", "theta"].iter().enumerate() {
+                    let e = (pose[i] - r0.pose[i]).abs();
+                    out.push_str(&format!("| {axis} | {e} | {} | {} |\n", f.eta0, f.eta0 - e));
+                }
+                out.push('\n');
+                [1.0 / f.eta0; 3]
+            }
+            None => [1.0; 3],
+        };
+        match s.observer {
+            ObserverSettings::Fxeso {
+                k_x,
+                h_x,
+                k_d,
+                h_d,
+                mu1,
+                nu1,
+                ..
+            } => {
+                out.push_str(&format!(
+                    "FXESO (33): P1 = [[-{k_x}, 1], [-{k_d}, 0]] eigenvalues {}; P2 = [[-{h_x}, 1], [-{h_d}, 0]] eigenvalues {} (Hurwitz).\n\n",
+                    poles(k_x, k_d),
+                    poles(h_x, h_d)
+                ));
+                match observer_bound([k_x, k_d, h_x, h_d], mu1, nu1, &q1, &q2, varpi) {
+                    Some(b) => out.push_str(&format!(
+                        "Lemma 5 (Q1 = {q1:?}, Q2 = {q2:?}, standard Lyapunov form P^T O + O P = -Q): Omega1 = [[{:.5}, {:.5}], [{:.5}, {:.5}]], Omega2 = [[{:.5}, {:.5}], [{:.5}, {:.5}]], gamma1 = {:.5}, gamma2 = {:.5}, theta = 1 - mu1 = {:.3}, s = nu1 - 1 = {:.3}, varpi = {:.5}{}; condition s <= lambda_min(Omega2): {}.\n**Observer fixed-time bound T_b <= {:.4} s.**\n\n",
+                        b.omega1[(0, 0)], b.omega1[(0, 1)], b.omega1[(1, 0)], b.omega1[(1, 1)],
+                        b.omega2[(0, 0)], b.omega2[(0, 1)], b.omega2[(1, 0)], b.omega2[(1, 1)],
+                        b.gamma1, b.gamma2, b.theta, b.varsigma, b.varpi,
+                        if varpi.is_none() { " (assumed lambda_min(Omega2))" } else { " (given)" },
+                        if b.condition_holds { "holds" } else { "**does not hold**" },
+                        b.settling_time
+                    )),
+                    None => out.push_str("Lemma 5: a Lyapunov equation is singular for these gains.\n\n"),
+                }
+            }
+            ObserverSettings::Linear { beta1, beta2 } => out.push_str(&format!(
+                "Linear ESO: poles {} (Lemma 5 is for the FXESO only).\n\n",
+                poles(beta1, beta2)
+            )),
+        }
+        let (alpha, beta) = lyapunov_rates(
+            s.a_position,
+            s.b_position,
+            s.a_velocity,
+            s.b_velocity,
+            s.gamma_f,
+            s.kappa_f,
+            s.lambda_f,
+            sigma,
+            q,
+        );
+        let alpha = alpha_override.unwrap_or(alpha);
+        let beta = beta_override.unwrap_or(beta);
+        if alpha > 0.0 && beta > 0.0 && q > 1.0 {
+            out.push_str(&format!(
+                "Lemma 1 / (47): q = {q:.4} (2q - 1 = {}/{}), sigma >= {:.4} (1/eta0; 1 without a funnel), alpha = {alpha:.5}{}, beta = {beta:.5}{}, p = {p}, phi = {phi}.\n**Tracking fixed-time bound T <= {:.3} s.**\n",
+                s.power[0], s.power[1], sigma[0],
+                if alpha_override.is_some() { " (given)" } else { "" },
+                if beta_override.is_some() { " (given)" } else { "" },
+                fixed_time_bound(alpha, beta, p, q, phi)
+            ));
+        } else {
+            out.push_str(&format!(
+                "Lemma 1 / (47) gives no bound: alpha = {alpha:.5}, beta = {beta:.5} must be > 0 (alpha needs 2 a_j > 1 and gamma_f > 0; beta needs kappa_f > 0).\n"
+            ));
+        }
+    }
+    if let Some(s) = &scenario.stsmc {
+        out.push_str("\n## STSMC (`[stsmc]`)\n\n");
+        match s.observer {
+            ObserverSettings::Linear { beta1, beta2 } => {
+                out.push_str(&format!("Linear ESO: poles {}.\n", poles(beta1, beta2)))
+            }
+            ObserverSettings::Fxeso {
+                k_x, k_d, h_x, h_d, ..
+            } => out.push_str(&format!(
+                "FXESO: P1 eigenvalues {}, P2 eigenvalues {}.\n",
+                poles(k_x, k_d),
+                poles(h_x, h_d)
+            )),
+        }
+    }
+    out.push_str("\nQuantities the paper leaves open and what `check` assumes: p and phi of Lemma 1 (default 1/2), sigma_i (its lower bound 1/eta0), varpi of Lemma 5 (lambda_min(Omega2)), Q1 = Q2 = I, and the first Lyapunov equation read in the standard form.\n");
+    print!("{out}");
+    Ok(())
+}

@@ -1,0 +1,516 @@
+//! Every bad input of issue #6: exit code 2, a message naming the file, line,
+//! column and key with what is wrong and what is allowed, and nothing written.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const NOMINAL: &str = include_str!("../../../scenarios/paper-nominal.toml");
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("mecanum-bad-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn mecanum(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mecanum"))
+        .args(args)
+        .current_dir(cwd)
+        .env("NO_COLOR", "1")
+        .output()
+        .unwrap()
+}
+
+/// Replaces the first line starting with `key =` (after `section` if given).
+fn set(text: &str, section: Option<&str>, key: &str, value: &str) -> String {
+    let mut out = Vec::new();
+    let mut in_section = section.is_none();
+    let mut done = false;
+    for line in text.lines() {
+        if let Some(s) = section {
+            if line.trim_start().starts_with('[') {
+                in_section = line.trim_start().starts_with(&format!("[{s}]"));
+            }
+        }
+        let is_key = line.split('=').next().map(str::trim) == Some(key);
+        if in_section && !done && is_key {
+            out.push(if value.is_empty() {
+                String::new()
+            } else {
+                format!("{key} = {value}")
+            });
+            done = true;
+        } else {
+            out.push(line.to_string());
+        }
+    }
+    assert!(done, "no `{key}` in {section:?}");
+    out.join("\n") + "\n"
+}
+
+/// The report with miette's line wrapping undone: box characters removed and
+/// whitespace runs collapsed.
+fn normalised(stderr: &[u8]) -> String {
+    String::from_utf8_lossy(stderr)
+        .replace(['│', '×'], " ")
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Runs `mecanum run` on the text and checks exit 2, the words and that nothing was written.
+fn refused(name: &str, text: &str, words: &[&str]) {
+    let dir = temp_dir(name);
+    std::fs::write(dir.join("s.toml"), text).unwrap();
+    let out = mecanum(&["run", "s.toml", "--out", "out"], &dir);
+    let stderr = normalised(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+    assert!(
+        stderr.contains("s.toml:") && stderr.matches(':').count() >= 3,
+        "{name}: no file:line:col in {stderr}"
+    );
+    for w in words {
+        assert!(stderr.contains(w), "{name}: `{w}` missing from:\n{stderr}");
+    }
+    assert!(
+        !stderr.contains("panicked") && !stderr.contains("RUST_BACKTRACE"),
+        "{name}: {stderr}"
+    );
+    assert!(
+        !dir.join("out").exists(),
+        "{name}: wrote an output directory"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn unknown_key_suggests_the_right_one() {
+    refused(
+        "unknown-key",
+        &NOMINAL.replacen("\nmass = 8.0", "\nmas = 8.0", 1),
+        &[
+            "s.toml:22:1",
+            "robot.mas",
+            "unknown field `mas`",
+            "did you mean `mass`?",
+        ],
+    );
+    refused(
+        "unknown-section",
+        &format!("{NOMINAL}\n[sampler]\nrate = 1000.0\n"),
+        &["unknown field `sampler`", "did you mean `sampling`?"],
+    );
+}
+
+#[test]
+fn wrong_type_and_missing_key() {
+    refused(
+        "wrong-type",
+        &set(NOMINAL, Some("fxafc_g"), "psi", "\"fast\""),
+        &["fxafc_g.psi", "invalid type", "expected f64"],
+    );
+    refused(
+        "missing-key",
+        &set(NOMINAL, Some("robot"), "torque_limit", ""),
+        &["robot", "missing field `torque_limit`"],
+    );
+}
+
+#[test]
+fn non_finite_values() {
+    refused(
+        "nan-mass",
+        &set(NOMINAL, Some("robot"), "mass", "nan"),
+        &["robot.mass", "finite number", "nan and inf are not allowed"],
+    );
+    refused(
+        "inf-radius",
+        &set(NOMINAL, Some("robot"), "wheel_radius", "inf"),
+        &["robot.wheel_radius", "finite"],
+    );
+    refused(
+        "nan-gain",
+        &set(NOMINAL, Some("fxafc_g"), "lambda_f", "nan"),
+        &["fxafc_g.lambda_f", "finite"],
+    );
+    refused(
+        "inf-friction",
+        &set(NOMINAL, Some("friction"), "base", "[inf, 0.4, 0.35, 0.45]"),
+        &["friction.base", "finite"],
+    );
+}
+
+#[test]
+fn non_positive_physical_values() {
+    refused(
+        "negative-mass",
+        &set(NOMINAL, Some("robot"), "mass", "-8.0"),
+        &["robot.mass", "> 0", "-8"],
+    );
+    refused(
+        "zero-inertia",
+        &set(NOMINAL, Some("robot"), "yaw_inertia", "0.0"),
+        &["robot.yaw_inertia", "> 0"],
+    );
+    refused(
+        "zero-wheel-inertia",
+        &set(NOMINAL, Some("robot"), "wheel_inertia", "0.0"),
+        &["robot.wheel_inertia", "> 0"],
+    );
+    refused(
+        "zero-radius",
+        &set(NOMINAL, Some("robot"), "wheel_radius", "0.0"),
+        &["robot.wheel_radius", "> 0"],
+    );
+    refused(
+        "zero-step",
+        &set(NOMINAL, Some("simulation"), "dt", "0.0"),
+        &["simulation.dt", "> 0"],
+    );
+    refused(
+        "negative-horizon",
+        &set(NOMINAL, Some("simulation"), "t_end", "-5.0"),
+        &["simulation.t_end", "> 0"],
+    );
+    refused(
+        "zero-torque-limit",
+        &set(NOMINAL, Some("robot"), "torque_limit", "0.0"),
+        &["robot.torque_limit", "> 0"],
+    );
+}
+
+#[test]
+fn steps_that_do_not_fit() {
+    refused(
+        "step-above-horizon",
+        &set(NOMINAL, Some("simulation"), "dt", "200.0"),
+        &["simulation.dt", "larger than the horizon"],
+    );
+    refused(
+        "horizon-not-whole-steps",
+        &set(NOMINAL, Some("simulation"), "t_end", "100.00005"),
+        &["simulation.t_end", "whole number of steps"],
+    );
+    let sampled = format!("{NOMINAL}\n[sampling]\nrate = 3000.0\n");
+    refused(
+        "period-not-multiple",
+        &sampled,
+        &["sampling.rate", "whole multiple", "simulation.dt"],
+    );
+    let sensor_alone = format!("{NOMINAL}\n[sensor]\npose_noise = [1e-3, 1e-3, 1e-3]\n");
+    refused(
+        "sensor-without-sampling",
+        &sensor_alone,
+        &["sensor", "needs a [sampling] table"],
+    );
+}
+
+#[test]
+fn funnel_problems() {
+    refused(
+        "eta-order",
+        &set(NOMINAL, Some("fxafc_g.funnel"), "eta0", "0.005"),
+        &["fxafc_g.funnel.eta0", "eta0 > eta_inf > 0"],
+    );
+    refused(
+        "eta-inf-zero",
+        &set(NOMINAL, Some("fxafc_g.funnel"), "eta_inf", "0.0"),
+        &["fxafc_g.funnel.eta_inf", "> 0"],
+    );
+    refused(
+        "infeasible-start",
+        &set(NOMINAL, Some("fxafc_g.funnel"), "eta0", "4.0"),
+        &[
+            "fxafc_g.funnel.eta0",
+            "infeasible from the start on axis x",
+            "|e(0)| = 5",
+            "(by 1)",
+            "raise eta0 above 5",
+        ],
+    );
+}
+
+#[test]
+fn observer_problems() {
+    refused(
+        "p1-not-hurwitz",
+        &set(NOMINAL, Some("fxafc_g.observer.fxeso"), "k_x", "-10.0"),
+        &[
+            "fxafc_g.observer.fxeso.k_x",
+            "P1",
+            "not Hurwitz",
+            "k4 = -10",
+        ],
+    );
+    refused(
+        "p2-not-hurwitz",
+        &set(NOMINAL, Some("fxafc_g.observer.fxeso"), "h_d", "0.0"),
+        &["fxafc_g.observer.fxeso.h_d", "P2", "not Hurwitz", "hd = 0"],
+    );
+    refused(
+        "mu-range",
+        &set(
+            &set(NOMINAL, Some("fxafc_g.observer.fxeso"), "mu1", "1.2"),
+            Some("fxafc_g.observer.fxeso"),
+            "mu2",
+            "1.4",
+        ),
+        &["mu1", "out of range", "0 < mu1, mu2 < 1 < nu1, nu2"],
+    );
+    refused(
+        "nu-range",
+        &set(
+            &set(NOMINAL, Some("fxafc_g.observer.fxeso"), "nu1", "0.9"),
+            Some("fxafc_g.observer.fxeso"),
+            "nu2",
+            "0.8",
+        ),
+        &["nu1", "out of range"],
+    );
+    refused(
+        "mu2-relation",
+        &set(NOMINAL, Some("fxafc_g.observer.fxeso"), "mu2", "0.5"),
+        &[
+            "fxafc_g.observer.fxeso.mu2",
+            "must equal 0.6",
+            "mu2 = 2 mu1 - 1",
+        ],
+    );
+    refused(
+        "nu2-relation",
+        &set(NOMINAL, Some("fxafc_g.observer.fxeso"), "nu2", "1.5"),
+        &["fxafc_g.observer.fxeso.nu2", "nu2 = 2 nu1 - 1"],
+    );
+    refused(
+        "linear-eso",
+        &set(NOMINAL, Some("stsmc.observer.linear"), "beta2", "-1.0"),
+        &["stsmc.observer.linear.beta2", "not Hurwitz"],
+    );
+}
+
+#[test]
+fn controller_gain_problems() {
+    refused(
+        "even-power",
+        &set(NOMINAL, Some("fxafc_g"), "power", "[4, 3]"),
+        &["fxafc_g.power", "ratio of odd integers greater than 1"],
+    );
+    refused(
+        "power-below-one",
+        &set(NOMINAL, Some("fxafc_g"), "power", "[3, 5]"),
+        &["fxafc_g.power", "odd integers greater than 1"],
+    );
+    refused(
+        "psi-zero",
+        &set(NOMINAL, Some("fxafc_g"), "psi", "0.0"),
+        &["fxafc_g.psi", "> 0"],
+    );
+}
+
+#[test]
+fn fuzzy_set_problems() {
+    let section = Some("fxafc_g.fuzzy");
+    refused(
+        "empty-spreads",
+        &set(
+            NOMINAL,
+            section,
+            "spreads",
+            "[[], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]",
+        ),
+        &[
+            "fxafc_g.fuzzy.spreads",
+            "input 0 (theta)",
+            "same number of entries",
+            "centres has 3, spreads has 0",
+        ],
+    );
+    refused(
+        "zero-spread",
+        &set(
+            NOMINAL,
+            section,
+            "spreads",
+            "[[1.0, 0.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]",
+        ),
+        &["fxafc_g.fuzzy.spreads", "> 0"],
+    );
+    let none = set(
+        &set(
+            NOMINAL,
+            section,
+            "centres",
+            "[[], [-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0]]",
+        ),
+        section,
+        "spreads",
+        "[[], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]",
+    );
+    refused(
+        "zero-sets",
+        &none,
+        &["fxafc_g.fuzzy.centres", "has 0 sets; allowed 1..=15"],
+    );
+    let fifteen: Vec<String> = (0..15).map(|i| format!("{}.0", i)).collect();
+    let c = format!("[{}]", fifteen.join(", "));
+    let s = format!("[{}]", vec!["1.0"; 15].join(", "));
+    let many = set(
+        &set(
+            NOMINAL,
+            section,
+            "centres",
+            &format!("[{c}, {c}, {c}, {c}]"),
+        ),
+        section,
+        "spreads",
+        &format!("[{s}, {s}, {s}, {s}]"),
+    );
+    refused(
+        "too-many-rules",
+        &many,
+        &["fxafc_g.fuzzy", "50625 rules", "at most 10000"],
+    );
+    let sixteen: Vec<String> = (0..16).map(|i| format!("{}.0", i)).collect();
+    let wide = set(
+        &set(
+            NOMINAL,
+            section,
+            "centres",
+            &format!(
+                "[[{}], [-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0]]",
+                sixteen.join(", ")
+            ),
+        ),
+        section,
+        "spreads",
+        &format!(
+            "[[{}], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]",
+            vec!["1.0"; 16].join(", ")
+        ),
+    );
+    refused("too-many-sets", &wide, &["has 16 sets; allowed 1..=15"]);
+}
+
+#[test]
+fn unknown_names() {
+    refused(
+        "unknown-plant",
+        &set(NOMINAL, Some("plant"), "model", "\"bicycle\""),
+        &["plant.model", "unknown variant `bicycle`", "wheel-space"],
+    );
+    refused(
+        "plant-typo",
+        &set(NOMINAL, Some("plant"), "model", "\"wheelspace\""),
+        &["did you mean `wheel-space`?"],
+    );
+    let dir = temp_dir("unknown-controller");
+    std::fs::write(dir.join("s.toml"), NOMINAL).unwrap();
+    let out = mecanum(
+        &["run", "s.toml", "--controller", "pid", "--out", "out"],
+        &dir,
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("unknown controller") && stderr.contains("fxafc-g, fxafc or stsmc"),
+        "{stderr}"
+    );
+    assert!(!dir.join("out").exists());
+}
+
+fn sweep_refused(name: &str, sweep: &str, extra_args: &[&str], words: &[&str]) {
+    let dir = temp_dir(name);
+    std::fs::write(dir.join("base.toml"), NOMINAL).unwrap();
+    std::fs::write(dir.join("sweep.toml"), sweep).unwrap();
+    let mut args = vec!["sweep", "sweep.toml", "--out", "out"];
+    args.extend_from_slice(extra_args);
+    let out = mecanum(&args, &dir);
+    let stderr = normalised(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+    for w in words {
+        assert!(stderr.contains(w), "{name}: `{w}` missing from:\n{stderr}");
+    }
+    assert!(
+        !dir.join("out").exists(),
+        "{name}: wrote an output directory"
+    );
+}
+
+const SWEEP: &str = "scenario = \"base.toml\"\ncontrollers = [\"stsmc\"]\nsamples = 4\nseed = 1\n[overrides]\n\"simulation.t_end\" = 1.0\n\"simulation.dt\" = 1e-3\n\"simulation.steady_state_from\" = 0.5\n\"simulation.detail_window\" = [0.0, 0.5]\n[[parameter]]\nkey = \"mismatch.mass\"\ndistribution = \"uniform\"\nlow = 0.9\nhigh = 1.1\n";
+
+#[test]
+fn sweep_problems() {
+    sweep_refused(
+        "low-above-high",
+        &SWEEP.replace("low = 0.9", "low = 1.5"),
+        &[],
+        &[
+            "sweep.toml:",
+            "parameter[0].low",
+            "low = 1.5 is greater than high = 1.1",
+        ],
+    );
+    sweep_refused(
+        "sweep-key-typo",
+        &SWEEP.replace("mismatch.mass", "robot.mas"),
+        &[],
+        &["parameter[0].key", "did you mean `mass`?"],
+    );
+    sweep_refused(
+        "sweep-controller",
+        &SWEEP.replace("[\"stsmc\"]", "[\"lqr\"]"),
+        &[],
+        &["controllers[0]", "unknown controller \"lqr\""],
+    );
+    sweep_refused(
+        "sweep-distribution",
+        &SWEEP.replace("\"uniform\"", "\"unifrom\""),
+        &[],
+        &["parameter[0].distribution", "did you mean `uniform`?"],
+    );
+    for spec in ["3/2", "0/0", "1/0", "x"] {
+        sweep_refused(
+            &format!("shard-{}", spec.replace('/', "-")),
+            SWEEP,
+            &["--shard", spec],
+            &["--shard", "1 <= K <= N"],
+        );
+    }
+}
+
+#[test]
+fn check_reports_the_theory() {
+    let dir = temp_dir("check");
+    std::fs::write(dir.join("s.toml"), NOMINAL).unwrap();
+    let out = mecanum(&["check", "s.toml"], &dir);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for w in [
+        "valid",
+        "-5.0000 + 11.1803i",
+        "Observer fixed-time bound T_b <=",
+        "Tracking fixed-time bound T <=",
+        "| x | 5 | 100 | 95 |",
+        "varpi",
+        "Linear ESO: poles -10.0000, -10.0000",
+    ] {
+        assert!(stdout.contains(w), "`{w}` missing from:\n{stdout}");
+    }
+    // check validates like run: a bad file exits 2.
+    std::fs::write(
+        dir.join("bad.toml"),
+        set(NOMINAL, Some("robot"), "mass", "0.0"),
+    )
+    .unwrap();
+    let out = mecanum(&["check", "bad.toml"], &dir);
+    assert_eq!(out.status.code(), Some(2));
+    let out = mecanum(&["check", "s.toml", "--p", "1.5"], &dir);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--p 1.5: must be in (0, 1)"));
+}

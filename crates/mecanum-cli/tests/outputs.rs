@@ -1,0 +1,198 @@
+//! Outputs: the same scenario gives byte-identical files on every run and for
+//! any number of threads; an interrupted `reproduce` leaves complete files or
+//! none (no temporary file, no truncated CSV).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("mecanum-out-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn reproduce(out: &Path, threads: &str, extra: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_mecanum"));
+    c.args(["reproduce", "--out"])
+        .arg(out)
+        .args(extra)
+        .env("RAYON_NUM_THREADS", threads)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    c
+}
+
+/// Every file of a results directory; timing fields removed from the metrics.
+fn contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .map(|p| {
+            let name = p.file_name().unwrap().to_string_lossy().to_string();
+            let mut bytes = std::fs::read(&p).unwrap();
+            if name == "metrics.json" {
+                let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+                for run in v["runs"].as_array_mut().unwrap() {
+                    let run = run.as_object_mut().unwrap();
+                    assert!(run.remove("wall_time_s").is_some());
+                    assert!(run.remove("steps_per_s").is_some());
+                }
+                bytes = serde_json::to_vec(&v).unwrap();
+            }
+            if name == "metrics.md" {
+                // The last column is the wall time.
+                let text = String::from_utf8(bytes).unwrap();
+                let stripped: Vec<String> = text
+                    .lines()
+                    .map(|l| l.rsplitn(3, '|').nth(2).unwrap_or(l).to_string())
+                    .collect();
+                bytes = stripped.join("\n").into_bytes();
+            }
+            (name, bytes)
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn reproduce_is_byte_identical_across_runs_and_thread_counts() {
+    let args = ["--dt", "1e-3", "--t-end", "10"];
+    let dirs: Vec<PathBuf> = ["one-a", "one-b", "two"]
+        .iter()
+        .map(|n| temp_dir(n))
+        .collect();
+    for (dir, threads) in dirs.iter().zip(["1", "1", "2"]) {
+        let status = reproduce(dir, threads, &args).output().unwrap();
+        assert!(
+            status.status.success(),
+            "{}",
+            String::from_utf8_lossy(&status.stderr)
+        );
+    }
+    let reference = contents(&dirs[0]);
+    // Traces, metrics, claims and figures (PNG and SVG) are all compared.
+    assert!(
+        reference.len() >= 6 + 3 + 12,
+        "{:?}",
+        reference.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    assert_eq!(contents(&dirs[1]), reference, "two runs differ");
+    assert_eq!(contents(&dirs[2]), reference, "1 and 2 threads differ");
+    for d in dirs {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+/// True if a CSV file is complete: parses, every row has the header's width, ends with a newline.
+fn complete_csv(path: &Path) -> bool {
+    let bytes = std::fs::read(path).unwrap();
+    if !bytes.ends_with(b"\n") {
+        return false;
+    }
+    let mut reader = csv::Reader::from_reader(&bytes[..]);
+    let width = reader.headers().map(|h| h.len()).unwrap_or(0);
+    width > 0
+        && reader
+            .records()
+            .all(|r| r.map(|r| r.len() == width).unwrap_or(false))
+}
+
+#[test]
+fn interrupted_reproduce_leaves_complete_files_or_none() {
+    // Interrupt at several moments of a 100 s run at dt = 5e-4 (about 2 s of
+    // work), including while files are being written.
+    let mut interrupted = 0;
+    for (i, delay_ms) in [300u64, 900, 1500, 1900, 2200, 2600].iter().enumerate() {
+        let dir = temp_dir(&format!("sigint-{i}"));
+        let mut child = reproduce(&dir, "2", &["--dt", "5e-4"])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(*delay_ms));
+        // SAFETY: sending a signal to our own child process.
+        unsafe {
+            libc::kill(child.id() as i32, libc::SIGINT);
+        }
+        let started = Instant::now();
+        let status = child.wait().unwrap();
+        assert!(started.elapsed() < Duration::from_secs(20));
+        match status.code() {
+            Some(130) => interrupted += 1,
+            Some(0) => {}
+            other => panic!("unexpected exit {other:?} after {delay_ms} ms"),
+        }
+        if dir.exists() {
+            for entry in std::fs::read_dir(&dir).unwrap() {
+                let path = entry.unwrap().path();
+                let name = path.file_name().unwrap().to_string_lossy().to_string();
+                assert!(!name.contains(".tmp"), "{name} left after {delay_ms} ms");
+                if name.ends_with(".csv") {
+                    assert!(complete_csv(&path), "{name} truncated after {delay_ms} ms");
+                }
+                if name.ends_with(".json") {
+                    let text = std::fs::read_to_string(&path).unwrap();
+                    assert!(
+                        serde_json::from_str::<serde_json::Value>(&text).is_ok(),
+                        "{name}"
+                    );
+                }
+                if name.ends_with(".png") {
+                    let bytes = std::fs::read(&path).unwrap();
+                    assert!(
+                        bytes.ends_with(&[0xAE, 0x42, 0x60, 0x82]),
+                        "{name}: no PNG end chunk"
+                    );
+                }
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    assert!(
+        interrupted >= 2,
+        "only {interrupted} runs were interrupted: the delays are too long"
+    );
+}
+
+#[test]
+fn a_run_that_leaves_the_funnel_writes_a_partial_trace_and_its_reason() {
+    let dir = temp_dir("partial");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = include_str!("../../../scenarios/paper-nominal.toml")
+        .replacen(
+            "observer_input = \"applied\"",
+            "observer_input = \"command\"",
+            1,
+        )
+        .replace("t_end = 100.0", "t_end = 10.0")
+        .replace("dt = 1e-4", "dt = 1e-3")
+        .replace("detail_window = [60.0, 62.0]", "detail_window = [1.0, 2.0]")
+        .replace("steady_state_from = 20.0", "steady_state_from = 5.0");
+    std::fs::write(dir.join("s.toml"), text).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_mecanum"))
+        .args(["run", "s.toml", "--controller", "fxafc-g", "--out", "out"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    for w in [
+        "fxafc-g stopped at t = 3.9",
+        "axis y",
+        "left its prescribed bound",
+        "nominal-fxafc-g.partial.csv",
+    ] {
+        assert!(stderr.contains(w), "`{w}` missing from {stderr}");
+    }
+    let partial = dir.join("out/nominal-fxafc-g.partial.csv");
+    assert!(complete_csv(&partial));
+    assert!(
+        !dir.join("out/nominal-fxafc-g.csv").exists(),
+        "a partial run must not look whole"
+    );
+    let reason =
+        std::fs::read_to_string(dir.join("out/nominal-fxafc-g.partial.reason.txt")).unwrap();
+    assert!(reason.contains("axis y"), "{reason}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
