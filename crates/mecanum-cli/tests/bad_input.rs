@@ -469,6 +469,12 @@ fn sweep_problems() {
         &[],
         &["parameter[0].distribution", "did you mean `uniform`?"],
     );
+    sweep_refused(
+        "too-many-samples",
+        &SWEEP.replace("samples = 4", "samples = 2000000"),
+        &[],
+        &["samples", "between 1 and 1000000", "about 1 KB per run"],
+    );
     for spec in ["3/2", "0/0", "1/0", "x"] {
         sweep_refused(
             &format!("shard-{}", spec.replace('/', "-")),
@@ -477,6 +483,20 @@ fn sweep_problems() {
             &["--shard", "1 <= K <= N"],
         );
     }
+}
+
+#[test]
+fn huge_files_are_refused_before_reading() {
+    let dir = temp_dir("huge");
+    let mut text = String::from(NOMINAL);
+    text.push_str(&format!("\n# {}\n", "x".repeat(17 * 1024 * 1024)));
+    std::fs::write(dir.join("s.toml"), text).unwrap();
+    let out = mecanum(&["run", "s.toml", "--out", "out"], &dir);
+    let stderr = normalised(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("at most 16777216 bytes"), "{stderr}");
+    assert!(!dir.join("out").exists());
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -22,6 +22,9 @@ use crate::conditions::{ActuatorSettings, MismatchSettings, SamplingSettings};
 use crate::sensor::SensorSettings;
 use crate::{Plant, PlantKind, ViscousFriction, WheelDisturbance};
 
+/// The largest scenario or sweep file read (the parser holds it in memory).
+pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
+
 /// A complete simulation scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -485,6 +488,23 @@ pub struct ScenarioError {
 impl Scenario {
     /// Reads and validates a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let unreadable = |message: String| ScenarioError {
+            file: path.display().to_string(),
+            line: 0,
+            column: 0,
+            key: String::new(),
+            message,
+            span: None,
+            source_text: String::new(),
+        };
+        if let Ok(meta) = std::fs::metadata(path) {
+            if meta.len() > MAX_FILE_BYTES {
+                return Err(unreadable(format!(
+                    "the file has {} bytes; scenario and sweep files are at most {MAX_FILE_BYTES} bytes",
+                    meta.len()
+                )));
+            }
+        }
         let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
             file: path.display().to_string(),
             line: 0,

@@ -211,3 +211,32 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn every_number_of_a_scenario_refuses_nan_and_inf() {
+    // The paper scenario with a [sampling], [sensor], [actuator] and [mismatch]
+    // table, so every kind of value is covered.
+    let text = format!(
+        "{PAPER_DISTURBED}\n[sampling]\nrate = 1000.0\n[sensor]\npose_noise = [1e-3, 1e-3, 2e-3]\nvelocity_noise = [1e-2, 1e-2, 2e-2]\npose_resolution = [0.0, 0.0, 0.0]\nvelocity_resolution = [0.0, 0.0, 0.0]\n[actuator]\ntime_constant = 0.01\n[mismatch]\nmass = 1.1\nyaw_inertia = 0.9\nwheel_inertia = 1.0\nfriction = 1.2\n"
+    );
+    Scenario::from_toml(&text, "all.toml").unwrap();
+    let spans = number_spans(&text);
+    let mut accepted = Vec::new();
+    for &(a, b) in &spans {
+        // Integers (the odd power, wheel indices) are TOML integers: nan/inf is a type error there.
+        for bad in ["nan", "inf", "-inf"] {
+            let mut mutated = text.clone();
+            mutated.replace_range(a..b, bad);
+            if Scenario::from_toml(&mutated, "all.toml").is_ok() {
+                let line = text[..a].lines().count();
+                accepted.push(format!("line {line}: {} -> {bad}", &text[a..b]));
+            }
+        }
+    }
+    assert!(spans.len() > 80, "{}", spans.len());
+    assert!(
+        accepted.is_empty(),
+        "accepted non-finite values:\n{}",
+        accepted.join("\n")
+    );
+}

@@ -32,8 +32,9 @@ use crate::scenario::{
 };
 use crate::sweep::path::{KeyPath, set_number};
 
-/// The largest number of samples a sweep may ask for.
-pub const MAX_SAMPLES: u64 = 10_000_000;
+/// The largest number of samples a sweep may ask for: results are held in
+/// memory (about 1 KB per run) before the final files are written.
+pub const MAX_SAMPLES: u64 = 1_000_000;
 
 /// The sweep file as written.
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
@@ -171,6 +172,18 @@ impl Sweep {
     /// Reads and checks a sweep file and its base scenario.
     pub fn load(path: &Path) -> Result<Sweep, ScenarioError> {
         let file = path.display().to_string();
+        if let Ok(meta) = std::fs::metadata(path) {
+            if meta.len() > crate::scenario::MAX_FILE_BYTES {
+                return Err(unlocated(
+                    &file,
+                    format!(
+                        "the file has {} bytes; scenario and sweep files are at most {} bytes",
+                        meta.len(),
+                        crate::scenario::MAX_FILE_BYTES
+                    ),
+                ));
+            }
+        }
         let text = std::fs::read_to_string(path)
             .map_err(|e| unlocated(&file, format!("cannot read the file: {e}")))?;
         let locate = |key: &str, message: String| {
@@ -209,7 +222,10 @@ impl Sweep {
         if !(1..=MAX_SAMPLES).contains(&spec.samples) {
             return Err(locate(
                 "samples",
-                format!("must be between 1 and {MAX_SAMPLES}, got {}", spec.samples),
+                format!(
+                    "must be between 1 and {MAX_SAMPLES} (results are held in memory, about 1 KB per run), got {}",
+                    spec.samples
+                ),
             ));
         }
         let scenario_file = path.parent().unwrap_or(Path::new(".")).join(&spec.scenario);
