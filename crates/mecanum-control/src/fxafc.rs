@@ -450,33 +450,27 @@ fn weight_rates(
     weight_rates_portable(weights, rates, xi, gain, gamma, kappa, power)
 }
 
-#[cfg(all(feature = "std", target_arch = "x86_64"))]
-#[target_feature(enable = "avx512f,avx512dq")]
-unsafe fn weight_rates_avx512(
-    weights: &[f64],
-    rates: &mut [f64],
-    xi: &[f64],
-    gain: f64,
-    gamma: f64,
-    kappa: f64,
-    power: OddPower,
-) {
-    weight_rates_portable(weights, rates, xi, gain, gamma, kappa, power)
+/// A copy of [`weight_rates_portable`] compiled with the given target features.
+macro_rules! weight_rates_with {
+    ($name:ident, $features:literal) => {
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        #[target_feature(enable = $features)]
+        unsafe fn $name(
+            weights: &[f64],
+            rates: &mut [f64],
+            xi: &[f64],
+            gain: f64,
+            gamma: f64,
+            kappa: f64,
+            power: OddPower,
+        ) {
+            weight_rates_portable(weights, rates, xi, gain, gamma, kappa, power)
+        }
+    };
 }
 
-#[cfg(all(feature = "std", target_arch = "x86_64"))]
-#[target_feature(enable = "avx2")]
-unsafe fn weight_rates_avx2(
-    weights: &[f64],
-    rates: &mut [f64],
-    xi: &[f64],
-    gain: f64,
-    gamma: f64,
-    kappa: f64,
-    power: OddPower,
-) {
-    weight_rates_portable(weights, rates, xi, gain, gamma, kappa, power)
-}
+weight_rates_with!(weight_rates_avx512, "avx512f,avx512dq");
+weight_rates_with!(weight_rates_avx2, "avx2");
 
 /// The loop of [`weight_rates`]; the 5/3 test is hoisted out of it so the
 /// body has no branch.

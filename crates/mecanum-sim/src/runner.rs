@@ -210,29 +210,10 @@ pub fn simulate_continuous<C: Controller>(
     let mut x = vec![0.0; n];
     let mut rk4 = Rk4::new(std::array::from_fn(|_| vec![0.0; n]));
     let steps = s.steps();
-    let stride = ((s.record_interval / s.dt).round() as u64).max(1);
-    let mut metrics = MetricsAccumulator::new(s.dt, s.steady_state_from, s.settle_threshold);
-    let mut response = SimulationResponse {
-        scenario: job.scenario.to_string(),
-        controller: job.controller.to_string(),
-        dt: s.dt,
-        t_end: s.t_end,
-        trace: Vec::with_capacity((steps / stride + 2) as usize),
-        detail: Vec::new(),
-        metrics: metrics.finish(0.0),
-    };
-    let fail = |error: RunError, mut response: SimulationResponse, metrics: &MetricsAccumulator| {
-        response.metrics = metrics.finish(started.elapsed().as_secs_f64());
-        Box::new(RunFailure {
-            error,
-            partial: response,
-        })
-    };
-    let control_error = |t: f64, source: ControlError| RunError::Control {
-        controller: job.controller.to_string(),
-        t,
-        source,
-    };
+    let (stride, mut metrics, mut response) = start_recording(job);
+    let fail =
+        |error, response, metrics: &MetricsAccumulator| failure(error, response, metrics, started);
+    let control_error = |t, source| job.control_error(t, source);
     if let Err(e) = system.initialize(0.0, &job.pose, &job.velocity, &mut x) {
         return Err(fail(control_error(0.0, e), response, &metrics));
     }
@@ -271,16 +252,63 @@ pub fn simulate_continuous<C: Controller>(
         }
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             let what = state_description(job.plant, controller, system.plant_dimension(), i);
-            let error = RunError::Diverged {
-                controller: job.controller.to_string(),
-                t: step_time(0.0, s.dt, k + 1),
-                what,
-            };
+            let error = job.diverged(step_time(0.0, s.dt, k + 1), what);
             return Err(fail(error, response, &metrics));
         }
     }
     response.metrics = metrics.finish(started.elapsed().as_secs_f64());
     Ok(response)
+}
+
+impl Job<'_> {
+    /// A controller failure of this job at `t`.
+    pub(crate) fn control_error(&self, t: f64, source: ControlError) -> RunError {
+        RunError::Control {
+            controller: self.controller.to_string(),
+            t,
+            source,
+        }
+    }
+
+    /// A divergence of this job at `t`.
+    pub(crate) fn diverged(&self, t: f64, what: String) -> RunError {
+        RunError::Diverged {
+            controller: self.controller.to_string(),
+            t,
+            what,
+        }
+    }
+}
+
+/// The trace stride, a fresh metrics accumulator and an empty response for a job.
+pub(crate) fn start_recording(job: &Job<'_>) -> (u64, MetricsAccumulator, SimulationResponse) {
+    let s = job.settings;
+    let stride = ((s.record_interval / s.dt).round() as u64).max(1);
+    let metrics = MetricsAccumulator::new(s.dt, s.steady_state_from, s.settle_threshold);
+    let response = SimulationResponse {
+        scenario: job.scenario.to_string(),
+        controller: job.controller.to_string(),
+        dt: s.dt,
+        t_end: s.t_end,
+        trace: Vec::with_capacity((s.steps() / stride + 2) as usize),
+        detail: Vec::new(),
+        metrics: metrics.finish(0.0),
+    };
+    (stride, metrics, response)
+}
+
+/// A stopped run: the error and what was recorded until then.
+pub(crate) fn failure(
+    error: RunError,
+    mut response: SimulationResponse,
+    metrics: &MetricsAccumulator,
+    started: Instant,
+) -> Box<RunFailure> {
+    response.metrics = metrics.finish(started.elapsed().as_secs_f64());
+    Box::new(RunFailure {
+        error,
+        partial: response,
+    })
 }
 
 /// Names joint-state entry `i` (`[plant | drive lag | controller]`) for errors.

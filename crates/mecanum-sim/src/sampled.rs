@@ -28,7 +28,9 @@ use crate::actuator::Actuator;
 use crate::closed_loop::StageSample;
 use crate::metrics::MetricsAccumulator;
 use crate::response::SimulationResponse;
-use crate::runner::{Job, RunError, RunFailure, Sampling, state_description, trace_sample};
+use crate::runner::{
+    Job, RunFailure, Sampling, failure, start_recording, state_description, trace_sample,
+};
 use crate::sensor::Sensor;
 use crate::time_cache::TimeCache;
 use crate::{Plant, PlantSignals};
@@ -84,34 +86,11 @@ pub fn simulate_sampled<C: Controller>(
     let steps = s.steps();
     let substeps = sampling.substeps(s.dt);
     let ts = step_time(0.0, s.dt, substeps);
-    let stride = ((s.record_interval / s.dt).round() as u64).max(1);
-    let mut metrics = MetricsAccumulator::new(s.dt, s.steady_state_from, s.settle_threshold);
-    let mut response = SimulationResponse {
-        scenario: job.scenario.to_string(),
-        controller: job.controller.to_string(),
-        dt: s.dt,
-        t_end: s.t_end,
-        trace: Vec::with_capacity((steps / stride + 2) as usize),
-        detail: Vec::new(),
-        metrics: metrics.finish(0.0),
-    };
-    let fail = |error: RunError, mut response: SimulationResponse, metrics: &MetricsAccumulator| {
-        response.metrics = metrics.finish(started.elapsed().as_secs_f64());
-        Box::new(RunFailure {
-            error,
-            partial: response,
-        })
-    };
-    let control_error = |t: f64, source: ControlError| RunError::Control {
-        controller: job.controller.to_string(),
-        t,
-        source,
-    };
-    let diverged = |t: f64, what: &str| RunError::Diverged {
-        controller: job.controller.to_string(),
-        t,
-        what: what.to_string(),
-    };
+    let (stride, mut metrics, mut response) = start_recording(job);
+    let fail =
+        |error, response, metrics: &MetricsAccumulator| failure(error, response, metrics, started);
+    let control_error = |t, source| job.control_error(t, source);
+    let diverged = |t, what: &str| job.diverged(t, what.to_string());
     // The latest sample, held between samples.
     let mut held = None;
     for k in 0..=steps {

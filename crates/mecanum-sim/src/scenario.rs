@@ -485,54 +485,65 @@ pub struct ScenarioError {
     pub source_text: String,
 }
 
+impl ScenarioError {
+    /// An error at a byte span of `text` (line and column computed from it).
+    pub fn at(
+        file: &str,
+        text: &str,
+        key: &str,
+        message: String,
+        span: Option<Range<usize>>,
+    ) -> Self {
+        let (line, column) = span
+            .as_ref()
+            .map(|s| line_column(text, s.start))
+            .unwrap_or((0, 0));
+        ScenarioError {
+            file: file.to_string(),
+            line,
+            column,
+            key: key.to_string(),
+            message,
+            span,
+            source_text: text.to_string(),
+        }
+    }
+
+    /// An error about a file as a whole (unreadable, too large).
+    pub fn whole_file(file: &str, message: String) -> Self {
+        ScenarioError::at(file, "", "", message, None)
+    }
+}
+
+/// Reads a scenario or sweep file, refusing files over [`MAX_FILE_BYTES`].
+pub fn read_input_file(path: &Path) -> Result<String, ScenarioError> {
+    let file = path.display().to_string();
+    if let Ok(meta) = std::fs::metadata(path) {
+        if meta.len() > MAX_FILE_BYTES {
+            return Err(ScenarioError::whole_file(
+                &file,
+                format!(
+                    "the file has {} bytes; scenario and sweep files are at most {MAX_FILE_BYTES} bytes",
+                    meta.len()
+                ),
+            ));
+        }
+    }
+    std::fs::read_to_string(path)
+        .map_err(|e| ScenarioError::whole_file(&file, format!("cannot read the file: {e}")))
+}
+
 impl Scenario {
     /// Reads and validates a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let unreadable = |message: String| ScenarioError {
-            file: path.display().to_string(),
-            line: 0,
-            column: 0,
-            key: String::new(),
-            message,
-            span: None,
-            source_text: String::new(),
-        };
-        if let Ok(meta) = std::fs::metadata(path) {
-            if meta.len() > MAX_FILE_BYTES {
-                return Err(unreadable(format!(
-                    "the file has {} bytes; scenario and sweep files are at most {MAX_FILE_BYTES} bytes",
-                    meta.len()
-                )));
-            }
-        }
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            file: path.display().to_string(),
-            line: 0,
-            column: 0,
-            key: String::new(),
-            message: format!("cannot read the file: {e}"),
-            span: None,
-            source_text: String::new(),
-        })?;
+        let text = read_input_file(path)?;
         Scenario::from_toml(&text, &path.display().to_string())
     }
 
     /// Parses and validates scenario text; `file` names it in errors.
     pub fn from_toml(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
         let locate = |key: String, message: String, span: Option<Range<usize>>| {
-            let (line, column) = span
-                .as_ref()
-                .map(|s| line_column(text, s.start))
-                .unwrap_or((0, 0));
-            ScenarioError {
-                file: file.to_string(),
-                line,
-                column,
-                key,
-                message,
-                span,
-                source_text: text.to_string(),
-            }
+            ScenarioError::at(file, text, &key, message, span)
         };
         let deserializer = toml::Deserializer::parse(text)
             .map_err(|e| locate(String::new(), e.message().to_string(), e.span()))?;

@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::scenario::{
-    ControllerKind, Scenario, ScenarioError, key_span, line_column, with_suggestion,
+    ControllerKind, Scenario, ScenarioError, key_span, read_input_file, with_suggestion,
 };
 use crate::sweep::path::{KeyPath, set_number};
 
@@ -172,32 +172,19 @@ impl Sweep {
     /// Reads and checks a sweep file and its base scenario.
     pub fn load(path: &Path) -> Result<Sweep, ScenarioError> {
         let file = path.display().to_string();
-        if let Ok(meta) = std::fs::metadata(path) {
-            if meta.len() > crate::scenario::MAX_FILE_BYTES {
-                return Err(unlocated(
-                    &file,
-                    format!(
-                        "the file has {} bytes; scenario and sweep files are at most {} bytes",
-                        meta.len(),
-                        crate::scenario::MAX_FILE_BYTES
-                    ),
-                ));
-            }
-        }
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| unlocated(&file, format!("cannot read the file: {e}")))?;
+        let text = read_input_file(path)?;
         let locate = |key: &str, message: String| {
             let span = key_span(&text, key);
-            located(&file, &text, key, message, span)
+            ScenarioError::at(&file, &text, key, message, span)
         };
         let deserializer = toml::Deserializer::parse(&text)
-            .map_err(|e| located(&file, &text, "", e.message().to_string(), e.span()))?;
+            .map_err(|e| ScenarioError::at(&file, &text, "", e.message().to_string(), e.span()))?;
         let spec: SweepFile = serde_path_to_error::deserialize(deserializer).map_err(|e| {
             let key = e.path().to_string();
             let inner = e.into_inner();
             let span = inner.span().or_else(|| key_span(&text, &key));
             let key = if key == "." { String::new() } else { key };
-            located(&file, &text, &key, with_suggestion(inner.message()), span)
+            ScenarioError::at(&file, &text, &key, with_suggestion(inner.message()), span)
         })?;
         if spec.controllers.is_empty() {
             return Err(locate(
@@ -388,40 +375,6 @@ fn name(kind: DistributionKind) -> &'static str {
         DistributionKind::Uniform => "uniform",
         DistributionKind::Normal => "normal",
         DistributionKind::LogUniform => "log-uniform",
-    }
-}
-
-fn unlocated(file: &str, message: String) -> ScenarioError {
-    ScenarioError {
-        file: file.to_string(),
-        line: 0,
-        column: 0,
-        key: String::new(),
-        message,
-        span: None,
-        source_text: String::new(),
-    }
-}
-
-fn located(
-    file: &str,
-    text: &str,
-    key: &str,
-    message: String,
-    span: Option<std::ops::Range<usize>>,
-) -> ScenarioError {
-    let (line, column) = span
-        .as_ref()
-        .map(|s| line_column(text, s.start))
-        .unwrap_or((0, 0));
-    ScenarioError {
-        file: file.to_string(),
-        line,
-        column,
-        key: key.to_string(),
-        message,
-        span,
-        source_text: text.to_string(),
     }
 }
 
