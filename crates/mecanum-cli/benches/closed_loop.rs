@@ -55,3 +55,70 @@ fn run_100_s_at_1e_3(bencher: Bencher, controller: &str) {
         black_box(run_scenario_with(&scenario, kind(controller), &settings).expect("runs"))
     });
 }
+
+/// A whole 100 s run at dt = 1e-4 (continuous mode, one thread).
+#[divan::bench(args = CONTROLLERS, sample_count = 1, sample_size = 1)]
+fn run_100_s_at_1e_4(bencher: Bencher, controller: &str) {
+    let scenario = mecanum_sim::bench::paper_disturbed();
+    let settings = RunSettings {
+        dt: 1e-4,
+        record_interval: 0.01,
+        detail_window: None,
+        ..RunSettings::from_scenario(&scenario)
+    };
+    bencher.bench_local(|| {
+        black_box(run_scenario_with(&scenario, kind(controller), &settings).expect("runs"))
+    });
+}
+
+/// Sweep throughput: 10 samples x 3 controllers of 30 s at dt = 1e-3 on all
+/// cores (divan prints runs per second; multiply by 60 for runs per minute).
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn sweep_30_runs_of_30_s(bencher: Bencher) {
+    use mecanum_sim::sweep::{RunOptions, Shard, Sweep, run_sweep};
+    let dir = std::env::temp_dir().join(format!("mecanum-divan-sweep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("base.toml"), mecanum_sim::bench::PAPER_DISTURBED).unwrap();
+    std::fs::write(
+        dir.join("sweep.toml"),
+        "scenario = \"base.toml\"\ncontrollers = [\"fxafc-g\", \"fxafc\", \"stsmc\"]\nsamples = 10\nseed = 1\n[overrides]\n\"simulation.t_end\" = 30.0\n\"simulation.dt\" = 1e-3\n\"simulation.detail_window\" = [20.0, 20.01]\n[[parameter]]\nkey = \"mismatch.mass\"\ndistribution = \"uniform\"\nlow = 0.9\nhigh = 1.1\n",
+    )
+    .unwrap();
+    let sweep = Sweep::load(&dir.join("sweep.toml")).unwrap();
+    let options = RunOptions {
+        force: true,
+        ..RunOptions::default()
+    };
+    bencher
+        .counter(divan::counter::ItemsCount::new(30usize))
+        .bench_local(|| {
+            black_box(run_sweep(&sweep, Shard::WHOLE, &dir.join("out"), &options).unwrap())
+        });
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `mecanum reproduce` at its defaults as a child process; its peak memory
+/// (maximum resident set size) is printed after the table.
+#[divan::bench(sample_count = 1, sample_size = 1)]
+fn reproduce_defaults(bencher: Bencher) {
+    let out = std::env::temp_dir().join(format!("mecanum-divan-reproduce-{}", std::process::id()));
+    bencher.bench_local(|| {
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_mecanum"))
+            .args(["reproduce", "--force", "--out"])
+            .arg(&out)
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+            .stdout(std::process::Stdio::null())
+            .status()
+            .expect("reproduce starts");
+        assert!(status.success());
+    });
+    let _ = std::fs::remove_dir_all(&out);
+    // SAFETY: getrusage fills the struct it is given.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut usage) } == 0 {
+        eprintln!(
+            "reproduce peak memory (max RSS of children): {:.0} MB",
+            usage.ru_maxrss as f64 / 1024.0
+        );
+    }
+}
