@@ -17,7 +17,7 @@
 
 use nalgebra::{Matrix3, Matrix3x4, Matrix4, Matrix4x3, Vector3, Vector4};
 
-use crate::kinematics::{MecanumKinematics, rotate, rotate_back};
+use crate::kinematics::{Heading, MecanumKinematics};
 use crate::{ParameterError, RobotParameters};
 
 /// The robot's dynamic model: parameters, kinematics and the derived inertias.
@@ -126,14 +126,30 @@ impl RobotModel {
     /// Paper: Eq. (17), with `R` read as `R^T` (NOTES.md section 2).
     #[inline]
     pub fn wheel_torques(&self, theta: f64, taubar: &Vector3<f64>) -> Vector4<f64> {
-        self.inertia_pseudo_inverse * rotate_back(theta, taubar) // (17)
+        self.wheel_torques_at(&Heading::new(theta), taubar)
+    }
+
+    /// [`RobotModel::wheel_torques`] at a precomputed heading. Paper: Eq. (17).
+    #[inline]
+    pub fn wheel_torques_at(&self, heading: &Heading, taubar: &Vector3<f64>) -> Vector4<f64> {
+        self.inertia_pseudo_inverse * heading.rotate_back(taubar) // (17)
     }
 
     /// The input the wheels actually received, seen through the design model:
     /// `taubar_applied = R(theta) J M^-1 tau_sat`. Inverse of (17) on its range.
     #[inline]
     pub fn applied_input(&self, theta: f64, wheel_torques: &Vector4<f64>) -> Vector3<f64> {
-        rotate(theta, &(self.jacobian_inertia_inverse * wheel_torques))
+        self.applied_input_at(&Heading::new(theta), wheel_torques)
+    }
+
+    /// [`RobotModel::applied_input`] at a precomputed heading.
+    #[inline]
+    pub fn applied_input_at(
+        &self,
+        heading: &Heading,
+        wheel_torques: &Vector4<f64>,
+    ) -> Vector3<f64> {
+        heading.rotate(&(self.jacobian_inertia_inverse * wheel_torques))
     }
 
     /// The drift `F(theta) qdot = -R J M^-1 D J+ R^T qdot` of the design model
@@ -145,11 +161,22 @@ impl RobotModel {
         friction: &Vector4<f64>,
         world_velocity: &Vector3<f64>,
     ) -> Vector3<f64> {
+        self.drift_at(&Heading::new(theta), friction, world_velocity)
+    }
+
+    /// [`RobotModel::drift`] at a precomputed heading. Paper: Eq. (18).
+    #[inline]
+    pub fn drift_at(
+        &self,
+        heading: &Heading,
+        friction: &Vector4<f64>,
+        world_velocity: &Vector3<f64>,
+    ) -> Vector3<f64> {
         let w = self
             .kinematics
-            .wheel_speeds_from_world(theta, world_velocity);
+            .wheel_speeds_from_world_at(heading, world_velocity);
         let friction_torque = friction.component_mul(&w);
-        -rotate(theta, &(self.jacobian_inertia_inverse * friction_torque)) // (18)
+        -heading.rotate(&(self.jacobian_inertia_inverse * friction_torque)) // (18)
     }
 
     /// `F(theta)` as a matrix. Paper: Eq. (18).

@@ -32,19 +32,53 @@ pub fn rotation(theta: f64) -> Matrix3<f64> {
     Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
+/// A heading `theta` with its sine and cosine, computed once: the closed loop
+/// rotates by the same heading several times per evaluation (measurement,
+/// input map (17), applied input, plant), and `sincos` is the costly part.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Heading {
+    /// `theta`, rad.
+    pub theta: f64,
+    /// `sin theta`.
+    pub sin: f64,
+    /// `cos theta`.
+    pub cos: f64,
+}
+
+impl Heading {
+    /// The heading `theta`.
+    #[inline]
+    pub fn new(theta: f64) -> Self {
+        let (sin, cos) = libm::sincos(theta);
+        Heading { theta, sin, cos }
+    }
+
+    /// `R(theta) v` without building the matrix.
+    #[inline]
+    pub fn rotate(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        let (s, c) = (self.sin, self.cos);
+        Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
+    }
+
+    /// `R(theta)^T v`.
+    #[inline]
+    pub fn rotate_back(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        let (s, c) = (self.sin, self.cos);
+        Vector3::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z)
+    }
+}
+
 /// Rotates a planar vector `(x, y, theta)` by `theta`: `R(theta) v` without
 /// building the matrix.
 #[inline]
 pub fn rotate(theta: f64, v: &Vector3<f64>) -> Vector3<f64> {
-    let (s, c) = libm::sincos(theta);
-    Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
+    Heading::new(theta).rotate(v)
 }
 
 /// `R(theta)^T v`.
 #[inline]
 pub fn rotate_back(theta: f64, v: &Vector3<f64>) -> Vector3<f64> {
-    let (s, c) = libm::sincos(theta);
-    Vector3::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z)
+    Heading::new(theta).rotate_back(v)
 }
 
 /// The wheel Jacobian `J` (12) and its right inverse `J+` (13).
@@ -98,7 +132,17 @@ impl MecanumKinematics {
     /// World velocity from wheel speeds, `qdot = R(theta) J w`.
     #[inline]
     pub fn world_velocity(&self, theta: f64, wheel_speeds: &Vector4<f64>) -> Vector3<f64> {
-        rotate(theta, &self.body_velocity(wheel_speeds))
+        self.world_velocity_at(&Heading::new(theta), wheel_speeds)
+    }
+
+    /// [`MecanumKinematics::world_velocity`] at a precomputed heading.
+    #[inline]
+    pub fn world_velocity_at(
+        &self,
+        heading: &Heading,
+        wheel_speeds: &Vector4<f64>,
+    ) -> Vector3<f64> {
+        heading.rotate(&self.body_velocity(wheel_speeds))
     }
 
     /// Wheel speeds from world velocity, `w = J+ R(theta)^T qdot`. Paper: Eq. (14) with (10) corrected.
@@ -108,7 +152,17 @@ impl MecanumKinematics {
         theta: f64,
         world_velocity: &Vector3<f64>,
     ) -> Vector4<f64> {
-        self.wheel_speeds_from_body(&rotate_back(theta, world_velocity))
+        self.wheel_speeds_from_world_at(&Heading::new(theta), world_velocity)
+    }
+
+    /// [`MecanumKinematics::wheel_speeds_from_world`] at a precomputed heading.
+    #[inline]
+    pub fn wheel_speeds_from_world_at(
+        &self,
+        heading: &Heading,
+        world_velocity: &Vector3<f64>,
+    ) -> Vector4<f64> {
+        self.wheel_speeds_from_body(&heading.rotate_back(world_velocity))
     }
 }
 

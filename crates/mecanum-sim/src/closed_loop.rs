@@ -9,6 +9,7 @@
 //! Joint state layout: `[plant | drive lag (0 or 4) | controller]`.
 
 use mecanum_control::integrate::OdeSystem;
+use mecanum_control::kinematics::Heading;
 use mecanum_control::{
     AnyReference, ControlError, ControlEvaluation, Controller, Measurement, Reference,
     ReferenceSample, RobotModel,
@@ -121,21 +122,25 @@ impl<'a, C: Controller> ClosedLoop<'a, C> {
         let (dxp, dlag) = dxp.split_at_mut(n);
         let source = self.reference;
         let reference = self.references.get(t, |t| source.sample(t));
-        let measurement = self.plant.measure(xp);
+        // One sincos for every rotation at this heading (the measured one is the true one).
+        let heading = Heading::new(xp[2]);
+        let measurement = self.plant.measure_at(&heading, xp);
         let evaluation = self.controller.evaluate(t, xc, &reference, &measurement)?;
-        let theta = measurement.pose.z;
-        let torque_command = self.input_model.wheel_torques(theta, &evaluation.command()); // (17)
+        let torque_command = self
+            .input_model
+            .wheel_torques_at(&heading, &evaluation.command()); // (17)
         let saturated = self.actuator.saturate(&torque_command);
         if !saturated.iter().all(|v| v.is_finite()) {
             return Err(ControlError::NonFinite {
                 what: "wheel torque command",
             });
         }
-        let applied_input = self.input_model.applied_input(theta, &saturated);
+        let applied_input = self.input_model.applied_input_at(&heading, &saturated);
         let torque = self.actuator.wheel_torque(lag, &saturated);
         let plant = self.plant;
         let signals = self.signals.get(t, |t| plant.signals(t));
-        self.plant.derivative_with(&signals, xp, &torque, dxp);
+        self.plant
+            .derivative_with(&signals, &heading, xp, &torque, dxp);
         self.actuator.lag_derivative(lag, &saturated, dlag);
         self.controller
             .state_derivative(t, xc, &evaluation, &measurement, &applied_input, dxc);

@@ -21,6 +21,7 @@ use std::convert::Infallible;
 use std::time::Instant;
 
 use mecanum_control::integrate::{OdeSystem, Rk4, step_time};
+use mecanum_control::kinematics::Heading;
 use mecanum_control::{ControlError, ControlEvaluation, Controller, Reference};
 use nalgebra::Vector4;
 
@@ -54,7 +55,7 @@ impl OdeSystem for HeldInput<'_> {
         let torque = self.actuator.wheel_torque(lag, &self.saturated);
         let plant = self.plant;
         let signals = self.signals.get(t, |t| plant.signals(t));
-        plant.derivative_with(&signals, xp, &torque, dxp);
+        plant.derivative_with(&signals, &Heading::new(xp[2]), xp, &torque, dxp);
         self.actuator.lag_derivative(lag, &self.saturated, dlag);
         Ok(())
     }

@@ -16,7 +16,7 @@ mod design;
 mod rigid_body;
 mod wheel_space;
 
-use mecanum_control::kinematics::rotate;
+use mecanum_control::kinematics::{Heading, rotate};
 use mecanum_control::{Measurement, RobotModel};
 use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
@@ -124,11 +124,17 @@ impl Plant {
     /// Pose and world velocity (exact).
     #[inline]
     pub fn measure(&self, state: &[f64]) -> Measurement {
+        self.measure_at(&Heading::new(state[2]), state)
+    }
+
+    /// [`Plant::measure`] with the heading `state[2]` already evaluated.
+    #[inline]
+    pub fn measure_at(&self, heading: &Heading, state: &[f64]) -> Measurement {
         let pose = Vector3::new(state[0], state[1], state[2]);
         let velocity = match self.kind {
             PlantKind::WheelSpace => {
                 let w = Vector4::new(state[3], state[4], state[5], state[6]);
-                self.model.kinematics.world_velocity(pose.z, &w)
+                self.model.kinematics.world_velocity_at(heading, &w)
             }
             PlantKind::RigidBody | PlantKind::Design => Vector3::new(state[3], state[4], state[5]),
         };
@@ -151,7 +157,13 @@ impl Plant {
     /// The state derivative for the wheel torques `torque` (already saturated).
     #[inline]
     pub fn derivative(&self, t: f64, state: &[f64], torque: &Vector4<f64>, dstate: &mut [f64]) {
-        self.derivative_with(&self.signals(t), state, torque, dstate)
+        self.derivative_with(
+            &self.signals(t),
+            &Heading::new(state[2]),
+            state,
+            torque,
+            dstate,
+        )
     }
 
     /// The time-dependent inputs of the plant at `t`: `D(t)` and `d(t)`.
@@ -163,11 +175,12 @@ impl Plant {
         }
     }
 
-    /// The state derivative with `D(t)` and `d(t)` already evaluated.
+    /// The state derivative with `D(t)`, `d(t)` and the heading `state[2]` already evaluated.
     #[inline]
     pub fn derivative_with(
         &self,
         signals: &PlantSignals,
+        heading: &Heading,
         state: &[f64],
         torque: &Vector4<f64>,
         dstate: &mut [f64],
@@ -175,15 +188,30 @@ impl Plant {
         let friction = signals.friction;
         let wheel_torque = torque + signals.disturbance;
         match self.kind {
-            PlantKind::WheelSpace => {
-                wheel_space_derivative(&self.model, &friction, state, &wheel_torque, dstate)
-            }
-            PlantKind::RigidBody => {
-                rigid_body_derivative(&self.model, &friction, state, &wheel_torque, dstate)
-            }
-            PlantKind::Design => {
-                design_derivative(&self.model, &friction, state, &wheel_torque, dstate)
-            }
+            PlantKind::WheelSpace => wheel_space_derivative(
+                &self.model,
+                &friction,
+                heading,
+                state,
+                &wheel_torque,
+                dstate,
+            ),
+            PlantKind::RigidBody => rigid_body_derivative(
+                &self.model,
+                &friction,
+                heading,
+                state,
+                &wheel_torque,
+                dstate,
+            ),
+            PlantKind::Design => design_derivative(
+                &self.model,
+                &friction,
+                heading,
+                state,
+                &wheel_torque,
+                dstate,
+            ),
         }
     }
 

@@ -1,7 +1,7 @@
 //! The rigid-body plant: the exact ideal-rolling model in the world frame.
 
 use mecanum_control::RobotModel;
-use mecanum_control::kinematics::{rotate, rotate_back};
+use mecanum_control::kinematics::Heading;
 use nalgebra::{Vector3, Vector4};
 
 /// `d/dt (q, qdot)` with `M_q qddot = R J+^T (tau + d - D J+ R^T qdot)` and the
@@ -10,15 +10,15 @@ use nalgebra::{Vector3, Vector4};
 pub fn rigid_body_derivative(
     model: &RobotModel,
     friction: &Vector4<f64>,
+    heading: &Heading,
     state: &[f64],
     wheel_torque: &Vector4<f64>,
     dstate: &mut [f64],
 ) {
-    let theta = state[2];
     let qdot = Vector3::new(state[3], state[4], state[5]);
-    let w = model.kinematics.pseudo_inverse * rotate_back(theta, &qdot);
+    let w = model.kinematics.pseudo_inverse * heading.rotate_back(&qdot);
     let net = wheel_torque - friction.component_mul(&w);
-    let force = rotate(theta, &(model.kinematics.pseudo_inverse.transpose() * net));
+    let force = heading.rotate(&(model.kinematics.pseudo_inverse.transpose() * net));
     let qddot = force.component_div(&model.world_inertia);
     dstate[..3].copy_from_slice(qdot.as_slice());
     dstate[3..6].copy_from_slice(qddot.as_slice());
