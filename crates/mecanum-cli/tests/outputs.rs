@@ -196,3 +196,45 @@ fn a_run_that_leaves_the_funnel_writes_a_partial_trace_and_its_reason() {
     assert!(reason.contains("axis y"), "{reason}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_stopped_sweep_resumes_from_the_command_line() {
+    let dir = temp_dir("sweep-resume");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("base.toml"),
+        include_str!("../../../scenarios/paper-nominal.toml"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("sweep.toml"),
+        "scenario = \"base.toml\"\ncontrollers = [\"stsmc\", \"fxafc-g\"]\nsamples = 6\nseed = 3\n[overrides]\n\"simulation.t_end\" = 1.0\n\"simulation.dt\" = 1e-3\n\"simulation.steady_state_from\" = 0.5\n\"simulation.detail_window\" = [0.0, 0.5]\n[[parameter]]\nkey = \"mismatch.friction\"\ndistribution = \"log-uniform\"\nlow = 0.5\nhigh = 2.0\n",
+    )
+    .unwrap();
+    let sweep = |out: &str, extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_mecanum"))
+            .args(["sweep", "sweep.toml", "--out", out])
+            .args(extra)
+            .current_dir(&dir)
+            .output()
+            .unwrap()
+    };
+    let stopped = sweep("resumed", &["--stop-after", "5"]);
+    assert_eq!(stopped.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&stopped.stderr).contains("stopped after 5 of 12 runs"));
+    assert!(!dir.join("resumed/runs.csv").exists());
+    assert!(sweep("resumed", &[]).status.success());
+    assert!(sweep("whole", &["--threads", "1"]).status.success());
+    for f in ["runs.csv", "runs.jsonl", "summary.md", "summary.json"] {
+        assert_eq!(
+            std::fs::read(dir.join("resumed").join(f)).unwrap(),
+            std::fs::read(dir.join("whole").join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    assert!(
+        dir.join("whole/sweep-ecdf.png").exists()
+            && dir.join("whole/sweep-parameters.svg").exists()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -56,7 +56,6 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let options = RunOptions {
         force: args.force,
         stop_after: args.stop_after,
-        interrupt: None,
         progress: Some(&progress),
     };
     crate::interrupt::watch(&args.out);

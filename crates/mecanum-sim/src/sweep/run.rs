@@ -17,7 +17,7 @@ use std::collections::BTreeSet;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -155,8 +155,6 @@ pub struct RunOptions<'a> {
     pub force: bool,
     /// Stop after this many runs in this invocation (for tests of resuming).
     pub stop_after: Option<u64>,
-    /// Set from outside (e.g. on SIGINT) to stop after the runs in flight.
-    pub interrupt: Option<&'a AtomicBool>,
     /// Called with (runs done, runs in the shard) after every run.
     pub progress: Option<&'a (dyn Fn(u64, u64) + Sync)>,
 }
@@ -209,24 +207,15 @@ pub fn run_sweep(
         .map_err(|e| directory(dir, format!("cannot open {JOURNAL}: {e}")))?;
     let journal = Mutex::new(journal);
     let counter = AtomicU64::new(done.len() as u64);
-    let ran = AtomicU64::new(0);
+    // Runs started by this invocation; a run starts only if it gets a slot
+    // below `stop_after`, so exactly that many finish.
+    let started = AtomicU64::new(0);
+    let limit = options.stop_after.unwrap_or(u64::MAX);
     let new_rows = Mutex::new(Vec::new());
     let write_failure = Mutex::new(None);
-    let stop = |ran: &AtomicU64| {
-        options
-            .stop_after
-            .is_some_and(|n| ran.load(Ordering::SeqCst) >= n)
-            || options.interrupt.is_some_and(|f| f.load(Ordering::SeqCst))
-    };
     pending.par_iter().for_each(|&(i, c)| {
-        if stop(&ran) {
+        if started.fetch_add(1, Ordering::SeqCst) >= limit {
             return;
-        }
-        if options.stop_after.is_some() {
-            // Claim a slot first so exactly `stop_after` runs finish.
-            if ran.fetch_add(1, Ordering::SeqCst) >= options.stop_after.unwrap_or(u64::MAX) {
-                return;
-            }
         }
         let row = run_sample(sweep, &draw(sweep, i), sweep.controllers[c]);
         let line = format!("{}\n", row.to_json_line());
@@ -236,9 +225,6 @@ pub fn run_sweep(
                 write_failure.lock().expect("lock").get_or_insert(e);
                 return;
             }
-        }
-        if options.stop_after.is_none() {
-            ran.fetch_add(1, Ordering::SeqCst);
         }
         new_rows.lock().expect("rows lock").push(row);
         let n = counter.fetch_add(1, Ordering::SeqCst) + 1;
