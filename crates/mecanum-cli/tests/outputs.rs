@@ -238,3 +238,36 @@ fn a_stopped_sweep_resumes_from_the_command_line() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_non_empty_output_directory_is_kept_unless_forced() {
+    let dir = temp_dir("force");
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    std::fs::write(dir.join("out/keep.txt"), "mine").unwrap();
+    let scenario = include_str!("../../../scenarios/paper-nominal.toml")
+        .replace("t_end = 100.0", "t_end = 1.0")
+        .replace("dt = 1e-4", "dt = 1e-3")
+        .replace("detail_window = [60.0, 62.0]", "detail_window = [0.0, 0.5]")
+        .replace("steady_state_from = 20.0", "steady_state_from = 0.5");
+    std::fs::write(dir.join("s.toml"), scenario).unwrap();
+    let run = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_mecanum"))
+            .args(["run", "s.toml", "--controller", "stsmc", "--out", "out"])
+            .args(extra)
+            .current_dir(&dir)
+            .output()
+            .unwrap()
+    };
+    let refused = run(&[]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("is not empty; pass --force"));
+    assert!(!dir.join("out/nominal-stsmc.csv").exists());
+    assert!(run(&["--force"]).status.success());
+    assert!(complete_csv(&dir.join("out/nominal-stsmc.csv")));
+    // --force overwrites result files, never other files.
+    assert_eq!(
+        std::fs::read_to_string(dir.join("out/keep.txt")).unwrap(),
+        "mine"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
