@@ -1,7 +1,7 @@
 //! `mecanum bench`: the performance figures of issue #5 on this machine.
 //!
 //! Per-call timings are the median over 7 batches of the mean time per call
-//! in a batch of at least 20 ms. Whole runs are timed once each (they are
+//! in a batch of at least 20 ms, after 100 ms of warm-up. Whole runs are timed once each (they are
 //! long); `reproduce` runs as a child process so its peak memory (maximum
 //! resident set size from `getrusage`) is its own.
 
@@ -24,8 +24,13 @@ pub struct Args {
     pub quick: bool,
 }
 
-/// Median over 7 batches of the mean ns per call of `f`.
+/// Median over 7 batches of the mean ns per call of `f`, after 100 ms of
+/// warm-up (caches, branch predictors and the CPU clock settle first).
 fn ns_per_call(mut f: impl FnMut()) -> f64 {
+    let warm = Instant::now();
+    while warm.elapsed() < Duration::from_millis(100) {
+        f();
+    }
     let mut batch = 1u64;
     loop {
         let t = Instant::now();
