@@ -75,16 +75,9 @@ fn run_100_s_at_1e_4(bencher: Bencher, controller: &str) {
 /// cores (divan prints runs per second; multiply by 60 for runs per minute).
 #[divan::bench(sample_count = 3, sample_size = 1)]
 fn sweep_30_runs_of_30_s(bencher: Bencher) {
-    use mecanum_sim::sweep::{RunOptions, Shard, Sweep, run_sweep};
+    use mecanum_sim::sweep::{RunOptions, Shard, run_sweep};
     let dir = std::env::temp_dir().join(format!("mecanum-divan-sweep-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("base.toml"), mecanum_sim::bench::PAPER_DISTURBED).unwrap();
-    std::fs::write(
-        dir.join("sweep.toml"),
-        "scenario = \"base.toml\"\ncontrollers = [\"fxafc-g\", \"fxafc\", \"stsmc\"]\nsamples = 10\nseed = 1\n[overrides]\n\"simulation.t_end\" = 30.0\n\"simulation.dt\" = 1e-3\n\"simulation.detail_window\" = [20.0, 20.01]\n[[parameter]]\nkey = \"mismatch.mass\"\ndistribution = \"uniform\"\nlow = 0.9\nhigh = 1.1\n",
-    )
-    .unwrap();
-    let sweep = Sweep::load(&dir.join("sweep.toml")).unwrap();
+    let sweep = mecanum_sim::bench::throughput_sweep(&dir, 10).unwrap();
     let options = RunOptions {
         force: true,
         ..RunOptions::default()

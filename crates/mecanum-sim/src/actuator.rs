@@ -14,6 +14,7 @@
 //! saturated command (what the controller knows it asked for), never the
 //! lagged torque it cannot measure.
 
+use mecanum_control::ControlError;
 use mecanum_control::math::saturate;
 use nalgebra::Vector4;
 use serde::{Deserialize, Serialize};
@@ -84,6 +85,20 @@ impl Actuator {
                     *command
                 }
             }
+        }
+    }
+
+    /// The saturated command, or an error if the command is not finite (the
+    /// controller's output cannot be sent to the drives).
+    #[inline]
+    pub fn saturate_command(&self, command: &Vector4<f64>) -> Result<Vector4<f64>, ControlError> {
+        let saturated = self.saturate(command);
+        if saturated.iter().all(|v| v.is_finite()) {
+            Ok(saturated)
+        } else {
+            Err(ControlError::NonFinite {
+                what: "wheel torque command",
+            })
         }
     }
 

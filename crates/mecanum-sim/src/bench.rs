@@ -30,6 +30,36 @@ pub fn paper_disturbed() -> Scenario {
         .expect("shipped scenario is valid")
 }
 
+/// Writes the throughput sweep into `dir` and loads it: `samples` samples
+/// of scenario B x the three controllers, 30 s at dt = 1e-3, mass mismatch
+/// uniform in [0.9, 1.1] (the sweep target of issue #5).
+pub fn throughput_sweep(
+    dir: &std::path::Path,
+    samples: u64,
+) -> std::io::Result<crate::sweep::Sweep> {
+    std::fs::create_dir_all(dir)?;
+    std::fs::write(dir.join("base.toml"), PAPER_DISTURBED)?;
+    let text = format!(
+        r#"scenario = "base.toml"
+controllers = ["fxafc-g", "fxafc", "stsmc"]
+samples = {samples}
+seed = 1
+[overrides]
+"simulation.t_end" = 30.0
+"simulation.dt" = 1e-3
+"simulation.detail_window" = [20.0, 20.01]
+[[parameter]]
+key = "mismatch.mass"
+distribution = "uniform"
+low = 0.9
+high = 1.1
+"#
+    );
+    std::fs::write(dir.join("sweep.toml"), text)?;
+    crate::sweep::Sweep::load(&dir.join("sweep.toml"))
+        .map_err(|e| std::io::Error::other(e.to_string()))
+}
+
 /// One controller of scenario B, with the joint state of a run at `t = 2 s`
 /// (weights and observer states away from their initial zeros).
 pub struct LoopFixture {

@@ -129,12 +129,7 @@ impl<'a, C: Controller> ClosedLoop<'a, C> {
         let torque_command = self
             .input_model
             .wheel_torques_at(&heading, &evaluation.command()); // (17)
-        let saturated = self.actuator.saturate(&torque_command);
-        if !saturated.iter().all(|v| v.is_finite()) {
-            return Err(ControlError::NonFinite {
-                what: "wheel torque command",
-            });
-        }
+        let saturated = self.actuator.saturate_command(&torque_command)?;
         let applied_input = self.input_model.applied_input_at(&heading, &saturated);
         let torque = self.actuator.wheel_torque(lag, &saturated);
         let plant = self.plant;

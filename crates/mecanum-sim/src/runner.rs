@@ -83,6 +83,40 @@ impl RunSettings {
         }
     }
 
+    /// Checks that the step fits: `dt <= t_end`, the horizon a whole number
+    /// of steps and, in sampled mode, the sample period a whole number of
+    /// steps and the horizon a whole number of periods. Returns what is wrong.
+    pub fn check_steps(&self) -> Result<(), String> {
+        use crate::scenario::is_multiple;
+        if self.dt > self.t_end {
+            return Err(format!(
+                "step {} s is larger than the horizon {} s",
+                self.dt, self.t_end
+            ));
+        }
+        if !is_multiple(self.t_end, self.dt) {
+            return Err(format!(
+                "the horizon {} s is not a whole number of steps of {} s",
+                self.t_end, self.dt
+            ));
+        }
+        if let Some(sampling) = &self.sampling {
+            if !is_multiple(sampling.period, self.dt) {
+                return Err(format!(
+                    "the controller sample period {} s is not a whole multiple of the step {} s",
+                    sampling.period, self.dt
+                ));
+            }
+            if !is_multiple(self.t_end, sampling.period) {
+                return Err(format!(
+                    "the horizon {} s is not a whole number of controller sample periods ({} s)",
+                    self.t_end, sampling.period
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Number of steps, `round(t_end / dt)`.
     pub fn steps(&self) -> u64 {
         (self.t_end / self.dt).round() as u64
@@ -233,15 +267,10 @@ pub fn simulate_continuous<C: Controller>(
             &stage.torque_command.into(),
             s.actuator.limit,
         );
-        let in_detail = s.detail_window.is_some_and(|[a, b]| t >= a && t <= b);
-        if k % stride == 0 || in_detail {
+        let recording = Recording::at(s, k, stride, t);
+        if recording.any() {
             let sample = trace_sample(job.plant, &x, rk4.k1_mut(n), &stage, bound, error);
-            if k % stride == 0 {
-                response.trace.push(sample);
-            }
-            if in_detail {
-                response.detail.push(sample);
-            }
+            recording.push(&mut response, sample);
         }
         if k == steps {
             break;
@@ -276,6 +305,41 @@ impl Job<'_> {
             controller: self.controller.to_string(),
             t,
             what,
+        }
+    }
+}
+
+/// Which records step `k` at time `t` goes to: a trace row every `stride`
+/// steps, and every step inside the detail window.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Recording {
+    trace: bool,
+    detail: bool,
+}
+
+impl Recording {
+    /// The records of step `k`.
+    pub(crate) fn at(settings: &RunSettings, k: u64, stride: u64, t: f64) -> Self {
+        Recording {
+            trace: k % stride == 0,
+            detail: settings
+                .detail_window
+                .is_some_and(|[a, b]| t >= a && t <= b),
+        }
+    }
+
+    /// True if the step is recorded anywhere.
+    pub(crate) fn any(&self) -> bool {
+        self.trace || self.detail
+    }
+
+    /// Appends the step's sample where it belongs.
+    pub(crate) fn push(&self, response: &mut SimulationResponse, sample: TraceSample) {
+        if self.trace {
+            response.trace.push(sample);
+        }
+        if self.detail {
+            response.detail.push(sample);
         }
     }
 }

@@ -22,7 +22,7 @@ use std::time::Instant;
 
 use mecanum_control::integrate::{OdeSystem, Rk4, step_time};
 use mecanum_control::kinematics::Heading;
-use mecanum_control::{ControlError, ControlEvaluation, Controller, Reference};
+use mecanum_control::{ControlEvaluation, Controller, Reference};
 use nalgebra::Vector4;
 
 use crate::actuator::Actuator;
@@ -30,7 +30,7 @@ use crate::closed_loop::StageSample;
 use crate::metrics::MetricsAccumulator;
 use crate::response::SimulationResponse;
 use crate::runner::{
-    Job, RunFailure, Sampling, failure, start_recording, state_description, trace_sample,
+    Job, Recording, RunFailure, Sampling, failure, start_recording, state_description, trace_sample,
 };
 use crate::sensor::Sensor;
 use crate::time_cache::TimeCache;
@@ -111,13 +111,10 @@ pub fn simulate_sampled<C: Controller>(
             };
             let theta = measured.pose.z;
             let torque_command = job.input_model.wheel_torques(theta, &evaluation.command()); // (17)
-            let saturated = s.actuator.saturate(&torque_command);
-            if !saturated.iter().all(|v| v.is_finite()) {
-                let e = ControlError::NonFinite {
-                    what: "wheel torque command",
-                };
-                return Err(fail(control_error(t, e), response, &metrics));
-            }
+            let saturated = match s.actuator.saturate_command(&torque_command) {
+                Ok(saturated) => saturated,
+                Err(e) => return Err(fail(control_error(t, e), response, &metrics)),
+            };
             let applied_input = job.input_model.applied_input(theta, &saturated);
             if k < steps {
                 controller.state_derivative(
@@ -155,13 +152,12 @@ pub fn simulate_sampled<C: Controller>(
             &torque_command.into(),
             s.actuator.limit,
         );
-        let in_detail = s.detail_window.is_some_and(|[a, b]| t >= a && t <= b);
-        let record = k % stride == 0 || in_detail;
+        let recording = Recording::at(s, k, stride, t);
         let k1 = rk4.k1_mut(np);
-        if record || k < steps {
+        if recording.any() || k < steps {
             let Ok(()) = drive.derivative(t, &xp, k1);
         }
-        if record {
+        if recording.any() {
             let stage = StageSample {
                 t,
                 measurement,
@@ -172,12 +168,7 @@ pub fn simulate_sampled<C: Controller>(
                 applied_input,
             };
             let sample = trace_sample(plant, &xp, rk4.k1_mut(np), &stage, bound, error);
-            if k % stride == 0 {
-                response.trace.push(sample);
-            }
-            if in_detail {
-                response.detail.push(sample);
-            }
+            recording.push(&mut response, sample);
         }
         if k == steps {
             break;

@@ -754,17 +754,14 @@ impl Scenario {
         self.mismatch
             .validate()
             .map_err(|(key, msg)| (format!("mismatch.{key}"), msg))?;
-        let m = &self.mismatch;
-        let mut scaled = self.robot.parameters();
-        scaled.mass *= m.mass;
-        scaled.yaw_inertia *= m.yaw_inertia;
-        scaled.wheel_inertia *= m.wheel_inertia;
-        RobotModel::new(scaled).map(|_| ()).map_err(|e| {
-            (
-                "mismatch".to_string(),
-                format!("the plant's parameters (robot x mismatch) are invalid: {e}"),
-            )
-        })
+        RobotModel::new(self.plant_parameters())
+            .map(|_| ())
+            .map_err(|e| {
+                (
+                    "mismatch".to_string(),
+                    format!("the plant's parameters (robot x mismatch) are invalid: {e}"),
+                )
+            })
     }
 
     fn section(&self, kind: ControllerKind) -> bool {
@@ -788,13 +785,19 @@ impl Scenario {
         RobotModel::new(self.robot.parameters()).expect("validated")
     }
 
-    /// The plant: the nominal robot scaled by `[mismatch]`.
-    pub fn plant(&self) -> Plant {
+    /// The true robot's parameters: `[robot]` scaled by `[mismatch]`.
+    pub fn plant_parameters(&self) -> RobotParameters {
         let m = &self.mismatch;
         let mut parameters = self.robot.parameters();
         parameters.mass *= m.mass;
         parameters.yaw_inertia *= m.yaw_inertia;
         parameters.wheel_inertia *= m.wheel_inertia;
+        parameters
+    }
+
+    /// The plant: the nominal robot scaled by `[mismatch]`.
+    pub fn plant(&self) -> Plant {
+        let m = &self.mismatch;
         let mut friction = self.friction.clone();
         for i in 0..4 {
             friction.base[i] *= m.friction;
@@ -802,7 +805,7 @@ impl Scenario {
         }
         Plant {
             kind: self.plant.model,
-            model: RobotModel::new(parameters).expect("validated"),
+            model: RobotModel::new(self.plant_parameters()).expect("validated"),
             friction,
             disturbance: self.disturbance.clone(),
         }

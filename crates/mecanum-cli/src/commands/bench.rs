@@ -11,7 +11,7 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use mecanum_sim::bench::{LoopFixture, PlantFixture, paper_disturbed};
-use mecanum_sim::sweep::{RunOptions, Shard, Sweep, SweepOutcome, run_sweep};
+use mecanum_sim::sweep::{RunOptions, Shard, SweepOutcome, run_sweep};
 use mecanum_sim::{ControllerKind, PlantKind, RunSettings, run_scenario_with};
 
 use crate::error::CliError;
@@ -159,27 +159,8 @@ fn temp_dir(name: &str) -> PathBuf {
 /// Runs/minute of a sweep of `samples` x 3 controllers of 30 s at dt = 1e-3.
 fn sweep_throughput(samples: u64) -> Result<f64, CliError> {
     let dir = temp_dir("sweep");
-    std::fs::create_dir_all(&dir).map_err(|e| CliError::Failed(e.to_string()))?;
-    let failed = |e: std::io::Error| CliError::Failed(e.to_string());
-    std::fs::write(dir.join("base.toml"), mecanum_sim::bench::PAPER_DISTURBED).map_err(failed)?;
-    let sweep_text = format!(
-        r#"scenario = "base.toml"
-controllers = ["fxafc-g", "fxafc", "stsmc"]
-samples = {samples}
-seed = 1
-[overrides]
-"simulation.t_end" = 30.0
-"simulation.dt" = 1e-3
-"simulation.detail_window" = [20.0, 20.01]
-[[parameter]]
-key = "mismatch.mass"
-distribution = "uniform"
-low = 0.9
-high = 1.1
-"#
-    );
-    std::fs::write(dir.join("sweep.toml"), sweep_text).map_err(failed)?;
-    let sweep = Sweep::load(&dir.join("sweep.toml"))?;
+    let sweep = mecanum_sim::bench::throughput_sweep(&dir, samples)
+        .map_err(|e| CliError::Failed(format!("cannot set up the benchmark sweep: {e}")))?;
     let t = Instant::now();
     let outcome = run_sweep(
         &sweep,

@@ -86,32 +86,8 @@ fn settings_for(
         }
         set.t_end = t;
     }
-    if set.dt > set.t_end {
-        return Err(CliError::Input(format!(
-            "step {} s is larger than the horizon {} s",
-            set.dt, set.t_end
-        )));
-    }
-    if !mecanum_sim::scenario::is_multiple(set.t_end, set.dt) {
-        return Err(CliError::Input(format!(
-            "the horizon {} s is not a whole number of steps of {} s",
-            set.t_end, set.dt
-        )));
-    }
-    if let Some(sampling) = &set.sampling {
-        if !mecanum_sim::scenario::is_multiple(sampling.period, set.dt) {
-            return Err(CliError::Input(format!(
-                "--dt {}: the scenario's controller sample period {} s must be a whole multiple of the step",
-                set.dt, sampling.period
-            )));
-        }
-        if !mecanum_sim::scenario::is_multiple(set.t_end, sampling.period) {
-            return Err(CliError::Input(format!(
-                "--t-end {}: must be a whole number of controller sample periods ({} s)",
-                set.t_end, sampling.period
-            )));
-        }
-    }
+    set.check_steps()
+        .map_err(|e| CliError::Input(format!("--dt / --t-end: {e}")))?;
     // Keep the record interval a multiple of the step.
     let stride = (set.record_interval / set.dt).round().max(1.0);
     set.record_interval = stride * set.dt;
@@ -202,16 +178,9 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             settings.dt *= factor;
             settings.record_interval = settings.t_end; // metrics only
             settings.detail_window = None;
-            let fits = mecanum_sim::scenario::is_multiple(settings.t_end, settings.dt)
-                && settings
-                    .sampling
-                    .is_none_or(|s| mecanum_sim::scenario::is_multiple(s.period, settings.dt));
-            if !fits {
-                return Err(CliError::Input(format!(
-                    "--step-study {factor}: the step {} s does not divide the horizon {} s (or the scenario's sample period)",
-                    settings.dt, settings.t_end
-                )));
-            }
+            settings
+                .check_steps()
+                .map_err(|e| CliError::Input(format!("--step-study {factor}: {e}")))?;
             study_jobs.push(Job {
                 scenario: j.scenario,
                 kind: j.kind,
