@@ -46,6 +46,7 @@ pub struct MembershipSets {
 /// `q = D^2 / (2 s^2)`: `(d_{n+k}^2 - d_n^2) / 2 = k^2 q - k u`, so
 /// `mu_{n+-k} / mu_n = exp(+-k u) exp(-k^2 q)`. One exponential per input
 /// instead of one per set; equal to the direct formula to 1e-13 relative (tested).
+/// Used only when every `exp(-k^2 q)` is a normal number (`(n-1)^2 q < 708`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct UniformGrid {
     spacing: f64,
@@ -77,6 +78,12 @@ impl UniformGrid {
         let mut falloff = [0.0; MAX_SETS_PER_INPUT];
         for (k, f) in falloff.iter_mut().enumerate().take(n) {
             *f = libm::exp(-((k * k) as f64) * q);
+        }
+        // A subnormal falloff has lost digits (relative error up to 1e-5 at
+        // 1e-319), and the products built on it would keep that error: sets
+        // this narrow relative to their spacing take the direct path.
+        if !(falloff[n - 1] >= f64::MIN_POSITIVE) {
+            return None;
         }
         Some(UniformGrid {
             spacing,
@@ -391,6 +398,8 @@ mod tests {
     use proptest::prelude::*;
 
     proptest! {
+        #![proptest_config(crate::test_seed::seeded())]
+
         #[test]
         fn uniform_grid_path_equals_the_direct_formula(
             x in -50.0f64..50.0,
@@ -408,7 +417,11 @@ mod tests {
             }
             let spreads = [spread; MAX_SETS_PER_INPUT];
             let sets = MembershipSets::new(0, &centres[..count], &spreads[..count]).unwrap();
-            prop_assert!(sets.uniform.is_some());
+            // Detected unless the far sets' falloff exp(-k^2 q) is subnormal.
+            let q = spacing * spacing / (2.0 * spread * spread);
+            if (((count - 1) * (count - 1)) as f64) * q < 700.0 {
+                prop_assert!(sets.uniform.is_some());
+            }
             // Reference: exp(-((x-c_l)^2 - (x-c_n)^2) / (2 s^2)) with the
             // difference of squares factored, (c_n - c_l)(2x - c_l - c_n),
             // which does not cancel far from the grid (the direct path does).
@@ -416,8 +429,11 @@ mod tests {
                 .min_by(|a, b| (x - centres[*a]).abs().total_cmp(&(x - centres[*b]).abs()))
                 .unwrap();
             let cn = centres[nearest];
-            // Far outside the grid both calls take the direct path.
-            prop_assume!(((x - cn) * spacing / (spread * spread)).abs() <= UNIFORM_MAX_EXPONENT);
+            // Far outside the grid both calls take the direct path: nothing
+            // to compare (not a reject, which would cap the case count).
+            if ((x - cn) * spacing / (spread * spread)).abs() > UNIFORM_MAX_EXPONENT {
+                return Ok(());
+            }
             let mut direct = [0.0; MAX_SETS_PER_INPUT];
             let mut sum = 0.0;
             for l in 0..count {
@@ -446,6 +462,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::test_seed::seeded())]
+
         #[test]
         fn expanded_dot3_equals_the_rule_by_rule_sum(
             x in proptest::array::uniform4(-3.0f64..3.0),
@@ -560,6 +578,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::test_seed::seeded())]
+
         #[test]
         fn partition_of_unity(x in prop::array::uniform4(-1e6..1e6f64)) {
             let v = FuzzyBasis::default().evaluate(&x);

@@ -233,6 +233,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::test_seed::seeded())]
+
         #[test]
         fn world_wheel_round_trip(theta in -10.0..10.0f64, vx in -5.0..5.0f64, vy in -5.0..5.0f64, w in -3.0..3.0f64) {
             let (k, _) = kin();

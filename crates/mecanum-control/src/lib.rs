@@ -70,6 +70,8 @@ pub mod params;
 pub mod performance;
 pub mod reference;
 pub mod stsmc;
+#[cfg(test)]
+mod test_seed;
 
 pub use controller::{ControlEvaluation, Controller, Measurement};
 pub use dynamics::RobotModel;

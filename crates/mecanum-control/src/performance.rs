@@ -139,6 +139,8 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(crate::test_seed::seeded())]
+
         #[test]
         fn round_trip(z in -0.999..0.999f64, eta in 0.01..100.0f64) {
             let e = z * eta;
