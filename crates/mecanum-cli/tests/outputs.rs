@@ -98,19 +98,65 @@ fn complete_csv(path: &Path) -> bool {
             .all(|r| r.map(|r| r.len() == width).unwrap_or(false))
 }
 
+/// When the test sends SIGINT to `reproduce`.
+#[derive(Clone, Copy, Debug)]
+enum Moment {
+    /// This long after the start (while the runs are computed).
+    AfterStart(u64),
+    /// This long after the first figure file (or its temporary) appears,
+    /// that is while figures are being encoded and written.
+    AfterFirstFigure(u64),
+}
+
+/// Waits until `moment`, or until the child has exited.
+fn wait_for(moment: Moment, dir: &Path, child: &mut std::process::Child) {
+    match moment {
+        Moment::AfterStart(ms) => std::thread::sleep(Duration::from_millis(ms)),
+        Moment::AfterFirstFigure(ms) => {
+            let figure_started = || {
+                std::fs::read_dir(dir)
+                    .map(|entries| {
+                        entries
+                            .filter_map(|e| e.ok())
+                            .any(|e| e.file_name().to_string_lossy().starts_with("fig"))
+                    })
+                    .unwrap_or(false)
+            };
+            while !figure_started() {
+                if child.try_wait().unwrap().is_some() {
+                    return;
+                }
+                std::thread::sleep(Duration::from_micros(500));
+            }
+            std::thread::sleep(Duration::from_millis(ms));
+        }
+    }
+}
+
 #[test]
 fn interrupted_reproduce_leaves_complete_files_or_none() {
-    // Interrupt at several moments of a 100 s run at dt = 5e-4 (about 2 s of
-    // work), including while files are being written.
+    // Interrupt a 100 s run at dt = 5e-4 (about 2 s of work) while it
+    // computes, and at several moments while it writes its figures, where a
+    // temporary file is most likely to be caught.
+    use Moment::*;
+    let moments = [
+        AfterStart(300),
+        AfterStart(900),
+        AfterFirstFigure(0),
+        AfterFirstFigure(2),
+        AfterFirstFigure(10),
+        AfterFirstFigure(30),
+        AfterFirstFigure(80),
+    ];
     let mut interrupted = 0;
-    for (i, delay_ms) in [300u64, 900, 1500, 1900, 2200, 2600].iter().enumerate() {
+    for (i, moment) in moments.into_iter().enumerate() {
         let dir = temp_dir(&format!("sigint-{i}"));
         let mut child = reproduce(&dir, "2", &["--dt", "5e-4"])
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::null())
             .spawn()
             .unwrap();
-        std::thread::sleep(Duration::from_millis(*delay_ms));
+        wait_for(moment, &dir, &mut child);
         // SAFETY: sending a signal to our own child process.
         unsafe {
             libc::kill(child.id() as i32, libc::SIGINT);
@@ -121,15 +167,15 @@ fn interrupted_reproduce_leaves_complete_files_or_none() {
         match status.code() {
             Some(130) => interrupted += 1,
             Some(0) => {}
-            other => panic!("unexpected exit {other:?} after {delay_ms} ms"),
+            other => panic!("unexpected exit {other:?} at {moment:?}"),
         }
         if dir.exists() {
             for entry in std::fs::read_dir(&dir).unwrap() {
                 let path = entry.unwrap().path();
                 let name = path.file_name().unwrap().to_string_lossy().to_string();
-                assert!(!name.contains(".tmp"), "{name} left after {delay_ms} ms");
+                assert!(!name.contains(".tmp"), "{name} left at {moment:?}");
                 if name.ends_with(".csv") {
-                    assert!(complete_csv(&path), "{name} truncated after {delay_ms} ms");
+                    assert!(complete_csv(&path), "{name} truncated at {moment:?}");
                 }
                 if name.ends_with(".json") {
                     let text = std::fs::read_to_string(&path).unwrap();
@@ -145,13 +191,17 @@ fn interrupted_reproduce_leaves_complete_files_or_none() {
                         "{name}: no PNG end chunk"
                     );
                 }
+                if name.ends_with(".svg") {
+                    let text = std::fs::read_to_string(&path).unwrap();
+                    assert!(text.trim_end().ends_with("</svg>"), "{name}: no </svg>");
+                }
             }
         }
         let _ = std::fs::remove_dir_all(&dir);
     }
     assert!(
         interrupted >= 2,
-        "only {interrupted} runs were interrupted: the delays are too long"
+        "only {interrupted} runs were interrupted: the moments are too late"
     );
 }
 

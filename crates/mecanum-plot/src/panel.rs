@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
+use mecanum_sim::writers::write_atomic;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -188,8 +189,11 @@ fn draw_grid<DB: DrawingBackend>(
     root.present().map_err(|e| e.to_string())
 }
 
-/// Renders `panels` on a grid with `cols` columns to `<stem>.png` and `<stem>.svg`,
-/// each written to a temporary name first and renamed into place.
+/// Renders `panels` on a grid with `cols` columns to `<stem>.png` and `<stem>.svg`.
+///
+/// Both images are drawn in memory and written with
+/// [`mecanum_sim::writers::write_atomic`] (a temporary name, then a rename),
+/// so an interrupted command leaves each figure whole or absent.
 pub fn render(
     stem: &Path,
     title: &str,
@@ -200,34 +204,47 @@ pub fn render(
     register_font();
     let rows = panels.len().div_ceil(cols) as u32;
     let size = (panel_size.0 * cols as u32, panel_size.1 * rows + 40);
-    for ext in ["png", "svg"] {
-        let path = stem.with_extension(ext);
-        let tmp = stem.with_extension(format!("tmp.{ext}"));
-        let err = |message: String| PlotError {
-            path: path.clone(),
-            message,
-        };
-        if ext == "png" {
-            draw_grid(
-                BitMapBackend::new(&tmp, size).into_drawing_area(),
-                title,
-                panels,
-                cols,
-            )
-            .map_err(err)?;
-        } else {
-            draw_grid(
-                SVGBackend::new(&tmp, size).into_drawing_area(),
-                title,
-                panels,
-                cols,
-            )
-            .map_err(err)?;
-        }
-        std::fs::rename(&tmp, &path).map_err(|e| PlotError {
-            path: path.clone(),
-            message: e.to_string(),
-        })?;
-    }
+    let png_path = stem.with_extension("png");
+    let svg_path = stem.with_extension("svg");
+    let failed = |path: &Path| {
+        let path = path.to_path_buf();
+        move |message: String| PlotError { path, message }
+    };
+
+    let mut rgb = vec![255u8; size.0 as usize * size.1 as usize * 3];
+    draw_grid(
+        BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area(),
+        title,
+        panels,
+        cols,
+    )
+    .map_err(failed(&png_path))?;
+    let png = encode_png(&rgb, size).map_err(failed(&png_path))?;
+    write_atomic(&png_path, &png).map_err(|e| failed(&png_path)(e.source.to_string()))?;
+
+    let mut svg = String::new();
+    draw_grid(
+        SVGBackend::with_string(&mut svg, size).into_drawing_area(),
+        title,
+        panels,
+        cols,
+    )
+    .map_err(failed(&svg_path))?;
+    write_atomic(&svg_path, svg.as_bytes()).map_err(|e| failed(&svg_path)(e.source.to_string()))?;
     Ok(())
+}
+
+/// Encodes an 8-bit RGB buffer of `size` (width, height) as PNG bytes.
+fn encode_png(rgb: &[u8], size: (u32, u32)) -> Result<Vec<u8>, String> {
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, size.0, size.1);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    // Per-row filter choice: plots are mostly flat colour, which it
+    // compresses several times better than a fixed filter.
+    encoder.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+    let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+    writer.write_image_data(rgb).map_err(|e| e.to_string())?;
+    writer.finish().map_err(|e| e.to_string())?;
+    Ok(bytes)
 }

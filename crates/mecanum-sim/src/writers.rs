@@ -3,6 +3,7 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use crate::response::TraceSample;
 
@@ -16,9 +17,27 @@ pub struct WriteError {
     pub source: std::io::Error,
 }
 
+/// Held by [`write_atomic`] from the creation of a temporary file to its
+/// rename, so whoever holds it knows that no temporary file of this process
+/// exists.
+static OUTPUT_LOCK: Mutex<()> = Mutex::new(());
+
+/// Waits until no result file of this process is half-written, and keeps any
+/// new one from starting while the returned guard lives.
+///
+/// For an interrupt handler: it takes the guard and exits the process while
+/// holding it, so every result file is either complete under its final name
+/// or was never created. Writers that run meanwhile block in
+/// [`write_atomic`] until the process is gone.
+pub fn hold_outputs() -> MutexGuard<'static, ()> {
+    OUTPUT_LOCK.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
 /// Writes `bytes` to `path` atomically: `path.tmp` first, then a rename; on
-/// failure the temporary file is removed and `path` is untouched.
+/// failure the temporary file is removed and `path` is untouched. Writes are
+/// serialised by the lock of [`hold_outputs`].
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+    let _no_interrupt_meanwhile = hold_outputs();
     let err = |source| WriteError {
         path: path.to_path_buf(),
         source,
@@ -87,6 +106,27 @@ mod tests {
         write_atomic(&p, b"t,x\n0,1\n").unwrap();
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "t,x\n0,1\n");
         assert!(!dir.join("a.csv.tmp").exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn no_file_is_started_while_the_outputs_are_held() {
+        let dir = std::env::temp_dir().join(format!("mecanum-hold-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("held.csv");
+        let held = hold_outputs();
+        let writer = {
+            let p = p.clone();
+            std::thread::spawn(move || write_atomic(&p, b"t\n0\n"))
+        };
+        // However long the holder waits, the writer cannot have created
+        // anything: not the file, not its temporary.
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        let names: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert!(names.is_empty(), "{names:?} written while held");
+        drop(held);
+        writer.join().unwrap().unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "t\n0\n");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

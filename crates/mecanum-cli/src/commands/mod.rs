@@ -29,7 +29,6 @@ pub fn prepare_output(dir: &Path, force: bool) -> Result<(), CliError> {
     }
     std::fs::create_dir_all(dir)
         .map_err(|e| CliError::Failed(format!("cannot create {}: {e}", dir.display())))?;
-    crate::interrupt::watch(dir);
     Ok(())
 }
 

@@ -58,7 +58,6 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         stop_after: args.stop_after,
         progress: Some(&progress),
     };
-    crate::interrupt::watch(&args.out);
     let started = Instant::now();
     let outcome = pool
         .install(|| run_sweep(&sweep, shard, &args.out, &options))

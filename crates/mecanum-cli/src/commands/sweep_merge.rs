@@ -23,7 +23,6 @@ pub struct Args {
 
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
-    crate::interrupt::watch(&args.out);
     let rows = merge_shards(&args.shards, &args.out, args.force)
         .map_err(|e| CliError::Input(e.to_string()))?;
     let manifest = Manifest::read(&args.out).map_err(|e| CliError::Failed(e.to_string()))?;
