@@ -475,6 +475,44 @@ fn sweep_problems() {
         &[],
         &["samples", "between 1 and 1000000", "about 1 KB per run"],
     );
+    // Override problems point at the quoted key inside [overrides] (line 7).
+    sweep_refused(
+        "override-invalid-value",
+        &SWEEP.replace("\"simulation.dt\" = 1e-3", "\"simulation.dt\" = -1e-3"),
+        &[],
+        &[
+            "sweep.toml:7:1",
+            "overrides.\"simulation.dt\"",
+            "must be a finite number > 0",
+        ],
+    );
+    sweep_refused(
+        "override-misspelt-table",
+        &SWEEP.replace("\"simulation.dt\" = 1e-3", "\"simulaton.dt\" = 1e-3"),
+        &[],
+        &[
+            "sweep.toml:7:1",
+            "unknown field `simulaton`",
+            "did you mean `simulation`?",
+        ],
+    );
+    sweep_refused(
+        "override-not-an-array",
+        &SWEEP.replace("\"simulation.dt\" = 1e-3", "\"simulation.dt[2]\" = 1e-3"),
+        &[],
+        &["sweep.toml:7:1", "not an array"],
+    );
+    sweep_refused(
+        "missing-base-scenario",
+        &SWEEP.replace("base.toml", "nope.toml"),
+        &[],
+        &[
+            "sweep.toml:1:1",
+            "the base scenario",
+            "nope.toml",
+            "cannot read",
+        ],
+    );
     for spec in ["3/2", "0/0", "1/0", "x"] {
         sweep_refused(
             &format!("shard-{}", spec.replace('/', "-")),

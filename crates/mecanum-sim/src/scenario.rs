@@ -1121,20 +1121,24 @@ pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
 /// The byte span of a dotted key path (`a.b[2].c`) in TOML text, if present;
 /// falls back to the nearest enclosing key that is present.
 pub fn key_span(text: &str, path: &str) -> Option<Range<usize>> {
-    use toml::de::{DeTable, DeValue};
-    let doc = DeTable::parse(text).ok()?;
-    let mut parts: Vec<(String, Option<usize>)> = Vec::new();
+    let mut parts: Vec<(&str, Option<usize>)> = Vec::new();
     for seg in path.split('.').filter(|s| !s.is_empty()) {
         match seg.split_once('[') {
-            Some((name, idx)) => {
-                parts.push((name.to_string(), idx.trim_end_matches(']').parse().ok()))
-            }
-            None => parts.push((seg.to_string(), None)),
+            Some((name, idx)) => parts.push((name, idx.trim_end_matches(']').parse().ok())),
+            None => parts.push((seg, None)),
         }
     }
+    key_span_in(text, &parts)
+}
+
+/// [`key_span`] for a path given as (key, optional array index) segments, so
+/// a key may itself contain dots (a quoted TOML key like `"simulation.t_end"`).
+pub fn key_span_in(text: &str, parts: &[(&str, Option<usize>)]) -> Option<Range<usize>> {
+    use toml::de::{DeTable, DeValue};
+    let doc = DeTable::parse(text).ok()?;
     let mut table = doc.get_ref();
     let mut best: Option<Range<usize>> = None;
-    for (name, index) in parts {
+    for &(name, index) in parts {
         let Some((key, value)) = table.iter().find(|(k, _)| k.get_ref().as_ref() == name) else {
             return best;
         };

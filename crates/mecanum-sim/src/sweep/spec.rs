@@ -28,7 +28,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::scenario::{
-    ControllerKind, Scenario, ScenarioError, key_span, read_input_file, with_suggestion,
+    ControllerKind, Scenario, ScenarioError, key_span, key_span_in, read_input_file,
+    with_suggestion,
 };
 use crate::sweep::path::{KeyPath, set_number};
 
@@ -216,12 +217,15 @@ impl Sweep {
             ));
         }
         let scenario_file = path.parent().unwrap_or(Path::new(".")).join(&spec.scenario);
-        let scenario_text = std::fs::read_to_string(&scenario_file).map_err(|e| {
+        // Read with the same size limit as any input file; a problem is
+        // reported at this file's `scenario` key.
+        let scenario_text = read_input_file(&scenario_file).map_err(|e| {
             locate(
                 "scenario",
                 format!(
-                    "cannot read the base scenario {}: {e}",
-                    scenario_file.display()
+                    "the base scenario {}: {}",
+                    scenario_file.display(),
+                    e.message
                 ),
             )
         })?;
@@ -242,18 +246,41 @@ impl Sweep {
         }
         let mut base: toml::Table = toml::from_str(&scenario_text)
             .map_err(|e| locate("scenario", format!("cannot parse the base scenario: {e}")))?;
+        // At the quoted key inside [overrides], e.g. "simulation.t_end".
+        let locate_override = |key: &str, message: String| {
+            let span = key_span_in(&text, &[("overrides", None), (key, None)]);
+            ScenarioError::at(&file, &text, &format!("overrides.{key:?}"), message, span)
+        };
         for (key, value) in &spec.overrides {
             let path = KeyPath::parse(key)
-                .map_err(|m| locate("overrides", format!("key {key:?}: {m}")))?;
+                .map_err(|m| locate_override(key, format!("key {key:?}: {m}")))?;
             path.set(&mut base, value.clone())
-                .map_err(|m| locate("overrides", format!("key {key:?}: {m}")))?;
+                .map_err(|m| locate_override(key, format!("key {key:?}: {m}")))?;
         }
-        let overridden = build_scenario(&base);
-        if let Err(message) = overridden {
-            return Err(locate(
-                "overrides",
-                format!("the base scenario with these overrides is invalid: {message}"),
-            ));
+        if let Err((scenario_key, message)) = build_scenario_keyed(&base) {
+            let message = format!(
+                "the base scenario with these overrides is invalid: `{scenario_key}`: {message}"
+            );
+            // At the override that set the offending value if one did: the
+            // same key, or the only override under the offending key or above it.
+            let nested = |outer: &str, inner: &str| {
+                inner
+                    .strip_prefix(outer)
+                    .is_some_and(|rest| rest.starts_with('.') || rest.starts_with('['))
+            };
+            let exact = spec.overrides.keys().find(|k| **k == scenario_key);
+            let mut related = spec
+                .overrides
+                .keys()
+                .filter(|k| nested(&scenario_key, k) || nested(k, &scenario_key));
+            let culprit = exact.or(match (related.next(), related.next()) {
+                (Some(only), None) => Some(only),
+                _ => None,
+            });
+            return Err(match culprit {
+                Some(key) => locate_override(key, message),
+                None => locate("overrides", message),
+            });
         }
         let mut parameters: Vec<Parameter> = Vec::new();
         for (i, p) in spec.parameters.iter().enumerate() {
@@ -306,14 +333,17 @@ impl Sweep {
 
 /// Deserialises and validates a scenario table; the error names the key.
 pub fn build_scenario(table: &toml::Table) -> Result<Scenario, String> {
+    build_scenario_keyed(table).map_err(|(key, message)| format!("`{key}`: {message}"))
+}
+
+/// [`build_scenario`] with the failing scenario key apart from the message.
+fn build_scenario_keyed(table: &toml::Table) -> Result<Scenario, (String, String)> {
     let scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table.clone()))
         .map_err(|e| {
             let key = e.path().to_string();
-            format!("`{key}`: {}", with_suggestion(e.into_inner().message()))
+            (key, with_suggestion(e.into_inner().message()))
         })?;
-    scenario
-        .validate()
-        .map_err(|(key, message)| format!("`{key}`: {message}"))?;
+    scenario.validate()?;
     Ok(scenario)
 }
 
