@@ -15,7 +15,7 @@ use mecanum_control::integrate::{Rk4, step_time};
 use mecanum_control::{
     AnyReference, ControlError, ControlEvaluation, Controller, PrescribedPerformance, RobotModel,
 };
-use nalgebra::Vector3;
+use nalgebra::{Vector3, Vector4};
 
 use crate::Plant;
 use crate::actuator::Actuator;
@@ -257,15 +257,14 @@ pub fn simulate_continuous<C: Controller>(
             Ok(stage) => stage,
             Err(e) => return Err(fail(control_error(t, e), response, &metrics)),
         };
-        let bound = [s.scoring_funnel.bound(t).0; 3];
-        let error: [f64; 3] = (stage.measurement.pose - stage.reference.pose).into();
-        metrics.push(
+        let (bound, error) = score_step(
+            &mut metrics,
+            s,
             t,
-            &error,
-            &bound,
-            &stage.torque.into(),
-            &stage.torque_command.into(),
-            s.actuator.limit,
+            &stage.measurement.pose,
+            &stage.reference.pose,
+            &stage.torque,
+            &stage.torque_command,
         );
         let recording = Recording::at(s, k, stride, t);
         if recording.any() {
@@ -279,10 +278,9 @@ pub fn simulate_continuous<C: Controller>(
         if let Err(e) = rk4.step_given_k1_to(&mut system, t, s.dt, t_next, &mut x) {
             return Err(fail(control_error(t, e), response, &metrics));
         }
-        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            let what = state_description(job.plant, controller, system.plant_dimension(), i);
-            let error = job.diverged(step_time(0.0, s.dt, k + 1), what);
-            return Err(fail(error, response, &metrics));
+        let at = step_time(0.0, s.dt, k + 1);
+        if let Err(e) = job.check_finite(controller, &x, 0, system.plant_dimension(), at) {
+            return Err(fail(e, response, &metrics));
         }
     }
     response.metrics = metrics.finish(started.elapsed().as_secs_f64());
@@ -299,14 +297,51 @@ impl Job<'_> {
         }
     }
 
-    /// A divergence of this job at `t`.
-    pub(crate) fn diverged(&self, t: f64, what: String) -> RunError {
-        RunError::Diverged {
-            controller: self.controller.to_string(),
-            t,
-            what,
+    /// A divergence at `t` if some entry of `values` is not finite; `values`
+    /// starts at entry `offset` of the joint state `[plant | drive lag |
+    /// controller]`, whose plant and drive part has `plant_dimension` entries.
+    pub(crate) fn check_finite<C: Controller>(
+        &self,
+        controller: &C,
+        values: &[f64],
+        offset: usize,
+        plant_dimension: usize,
+        t: f64,
+    ) -> Result<(), RunError> {
+        match values.iter().position(|v| !v.is_finite()) {
+            None => Ok(()),
+            Some(i) => Err(RunError::Diverged {
+                controller: self.controller.to_string(),
+                t,
+                what: state_description(self.plant, controller, plant_dimension, offset + i),
+            }),
         }
     }
+}
+
+/// Scores one step in `metrics` (true pose against the reference, the
+/// scoring funnel, applied and commanded torques), alike in both modes;
+/// returns the funnel bound and the error for the trace.
+pub(crate) fn score_step(
+    metrics: &mut MetricsAccumulator,
+    s: &RunSettings,
+    t: f64,
+    pose: &Vector3<f64>,
+    reference_pose: &Vector3<f64>,
+    torque: &Vector4<f64>,
+    torque_command: &Vector4<f64>,
+) -> ([f64; 3], [f64; 3]) {
+    let bound = [s.scoring_funnel.bound(t).0; 3];
+    let error: [f64; 3] = (pose - reference_pose).into();
+    metrics.push(
+        t,
+        &error,
+        &bound,
+        &(*torque).into(),
+        &(*torque_command).into(),
+        s.actuator.limit,
+    );
+    (bound, error)
 }
 
 /// Which records step `k` at time `t` goes to: a trace row every `stride`
@@ -376,7 +411,7 @@ pub(crate) fn failure(
 }
 
 /// Names joint-state entry `i` (`[plant | drive lag | controller]`) for errors.
-pub(crate) fn state_description<C: Controller>(
+fn state_description<C: Controller>(
     plant: &Plant,
     controller: &C,
     plant_dimension: usize,

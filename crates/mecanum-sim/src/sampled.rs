@@ -30,7 +30,7 @@ use crate::closed_loop::StageSample;
 use crate::metrics::MetricsAccumulator;
 use crate::response::SimulationResponse;
 use crate::runner::{
-    Job, Recording, RunFailure, Sampling, failure, start_recording, state_description, trace_sample,
+    Job, Recording, RunFailure, Sampling, failure, score_step, start_recording, trace_sample,
 };
 use crate::sensor::Sensor;
 use crate::time_cache::TimeCache;
@@ -91,7 +91,6 @@ pub fn simulate_sampled<C: Controller>(
     let fail =
         |error, response, metrics: &MetricsAccumulator| failure(error, response, metrics, started);
     let control_error = |t, source| job.control_error(t, source);
-    let diverged = |t, what: &str| job.diverged(t, what.to_string());
     // The latest sample, held between samples.
     let mut held = None;
     for k in 0..=steps {
@@ -128,10 +127,9 @@ pub fn simulate_sampled<C: Controller>(
                 for (x, d) in xc.iter_mut().zip(&dxc) {
                     *x += ts * d;
                 }
-                if let Some(i) = xc.iter().position(|v| !v.is_finite()) {
-                    let at = step_time(0.0, s.dt, k + substeps);
-                    let what = state_description(plant, controller, np, np + i);
-                    return Err(fail(diverged(at, &what), response, &metrics));
+                let at = step_time(0.0, s.dt, k + substeps);
+                if let Err(e) = job.check_finite(controller, &xc, np, np, at) {
+                    return Err(fail(e, response, &metrics));
                 }
             }
             drive.saturated = saturated;
@@ -142,15 +140,14 @@ pub fn simulate_sampled<C: Controller>(
         let torque = s.actuator.wheel_torque(lag, &drive.saturated);
         let measurement = plant.measure(&xp);
         let reference = job.reference.sample(t);
-        let bound = [s.scoring_funnel.bound(t).0; 3];
-        let error: [f64; 3] = (measurement.pose - reference.pose).into();
-        metrics.push(
+        let (bound, error) = score_step(
+            &mut metrics,
+            s,
             t,
-            &error,
-            &bound,
-            &torque.into(),
-            &torque_command.into(),
-            s.actuator.limit,
+            &measurement.pose,
+            &reference.pose,
+            &torque,
+            &torque_command,
         );
         let recording = Recording::at(s, k, stride, t);
         let k1 = rk4.k1_mut(np);
@@ -175,10 +172,9 @@ pub fn simulate_sampled<C: Controller>(
         }
         let t_next = step_time(0.0, s.dt, k + 1);
         let Ok(()) = rk4.step_given_k1_to(&mut drive, t, s.dt, t_next, &mut xp);
-        if let Some(i) = xp.iter().position(|v| !v.is_finite()) {
-            let at = step_time(0.0, s.dt, k + 1);
-            let what = state_description(plant, controller, np, i);
-            return Err(fail(diverged(at, &what), response, &metrics));
+        let at = step_time(0.0, s.dt, k + 1);
+        if let Err(e) = job.check_finite(controller, &xp, 0, np, at) {
+            return Err(fail(e, response, &metrics));
         }
     }
     response.metrics = metrics.finish(started.elapsed().as_secs_f64());
