@@ -1,11 +1,11 @@
 //! `mecanum sweep`: a Monte Carlo robustness sweep, resumable and shardable.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use mecanum_plot::sweep_figures;
-use mecanum_sim::sweep::{RunOptions, Shard, Sweep, SweepOutcome, run_sweep};
+use mecanum_sim::sweep::{RunOptions, Shard, Sweep, SweepOutcome, SweepResults, run_sweep};
 
 use crate::error::CliError;
 
@@ -71,25 +71,17 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         SweepOutcome::Stopped { done, total } => Err(CliError::Failed(format!(
             "sweep stopped after {done} of {total} runs; run the same command again to resume"
         ))),
-        SweepOutcome::Complete { rows, ran } => {
-            let controllers: Vec<String> = sweep
-                .controllers
-                .iter()
-                .map(|c| c.name().to_string())
-                .collect();
+        SweepOutcome::Complete { results, ran } => {
             let title = format!(
                 "{} (shard {shard}, {} samples)",
                 sweep.file.display(),
                 shard.range(sweep.samples).count()
             );
-            sweep_figures(&args.out, &title, &rows, &controllers, &sweep.keys())
-                .map_err(|e| CliError::Failed(e.to_string()))?;
-            let summary = std::fs::read_to_string(args.out.join("summary.md")).unwrap_or_default();
-            print!("{summary}");
+            print_results(&args.out, &title, &results)?;
             if ran == 0 {
                 println!(
                     "\nall {} runs were already in the journal; results rewritten in {}",
-                    rows.len(),
+                    results.rows.len(),
                     args.out.display()
                 );
             } else {
@@ -103,4 +95,13 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             Ok(())
         }
     }
+}
+
+/// Draws the sweep figures into `out` and prints the summary.
+pub fn print_results(out: &Path, title: &str, results: &SweepResults) -> Result<(), CliError> {
+    let m = &results.manifest;
+    sweep_figures(out, title, &results.rows, &m.controllers, &m.keys)
+        .map_err(|e| CliError::Failed(e.to_string()))?;
+    print!("{}", results.summary);
+    Ok(())
 }

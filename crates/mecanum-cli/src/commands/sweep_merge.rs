@@ -2,8 +2,7 @@
 
 use std::path::PathBuf;
 
-use mecanum_plot::sweep_figures;
-use mecanum_sim::sweep::{Manifest, merge_shards};
+use mecanum_sim::sweep::merge_shards;
 
 use crate::error::CliError;
 
@@ -23,24 +22,11 @@ pub struct Args {
 
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
-    let rows = merge_shards(&args.shards, &args.out, args.force)
+    let results = merge_shards(&args.shards, &args.out, args.force)
         .map_err(|e| CliError::Input(e.to_string()))?;
-    let manifest = Manifest::read(&args.out).map_err(|e| CliError::Failed(e.to_string()))?;
     let title = format!(
         "{} (merged, {} samples)",
-        manifest.sweep_file, manifest.samples
+        results.manifest.sweep_file, results.manifest.samples
     );
-    sweep_figures(
-        &args.out,
-        &title,
-        &rows,
-        &manifest.controllers,
-        &manifest.keys,
-    )
-    .map_err(|e| CliError::Failed(e.to_string()))?;
-    print!(
-        "{}",
-        std::fs::read_to_string(args.out.join("summary.md")).unwrap_or_default()
-    );
-    Ok(())
+    super::sweep::print_results(&args.out, &title, &results)
 }

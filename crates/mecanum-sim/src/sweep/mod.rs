@@ -15,5 +15,7 @@ pub mod spec;
 pub mod summary;
 
 pub use row::{RunStatus, SweepRow};
-pub use run::{Manifest, RunOptions, Shard, SweepError, SweepOutcome, merge_shards, run_sweep};
+pub use run::{
+    Manifest, RunOptions, Shard, SweepError, SweepOutcome, SweepResults, merge_shards, run_sweep,
+};
 pub use spec::Sweep;

@@ -131,6 +131,10 @@ pub const JOURNAL: &str = "journal.jsonl";
 pub const RUNS_JSONL: &str = "runs.jsonl";
 /// Final rows, CSV.
 pub const RUNS_CSV: &str = "runs.csv";
+/// Per-controller summary, JSON.
+pub const SUMMARY_JSON: &str = "summary.json";
+/// Per-controller summary, Markdown.
+pub const SUMMARY_MD: &str = "summary.md";
 
 /// Why a sweep could not run or finish.
 #[derive(Debug, thiserror::Error)]
@@ -159,13 +163,24 @@ pub struct RunOptions<'a> {
     pub progress: Option<&'a (dyn Fn(u64, u64) + Sync)>,
 }
 
+/// A finished sweep (or shard, or merge) as its final files hold it.
+#[derive(Debug)]
+pub struct SweepResults {
+    /// The directory's manifest.
+    pub manifest: Manifest,
+    /// All rows, sorted by (sample, controller).
+    pub rows: Vec<SweepRow>,
+    /// `summary.md`'s text.
+    pub summary: String,
+}
+
 /// How an invocation ended.
 #[derive(Debug)]
 pub enum SweepOutcome {
     /// Every run of the shard is done; the final files are written.
     Complete {
-        /// All rows, sorted.
-        rows: Vec<SweepRow>,
+        /// What the final files hold.
+        results: SweepResults,
         /// Runs done by this invocation (the rest came from the journal).
         ran: u64,
     },
@@ -245,8 +260,15 @@ pub fn run_sweep(
         });
     }
     sort_rows(&mut done, &manifest.controllers);
-    write_results(dir, &manifest, &done)?;
-    Ok(SweepOutcome::Complete { rows: done, ran })
+    let summary = write_results(dir, &manifest, &done)?;
+    Ok(SweepOutcome::Complete {
+        results: SweepResults {
+            manifest,
+            rows: done,
+            summary,
+        },
+        ran,
+    })
 }
 
 fn directory(dir: &Path, message: String) -> SweepError {
@@ -292,8 +314,8 @@ fn open_directory(
         JOURNAL,
         RUNS_JSONL,
         RUNS_CSV,
-        "summary.json",
-        "summary.md",
+        SUMMARY_JSON,
+        SUMMARY_MD,
         MANIFEST,
     ] {
         let path = dir.join(name);
@@ -337,8 +359,13 @@ fn read_journal(dir: &Path, manifest: &Manifest) -> Result<Vec<SweepRow>, SweepE
     Ok(rows)
 }
 
-/// Writes runs.jsonl, runs.csv, summary.json and summary.md for sorted, complete rows.
-pub fn write_results(dir: &Path, manifest: &Manifest, rows: &[SweepRow]) -> Result<(), WriteError> {
+/// Writes runs.jsonl, runs.csv, summary.json and summary.md for sorted,
+/// complete rows; returns the summary's Markdown.
+pub fn write_results(
+    dir: &Path,
+    manifest: &Manifest,
+    rows: &[SweepRow],
+) -> Result<String, WriteError> {
     write_atomic(&dir.join(RUNS_JSONL), rows_jsonl(rows).as_bytes())?;
     write_atomic(
         &dir.join(RUNS_CSV),
@@ -346,7 +373,7 @@ pub fn write_results(dir: &Path, manifest: &Manifest, rows: &[SweepRow]) -> Resu
     )?;
     let summaries = summarize(rows, &manifest.controllers);
     write_json(
-        &dir.join("summary.json"),
+        &dir.join(SUMMARY_JSON),
         &serde_json::json!({
             "sweep_file": manifest.sweep_file,
             "fingerprint": manifest.fingerprint,
@@ -362,10 +389,9 @@ pub fn write_results(dir: &Path, manifest: &Manifest, rows: &[SweepRow]) -> Resu
         "Sweep `{}`: {} samples, shard {}, seed {}",
         manifest.sweep_file, manifest.samples, manifest.shard, manifest.seed
     );
-    write_atomic(
-        &dir.join("summary.md"),
-        summary_markdown(&title, &summaries, &failures).as_bytes(),
-    )
+    let markdown = summary_markdown(&title, &summaries, &failures);
+    write_atomic(&dir.join(SUMMARY_MD), markdown.as_bytes())?;
+    Ok(markdown)
 }
 
 /// Reads the complete rows of a finished shard directory.
@@ -392,11 +418,7 @@ pub fn read_results(dir: &Path) -> Result<(Manifest, Vec<SweepRow>), SweepError>
 }
 
 /// Merges finished shard directories into one complete sweep in `out`.
-pub fn merge_shards(
-    dirs: &[PathBuf],
-    out: &Path,
-    force: bool,
-) -> Result<Vec<SweepRow>, SweepError> {
+pub fn merge_shards(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepResults, SweepError> {
     let mut first: Option<Manifest> = None;
     let mut seen_shards = BTreeSet::new();
     let mut rows = Vec::new();
@@ -452,6 +474,10 @@ pub fn merge_shards(
     sort_rows(&mut rows, &manifest.controllers);
     write_json(&out.join(MANIFEST), &manifest)?;
     write_atomic(&out.join(JOURNAL), rows_jsonl(&rows).as_bytes())?;
-    write_results(out, &manifest, &rows)?;
-    Ok(rows)
+    let summary = write_results(out, &manifest, &rows)?;
+    Ok(SweepResults {
+        manifest,
+        rows,
+        summary,
+    })
 }
