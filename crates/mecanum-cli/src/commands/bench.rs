@@ -6,7 +6,7 @@
 //! resident set size from `getrusage`) is its own.
 
 use std::hint::black_box;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
@@ -185,7 +185,6 @@ fn reproduce_wall_and_memory() -> Result<(f64, Option<f64>), CliError> {
     let status = Command::new(exe)
         .args(["reproduce", "--out"])
         .arg(&out)
-        .current_dir(repository_root())
         .stdout(std::process::Stdio::null())
         .status()
         .map_err(|e| CliError::Failed(format!("cannot start reproduce: {e}")))?;
@@ -195,14 +194,6 @@ fn reproduce_wall_and_memory() -> Result<(f64, Option<f64>), CliError> {
         return Err(CliError::Failed(format!("reproduce failed: {status}")));
     }
     Ok((wall, peak_child_memory_mb()))
-}
-
-fn repository_root() -> PathBuf {
-    let local = Path::new("scenarios");
-    if local.exists() {
-        return PathBuf::from(".");
-    }
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 #[cfg(unix)]
