@@ -233,11 +233,8 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         .collect();
 
     write_json(&args.out.join("metrics.json"), &metrics_json(&records)).map_err(failed)?;
-    write_atomic(
-        &args.out.join("metrics.md"),
-        metrics_markdown(&records).as_bytes(),
-    )
-    .map_err(failed)?;
+    let metrics_table = metrics_markdown(&records);
+    write_atomic(&args.out.join("metrics.md"), metrics_table.as_bytes()).map_err(failed)?;
     let claims = evaluate_claims(
         &records,
         &ClaimCriteria {
@@ -264,7 +261,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let figures =
         paper_figures(&set, &args.out, ss).map_err(|e| CliError::Failed(e.to_string()))?;
 
-    println!("\n{}", metrics_markdown(&records));
+    println!("\n{metrics_table}");
     println!("{}", mecanum_sim::claims::claims_markdown(&claims));
     println!(
         "wrote {} traces, {} figures, metrics.json, metrics.md and claims.md to {} in {:.1} s",
