@@ -5,7 +5,7 @@
 
 use divan::{Bencher, black_box};
 use mecanum_sim::bench::{LoopFixture, PlantFixture};
-use mecanum_sim::{ControllerKind, PlantKind, RunSettings, run_scenario_with};
+use mecanum_sim::{ControllerId, PlantKind, RunSettings, run_scenario_with};
 
 fn main() {
     divan::main();
@@ -14,8 +14,8 @@ fn main() {
 const CONTROLLERS: [&str; 3] = ["fxafc-g", "fxafc", "stsmc"];
 const PLANTS: [&str; 3] = ["wheel-space", "rigid-body", "design"];
 
-fn kind(name: &str) -> ControllerKind {
-    ControllerKind::from_name(name).expect("known")
+fn kind(name: &str) -> ControllerId {
+    name.parse().expect("known")
 }
 
 /// `evaluate` + `state_derivative` (81 rules for the fuzzy controllers).

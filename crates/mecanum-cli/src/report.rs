@@ -1,47 +1,8 @@
-//! Result files: metrics.json, metrics.md, claims.md and the step-size study.
+//! Result tables in Markdown: metrics.md, claims.md, the step-size study and
+//! the ablation table (`metrics.json` is serde's, [`mecanum_sim::claims::metrics_json`]).
 
 use mecanum_sim::Metrics;
 use mecanum_sim::claims::{Claim, RunRecord, claims_markdown};
-use serde_json::{Value, json};
-
-fn axis_json(m: &Metrics, i: usize) -> Value {
-    let a = &m.axes[i];
-    json!({
-        "rmse": a.rmse,
-        "ss_rmse": a.ss_rmse,
-        "ss_max_abs": a.ss_max_abs,
-        "settle_time": a.settle_time,
-        "bound_margin": a.bound_margin,
-        "max_abs_z": a.max_abs_z,
-    })
-}
-
-/// One run in the `metrics.json` layout.
-pub fn run_json(r: &RunRecord) -> Value {
-    let m = &r.metrics;
-    json!({
-        "controller": r.controller,
-        "scenario": r.scenario,
-        "dt": r.dt,
-        "t_end": r.t_end,
-        "axes": {"x": axis_json(m, 0), "y": axis_json(m, 1), "theta": axis_json(m, 2)},
-        "overall": {"rmse": m.overall.rmse, "ss_rmse": m.overall.ss_rmse, "settle_time": m.overall.settle_time},
-        "torque": {
-            "max_abs_tau": m.torque.max_abs_tau,
-            "max_abs_tau_cmd": m.torque.max_abs_tau_cmd,
-            "sat_fraction": m.torque.sat_fraction,
-            "chattering_tv_rate": m.torque.chattering_tv_rate,
-            "energy": m.torque.energy,
-        },
-        "wall_time_s": m.wall_time_s,
-        "steps_per_s": m.steps_per_s,
-    })
-}
-
-/// `{"runs": [...]}`.
-pub fn metrics_json(runs: &[RunRecord]) -> Value {
-    json!({ "runs": runs.iter().map(run_json).collect::<Vec<_>>() })
-}
 
 /// Fixed notation with `decimals`, or scientific when the value is huge or tiny
 /// (a diverging run must not print 200-digit numbers).
@@ -94,9 +55,9 @@ pub fn step_study_markdown(base: &[RunRecord], others: &[RunRecord]) -> String {
     );
     let mut all: Vec<&RunRecord> = base.iter().chain(others.iter()).collect();
     all.sort_by(|a, b| {
-        (&a.scenario, &a.controller, a.dt.to_bits()).cmp(&(
+        (&a.scenario, a.controller.name(), a.dt.to_bits()).cmp(&(
             &b.scenario,
-            &b.controller,
+            b.controller.name(),
             b.dt.to_bits(),
         ))
     });

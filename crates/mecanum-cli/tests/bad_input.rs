@@ -97,6 +97,24 @@ fn unknown_key_suggests_the_right_one() {
         ],
     );
     refused(
+        "unknown-controller-table",
+        &NOMINAL.replace("[controllers.stsmc", "[controllers.stsmcc"),
+        &[
+            "controllers",
+            "unknown variant `stsmcc`",
+            "did you mean `stsmc`?",
+        ],
+    );
+    refused(
+        "unknown-gain",
+        &NOMINAL.replace("k1 = 2.0", "k1 = 2.0\nk3 = 0.1"),
+        &[
+            "controllers.stsmc.gains",
+            "unknown field `k3`",
+            "did you mean `k1`?",
+        ],
+    );
+    refused(
         "unknown-section",
         &format!("{NOMINAL}\n[sampler]\nrate = 1000.0\n"),
         &["unknown field `sampler`", "did you mean `sampling`?"],
@@ -107,13 +125,22 @@ fn unknown_key_suggests_the_right_one() {
 fn wrong_type_and_missing_key() {
     refused(
         "wrong-type",
-        &set(NOMINAL, Some("fxafc_g"), "psi", "\"fast\""),
-        &["fxafc_g.psi", "invalid type", "expected f64"],
+        &set(
+            NOMINAL,
+            Some("controllers.fxafc-g.gains"),
+            "psi",
+            "\"fast\"",
+        ),
+        &[
+            "controllers.fxafc-g.gains.psi",
+            "invalid type",
+            "expected f64",
+        ],
     );
     refused(
         "missing-key",
-        &set(NOMINAL, Some("robot"), "torque_limit", ""),
-        &["robot", "missing field `torque_limit`"],
+        &set(NOMINAL, Some("actuator"), "torque_limit", ""),
+        &["actuator", "missing field `torque_limit`"],
     );
 }
 
@@ -131,8 +158,13 @@ fn non_finite_values() {
     );
     refused(
         "nan-gain",
-        &set(NOMINAL, Some("fxafc_g"), "lambda_f", "nan"),
-        &["fxafc_g.lambda_f", "finite"],
+        &set(
+            NOMINAL,
+            Some("controllers.fxafc-g.gains"),
+            "lambda_f",
+            "nan",
+        ),
+        &["controllers.fxafc-g.gains.lambda_f", "finite"],
     );
     refused(
         "inf-friction",
@@ -175,8 +207,8 @@ fn non_positive_physical_values() {
     );
     refused(
         "zero-torque-limit",
-        &set(NOMINAL, Some("robot"), "torque_limit", "0.0"),
-        &["robot.torque_limit", "> 0"],
+        &set(NOMINAL, Some("actuator"), "torque_limit", "0.0"),
+        &["actuator.torque_limit", "> 0"],
     );
 }
 
@@ -210,19 +242,24 @@ fn steps_that_do_not_fit() {
 fn funnel_problems() {
     refused(
         "eta-order",
-        &set(NOMINAL, Some("fxafc_g.funnel"), "eta0", "0.005"),
-        &["fxafc_g.funnel.eta0", "eta0 > eta_inf > 0"],
+        &set(NOMINAL, Some("controllers.fxafc-g.funnel"), "eta0", "0.005"),
+        &["controllers.fxafc-g.funnel.eta0", "eta0 > eta_inf > 0"],
     );
     refused(
         "eta-inf-zero",
-        &set(NOMINAL, Some("fxafc_g.funnel"), "eta_inf", "0.0"),
-        &["fxafc_g.funnel.eta_inf", "> 0"],
+        &set(
+            NOMINAL,
+            Some("controllers.fxafc-g.funnel"),
+            "eta_inf",
+            "0.0",
+        ),
+        &["controllers.fxafc-g.funnel.eta_inf", "> 0"],
     );
     refused(
         "infeasible-start",
-        &set(NOMINAL, Some("fxafc_g.funnel"), "eta0", "4.0"),
+        &set(NOMINAL, Some("controllers.fxafc-g.funnel"), "eta0", "4.0"),
         &[
-            "fxafc_g.funnel.eta0",
+            "controllers.fxafc-g.funnel.eta0",
             "infeasible from the start on axis x",
             "|e(0)| = 5",
             "(by 1)",
@@ -235,24 +272,44 @@ fn funnel_problems() {
 fn observer_problems() {
     refused(
         "p1-not-hurwitz",
-        &set(NOMINAL, Some("fxafc_g.observer.fxeso"), "k_x", "-10.0"),
+        &set(
+            NOMINAL,
+            Some("controllers.fxafc-g.observer.fxeso"),
+            "k_x",
+            "-10.0",
+        ),
         &[
-            "fxafc_g.observer.fxeso.k_x",
+            "controllers.fxafc-g.observer.fxeso.k_x",
             "P1",
             "not Hurwitz",
-            "k4 = -10",
+            "k_x = -10",
         ],
     );
     refused(
         "p2-not-hurwitz",
-        &set(NOMINAL, Some("fxafc_g.observer.fxeso"), "h_d", "0.0"),
-        &["fxafc_g.observer.fxeso.h_d", "P2", "not Hurwitz", "hd = 0"],
+        &set(
+            NOMINAL,
+            Some("controllers.fxafc-g.observer.fxeso"),
+            "h_d",
+            "0.0",
+        ),
+        &[
+            "controllers.fxafc-g.observer.fxeso.h_d",
+            "P2",
+            "not Hurwitz",
+            "h_d = 0",
+        ],
     );
     refused(
         "mu-range",
         &set(
-            &set(NOMINAL, Some("fxafc_g.observer.fxeso"), "mu1", "1.2"),
-            Some("fxafc_g.observer.fxeso"),
+            &set(
+                NOMINAL,
+                Some("controllers.fxafc-g.observer.fxeso"),
+                "mu1",
+                "1.2",
+            ),
+            Some("controllers.fxafc-g.observer.fxeso"),
             "mu2",
             "1.4",
         ),
@@ -261,8 +318,13 @@ fn observer_problems() {
     refused(
         "nu-range",
         &set(
-            &set(NOMINAL, Some("fxafc_g.observer.fxeso"), "nu1", "0.9"),
-            Some("fxafc_g.observer.fxeso"),
+            &set(
+                NOMINAL,
+                Some("controllers.fxafc-g.observer.fxeso"),
+                "nu1",
+                "0.9",
+            ),
+            Some("controllers.fxafc-g.observer.fxeso"),
             "nu2",
             "0.8",
         ),
@@ -270,22 +332,37 @@ fn observer_problems() {
     );
     refused(
         "mu2-relation",
-        &set(NOMINAL, Some("fxafc_g.observer.fxeso"), "mu2", "0.5"),
+        &set(
+            NOMINAL,
+            Some("controllers.fxafc-g.observer.fxeso"),
+            "mu2",
+            "0.5",
+        ),
         &[
-            "fxafc_g.observer.fxeso.mu2",
+            "controllers.fxafc-g.observer.fxeso.mu2",
             "must equal 0.6",
             "mu2 = 2 mu1 - 1",
         ],
     );
     refused(
         "nu2-relation",
-        &set(NOMINAL, Some("fxafc_g.observer.fxeso"), "nu2", "1.5"),
-        &["fxafc_g.observer.fxeso.nu2", "nu2 = 2 nu1 - 1"],
+        &set(
+            NOMINAL,
+            Some("controllers.fxafc-g.observer.fxeso"),
+            "nu2",
+            "1.5",
+        ),
+        &["controllers.fxafc-g.observer.fxeso.nu2", "nu2 = 2 nu1 - 1"],
     );
     refused(
         "linear-eso",
-        &set(NOMINAL, Some("stsmc.observer.linear"), "beta2", "-1.0"),
-        &["stsmc.observer.linear.beta2", "not Hurwitz"],
+        &set(
+            NOMINAL,
+            Some("controllers.stsmc.observer.linear"),
+            "beta2",
+            "-1.0",
+        ),
+        &["controllers.stsmc.observer.linear.beta2", "not Hurwitz"],
     );
 }
 
@@ -293,24 +370,40 @@ fn observer_problems() {
 fn controller_gain_problems() {
     refused(
         "even-power",
-        &set(NOMINAL, Some("fxafc_g"), "power", "[4, 3]"),
-        &["fxafc_g.power", "ratio of odd integers greater than 1"],
+        &set(
+            NOMINAL,
+            Some("controllers.fxafc-g.gains"),
+            "power",
+            "[4, 3]",
+        ),
+        &[
+            "controllers.fxafc-g.gains.power",
+            "ratio of odd integers greater than 1",
+        ],
     );
     refused(
         "power-below-one",
-        &set(NOMINAL, Some("fxafc_g"), "power", "[3, 5]"),
-        &["fxafc_g.power", "odd integers greater than 1"],
+        &set(
+            NOMINAL,
+            Some("controllers.fxafc-g.gains"),
+            "power",
+            "[3, 5]",
+        ),
+        &[
+            "controllers.fxafc-g.gains.power",
+            "odd integers greater than 1",
+        ],
     );
     refused(
         "psi-zero",
-        &set(NOMINAL, Some("fxafc_g"), "psi", "0.0"),
-        &["fxafc_g.psi", "> 0"],
+        &set(NOMINAL, Some("controllers.fxafc-g.gains"), "psi", "0.0"),
+        &["controllers.fxafc-g.gains.psi", "> 0"],
     );
 }
 
 #[test]
 fn fuzzy_set_problems() {
-    let section = Some("fxafc_g.fuzzy");
+    let section = Some("controllers.fxafc-g.fuzzy");
     refused(
         "empty-spreads",
         &set(
@@ -320,7 +413,7 @@ fn fuzzy_set_problems() {
             "[[], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]",
         ),
         &[
-            "fxafc_g.fuzzy.spreads",
+            "controllers.fxafc-g.fuzzy.spreads",
             "input 0 (theta)",
             "same number of entries",
             "centres has 3, spreads has 0",
@@ -334,7 +427,7 @@ fn fuzzy_set_problems() {
             "spreads",
             "[[1.0, 0.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]",
         ),
-        &["fxafc_g.fuzzy.spreads", "> 0"],
+        &["controllers.fxafc-g.fuzzy.spreads", "> 0"],
     );
     let none = set(
         &set(
@@ -350,7 +443,10 @@ fn fuzzy_set_problems() {
     refused(
         "zero-sets",
         &none,
-        &["fxafc_g.fuzzy.centres", "has 0 sets; allowed 1..=15"],
+        &[
+            "controllers.fxafc-g.fuzzy.centres",
+            "has 0 sets; allowed 1..=15",
+        ],
     );
     let fifteen: Vec<String> = (0..15).map(|i| format!("{}.0", i)).collect();
     let c = format!("[{}]", fifteen.join(", "));
@@ -369,7 +465,7 @@ fn fuzzy_set_problems() {
     refused(
         "too-many-rules",
         &many,
-        &["fxafc_g.fuzzy", "50625 rules", "at most 10000"],
+        &["controllers.fxafc-g.fuzzy", "50625 rules", "at most 10000"],
     );
     let sixteen: Vec<String> = (0..16).map(|i| format!("{}.0", i)).collect();
     let wide = set(

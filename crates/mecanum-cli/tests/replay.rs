@@ -137,12 +137,12 @@ fn scenario_errors_point_at_file_line_column() {
         ),
         (
             text.replace("k_d = 150.0", "k_d = -150.0"),
-            "fxafc_g.observer.fxeso.k_d",
+            "controllers.fxafc-g.observer.fxeso.k_d",
             "P1",
         ),
         (
             text.replace("eta0 = 100.0", "eta0 = 4.0"),
-            "fxafc_g.funnel.eta0",
+            "controllers.fxafc-g.funnel.eta0",
             "infeasible",
         ),
         (

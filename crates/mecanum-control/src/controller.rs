@@ -39,6 +39,41 @@ impl Measurement {
     }
 }
 
+/// What one entry of a controller's state vector is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StateEntry {
+    /// What the quantity is, e.g. `"xhat (observer velocity, axis)"`.
+    pub name: &'static str,
+    /// Which one of its kind.
+    pub index: StateIndex,
+}
+
+/// The index of a [`StateEntry`] within its kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateIndex {
+    /// An axis: 0 = x, 1 = y, 2 = theta.
+    Axis(usize),
+    /// A fuzzy rule.
+    Rule(usize),
+    /// Any other index.
+    Entry(usize),
+}
+
+impl core::fmt::Display for StateEntry {
+    /// `xhat (observer velocity, axis) y`, `thetahat_4 (x fuzzy weight, rule) 17`.
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self.index {
+            StateIndex::Axis(i) => write!(
+                f,
+                "{} {}",
+                self.name,
+                crate::error::AXIS_NAMES.get(i).copied().unwrap_or("?")
+            ),
+            StateIndex::Rule(i) | StateIndex::Entry(i) => write!(f, "{} {i}", self.name),
+        }
+    }
+}
+
 /// The result of one output evaluation, kept for the state derivative.
 ///
 /// A small value type (`Copy`): the sampled-data runner holds the latest one
@@ -59,10 +94,14 @@ pub trait Controller {
     /// Length of the controller's state vector.
     fn state_dimension(&self) -> usize;
 
-    /// What state entry `index` is, as (name, axis or rule index), for
-    /// error messages: e.g. `("dhat", 1)` for the y-axis disturbance estimate.
-    fn state_label(&self, index: usize) -> (&'static str, usize) {
-        ("state", index)
+    /// What state entry `index` is, for error messages: e.g. the y-axis
+    /// disturbance estimate is `StateEntry { name: "dhat (observer
+    /// disturbance, axis)", index: StateIndex::Axis(1) }`.
+    fn state_entry(&self, index: usize) -> StateEntry {
+        StateEntry {
+            name: "state",
+            index: StateIndex::Entry(index),
+        }
     }
 
     /// Writes the initial state for a run starting at `t0`.

@@ -59,7 +59,7 @@ pub enum ParameterError {
     NotHurwitz {
         /// `"P1"`, `"P2"` or `"linear ESO"`.
         matrix: ParameterName,
-        /// Names of its two gains, e.g. `("k4", "kd")`.
+        /// Names of its two gains, e.g. `("k_x", "k_d")` (field names).
         gains: (ParameterName, ParameterName),
         /// Their values.
         values: (f64, f64),
@@ -156,6 +156,32 @@ impl fmt::Display for ParameterError {
 }
 
 impl core::error::Error for ParameterError {}
+
+impl ParameterError {
+    /// The field of the parameter type that the error is about, by its Rust
+    /// (and scenario-file) name, if one field is to blame: the named value,
+    /// the gain that breaks a Hurwitz condition (the first if it is not
+    /// positive, else the second), `eta0` for a funnel out of order, `power`
+    /// for a bad odd power. `None` for errors about a whole table.
+    pub fn field(&self) -> Option<ParameterName> {
+        match *self {
+            ParameterError::NotPositive { name, .. }
+            | ParameterError::Negative { name, .. }
+            | ParameterError::NotFinite { name }
+            | ParameterError::ExponentRange { name, .. }
+            | ParameterError::ExponentRelation { name, .. } => Some(name),
+            ParameterError::NotHurwitz { gains, values, .. } => {
+                Some(if values.0 > 0.0 { gains.1 } else { gains.0 })
+            }
+            ParameterError::FunnelOrder { .. } => Some("eta0"),
+            ParameterError::OddPower { .. } => Some("power"),
+            ParameterError::Degenerate { .. }
+            | ParameterError::FuzzySetCount { .. }
+            | ParameterError::FuzzyRuleCount { .. }
+            | ParameterError::StateLength { .. } => None,
+        }
+    }
+}
 
 /// Axis names, indexed 0..3.
 pub const AXIS_NAMES: [&str; 3] = ["x", "y", "theta"];

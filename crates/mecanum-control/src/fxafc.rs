@@ -22,7 +22,7 @@
 
 use nalgebra::Vector3;
 
-use crate::controller::{ControlEvaluation, Controller, Measurement};
+use crate::controller::{ControlEvaluation, Controller, Measurement, StateEntry, StateIndex};
 use crate::error::{require_non_negative, require_positive};
 use crate::fuzzy::{BasisValues, EXPANDED_RULES, FuzzyBasis};
 use crate::math::OddPower;
@@ -31,6 +31,11 @@ use crate::{ControlError, ParameterError, PrescribedPerformance, ReferenceSample
 
 /// Gains of FXAFC-G / FXAFC (Table 1).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct FxafcGains {
     /// `a_1..a_3`: linear gain of the virtual control (24), 1/s (2; 10 for FXAFC).
     pub a_position: [f64; 3],
@@ -266,24 +271,22 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
         WEIGHTS + 3 * self.rules
     }
 
-    fn state_label(&self, index: usize) -> (&'static str, usize) {
+    fn state_entry(&self, index: usize) -> StateEntry {
+        let axis = |name, i| StateEntry {
+            name,
+            index: StateIndex::Axis(i),
+        };
         match index {
-            i if i < XHAT => ("alphabar (command filter, axis)", i - FILTER),
-            i if i < DHAT => ("xhat (observer velocity, axis)", i - XHAT),
-            i if i < WEIGHTS => ("dhat (observer disturbance, axis)", i - DHAT),
-            i => match (i - WEIGHTS) / self.rules {
-                0 => (
-                    "thetahat_4 (x fuzzy weight, rule)",
-                    (i - WEIGHTS) % self.rules,
-                ),
-                1 => (
-                    "thetahat_5 (y fuzzy weight, rule)",
-                    (i - WEIGHTS) % self.rules,
-                ),
-                _ => (
-                    "thetahat_6 (theta fuzzy weight, rule)",
-                    (i - WEIGHTS) % self.rules,
-                ),
+            i if i < XHAT => axis("alphabar (command filter, axis)", i - FILTER),
+            i if i < DHAT => axis("xhat (observer velocity, axis)", i - XHAT),
+            i if i < WEIGHTS => axis("dhat (observer disturbance, axis)", i - DHAT),
+            i => StateEntry {
+                name: match (i - WEIGHTS) / self.rules {
+                    0 => "thetahat_4 (x fuzzy weight, rule)",
+                    1 => "thetahat_5 (y fuzzy weight, rule)",
+                    _ => "thetahat_6 (theta fuzzy weight, rule)",
+                },
+                index: StateIndex::Rule((i - WEIGHTS) % self.rules),
             },
         }
     }
@@ -532,7 +535,7 @@ mod tests {
     #[test]
     fn infeasible_start_is_refused() {
         let mut funnel = [PrescribedPerformance::PAPER; 3];
-        funnel[0].initial = 4.0; // |e1(0)| = 5 >= 4
+        funnel[0].eta0 = 4.0; // |e1(0)| = 5 >= 4
         let c = Fxafc::new(
             FxafcGains::PAPER_FXAFC_G,
             Some(funnel),

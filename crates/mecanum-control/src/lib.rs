@@ -44,7 +44,7 @@
 //! | `J`, `J+` | [`MecanumKinematics`] `jacobian`, `pseudo_inverse` |
 //! | `M`, `M_q` | [`RobotModel`] `inertia`, `world_inertia` |
 //! | `F(theta) qdot` | [`RobotModel::drift`] |
-//! | `eta0, eta_inf, a_eta` | [`PrescribedPerformance`] `initial`, `terminal`, `decay_rate` |
+//! | `eta0, eta_inf, a_eta` | [`PrescribedPerformance`] `eta0`, `eta_inf`, `decay_rate` |
 //! | `z, v, sigma` | [`performance::TransformedError`] `normalised`, `transformed`, `sensitivity` |
 //! | `a_1..3, b_1..3, a_4..6, b_4..6` | [`FxafcGains`] `a_position`, `b_position`, `a_velocity`, `b_velocity` |
 //! | `lambda_f, gamma_f, kappa_f, psi, 2q-1` | [`FxafcGains`] `lambda_f`, `gamma_f`, `kappa_f`, `psi`, `power` |
@@ -61,6 +61,8 @@ pub mod controller;
 pub mod dynamics;
 pub mod error;
 pub mod fuzzy;
+#[cfg(feature = "serde")]
+pub mod fuzzy_serde;
 pub mod fxafc;
 pub mod integrate;
 pub mod kinematics;
@@ -73,7 +75,7 @@ pub mod stsmc;
 #[cfg(test)]
 mod test_seed;
 
-pub use controller::{ControlEvaluation, Controller, Measurement};
+pub use controller::{ControlEvaluation, Controller, Measurement, StateEntry, StateIndex};
 pub use dynamics::RobotModel;
 pub use error::{ControlError, ParameterError};
 pub use fuzzy::{FuzzyBasis, MembershipSets};

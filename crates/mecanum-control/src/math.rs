@@ -52,12 +52,34 @@ pub fn sig(s: f64, p: f64) -> f64 {
 /// assert!((p.apply(8.0) - 32.0).abs() < 1e-12);
 /// assert!((p.apply(-8.0) + 32.0).abs() < 1e-12);
 /// ```
+///
+/// In a scenario file it is the pair `[q1, q2]`, e.g. `power = [5, 3]`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(from = "[u32; 2]", into = "[u32; 2]")
+)]
 pub struct OddPower {
     /// Numerator `q1` (odd, > denominator).
     pub numerator: u32,
     /// Denominator `q2` (odd, >= 1).
     pub denominator: u32,
+}
+
+impl From<[u32; 2]> for OddPower {
+    fn from([numerator, denominator]: [u32; 2]) -> Self {
+        OddPower {
+            numerator,
+            denominator,
+        }
+    }
+}
+
+impl From<OddPower> for [u32; 2] {
+    fn from(p: OddPower) -> Self {
+        [p.numerator, p.denominator]
+    }
 }
 
 impl OddPower {

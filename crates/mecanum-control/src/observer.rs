@@ -27,6 +27,11 @@ pub trait ExtendedStateObserver {
 
 /// The fixed-time extended state observer. Paper: Eq. (33), gains of Table 1.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct Fxeso {
     /// `k4`: gain on `sig^mu1`, 1/s (10).
     pub k_x: f64,
@@ -117,32 +122,33 @@ impl ExtendedStateObserver for Fxeso {
 
     fn validate(&self) -> Result<(), ParameterError> {
         for (name, v) in [
-            ("k4", self.k_x),
-            ("kd", self.k_d),
-            ("h4", self.h_x),
-            ("hd", self.h_d),
+            ("k_x", self.k_x),
+            ("k_d", self.k_d),
+            ("h_x", self.h_x),
+            ("h_d", self.h_d),
         ] {
             if !v.is_finite() {
                 return Err(ParameterError::NotFinite { name });
             }
         }
         // P1 = [[-k4, 1], [-kd, 0]] has characteristic polynomial s^2 + k4 s + kd:
-        // Hurwitz iff k4 > 0 and kd > 0. Likewise P2 with h4, hd.
+        // Hurwitz iff k4 > 0 and kd > 0. Likewise P2 with h4, hd. The errors
+        // name the fields (`k_x` for k4, `k_d` for kd, ...).
         if !(self.k_x > 0.0 && self.k_d > 0.0) {
             return Err(ParameterError::NotHurwitz {
                 matrix: "P1",
-                gains: ("k4", "kd"),
+                gains: ("k_x", "k_d"),
                 values: (self.k_x, self.k_d),
             });
         }
         if !(self.h_x > 0.0 && self.h_d > 0.0) {
             return Err(ParameterError::NotHurwitz {
                 matrix: "P2",
-                gains: ("h4", "hd"),
+                gains: ("h_x", "h_d"),
                 values: (self.h_x, self.h_d),
             });
         }
-        require_non_negative("wd", self.w_d)?;
+        require_non_negative("w_d", self.w_d)?;
         for (name, v) in [("mu1", self.mu1), ("mu2", self.mu2)] {
             if !(v > 0.0 && v < 1.0) {
                 return Err(ParameterError::ExponentRange { name, value: v });
@@ -173,6 +179,11 @@ impl ExtendedStateObserver for Fxeso {
 
 /// A linear ESO with gains `beta1 = 2 w0`, `beta2 = w0^2` (NOTES.md section 7).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct LinearEso {
     /// `beta1`, 1/s (20 in the paper's STSMC).
     pub beta1: f64,
@@ -226,10 +237,17 @@ impl ExtendedStateObserver for LinearEso {
 
 /// Either observer, chosen by configuration.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub enum Observer {
-    /// [`Fxeso`].
+    /// [`Fxeso`]; `[....observer.fxeso]` in a scenario file.
+    #[cfg_attr(feature = "serde", serde(rename = "fxeso"))]
     FixedTime(Fxeso),
-    /// [`LinearEso`].
+    /// [`LinearEso`]; `[....observer.linear]` in a scenario file.
+    #[cfg_attr(feature = "serde", serde(rename = "linear"))]
     Linear(LinearEso),
 }
 
@@ -252,6 +270,11 @@ impl ExtendedStateObserver for Observer {
 
 /// Which input the observer is fed (NOTES.md sections 5 and 7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields, rename_all = "snake_case")
+)]
 pub enum ObserverInput {
     /// The torque the wheels received after saturation, mapped back:
     /// `taubar_applied = R J M^-1 tau_sat` (project default).
@@ -352,7 +375,7 @@ mod tests {
             o.validate(),
             Err(ParameterError::NotHurwitz {
                 matrix: "P1",
-                gains: ("k4", "kd"),
+                gains: ("k_x", "k_d"),
                 values: (10.0, -1.0)
             })
         );
@@ -364,7 +387,7 @@ mod tests {
             o.validate(),
             Err(ParameterError::NotHurwitz {
                 matrix: "P2",
-                gains: ("h4", "hd"),
+                gains: ("h_x", "h_d"),
                 values: (0.0, 150.0)
             })
         );

@@ -13,6 +13,11 @@ use crate::error::{ParameterError, require_positive};
 /// assert!(p.validate().is_ok());
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct RobotParameters {
     /// `L1`: distance from the centre to a wheel centre along `x_r`, m (0.35).
     pub half_length: f64,

@@ -18,11 +18,16 @@ use crate::error::{ControlError, ParameterError, require_positive};
 /// assert!((f.bound(100.0).0 - 0.01).abs() < 1e-12);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct PrescribedPerformance {
     /// `eta0`: initial bound (m or rad), 100 in the paper.
-    pub initial: f64,
+    pub eta0: f64,
     /// `eta_inf`: final bound (m or rad), 0.01 in the paper.
-    pub terminal: f64,
+    pub eta_inf: f64,
     /// `a_eta`: decay rate, 1/s, 1 in the paper.
     pub decay_rate: f64,
 }
@@ -41,20 +46,20 @@ pub struct TransformedError {
 impl PrescribedPerformance {
     /// The paper's funnel: `eta = (100 - 0.01) e^{-t} + 0.01`.
     pub const PAPER: PrescribedPerformance = PrescribedPerformance {
-        initial: 100.0,
-        terminal: 0.01,
+        eta0: 100.0,
+        eta_inf: 0.01,
         decay_rate: 1.0,
     };
 
     /// Checks `eta0 > eta_inf > 0` and `a_eta > 0`.
     pub fn validate(&self) -> Result<(), ParameterError> {
-        require_positive("eta_inf", self.terminal)?;
-        require_positive("eta0", self.initial)?;
-        require_positive("a_eta", self.decay_rate)?;
-        if self.initial <= self.terminal {
+        require_positive("eta_inf", self.eta_inf)?;
+        require_positive("eta0", self.eta0)?;
+        require_positive("decay_rate", self.decay_rate)?;
+        if self.eta0 <= self.eta_inf {
             return Err(ParameterError::FunnelOrder {
-                eta0: self.initial,
-                eta_inf: self.terminal,
+                eta0: self.eta0,
+                eta_inf: self.eta_inf,
             });
         }
         Ok(())
@@ -63,8 +68,8 @@ impl PrescribedPerformance {
     /// `(eta(t), etadot(t))`. Paper: Eq. (8).
     #[inline]
     pub fn bound(&self, t: f64) -> (f64, f64) {
-        let decay = (self.initial - self.terminal) * libm::exp(-self.decay_rate * t);
-        (decay + self.terminal, -self.decay_rate * decay) // (8)
+        let decay = (self.eta0 - self.eta_inf) * libm::exp(-self.decay_rate * t);
+        (decay + self.eta_inf, -self.decay_rate * decay) // (8)
     }
 
     /// Transforms an error `e` against the bound `eta`; `axis` names it in the error.
@@ -112,8 +117,8 @@ mod tests {
     fn validation() {
         assert!(PrescribedPerformance::PAPER.validate().is_ok());
         let bad = PrescribedPerformance {
-            initial: 0.01,
-            terminal: 0.01,
+            eta0: 0.01,
+            eta_inf: 0.01,
             decay_rate: 1.0,
         };
         assert!(matches!(
@@ -121,8 +126,8 @@ mod tests {
             Err(ParameterError::FunnelOrder { .. })
         ));
         let bad = PrescribedPerformance {
-            initial: 1.0,
-            terminal: 0.0,
+            eta0: 1.0,
+            eta_inf: 0.0,
             decay_rate: 1.0,
         };
         assert!(bad.validate().is_err());

@@ -48,6 +48,11 @@ fn harmonic(amplitude: f64, omega: f64, t: f64, cosine: bool) -> (f64, f64, f64)
 /// assert!((s.velocity.y - 0.5).abs() < 1e-15);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct Lemniscate {
     /// `A_x`, m (5).
     pub x_amplitude: f64,
@@ -92,6 +97,11 @@ impl Reference for Lemniscate {
 /// A circle `centre + radius (cos(w t), sin(w t))` with heading
 /// `theta_d = theta_0 + yaw_rate t`. Not from the paper.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct Circle {
     /// Centre `(x, y)`, m.
     pub centre: [f64; 2],
@@ -99,9 +109,11 @@ pub struct Circle {
     pub radius: f64,
     /// Angular rate along the circle, rad/s.
     pub angular_rate: f64,
-    /// Initial heading `theta_0`, rad.
+    /// Initial heading `theta_0`, rad (default 0).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub initial_heading: f64,
-    /// Constant heading rate, rad/s.
+    /// Constant heading rate, rad/s (default 0).
+    #[cfg_attr(feature = "serde", serde(default))]
     pub yaw_rate: f64,
 }
 
@@ -123,6 +135,11 @@ impl Reference for Circle {
 
 /// A constant pose (regulation). Not from the paper.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct ConstantPose {
     /// The pose to hold `(x, y, theta)`, (m, m, rad).
     pub pose: [f64; 3],
@@ -140,6 +157,11 @@ impl Reference for ConstantPose {
 
 /// Any of the built-in references, for configuration from a file.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields, rename_all = "snake_case")
+)]
 pub enum AnyReference {
     /// [`Lemniscate`].
     Lemniscate(Lemniscate),

@@ -17,7 +17,7 @@
 
 use nalgebra::{Vector3, Vector4};
 
-use crate::controller::{ControlEvaluation, Controller, Measurement};
+use crate::controller::{ControlEvaluation, Controller, Measurement, StateEntry, StateIndex};
 use crate::error::require_positive;
 use crate::math::sign;
 use crate::observer::{ExtendedStateObserver, LinearEso, Observer, ObserverInput};
@@ -25,6 +25,11 @@ use crate::{ControlError, ParameterError, ReferenceSample, RobotModel};
 
 /// STSMC gains (Table 1).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct StsmcGains {
     /// `K1`: gain of `sig^(1/2)(s)` (2).
     pub k1: f64,
@@ -41,6 +46,13 @@ impl StsmcGains {
         k2: 0.1,
         lambda: 2.0,
     };
+
+    /// Checks `K1 > 0`, `K2 >= 0`, `lambda > 0`.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        require_positive("k1", self.k1)?;
+        crate::error::require_non_negative("k2", self.k2)?;
+        require_positive("lambda", self.lambda)
+    }
 }
 
 /// The STSMC baseline with its ESO.
@@ -106,9 +118,7 @@ impl<O: ExtendedStateObserver> Stsmc<O> {
         model: RobotModel,
         nominal_friction: Vector4<f64>,
     ) -> Result<Self, ParameterError> {
-        require_positive("k1", gains.k1)?;
-        crate::error::require_non_negative("k2", gains.k2)?;
-        require_positive("lambda", gains.lambda)?;
+        gains.validate()?;
         for d in nominal_friction.iter() {
             crate::error::require_non_negative("nominal_friction", *d)?;
         }
@@ -135,11 +145,15 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
         9
     }
 
-    fn state_label(&self, index: usize) -> (&'static str, usize) {
-        match index {
+    fn state_entry(&self, index: usize) -> StateEntry {
+        let (name, axis) = match index {
             i if i < XHAT => ("nu (super-twisting integral, axis)", i - NU),
             i if i < DHAT => ("xhat (observer velocity, axis)", i - XHAT),
             i => ("dhat (observer disturbance, axis)", i - DHAT),
+        };
+        StateEntry {
+            name,
+            index: StateIndex::Axis(axis),
         }
     }
 

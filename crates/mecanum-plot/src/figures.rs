@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use mecanum_sim::{SimulationResponse, TraceSample};
+use mecanum_sim::{ControllerId, SimulationResponse, TraceSample};
 use plotters::style::RGBColor;
 
 use crate::panel::{Panel, PlotError, Series, render};
@@ -17,16 +17,23 @@ const WHEELS: [RGBColor; 4] = [
     RGBColor(214, 39, 40),
 ];
 
-pub(crate) fn controller_color(name: &str) -> RGBColor {
-    match name {
-        "fxafc-g" => RGBColor(214, 39, 40),
-        "fxafc" => RGBColor(31, 119, 180),
-        _ => RGBColor(44, 160, 44),
-    }
+/// One colour per controller, in [`ControllerId::ALL`] order (a controller
+/// added later takes the next; the palette repeats after it runs out).
+const CONTROLLER_COLORS: [RGBColor; 6] = [
+    RGBColor(214, 39, 40),
+    RGBColor(31, 119, 180),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(140, 86, 75),
+];
+
+pub(crate) fn controller_color(id: ControllerId) -> RGBColor {
+    CONTROLLER_COLORS[id.index() % CONTROLLER_COLORS.len()]
 }
 
-pub(crate) fn label(name: &str) -> String {
-    name.to_uppercase()
+pub(crate) fn label(id: ControllerId) -> String {
+    id.label()
 }
 
 const AXES: [&str; 3] = ["x", "y", "theta"];
@@ -47,8 +54,8 @@ fn series(
 ) -> Series {
     Series {
         markers: false,
-        label: label(&r.controller),
-        color: controller_color(&r.controller),
+        label: label(r.controller),
+        color: controller_color(r.controller),
         width: 2,
         points: samples.iter().map(|s| (s.t, f(s))).collect(),
     }
@@ -105,8 +112,8 @@ fn trajectory(runs: &[&SimulationResponse], title: &str) -> Panel {
 fn series_stub(r: &SimulationResponse) -> Series {
     Series {
         markers: false,
-        label: label(&r.controller),
-        color: controller_color(&r.controller),
+        label: label(r.controller),
+        color: controller_color(r.controller),
         width: 2,
         points: vec![],
     }
@@ -149,37 +156,56 @@ fn error_extent(runs: &[&SimulationResponse], axis: usize, t0: f64, t1: f64) -> 
         .max(1e-12)
 }
 
+/// One figure: file stem, title and a grid of panels.
+struct Figure {
+    name: &'static str,
+    title: String,
+    panels: Vec<Panel>,
+    cols: usize,
+    size: (u32, u32),
+}
+
 /// Writes every figure into `dir`; returns the files' stems.
 pub fn paper_figures(
     set: &FigureSet<'_>,
     dir: &Path,
     steady_state_from: f64,
 ) -> Result<Vec<PathBuf>, PlotError> {
-    let mut written = Vec::new();
     let nominal = &set.nominal;
+    let disturbed = &set.disturbed;
     let t_end = nominal.first().map(|r| r.t_end).unwrap_or(100.0);
-    let mut emit = |name: &str,
-                    title: &str,
-                    panels: Vec<Panel>,
-                    cols: usize,
-                    size: (u32, u32)|
-     -> Result<(), PlotError> {
-        let stem = dir.join(name);
-        render(&stem, title, &panels, cols, size)?;
+    let mut figures = vec![
+        fig2_trajectory(nominal),
+        fig3_states(nominal),
+        fig4_torques(nominal),
+        fig5_errors(nominal, steady_state_from, t_end),
+    ];
+    if !disturbed.is_empty() {
+        figures.push(fig6_disturbed(disturbed, steady_state_from, t_end));
+        figures.push(fig_observers(disturbed, steady_state_from));
+    }
+    let mut written = Vec::new();
+    for f in figures {
+        let stem = dir.join(f.name);
+        render(&stem, &f.title, &f.panels, f.cols, f.size)?;
         written.push(stem);
-        Ok(())
-    };
+    }
+    Ok(written)
+}
 
-    // Fig. 2
-    emit(
-        "fig2-trajectory",
-        "Fig. 2: trajectory tracking, nominal scenario",
-        vec![trajectory(nominal, "XY path")],
-        1,
-        (900, 700),
-    )?;
+/// Fig. 2: the XY path of every controller with the reference.
+fn fig2_trajectory(nominal: &[&SimulationResponse]) -> Figure {
+    Figure {
+        name: "fig2-trajectory",
+        title: "Fig. 2: trajectory tracking, nominal scenario".into(),
+        panels: vec![trajectory(nominal, "XY path")],
+        cols: 1,
+        size: (900, 700),
+    }
+}
 
-    // Fig. 3
+/// Fig. 3: x, y, theta against time with the reference.
+fn fig3_states(nominal: &[&SimulationResponse]) -> Figure {
     let mut panels = vec![];
     for axis in 0..3 {
         let mut s = vec![];
@@ -205,15 +231,17 @@ pub fn paper_figures(
             ..Default::default()
         });
     }
-    emit(
-        "fig3-states",
-        "Fig. 3: tracking in x, y, theta (nominal)",
+    Figure {
+        name: "fig3-states",
+        title: "Fig. 3: tracking in x, y, theta (nominal)".into(),
         panels,
-        1,
-        (1100, 330),
-    )?;
+        cols: 1,
+        size: (1100, 330),
+    }
+}
 
-    // Fig. 4: torques, full run and the detail window.
+/// Fig. 4: wheel torques, the whole run and the detail window.
+fn fig4_torques(nominal: &[&SimulationResponse]) -> Figure {
     let mut panels = vec![];
     for r in nominal {
         let wheel = |w: usize, samples: &[TraceSample]| Series {
@@ -224,7 +252,7 @@ pub fn paper_figures(
             points: samples.iter().map(|s| (s.t, s.torque[w])).collect(),
         };
         panels.push(Panel {
-            title: format!("(a) {}: wheel torques", label(&r.controller)),
+            title: format!("(a) {}: wheel torques", label(r.controller)),
             x_label: "t (s)".into(),
             y_label: "tau (N m)".into(),
             series: (0..4).map(|w| wheel(w, &r.trace)).collect(),
@@ -243,7 +271,7 @@ pub fn paper_figures(
         panels.push(Panel {
             title: format!(
                 "(b) {}: zoom {a:.0}-{b:.0} s, every step",
-                label(&r.controller)
+                label(r.controller)
             ),
             x_label: "t (s)".into(),
             y_label: "tau (N m)".into(),
@@ -251,15 +279,17 @@ pub fn paper_figures(
             ..Default::default()
         });
     }
-    emit(
-        "fig4-torques",
-        "Fig. 4: wheel torques (nominal)",
+    Figure {
+        name: "fig4-torques",
+        title: "Fig. 4: wheel torques (nominal)".into(),
         panels,
-        2,
-        (800, 320),
-    )?;
+        cols: 2,
+        size: (800, 320),
+    }
+}
 
-    // Fig. 5: errors with the funnel: transient zoom, whole run, steady state.
+/// Fig. 5: errors with the funnel: transient zoom, whole run, steady state.
+fn fig5_errors(nominal: &[&SimulationResponse], steady_state_from: f64, t_end: f64) -> Figure {
     let mut panels = vec![];
     for axis in 0..3 {
         let early = error_extent(nominal, axis, 0.0, 10.0) * 1.1;
@@ -292,79 +322,79 @@ pub fn paper_figures(
             Some((-late, late)),
         ));
     }
-    emit(
-        "fig5-errors",
-        "Fig. 5: tracking errors with the FXAFC-G funnel (nominal)",
+    Figure {
+        name: "fig5-errors",
+        title: "Fig. 5: tracking errors with the FXAFC-G funnel (nominal)".into(),
         panels,
-        3,
-        (620, 320),
-    )?;
-
-    // Fig. 6: disturbed scenario.
-    let disturbed = &set.disturbed;
-    if !disturbed.is_empty() {
-        let mut panels = vec![trajectory(disturbed, "(a) XY path under disturbance")];
-        for axis in 0..3 {
-            let late = error_extent(disturbed, axis, steady_state_from, t_end) * 1.2;
-            panels.push(error_panel(
-                disturbed,
-                axis,
-                format!("e{} steady state, t >= {steady_state_from:.0} s", axis + 1),
-                Some((steady_state_from, t_end)),
-                false,
-                Some((-late, late)),
-            ));
-        }
-        emit(
-            "fig6-disturbed",
-            "Fig. 6: tracking under d = [sin 5t, sin 4t, cos 5t, cos 4t] N m",
-            panels,
-            2,
-            (800, 420),
-        )?;
-
-        // Observers: dhat against the true lumped disturbance, one window.
-        let (w0, w1) = (steady_state_from, steady_state_from + 5.0);
-        let mut panels = vec![];
-        for axis in 0..3 {
-            for r in disturbed {
-                let truth = Series {
-                    markers: false,
-                    label: "true lumped".into(),
-                    color: REFERENCE,
-                    width: 1,
-                    points: r
-                        .trace
-                        .iter()
-                        .map(|s| (s.t, s.lumped_disturbance[axis]))
-                        .collect(),
-                };
-                let est = Series {
-                    markers: false,
-                    label: format!("dhat ({})", label(&r.controller)),
-                    ..series(r, &r.trace, |s| s.disturbance_estimate[axis])
-                };
-                panels.push(Panel {
-                    title: format!("{}: axis {}", label(&r.controller), AXES[axis]),
-                    x_label: "t (s)".into(),
-                    y_label: format!(
-                        "disturbance ({})",
-                        if axis < 2 { "m/s^2" } else { "rad/s^2" }
-                    ),
-                    series: vec![truth, est],
-                    x_range: Some((w0, w1)),
-                    y_range: None,
-                });
-            }
-        }
-        let cols = disturbed.len().max(1);
-        emit(
-            "fig-observers",
-            "Observer estimates dhat against qddot - F(theta) qdot - taubar_applied (disturbed)",
-            panels,
-            cols,
-            (560, 300),
-        )?;
+        cols: 3,
+        size: (620, 320),
     }
-    Ok(written)
+}
+
+/// Fig. 6: the disturbed scenario's path and steady-state errors.
+fn fig6_disturbed(disturbed: &[&SimulationResponse], steady_state_from: f64, t_end: f64) -> Figure {
+    let mut panels = vec![trajectory(disturbed, "(a) XY path under disturbance")];
+    for axis in 0..3 {
+        let late = error_extent(disturbed, axis, steady_state_from, t_end) * 1.2;
+        panels.push(error_panel(
+            disturbed,
+            axis,
+            format!("e{} steady state, t >= {steady_state_from:.0} s", axis + 1),
+            Some((steady_state_from, t_end)),
+            false,
+            Some((-late, late)),
+        ));
+    }
+    Figure {
+        name: "fig6-disturbed",
+        title: "Fig. 6: tracking under d = [sin 5t, sin 4t, cos 5t, cos 4t] N m".into(),
+        panels,
+        cols: 2,
+        size: (800, 420),
+    }
+}
+
+/// The observers: dhat against the true lumped disturbance, one 5 s window.
+fn fig_observers(disturbed: &[&SimulationResponse], steady_state_from: f64) -> Figure {
+    let (w0, w1) = (steady_state_from, steady_state_from + 5.0);
+    let mut panels = vec![];
+    for axis in 0..3 {
+        for r in disturbed {
+            let truth = Series {
+                markers: false,
+                label: "true lumped".into(),
+                color: REFERENCE,
+                width: 1,
+                points: r
+                    .trace
+                    .iter()
+                    .map(|s| (s.t, s.lumped_disturbance[axis]))
+                    .collect(),
+            };
+            let est = Series {
+                markers: false,
+                label: format!("dhat ({})", label(r.controller)),
+                ..series(r, &r.trace, |s| s.disturbance_estimate[axis])
+            };
+            panels.push(Panel {
+                title: format!("{}: axis {}", label(r.controller), AXES[axis]),
+                x_label: "t (s)".into(),
+                y_label: format!(
+                    "disturbance ({})",
+                    if axis < 2 { "m/s^2" } else { "rad/s^2" }
+                ),
+                series: vec![truth, est],
+                x_range: Some((w0, w1)),
+                y_range: None,
+            });
+        }
+    }
+    Figure {
+        name: "fig-observers",
+        title: "Observer estimates dhat against qddot - F(theta) qdot - taubar_applied (disturbed)"
+            .into(),
+        cols: disturbed.len().max(1),
+        panels,
+        size: (560, 300),
+    }
 }

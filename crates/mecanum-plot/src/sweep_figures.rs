@@ -8,6 +8,7 @@ use plotters::style::RGBColor;
 
 use crate::figures::{controller_color, label};
 use crate::panel::{Panel, PlotError, Series, render};
+use mecanum_sim::ControllerId;
 
 fn log_ss_rmse(r: &SweepRow) -> Option<f64> {
     let v = r.metrics.as_ref()?.ss_rmse?;
@@ -19,14 +20,14 @@ pub fn sweep_figures(
     dir: &Path,
     title: &str,
     rows: &[SweepRow],
-    controllers: &[String],
+    controllers: &[ControllerId],
     keys: &[String],
 ) -> Result<Vec<PathBuf>, PlotError> {
     let mut written = Vec::new();
     let ecdf_series: Vec<Series> = controllers
         .iter()
         .map(|c| {
-            let mine: Vec<&SweepRow> = rows.iter().filter(|r| &r.controller == c).collect();
+            let mine: Vec<&SweepRow> = rows.iter().filter(|r| r.controller == *c).collect();
             let mut values: Vec<f64> = mine.iter().filter_map(|r| log_ss_rmse(r)).collect();
             values.sort_by(f64::total_cmp);
             let n = mine.len().max(1) as f64;
@@ -39,11 +40,11 @@ pub fn sweep_figures(
             Series {
                 label: format!(
                     "{} ({} of {} succeeded)",
-                    label(c),
+                    label(*c),
                     values.len(),
                     mine.len()
                 ),
-                color: controller_color(c),
+                color: controller_color(*c),
                 width: 2,
                 points,
                 markers: false,
@@ -75,12 +76,12 @@ pub fn sweep_figures(
                 let mut series: Vec<Series> = controllers
                     .iter()
                     .map(|c| Series {
-                        label: label(c),
-                        color: controller_color(c),
+                        label: label(*c),
+                        color: controller_color(*c),
                         width: 2,
                         points: rows
                             .iter()
-                            .filter(|r| &r.controller == c)
+                            .filter(|r| r.controller == *c)
                             .filter_map(|r| Some((*r.parameters.get(k)?, log_ss_rmse(r)?)))
                             .collect(),
                         markers: true,

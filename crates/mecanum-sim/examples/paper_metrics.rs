@@ -2,7 +2,7 @@
 //!
 //! `cargo run --release -p mecanum-sim --example paper_metrics -- 1e-3`
 
-use mecanum_sim::{ControllerKind, RunSettings, Scenario, run_scenario_with};
+use mecanum_sim::{RunSettings, Scenario, run_scenario_with};
 
 fn main() {
     let dt: f64 = std::env::args()
@@ -21,7 +21,7 @@ fn main() {
             dt,
             ..RunSettings::from_scenario(&scenario)
         };
-        for kind in ControllerKind::ALL {
+        for kind in scenario.controller_ids() {
             match run_scenario_with(&scenario, kind, &settings) {
                 Ok(r) => {
                     let m = &r.metrics;

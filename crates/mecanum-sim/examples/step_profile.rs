@@ -1,15 +1,15 @@
 //! Calls one controller step in a loop, for profilers:
 //! `cargo run --release -p mecanum-sim --example step_profile -- fxafc-g 1000000`.
 
-use mecanum_sim::ControllerKind;
+use mecanum_sim::ControllerId;
 use mecanum_sim::bench::LoopFixture;
 
 fn main() {
     let mut args = std::env::args().skip(1);
     let kind = args
         .next()
-        .and_then(|n| ControllerKind::from_name(&n))
-        .unwrap_or(ControllerKind::FxafcG);
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(ControllerId::FxafcG);
     let n: u64 = args
         .next()
         .and_then(|s| s.parse().ok())

@@ -5,15 +5,18 @@
 //! |---|---|
 //! | `baseline` | none |
 //! | `no-adaptation` | `lambda_f = 0`: the fuzzy weights stay at 0, `thetahat^T xi` vanishes |
-//! | `linear-eso` | FXESO (33) replaced by the linear ESO of `[stsmc]` (the paper's `beta = 20, 100` if absent) |
-//! | `no-transform` | no funnel: the error transform (20)-(21) off, with `[fxafc]`'s gains if present (FXAFC) |
+//! | `linear-eso` | FXESO (33) replaced by the linear ESO of `[controllers.stsmc]` (the paper's `beta = 20, 100` if absent) |
+//! | `no-transform` | no funnel: the error transform (20)-(21) off, with `[controllers.fxafc]`'s gains if present (FXAFC) |
 //! | `observer-command` | the observer is fed the unsaturated command instead of the applied torque |
 //! | `direction-preserving` | the torque vector is scaled as a whole instead of saturated per wheel |
 //!
 //! Every variant is a complete scenario, validated like one read from a file.
 
+use mecanum_control::{LinearEso, Observer, ObserverInput};
+
 use crate::actuator::SaturationMode;
-use crate::scenario::{FxafcSettings, ObserverInputSetting, ObserverSettings, Scenario};
+use crate::controllers::{ControllerId, ControllerSpec, FxafcSpec};
+use crate::scenario::Scenario;
 
 /// One ablation: a name, what it changes, and the changed scenario.
 #[derive(Clone, Debug)]
@@ -29,8 +32,8 @@ pub struct Ablation {
 /// Why the ablations cannot be built.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum AblationError {
-    /// The scenario has no `[fxafc_g]` table.
-    #[error("the scenario has no [fxafc_g] table: ablations change FXAFC-G")]
+    /// The scenario has no `[controllers.fxafc-g]` table.
+    #[error("the scenario has no [controllers.fxafc-g] table: ablations change FXAFC-G")]
     NoFxafcG,
     /// A variant does not validate.
     #[error("ablation `{name}` is not a valid scenario: `{key}`: {message}")]
@@ -46,7 +49,7 @@ pub enum AblationError {
 
 /// The baseline and the five ablations of FXAFC-G, in the order of the table above.
 pub fn ablations(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
-    let g = base.fxafc_g.as_ref().ok_or(AblationError::NoFxafcG)?;
+    let g = fxafc_spec(base, ControllerId::FxafcG).ok_or(AblationError::NoFxafcG)?;
     let mut out = Vec::new();
     let mut variant = |name: &'static str, change: String, edit: &dyn Fn(&mut Scenario)| {
         let mut scenario = base.clone();
@@ -60,27 +63,24 @@ pub fn ablations(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
     variant("baseline", "none".into(), &|_| {});
     variant(
         "no-adaptation",
-        format!("lambda_f = 0 (was {})", g.lambda_f),
-        &|s: &mut Scenario| fxafc_g(s).lambda_f = 0.0,
+        format!("lambda_f = 0 (was {})", g.gains.lambda_f),
+        &|s: &mut Scenario| fxafc_g(s).gains.lambda_f = 0.0,
     );
-    let linear = base
-        .stsmc
-        .as_ref()
-        .map(|s| s.observer)
-        .filter(|o| matches!(o, ObserverSettings::Linear { .. }))
-        .unwrap_or(ObserverSettings::Linear {
-            beta1: 20.0,
-            beta2: 100.0,
-        });
-    let ObserverSettings::Linear { beta1, beta2 } = linear else {
-        unreachable!("filtered to linear")
+    let linear = match base.controllers.get(ControllerId::Stsmc) {
+        Some(ControllerSpec::Stsmc(s)) => match s.observer {
+            Observer::Linear(eso) => eso,
+            Observer::FixedTime(_) => LinearEso::PAPER,
+        },
+        _ => LinearEso::PAPER,
     };
+    let LinearEso { beta1, beta2 } = linear;
+    let linear = Observer::Linear(linear);
     variant(
         "linear-eso",
         format!("FXESO -> linear ESO, beta1 = {beta1}, beta2 = {beta2}"),
         &|s: &mut Scenario| fxafc_g(s).observer = linear,
     );
-    let fxafc = base.fxafc.clone();
+    let fxafc = fxafc_spec(base, ControllerId::Fxafc).map(|f| f.gains);
     let transform_change = match &fxafc {
         Some(f) => format!(
             "no funnel, a_position = {:?}, b_position = {:?} (FXAFC's gains)",
@@ -92,14 +92,14 @@ pub fn ablations(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
         let g = fxafc_g(s);
         g.funnel = None;
         if let Some(f) = &fxafc {
-            g.a_position = f.a_position;
-            g.b_position = f.b_position;
+            g.gains.a_position = f.a_position;
+            g.gains.b_position = f.b_position;
         }
     });
     variant(
         "observer-command",
         "observer fed the unsaturated command".into(),
-        &|s: &mut Scenario| fxafc_g(s).observer_input = ObserverInputSetting::Command,
+        &|s: &mut Scenario| fxafc_g(s).observer_input = ObserverInput::Command,
     );
     variant(
         "direction-preserving",
@@ -118,8 +118,19 @@ pub fn ablations(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
     Ok(out)
 }
 
-fn fxafc_g(s: &mut Scenario) -> &mut FxafcSettings {
-    s.fxafc_g.as_mut().expect("checked in ablations()")
+/// The FXAFC table of FXAFC-G or FXAFC, if the scenario has it.
+fn fxafc_spec(s: &Scenario, id: ControllerId) -> Option<&FxafcSpec> {
+    match s.controllers.get(id)? {
+        ControllerSpec::FxafcG(spec) | ControllerSpec::Fxafc(spec) => Some(spec),
+        ControllerSpec::Stsmc(_) => None,
+    }
+}
+
+fn fxafc_g(s: &mut Scenario) -> &mut FxafcSpec {
+    match s.controllers.get_mut(ControllerId::FxafcG) {
+        Some(ControllerSpec::FxafcG(spec)) => spec,
+        _ => unreachable!("checked in ablations()"),
+    }
 }
 
 #[cfg(test)]
@@ -151,11 +162,12 @@ mod tests {
             assert_ne!(a.scenario, base, "{}", a.name);
             // Only FXAFC-G or the actuator changes.
             let mut back = a.scenario.clone();
-            back.fxafc_g = base.fxafc_g.clone();
+            back.controllers = base.controllers.clone();
             back.actuator = base.actuator;
             assert_eq!(back, base, "{}", a.name);
         }
-        assert_eq!(all[1].scenario.fxafc_g.as_ref().unwrap().lambda_f, 0.0);
-        assert!(all[3].scenario.fxafc_g.as_ref().unwrap().funnel.is_none());
+        let g = |i: usize| fxafc_spec(&all[i].scenario, ControllerId::FxafcG).unwrap();
+        assert_eq!(g(1).gains.lambda_f, 0.0);
+        assert!(g(3).funnel.is_none());
     }
 }

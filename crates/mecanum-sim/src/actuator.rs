@@ -41,22 +41,26 @@ impl SaturationMode {
     }
 }
 
-/// Torque limit, saturation mode and lag of the four wheel drives.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Torque limit, saturation mode and lag of the four wheel drives: the
+/// `[actuator]` table of a scenario.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Actuator {
-    /// Per-wheel torque limit `tau_max`, N m.
-    pub limit: f64,
-    /// How the limit is applied.
+    /// Per-wheel torque limit `tau_max`, N m (12 in the paper).
+    pub torque_limit: f64,
+    /// How the limit is applied: `per-wheel` (default, the paper) or `direction-preserving`.
+    #[serde(default)]
     pub saturation: SaturationMode,
-    /// Time constant `T` of the first-order lag, s (0 = no lag).
+    /// Time constant `T` of the first-order lag, s (default 0 = no lag, the paper).
+    #[serde(default)]
     pub time_constant: f64,
 }
 
 impl Actuator {
     /// The paper's drive: per-wheel saturation at `limit`, no lag.
-    pub fn ideal(limit: f64) -> Self {
+    pub fn ideal(torque_limit: f64) -> Self {
         Actuator {
-            limit,
+            torque_limit,
             saturation: SaturationMode::PerWheel,
             time_constant: 0.0,
         }
@@ -76,11 +80,11 @@ impl Actuator {
     #[inline]
     pub fn saturate(&self, command: &Vector4<f64>) -> Vector4<f64> {
         match self.saturation {
-            SaturationMode::PerWheel => command.map(|v| saturate(v, self.limit)),
+            SaturationMode::PerWheel => command.map(|v| saturate(v, self.torque_limit)),
             SaturationMode::DirectionPreserving => {
                 let largest = command.amax();
-                if largest > self.limit {
-                    command * (self.limit / largest)
+                if largest > self.torque_limit {
+                    command * (self.torque_limit / largest)
                 } else {
                     *command
                 }
@@ -130,7 +134,7 @@ mod tests {
     #[test]
     fn direction_preserving_keeps_direction_and_limit() {
         let a = Actuator {
-            limit: 12.0,
+            torque_limit: 12.0,
             saturation: SaturationMode::DirectionPreserving,
             time_constant: 0.0,
         };
@@ -152,7 +156,7 @@ mod tests {
     #[test]
     fn lag_relaxes_towards_the_command() {
         let a = Actuator {
-            limit: 12.0,
+            torque_limit: 12.0,
             saturation: SaturationMode::PerWheel,
             time_constant: 0.02,
         };

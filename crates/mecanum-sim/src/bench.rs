@@ -10,7 +10,8 @@ use nalgebra::Vector4;
 
 use crate::actuator::Actuator;
 use crate::closed_loop::ClosedLoop;
-use crate::scenario::{BuiltController, ControllerKind, Scenario};
+use crate::controllers::{AnyController, ControllerId, WithController};
+use crate::scenario::Scenario;
 use crate::{Plant, PlantKind};
 
 /// The paper's scenario A, as shipped in `scenarios/paper-nominal.toml`.
@@ -72,7 +73,7 @@ pub struct LoopFixture {
     /// The controllers' model.
     pub model: RobotModel,
     /// The controller.
-    pub controller: BuiltController,
+    pub controller: AnyController,
     /// Joint state `[plant | controller]` at `t`.
     pub state: Vec<f64>,
     /// Scratch of the same length.
@@ -81,30 +82,14 @@ pub struct LoopFixture {
     pub t: f64,
 }
 
-/// Runs `$body` with `$c` bound to the concrete controller of a fixture.
-macro_rules! with_controller {
-    ($fixture:expr, $c:ident => $body:expr) => {
-        match &$fixture.controller {
-            BuiltController::Fxafc(boxed) => {
-                let $c = boxed.as_ref();
-                $body
-            }
-            BuiltController::Stsmc(boxed) => {
-                let $c = boxed.as_ref();
-                $body
-            }
-        }
-    };
-}
-
 impl LoopFixture {
     /// The fixture for one controller, advanced to `t = 2 s` at `dt = 1e-3`.
-    pub fn new(kind: ControllerKind) -> Self {
+    pub fn new(id: ControllerId) -> Self {
         let scenario = paper_disturbed();
         let plant = scenario.plant();
-        let reference = scenario.reference.build();
+        let reference = scenario.reference;
         let model = scenario.robot_model();
-        let controller = scenario.build_controller(kind).expect("valid");
+        let controller = scenario.build_controller(id).expect("valid");
         let mut fixture = LoopFixture {
             scenario,
             plant,
@@ -117,18 +102,19 @@ impl LoopFixture {
         };
         let dt = 1e-3;
         let (pose, velocity) = fixture.scenario.initial_state();
-        with_controller!(fixture, c => {
-            let mut system = fixture.closed_loop(c);
-            let n = system.dimension();
-            let mut x = vec![0.0; n];
-            system.initialize(0.0, &pose, &velocity, &mut x).expect("feasible");
-            let mut rk4 = Rk4::new(std::array::from_fn(|_| vec![0.0; n]));
-            for k in 0..2000 {
-                rk4.step(&mut system, k as f64 * dt, dt, &mut x).expect("runs");
-            }
-            fixture.scratch = vec![0.0; n];
-            fixture.state = x;
-        });
+        let mut system = fixture.closed_loop(&fixture.controller);
+        let n = system.dimension();
+        let mut x = vec![0.0; n];
+        system
+            .initialize(0.0, &pose, &velocity, &mut x)
+            .expect("feasible");
+        let mut rk4 = Rk4::new(std::array::from_fn(|_| vec![0.0; n]));
+        for k in 0..2000 {
+            rk4.step(&mut system, k as f64 * dt, dt, &mut x)
+                .expect("runs");
+        }
+        fixture.scratch = vec![0.0; n];
+        fixture.state = x;
         fixture.t = 2.0;
         fixture
     }
@@ -139,7 +125,7 @@ impl LoopFixture {
             controller,
             &self.reference,
             &self.model,
-            Actuator::ideal(self.scenario.robot.torque_limit),
+            Actuator::ideal(self.scenario.actuator.torque_limit),
         )
     }
 
@@ -157,17 +143,16 @@ impl LoopFixture {
     pub fn controller_step(&mut self) -> [f64; 3] {
         let (measurement, reference) = self.inputs();
         let n = self.plant.dimension();
-        let t = self.t;
-        let model = self.model;
-        let (state, scratch) = (&self.state, &mut self.scratch);
-        with_controller!(self, c => {
-            let ev = c.evaluate(t, &state[n..], &reference, &measurement).expect("inside the funnel");
-            let command = mecanum_control::ControlEvaluation::command(&ev);
-            let torque = model.wheel_torques(measurement.pose.z, &command);
-            let applied = model.applied_input(measurement.pose.z, &torque);
-            c.state_derivative(t, &state[n..], &ev, &measurement, &applied, &mut scratch[n..]);
-            command.into()
-        })
+        let step = ControllerStep {
+            t: self.t,
+            model: &self.model,
+            state: &self.state[n..],
+            scratch: &mut self.scratch[n..],
+            measurement,
+            reference,
+        };
+        // Through the concrete controller type, as a run calls it.
+        self.controller.dispatch(step)
     }
 
     /// One closed-loop RK4 step of `dt` from the fixture's state (the state is
@@ -177,9 +162,12 @@ impl LoopFixture {
         self.scratch.copy_from_slice(start);
         let t = self.t;
         let mut x = std::mem::take(&mut self.scratch);
-        with_controller!(self, c => {
-            let mut system = self.closed_loop(c);
-            rk4.step(&mut system, t, dt, &mut x).expect("runs");
+        self.controller.dispatch(Rk4Step {
+            fixture: self,
+            rk4,
+            t,
+            dt,
+            x: &mut x,
         });
         let out = x[0];
         self.scratch = x;
@@ -189,6 +177,52 @@ impl LoopFixture {
     /// Scratch buffers for [`LoopFixture::closed_loop_rk4_step`].
     pub fn rk4(&self) -> Rk4<Vec<f64>> {
         Rk4::new(std::array::from_fn(|_| vec![0.0; self.state.len()]))
+    }
+}
+
+/// [`LoopFixture::controller_step`] on the concrete controller.
+struct ControllerStep<'a> {
+    t: f64,
+    model: &'a RobotModel,
+    state: &'a [f64],
+    scratch: &'a mut [f64],
+    measurement: Measurement,
+    reference: ReferenceSample,
+}
+
+impl WithController for ControllerStep<'_> {
+    type Output = [f64; 3];
+    #[inline(always)]
+    fn call<C: Controller>(self, c: &C) -> [f64; 3] {
+        let (t, m) = (self.t, &self.measurement);
+        let ev = c
+            .evaluate(t, self.state, &self.reference, m)
+            .expect("inside the funnel");
+        let command = mecanum_control::ControlEvaluation::command(&ev);
+        let torque = self.model.wheel_torques(m.pose.z, &command);
+        let applied = self.model.applied_input(m.pose.z, &torque);
+        c.state_derivative(t, self.state, &ev, m, &applied, self.scratch);
+        command.into()
+    }
+}
+
+/// [`LoopFixture::closed_loop_rk4_step`] on the concrete controller.
+struct Rk4Step<'a> {
+    fixture: &'a LoopFixture,
+    rk4: &'a mut Rk4<Vec<f64>>,
+    t: f64,
+    dt: f64,
+    x: &'a mut [f64],
+}
+
+impl WithController for Rk4Step<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn call<C: Controller>(self, c: &C) {
+        let mut system = self.fixture.closed_loop(c);
+        self.rk4
+            .step(&mut system, self.t, self.dt, self.x)
+            .expect("runs");
     }
 }
 

@@ -59,6 +59,64 @@ pub struct StageSample<E> {
     pub applied_input: Vector3<f64>,
 }
 
+impl<E> StageSample<E> {
+    /// The sample of one evaluation: what the controller saw and commanded,
+    /// and the torque that reached the wheels.
+    #[inline(always)]
+    pub fn new(
+        t: f64,
+        measurement: Measurement,
+        reference: ReferenceSample,
+        evaluation: E,
+        command: &DriveCommand,
+        torque: Vector4<f64>,
+    ) -> Self {
+        StageSample {
+            t,
+            measurement,
+            reference,
+            evaluation,
+            torque_command: command.torque_command,
+            torque,
+            applied_input: command.applied_input,
+        }
+    }
+}
+
+/// The controller's command on its way to the wheels, before any lag.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriveCommand {
+    /// `tau = M J+ R^T taubar`, before saturation (17).
+    pub torque_command: Vector4<f64>,
+    /// `sat(tau)`, what the drives are asked for.
+    pub saturated: Vector4<f64>,
+    /// `taubar_applied = R J M^-1 sat(tau)`, what the observer is fed.
+    pub applied_input: Vector3<f64>,
+}
+
+/// Maps a command through the controller's model (17) at `heading` and the
+/// drives' saturation, and back to the design model for the observer: the
+/// one place where both strategies of the runner turn a command into torque.
+/// Fails if the command is not finite.
+// Always inlined: it runs at every RK4 stage, and a call returning the
+// struct costs a copy (measured with callgrind: +1.4 % instructions per run).
+#[inline(always)]
+pub fn drive_command(
+    input_model: &RobotModel,
+    heading: &Heading,
+    command: &Vector3<f64>,
+    actuator: &Actuator,
+) -> Result<DriveCommand, ControlError> {
+    let torque_command = input_model.wheel_torques_at(heading, command); // (17)
+    let saturated = actuator.saturate_command(&torque_command)?;
+    let applied_input = input_model.applied_input_at(heading, &saturated);
+    Ok(DriveCommand {
+        torque_command,
+        saturated,
+        applied_input,
+    })
+}
+
 impl<'a, C: Controller> ClosedLoop<'a, C> {
     /// Wires a plant, a controller and a reference; the controller's model
     /// `input_model` maps its command to wheel torques (17).
@@ -126,28 +184,34 @@ impl<'a, C: Controller> ClosedLoop<'a, C> {
         let heading = Heading::new(xp[2]);
         let measurement = self.plant.measure_at(&heading, xp);
         let evaluation = self.controller.evaluate(t, xc, &reference, &measurement)?;
-        let torque_command = self
-            .input_model
-            .wheel_torques_at(&heading, &evaluation.command()); // (17)
-        let saturated = self.actuator.saturate_command(&torque_command)?;
-        let applied_input = self.input_model.applied_input_at(&heading, &saturated);
-        let torque = self.actuator.wheel_torque(lag, &saturated);
+        let command = drive_command(
+            self.input_model,
+            &heading,
+            &evaluation.command(),
+            &self.actuator,
+        )?;
+        let torque = self.actuator.wheel_torque(lag, &command.saturated);
         let plant = self.plant;
         let signals = self.signals.get(t, |t| plant.signals(t));
         self.plant
             .derivative_with(&signals, &heading, xp, &torque, dxp);
-        self.actuator.lag_derivative(lag, &saturated, dlag);
-        self.controller
-            .state_derivative(t, xc, &evaluation, &measurement, &applied_input, dxc);
-        Ok(StageSample {
+        self.actuator.lag_derivative(lag, &command.saturated, dlag);
+        self.controller.state_derivative(
+            t,
+            xc,
+            &evaluation,
+            &measurement,
+            &command.applied_input,
+            dxc,
+        );
+        Ok(StageSample::new(
             t,
             measurement,
             reference,
             evaluation,
-            torque_command,
+            &command,
             torque,
-            applied_input,
-        })
+        ))
     }
 }
 

@@ -1,11 +1,10 @@
-//! Real-robot conditions of a scenario: the `[sampling]`, `[actuator]` and
-//! `[mismatch]` tables (the `[sensor]` table is in [`crate::sensor`]). All are
+//! Real-robot conditions of a scenario: the `[sampling]` and `[mismatch]`
+//! tables (the `[sensor]` table is in [`crate::sensor`], the `[actuator]`
+//! table is [`crate::actuator::Actuator`]). All are
 //! off by default: a scenario without them is the paper's ideal
 //! continuous-time simulation.
 
 use serde::{Deserialize, Serialize};
-
-use crate::actuator::SaturationMode;
 
 /// `[sampling]`: the controller runs at a fixed rate (sampled-data mode).
 ///
@@ -29,22 +28,10 @@ impl SamplingSettings {
     }
 }
 
-/// `[actuator]`: how the wheel drives turn the command into torque.
-#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ActuatorSettings {
-    /// First-order torque lag time constant, s (0 = none, the paper).
-    #[serde(default)]
-    pub time_constant: f64,
-    /// `per-wheel` (the paper) or `direction-preserving`.
-    #[serde(default)]
-    pub saturation: SaturationMode,
-}
-
 /// `[mismatch]`: the plant's parameters relative to what the controllers
 /// assume. The plant uses `scale x nominal`; every controller (its input map
 /// (17), its observer input, STSMC's model and `D0`) keeps the nominal values
-/// of `[robot]` and `[stsmc]`.
+/// of `[robot]` and `[controllers.stsmc]`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MismatchSettings {

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Metrics of one axis.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct AxisMetrics {
     /// RMS error over the whole run.
     pub rmse: f64,
@@ -21,7 +21,7 @@ pub struct AxisMetrics {
 }
 
 /// Metrics over the three axes together.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct OverallMetrics {
     /// `sqrt(mean(e1^2 + e2^2 + e3^2))`.
     pub rmse: f64,
@@ -32,7 +32,7 @@ pub struct OverallMetrics {
 }
 
 /// Torque metrics.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TorqueMetrics {
     /// Largest applied `|tau_i|`, N m.
     pub max_abs_tau: f64,
@@ -46,21 +46,57 @@ pub struct TorqueMetrics {
     pub energy: f64,
 }
 
-/// All metrics of one run.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// All metrics of one run: one entry of `metrics.json` (with the run's labels
+/// of [`crate::claims::RunRecord`]), serialised by serde alone.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
-    /// Per axis `x, y, theta`.
+    /// Per axis `x, y, theta`; in JSON a table `{"x": ..., "y": ..., "theta": ...}`.
+    #[serde(with = "per_axis")]
     pub axes: [AxisMetrics; 3],
     /// Over all axes.
     pub overall: OverallMetrics,
     /// Torques.
     pub torque: TorqueMetrics,
-    /// Steps integrated.
+    /// Steps integrated (not in `metrics.json`, whose keys predate it; the
+    /// sweep rows carry it).
+    #[serde(skip)]
     pub steps: u64,
     /// Wall time of the run, s.
     pub wall_time_s: f64,
     /// Steps per second of wall time.
     pub steps_per_s: f64,
+}
+
+/// `[T; 3]` as `{"x": .., "y": .., "theta": ..}`.
+mod per_axis {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct PerAxis<T> {
+        x: T,
+        y: T,
+        theta: T,
+    }
+
+    pub fn serialize<T: Serialize + Copy, S: Serializer>(
+        axes: &[T; 3],
+        s: S,
+    ) -> Result<S::Ok, S::Error> {
+        PerAxis {
+            x: axes[0],
+            y: axes[1],
+            theta: axes[2],
+        }
+        .serialize(s)
+    }
+
+    pub fn deserialize<'de, T: Deserialize<'de>, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<[T; 3], D::Error> {
+        let PerAxis { x, y, theta } = PerAxis::deserialize(d)?;
+        Ok([x, y, theta])
+    }
 }
 
 /// One-pass accumulator of [`Metrics`].

@@ -1,5 +1,6 @@
 //! The response object: what a run records, kept apart from plotting.
 
+use crate::controllers::ControllerId;
 use serde::Serialize;
 
 use crate::metrics::Metrics;
@@ -115,8 +116,8 @@ impl TraceSample {
 pub struct SimulationResponse {
     /// Scenario name.
     pub scenario: String,
-    /// Controller name.
-    pub controller: String,
+    /// The controller.
+    pub controller: ControllerId,
     /// Step, s.
     pub dt: f64,
     /// Horizon, s.

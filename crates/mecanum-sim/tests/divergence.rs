@@ -4,8 +4,7 @@
 use mecanum_control::{Controller, Measurement, ReferenceSample, Stsmc};
 use mecanum_sim::bench::paper_nominal;
 use mecanum_sim::runner::{Job, simulate};
-use mecanum_sim::scenario::BuiltController;
-use mecanum_sim::{ControllerKind, RunError, RunSettings};
+use mecanum_sim::{AnyController, ControllerId, RunError, RunSettings};
 use nalgebra::Vector3;
 
 /// STSMC whose y-axis disturbance estimate is poisoned from t = 0.5 s.
@@ -16,8 +15,8 @@ impl Controller for Poisoned {
     fn state_dimension(&self) -> usize {
         self.0.state_dimension()
     }
-    fn state_label(&self, index: usize) -> (&'static str, usize) {
-        self.0.state_label(index)
+    fn state_entry(&self, index: usize) -> mecanum_control::StateEntry {
+        self.0.state_entry(index)
     }
     fn initialize(
         &self,
@@ -56,7 +55,7 @@ impl Controller for Poisoned {
 #[test]
 fn non_finite_state_stops_the_run_and_names_the_entry() {
     let scenario = paper_nominal();
-    let BuiltController::Stsmc(stsmc) = scenario.build_controller(ControllerKind::Stsmc).unwrap()
+    let AnyController::Stsmc(stsmc) = scenario.build_controller(ControllerId::Stsmc).unwrap()
     else {
         unreachable!()
     };
@@ -70,12 +69,12 @@ fn non_finite_state_stops_the_run_and_names_the_entry() {
         ..RunSettings::from_scenario(&scenario)
     };
     let plant = scenario.plant();
-    let reference = scenario.reference.build();
+    let reference = scenario.reference;
     let model = scenario.robot_model();
     let (pose, velocity) = scenario.initial_state();
     let job = Job {
         scenario: "nominal",
-        controller: "stsmc-poisoned",
+        controller: ControllerId::Custom("stsmc-poisoned"),
         plant: &plant,
         reference: &reference,
         input_model: &model,
@@ -104,7 +103,7 @@ fn non_finite_state_stops_the_run_and_names_the_entry() {
         else {
             panic!("{:?}", failure.error)
         };
-        assert_eq!(controller, "stsmc-poisoned");
+        assert_eq!(controller.name(), "stsmc-poisoned");
         assert!((0.5..=0.502).contains(t), "t = {t}");
         assert_eq!(what, "controller state dhat (observer disturbance, axis) y");
         let message = failure.error.to_string();

@@ -8,8 +8,7 @@
 
 use mecanum_control::{ControlEvaluation, Controller, Measurement, Reference, ReferenceSample};
 use mecanum_sim::bench::{PAPER_DISTURBED, paper_disturbed};
-use mecanum_sim::scenario::BuiltController;
-use mecanum_sim::{ControllerKind, RunSettings, Scenario, run_scenario_with};
+use mecanum_sim::{ControllerId, RunSettings, Scenario, run_scenario_with};
 use nalgebra::Vector3;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
@@ -124,7 +123,7 @@ proptest! {
         if let Ok(scenario) = Scenario::from_toml(&text, "fuzz.toml") {
             // A scenario that validates must run (briefly) without a panic,
             // and either finish or stop with a typed error.
-            for kind in scenario.controllers() {
+            for kind in scenario.controller_ids() {
                 let settings = RunSettings {
                     t_end: scenario.simulation.dt * 20.0,
                     record_interval: scenario.simulation.dt,
@@ -147,7 +146,7 @@ proptest! {
 
     #[test]
     fn controller_step_gives_a_finite_command_or_a_typed_error(
-        kind in prop::sample::select(ControllerKind::ALL.to_vec()),
+        kind in prop::sample::select(ControllerId::ALL.to_vec()),
         t in 0.0f64..200.0,
         pose in finite_vector(1e3),
         velocity in finite_vector(1e3),
@@ -158,7 +157,7 @@ proptest! {
         let scenario = paper_disturbed();
         let built = scenario.build_controller(kind).unwrap();
         let measurement = Measurement { pose, velocity };
-        let mut reference: ReferenceSample = scenario.reference.build().sample(t);
+        let mut reference: ReferenceSample = scenario.reference.sample(t);
         reference.pose = reference_pose;
         let scale = 10f64.powi(magnitude);
         let model = scenario.robot_model();
@@ -205,10 +204,7 @@ proptest! {
             }
             Ok(())
         }
-        match &built {
-            BuiltController::Fxafc(c) => step(c.as_ref(), t, &reference, &measurement, state_seed, scale, &model)?,
-            BuiltController::Stsmc(c) => step(c.as_ref(), t, &reference, &measurement, state_seed, scale, &model)?,
-        }
+        step(&built, t, &reference, &measurement, state_seed, scale, &model)?;
     }
 }
 
@@ -217,8 +213,10 @@ fn every_number_of_a_scenario_refuses_nan_and_inf() {
     // The paper scenario with a [sampling], [sensor], [actuator] and [mismatch]
     // table, so every kind of value is covered.
     let text = format!(
-        "{PAPER_DISTURBED}\n[sampling]\nrate = 1000.0\n[sensor]\npose_noise = [1e-3, 1e-3, 2e-3]\nvelocity_noise = [1e-2, 1e-2, 2e-2]\npose_resolution = [0.0, 0.0, 0.0]\nvelocity_resolution = [0.0, 0.0, 0.0]\n[actuator]\ntime_constant = 0.01\n[mismatch]\nmass = 1.1\nyaw_inertia = 0.9\nwheel_inertia = 1.0\nfriction = 1.2\n"
+        "{PAPER_DISTURBED}\n[sampling]\nrate = 1000.0\n[sensor]\npose_noise = [1e-3, 1e-3, 2e-3]\nvelocity_noise = [1e-2, 1e-2, 2e-2]\npose_resolution = [0.0, 0.0, 0.0]\nvelocity_resolution = [0.0, 0.0, 0.0]\n[mismatch]\nmass = 1.1\nyaw_inertia = 0.9\nwheel_inertia = 1.0\nfriction = 1.2\n"
     );
+    // The shipped [actuator] table with a lag.
+    let text = text.replace("time_constant = 0.0", "time_constant = 0.01");
     Scenario::from_toml(&text, "all.toml").unwrap();
     let spans = number_spans(&text);
     let mut accepted = Vec::new();

@@ -5,9 +5,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use mecanum_control::{Controller, Fxafc, Measurement, Reference, Stsmc};
+use mecanum_sim::Scenario;
 use mecanum_sim::closed_loop::ClosedLoop;
-use mecanum_sim::scenario::BuiltController;
-use mecanum_sim::{ControllerKind, Scenario};
 use nalgebra::Vector3;
 
 struct Counting;
@@ -74,28 +73,27 @@ fn closed_loop_evaluation_allocates_nothing() {
     );
     let scenario = Scenario::load(std::path::Path::new(path)).unwrap();
     let plant = scenario.plant();
-    let reference = scenario.reference.build();
     let model = scenario.robot_model();
-    let BuiltController::Fxafc(c) = scenario.build_controller(ControllerKind::FxafcG).unwrap()
-    else {
-        panic!("expected FXAFC-G")
-    };
-    let mut sys = ClosedLoop::new(
-        &plant,
-        c.as_ref(),
-        &reference,
-        &model,
-        mecanum_sim::actuator::Actuator::ideal(12.0),
-    );
-    let n = sys.dimension();
-    let mut x = vec![0.0; n];
-    let mut dx = vec![0.0; n];
-    sys.initialize(0.0, &Vector3::zeros(), &Vector3::zeros(), &mut x)
-        .unwrap();
-    let (_, allocations) = count(|| {
-        for k in 0..100 {
-            sys.evaluate(k as f64 * 1e-3, &x, &mut dx).unwrap();
-        }
-    });
-    assert_eq!(allocations, 0);
+    // Every controller the scenario configures, as the runner dispatches it.
+    for id in scenario.controller_ids() {
+        let c = scenario.build_controller(id).unwrap();
+        let mut sys = ClosedLoop::new(
+            &plant,
+            &c,
+            &scenario.reference,
+            &model,
+            mecanum_sim::actuator::Actuator::ideal(12.0),
+        );
+        let n = sys.dimension();
+        let mut x = vec![0.0; n];
+        let mut dx = vec![0.0; n];
+        sys.initialize(0.0, &Vector3::zeros(), &Vector3::zeros(), &mut x)
+            .unwrap();
+        let (_, allocations) = count(|| {
+            for k in 0..100 {
+                sys.evaluate(k as f64 * 1e-3, &x, &mut dx).unwrap();
+            }
+        });
+        assert_eq!(allocations, 0, "{id}");
+    }
 }

@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use mecanum_sim::claims::{ClaimCriteria, RunRecord, evaluate_claims};
-use mecanum_sim::{ControllerKind, RunSettings, Scenario, run_scenario_with};
+use mecanum_sim::{ControllerId, RunSettings, Scenario, run_scenario_with};
 
 fn scenario(name: &str) -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -17,28 +17,26 @@ fn scenario(name: &str) -> Scenario {
     Scenario::load(&path).unwrap()
 }
 
-fn six_runs(dt: f64) -> Vec<RunRecord> {
-    let mut out = Vec::new();
-    for s in [
+fn scenarios() -> [Scenario; 2] {
+    [
         scenario("paper-nominal.toml"),
         scenario("paper-disturbed.toml"),
-    ] {
+    ]
+}
+
+fn six_runs(dt: f64) -> Vec<RunRecord> {
+    let mut out = Vec::new();
+    for s in scenarios() {
         let settings = RunSettings {
             dt,
             record_interval: 1.0,
             detail_window: None,
             ..RunSettings::from_scenario(&s)
         };
-        for kind in ControllerKind::ALL {
+        for kind in s.controller_ids() {
             let r =
                 run_scenario_with(&s, kind, &settings).unwrap_or_else(|f| panic!("{}", f.error));
-            out.push(RunRecord {
-                controller: r.controller,
-                scenario: r.scenario,
-                dt,
-                t_end: r.t_end,
-                metrics: r.metrics,
-            });
+            out.push(RunRecord::of(&r));
         }
     }
     out
@@ -47,7 +45,10 @@ fn six_runs(dt: f64) -> Vec<RunRecord> {
 #[test]
 fn claims_that_hold_in_this_reproduction() {
     let runs = six_runs(1e-3);
-    let claims = evaluate_claims(&runs, &ClaimCriteria::default());
+    assert_eq!(runs.len(), 6);
+    let [nominal, disturbed] = scenarios();
+    let criteria = ClaimCriteria::for_scenarios(&nominal, &disturbed, 20.0);
+    let claims = evaluate_claims(&runs, &criteria);
     for c in &claims {
         eprintln!("claim {}: {} -> {}", c.number, c.measured, c.holds);
     }
@@ -65,8 +66,11 @@ fn claims_that_hold_in_this_reproduction() {
         "claim 5 unexpectedly holds: {}",
         claims[4].measured
     );
+    // Claim 7 needs every run: without one, it fails.
+    let claims = evaluate_claims(&runs[1..], &criteria);
+    assert!(!claims[6].holds, "claim 7 holds with a run missing");
     // The funnel is never left, with margin: max |e|/eta stays below 0.95.
-    for r in runs.iter().filter(|r| r.controller == "fxafc-g") {
+    for r in runs.iter().filter(|r| r.controller == ControllerId::FxafcG) {
         for a in &r.metrics.axes {
             assert!(a.max_abs_z < 0.95, "{}: {}", r.scenario, a.max_abs_z);
         }
@@ -87,7 +91,7 @@ fn golden_short_run_metrics() {
         detail_window: None,
         ..RunSettings::from_scenario(&s)
     };
-    let r = run_scenario_with(&s, ControllerKind::FxafcG, &settings).unwrap();
+    let r = run_scenario_with(&s, ControllerId::FxafcG, &settings).unwrap();
     let m = r.metrics;
     let golden = GOLDEN;
     let check = |name: &str, got: f64, want: f64| {
@@ -131,11 +135,11 @@ fn claim_four_depends_on_the_step_through_stsmc() {
         r.metrics.overall.ss_rmse
     };
     let (st_coarse, st_mid, st_fine) = (
-        ss(ControllerKind::Stsmc, 1e-3),
-        ss(ControllerKind::Stsmc, 5e-4),
-        ss(ControllerKind::Stsmc, 1e-4),
+        ss(ControllerId::Stsmc, 1e-3),
+        ss(ControllerId::Stsmc, 5e-4),
+        ss(ControllerId::Stsmc, 1e-4),
     );
-    let g = ss(ControllerKind::FxafcG, 1e-3);
+    let g = ss(ControllerId::FxafcG, 1e-3);
     // Second order in dt: halving the step divides STSMC's error by about 4.
     let ratio = st_coarse / st_mid;
     assert!((3.0..5.0).contains(&ratio), "STSMC ss_rmse ratio {ratio}");

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use mecanum_sim::runner::Sampling;
 use mecanum_sim::sensor::SensorSettings;
-use mecanum_sim::{ControllerKind, Metrics, RunSettings, Scenario, run_scenario_with};
+use mecanum_sim::{ControllerId, Metrics, RunSettings, Scenario, run_scenario_with};
 
 fn scenario(name: &str) -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -15,7 +15,7 @@ fn scenario(name: &str) -> Scenario {
 }
 
 /// 30 s (10 s of steady state), plant step 1e-4, sampled at `rate` (None: continuous).
-fn run(s: &Scenario, kind: ControllerKind, rate: Option<f64>) -> Metrics {
+fn run(s: &Scenario, kind: ControllerId, rate: Option<f64>) -> Metrics {
     let settings = RunSettings {
         dt: 1e-4,
         t_end: 30.0,
@@ -39,7 +39,7 @@ fn relative(a: f64, b: f64) -> f64 {
 #[test]
 fn sampled_mode_converges_to_continuous_mode() {
     let s = scenario("paper-nominal.toml");
-    for kind in [ControllerKind::FxafcG, ControllerKind::Stsmc] {
+    for kind in [ControllerId::FxafcG, ControllerId::Stsmc] {
         let continuous = run(&s, kind, None);
         let slow = run(&s, kind, Some(1e3));
         let fast = run(&s, kind, Some(1e4));
@@ -60,7 +60,7 @@ fn sampled_mode_converges_to_continuous_mode() {
         );
         let ss = |m: &Metrics| m.overall.ss_rmse;
         match kind {
-            ControllerKind::Stsmc => {
+            ControllerId::Stsmc => {
                 assert!(
                     (ss(&fast) - ss(&continuous)).abs() < 1e-8,
                     "{name}: {}",
@@ -90,7 +90,7 @@ fn sampled_mode_converges_to_continuous_mode() {
 fn stsmc_chatters_at_1_khz_and_fxafc_g_does_not() {
     let s = scenario("paper-nominal.toml");
     let tv = |kind| run(&s, kind, Some(1e3)).torque.chattering_tv_rate;
-    let (g, st) = (tv(ControllerKind::FxafcG), tv(ControllerKind::Stsmc));
+    let (g, st) = (tv(ControllerId::FxafcG), tv(ControllerId::Stsmc));
     // In continuous mode the two are within 10 % (claim 5 fails there); sampled
     // at 1 kHz the discrete super-twisting switches every sample.
     assert!(st > 10.0 * g, "STSMC {st} vs FXAFC-G {g}");
@@ -102,7 +102,7 @@ fn seeded_noise_gives_identical_runs() {
     s.simulation.t_end = 2.0;
     s.simulation.detail_window = None;
     let trace = |s: &Scenario| {
-        let r = run_scenario_with(s, ControllerKind::FxafcG, &RunSettings::from_scenario(s))
+        let r = run_scenario_with(s, ControllerId::FxafcG, &RunSettings::from_scenario(s))
             .unwrap_or_else(|f| panic!("{}", f.error));
         let mut bits = Vec::new();
         for row in &r.trace {
@@ -126,7 +126,7 @@ fn seeded_noise_gives_identical_runs() {
 fn lagging_drive_smooths_the_torque() {
     let mut s = scenario("paper-nominal-1khz.toml");
     s.sensor = None;
-    let kind = ControllerKind::Stsmc;
+    let kind = ControllerId::Stsmc;
     let ideal = run(&s, kind, Some(1e3));
     s.actuator.time_constant = 0.02;
     let lagged = run(&s, kind, Some(1e3));
@@ -137,7 +137,7 @@ fn lagging_drive_smooths_the_torque() {
         lagged.torque.chattering_tv_rate,
         ideal.torque.chattering_tv_rate
     );
-    assert!(lagged.torque.max_abs_tau <= s.robot.torque_limit);
+    assert!(lagged.torque.max_abs_tau <= s.actuator.torque_limit);
 }
 
 #[test]
@@ -149,6 +149,9 @@ fn mismatch_changes_only_the_plant() {
     assert!((plant.model.parameters.mass - 1.2 * s.robot.mass).abs() < 1e-12);
     assert!((plant.friction.base[0] - 1.5 * s.friction.base[0]).abs() < 1e-12);
     assert_eq!(s.robot_model().parameters.mass, s.robot.mass);
-    let stsmc = s.stsmc.as_ref().unwrap();
+    let Some(mecanum_sim::ControllerSpec::Stsmc(stsmc)) = s.controllers.get(ControllerId::Stsmc)
+    else {
+        panic!("the scenario configures STSMC")
+    };
     assert_eq!(stsmc.nominal_friction[0], s.friction.base[0]);
 }

@@ -5,17 +5,17 @@ use std::path::PathBuf;
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use mecanum_sim::ablation::{Ablation, ablations};
 use mecanum_sim::writers::{write_atomic, write_json};
-use mecanum_sim::{ControllerKind, Scenario, run_scenario};
+use mecanum_sim::{ControllerId, Scenario, run_scenario};
 use rayon::prelude::*;
 use serde_json::json;
 
 use crate::error::CliError;
-use crate::report::{AblationRow, ablation_markdown, run_json};
+use crate::report::{AblationRow, ablation_markdown};
 
 /// Arguments of `mecanum ablate`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Scenario file with an `[fxafc_g]` table, e.g. scenarios/paper-disturbed.toml.
+    /// Scenario file with a `[controllers.fxafc-g]` table, e.g. scenarios/paper-disturbed.toml.
     pub scenario: PathBuf,
     /// Output directory (ablation.md, ablation.json).
     #[arg(long, default_value = "ablation")]
@@ -39,7 +39,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         .par_iter()
         .progress_with(bar)
         .map(|a: &Ablation| {
-            let outcome = run_scenario(&a.scenario, ControllerKind::FxafcG);
+            let outcome = run_scenario(&a.scenario, ControllerId::FxafcG);
             AblationRow {
                 name: a.name,
                 change: a.change.clone(),
@@ -62,13 +62,16 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         .iter()
         .map(|r| {
             let record = mecanum_sim::claims::RunRecord {
-                controller: format!("fxafc-g/{}", r.name),
+                controller: ControllerId::FxafcG,
                 scenario: scenario.name.clone(),
                 dt: scenario.simulation.dt,
                 t_end: scenario.simulation.t_end,
                 metrics: r.metrics,
             };
-            json!({"ablation": r.name, "change": r.change, "failure": r.failure, "run": run_json(&record)})
+            let mut run = serde_json::to_value(&record).expect("metrics serialise");
+            // The run is labelled with its variant, as `fxafc-g/no-adaptation`.
+            run["controller"] = json!(format!("{}/{}", record.controller, r.name));
+            json!({"ablation": r.name, "change": r.change, "failure": r.failure, "run": run})
         })
         .collect();
     write_json(

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use mecanum_sim::bench::{LoopFixture, PlantFixture, paper_disturbed};
 use mecanum_sim::sweep::{RunOptions, Shard, SweepOutcome, run_sweep};
-use mecanum_sim::{ControllerKind, PlantKind, RunSettings, run_scenario_with};
+use mecanum_sim::{ControllerId, PlantKind, RunSettings, run_scenario_with};
 
 use crate::error::CliError;
 
@@ -66,13 +66,13 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         rayon::current_num_threads()
     );
     println!("| figure | value | target | |\n|---|---|---|---|");
-    for kind in ControllerKind::ALL {
+    for kind in ControllerId::ALL {
         let mut fixture = LoopFixture::new(kind);
         let ns = ns_per_call(|| {
             black_box(fixture.controller_step());
         });
         let (target, mark) = match kind {
-            ControllerKind::FxafcG => ("<= 500 ns", verdict(ns, 500.0)),
+            ControllerId::FxafcG => ("<= 500 ns", verdict(ns, 500.0)),
             _ => ("", ""),
         };
         println!(
@@ -80,18 +80,14 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             kind.name()
         );
     }
-    for plant in [
-        PlantKind::WheelSpace,
-        PlantKind::RigidBody,
-        PlantKind::Design,
-    ] {
+    for plant in PlantKind::ALL {
         let mut fixture = PlantFixture::new(plant);
         let ns = ns_per_call(|| {
             black_box(fixture.derivative(black_box(2.0)));
         });
         println!("| plant derivative, {} | {ns:.0} ns | | |", plant.name());
     }
-    for kind in ControllerKind::ALL {
+    for kind in ControllerId::ALL {
         let mut fixture = LoopFixture::new(kind);
         let mut rk4 = fixture.rk4();
         let start = fixture.state.clone();
@@ -103,7 +99,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let scenario = paper_disturbed();
     let steps: &[f64] = if args.quick { &[1e-3] } else { &[1e-3, 1e-4] };
     for &dt in steps {
-        for kind in ControllerKind::ALL {
+        for kind in ControllerId::ALL {
             let settings = RunSettings {
                 dt,
                 detail_window: None,
@@ -114,8 +110,8 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 .map_err(|f| CliError::Failed(f.error.to_string()))?;
             let wall = t.elapsed().as_secs_f64();
             let (target, mark) = match (kind, dt == 1e-3) {
-                (ControllerKind::FxafcG, true) => ("<= 75 ms", verdict(wall, 0.075)),
-                (ControllerKind::Stsmc, true) => ("<= 20 ms", verdict(wall, 0.020)),
+                (ControllerId::FxafcG, true) => ("<= 75 ms", verdict(wall, 0.075)),
+                (ControllerId::Stsmc, true) => ("<= 20 ms", verdict(wall, 0.020)),
                 _ => ("", ""),
             };
             println!(

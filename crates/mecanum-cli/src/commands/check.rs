@@ -5,7 +5,9 @@
 use std::path::PathBuf;
 
 use mecanum_control::nalgebra::Matrix2;
-use mecanum_sim::scenario::{ObserverSettings, Scenario};
+use mecanum_control::{Fxeso, LinearEso, Observer};
+use mecanum_sim::controllers::{ControllerSpec, FxafcSpec};
+use mecanum_sim::scenario::{ControllerSet, Scenario};
 use mecanum_sim::theory::{
     companion_poles, fixed_time_bound, lyapunov_rates, observer_bound, symmetric_extremes,
 };
@@ -119,105 +121,147 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             None => "continuous mode".into(),
         }
     );
-    let (pose, _) = scenario.initial_state();
-    let reference = scenario.reference.build();
-    let r0 = mecanum_control::Reference::sample(&reference, 0.0);
-    let sections = [
-        ("fxafc_g", "FXAFC-G", scenario.fxafc_g.as_ref()),
-        ("fxafc", "FXAFC", scenario.fxafc.as_ref()),
-    ];
-    for (section, label, settings) in sections {
-        let Some(s) = settings else { continue };
-        out.push_str(&format!("\n## {label} (`[{section}]`)\n\n"));
-        let q = (f64::from(s.power[0]) / f64::from(s.power[1]) + 1.0) / 2.0;
-        let sigma = match &s.funnel {
-            Some(f) => {
-                out.push_str("Funnel at t = 0 (must hold strictly on every axis):\n\n| axis | abs e(0) | eta(0) | margin |\n|---|---|---|---|\n");
-                for (i, axis) in ["x", "y", "theta"].iter().enumerate() {
-                    let e = (pose[i] - r0.pose[i]).abs();
-                    out.push_str(&format!("| {axis} | {e} | {} | {} |\n", f.eta0, f.eta0 - e));
-                }
-                out.push('\n');
-                [1.0 / f.eta0; 3]
+    let lemmas = Lemmas {
+        p,
+        phi,
+        alpha: alpha_override,
+        beta: beta_override,
+        varpi,
+        q1,
+        q2,
+    };
+    for spec in scenario.controllers.iter() {
+        let id = spec.id();
+        let heading = format!("\n## {} (`[{}.{id}]`)\n\n", id.label(), ControllerSet::KEY);
+        match spec {
+            ControllerSpec::FxafcG(s) | ControllerSpec::Fxafc(s) => {
+                out.push_str(&heading);
+                out.push_str(&fxafc_report(&scenario, s, &lemmas));
             }
-            None => [1.0; 3],
-        };
-        match s.observer {
-            ObserverSettings::Fxeso {
-                k_x,
-                h_x,
-                k_d,
-                h_d,
-                mu1,
-                nu1,
-                ..
-            } => {
-                out.push_str(&format!(
-                    "FXESO (33): P1 = [[-{k_x}, 1], [-{k_d}, 0]] eigenvalues {}; P2 = [[-{h_x}, 1], [-{h_d}, 0]] eigenvalues {} (Hurwitz).\n\n",
-                    poles(k_x, k_d),
-                    poles(h_x, h_d)
-                ));
-                match observer_bound([k_x, k_d, h_x, h_d], mu1, nu1, &q1, &q2, varpi) {
-                    Some(b) => out.push_str(&format!(
-                        "Lemma 5 (Q1 = {q1:?}, Q2 = {q2:?}, standard Lyapunov form P^T O + O P = -Q): Omega1 = [[{:.5}, {:.5}], [{:.5}, {:.5}]], Omega2 = [[{:.5}, {:.5}], [{:.5}, {:.5}]], gamma1 = {:.5}, gamma2 = {:.5}, theta = 1 - mu1 = {:.3}, s = nu1 - 1 = {:.3}, varpi = {:.5}{}; condition s <= lambda_min(Omega2): {}.\n**Observer fixed-time bound T_b <= {:.4} s.**\n\n",
-                        b.omega1[(0, 0)], b.omega1[(0, 1)], b.omega1[(1, 0)], b.omega1[(1, 1)],
-                        b.omega2[(0, 0)], b.omega2[(0, 1)], b.omega2[(1, 0)], b.omega2[(1, 1)],
-                        b.gamma1, b.gamma2, b.theta, b.varsigma, b.varpi,
-                        if varpi.is_none() { " (assumed lambda_min(Omega2))" } else { " (given)" },
-                        if b.condition_holds { "holds" } else { "**does not hold**" },
-                        b.settling_time
-                    )),
-                    None => out.push_str("Lemma 5: a Lyapunov equation is singular for these gains.\n\n"),
-                }
+            ControllerSpec::Stsmc(s) => {
+                out.push_str(&heading);
+                out.push_str(&observer_poles(&s.observer));
             }
-            ObserverSettings::Linear { beta1, beta2 } => out.push_str(&format!(
-                "Linear ESO: poles {} (Lemma 5 is for the FXESO only).\n\n",
-                poles(beta1, beta2)
-            )),
-        }
-        let (alpha, beta) = lyapunov_rates(
-            s.a_position,
-            s.b_position,
-            s.a_velocity,
-            s.b_velocity,
-            s.gamma_f,
-            s.kappa_f,
-            s.lambda_f,
-            sigma,
-            q,
-        );
-        let alpha = alpha_override.unwrap_or(alpha);
-        let beta = beta_override.unwrap_or(beta);
-        if alpha > 0.0 && beta > 0.0 && q > 1.0 {
-            out.push_str(&format!(
-                "Lemma 1 / (47): q = {q:.4} (2q - 1 = {}/{}), sigma >= {:.4} (1/eta0; 1 without a funnel), alpha = {alpha:.5}{}, beta = {beta:.5}{}, p = {p}, phi = {phi}.\n**Tracking fixed-time bound T <= {:.3} s.**\n",
-                s.power[0], s.power[1], sigma[0],
-                if alpha_override.is_some() { " (given)" } else { "" },
-                if beta_override.is_some() { " (given)" } else { "" },
-                fixed_time_bound(alpha, beta, p, q, phi)
-            ));
-        } else {
-            out.push_str(&format!(
-                "Lemma 1 / (47) gives no bound: alpha = {alpha:.5}, beta = {beta:.5} must be > 0 (alpha needs 2 a_j > 1 and gamma_f > 0; beta needs kappa_f > 0).\n"
-            ));
-        }
-    }
-    if let Some(s) = &scenario.stsmc {
-        out.push_str("\n## STSMC (`[stsmc]`)\n\n");
-        match s.observer {
-            ObserverSettings::Linear { beta1, beta2 } => {
-                out.push_str(&format!("Linear ESO: poles {}.\n", poles(beta1, beta2)))
-            }
-            ObserverSettings::Fxeso {
-                k_x, k_d, h_x, h_d, ..
-            } => out.push_str(&format!(
-                "FXESO: P1 eigenvalues {}, P2 eigenvalues {}.\n",
-                poles(k_x, k_d),
-                poles(h_x, h_d)
-            )),
         }
     }
     out.push_str("\nQuantities the paper leaves open and what `check` assumes: p and phi of Lemma 1 (default 1/2), sigma_i (its lower bound 1/eta0), varpi of Lemma 5 (lambda_min(Omega2)), Q1 = Q2 = I, and the first Lyapunov equation read in the standard form.\n");
     print!("{out}");
     Ok(())
+}
+
+/// The quantities of Lemmas 1 and 5 that the paper leaves open, as chosen on the command line.
+struct Lemmas {
+    p: f64,
+    phi: f64,
+    alpha: Option<f64>,
+    beta: Option<f64>,
+    varpi: Option<f64>,
+    q1: Matrix2<f64>,
+    q2: Matrix2<f64>,
+}
+
+/// FXAFC-G / FXAFC: the funnel at t = 0, the observer and the Lemma 1 bound.
+fn fxafc_report(scenario: &Scenario, s: &FxafcSpec, lemmas: &Lemmas) -> String {
+    let mut out = String::new();
+    let (pose, _) = scenario.initial_state();
+    let r0 = mecanum_control::Reference::sample(&scenario.reference, 0.0);
+    let g = &s.gains;
+    let q = g.power.q();
+    let sigma = match &s.funnel {
+        Some(f) => {
+            out.push_str("Funnel at t = 0 (must hold strictly on every axis):\n\n| axis | abs e(0) | eta(0) | margin |\n|---|---|---|---|\n");
+            for (i, axis) in ["x", "y", "theta"].iter().enumerate() {
+                let e = (pose[i] - r0.pose[i]).abs();
+                out.push_str(&format!("| {axis} | {e} | {} | {} |\n", f.eta0, f.eta0 - e));
+            }
+            out.push('\n');
+            [1.0 / f.eta0; 3]
+        }
+        None => [1.0; 3],
+    };
+    match &s.observer {
+        Observer::FixedTime(o) => out.push_str(&fxeso_report(o, lemmas)),
+        Observer::Linear(LinearEso { beta1, beta2 }) => out.push_str(&format!(
+            "Linear ESO: poles {} (Lemma 5 is for the FXESO only).\n\n",
+            poles(*beta1, *beta2)
+        )),
+    }
+    let (alpha, beta) = lyapunov_rates(
+        g.a_position,
+        g.b_position,
+        g.a_velocity,
+        g.b_velocity,
+        g.gamma_f,
+        g.kappa_f,
+        g.lambda_f,
+        sigma,
+        q,
+    );
+    let alpha_given = lemmas.alpha.is_some();
+    let beta_given = lemmas.beta.is_some();
+    let alpha = lemmas.alpha.unwrap_or(alpha);
+    let beta = lemmas.beta.unwrap_or(beta);
+    let (p, phi) = (lemmas.p, lemmas.phi);
+    if alpha > 0.0 && beta > 0.0 && q > 1.0 {
+        out.push_str(&format!(
+            "Lemma 1 / (47): q = {q:.4} (2q - 1 = {}/{}), sigma >= {:.4} (1/eta0; 1 without a funnel), alpha = {alpha:.5}{}, beta = {beta:.5}{}, p = {p}, phi = {phi}.\n**Tracking fixed-time bound T <= {:.3} s.**\n",
+            g.power.numerator,
+            g.power.denominator,
+            sigma[0],
+            if alpha_given { " (given)" } else { "" },
+            if beta_given { " (given)" } else { "" },
+            fixed_time_bound(alpha, beta, p, q, phi)
+        ));
+    } else {
+        out.push_str(&format!(
+            "Lemma 1 / (47) gives no bound: alpha = {alpha:.5}, beta = {beta:.5} must be > 0 (alpha needs 2 a_j > 1 and gamma_f > 0; beta needs kappa_f > 0).\n"
+        ));
+    }
+    out
+}
+
+/// The FXESO's error matrices and the Lemma 5 bound.
+fn fxeso_report(o: &Fxeso, lemmas: &Lemmas) -> String {
+    let Fxeso {
+        k_x,
+        h_x,
+        k_d,
+        h_d,
+        mu1,
+        nu1,
+        ..
+    } = *o;
+    let (q1, q2, varpi) = (&lemmas.q1, &lemmas.q2, lemmas.varpi);
+    let mut out = format!(
+        "FXESO (33): P1 = [[-{k_x}, 1], [-{k_d}, 0]] eigenvalues {}; P2 = [[-{h_x}, 1], [-{h_d}, 0]] eigenvalues {} (Hurwitz).\n\n",
+        poles(k_x, k_d),
+        poles(h_x, h_d)
+    );
+    match observer_bound([k_x, k_d, h_x, h_d], mu1, nu1, q1, q2, varpi) {
+        Some(b) => out.push_str(&format!(
+            "Lemma 5 (Q1 = {q1:?}, Q2 = {q2:?}, standard Lyapunov form P^T O + O P = -Q): Omega1 = [[{:.5}, {:.5}], [{:.5}, {:.5}]], Omega2 = [[{:.5}, {:.5}], [{:.5}, {:.5}]], gamma1 = {:.5}, gamma2 = {:.5}, theta = 1 - mu1 = {:.3}, s = nu1 - 1 = {:.3}, varpi = {:.5}{}; condition s <= lambda_min(Omega2): {}.\n**Observer fixed-time bound T_b <= {:.4} s.**\n\n",
+            b.omega1[(0, 0)], b.omega1[(0, 1)], b.omega1[(1, 0)], b.omega1[(1, 1)],
+            b.omega2[(0, 0)], b.omega2[(0, 1)], b.omega2[(1, 0)], b.omega2[(1, 1)],
+            b.gamma1, b.gamma2, b.theta, b.varsigma, b.varpi,
+            if varpi.is_none() { " (assumed lambda_min(Omega2))" } else { " (given)" },
+            if b.condition_holds { "holds" } else { "**does not hold**" },
+            b.settling_time
+        )),
+        None => out.push_str("Lemma 5: a Lyapunov equation is singular for these gains.\n\n"),
+    }
+    out
+}
+
+/// The observer's error-dynamics poles, one line.
+fn observer_poles(o: &Observer) -> String {
+    match o {
+        Observer::Linear(LinearEso { beta1, beta2 }) => {
+            format!("Linear ESO: poles {}.\n", poles(*beta1, *beta2))
+        }
+        Observer::FixedTime(f) => format!(
+            "FXESO: P1 eigenvalues {}, P2 eigenvalues {}.\n",
+            poles(f.k_x, f.k_d),
+            poles(f.h_x, f.h_d)
+        ),
+    }
 }

@@ -88,7 +88,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 s.robot_model(),
                 s.friction.clone(),
                 s.disturbance.clone(),
-                s.robot.torque_limit,
+                s.actuator.torque_limit,
             )
         }
         None => {

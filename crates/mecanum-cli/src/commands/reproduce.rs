@@ -5,13 +5,13 @@ use std::time::Instant;
 
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use mecanum_plot::{FigureSet, paper_figures};
-use mecanum_sim::claims::{ClaimCriteria, RunRecord, evaluate_claims};
-use mecanum_sim::writers::{write_atomic, write_json, write_trace_csv};
-use mecanum_sim::{ControllerKind, RunSettings, Scenario, SimulationResponse, run_scenario_with};
+use mecanum_sim::claims::{Claim, ClaimCriteria, RunRecord, evaluate_claims, metrics_json};
+use mecanum_sim::writers::{WriteError, write_atomic, write_json, write_trace_csv};
+use mecanum_sim::{ControllerId, RunSettings, Scenario, SimulationResponse, run_scenario_with};
 use rayon::prelude::*;
 
 use crate::error::CliError;
-use crate::report::{claims_document, metrics_json, metrics_markdown, step_study_markdown};
+use crate::report::{claims_document, metrics_markdown, step_study_markdown};
 
 /// Arguments of `mecanum reproduce`.
 #[derive(clap::Args, Debug)]
@@ -58,9 +58,10 @@ fn parse_multipliers(text: &str) -> Result<Multipliers, String> {
         .map(Multipliers)
 }
 
+/// One run: a scenario, one of its controllers and the settings.
 struct Job<'a> {
     scenario: &'a Scenario,
-    kind: ControllerKind,
+    controller: ControllerId,
     settings: RunSettings,
 }
 
@@ -115,25 +116,63 @@ fn run_all(jobs: &[Job<'_>], what: &str) -> Vec<Outcome> {
     let out: Vec<Outcome> = jobs
         .par_iter()
         .progress_with(bar.clone())
-        .map(|j| run_scenario_with(j.scenario, j.kind, &j.settings))
+        .map(|j| run_scenario_with(j.scenario, j.controller, &j.settings))
         .collect();
     bar.finish();
     out
 }
 
-fn record(r: &SimulationResponse) -> RunRecord {
-    RunRecord {
-        controller: r.controller.clone(),
-        scenario: r.scenario.clone(),
-        dt: r.dt,
-        t_end: r.t_end,
-        metrics: r.metrics,
-    }
+fn failed(e: WriteError) -> CliError {
+    CliError::Failed(e.to_string())
 }
 
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
     let started = Instant::now();
+    let scenarios = load_scenarios(&args)?;
+    check_multipliers(&args.step_study)?;
+    let jobs = paper_jobs(&scenarios, &args)?;
+    let study_jobs = step_study_jobs(&jobs, &args.step_study)?;
+    super::prepare_output(&args.out, args.force)?;
+
+    let mut failures = Vec::new();
+    let responses = write_traces(&args, run_all(&jobs, "paper"), &mut failures)?;
+    let records: Vec<RunRecord> = responses.iter().map(RunRecord::of).collect();
+    let study = step_study(&study_jobs, &mut failures);
+
+    write_json(&args.out.join("metrics.json"), &metrics_json(&records)).map_err(failed)?;
+    let metrics_table = metrics_markdown(&records);
+    write_atomic(&args.out.join("metrics.md"), metrics_table.as_bytes()).map_err(failed)?;
+    let ss = jobs[0].settings.steady_state_from;
+    let claims = evaluate_claims(
+        &records,
+        &ClaimCriteria::for_scenarios(&scenarios[0], &scenarios[1], ss),
+    );
+    let document = claims_document(&claims, &step_study_markdown(&records, &study), &failures);
+    write_atomic(&args.out.join("claims.md"), document.as_bytes()).map_err(failed)?;
+    let figures = write_figures(&args, &scenarios, &responses, ss)?;
+
+    print_summary(
+        &args,
+        &metrics_table,
+        &claims,
+        responses.len(),
+        figures,
+        started,
+    );
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(CliError::Failed(format!(
+            "{} run(s) failed:\n  {}",
+            failures.len(),
+            failures.join("\n  ")
+        )))
+    }
+}
+
+/// Scenario A and B: the shipped files unless `--nominal` / `--disturbed` are given.
+fn load_scenarios(args: &Args) -> Result<[Scenario; 2], CliError> {
     let nominal_path = args
         .nominal
         .clone()
@@ -142,38 +181,51 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         .disturbed
         .clone()
         .unwrap_or_else(|| super::shipped_scenario("paper-disturbed.toml"));
-    let scenarios = [
+    Ok([
         Scenario::load(&nominal_path)?,
         Scenario::load(&disturbed_path)?,
-    ];
-    for f in &args.step_study.0 {
+    ])
+}
+
+fn check_multipliers(study: &Multipliers) -> Result<(), CliError> {
+    for f in &study.0 {
         if !(f.is_finite() && *f > 0.0) {
             return Err(CliError::Input(format!(
                 "--step-study {f}: multipliers must be > 0"
             )));
         }
     }
+    Ok(())
+}
+
+/// Every controller of each scenario, in the scenario's order.
+fn paper_jobs<'a>(scenarios: &'a [Scenario; 2], args: &Args) -> Result<Vec<Job<'a>>, CliError> {
     let mut jobs = Vec::new();
-    for s in &scenarios {
+    for s in scenarios {
         let settings = settings_for(s, args.dt, args.t_end)?;
-        for kind in ControllerKind::ALL {
-            if s.build_controller(kind).is_err() {
-                return Err(CliError::Input(format!(
-                    "scenario {} has no valid [{}] table",
-                    s.name,
-                    kind.section()
-                )));
-            }
+        if s.controllers.is_empty() {
+            return Err(CliError::Input(format!(
+                "scenario {} configures no controller: add a [controllers.<name>] table ({})",
+                s.name,
+                ControllerId::choices()
+            )));
+        }
+        for controller in s.controller_ids() {
             jobs.push(Job {
                 scenario: s,
-                kind,
+                controller,
                 settings,
             });
         }
     }
+    Ok(jobs)
+}
+
+/// The same runs at each multiple of the step, metrics only (checked before anything is written).
+fn step_study_jobs<'a>(jobs: &[Job<'a>], study: &Multipliers) -> Result<Vec<Job<'a>>, CliError> {
     let mut study_jobs = Vec::new();
-    for &factor in &args.step_study.0 {
-        for j in &jobs {
+    for &factor in &study.0 {
+        for j in jobs {
             let mut settings = j.settings;
             settings.dt *= factor;
             settings.record_interval = settings.t_end; // metrics only
@@ -183,16 +235,21 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 .map_err(|e| CliError::Input(format!("--step-study {factor}: {e}")))?;
             study_jobs.push(Job {
                 scenario: j.scenario,
-                kind: j.kind,
+                controller: j.controller,
                 settings,
             });
         }
     }
-    super::prepare_output(&args.out, args.force)?;
-    let failed = |e: mecanum_sim::writers::WriteError| CliError::Failed(e.to_string());
+    Ok(study_jobs)
+}
 
-    let outcomes = run_all(&jobs, "paper");
-    let mut failures = Vec::new();
+/// Writes each finished run's trace, or a failed run's partial trace (its
+/// failure noted in `failures`); returns the finished runs.
+fn write_traces(
+    args: &Args,
+    outcomes: Vec<Outcome>,
+    failures: &mut Vec<String>,
+) -> Result<Vec<SimulationResponse>, CliError> {
     let mut responses = Vec::new();
     for o in outcomes {
         match o {
@@ -215,13 +272,15 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             }
         }
     }
-    let records: Vec<RunRecord> = responses.iter().map(record).collect();
+    Ok(responses)
+}
 
-    // Step-size study (jobs checked before anything is written).
-    let study: Vec<RunRecord> = run_all(&study_jobs, "step study")
+/// Runs the step-size study; failures are noted in `failures`.
+fn step_study(study_jobs: &[Job<'_>], failures: &mut Vec<String>) -> Vec<RunRecord> {
+    run_all(study_jobs, "step study")
         .into_iter()
         .filter_map(|o| match o {
-            Ok(r) => Some(record(&r)),
+            Ok(r) => Some(RunRecord::of(&r)),
             Err(f) => {
                 failures.push(format!(
                     "step study {}-{} at dt = {}: {}",
@@ -230,53 +289,39 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 None
             }
         })
-        .collect();
+        .collect()
+}
 
-    write_json(&args.out.join("metrics.json"), &metrics_json(&records)).map_err(failed)?;
-    let metrics_table = metrics_markdown(&records);
-    write_atomic(&args.out.join("metrics.md"), metrics_table.as_bytes()).map_err(failed)?;
-    let claims = evaluate_claims(
-        &records,
-        &ClaimCriteria {
-            torque_limit: scenarios[0].robot.torque_limit,
-            nominal: scenarios[0].name.clone(),
-            disturbed: scenarios[1].name.clone(),
-            ..ClaimCriteria::default()
-        },
-    );
-    let document = claims_document(&claims, &step_study_markdown(&records, &study), &failures);
-    write_atomic(&args.out.join("claims.md"), document.as_bytes()).map_err(failed)?;
-
+/// The paper's figures from the finished runs; returns how many were written.
+fn write_figures(
+    args: &Args,
+    scenarios: &[Scenario; 2],
+    responses: &[SimulationResponse],
+    steady_state_from: f64,
+) -> Result<usize, CliError> {
+    let of = |s: &Scenario| responses.iter().filter(|r| r.scenario == s.name).collect();
     let set = FigureSet {
-        nominal: responses
-            .iter()
-            .filter(|r| r.scenario == scenarios[0].name)
-            .collect(),
-        disturbed: responses
-            .iter()
-            .filter(|r| r.scenario == scenarios[1].name)
-            .collect(),
+        nominal: of(&scenarios[0]),
+        disturbed: of(&scenarios[1]),
     };
-    let ss = jobs[0].settings.steady_state_from;
-    let figures =
-        paper_figures(&set, &args.out, ss).map_err(|e| CliError::Failed(e.to_string()))?;
+    let figures = paper_figures(&set, &args.out, steady_state_from)
+        .map_err(|e| CliError::Failed(e.to_string()))?;
+    Ok(figures.len())
+}
 
+fn print_summary(
+    args: &Args,
+    metrics_table: &str,
+    claims: &[Claim],
+    traces: usize,
+    figures: usize,
+    started: Instant,
+) {
     println!("\n{metrics_table}");
-    println!("{}", mecanum_sim::claims::claims_markdown(&claims));
+    println!("{}", mecanum_sim::claims::claims_markdown(claims));
     println!(
-        "wrote {} traces, {} figures, metrics.json, metrics.md and claims.md to {} in {:.1} s",
-        responses.len(),
-        figures.len(),
+        "wrote {traces} traces, {figures} figures, metrics.json, metrics.md and claims.md to {} in {:.1} s",
         args.out.display(),
         started.elapsed().as_secs_f64()
     );
-    if failures.is_empty() {
-        Ok(())
-    } else {
-        Err(CliError::Failed(format!(
-            "{} run(s) failed:\n  {}",
-            failures.len(),
-            failures.join("\n  ")
-        )))
-    }
 }

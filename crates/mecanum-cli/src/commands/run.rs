@@ -2,12 +2,12 @@
 
 use std::path::PathBuf;
 
-use mecanum_sim::claims::RunRecord;
+use mecanum_sim::claims::{RunRecord, metrics_json};
 use mecanum_sim::writers::{write_json, write_trace_csv};
-use mecanum_sim::{ControllerKind, Scenario, run_scenario};
+use mecanum_sim::{ControllerId, Scenario, run_scenario};
 
 use crate::error::CliError;
-use crate::report::{metrics_json, metrics_markdown};
+use crate::report::metrics_markdown;
 
 /// Arguments of `mecanum run`.
 #[derive(clap::Args, Debug)]
@@ -15,8 +15,8 @@ pub struct Args {
     /// Scenario file (TOML), e.g. scenarios/paper-nominal.toml.
     pub scenario: PathBuf,
     /// Controller: fxafc-g, fxafc or stsmc.
-    #[arg(long, default_value = "fxafc-g")]
-    pub controller: String,
+    #[arg(long, default_value = "fxafc-g", value_parser = parse_controller)]
+    pub controller: ControllerId,
     /// Output directory.
     #[arg(long, default_value = "run")]
     pub out: PathBuf,
@@ -25,39 +25,28 @@ pub struct Args {
     pub force: bool,
 }
 
-/// Parses a controller name.
-pub fn controller_kind(name: &str) -> Result<ControllerKind, CliError> {
-    ControllerKind::from_name(name).ok_or_else(|| {
-        CliError::Input(format!(
-            "--controller {name:?}: unknown controller; choose fxafc-g, fxafc or stsmc"
-        ))
-    })
+/// Parses a controller name for clap (its error is a usage error, exit 2).
+pub fn parse_controller(name: &str) -> Result<ControllerId, String> {
+    name.parse().map_err(|e| format!("{e}"))
 }
 
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
-    let kind = controller_kind(&args.controller)?;
+    let kind = args.controller;
     let scenario = Scenario::load(&args.scenario)?;
-    if let Err(e) = scenario.build_controller(kind) {
-        let (key, message) = e.located;
+    if let Err((key, message)) = scenario.build_controller(kind) {
         return Err(CliError::Input(format!(
             "{}: `{key}`: {message}",
             args.scenario.display()
         )));
     }
     super::prepare_output(&args.out, args.force)?;
-    let stem = format!("{}-{}", scenario.name, kind.name());
+    let stem = format!("{}-{kind}", scenario.name);
     let failed = |e: mecanum_sim::writers::WriteError| CliError::Failed(e.to_string());
     match run_scenario(&scenario, kind) {
         Ok(r) => {
             write_trace_csv(&args.out.join(format!("{stem}.csv")), &r.trace).map_err(failed)?;
-            let record = RunRecord {
-                controller: r.controller.clone(),
-                scenario: r.scenario.clone(),
-                dt: r.dt,
-                t_end: r.t_end,
-                metrics: r.metrics,
-            };
+            let record = RunRecord::of(&r);
             write_json(
                 &args.out.join("metrics.json"),
                 &metrics_json(std::slice::from_ref(&record)),

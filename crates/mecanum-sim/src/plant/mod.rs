@@ -50,15 +50,16 @@ impl PlantKind {
         }
     }
 
+    /// Every plant model.
+    pub const ALL: [PlantKind; 3] = [
+        PlantKind::WheelSpace,
+        PlantKind::RigidBody,
+        PlantKind::Design,
+    ];
+
     /// Parses a name as written in scenario files.
     pub fn from_name(name: &str) -> Option<Self> {
-        [
-            PlantKind::WheelSpace,
-            PlantKind::RigidBody,
-            PlantKind::Design,
-        ]
-        .into_iter()
-        .find(|k| k.name() == name)
+        Self::ALL.into_iter().find(|k| k.name() == name)
     }
 }
 

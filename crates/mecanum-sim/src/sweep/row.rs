@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::Metrics;
+use crate::controllers::ControllerId;
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -73,6 +74,30 @@ fn finite(v: f64) -> Option<f64> {
 }
 
 impl RowMetrics {
+    /// The CSV columns of a row, name and value, in order: the one list of
+    /// them (the header is the names of any row's columns). Integers and
+    /// absent values are written as `steps` and an empty cell.
+    pub fn columns(&self) -> [(&'static str, Cell); 15] {
+        let [x, y, theta] = self.ss_rmse_axes;
+        [
+            ("rmse", Cell::Number(self.rmse)),
+            ("ss_rmse", Cell::Number(self.ss_rmse)),
+            ("ss_rmse_x", Cell::Number(x)),
+            ("ss_rmse_y", Cell::Number(y)),
+            ("ss_rmse_theta", Cell::Number(theta)),
+            ("settle_time", Cell::Number(self.settle_time)),
+            ("bound_margin", Cell::Number(self.bound_margin)),
+            ("max_abs_z", Cell::Number(self.max_abs_z)),
+            ("max_abs_tau", Cell::Number(self.max_abs_tau)),
+            ("max_abs_tau_cmd", Cell::Number(self.max_abs_tau_cmd)),
+            ("sat_fraction", Cell::Number(self.sat_fraction)),
+            ("chattering_tv_rate", Cell::Number(self.chattering_tv_rate)),
+            ("energy", Cell::Number(self.energy)),
+            ("steps", Cell::Count(self.steps)),
+            ("stopped_at", Cell::Number(self.stopped_at)),
+        ]
+    }
+
     /// From a run's metrics.
     pub fn from_metrics(m: &Metrics, stopped_at: Option<f64>) -> Self {
         RowMetrics {
@@ -98,13 +123,32 @@ impl RowMetrics {
     }
 }
 
+/// One CSV cell of [`RowMetrics::columns`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Cell {
+    /// A figure, absent where not finite or not defined.
+    Number(Option<f64>),
+    /// A count.
+    Count(u64),
+}
+
+impl Cell {
+    /// `1.5e0` style for numbers, plain digits for counts, empty if absent.
+    fn text(self) -> String {
+        match self {
+            Cell::Number(v) => v.map(|v| format!("{v:e}")).unwrap_or_default(),
+            Cell::Count(n) => n.to_string(),
+        }
+    }
+}
+
 /// One (sample, controller) result.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SweepRow {
     /// Sample index (0-based).
     pub sample: u64,
-    /// Controller name.
-    pub controller: String,
+    /// The controller.
+    pub controller: ControllerId,
     /// How the run ended.
     pub status: RunStatus,
     /// Why it failed, if it did.
@@ -128,15 +172,15 @@ impl SweepRow {
 }
 
 /// Sorts rows by sample, then by the position of their controller in `controllers`.
-pub fn sort_rows(rows: &mut [SweepRow], controllers: &[String]) {
-    let position = |c: &str| {
+pub fn sort_rows(rows: &mut [SweepRow], controllers: &[ControllerId]) {
+    let position = |c: ControllerId| {
         controllers
             .iter()
-            .position(|n| n == c)
+            .position(|n| *n == c)
             .unwrap_or(usize::MAX)
     };
     rows.sort_by(|a, b| {
-        (a.sample, position(&a.controller)).cmp(&(b.sample, position(&b.controller)))
+        (a.sample, position(a.controller)).cmp(&(b.sample, position(b.controller)))
     });
 }
 
@@ -157,58 +201,23 @@ pub fn rows_csv(rows: &[SweepRow], keys: &[String]) -> String {
         .map(String::from)
         .to_vec();
     header.extend(keys.iter().cloned());
-    header.extend(
-        [
-            "rmse",
-            "ss_rmse",
-            "ss_rmse_x",
-            "ss_rmse_y",
-            "ss_rmse_theta",
-            "settle_time",
-            "bound_margin",
-            "max_abs_z",
-            "max_abs_tau",
-            "max_abs_tau_cmd",
-            "sat_fraction",
-            "chattering_tv_rate",
-            "energy",
-            "steps",
-            "stopped_at",
-        ]
-        .map(String::from),
-    );
+    let metric_names = RowMetrics::from_metrics(&Metrics::default(), None).columns();
+    header.extend(metric_names.iter().map(|(name, _)| name.to_string()));
     w.write_record(&header).expect("in memory");
-    let cell = |v: Option<f64>| v.map(|v| format!("{v:e}")).unwrap_or_default();
     for r in rows {
         let mut record = vec![
             r.sample.to_string(),
-            r.controller.clone(),
+            r.controller.to_string(),
             r.status.name().to_string(),
             r.reason.clone().unwrap_or_default(),
         ];
-        record.extend(keys.iter().map(|k| cell(r.parameters.get(k).copied())));
+        record.extend(
+            keys.iter()
+                .map(|k| Cell::Number(r.parameters.get(k).copied()).text()),
+        );
         match &r.metrics {
-            Some(m) => {
-                for v in [m.rmse, m.ss_rmse]
-                    .into_iter()
-                    .chain(m.ss_rmse_axes)
-                    .chain([
-                        m.settle_time,
-                        m.bound_margin,
-                        m.max_abs_z,
-                        m.max_abs_tau,
-                        m.max_abs_tau_cmd,
-                        m.sat_fraction,
-                        m.chattering_tv_rate,
-                        m.energy,
-                    ])
-                {
-                    record.push(cell(v));
-                }
-                record.push(m.steps.to_string());
-                record.push(cell(m.stopped_at));
-            }
-            None => record.extend(std::iter::repeat_n(String::new(), 15)),
+            Some(m) => record.extend(m.columns().iter().map(|(_, cell)| cell.text())),
+            None => record.extend(std::iter::repeat_n(String::new(), metric_names.len())),
         }
         w.write_record(&record).expect("in memory");
     }

@@ -22,6 +22,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::controllers::ControllerId;
+
 use crate::sweep::row::{SweepRow, rows_csv, rows_jsonl, sort_rows};
 use crate::sweep::sample::{draw, run_sample};
 use crate::sweep::spec::Sweep;
@@ -86,7 +88,7 @@ pub struct Manifest {
     /// The slice in this directory.
     pub shard: Shard,
     /// Controllers, in order.
-    pub controllers: Vec<String>,
+    pub controllers: Vec<ControllerId>,
     /// Swept keys, in order.
     pub keys: Vec<String>,
 }
@@ -100,11 +102,7 @@ impl Manifest {
             samples: sweep.samples,
             seed: sweep.seed,
             shard,
-            controllers: sweep
-                .controllers
-                .iter()
-                .map(|c| c.name().to_string())
-                .collect(),
+            controllers: sweep.controllers.clone(),
             keys: sweep.keys(),
         }
     }
@@ -207,13 +205,11 @@ pub fn run_sweep(
         .flat_map(|i| (0..sweep.controllers.len()).map(move |c| (i, c)))
         .collect();
     let total = wanted.len() as u64;
-    let finished: BTreeSet<(u64, String)> = done
-        .iter()
-        .map(|r| (r.sample, r.controller.clone()))
-        .collect();
+    let finished: BTreeSet<(u64, ControllerId)> =
+        done.iter().map(|r| (r.sample, r.controller)).collect();
     let pending: Vec<(u64, usize)> = wanted
         .into_iter()
-        .filter(|(i, c)| !finished.contains(&(*i, sweep.controllers[*c].name().to_string())))
+        .filter(|(i, c)| !finished.contains(&(*i, sweep.controllers[*c])))
         .collect();
     let journal = std::fs::OpenOptions::new()
         .append(true)
@@ -348,7 +344,7 @@ fn read_journal(dir: &Path, manifest: &Manifest) -> Result<Vec<SweepRow>, SweepE
         };
         if range.contains(&row.sample)
             && manifest.controllers.contains(&row.controller)
-            && seen.insert((row.sample, row.controller.clone()))
+            && seen.insert((row.sample, row.controller))
         {
             rows.push(row);
         }

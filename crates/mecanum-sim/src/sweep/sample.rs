@@ -13,8 +13,9 @@ use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
+use crate::controllers::ControllerId;
 use crate::runner::{RunError, run_scenario};
-use crate::scenario::{ControllerKind, Scenario};
+use crate::scenario::Scenario;
 use crate::sweep::path::set_number;
 use crate::sweep::row::{RowMetrics, RunStatus, SweepRow};
 use crate::sweep::spec::{Distribution, Sweep, build_scenario};
@@ -64,7 +65,7 @@ pub fn realize(sweep: &Sweep, draw: &SampleDraw) -> Result<Scenario, String> {
 }
 
 /// Runs one controller on one sample and records the outcome, whatever it is.
-pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerKind) -> SweepRow {
+pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> SweepRow {
     let parameters: BTreeMap<String, f64> = sweep
         .parameters
         .iter()
@@ -73,7 +74,7 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerKind) -> Swe
         .collect();
     let row = |status, reason: Option<String>, metrics: Option<RowMetrics>| SweepRow {
         sample: draw.index,
-        controller: kind.name().to_string(),
+        controller: kind,
         status,
         reason,
         parameters: parameters.clone(),

@@ -27,9 +27,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::controllers::ControllerId;
 use crate::scenario::{
-    ControllerKind, Scenario, ScenarioError, key_span, key_span_in, read_input_file,
-    with_suggestion,
+    Scenario, ScenarioError, key_span, key_span_in, read_input_file, with_suggestion,
 };
 use crate::sweep::path::{KeyPath, set_number};
 
@@ -157,7 +157,7 @@ pub struct Sweep {
     /// The base scenario as a TOML table (overrides applied).
     pub base: toml::Table,
     /// Controllers, in the file's order.
-    pub controllers: Vec<ControllerKind>,
+    pub controllers: Vec<ControllerId>,
     /// Number of samples.
     pub samples: u64,
     /// Sweep seed.
@@ -169,14 +169,40 @@ pub struct Sweep {
     pub fingerprint: String,
 }
 
+/// The sweep file's text, for locating its problems.
+struct Source<'a> {
+    file: String,
+    text: &'a str,
+}
+
+impl Source<'_> {
+    /// A problem at a dotted key of the sweep file.
+    fn locate(&self, key: &str, message: String) -> ScenarioError {
+        let span = key_span(self.text, key);
+        ScenarioError::at(&self.file, self.text, key, message, span)
+    }
+
+    /// A problem at the quoted key inside `[overrides]`, e.g. `"simulation.t_end"`.
+    fn locate_override(&self, key: &str, message: String) -> ScenarioError {
+        let span = key_span_in(self.text, &[("overrides", None), (key, None)]);
+        ScenarioError::at(
+            &self.file,
+            self.text,
+            &format!("overrides.{key:?}"),
+            message,
+            span,
+        )
+    }
+}
+
 impl Sweep {
     /// Reads and checks a sweep file and its base scenario.
     pub fn load(path: &Path) -> Result<Sweep, ScenarioError> {
         let file = path.display().to_string();
         let text = read_input_file(path)?;
-        let locate = |key: &str, message: String| {
-            let span = key_span(&text, key);
-            ScenarioError::at(&file, &text, key, message, span)
+        let src = Source {
+            file: file.clone(),
+            text: &text,
         };
         let deserializer = toml::Deserializer::parse(&text)
             .map_err(|e| ScenarioError::at(&file, &text, "", e.message().to_string(), e.span()))?;
@@ -187,28 +213,9 @@ impl Sweep {
             let key = if key == "." { String::new() } else { key };
             ScenarioError::at(&file, &text, &key, with_suggestion(inner.message()), span)
         })?;
-        if spec.controllers.is_empty() {
-            return Err(locate(
-                "controllers",
-                "name at least one controller: fxafc-g, fxafc or stsmc".into(),
-            ));
-        }
-        let mut controllers = Vec::new();
-        for (i, name) in spec.controllers.iter().enumerate() {
-            let key = format!("controllers[{i}]");
-            let kind = ControllerKind::from_name(name).ok_or_else(|| {
-                locate(
-                    &key,
-                    format!("unknown controller {name:?}; choose fxafc-g, fxafc or stsmc"),
-                )
-            })?;
-            if controllers.contains(&kind) {
-                return Err(locate(&key, format!("controller {name:?} is listed twice")));
-            }
-            controllers.push(kind);
-        }
+        let controllers = check_controllers(&spec, &src)?;
         if !(1..=MAX_SAMPLES).contains(&spec.samples) {
-            return Err(locate(
+            return Err(src.locate(
                 "samples",
                 format!(
                     "must be between 1 and {MAX_SAMPLES} (results are held in memory, about 1 KB per run), got {}",
@@ -216,99 +223,11 @@ impl Sweep {
                 ),
             ));
         }
-        let scenario_file = path.parent().unwrap_or(Path::new(".")).join(&spec.scenario);
-        // Read with the same size limit as any input file; a problem is
-        // reported at this file's `scenario` key.
-        let scenario_text = read_input_file(&scenario_file).map_err(|e| {
-            locate(
-                "scenario",
-                format!(
-                    "the base scenario {}: {}",
-                    scenario_file.display(),
-                    e.message
-                ),
-            )
-        })?;
-        // The base scenario must be valid on its own: errors point into its file.
-        let base_scenario =
-            Scenario::from_toml(&scenario_text, &scenario_file.display().to_string())?;
-        for kind in &controllers {
-            if base_scenario.build_controller(*kind).is_err() {
-                return Err(locate(
-                    "controllers",
-                    format!(
-                        "the base scenario has no valid [{}] table for {}",
-                        kind.section(),
-                        kind.name()
-                    ),
-                ));
-            }
-        }
+        let (scenario_file, scenario_text) = read_base(path, &spec, &controllers, &src)?;
         let mut base: toml::Table = toml::from_str(&scenario_text)
-            .map_err(|e| locate("scenario", format!("cannot parse the base scenario: {e}")))?;
-        // At the quoted key inside [overrides], e.g. "simulation.t_end".
-        let locate_override = |key: &str, message: String| {
-            let span = key_span_in(&text, &[("overrides", None), (key, None)]);
-            ScenarioError::at(&file, &text, &format!("overrides.{key:?}"), message, span)
-        };
-        for (key, value) in &spec.overrides {
-            let path = KeyPath::parse(key)
-                .map_err(|m| locate_override(key, format!("key {key:?}: {m}")))?;
-            path.set(&mut base, value.clone())
-                .map_err(|m| locate_override(key, format!("key {key:?}: {m}")))?;
-        }
-        if let Err((scenario_key, message)) = build_scenario_keyed(&base) {
-            let message = format!(
-                "the base scenario with these overrides is invalid: `{scenario_key}`: {message}"
-            );
-            // At the override that set the offending value if one did: the
-            // same key, or the only override under the offending key or above it.
-            let nested = |outer: &str, inner: &str| {
-                inner
-                    .strip_prefix(outer)
-                    .is_some_and(|rest| rest.starts_with('.') || rest.starts_with('['))
-            };
-            let exact = spec.overrides.keys().find(|k| **k == scenario_key);
-            let mut related = spec
-                .overrides
-                .keys()
-                .filter(|k| nested(&scenario_key, k) || nested(k, &scenario_key));
-            let culprit = exact.or(match (related.next(), related.next()) {
-                (Some(only), None) => Some(only),
-                _ => None,
-            });
-            return Err(match culprit {
-                Some(key) => locate_override(key, message),
-                None => locate("overrides", message),
-            });
-        }
-        let mut parameters: Vec<Parameter> = Vec::new();
-        for (i, p) in spec.parameters.iter().enumerate() {
-            let at = |field: &str| format!("parameter[{i}].{field}");
-            let path = KeyPath::parse(&p.key).map_err(|m| locate(&at("key"), m))?;
-            if parameters.iter().any(|q| q.key == p.key) {
-                return Err(locate(&at("key"), format!("{:?} is swept twice", p.key)));
-            }
-            let distribution = check_distribution(p).map_err(|(field, m)| locate(&at(field), m))?;
-            let mut probe = base.clone();
-            set_number(&path, &mut probe, distribution.centre())
-                .map_err(|m| locate(&at("key"), m))?;
-            build_scenario(&probe).map_err(|m| {
-                locate(
-                    &at("key"),
-                    format!(
-                        "the scenario with {} = {} is invalid: {m}",
-                        p.key,
-                        distribution.centre()
-                    ),
-                )
-            })?;
-            parameters.push(Parameter {
-                key: p.key.clone(),
-                path,
-                distribution,
-            });
-        }
+            .map_err(|e| src.locate("scenario", format!("cannot parse the base scenario: {e}")))?;
+        apply_overrides(&spec, &mut base, &src)?;
+        let parameters = check_parameters(&spec, &base, &src)?;
         let mut fingerprint = Fnv::default();
         fingerprint.write(text.as_bytes());
         fingerprint.write(&[0]);
@@ -329,6 +248,139 @@ impl Sweep {
     pub fn keys(&self) -> Vec<String> {
         self.parameters.iter().map(|p| p.key.clone()).collect()
     }
+}
+
+/// The controllers, each named once.
+fn check_controllers(
+    spec: &SweepFile,
+    src: &Source<'_>,
+) -> Result<Vec<ControllerId>, ScenarioError> {
+    if spec.controllers.is_empty() {
+        return Err(src.locate(
+            "controllers",
+            format!("name at least one controller: {}", ControllerId::choices()),
+        ));
+    }
+    let mut controllers = Vec::new();
+    for (i, name) in spec.controllers.iter().enumerate() {
+        let key = format!("controllers[{i}]");
+        let kind: ControllerId = name.parse().map_err(|e| src.locate(&key, format!("{e}")))?;
+        if controllers.contains(&kind) {
+            return Err(src.locate(&key, format!("controller {name:?} is listed twice")));
+        }
+        controllers.push(kind);
+    }
+    Ok(controllers)
+}
+
+/// The base scenario's path and text, checked as a scenario on its own (its
+/// errors point into its file) that can run every controller of the sweep.
+fn read_base(
+    path: &Path,
+    spec: &SweepFile,
+    controllers: &[ControllerId],
+    src: &Source<'_>,
+) -> Result<(PathBuf, String), ScenarioError> {
+    let scenario_file = path.parent().unwrap_or(Path::new(".")).join(&spec.scenario);
+    // Read with the same size limit as any input file; a problem is
+    // reported at this file's `scenario` key.
+    let scenario_text = read_input_file(&scenario_file).map_err(|e| {
+        src.locate(
+            "scenario",
+            format!(
+                "the base scenario {}: {}",
+                scenario_file.display(),
+                e.message
+            ),
+        )
+    })?;
+    let base_scenario = Scenario::from_toml(&scenario_text, &scenario_file.display().to_string())?;
+    for id in controllers {
+        if let Err((key, message)) = base_scenario.build_controller(*id) {
+            return Err(src.locate(
+                "controllers",
+                format!("the base scenario cannot run {id}: `{key}`: {message}"),
+            ));
+        }
+    }
+    Ok((scenario_file, scenario_text))
+}
+
+/// Applies `[overrides]` to the base table; a problem, or an invalid
+/// scenario, is reported at the override that caused it.
+fn apply_overrides(
+    spec: &SweepFile,
+    base: &mut toml::Table,
+    src: &Source<'_>,
+) -> Result<(), ScenarioError> {
+    for (key, value) in &spec.overrides {
+        let path = KeyPath::parse(key)
+            .map_err(|m| src.locate_override(key, format!("key {key:?}: {m}")))?;
+        path.set(base, value.clone())
+            .map_err(|m| src.locate_override(key, format!("key {key:?}: {m}")))?;
+    }
+    let Err((scenario_key, message)) = build_scenario_keyed(base) else {
+        return Ok(());
+    };
+    let message =
+        format!("the base scenario with these overrides is invalid: `{scenario_key}`: {message}");
+    // At the override that set the offending value if one did: the
+    // same key, or the only override under the offending key or above it.
+    let nested = |outer: &str, inner: &str| {
+        inner
+            .strip_prefix(outer)
+            .is_some_and(|rest| rest.starts_with('.') || rest.starts_with('['))
+    };
+    let exact = spec.overrides.keys().find(|k| **k == scenario_key);
+    let mut related = spec
+        .overrides
+        .keys()
+        .filter(|k| nested(&scenario_key, k) || nested(k, &scenario_key));
+    let culprit = exact.or(match (related.next(), related.next()) {
+        (Some(only), None) => Some(only),
+        _ => None,
+    });
+    Err(match culprit {
+        Some(key) => src.locate_override(key, message),
+        None => src.locate("overrides", message),
+    })
+}
+
+/// The swept parameters, each checked by building the scenario at the
+/// centre of its distribution.
+fn check_parameters(
+    spec: &SweepFile,
+    base: &toml::Table,
+    src: &Source<'_>,
+) -> Result<Vec<Parameter>, ScenarioError> {
+    let mut parameters: Vec<Parameter> = Vec::new();
+    for (i, p) in spec.parameters.iter().enumerate() {
+        let at = |field: &str| format!("parameter[{i}].{field}");
+        let path = KeyPath::parse(&p.key).map_err(|m| src.locate(&at("key"), m))?;
+        if parameters.iter().any(|q| q.key == p.key) {
+            return Err(src.locate(&at("key"), format!("{:?} is swept twice", p.key)));
+        }
+        let distribution = check_distribution(p).map_err(|(field, m)| src.locate(&at(field), m))?;
+        let mut probe = base.clone();
+        set_number(&path, &mut probe, distribution.centre())
+            .map_err(|m| src.locate(&at("key"), m))?;
+        build_scenario(&probe).map_err(|m| {
+            src.locate(
+                &at("key"),
+                format!(
+                    "the scenario with {} = {} is invalid: {m}",
+                    p.key,
+                    distribution.centre()
+                ),
+            )
+        })?;
+        parameters.push(Parameter {
+            key: p.key.clone(),
+            path,
+            distribution,
+        });
+    }
+    Ok(parameters)
 }
 
 /// Deserialises and validates a scenario table; the error names the key.

@@ -8,6 +8,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::controllers::ControllerId;
+
 use crate::sweep::row::{RunStatus, SweepRow};
 
 /// Quantiles of one figure.
@@ -55,7 +57,7 @@ impl Quantiles {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ControllerSummary {
     /// Controller name.
-    pub controller: String,
+    pub controller: ControllerId,
     /// Runs.
     pub runs: usize,
     /// Successful runs.
@@ -79,11 +81,11 @@ pub struct ControllerSummary {
 }
 
 /// Summaries per controller, in `controllers` order.
-pub fn summarize(rows: &[SweepRow], controllers: &[String]) -> Vec<ControllerSummary> {
+pub fn summarize(rows: &[SweepRow], controllers: &[ControllerId]) -> Vec<ControllerSummary> {
     controllers
         .iter()
         .map(|c| {
-            let mine: Vec<&SweepRow> = rows.iter().filter(|r| &r.controller == c).collect();
+            let mine: Vec<&SweepRow> = rows.iter().filter(|r| r.controller == *c).collect();
             let ok: Vec<&SweepRow> = mine.iter().copied().filter(|r| r.succeeded()).collect();
             let count = |s: RunStatus| mine.iter().filter(|r| r.status == s).count();
             let figure = |f: fn(&crate::sweep::row::RowMetrics) -> Option<f64>, none: f64| {
@@ -95,7 +97,7 @@ pub fn summarize(rows: &[SweepRow], controllers: &[String]) -> Vec<ControllerSum
                 )
             };
             ControllerSummary {
-                controller: c.clone(),
+                controller: *c,
                 runs: mine.len(),
                 succeeded: ok.len(),
                 success_rate: if mine.is_empty() {

@@ -1,4 +1,4 @@
-//! Sampled-data mode: the controller as it runs on a microcontroller.
+//! The sampled-data strategy: the controller as it runs on a microcontroller.
 //!
 //! At every sample `t_j = j Ts`:
 //!
@@ -20,18 +20,17 @@
 use std::convert::Infallible;
 use std::time::Instant;
 
-use mecanum_control::integrate::{OdeSystem, Rk4, step_time};
+use mecanum_control::integrate::{Euler, OdeSystem, Rk4};
 use mecanum_control::kinematics::Heading;
-use mecanum_control::{ControlEvaluation, Controller, Reference};
-use nalgebra::Vector4;
+use mecanum_control::{ControlEvaluation, Controller, Measurement, Reference};
+use nalgebra::{Vector3, Vector4};
 
+use super::recording::{Recording, failure, score_step, start_recording, trace_sample};
+use super::{Job, RunFailure, Sampling};
 use crate::actuator::Actuator;
-use crate::closed_loop::StageSample;
+use crate::closed_loop::{DriveCommand, StageSample, drive_command};
 use crate::metrics::MetricsAccumulator;
 use crate::response::SimulationResponse;
-use crate::runner::{
-    Job, Recording, RunFailure, Sampling, failure, score_step, start_recording, trace_sample,
-};
 use crate::sensor::Sensor;
 use crate::time_cache::TimeCache;
 use crate::{Plant, PlantSignals};
@@ -61,6 +60,32 @@ impl OdeSystem for HeldInput<'_> {
     }
 }
 
+/// The controller's state equation at one sample, with the measurement and
+/// the evaluation held: what forward Euler advances over `Ts`.
+struct HeldController<'a, C: Controller> {
+    controller: &'a C,
+    evaluation: &'a C::Evaluation,
+    measurement: &'a Measurement,
+    applied_input: &'a Vector3<f64>,
+}
+
+impl<C: Controller> OdeSystem for HeldController<'_, C> {
+    type Error = Infallible;
+
+    #[inline]
+    fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Infallible> {
+        self.controller.state_derivative(
+            t,
+            x,
+            self.evaluation,
+            self.measurement,
+            self.applied_input,
+            dx,
+        );
+        Ok(())
+    }
+}
+
 /// Runs the job in sampled-data mode.
 pub fn simulate_sampled<C: Controller>(
     job: &Job<'_>,
@@ -74,7 +99,7 @@ pub fn simulate_sampled<C: Controller>(
     let nc = controller.state_dimension();
     let mut xp = vec![0.0; np];
     let mut xc = vec![0.0; nc];
-    let mut dxc = vec![0.0; nc];
+    let mut euler = Euler::new(vec![0.0; nc]);
     plant.initial_state(&job.pose, &job.velocity, &mut xp[..plant.dimension()]);
     let mut rk4 = Rk4::new(std::array::from_fn(|_| vec![0.0; np]));
     let mut sensor = Sensor::new(sampling.sensor, sampling.period);
@@ -86,7 +111,7 @@ pub fn simulate_sampled<C: Controller>(
     };
     let steps = s.steps();
     let substeps = sampling.substeps(s.dt);
-    let ts = step_time(0.0, s.dt, substeps);
+    let ts = s.time(substeps);
     let (stride, mut metrics, mut response) = start_recording(job);
     let fail =
         |error, response, metrics: &MetricsAccumulator| failure(error, response, metrics, started);
@@ -94,7 +119,7 @@ pub fn simulate_sampled<C: Controller>(
     // The latest sample, held between samples.
     let mut held = None;
     for k in 0..=steps {
-        let t = step_time(0.0, s.dt, k);
+        let t = s.time(k);
         if k % substeps == 0 {
             let truth = plant.measure(&xp);
             let measured = sensor.sample(&truth);
@@ -108,34 +133,33 @@ pub fn simulate_sampled<C: Controller>(
                 Ok(ev) => ev,
                 Err(e) => return Err(fail(control_error(t, e), response, &metrics)),
             };
-            let theta = measured.pose.z;
-            let torque_command = job.input_model.wheel_torques(theta, &evaluation.command()); // (17)
-            let saturated = match s.actuator.saturate_command(&torque_command) {
-                Ok(saturated) => saturated,
+            // (17) at the measured heading: the controller knows no other.
+            let heading = Heading::new(measured.pose.z);
+            let command = match drive_command(
+                job.input_model,
+                &heading,
+                &evaluation.command(),
+                &s.actuator,
+            ) {
+                Ok(command) => command,
                 Err(e) => return Err(fail(control_error(t, e), response, &metrics)),
             };
-            let applied_input = job.input_model.applied_input(theta, &saturated);
             if k < steps {
-                controller.state_derivative(
-                    t,
-                    &xc,
-                    &evaluation,
-                    &measured,
-                    &applied_input,
-                    &mut dxc,
-                );
-                for (x, d) in xc.iter_mut().zip(&dxc) {
-                    *x += ts * d;
-                }
-                let at = step_time(0.0, s.dt, k + substeps);
-                if let Err(e) = job.check_finite(controller, &xc, np, np, at) {
+                let mut state_equation = HeldController {
+                    controller,
+                    evaluation: &evaluation,
+                    measurement: &measured,
+                    applied_input: &command.applied_input,
+                };
+                let Ok(()) = euler.step(&mut state_equation, t, ts, &mut xc);
+                if let Err(e) = job.check_finite(controller, &xc, np, np, s.time(k + substeps)) {
                     return Err(fail(e, response, &metrics));
                 }
             }
-            drive.saturated = saturated;
-            held = Some((evaluation, torque_command, applied_input));
+            drive.saturated = command.saturated;
+            held = Some((evaluation, command));
         }
-        let (evaluation, torque_command, applied_input) = held.expect("sampled at k = 0");
+        let (evaluation, command): (C::Evaluation, DriveCommand) = held.expect("sampled at k = 0");
         let lag = &xp[plant.dimension()..];
         let torque = s.actuator.wheel_torque(lag, &drive.saturated);
         let measurement = plant.measure(&xp);
@@ -147,7 +171,7 @@ pub fn simulate_sampled<C: Controller>(
             &measurement.pose,
             &reference.pose,
             &torque,
-            &torque_command,
+            &command.torque_command,
         );
         let recording = Recording::at(s, k, stride, t);
         let k1 = rk4.k1_mut(np);
@@ -155,25 +179,16 @@ pub fn simulate_sampled<C: Controller>(
             let Ok(()) = drive.derivative(t, &xp, k1);
         }
         if recording.any() {
-            let stage = StageSample {
-                t,
-                measurement,
-                reference,
-                evaluation,
-                torque_command,
-                torque,
-                applied_input,
-            };
+            let stage = StageSample::new(t, measurement, reference, evaluation, &command, torque);
             let sample = trace_sample(plant, &xp, rk4.k1_mut(np), &stage, bound, error);
             recording.push(&mut response, sample);
         }
         if k == steps {
             break;
         }
-        let t_next = step_time(0.0, s.dt, k + 1);
+        let t_next = s.time(k + 1);
         let Ok(()) = rk4.step_given_k1_to(&mut drive, t, s.dt, t_next, &mut xp);
-        let at = step_time(0.0, s.dt, k + 1);
-        if let Err(e) = job.check_finite(controller, &xp, 0, np, at) {
+        if let Err(e) = job.check_finite(controller, &xp, 0, np, t_next) {
             return Err(fail(e, response, &metrics));
         }
     }

@@ -1,0 +1,139 @@
+//! The closed-loop runner: one entry point ([`simulate`]) and two stepping
+//! strategies that share everything else (the job, the recording, the
+//! scoring, the map from command to wheel torques in
+//! [`crate::closed_loop::drive_command`]):
+//!
+//! - **continuous** ([`continuous`], the paper's setting): plant, drive and
+//!   every controller state integrated jointly by RK4 at a fixed step, the
+//!   controller evaluated at every stage;
+//! - **sampled-data** ([`sampled`]): the controller runs at a fixed rate with
+//!   a zero-order hold, its states advanced by forward Euler, the plant
+//!   integrated by RK4 substeps between samples.
+//!
+//! Both compute metrics from every plant step and record a decimated trace
+//! ([`recording`]).
+
+pub mod continuous;
+pub mod recording;
+pub mod sampled;
+pub mod settings;
+
+use mecanum_control::{AnyReference, ControlError, Controller, RobotModel};
+use nalgebra::Vector3;
+
+pub use settings::{RunSettings, Sampling};
+
+use crate::Plant;
+use crate::controllers::{ControllerId, WithController};
+use crate::response::SimulationResponse;
+use crate::scenario::Scenario;
+
+/// Why a run stopped early.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RunError {
+    /// The controller failed (funnel left, non-finite input).
+    #[error("{controller} stopped at t = {t:.6} s: {source}")]
+    Control {
+        /// The controller.
+        controller: ControllerId,
+        /// Time of the failure, s.
+        t: f64,
+        /// The cause.
+        source: ControlError,
+    },
+    /// The joint state became NaN or infinite.
+    #[error("{controller} diverged at t = {t:.6} s: the {what} became non-finite")]
+    Diverged {
+        /// The controller.
+        controller: ControllerId,
+        /// Time, s.
+        t: f64,
+        /// Which part of the state.
+        what: String,
+    },
+}
+
+/// A run that stopped early, with what it recorded until then.
+#[derive(Clone, Debug)]
+pub struct RunFailure {
+    /// The cause.
+    pub error: RunError,
+    /// The trace and metrics up to the failure.
+    pub partial: SimulationResponse,
+}
+
+/// Runs a scenario with one of its controllers.
+pub fn run_scenario(
+    scenario: &Scenario,
+    id: ControllerId,
+) -> Result<SimulationResponse, Box<RunFailure>> {
+    run_scenario_with(scenario, id, &RunSettings::from_scenario(scenario))
+}
+
+/// Runs a scenario with one of its controllers and explicit settings (e.g. another `dt`).
+pub fn run_scenario_with(
+    scenario: &Scenario,
+    id: ControllerId,
+    settings: &RunSettings,
+) -> Result<SimulationResponse, Box<RunFailure>> {
+    let plant = scenario.plant();
+    let model = scenario.robot_model();
+    let (pose, velocity) = scenario.initial_state();
+    let job = Job {
+        scenario: &scenario.name,
+        controller: id,
+        plant: &plant,
+        reference: &scenario.reference,
+        input_model: &model,
+        pose,
+        velocity,
+        settings,
+    };
+    let controller = scenario
+        .build_controller(id)
+        .expect("scenario validated at load");
+    controller.dispatch(Simulation(&job))
+}
+
+/// [`simulate`] as work on the concrete controller.
+struct Simulation<'a, 'b>(&'a Job<'b>);
+
+impl WithController for Simulation<'_, '_> {
+    type Output = Result<SimulationResponse, Box<RunFailure>>;
+    fn call<C: Controller>(self, controller: &C) -> Self::Output {
+        simulate(self.0, controller)
+    }
+}
+
+/// Everything a run needs besides the controller.
+#[derive(Clone, Copy, Debug)]
+pub struct Job<'a> {
+    /// Scenario name.
+    pub scenario: &'a str,
+    /// Which controller runs.
+    pub controller: ControllerId,
+    /// The plant.
+    pub plant: &'a Plant,
+    /// The reference.
+    pub reference: &'a AnyReference,
+    /// The controller's model, for (17).
+    pub input_model: &'a RobotModel,
+    /// Initial pose.
+    pub pose: Vector3<f64>,
+    /// Initial world velocity.
+    pub velocity: Vector3<f64>,
+    /// Step and recording.
+    pub settings: &'a RunSettings,
+}
+
+/// Integrates the closed loop from t = 0 to `t_end` with the strategy the
+/// settings give: sampled-data if they have a sample period, else continuous.
+pub fn simulate<C: Controller>(
+    job: &Job<'_>,
+    controller: &C,
+) -> Result<SimulationResponse, Box<RunFailure>> {
+    match &job.settings.sampling {
+        Some(sampling) => sampled::simulate_sampled(job, controller, sampling),
+        None => continuous::simulate_continuous(job, controller),
+    }
+}

@@ -1,0 +1,166 @@
+//! Reading a scenario file: the size limit, TOML parsing, and errors located
+//! at file:line:col with the key path and the source text.
+
+use std::ops::Range;
+use std::path::Path;
+
+use super::Scenario;
+use super::suggest::with_suggestion;
+
+/// The largest scenario or sweep file read (the parser holds it in memory).
+pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
+
+/// A scenario problem, located in its file.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{file}:{line}:{column}: `{key}`: {message}")]
+pub struct ScenarioError {
+    /// The file (or `<string>`).
+    pub file: String,
+    /// 1-based line (0 if unknown).
+    pub line: usize,
+    /// 1-based column (0 if unknown).
+    pub column: usize,
+    /// The dotted key path, e.g. `controllers.fxafc-g.observer.fxeso.k_d`.
+    pub key: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+    /// Byte span in the source, if known.
+    pub span: Option<Range<usize>>,
+    /// The source text, for reports.
+    pub source_text: String,
+}
+
+impl ScenarioError {
+    /// An error at a byte span of `text` (line and column computed from it).
+    pub fn at(
+        file: &str,
+        text: &str,
+        key: &str,
+        message: String,
+        span: Option<Range<usize>>,
+    ) -> Self {
+        let (line, column) = span
+            .as_ref()
+            .map(|s| line_column(text, s.start))
+            .unwrap_or((0, 0));
+        ScenarioError {
+            file: file.to_string(),
+            line,
+            column,
+            key: key.to_string(),
+            message,
+            span,
+            source_text: text.to_string(),
+        }
+    }
+
+    /// An error about a file as a whole (unreadable, too large).
+    pub fn whole_file(file: &str, message: String) -> Self {
+        ScenarioError::at(file, "", "", message, None)
+    }
+}
+
+/// Reads a scenario or sweep file, refusing files over [`MAX_FILE_BYTES`].
+pub fn read_input_file(path: &Path) -> Result<String, ScenarioError> {
+    let file = path.display().to_string();
+    if let Ok(meta) = std::fs::metadata(path) {
+        if meta.len() > MAX_FILE_BYTES {
+            return Err(ScenarioError::whole_file(
+                &file,
+                format!(
+                    "the file has {} bytes; scenario and sweep files are at most {MAX_FILE_BYTES} bytes",
+                    meta.len()
+                ),
+            ));
+        }
+    }
+    std::fs::read_to_string(path)
+        .map_err(|e| ScenarioError::whole_file(&file, format!("cannot read the file: {e}")))
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = read_input_file(path)?;
+        Scenario::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Parses and validates scenario text; `file` names it in errors.
+    pub fn from_toml(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
+        let locate = |key: String, message: String, span: Option<Range<usize>>| {
+            ScenarioError::at(file, text, &key, message, span)
+        };
+        let deserializer = toml::Deserializer::parse(text)
+            .map_err(|e| locate(String::new(), e.message().to_string(), e.span()))?;
+        let scenario: Scenario = serde_path_to_error::deserialize(deserializer).map_err(|e| {
+            let key = e.path().to_string();
+            let inner = e.into_inner();
+            let span = inner.span().or_else(|| key_span(text, &key));
+            locate(
+                if key == "." { String::new() } else { key },
+                with_suggestion(inner.message()),
+                span,
+            )
+        })?;
+        scenario.validate().map_err(|(key, message)| {
+            let span = key_span(text, &key);
+            locate(key, message, span)
+        })?;
+        Ok(scenario)
+    }
+}
+
+/// 1-based line and column of a byte offset.
+pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before
+        .rsplit('\n')
+        .next()
+        .map(|l| l.chars().count())
+        .unwrap_or(0)
+        + 1;
+    (line, column)
+}
+
+/// The byte span of a dotted key path (`a.b[2].c`) in TOML text, if present;
+/// falls back to the nearest enclosing key that is present.
+pub fn key_span(text: &str, path: &str) -> Option<Range<usize>> {
+    let mut parts: Vec<(&str, Option<usize>)> = Vec::new();
+    for seg in path.split('.').filter(|s| !s.is_empty()) {
+        match seg.split_once('[') {
+            Some((name, idx)) => parts.push((name, idx.trim_end_matches(']').parse().ok())),
+            None => parts.push((seg, None)),
+        }
+    }
+    key_span_in(text, &parts)
+}
+
+/// [`key_span`] for a path given as (key, optional array index) segments, so
+/// a key may itself contain dots (a quoted TOML key like `"simulation.t_end"`).
+pub fn key_span_in(text: &str, parts: &[(&str, Option<usize>)]) -> Option<Range<usize>> {
+    use toml::de::{DeTable, DeValue};
+    let doc = DeTable::parse(text).ok()?;
+    let mut table = doc.get_ref();
+    let mut best: Option<Range<usize>> = None;
+    for &(name, index) in parts {
+        let Some((key, value)) = table.iter().find(|(k, _)| k.get_ref().as_ref() == name) else {
+            return best;
+        };
+        best = Some(key.span());
+        let mut value = value;
+        if let Some(i) = index {
+            if let DeValue::Array(a) = value.get_ref() {
+                if let Some(v) = a.get(i) {
+                    best = Some(v.span());
+                    value = v;
+                }
+            }
+        }
+        match value.get_ref() {
+            DeValue::Table(t) => table = t,
+            _ => return best,
+        }
+    }
+    best
+}

@@ -1,0 +1,264 @@
+//! Checks of a parsed scenario: every value that serde's types do not
+//! already rule out, each problem returned as `(key path, message)`.
+
+use mecanum_control::{ParameterError, Reference, RobotModel};
+
+use super::Scenario;
+
+/// A problem: the dotted key path and what is wrong.
+type Problem = (String, String);
+
+fn bad(key: &str, message: String) -> Result<(), Problem> {
+    Err((key.to_string(), message))
+}
+
+impl Scenario {
+    /// Checks every value; returns the offending key path and a message.
+    pub fn validate(&self) -> Result<(), Problem> {
+        self.validate_simulation()?;
+        self.validate_robot()?;
+        self.validate_conditions()?;
+        self.validate_friction()?;
+        self.validate_disturbance()?;
+        self.validate_initial()?;
+        self.validate_reference()?;
+        self.validate_controllers()
+    }
+
+    fn validate_simulation(&self) -> Result<(), Problem> {
+        let s = &self.simulation;
+        for (key, v) in [
+            ("simulation.t_end", s.t_end),
+            ("simulation.dt", s.dt),
+            ("simulation.record_interval", s.record_interval),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(key, format!("must be a finite number > 0, got {v}"));
+            }
+        }
+        if s.dt > s.t_end {
+            return bad(
+                "simulation.dt",
+                format!(
+                    "step {} s is larger than the horizon t_end = {} s",
+                    s.dt, s.t_end
+                ),
+            );
+        }
+        if !is_multiple(s.t_end, s.dt) {
+            return bad(
+                "simulation.t_end",
+                format!("must be a whole number of steps dt = {} s", s.dt),
+            );
+        }
+        if !is_multiple(s.record_interval, s.dt) {
+            return bad(
+                "simulation.record_interval",
+                format!("must be a whole multiple of dt = {} s", s.dt),
+            );
+        }
+        if !(s.steady_state_from.is_finite()
+            && s.steady_state_from >= 0.0
+            && s.steady_state_from < s.t_end)
+        {
+            return bad(
+                "simulation.steady_state_from",
+                format!("must be in [0, t_end), got {}", s.steady_state_from),
+            );
+        }
+        if !(s.settle_threshold.is_finite() && s.settle_threshold > 0.0) {
+            return bad(
+                "simulation.settle_threshold",
+                format!("must be > 0, got {}", s.settle_threshold),
+            );
+        }
+        if let Some([a, b]) = s.detail_window {
+            if !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b && b <= s.t_end) {
+                return bad(
+                    "simulation.detail_window",
+                    format!("must satisfy 0 <= t0 < t1 <= t_end, got [{a}, {b}]"),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_robot(&self) -> Result<(), Problem> {
+        if let Err(e) = self.robot.validate() {
+            return Err(locate_parameter("robot", &e));
+        }
+        if let Err(e) = RobotModel::new(self.robot) {
+            return Err(locate_parameter("robot", &e));
+        }
+        Ok(())
+    }
+
+    fn validate_conditions(&self) -> Result<(), Problem> {
+        let s = &self.simulation;
+        if let Some(sampling) = &self.sampling {
+            let rate = sampling.rate;
+            if !(rate.is_finite() && rate > 0.0) {
+                return bad(
+                    "sampling.rate",
+                    format!("must be a finite rate > 0 Hz, got {rate}"),
+                );
+            }
+            let period = sampling.period();
+            if !is_multiple(period, s.dt) {
+                return bad(
+                    "sampling.rate",
+                    format!(
+                        "the sample period 1/{rate} = {period} s must be a whole multiple of the plant step simulation.dt = {} s",
+                        s.dt
+                    ),
+                );
+            }
+            if !is_multiple(s.t_end, period) {
+                return bad(
+                    "simulation.t_end",
+                    format!("must be a whole number of sample periods 1/{rate} s"),
+                );
+            }
+        }
+        if let Some(sensor) = &self.sensor {
+            if self.sampling.is_none() {
+                return bad(
+                    "sensor",
+                    "a [sensor] table needs a [sampling] table: noise, quantisation and delay are defined per controller sample".into(),
+                );
+            }
+            sensor
+                .validate()
+                .map_err(|(key, msg)| (format!("sensor.{key}"), msg))?;
+        }
+        self.validate_actuator()?;
+        self.mismatch
+            .validate()
+            .map_err(|(key, msg)| (format!("mismatch.{key}"), msg))?;
+        RobotModel::new(self.plant_parameters())
+            .map(|_| ())
+            .map_err(|e| {
+                (
+                    "mismatch".to_string(),
+                    format!("the plant's parameters (robot x mismatch) are invalid: {e}"),
+                )
+            })
+    }
+
+    fn validate_actuator(&self) -> Result<(), Problem> {
+        let a = &self.actuator;
+        if !(a.torque_limit.is_finite() && a.torque_limit > 0.0) {
+            return bad(
+                "actuator.torque_limit",
+                format!("must be a finite number > 0 N m, got {}", a.torque_limit),
+            );
+        }
+        if !(a.time_constant.is_finite() && a.time_constant >= 0.0) {
+            return bad(
+                "actuator.time_constant",
+                format!("must be a finite number >= 0 s, got {}", a.time_constant),
+            );
+        }
+        Ok(())
+    }
+
+    fn validate_friction(&self) -> Result<(), Problem> {
+        let f = &self.friction;
+        for i in 0..4 {
+            for (name, v) in [
+                ("base", f.base[i]),
+                ("amplitude", f.amplitude[i]),
+                ("frequency", f.frequency[i]),
+                ("phase", f.phase[i]),
+            ] {
+                if !v.is_finite() {
+                    return bad(
+                        &format!("friction.{name}"),
+                        format!("entry {} must be finite, got {v}", i + 1),
+                    );
+                }
+            }
+        }
+        if f.lower_bound() < 0.0 {
+            return bad(
+                "friction.base",
+                format!(
+                    "friction must stay >= 0: base - |amplitude| reaches {}",
+                    f.lower_bound()
+                ),
+            );
+        }
+        Ok(())
+    }
+
+    fn validate_disturbance(&self) -> Result<(), Problem> {
+        for (i, t) in self.disturbance.sinusoids.iter().enumerate() {
+            let key = format!("disturbance.sinusoids[{i}]");
+            if !(1..=4).contains(&t.wheel) {
+                return bad(
+                    &format!("{key}.wheel"),
+                    format!("wheel must be 1, 2, 3 or 4, got {}", t.wheel),
+                );
+            }
+            if !(t.amplitude.is_finite() && t.frequency.is_finite() && t.phase.is_finite()) {
+                return bad(
+                    &key,
+                    "amplitude, frequency and phase must be finite".to_string(),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_initial(&self) -> Result<(), Problem> {
+        for (key, arr) in [
+            ("initial.pose", self.initial.pose),
+            ("initial.velocity", self.initial.velocity),
+        ] {
+            if arr.iter().any(|v| !v.is_finite()) {
+                return bad(key, "entries must be finite".to_string());
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_reference(&self) -> Result<(), Problem> {
+        for t in [0.0, self.simulation.t_end] {
+            let smp = self.reference.sample(t);
+            if smp
+                .pose
+                .iter()
+                .chain(smp.velocity.iter())
+                .chain(smp.acceleration.iter())
+                .any(|v| !v.is_finite())
+            {
+                return bad("reference", "parameters must be finite".to_string());
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_controllers(&self) -> Result<(), Problem> {
+        for id in self.controller_ids() {
+            self.build_controller(id)?;
+        }
+        Ok(())
+    }
+}
+
+/// The key path of a core parameter error in a table at `section`.
+fn locate_parameter(section: &str, e: &ParameterError) -> Problem {
+    match e {
+        ParameterError::NotPositive { name, .. }
+        | ParameterError::NotFinite { name }
+        | ParameterError::Negative { name, .. } => (format!("{section}.{name}"), e.to_string()),
+        _ => (section.to_string(), e.to_string()),
+    }
+}
+
+/// True if `a / b` is a whole number >= 1, to 1e-9 relative precision
+/// (a horizon or record interval that is a whole number of steps).
+pub fn is_multiple(a: f64, b: f64) -> bool {
+    let n = (a / b).round();
+    n >= 1.0 && (n * b - a).abs() <= 1e-9 * a.abs().max(b)
+}
