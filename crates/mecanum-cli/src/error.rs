@@ -8,11 +8,10 @@ use miette::{Diagnostic, NamedSource, SourceSpan};
 
 /// A scenario error rendered by miette with the offending key highlighted.
 #[derive(Debug, thiserror::Error, Diagnostic)]
-#[error("{file}:{line}:{column}: {message}")]
+#[error("{location}: {message}")]
 struct ScenarioReport {
-    file: String,
-    line: usize,
-    column: usize,
+    /// `file:line:col`, or the file alone.
+    location: String,
     message: String,
     #[source_code]
     source_code: NamedSource<String>,
@@ -52,16 +51,9 @@ impl CliError {
                 } else {
                     e.key.clone()
                 };
-                let message = if e.key.is_empty() {
-                    e.message.clone()
-                } else {
-                    format!("`{}`: {}", e.key, e.message)
-                };
                 let report = ScenarioReport {
-                    file: e.file.clone(),
-                    line: e.line,
-                    column: e.column,
-                    message,
+                    location: e.location(),
+                    message: e.keyed_message(),
                     source_code: NamedSource::new(e.file.clone(), e.source_text.clone()),
                     span: e.span.clone().map(|s| {
                         SourceSpan::from(

@@ -49,6 +49,8 @@ fn replay_round_trip_matches_the_library() {
             "1e-3",
             "--disturbance",
             "paper",
+            "--every",
+            "1",
             "--out",
         ])
         .arg(&out)
@@ -62,7 +64,7 @@ fn replay_round_trip_matches_the_library() {
         disturbance: WheelDisturbance::paper(),
     };
     let log = TorqueLog::read(&torques).unwrap();
-    let expected = replay_csv(&replay(&plant, &log, 1e-3, 12.0, 1, Vector3::zeros()));
+    let expected = replay_csv(&replay(&plant, &log, 1e-3, 12.0, 1, Vector3::zeros()).unwrap());
     let got = std::fs::read_to_string(&out).unwrap();
     assert_eq!(got, expected);
     assert_eq!(

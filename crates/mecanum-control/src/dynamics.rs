@@ -49,14 +49,21 @@ impl RobotModel {
         let j = kinematics.jacobian;
         let inertia = j.transpose() * body * j + Matrix4::identity() * p.wheel_inertia;
         // M is symmetric positive definite (I_M > 0), so the inverse exists.
-        let inertia_inverse =
-            inertia
-                .cholesky()
-                .map(|c| c.inverse())
-                .ok_or(ParameterError::NotPositive {
-                    name: "wheel_inertia",
-                    value: p.wheel_inertia,
-                })?;
+        let inertia_inverse = inertia.cholesky().map(|c| c.inverse()).ok_or_else(|| {
+            // I_M > 0 makes M positive definite in exact arithmetic;
+            // in floating point it can vanish against the body terms.
+            let l = p.lever();
+            let (name, value) = if p.mass * l * l >= p.yaw_inertia {
+                ("mass", p.mass)
+            } else {
+                ("yaw_inertia", p.yaw_inertia)
+            };
+            ParameterError::IllConditioned {
+                name,
+                value,
+                wheel_inertia: p.wheel_inertia,
+            }
+        })?;
         let r2 = p.wheel_radius * p.wheel_radius;
         let l = p.lever();
         let world_inertia = Vector3::new(

@@ -50,6 +50,16 @@ pub enum ParameterError {
         /// The value required by the relation.
         required: f64,
     },
+    /// The inertia matrix `M` is numerically singular: the wheel inertia is
+    /// negligible against the body's mass or yaw inertia.
+    IllConditioned {
+        /// The body parameter that dwarfs the wheel inertia (`mass` or `yaw_inertia`).
+        name: ParameterName,
+        /// Its value.
+        value: f64,
+        /// `I_M` given.
+        wheel_inertia: f64,
+    },
     /// Valid values that still give a singular or non-finite model (too small or too large).
     Degenerate {
         /// What cannot be built, and why.
@@ -80,6 +90,20 @@ pub enum ParameterError {
         /// The supported maximum.
         max: usize,
     },
+    /// A fuzzy input's centres are not strictly increasing.
+    FuzzyCentreOrder {
+        /// Input index (0 = theta, 1 = xdot, 2 = ydot, 3 = thetadot).
+        input: usize,
+        /// 0-based index of the first centre not above its predecessor.
+        index: usize,
+    },
+    /// A fuzzy set narrower than [`crate::fuzzy::MIN_SPREAD`].
+    FuzzySpread {
+        /// Input index.
+        input: usize,
+        /// The spread given.
+        value: f64,
+    },
     /// The full rule grid is larger than supported.
     FuzzyRuleCount {
         /// Rules requested.
@@ -100,10 +124,10 @@ impl fmt::Display for ParameterError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             ParameterError::NotPositive { name, value } => {
-                write!(f, "`{name}` must be finite and > 0, got {value}")
+                write!(f, "`{name}` must be finite and > 0, got {}", Num(value))
             }
             ParameterError::Negative { name, value } => {
-                write!(f, "`{name}` must be finite and >= 0, got {value}")
+                write!(f, "`{name}` must be finite and >= 0, got {}", Num(value))
             }
             ParameterError::NotFinite { name } => write!(
                 f,
@@ -118,7 +142,8 @@ impl fmt::Display for ParameterError {
             ),
             ParameterError::ExponentRange { name, value } => write!(
                 f,
-                "`{name}` = {value} is out of range: need 0 < mu1, mu2 < 1 < nu1, nu2"
+                "`{name}` = {} is out of range: need 0 < mu1, mu2 < 1 < nu1, nu2",
+                Num(value)
             ),
             ParameterError::ExponentRelation {
                 name,
@@ -126,7 +151,20 @@ impl fmt::Display for ParameterError {
                 required,
             } => write!(
                 f,
-                "`{name}` = {value} breaks the FXESO relation: it must equal {required} (mu2 = 2 mu1 - 1, nu2 = 2 nu1 - 1)"
+                "`{name}` = {} breaks the FXESO relation: it must equal {} (mu2 = 2 mu1 - 1, nu2 = 2 nu1 - 1)",
+                Num(value),
+                Num(required)
+            ),
+            ParameterError::IllConditioned {
+                name,
+                value,
+                wheel_inertia,
+            } => write!(
+                f,
+                "the inertia matrix M = J^T diag(m, m, Iz) J + I_M I is numerically singular: `{name}` = {} dwarfs `wheel_inertia` = {} (ratio {}); keep them within about 1e12 of each other",
+                Num(value),
+                Num(wheel_inertia),
+                Num(value / wheel_inertia)
             ),
             ParameterError::Degenerate { what } => write!(f, "{what}"),
             ParameterError::NotHurwitz {
@@ -135,15 +173,30 @@ impl fmt::Display for ParameterError {
                 values: (va, vb),
             } => write!(
                 f,
-                "observer matrix {matrix} = [[-{a}, 1], [-{b}, 0]] is not Hurwitz with {a} = {va}, {b} = {vb}: its eigenvalues solve s^2 + {a} s + {b} = 0 and both have negative real parts only if {a} > 0 and {b} > 0"
+                "observer matrix {matrix} = [[-{a}, 1], [-{b}, 0]] is not Hurwitz with {a} = {}, {b} = {}: its eigenvalues solve s^2 + {a} s + {b} = 0 and both have negative real parts only if {a} > 0 and {b} > 0",
+                Num(va),
+                Num(vb)
             ),
             ParameterError::FunnelOrder { eta0, eta_inf } => write!(
                 f,
-                "funnel needs eta0 > eta_inf > 0, got eta0 = {eta0}, eta_inf = {eta_inf}"
+                "funnel needs eta0 > eta_inf > 0, got eta0 = {}, eta_inf = {}",
+                Num(eta0),
+                Num(eta_inf)
             ),
             ParameterError::FuzzySetCount { input, count, max } => {
                 write!(f, "fuzzy input {input} has {count} sets; allowed 1..={max}")
             }
+            ParameterError::FuzzyCentreOrder { input, index } => write!(
+                f,
+                "fuzzy input {input}: centre {index} is not above centre {}; the centres must be strictly increasing (one set per distinct centre)",
+                index.saturating_sub(1)
+            ),
+            ParameterError::FuzzySpread { input, value } => write!(
+                f,
+                "fuzzy input {input}: spread {} is below {}; narrower sets are steps, not Gaussians, and their memberships underflow",
+                Num(value),
+                Num(crate::fuzzy::MIN_SPREAD)
+            ),
             ParameterError::FuzzyRuleCount { rules, max } => write!(
                 f,
                 "fuzzy grid has {rules} rules (the product of the set counts); at most {max} are supported, since each rule adds 3 adaptive weights to the controller state and its RK4 buffers"
@@ -169,7 +222,8 @@ impl ParameterError {
             | ParameterError::Negative { name, .. }
             | ParameterError::NotFinite { name }
             | ParameterError::ExponentRange { name, .. }
-            | ParameterError::ExponentRelation { name, .. } => Some(name),
+            | ParameterError::ExponentRelation { name, .. }
+            | ParameterError::IllConditioned { name, .. } => Some(name),
             ParameterError::NotHurwitz { gains, values, .. } => {
                 Some(if values.0 > 0.0 { gains.1 } else { gains.0 })
             }
@@ -177,8 +231,33 @@ impl ParameterError {
             ParameterError::OddPower { .. } => Some("power"),
             ParameterError::Degenerate { .. }
             | ParameterError::FuzzySetCount { .. }
+            | ParameterError::FuzzyCentreOrder { .. }
+            | ParameterError::FuzzySpread { .. }
             | ParameterError::FuzzyRuleCount { .. }
             | ParameterError::StateLength { .. } => None,
+        }
+    }
+}
+
+/// A number in a message: as written when moderate, in scientific notation
+/// when huge or tiny, so a diverged value (`1e300`) does not print 300 digits.
+///
+/// ```
+/// use mecanum_control::error::Num;
+/// assert_eq!(Num(0.2).to_string(), "0.2");
+/// assert_eq!(Num(1e20).to_string(), "1e20");
+/// assert_eq!(Num(-3e-9).to_string(), "-3e-9");
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        if !v.is_finite() || v == 0.0 || (1e-4..1e9).contains(&libm::fabs(v)) {
+            write!(f, "{v}")
+        } else {
+            write!(f, "{v:e}")
         }
     }
 }
@@ -207,12 +286,19 @@ pub enum ControlError {
 impl fmt::Display for ControlError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
-            ControlError::FunnelViolated { axis, z } => write!(
-                f,
-                "tracking error on axis {} left its prescribed bound (|z| = {:.6} >= 1)",
-                AXIS_NAMES[axis],
-                z.abs()
-            ),
+            ControlError::FunnelViolated { axis, z } => {
+                write!(
+                    f,
+                    "tracking error on axis {} left its prescribed bound (|z| = ",
+                    AXIS_NAMES[axis]
+                )?;
+                // Scientific for a far-off |z| (a diverged run), six decimals otherwise.
+                if libm::fabs(z) < 1e6 {
+                    write!(f, "{:.6} >= 1)", libm::fabs(z))
+                } else {
+                    write!(f, "{:.6e} >= 1)", libm::fabs(z))
+                }
+            }
             ControlError::NonFinite { what } => write!(f, "{what} is not finite"),
         }
     }

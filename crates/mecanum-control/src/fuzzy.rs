@@ -25,6 +25,8 @@ pub const FUZZY_INPUTS: usize = 4;
 pub const MAX_SETS_PER_INPUT: usize = 15;
 /// Most rules the full grid may have (the adaptive state holds 3 weights per rule).
 pub const MAX_RULES: usize = 10_000;
+/// The narrowest set allowed, in the input's unit (rad or m/s, rad/s).
+pub const MIN_SPREAD: f64 = 1e-6;
 /// Bases with at most this many rules are expanded into a stack buffer
 /// (2 KiB) so the per-rule loops run over contiguous memory and vectorise;
 /// larger bases are walked rule by rule.
@@ -94,6 +96,32 @@ impl UniformGrid {
 }
 
 impl MembershipSets {
+    /// Checks one input's centres: finite and strictly increasing.
+    pub fn check_centres(input: usize, centres: &[f64]) -> Result<(), ParameterError> {
+        for (l, c) in centres.iter().enumerate() {
+            if !c.is_finite() {
+                return Err(ParameterError::NotFinite {
+                    name: "fuzzy centre",
+                });
+            }
+            if l > 0 && !(*c > centres[l - 1]) {
+                return Err(ParameterError::FuzzyCentreOrder { input, index: l });
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks one input's spreads: finite and at least [`MIN_SPREAD`].
+    pub fn check_spreads(input: usize, spreads: &[f64]) -> Result<(), ParameterError> {
+        for &s in spreads {
+            crate::error::require_positive("fuzzy spread", s)?;
+            if s < MIN_SPREAD {
+                return Err(ParameterError::FuzzySpread { input, value: s });
+            }
+        }
+        Ok(())
+    }
+
     /// Sets with the given centres and spreads (same length, 1..=[`MAX_SETS_PER_INPUT`]).
     /// `input` is the input's index, used in errors.
     pub fn new(input: usize, centres: &[f64], spreads: &[f64]) -> Result<Self, ParameterError> {
@@ -115,16 +143,10 @@ impl MembershipSets {
             spreads: [1.0; MAX_SETS_PER_INPUT],
             uniform: None,
         };
-        for l in 0..count {
-            if !centres[l].is_finite() {
-                return Err(ParameterError::NotFinite {
-                    name: "fuzzy centre",
-                });
-            }
-            crate::error::require_positive("fuzzy spread", spreads[l])?;
-            sets.centres[l] = centres[l];
-            sets.spreads[l] = spreads[l];
-        }
+        Self::check_centres(input, centres)?;
+        Self::check_spreads(input, spreads)?;
+        sets.centres[..count].copy_from_slice(centres);
+        sets.spreads[..count].copy_from_slice(spreads);
         sets.uniform = UniformGrid::detect(centres, spreads);
         Ok(sets)
     }
@@ -567,7 +589,8 @@ mod tests {
 
     #[test]
     fn refuses_absurd_grids() {
-        let sets = MembershipSets::new(0, &[0.0; 12], &[1.0; 12]).unwrap();
+        let centres: [f64; 12] = core::array::from_fn(|l| l as f64);
+        let sets = MembershipSets::new(0, &centres, &[1.0; 12]).unwrap();
         assert!(matches!(
             FuzzyBasis::new([sets; 4]),
             Err(ParameterError::FuzzyRuleCount { rules: 20736, .. })
@@ -575,6 +598,20 @@ mod tests {
         assert!(MembershipSets::new(1, &[], &[]).is_err());
         assert!(MembershipSets::new(1, &[0.0], &[0.0]).is_err());
         assert!(MembershipSets::new(1, &[0.0], &[-1.0]).is_err());
+        // Centres out of order or repeated, and sets narrower than MIN_SPREAD.
+        assert_eq!(
+            MembershipSets::new(2, &[0.0, 1.0, 1.0], &[1.0; 3]),
+            Err(ParameterError::FuzzyCentreOrder { input: 2, index: 2 })
+        );
+        assert!(MembershipSets::new(2, &[1.0, 0.0], &[1.0; 2]).is_err());
+        assert_eq!(
+            MembershipSets::new(3, &[0.0], &[1e-300]),
+            Err(ParameterError::FuzzySpread {
+                input: 3,
+                value: 1e-300
+            })
+        );
+        assert!(MembershipSets::new(3, &[0.0], &[MIN_SPREAD]).is_ok());
     }
 
     proptest! {

@@ -105,7 +105,8 @@ impl<'de> Visitor<'de> for ListSeed<'_> {
     }
 }
 
-/// The count, finiteness and (for spreads) positivity of one input's list.
+/// The count and values of one input's list (centres finite and strictly
+/// increasing, spreads at least [`crate::fuzzy::MIN_SPREAD`]).
 fn check_input<E: de::Error>(field: &str, i: usize, v: &Values) -> Result<(), E> {
     let name = FUZZY_INPUT_NAMES[i];
     if v.count == 0 {
@@ -113,27 +114,11 @@ fn check_input<E: de::Error>(field: &str, i: usize, v: &Values) -> Result<(), E>
             "input {i} ({name}): fuzzy input {i} has 0 sets; allowed 1..={MAX_SETS_PER_INPUT}"
         )));
     }
-    for &x in v.as_slice() {
-        if !x.is_finite() {
-            return Err(E::custom(format_args!(
-                "input {i} ({name}): `fuzzy {}` must be a finite number (TOML's nan and inf are not allowed)",
-                singular(field)
-            )));
-        }
-        if field == "spreads" && !(x > 0.0) {
-            return Err(E::custom(format_args!(
-                "input {i} ({name}): `fuzzy spread` must be finite and > 0, got {x}"
-            )));
-        }
-    }
-    Ok(())
-}
-
-fn singular(field: &str) -> &str {
-    match field {
-        "spreads" => "spread",
-        _ => "centre",
-    }
+    let checked = match field {
+        "spreads" => MembershipSets::check_spreads(i, v.as_slice()),
+        _ => MembershipSets::check_centres(i, v.as_slice()),
+    };
+    checked.map_err(|e| E::custom(format_args!("input {i} ({name}): {e}")))
 }
 
 /// One input's list.

@@ -4,6 +4,7 @@
 //! off by default: a scenario without them is the paper's ideal
 //! continuous-time simulation.
 
+use mecanum_control::error::Num;
 use serde::{Deserialize, Serialize};
 
 /// `[sampling]`: the controller runs at a fixed rate (sampled-data mode).
@@ -73,13 +74,19 @@ impl MismatchSettings {
             ("wheel_inertia", self.wheel_inertia),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err((key, format!("scale must be a finite number > 0, got {v}")));
+                return Err((
+                    key,
+                    format!("scale must be a finite number > 0, got {}", Num(v)),
+                ));
             }
         }
         if !(self.friction.is_finite() && self.friction >= 0.0) {
             return Err((
                 "friction",
-                format!("scale must be a finite number >= 0, got {}", self.friction),
+                format!(
+                    "scale must be a finite number >= 0, got {}",
+                    Num(self.friction)
+                ),
             ));
         }
         Ok(())

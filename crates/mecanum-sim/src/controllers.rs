@@ -301,7 +301,11 @@ impl StsmcSpec {
             if !(d.is_finite() && *d >= 0.0) {
                 return Err((
                     "nominal_friction".into(),
-                    format!("entry {} must be a finite number >= 0, got {d}", i + 1),
+                    format!(
+                        "entry {} must be a finite number >= 0, got {}",
+                        i + 1,
+                        mecanum_control::error::Num(*d)
+                    ),
                 ));
             }
         }

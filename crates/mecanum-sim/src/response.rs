@@ -6,7 +6,7 @@ use serde::Serialize;
 use crate::metrics::Metrics;
 
 /// One recorded sample of a closed-loop run.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct TraceSample {
     /// Time, s.
     pub t: f64,

@@ -17,6 +17,7 @@
 //! changing one channel's noise level does not change another channel's noise.
 //! The stream is ChaCha8 seeded with `seed`: the same seed gives the same bits.
 
+use mecanum_control::error::Num;
 use std::collections::VecDeque;
 
 use mecanum_control::Measurement;
@@ -77,7 +78,10 @@ impl SensorSettings {
             ("velocity_resolution", self.velocity_resolution),
         ] {
             if let Some(v) = values.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
-                return Err((key, format!("entries must be finite and >= 0, got {v}")));
+                return Err((
+                    key,
+                    format!("entries must be finite and >= 0, got {}", Num(*v)),
+                ));
             }
         }
         if self.delay_samples > MAX_DELAY_SAMPLES {

@@ -1,5 +1,8 @@
 //! Writers: CSV traces and JSON, always through a temporary file renamed into
-//! place, so a reader never sees a truncated file under its final name.
+//! place, so a reader never sees a truncated file under its final name. A
+//! trace can also be streamed while its run goes on ([`TraceWriter`]): the
+//! rows go to the temporary file as they are recorded, so memory does not
+//! grow with the horizon.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -33,6 +36,229 @@ pub fn hold_outputs() -> MutexGuard<'static, ()> {
     OUTPUT_LOCK.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
+/// The lock file that [`lock_output_directory`] keeps in an output directory
+/// (left in place: removing it could let two commands lock two files).
+pub const LOCK_FILE: &str = ".mecanum.lock";
+
+/// An exclusive hold on an output directory, for as long as it lives.
+#[derive(Debug)]
+pub struct DirectoryLock {
+    _file: std::fs::File,
+}
+
+/// Why an output directory cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum DirectoryError {
+    /// Another process holds the directory's lock.
+    #[error(
+        "output directory {} is in use by another mecanum command (it holds {}); wait for it to finish or choose another --out",
+        dir.display(),
+        LOCK_FILE
+    )]
+    InUse {
+        /// The directory.
+        dir: PathBuf,
+    },
+    /// The path exists and is not a directory.
+    #[error("--out {}: {what}", dir.display())]
+    NotADirectory {
+        /// The path given.
+        dir: PathBuf,
+        /// What it is instead.
+        what: String,
+    },
+    /// The directory or its lock file cannot be created.
+    #[error("cannot use {} as output directory: {source}", dir.display())]
+    Io {
+        /// The directory.
+        dir: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+}
+
+/// Creates `dir` if needed and takes an exclusive lock on it (an advisory
+/// `flock` on [`LOCK_FILE`] inside it), so that two commands never write
+/// into one directory at once. Refuses a path that is a file or a dangling
+/// symbolic link, saying which.
+pub fn lock_output_directory(dir: &Path) -> Result<DirectoryLock, DirectoryError> {
+    if let Ok(meta) = std::fs::symlink_metadata(dir) {
+        let not_a_dir = |what: String| DirectoryError::NotADirectory {
+            dir: dir.to_path_buf(),
+            what,
+        };
+        if meta.file_type().is_symlink() && std::fs::metadata(dir).is_err() {
+            let target = std::fs::read_link(dir)
+                .map(|t| t.display().to_string())
+                .unwrap_or_else(|_| "?".into());
+            return Err(not_a_dir(format!(
+                "is a symbolic link to {target}, which does not exist; create the target directory or give another path"
+            )));
+        }
+        if !dir.is_dir() {
+            return Err(not_a_dir(
+                "is a file, not a directory; give a directory for the results".into(),
+            ));
+        }
+    }
+    let io = |source| DirectoryError::Io {
+        dir: dir.to_path_buf(),
+        source,
+    };
+    std::fs::create_dir_all(dir).map_err(io)?;
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(dir.join(LOCK_FILE))
+        .map_err(io)?;
+    match fs4::FileExt::try_lock(&file) {
+        Ok(()) => Ok(DirectoryLock { _file: file }),
+        Err(fs4::TryLockError::WouldBlock) => Err(DirectoryError::InUse {
+            dir: dir.to_path_buf(),
+        }),
+        Err(fs4::TryLockError::Error(e)) => Err(io(e)),
+    }
+}
+
+/// True if `dir` holds files other than its [`LOCK_FILE`].
+pub fn has_results(dir: &Path) -> std::io::Result<bool> {
+    Ok(std::fs::read_dir(dir)?
+        .filter_map(Result::ok)
+        .any(|e| e.file_name() != LOCK_FILE))
+}
+
+/// Temporary files of [`TraceWriter`]s in progress, for the interrupt handler.
+static STREAMS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// [`hold_outputs`], and removes the temporary files of the traces being
+/// streamed: for an interrupt handler that exits while holding the guard.
+/// A stream is created and renamed under the same lock, so none can appear
+/// or reach its final name meanwhile.
+pub fn hold_outputs_and_discard_streams() -> MutexGuard<'static, ()> {
+    let guard = hold_outputs();
+    for tmp in STREAMS
+        .lock()
+        .unwrap_or_else(PoisonError::into_inner)
+        .iter()
+    {
+        let _ = std::fs::remove_file(tmp);
+    }
+    guard
+}
+
+fn temporary(path: &Path) -> PathBuf {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    PathBuf::from(tmp)
+}
+
+/// A file written piece by piece to `path.tmp` and renamed to its final
+/// name by [`StreamFile::finish`]; dropped unfinished, it removes its
+/// temporary file, and the interrupt handler removes it too
+/// ([`hold_outputs_and_discard_streams`]).
+pub struct StreamFile {
+    tmp: PathBuf,
+    out: Option<std::io::BufWriter<std::fs::File>>,
+}
+
+impl StreamFile {
+    /// Starts `path.tmp`.
+    pub fn create(path: &Path) -> Result<StreamFile, WriteError> {
+        let _no_interrupt_meanwhile = hold_outputs();
+        let tmp = temporary(path);
+        let file = std::fs::File::create(&tmp).map_err(|source| WriteError {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        STREAMS
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .push(tmp.clone());
+        Ok(StreamFile {
+            tmp,
+            out: Some(std::io::BufWriter::with_capacity(1 << 16, file)),
+        })
+    }
+
+    /// Appends bytes.
+    pub fn write_all(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        match &mut self.out {
+            Some(out) => out.write_all(bytes),
+            None => Err(std::io::Error::other("the file is already finished")),
+        }
+    }
+
+    /// Flushes to disk and renames the file to `to`.
+    pub fn finish(mut self, to: &Path) -> Result<(), WriteError> {
+        let err = |source| WriteError {
+            path: to.to_path_buf(),
+            source,
+        };
+        let out = self.out.take().expect("finished once");
+        let file = out.into_inner().map_err(|e| err(e.into_error()))?;
+        file.sync_all().map_err(err)?;
+        let _no_interrupt_meanwhile = hold_outputs();
+        let renamed = std::fs::rename(&self.tmp, to).map_err(err);
+        self.forget();
+        renamed
+    }
+
+    /// Takes the temporary file off the interrupt handler's list.
+    fn forget(&self) {
+        STREAMS
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .retain(|p| p != &self.tmp);
+    }
+}
+
+impl Drop for StreamFile {
+    fn drop(&mut self) {
+        if self.out.take().is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+            self.forget();
+        }
+    }
+}
+
+/// A trace CSV written row by row while its run goes on (a [`StreamFile`]);
+/// its bytes equal [`trace_csv`]'s.
+pub struct TraceWriter {
+    file: StreamFile,
+    line: String,
+}
+
+impl TraceWriter {
+    /// Starts `path.tmp` with the header.
+    pub fn create(path: &Path) -> Result<TraceWriter, WriteError> {
+        let mut file = StreamFile::create(path)?;
+        let header = format!("{}\n", TraceSample::COLUMNS.join(","));
+        file.write_all(header.as_bytes())
+            .map_err(|source| WriteError {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        Ok(TraceWriter {
+            file,
+            line: String::with_capacity(1024),
+        })
+    }
+
+    /// Flushes the rows to disk and renames the file to `to`.
+    pub fn finish(self, to: &Path) -> Result<(), WriteError> {
+        self.file.finish(to)
+    }
+}
+
+impl crate::runner::TraceSink for TraceWriter {
+    fn push(&mut self, sample: &TraceSample) -> std::io::Result<()> {
+        self.line.clear();
+        push_row(&mut self.line, &sample.values());
+        self.file.write_all(self.line.as_bytes())
+    }
+}
+
 /// Writes `bytes` to `path` atomically: `path.tmp` first, then a rename; on
 /// failure the temporary file is removed and `path` is untouched. Writes are
 /// serialised by the lock of [`hold_outputs`].
@@ -42,9 +268,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
         path: path.to_path_buf(),
         source,
     };
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
+    let tmp = temporary(path);
     let written = std::fs::File::create(&tmp).and_then(|mut f| {
         f.write_all(bytes)?;
         f.sync_all()
@@ -127,6 +351,68 @@ mod tests {
         drop(held);
         writer.join().unwrap().unwrap();
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "t\n0\n");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_streamed_trace_equals_the_whole_one_and_leaves_no_temporary() {
+        use crate::runner::TraceSink;
+        let dir = std::env::temp_dir().join(format!("mecanum-stream-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let samples: Vec<TraceSample> = (0..5)
+            .map(|k| TraceSample {
+                t: k as f64 * 0.1,
+                pose: [1.0 / 3.0, -2e-300, k as f64],
+                ..TraceSample::default()
+            })
+            .collect();
+        let p = dir.join("s.csv");
+        let mut w = TraceWriter::create(&p).unwrap();
+        assert!(dir.join("s.csv.tmp").exists());
+        for s in &samples {
+            w.push(s).unwrap();
+        }
+        w.finish(&p).unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), trace_csv(&samples));
+        assert!(!dir.join("s.csv.tmp").exists());
+        // Dropped unfinished (a failed write, an error elsewhere): nothing left.
+        let q = dir.join("q.csv");
+        let w = TraceWriter::create(&q).unwrap();
+        drop(w);
+        assert!(!dir.join("q.csv.tmp").exists() && !q.exists());
+        // The interrupt handler removes a stream in progress.
+        let r = dir.join("r.csv");
+        let _w = TraceWriter::create(&r).unwrap();
+        drop(hold_outputs_and_discard_streams());
+        assert!(!dir.join("r.csv.tmp").exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_output_directory_is_locked_once() {
+        let dir = std::env::temp_dir().join(format!("mecanum-lock-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let held = lock_output_directory(&dir).unwrap();
+        // A second hold (another file description, as another process has) is refused.
+        let e = lock_output_directory(&dir).unwrap_err();
+        assert!(matches!(e, DirectoryError::InUse { .. }), "{e}");
+        assert!(e.to_string().contains("in use"), "{e}");
+        assert!(!has_results(&dir).unwrap());
+        drop(held);
+        let again = lock_output_directory(&dir).unwrap();
+        drop(again);
+        // A file, and a dangling link, are named for what they are.
+        let file = dir.join("a-file");
+        std::fs::write(&file, "x").unwrap();
+        let e = lock_output_directory(&file).unwrap_err().to_string();
+        assert!(e.contains("is a file, not a directory"), "{e}");
+        let link = dir.join("dangling");
+        std::os::unix::fs::symlink(dir.join("nowhere"), &link).unwrap();
+        let e = lock_output_directory(&link).unwrap_err().to_string();
+        assert!(
+            e.contains("symbolic link") && e.contains("does not exist"),
+            "{e}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

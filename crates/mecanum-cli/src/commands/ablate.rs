@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use mecanum_sim::ablation::{Ablation, ablations};
 use mecanum_sim::writers::{write_atomic, write_json};
-use mecanum_sim::{ControllerId, Scenario, run_scenario};
+use mecanum_sim::{ControllerId, Scenario, run_scenario_with};
 use rayon::prelude::*;
 use serde_json::json;
 
@@ -23,6 +23,9 @@ pub struct Args {
     /// Overwrite files in a non-empty output directory.
     #[arg(long)]
     pub force: bool,
+    /// Run even if a run takes more than 1e8 steps.
+    #[arg(long)]
+    pub allow_long: bool,
 }
 
 /// Runs the command.
@@ -30,7 +33,12 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let scenario = Scenario::load(&args.scenario)?;
     let variants = ablations(&scenario)
         .map_err(|e| CliError::Input(format!("{}: {e}", args.scenario.display())))?;
-    super::prepare_output(&args.out, args.force)?;
+    super::check_step_count(
+        &args.scenario.display().to_string(),
+        &mecanum_sim::RunSettings::from_scenario(&scenario),
+        args.allow_long,
+    )?;
+    let _lock = super::prepare_output(&args.out, args.force)?;
     let bar = ProgressBar::new(variants.len() as u64).with_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} ablations, eta {eta}")
             .expect("static template"),
@@ -39,7 +47,12 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         .par_iter()
         .progress_with(bar)
         .map(|a: &Ablation| {
-            let outcome = run_scenario(&a.scenario, ControllerId::FxafcG);
+            // Metrics only: no trace is kept, whatever the horizon.
+            let settings = mecanum_sim::RunSettings {
+                memory_rows: 0,
+                ..mecanum_sim::RunSettings::from_scenario(&a.scenario)
+            };
+            let outcome = run_scenario_with(&a.scenario, ControllerId::FxafcG, &settings);
             AblationRow {
                 name: a.name,
                 change: a.change.clone(),

@@ -40,6 +40,9 @@ pub struct Args {
     /// `varpi` of Lemma 5 (not defined in the paper; default: lambda_min(Omega_2)).
     #[arg(long)]
     pub varpi: Option<f64>,
+    /// Accept a run of more than 1e8 steps, as `run --allow-long` does.
+    #[arg(long)]
+    pub allow_long: bool,
 }
 
 fn open_unit(name: &str, v: f64) -> Result<f64, CliError> {
@@ -109,6 +112,12 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let q1 = weight("q1", &args.q1)?;
     let q2 = weight("q2", &args.q2)?;
     let scenario = Scenario::load(&args.scenario)?;
+    // What `run` would refuse beyond the file itself.
+    super::check_step_count(
+        &args.scenario.display().to_string(),
+        &mecanum_sim::RunSettings::from_scenario(&scenario),
+        args.allow_long,
+    )?;
     let mut out = format!(
         "# `mecanum check {}`: valid\n\nScenario `{}`: plant `{}`, dt = {} s, t_end = {} s, {}.\n",
         args.scenario.display(),

@@ -11,25 +11,74 @@ pub mod sweep_merge;
 
 use std::path::{Path, PathBuf};
 
+use mecanum_sim::runner::settings::MAX_STEPS;
+use mecanum_sim::writers::{
+    DirectoryError, DirectoryLock, TraceWriter, WriteError, has_results, lock_output_directory,
+    write_atomic,
+};
+
 use crate::error::CliError;
 
-/// Prepares an output directory: refuses a non-empty one unless `force`.
-pub fn prepare_output(dir: &Path, force: bool) -> Result<(), CliError> {
-    if dir.exists() {
-        let non_empty = std::fs::read_dir(dir)
-            .map_err(|e| CliError::Input(format!("cannot read {}: {e}", dir.display())))?
-            .next()
-            .is_some();
-        if non_empty && !force {
-            return Err(CliError::Input(format!(
-                "output directory {} exists and is not empty; pass --force to overwrite its files",
-                dir.display()
-            )));
-        }
+/// Takes the output directory for this command: creates it, locks it
+/// against other commands (the lock is held while the returned guard
+/// lives), and refuses a non-empty one unless `force`.
+pub fn prepare_output(dir: &Path, force: bool) -> Result<DirectoryLock, CliError> {
+    let lock = lock_output(dir)?;
+    let non_empty = has_results(dir)
+        .map_err(|e| CliError::Input(format!("cannot read {}: {e}", dir.display())))?;
+    if non_empty && !force {
+        return Err(CliError::Input(format!(
+            "output directory {} exists and is not empty; pass --force to overwrite its files",
+            dir.display()
+        )));
     }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| CliError::Failed(format!("cannot create {}: {e}", dir.display())))?;
-    Ok(())
+    Ok(lock)
+}
+
+/// Locks an output directory (creating it) without the emptiness check.
+pub fn lock_output(dir: &Path) -> Result<DirectoryLock, CliError> {
+    lock_output_directory(dir).map_err(|e| match e {
+        DirectoryError::Io { .. } => CliError::Failed(e.to_string()),
+        _ => CliError::Input(e.to_string()),
+    })
+}
+
+/// The largest worker-thread count accepted: more threads than this only
+/// queue on the cores.
+pub const MAX_THREADS: usize = 256;
+
+/// Checks a `--threads` value.
+pub fn check_threads(threads: Option<usize>) -> Result<(), CliError> {
+    match threads {
+        Some(0) => Err(CliError::Input(
+            "--threads 0: give at least one thread".into(),
+        )),
+        Some(n) if n > MAX_THREADS => Err(CliError::Input(format!(
+            "--threads {n}: at most {MAX_THREADS} (this machine has {} cores; more threads only wait for them)",
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// The step limit a command applies: [`MAX_STEPS`] unless `--allow-long`.
+pub fn step_limit(allow_long: bool) -> u64 {
+    if allow_long { u64::MAX } else { MAX_STEPS }
+}
+
+/// Refuses a run over the step limit (exit 2), before anything is written.
+pub fn check_step_count(
+    what: &str,
+    settings: &mecanum_sim::RunSettings,
+    allow_long: bool,
+) -> Result<(), CliError> {
+    check_span(what, settings.t_end, settings.dt, allow_long)
+}
+
+/// [`check_step_count`] for `span` seconds at steps of `dt`.
+pub fn check_span(what: &str, span: f64, dt: f64, allow_long: bool) -> Result<(), CliError> {
+    mecanum_sim::runner::settings::check_step_count(span, dt, step_limit(allow_long))
+        .map_err(|m| CliError::Input(format!("{what}: {m}")))
 }
 
 /// Finds a file shipped in the repository's `scenarios/` folder, from the
@@ -44,23 +93,82 @@ pub fn shipped_scenario(name: &str) -> PathBuf {
         .join(name)
 }
 
-/// Writes a failed run's trace as `<scenario>-<controller>.partial.csv` and its
-/// reason as `.partial.reason.txt`; returns the stem.
-pub fn write_partial(dir: &Path, failure: &mecanum_sim::RunFailure) -> Result<String, CliError> {
-    let failed = |e: mecanum_sim::writers::WriteError| CliError::Failed(e.to_string());
-    let stem = format!(
-        "{}-{}",
-        failure.partial.scenario, failure.partial.controller
-    );
-    mecanum_sim::writers::write_trace_csv(
-        &dir.join(format!("{stem}.partial.csv")),
-        &failure.partial.trace,
-    )
-    .map_err(failed)?;
-    mecanum_sim::writers::write_atomic(
-        &dir.join(format!("{stem}.partial.reason.txt")),
-        format!("{}\n", failure.error).as_bytes(),
-    )
-    .map_err(failed)?;
-    Ok(stem)
+/// The trace of one run, streamed to `<stem>.csv.tmp` while it runs and
+/// renamed to `<stem>.csv` when it finishes, or to `<stem>.partial.csv`
+/// (with the reason in `<stem>.partial.reason.txt`) when it stops. Either
+/// way the other name's stale file from an earlier run is removed, so a
+/// directory never holds a complete and a partial trace of one run.
+pub struct RunTrace {
+    dir: PathBuf,
+    stem: String,
+    writer: TraceWriter,
+}
+
+impl RunTrace {
+    /// Starts the trace of `stem` in `dir`.
+    pub fn start(dir: &Path, stem: &str) -> Result<RunTrace, CliError> {
+        let writer = TraceWriter::create(&dir.join(format!("{stem}.csv"))).map_err(failed)?;
+        Ok(RunTrace {
+            dir: dir.to_path_buf(),
+            stem: stem.to_string(),
+            writer,
+        })
+    }
+
+    /// The sink the run writes its rows to.
+    pub fn sink(&mut self) -> &mut TraceWriter {
+        &mut self.writer
+    }
+
+    /// Names the trace complete.
+    pub fn complete(self) -> Result<(), CliError> {
+        let stem = &self.stem;
+        self.writer
+            .finish(&self.dir.join(format!("{stem}.csv")))
+            .map_err(failed)?;
+        remove_stale(
+            &self.dir,
+            &[
+                format!("{stem}.partial.csv"),
+                format!("{stem}.partial.reason.txt"),
+            ],
+        )
+    }
+
+    /// Names the trace partial and writes why the run stopped; returns the stem.
+    pub fn partial(self, failure: &mecanum_sim::RunFailure) -> Result<String, CliError> {
+        let stem = self.stem.clone();
+        self.writer
+            .finish(&self.dir.join(format!("{stem}.partial.csv")))
+            .map_err(failed)?;
+        write_atomic(
+            &self.dir.join(format!("{stem}.partial.reason.txt")),
+            format!("{}\n", failure.error).as_bytes(),
+        )
+        .map_err(failed)?;
+        remove_stale(&self.dir, &[format!("{stem}.csv")])?;
+        Ok(stem)
+    }
+}
+
+fn failed(e: WriteError) -> CliError {
+    CliError::Failed(e.to_string())
+}
+
+/// Removes result files of an earlier run that the new one replaces.
+fn remove_stale(dir: &Path, names: &[String]) -> Result<(), CliError> {
+    for name in names {
+        let path = dir.join(name);
+        match std::fs::remove_file(&path) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => {
+                return Err(CliError::Failed(format!(
+                    "cannot remove the stale {}: {e}",
+                    path.display()
+                )));
+            }
+        }
+    }
+    Ok(())
 }

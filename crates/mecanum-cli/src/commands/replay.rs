@@ -2,10 +2,14 @@
 
 use std::path::PathBuf;
 
+use std::path::Path;
+
 use mecanum_control::nalgebra::Vector3;
 use mecanum_control::{RobotModel, RobotParameters};
-use mecanum_sim::replay::{TorqueLog, replay, replay_csv};
-use mecanum_sim::writers::write_atomic;
+use mecanum_sim::replay::{
+    LogRows, ReplayError, TorqueLogError, push_replay_row, replay_header, replay_rows, scan,
+};
+use mecanum_sim::writers::StreamFile;
 use mecanum_sim::{Plant, PlantKind, Scenario, ViscousFriction, WheelDisturbance};
 
 use crate::error::CliError;
@@ -28,19 +32,30 @@ pub struct Args {
     /// Disturbance: `none` or `paper` ([sin 5t, sin 4t, cos 5t, cos 4t]).
     #[arg(long, default_value = "none")]
     pub disturbance: String,
-    /// Take robot parameters, torque limit, friction and disturbance from a scenario file instead.
-    #[arg(long)]
+    /// Take robot parameters, torque limit, friction, disturbance and the
+    /// record interval from a scenario file instead (not with --friction,
+    /// --disturbance or --torque-limit).
+    #[arg(long, conflicts_with_all = ["friction", "disturbance", "torque_limit"])]
     pub scenario: Option<PathBuf>,
     /// Per-wheel torque limit, N m.
     #[arg(long, default_value_t = 12.0)]
     pub torque_limit: f64,
-    /// Write every Nth step (1 = every step).
-    #[arg(long, default_value_t = 1)]
-    pub every: u64,
+    /// Write every Nth step (default: every 0.01 s, or the scenario's record interval).
+    #[arg(long)]
+    pub every: Option<u64>,
     /// Output CSV: t,x,y,theta,xdot,ydot,thetadot,w1..w4.
     #[arg(long)]
     pub out: PathBuf,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
+    /// Run even if the replay takes more than 1e8 steps.
+    #[arg(long)]
+    pub allow_long: bool,
 }
+
+/// The record interval without a scenario, s.
+const DEFAULT_RECORD_INTERVAL: f64 = 0.01;
 
 fn parse_friction(s: &str) -> Result<ViscousFriction, CliError> {
     match s {
@@ -78,61 +93,151 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             args.dt
         )));
     }
-    if args.every == 0 {
+    if args.every == Some(0) {
         return Err(CliError::Input("--every must be at least 1".into()));
     }
-    let (model, friction, disturbance, limit) = match &args.scenario {
-        Some(path) => {
-            let s = Scenario::load(path)?;
-            (
-                s.robot_model(),
-                s.friction.clone(),
-                s.disturbance.clone(),
-                s.actuator.torque_limit,
-            )
-        }
-        None => {
-            if !(args.torque_limit.is_finite() && args.torque_limit > 0.0) {
-                return Err(CliError::Input(format!(
-                    "--torque-limit {}: must be > 0",
-                    args.torque_limit
-                )));
-            }
-            let disturbance = match args.disturbance.as_str() {
-                "none" => WheelDisturbance::none(),
-                "paper" => WheelDisturbance::paper(),
-                d => {
-                    return Err(CliError::Input(format!(
-                        "--disturbance {d:?}: expected `none` or `paper`"
-                    )));
-                }
-            };
-            let model =
-                RobotModel::new(RobotParameters::default()).expect("paper parameters are valid");
-            (
-                model,
-                parse_friction(&args.friction)?,
-                disturbance,
-                args.torque_limit,
-            )
-        }
-    };
-    let log = TorqueLog::read(&args.torques).map_err(|e| CliError::Input(e.to_string()))?;
-    if args.dt > log.times[log.times.len() - 1] - log.times[0] {
+    check_output(&args.torques, &args.out, args.force)?;
+    let (plant, limit, record_interval) = plant_from(&args, kind)?;
+    let span = scan(&args.torques).map_err(|e| CliError::Input(e.to_string()))?;
+    if args.dt > span.end - span.start {
         return Err(CliError::Input(format!(
             "--dt {} is longer than the log's time span",
             args.dt
         )));
     }
+    super::check_span(
+        &args.torques.display().to_string(),
+        span.end - span.start,
+        args.dt,
+        args.allow_long,
+    )?;
+    let stride = args
+        .every
+        .unwrap_or_else(|| ((record_interval / args.dt).round() as u64).max(1));
+    write_replay(&args, &plant, &span, limit, stride)
+}
+
+/// The plant, torque limit and record interval: from `--scenario`, or the
+/// paper's robot with `--friction`, `--disturbance` and `--torque-limit`.
+fn plant_from(args: &Args, kind: PlantKind) -> Result<(Plant, f64, f64), CliError> {
+    if let Some(path) = &args.scenario {
+        let s = Scenario::load(path)?;
+        let plant = Plant {
+            kind,
+            model: s.robot_model(),
+            friction: s.friction.clone(),
+            disturbance: s.disturbance.clone(),
+        };
+        return Ok((plant, s.actuator.torque_limit, s.simulation.record_interval));
+    }
+    if !(args.torque_limit.is_finite() && args.torque_limit > 0.0) {
+        return Err(CliError::Input(format!(
+            "--torque-limit {}: must be a finite number > 0 N m",
+            args.torque_limit
+        )));
+    }
+    let disturbance = match args.disturbance.as_str() {
+        "none" => WheelDisturbance::none(),
+        "paper" => WheelDisturbance::paper(),
+        d => {
+            return Err(CliError::Input(format!(
+                "--disturbance {d:?}: expected `none` or `paper`"
+            )));
+        }
+    };
     let plant = Plant {
         kind,
-        model,
-        friction,
+        model: RobotModel::new(RobotParameters::default()).expect("paper parameters are valid"),
+        friction: parse_friction(&args.friction)?,
         disturbance,
     };
-    let samples = replay(&plant, &log, args.dt, limit, args.every, Vector3::zeros());
-    write_atomic(&args.out, replay_csv(&samples).as_bytes())
-        .map_err(|e| CliError::Failed(e.to_string()))?;
-    eprintln!("wrote {} rows to {}", samples.len(), args.out.display());
+    Ok((plant, args.torque_limit, DEFAULT_RECORD_INTERVAL))
+}
+
+/// Refuses an output that is the input (under any spelling of the path), a
+/// directory, or an existing file without `--force`.
+fn check_output(input: &Path, out: &Path, force: bool) -> Result<(), CliError> {
+    let canonical_out = match std::fs::canonicalize(out) {
+        Ok(p) => Some(p),
+        // Not there yet: its directory, canonical, and its name.
+        Err(_) => out.file_name().and_then(|name| {
+            let parent = match out.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            std::fs::canonicalize(parent).ok().map(|p| p.join(name))
+        }),
+    };
+    if let (Some(o), Ok(i)) = (&canonical_out, std::fs::canonicalize(input)) {
+        if *o == i {
+            return Err(CliError::Input(format!(
+                "--out {} is the torque log itself ({}); give another output file",
+                out.display(),
+                i.display()
+            )));
+        }
+    }
+    if out.is_dir() {
+        return Err(CliError::Input(format!(
+            "--out {} is a directory; give the output CSV file's path",
+            out.display()
+        )));
+    }
+    if out.exists() && !force {
+        return Err(CliError::Input(format!(
+            "--out {} exists; pass --force to overwrite it",
+            out.display()
+        )));
+    }
     Ok(())
+}
+
+/// Streams the replay into `out.tmp` and renames it to `--out`, or, if the
+/// replay diverges, to the `.partial.csv` beside it (exit 1).
+fn write_replay(
+    args: &Args,
+    plant: &Plant,
+    span: &mecanum_sim::replay::LogSpan,
+    limit: f64,
+    stride: u64,
+) -> Result<(), CliError> {
+    let failed = |e: String| CliError::Failed(e);
+    let out = &args.out;
+    let mut file = StreamFile::create(out).map_err(|e| failed(e.to_string()))?;
+    let rows = LogRows::open(&args.torques).map_err(|e| CliError::Input(e.to_string()))?;
+    let mut line = replay_header();
+    let mut record = |s: &mecanum_sim::replay::ReplaySample| {
+        push_replay_row(&mut line, s);
+        let r = file.write_all(line.as_bytes());
+        line.clear();
+        r
+    };
+    let result = replay_rows(
+        plant,
+        rows,
+        span,
+        args.dt,
+        limit,
+        stride,
+        Vector3::zeros(),
+        &mut record,
+    );
+    match result {
+        Ok(rows) => {
+            file.finish(out).map_err(|e| failed(e.to_string()))?;
+            eprintln!("wrote {rows} rows to {}", out.display());
+            Ok(())
+        }
+        Err(ReplayError::Log(TorqueLogError::Diverged { t, what })) => {
+            let partial = out.with_extension("partial.csv");
+            file.finish(&partial).map_err(|e| failed(e.to_string()))?;
+            Err(failed(format!(
+                "the replay diverged at t = {t:.6} s: the plant state `{what}` became non-finite; the rows up to then are in {}",
+                partial.display()
+            )))
+        }
+        // A bad row further down the log: nothing is kept (the file is dropped).
+        Err(ReplayError::Log(e)) => Err(CliError::Input(e.to_string())),
+        Err(ReplayError::Output(e)) => Err(failed(format!("cannot write {}: {e}", out.display()))),
+    }
 }

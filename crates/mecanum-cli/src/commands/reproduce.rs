@@ -6,7 +6,8 @@ use std::time::Instant;
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use mecanum_plot::{FigureSet, paper_figures};
 use mecanum_sim::claims::{Claim, ClaimCriteria, RunRecord, evaluate_claims, metrics_json};
-use mecanum_sim::writers::{WriteError, write_atomic, write_json, write_trace_csv};
+use mecanum_sim::runner::run_scenario_into;
+use mecanum_sim::writers::{WriteError, write_atomic, write_json};
 use mecanum_sim::{ControllerId, RunSettings, Scenario, SimulationResponse, run_scenario_with};
 use rayon::prelude::*;
 
@@ -38,6 +39,9 @@ pub struct Args {
     /// Overwrite files in a non-empty output directory.
     #[arg(long)]
     pub force: bool,
+    /// Run even if a run takes more than 1e8 steps.
+    #[arg(long)]
+    pub allow_long: bool,
 }
 
 /// Step multipliers of the step-size study.
@@ -133,10 +137,17 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     check_multipliers(&args.step_study)?;
     let jobs = paper_jobs(&scenarios, &args)?;
     let study_jobs = step_study_jobs(&jobs, &args.step_study)?;
-    super::prepare_output(&args.out, args.force)?;
+    for j in jobs.iter().chain(&study_jobs) {
+        let what = format!(
+            "{} with {} at dt = {}",
+            j.scenario.name, j.controller, j.settings.dt
+        );
+        super::check_step_count(&what, &j.settings, args.allow_long)?;
+    }
+    let _lock = super::prepare_output(&args.out, args.force)?;
 
     let mut failures = Vec::new();
-    let responses = write_traces(&args, run_all(&jobs, "paper"), &mut failures)?;
+    let responses = run_paper(&args, &jobs, &mut failures)?;
     let records: Vec<RunRecord> = responses.iter().map(RunRecord::of).collect();
     let study = step_study(&study_jobs, &mut failures);
 
@@ -243,33 +254,44 @@ fn step_study_jobs<'a>(jobs: &[Job<'a>], study: &Multipliers) -> Result<Vec<Job<
     Ok(study_jobs)
 }
 
-/// Writes each finished run's trace, or a failed run's partial trace (its
-/// failure noted in `failures`); returns the finished runs.
-fn write_traces(
+/// Runs the paper's jobs in parallel, each streaming its trace into the
+/// output directory (complete, or partial with its reason); returns the
+/// finished runs and notes the failures in `failures`.
+fn run_paper(
     args: &Args,
-    outcomes: Vec<Outcome>,
+    jobs: &[Job<'_>],
     failures: &mut Vec<String>,
 ) -> Result<Vec<SimulationResponse>, CliError> {
+    let bar = progress(jobs.len(), "paper");
+    let outcomes: Vec<Result<Result<SimulationResponse, String>, CliError>> = jobs
+        .par_iter()
+        .progress_with(bar.clone())
+        .map(|j| {
+            let stem = format!("{}-{}", j.scenario.name, j.controller);
+            let mut trace = super::RunTrace::start(&args.out, &stem)?;
+            let mut settings = j.settings;
+            settings.memory_rows = super::run::MEMORY_ROWS;
+            match run_scenario_into(j.scenario, j.controller, &settings, trace.sink()) {
+                Ok(r) => {
+                    trace.complete()?;
+                    Ok(Ok(r))
+                }
+                Err(f) => {
+                    let stem = trace.partial(&f)?;
+                    Ok(Err(format!(
+                        "{stem}: {} (trace up to then in {stem}.partial.csv)",
+                        f.error
+                    )))
+                }
+            }
+        })
+        .collect();
+    bar.finish();
     let mut responses = Vec::new();
     for o in outcomes {
-        match o {
-            Ok(r) => {
-                write_trace_csv(
-                    &args
-                        .out
-                        .join(format!("{}-{}.csv", r.scenario, r.controller)),
-                    &r.trace,
-                )
-                .map_err(failed)?;
-                responses.push(r);
-            }
-            Err(f) => {
-                let stem = super::write_partial(&args.out, &f)?;
-                failures.push(format!(
-                    "{stem}: {} (trace up to then in {stem}.partial.csv)",
-                    f.error
-                ));
-            }
+        match o? {
+            Ok(r) => responses.push(r),
+            Err(failure) => failures.push(failure),
         }
     }
     Ok(responses)

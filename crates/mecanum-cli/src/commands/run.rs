@@ -3,9 +3,11 @@
 use std::path::PathBuf;
 
 use mecanum_sim::claims::{RunRecord, metrics_json};
-use mecanum_sim::writers::{write_json, write_trace_csv};
-use mecanum_sim::{ControllerId, Scenario, run_scenario};
+use mecanum_sim::runner::run_scenario_into;
+use mecanum_sim::writers::write_json;
+use mecanum_sim::{ControllerId, RunSettings, Scenario};
 
+use super::RunTrace;
 use crate::error::CliError;
 use crate::report::metrics_markdown;
 
@@ -23,7 +25,14 @@ pub struct Args {
     /// Overwrite files in a non-empty output directory.
     #[arg(long)]
     pub force: bool,
+    /// Run even if the run takes more than 1e8 steps.
+    #[arg(long)]
+    pub allow_long: bool,
 }
+
+/// Trace rows a command keeps in memory per run (for figures); the trace
+/// file gets every row.
+pub const MEMORY_ROWS: usize = 100_000;
 
 /// Parses a controller name for clap (its error is a usage error, exit 2).
 pub fn parse_controller(name: &str) -> Result<ControllerId, String> {
@@ -40,12 +49,21 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             args.scenario.display()
         )));
     }
-    super::prepare_output(&args.out, args.force)?;
+    let mut settings = RunSettings::from_scenario(&scenario);
+    super::check_step_count(
+        &args.scenario.display().to_string(),
+        &settings,
+        args.allow_long,
+    )?;
+    // Every row streams to the file; the response keeps a bounded copy.
+    settings.memory_rows = MEMORY_ROWS;
+    let _lock = super::prepare_output(&args.out, args.force)?;
     let stem = format!("{}-{kind}", scenario.name);
     let failed = |e: mecanum_sim::writers::WriteError| CliError::Failed(e.to_string());
-    match run_scenario(&scenario, kind) {
+    let mut trace = RunTrace::start(&args.out, &stem)?;
+    match run_scenario_into(&scenario, kind, &settings, trace.sink()) {
         Ok(r) => {
-            write_trace_csv(&args.out.join(format!("{stem}.csv")), &r.trace).map_err(failed)?;
+            trace.complete()?;
             let record = RunRecord::of(&r);
             write_json(
                 &args.out.join("metrics.json"),
@@ -56,7 +74,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             Ok(())
         }
         Err(f) => {
-            let stem = super::write_partial(&args.out, &f)?;
+            let stem = trace.partial(&f)?;
             Err(CliError::Failed(format!(
                 "{}; the trace up to then is in {stem}.partial.csv",
                 f.error

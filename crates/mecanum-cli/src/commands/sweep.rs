@@ -5,6 +5,8 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use mecanum_plot::sweep_figures;
+use mecanum_sim::RunSettings;
+use mecanum_sim::sweep::spec::build_scenario;
 use mecanum_sim::sweep::{RunOptions, Shard, Sweep, SweepOutcome, SweepResults, run_sweep};
 
 use crate::error::CliError;
@@ -12,7 +14,7 @@ use crate::error::CliError;
 /// Arguments of `mecanum sweep`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Sweep file (TOML), e.g. scenarios/sweep-disturbed.toml.
+    /// Sweep file (TOML), e.g. scenarios/sweep-disturbed-1khz.toml.
     pub sweep: PathBuf,
     /// Output directory; a sweep restarted on it resumes where it stopped.
     #[arg(long, default_value = "sweep")]
@@ -29,6 +31,9 @@ pub struct Args {
     /// Stop after this many runs (to test resuming); run again to finish.
     #[arg(long, hide = true)]
     pub stop_after: Option<u64>,
+    /// Run samples even if one takes more than 1e8 steps.
+    #[arg(long)]
+    pub allow_long: bool,
 }
 
 /// Runs the command.
@@ -37,12 +42,19 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         Some(s) => Shard::parse(s).map_err(CliError::Input)?,
         None => Shard::WHOLE,
     };
-    if args.threads == Some(0) {
-        return Err(CliError::Input(
-            "--threads 0: give at least one thread".into(),
-        ));
-    }
-    let sweep = Sweep::load(&args.sweep)?;
+    super::check_threads(args.threads)?;
+    let mut sweep = Sweep::load(&args.sweep)?;
+    sweep.max_steps = super::step_limit(args.allow_long);
+    let base = build_scenario(&sweep.base).map_err(CliError::Input)?;
+    super::check_step_count(
+        &format!(
+            "{} (its base scenario with the overrides)",
+            args.sweep.display()
+        ),
+        &RunSettings::from_scenario(&base),
+        args.allow_long,
+    )?;
+    let _lock = super::lock_output(&args.out)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()
@@ -62,7 +74,9 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let outcome = pool
         .install(|| run_sweep(&sweep, shard, &args.out, &options))
         .map_err(|e| match e {
+            // The directory holds another sweep or other files: refused before any run.
             mecanum_sim::sweep::SweepError::Directory { .. } => CliError::Input(e.to_string()),
+            // I/O: a write failed (exit 1, at once).
             other => CliError::Failed(other.to_string()),
         })?;
     bar.finish_and_clear();

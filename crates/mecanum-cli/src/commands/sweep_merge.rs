@@ -22,8 +22,12 @@ pub struct Args {
 
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
-    let results = merge_shards(&args.shards, &args.out, args.force)
-        .map_err(|e| CliError::Input(e.to_string()))?;
+    let _lock = super::lock_output(&args.out)?;
+    let results = merge_shards(&args.shards, &args.out, args.force).map_err(|e| match e {
+        // Shards that do not make one complete sweep, or a used --out: refused.
+        mecanum_sim::sweep::SweepError::Directory { .. } => CliError::Input(e.to_string()),
+        other => CliError::Failed(other.to_string()),
+    })?;
     let title = format!(
         "{} (merged, {} samples)",
         results.manifest.sweep_file, results.manifest.samples

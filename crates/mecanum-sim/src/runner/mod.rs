@@ -21,7 +21,10 @@ pub mod settings;
 use mecanum_control::{AnyReference, ControlError, Controller, RobotModel};
 use nalgebra::Vector3;
 
+pub use recording::{NoSink, TraceSink};
 pub use settings::{RunSettings, Sampling};
+
+use recording::Recorder;
 
 use crate::Plant;
 use crate::controllers::{ControllerId, WithController};
@@ -40,6 +43,16 @@ pub enum RunError {
         t: f64,
         /// The cause.
         source: ControlError,
+    },
+    /// A trace row could not be written (disk full, file removed).
+    #[error("{controller} stopped at t = {t:.6} s: cannot write the trace: {message}")]
+    Output {
+        /// The controller.
+        controller: ControllerId,
+        /// Time of the row, s.
+        t: f64,
+        /// The cause.
+        message: String,
     },
     /// The joint state became NaN or infinite.
     #[error("{controller} diverged at t = {t:.6} s: the {what} became non-finite")]
@@ -76,6 +89,16 @@ pub fn run_scenario_with(
     id: ControllerId,
     settings: &RunSettings,
 ) -> Result<SimulationResponse, Box<RunFailure>> {
+    run_scenario_into(scenario, id, settings, &mut NoSink)
+}
+
+/// [`run_scenario_with`], each trace row also handed to `sink` as it is recorded.
+pub fn run_scenario_into(
+    scenario: &Scenario,
+    id: ControllerId,
+    settings: &RunSettings,
+    sink: &mut dyn TraceSink,
+) -> Result<SimulationResponse, Box<RunFailure>> {
     let plant = scenario.plant();
     let model = scenario.robot_model();
     let (pose, velocity) = scenario.initial_state();
@@ -92,16 +115,19 @@ pub fn run_scenario_with(
     let controller = scenario
         .build_controller(id)
         .expect("scenario validated at load");
-    controller.dispatch(Simulation(&job))
+    controller.dispatch(Simulation { job: &job, sink })
 }
 
-/// [`simulate`] as work on the concrete controller.
-struct Simulation<'a, 'b>(&'a Job<'b>);
+/// [`simulate_into`] as work on the concrete controller.
+struct Simulation<'a, 'b> {
+    job: &'a Job<'b>,
+    sink: &'a mut dyn TraceSink,
+}
 
 impl WithController for Simulation<'_, '_> {
     type Output = Result<SimulationResponse, Box<RunFailure>>;
     fn call<C: Controller>(self, controller: &C) -> Self::Output {
-        simulate(self.0, controller)
+        simulate_into(self.job, controller, self.sink)
     }
 }
 
@@ -132,8 +158,18 @@ pub fn simulate<C: Controller>(
     job: &Job<'_>,
     controller: &C,
 ) -> Result<SimulationResponse, Box<RunFailure>> {
+    simulate_into(job, controller, &mut NoSink)
+}
+
+/// [`simulate`], each trace row also handed to `sink` as it is recorded.
+pub fn simulate_into<C: Controller>(
+    job: &Job<'_>,
+    controller: &C,
+    sink: &mut dyn TraceSink,
+) -> Result<SimulationResponse, Box<RunFailure>> {
+    let recorder = Recorder::new(job, sink);
     match &job.settings.sampling {
-        Some(sampling) => sampled::simulate_sampled(job, controller, sampling),
-        None => continuous::simulate_continuous(job, controller),
+        Some(sampling) => sampled::simulate_sampled(job, controller, sampling, recorder),
+        None => continuous::simulate_continuous(job, controller, recorder),
     }
 }

@@ -1,7 +1,7 @@
-//! What a run records, alike in both strategies: the metrics of every plant
-//! step (`score_step`), the trace rows (`Recording`, `trace_sample`), and
-//! what a stopped run hands back (`failure`, with the diverged state entry
-//! named).
+//! What a run records, alike in both strategies (`Recorder`): the metrics
+//! of every plant step, the trace rows (to a [`TraceSink`] as they come, and
+//! a bounded copy in the response), and what a stopped run hands back (with
+//! the diverged state entry named).
 
 use std::time::Instant;
 
@@ -47,33 +47,179 @@ impl Job<'_> {
     }
 }
 
-/// Scores one step in `metrics` (true pose against the reference, the
-/// scoring funnel, applied and commanded torques), alike in both modes;
-/// returns the funnel bound and the error for the trace.
-pub(crate) fn score_step(
-    metrics: &mut MetricsAccumulator,
-    s: &RunSettings,
-    t: f64,
-    pose: &Vector3<f64>,
-    reference_pose: &Vector3<f64>,
-    torque: &Vector4<f64>,
-    torque_command: &Vector4<f64>,
-) -> ([f64; 3], [f64; 3]) {
-    let bound = [s.scoring_funnel.bound(t).0; 3];
-    let error: [f64; 3] = (pose - reference_pose).into();
-    metrics.push(
-        t,
-        &error,
-        &bound,
-        &(*torque).into(),
-        &(*torque_command).into(),
-        s.actuator.torque_limit,
-    );
-    (bound, error)
+/// Where the trace rows of a run go as they are recorded, e.g. a CSV file
+/// written while the run goes on ([`crate::writers::TraceWriter`]), so that
+/// memory does not grow with the horizon.
+pub trait TraceSink {
+    /// Takes one row; an error stops the run ([`RunError::Output`]).
+    fn push(&mut self, sample: &TraceSample) -> std::io::Result<()>;
 }
 
-/// Which records step `k` at time `t` goes to: a trace row every `stride`
-/// steps, and every step inside the detail window.
+/// No sink: the rows stay in the response (up to `RunSettings::memory_rows`).
+pub struct NoSink;
+
+impl TraceSink for NoSink {
+    fn push(&mut self, _: &TraceSample) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// Everything a run records, alike in both strategies: the metrics of every
+/// plant step, the trace rows (to the sink, and a copy of at most
+/// `memory_rows` in the response, thinned by halves beyond that), the
+/// detail window's rows.
+pub(crate) struct Recorder<'a> {
+    settings: &'a RunSettings,
+    metrics: MetricsAccumulator,
+    response: SimulationResponse,
+    sink: &'a mut dyn TraceSink,
+    stride: u64,
+    /// Trace rows seen; the response keeps every `keep_every`-th.
+    rows: u64,
+    keep_every: u64,
+    started: Instant,
+}
+
+impl<'a> Recorder<'a> {
+    /// A fresh recording for a job.
+    pub(crate) fn new(job: &Job<'a>, sink: &'a mut dyn TraceSink) -> Self {
+        let s = job.settings;
+        let stride = ((s.record_interval / s.dt).round() as u64).max(1);
+        let metrics = MetricsAccumulator::new(s.dt, s.steady_state_from, s.settle_threshold);
+        // Capacity for the rows expected, but never more than the memory bound.
+        let expected = (s.steps() / stride + 2).min(s.memory_rows as u64) as usize;
+        let response = SimulationResponse {
+            scenario: job.scenario.to_string(),
+            controller: job.controller,
+            dt: s.dt,
+            t_end: s.t_end,
+            trace: Vec::with_capacity(expected.min(1 << 20)),
+            detail: Vec::new(),
+            metrics: metrics.finish(0.0),
+        };
+        Recorder {
+            settings: s,
+            metrics,
+            response,
+            sink,
+            stride,
+            rows: 0,
+            keep_every: 1,
+            started: Instant::now(),
+        }
+    }
+
+    /// Scores one step (true pose against the reference, the scoring funnel,
+    /// applied and commanded torques); returns the funnel bound and the error
+    /// for the trace.
+    pub(crate) fn score(
+        &mut self,
+        t: f64,
+        pose: &Vector3<f64>,
+        reference_pose: &Vector3<f64>,
+        torque: &Vector4<f64>,
+        torque_command: &Vector4<f64>,
+    ) -> ([f64; 3], [f64; 3]) {
+        let s = self.settings;
+        let bound = [s.scoring_funnel.bound(t).0; 3];
+        let error: [f64; 3] = (pose - reference_pose).into();
+        self.metrics.push(
+            t,
+            &error,
+            &bound,
+            &(*torque).into(),
+            &(*torque_command).into(),
+            s.actuator.torque_limit,
+        );
+        (bound, error)
+    }
+
+    /// Which records step `k` at time `t` goes to: a trace row every
+    /// `stride` steps, and every step inside the detail window.
+    pub(crate) fn at(&self, k: u64, t: f64) -> Recording {
+        Recording {
+            trace: k % self.stride == 0,
+            detail: self
+                .settings
+                .detail_window
+                .is_some_and(|[a, b]| t >= a && t <= b),
+        }
+    }
+
+    /// Records the step's sample where `recording` says.
+    pub(crate) fn push(
+        &mut self,
+        recording: Recording,
+        sample: TraceSample,
+    ) -> Result<(), Box<RunFailure>> {
+        if recording.trace {
+            if let Err(e) = self.sink.push(&sample) {
+                let error = RunError::Output {
+                    controller: self.response.controller,
+                    t: sample.t,
+                    message: e.to_string(),
+                };
+                return Err(self.fail_boxed(error));
+            }
+            self.keep(sample);
+        }
+        if recording.detail {
+            self.response.detail.push(sample);
+        }
+        Ok(())
+    }
+
+    /// Keeps every `keep_every`-th trace row in memory, halving the rows
+    /// kept (and doubling `keep_every`) whenever they reach the bound.
+    fn keep(&mut self, sample: TraceSample) {
+        let limit = self.settings.memory_rows;
+        if self.rows % self.keep_every == 0 && limit > 0 {
+            if self.response.trace.len() >= limit {
+                let mut i = 0;
+                self.response.trace.retain(|_| {
+                    i += 1;
+                    (i - 1) % 2 == 0
+                });
+                self.keep_every *= 2;
+            }
+            if self.rows % self.keep_every == 0 {
+                self.response.trace.push(sample);
+            }
+        }
+        self.rows += 1;
+    }
+
+    /// The finished run.
+    pub(crate) fn finish(mut self) -> SimulationResponse {
+        self.response.metrics = self.metrics.finish(self.started.elapsed().as_secs_f64());
+        self.response
+    }
+
+    /// A stopped run: the error and what was recorded until then.
+    pub(crate) fn fail(mut self, error: RunError) -> Box<RunFailure> {
+        self.fail_boxed(error)
+    }
+
+    fn fail_boxed(&mut self, error: RunError) -> Box<RunFailure> {
+        let controller = self.response.controller;
+        let mut partial = std::mem::replace(
+            &mut self.response,
+            SimulationResponse {
+                scenario: String::new(),
+                controller,
+                dt: 0.0,
+                t_end: 0.0,
+                trace: Vec::new(),
+                detail: Vec::new(),
+                metrics: Default::default(),
+            },
+        );
+        partial.metrics = self.metrics.finish(self.started.elapsed().as_secs_f64());
+        Box::new(RunFailure { error, partial })
+    }
+}
+
+/// Which records one step goes to.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Recording {
     trace: bool,
@@ -81,61 +227,10 @@ pub(crate) struct Recording {
 }
 
 impl Recording {
-    /// The records of step `k`.
-    pub(crate) fn at(settings: &RunSettings, k: u64, stride: u64, t: f64) -> Self {
-        Recording {
-            trace: k % stride == 0,
-            detail: settings
-                .detail_window
-                .is_some_and(|[a, b]| t >= a && t <= b),
-        }
-    }
-
     /// True if the step is recorded anywhere.
     pub(crate) fn any(&self) -> bool {
         self.trace || self.detail
     }
-
-    /// Appends the step's sample where it belongs.
-    pub(crate) fn push(&self, response: &mut SimulationResponse, sample: TraceSample) {
-        if self.trace {
-            response.trace.push(sample);
-        }
-        if self.detail {
-            response.detail.push(sample);
-        }
-    }
-}
-
-/// The trace stride, a fresh metrics accumulator and an empty response for a job.
-pub(crate) fn start_recording(job: &Job<'_>) -> (u64, MetricsAccumulator, SimulationResponse) {
-    let s = job.settings;
-    let stride = ((s.record_interval / s.dt).round() as u64).max(1);
-    let metrics = MetricsAccumulator::new(s.dt, s.steady_state_from, s.settle_threshold);
-    let response = SimulationResponse {
-        scenario: job.scenario.to_string(),
-        controller: job.controller,
-        dt: s.dt,
-        t_end: s.t_end,
-        trace: Vec::with_capacity((s.steps() / stride + 2) as usize),
-        detail: Vec::new(),
-        metrics: metrics.finish(0.0),
-    };
-    (stride, metrics, response)
-}
-
-/// A stopped run: the error and what was recorded until then.
-pub(crate) fn failure(
-    error: RunError,
-    mut response: SimulationResponse,
-    metrics: &MetricsAccumulator,
-    started: Instant,
-) -> Box<RunFailure> {
-    response.metrics = metrics.finish(started.elapsed().as_secs_f64());
-    Box::new(RunFailure {
-        error,
-        partial: response,
-    })
 }
 
 /// Names joint-state entry `i` (`[plant | drive lag | controller]`) for errors.

@@ -18,18 +18,16 @@
 //! continuous mode: only who integrates their state changes.
 
 use std::convert::Infallible;
-use std::time::Instant;
 
 use mecanum_control::integrate::{Euler, OdeSystem, Rk4};
 use mecanum_control::kinematics::Heading;
 use mecanum_control::{ControlEvaluation, Controller, Measurement, Reference};
 use nalgebra::{Vector3, Vector4};
 
-use super::recording::{Recording, failure, score_step, start_recording, trace_sample};
+use super::recording::{Recorder, trace_sample};
 use super::{Job, RunFailure, Sampling};
 use crate::actuator::Actuator;
 use crate::closed_loop::{DriveCommand, StageSample, drive_command};
-use crate::metrics::MetricsAccumulator;
 use crate::response::SimulationResponse;
 use crate::sensor::Sensor;
 use crate::time_cache::TimeCache;
@@ -87,12 +85,12 @@ impl<C: Controller> OdeSystem for HeldController<'_, C> {
 }
 
 /// Runs the job in sampled-data mode.
-pub fn simulate_sampled<C: Controller>(
+pub(crate) fn simulate_sampled<C: Controller>(
     job: &Job<'_>,
     controller: &C,
     sampling: &Sampling,
+    mut recorder: Recorder<'_>,
 ) -> Result<SimulationResponse, Box<RunFailure>> {
-    let started = Instant::now();
     let s = job.settings;
     let plant = job.plant;
     let np = plant.dimension() + s.actuator.dimension();
@@ -112,9 +110,6 @@ pub fn simulate_sampled<C: Controller>(
     let steps = s.steps();
     let substeps = sampling.substeps(s.dt);
     let ts = s.time(substeps);
-    let (stride, mut metrics, mut response) = start_recording(job);
-    let fail =
-        |error, response, metrics: &MetricsAccumulator| failure(error, response, metrics, started);
     let control_error = |t, source| job.control_error(t, source);
     // The latest sample, held between samples.
     let mut held = None;
@@ -126,12 +121,12 @@ pub fn simulate_sampled<C: Controller>(
             let reference = job.reference.sample(t);
             if k == 0 {
                 if let Err(e) = controller.initialize(t, &reference, &measured, &mut xc) {
-                    return Err(fail(control_error(t, e), response, &metrics));
+                    return Err(recorder.fail(control_error(t, e)));
                 }
             }
             let evaluation = match controller.evaluate(t, &xc, &reference, &measured) {
                 Ok(ev) => ev,
-                Err(e) => return Err(fail(control_error(t, e), response, &metrics)),
+                Err(e) => return Err(recorder.fail(control_error(t, e))),
             };
             // (17) at the measured heading: the controller knows no other.
             let heading = Heading::new(measured.pose.z);
@@ -142,7 +137,7 @@ pub fn simulate_sampled<C: Controller>(
                 &s.actuator,
             ) {
                 Ok(command) => command,
-                Err(e) => return Err(fail(control_error(t, e), response, &metrics)),
+                Err(e) => return Err(recorder.fail(control_error(t, e))),
             };
             if k < steps {
                 let mut state_equation = HeldController {
@@ -153,7 +148,7 @@ pub fn simulate_sampled<C: Controller>(
                 };
                 let Ok(()) = euler.step(&mut state_equation, t, ts, &mut xc);
                 if let Err(e) = job.check_finite(controller, &xc, np, np, s.time(k + substeps)) {
-                    return Err(fail(e, response, &metrics));
+                    return Err(recorder.fail(e));
                 }
             }
             drive.saturated = command.saturated;
@@ -164,16 +159,14 @@ pub fn simulate_sampled<C: Controller>(
         let torque = s.actuator.wheel_torque(lag, &drive.saturated);
         let measurement = plant.measure(&xp);
         let reference = job.reference.sample(t);
-        let (bound, error) = score_step(
-            &mut metrics,
-            s,
+        let (bound, error) = recorder.score(
             t,
             &measurement.pose,
             &reference.pose,
             &torque,
             &command.torque_command,
         );
-        let recording = Recording::at(s, k, stride, t);
+        let recording = recorder.at(k, t);
         let k1 = rk4.k1_mut(np);
         if recording.any() || k < steps {
             let Ok(()) = drive.derivative(t, &xp, k1);
@@ -181,7 +174,7 @@ pub fn simulate_sampled<C: Controller>(
         if recording.any() {
             let stage = StageSample::new(t, measurement, reference, evaluation, &command, torque);
             let sample = trace_sample(plant, &xp, rk4.k1_mut(np), &stage, bound, error);
-            recording.push(&mut response, sample);
+            recorder.push(recording, sample)?;
         }
         if k == steps {
             break;
@@ -189,9 +182,8 @@ pub fn simulate_sampled<C: Controller>(
         let t_next = s.time(k + 1);
         let Ok(()) = rk4.step_given_k1_to(&mut drive, t, s.dt, t_next, &mut xp);
         if let Err(e) = job.check_finite(controller, &xp, 0, np, t_next) {
-            return Err(fail(e, response, &metrics));
+            return Err(recorder.fail(e));
         }
     }
-    response.metrics = metrics.finish(started.elapsed().as_secs_f64());
-    Ok(response)
+    Ok(recorder.finish())
 }

@@ -1,11 +1,54 @@
 //! Step, horizon, recording and mode of one run.
 
 use mecanum_control::PrescribedPerformance;
+use mecanum_control::error::Num;
 use mecanum_control::integrate::step_time;
 
 use crate::actuator::Actuator;
 use crate::scenario::{Scenario, is_multiple};
 use crate::sensor::SensorSettings;
+
+/// The most steps a run takes unless the user asks for more
+/// (`--allow-long`): about 2 to 8 minutes of FXAFC-G on one core here.
+pub const MAX_STEPS: u64 = 100_000_000;
+
+/// The most steps the detail window records (every step, held in memory:
+/// about 40 MB at this bound).
+pub const MAX_DETAIL_STEPS: u64 = 100_000;
+
+/// Wall time per step measured here on one core, s: STSMC's RK4 step is
+/// about 0.6 us, FXAFC-G's about 4.5 us (`mecanum bench`).
+const STEP_COST: (f64, f64) = (0.5e-6, 5e-6);
+
+/// A duration in words: `40 s`, `12 min`, `3.5 h`, `2.1 days`.
+pub fn duration_words(seconds: f64) -> String {
+    if seconds < 90.0 {
+        format!("{seconds:.0} s")
+    } else if seconds < 5400.0 {
+        format!("{:.0} min", seconds / 60.0)
+    } else if seconds < 2.0 * 86400.0 {
+        format!("{:.1} h", seconds / 3600.0)
+    } else {
+        format!("{:.1e} days", seconds / 86400.0)
+    }
+}
+
+/// Refuses integrating `span` seconds at steps of `dt` if that takes more
+/// than `limit` steps, naming the step count and a time estimate.
+pub fn check_step_count(span: f64, dt: f64, limit: u64) -> Result<(), String> {
+    let steps = (span / dt).round();
+    if steps <= limit as f64 {
+        return Ok(());
+    }
+    Err(format!(
+        "the run takes {steps:.3e} steps ({} s at dt = {} s), about {} to {} of computing on one core; at most {limit:.0e} steps run without --allow-long: raise dt or shorten the run, or pass --allow-long if you mean it",
+        Num(span),
+        Num(dt),
+        duration_words(steps * STEP_COST.0),
+        duration_words(steps * STEP_COST.1),
+        limit = limit as f64
+    ))
+}
 
 /// Step, horizon and recording of one run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,6 +71,10 @@ pub struct RunSettings {
     pub scoring_funnel: PrescribedPerformance,
     /// Sampled-data mode: controller period and sensor; `None` = continuous.
     pub sampling: Option<Sampling>,
+    /// Most trace rows kept in the response (beyond it every other row is
+    /// dropped, repeatedly, so the whole run stays covered); the trace sink
+    /// gets every row. `usize::MAX` keeps all (the default), 0 none.
+    pub memory_rows: usize,
 }
 
 /// The sampled-data mode of a run.
@@ -62,6 +109,7 @@ impl RunSettings {
                 period: sampling.period(),
                 sensor: s.sensor.unwrap_or_default(),
             }),
+            memory_rows: usize::MAX,
         }
     }
 
@@ -81,6 +129,7 @@ impl RunSettings {
                 self.t_end, self.dt
             ));
         }
+        self.check_detail_window()?;
         if let Some(sampling) = &self.sampling {
             if !is_multiple(sampling.period, self.dt) {
                 return Err(format!(
@@ -96,6 +145,26 @@ impl RunSettings {
             }
         }
         Ok(())
+    }
+
+    /// Refuses a run of more than `limit` steps (an absurd horizon or step),
+    /// naming the step count and a time estimate.
+    pub fn check_step_count(&self, limit: u64) -> Result<(), String> {
+        check_step_count(self.t_end, self.dt, limit)
+    }
+
+    /// Refuses a detail window of more than [`MAX_DETAIL_STEPS`] steps.
+    pub fn check_detail_window(&self) -> Result<(), String> {
+        match self.detail_window {
+            Some([a, b]) if (b - a) / self.dt > MAX_DETAIL_STEPS as f64 => Err(format!(
+                "the detail window [{}, {}] s records every step: {:.3e} steps at dt = {} s, at most {MAX_DETAIL_STEPS} (they are held in memory for the zoomed figures); narrow it",
+                Num(a),
+                Num(b),
+                (b - a) / self.dt,
+                Num(self.dt)
+            )),
+            _ => Ok(()),
+        }
     }
 
     /// Number of steps, `round(t_end / dt)`.

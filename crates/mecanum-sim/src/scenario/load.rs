@@ -10,9 +10,10 @@ use super::suggest::with_suggestion;
 /// The largest scenario or sweep file read (the parser holds it in memory).
 pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
 
-/// A scenario problem, located in its file.
+/// A scenario problem, located in its file: `file:line:col: `key`: message`,
+/// or `file: message` for a problem of the whole file (no position, no key).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{file}:{line}:{column}: `{key}`: {message}")]
+#[error("{}: {}", self.location(), self.keyed_message())]
 pub struct ScenarioError {
     /// The file (or `<string>`).
     pub file: String,
@@ -58,24 +59,67 @@ impl ScenarioError {
     pub fn whole_file(file: &str, message: String) -> Self {
         ScenarioError::at(file, "", "", message, None)
     }
+
+    /// `file:line:col`, or `file` alone when there is no position.
+    pub fn location(&self) -> String {
+        if self.line == 0 {
+            self.file.clone()
+        } else {
+            format!("{}:{}:{}", self.file, self.line, self.column)
+        }
+    }
+
+    /// `` `key`: message ``, or the message alone when there is no key.
+    pub fn keyed_message(&self) -> String {
+        if self.key.is_empty() {
+            self.message.clone()
+        } else {
+            format!("`{}`: {}", self.key, self.message)
+        }
+    }
 }
 
 /// Reads a scenario or sweep file, refusing files over [`MAX_FILE_BYTES`].
+/// The limit is applied while reading, so a device or a pipe that never ends
+/// (`/dev/zero`) is refused after [`MAX_FILE_BYTES`] bytes too.
 pub fn read_input_file(path: &Path) -> Result<String, ScenarioError> {
+    read_limited(path, MAX_FILE_BYTES, "scenario and sweep files")
+}
+
+/// Reads at most `limit` bytes of a UTF-8 text file; more is an error that
+/// names `what` is limited.
+pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<String, ScenarioError> {
+    use std::io::Read;
     let file = path.display().to_string();
-    if let Ok(meta) = std::fs::metadata(path) {
-        if meta.len() > MAX_FILE_BYTES {
-            return Err(ScenarioError::whole_file(
-                &file,
-                format!(
-                    "the file has {} bytes; scenario and sweep files are at most {MAX_FILE_BYTES} bytes",
-                    meta.len()
-                ),
-            ));
-        }
+    let cannot =
+        |e: std::io::Error| ScenarioError::whole_file(&file, format!("cannot read the file: {e}"));
+    if path.is_dir() {
+        return Err(ScenarioError::whole_file(
+            &file,
+            "is a directory, not a file".into(),
+        ));
     }
-    std::fs::read_to_string(path)
-        .map_err(|e| ScenarioError::whole_file(&file, format!("cannot read the file: {e}")))
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .map_err(cannot)?
+        .take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if bytes.len() as u64 > limit {
+        return Err(ScenarioError::whole_file(
+            &file,
+            format!("the file has more than {limit} bytes; {what} are at most {limit} bytes"),
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        ScenarioError::whole_file(
+            &file,
+            format!(
+                "cannot read the file: it is not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })
 }
 
 impl Scenario {

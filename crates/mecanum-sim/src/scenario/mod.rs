@@ -15,6 +15,7 @@ pub mod load;
 pub mod suggest;
 pub mod validate;
 
+use mecanum_control::error::Num;
 use mecanum_control::{AnyReference, PrescribedPerformance, RobotModel, RobotParameters};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -217,10 +218,10 @@ impl Scenario {
                     format!(
                         "the funnel is infeasible from the start on axis {}: |e(0)| = {} >= eta(0) = {} (by {}); raise eta0 above {}",
                         mecanum_control::error::AXIS_NAMES[i],
-                        e.abs(),
-                        eta,
-                        e.abs() - eta,
-                        e.abs()
+                        Num(e.abs()),
+                        Num(eta),
+                        Num(e.abs() - eta),
+                        Num(e.abs())
                     ),
                 ));
             }

@@ -1,9 +1,11 @@
 //! Checks of a parsed scenario: every value that serde's types do not
 //! already rule out, each problem returned as `(key path, message)`.
 
+use mecanum_control::error::Num;
 use mecanum_control::{ParameterError, Reference, RobotModel};
 
 use super::Scenario;
+use crate::runner::RunSettings;
 
 /// A problem: the dotted key path and what is wrong.
 type Problem = (String, String);
@@ -15,6 +17,7 @@ fn bad(key: &str, message: String) -> Result<(), Problem> {
 impl Scenario {
     /// Checks every value; returns the offending key path and a message.
     pub fn validate(&self) -> Result<(), Problem> {
+        self.validate_name()?;
         self.validate_simulation()?;
         self.validate_robot()?;
         self.validate_conditions()?;
@@ -33,7 +36,7 @@ impl Scenario {
             ("simulation.record_interval", s.record_interval),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return bad(key, format!("must be a finite number > 0, got {v}"));
+                return bad(key, format!("must be a finite number > 0, got {}", Num(v)));
             }
         }
         if s.dt > s.t_end {
@@ -63,24 +66,50 @@ impl Scenario {
         {
             return bad(
                 "simulation.steady_state_from",
-                format!("must be in [0, t_end), got {}", s.steady_state_from),
+                format!("must be in [0, t_end), got {}", Num(s.steady_state_from)),
             );
         }
         if !(s.settle_threshold.is_finite() && s.settle_threshold > 0.0) {
             return bad(
                 "simulation.settle_threshold",
-                format!("must be > 0, got {}", s.settle_threshold),
+                format!("must be > 0, got {}", Num(s.settle_threshold)),
             );
         }
         if let Some([a, b]) = s.detail_window {
             if !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b && b <= s.t_end) {
                 return bad(
                     "simulation.detail_window",
-                    format!("must satisfy 0 <= t0 < t1 <= t_end, got [{a}, {b}]"),
+                    format!(
+                        "must satisfy 0 <= t0 < t1 <= t_end, got [{}, {}]",
+                        Num(a),
+                        Num(b)
+                    ),
                 );
             }
+            RunSettings::from_scenario(self)
+                .check_detail_window()
+                .map_err(|m| ("simulation.detail_window".to_string(), m))?;
         }
         Ok(())
+    }
+
+    /// The scenario's name goes into output file names: letters, digits,
+    /// `-`, `_` and `.`, starting with a letter or digit, at most 64.
+    fn validate_name(&self) -> Result<(), Problem> {
+        let n = &self.name;
+        let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.');
+        let first_ok = n.chars().next().is_some_and(|c| c.is_ascii_alphanumeric());
+        if first_ok && n.len() <= 64 && n.chars().all(allowed) {
+            return Ok(());
+        }
+        let shown: String = n.chars().take(40).collect();
+        bad(
+            "name",
+            format!(
+                "{shown:?}{} is not a valid scenario name: it names the output files, so it may hold only letters, digits, `-`, `_` and `.`, start with a letter or digit, and have at most 64 characters (no `/`, no spaces)",
+                if n.chars().count() > 40 { "..." } else { "" }
+            ),
+        )
     }
 
     fn validate_robot(&self) -> Result<(), Problem> {
@@ -100,7 +129,7 @@ impl Scenario {
             if !(rate.is_finite() && rate > 0.0) {
                 return bad(
                     "sampling.rate",
-                    format!("must be a finite rate > 0 Hz, got {rate}"),
+                    format!("must be a finite rate > 0 Hz, got {}", Num(rate)),
                 );
             }
             let period = sampling.period();
@@ -150,13 +179,19 @@ impl Scenario {
         if !(a.torque_limit.is_finite() && a.torque_limit > 0.0) {
             return bad(
                 "actuator.torque_limit",
-                format!("must be a finite number > 0 N m, got {}", a.torque_limit),
+                format!(
+                    "must be a finite number > 0 N m, got {}",
+                    Num(a.torque_limit)
+                ),
             );
         }
         if !(a.time_constant.is_finite() && a.time_constant >= 0.0) {
             return bad(
                 "actuator.time_constant",
-                format!("must be a finite number >= 0 s, got {}", a.time_constant),
+                format!(
+                    "must be a finite number >= 0 s, got {}",
+                    Num(a.time_constant)
+                ),
             );
         }
         Ok(())
@@ -248,11 +283,9 @@ impl Scenario {
 
 /// The key path of a core parameter error in a table at `section`.
 fn locate_parameter(section: &str, e: &ParameterError) -> Problem {
-    match e {
-        ParameterError::NotPositive { name, .. }
-        | ParameterError::NotFinite { name }
-        | ParameterError::Negative { name, .. } => (format!("{section}.{name}"), e.to_string()),
-        _ => (section.to_string(), e.to_string()),
+    match e.field() {
+        Some(name) => (format!("{section}.{name}"), e.to_string()),
+        None => (section.to_string(), e.to_string()),
     }
 }
 

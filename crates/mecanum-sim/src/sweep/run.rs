@@ -17,7 +17,7 @@ use std::collections::BTreeSet;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -148,6 +148,14 @@ pub enum SweepError {
     /// A file could not be written.
     #[error(transparent)]
     Write(#[from] WriteError),
+    /// The journal could not be opened or appended to: the sweep stopped at once.
+    #[error("cannot write {}: {source}; the sweep stopped, and the runs journaled so far resume", path.display())]
+    Journal {
+        /// The journal.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
 }
 
 /// Options of one invocation.
@@ -215,38 +223,18 @@ pub fn run_sweep(
         .append(true)
         .create(true)
         .open(dir.join(JOURNAL))
-        .map_err(|e| directory(dir, format!("cannot open {JOURNAL}: {e}")))?;
-    let journal = Mutex::new(journal);
+        .map_err(|source| SweepError::Journal {
+            path: dir.join(JOURNAL),
+            source,
+        })?;
     let counter = AtomicU64::new(done.len() as u64);
-    // Runs started by this invocation; a run starts only if it gets a slot
-    // below `stop_after`, so exactly that many finish.
-    let started = AtomicU64::new(0);
-    let limit = options.stop_after.unwrap_or(u64::MAX);
-    let new_rows = Mutex::new(Vec::new());
-    let write_failure = Mutex::new(None);
-    pending.par_iter().for_each(|&(i, c)| {
-        if started.fetch_add(1, Ordering::SeqCst) >= limit {
-            return;
-        }
-        let row = run_sample(sweep, &draw(sweep, i), sweep.controllers[c]);
-        let line = format!("{}\n", row.to_json_line());
-        {
-            let mut file = journal.lock().expect("journal lock");
-            if let Err(e) = file.write_all(line.as_bytes()).and_then(|_| file.flush()) {
-                write_failure.lock().expect("lock").get_or_insert(e);
-                return;
-            }
-        }
-        new_rows.lock().expect("rows lock").push(row);
-        let n = counter.fetch_add(1, Ordering::SeqCst) + 1;
-        if let Some(progress) = options.progress {
-            progress(n, total);
-        }
-    });
-    if let Some(e) = write_failure.into_inner().expect("lock") {
-        return Err(directory(dir, format!("cannot append to {JOURNAL}: {e}")));
-    }
-    let new_rows = new_rows.into_inner().expect("rows lock");
+    let new_rows = run_pending(&pending, journal, options, &counter, total, |i, c| {
+        run_sample(sweep, &draw(sweep, i), sweep.controllers[c])
+    })
+    .map_err(|source| SweepError::Journal {
+        path: dir.join(JOURNAL),
+        source,
+    })?;
     let ran = new_rows.len() as u64;
     done.extend(new_rows);
     if (done.len() as u64) < total {
@@ -267,6 +255,52 @@ pub fn run_sweep(
     })
 }
 
+/// Runs the pending (sample, controller) pairs in parallel, appending each
+/// row to `journal` as it finishes. At the first failed append no further
+/// run starts, and the error is returned once the runs in flight end.
+fn run_pending<W: Write + Send>(
+    pending: &[(u64, usize)],
+    journal: W,
+    options: &RunOptions<'_>,
+    counter: &AtomicU64,
+    total: u64,
+    run: impl Fn(u64, usize) -> SweepRow + Sync,
+) -> Result<Vec<SweepRow>, std::io::Error> {
+    let journal = Mutex::new(journal);
+    // Runs started by this invocation; a run starts only if it gets a slot
+    // below `stop_after`, so exactly that many finish.
+    let started = AtomicU64::new(0);
+    let limit = options.stop_after.unwrap_or(u64::MAX);
+    let new_rows = Mutex::new(Vec::new());
+    let write_failure = Mutex::new(None);
+    // Set at the first failed journal write: no run starts after it.
+    let stop = AtomicBool::new(false);
+    pending.par_iter().for_each(|&(i, c)| {
+        if stop.load(Ordering::SeqCst) || started.fetch_add(1, Ordering::SeqCst) >= limit {
+            return;
+        }
+        let row = run(i, c);
+        let line = format!("{}\n", row.to_json_line());
+        {
+            let mut file = journal.lock().expect("journal lock");
+            if let Err(e) = file.write_all(line.as_bytes()).and_then(|_| file.flush()) {
+                stop.store(true, Ordering::SeqCst);
+                write_failure.lock().expect("lock").get_or_insert(e);
+                return;
+            }
+        }
+        new_rows.lock().expect("rows lock").push(row);
+        let n = counter.fetch_add(1, Ordering::SeqCst) + 1;
+        if let Some(progress) = options.progress {
+            progress(n, total);
+        }
+    });
+    match write_failure.into_inner().expect("lock") {
+        Some(e) => Err(e),
+        None => Ok(new_rows.into_inner().expect("rows lock")),
+    }
+}
+
 fn directory(dir: &Path, message: String) -> SweepError {
     SweepError::Directory {
         dir: dir.to_path_buf(),
@@ -281,7 +315,10 @@ fn open_directory(
     force: bool,
 ) -> Result<Vec<SweepRow>, SweepError> {
     let entries: Vec<_> = match std::fs::read_dir(dir) {
-        Ok(entries) => entries.filter_map(|e| e.ok()).collect(),
+        Ok(entries) => entries
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name() != crate::writers::LOCK_FILE)
+            .collect(),
         Err(_) => Vec::new(),
     };
     let has_manifest = dir.join(MANIFEST).exists();
@@ -413,6 +450,59 @@ pub fn read_results(dir: &Path) -> Result<(Manifest, Vec<SweepRow>), SweepError>
     Ok((manifest, rows))
 }
 
+/// Checks that a finished shard's rows are exactly the runs its manifest
+/// asks for: every (sample of its slice, controller) once, nothing else.
+fn check_shard_rows(dir: &Path, m: &Manifest, rows: &[SweepRow]) -> Result<(), SweepError> {
+    let range = m.shard.range(m.samples);
+    let mut seen = BTreeSet::new();
+    for row in rows {
+        if !range.contains(&row.sample) || !m.controllers.contains(&row.controller) {
+            return Err(directory(
+                dir,
+                format!(
+                    "{RUNS_JSONL} holds a run that is not in shard {} (sample {}, controller {}): the shard's files were changed or mixed with another sweep's; run the shard again",
+                    m.shard, row.sample, row.controller
+                ),
+            ));
+        }
+        if !seen.insert((row.sample, row.controller)) {
+            return Err(directory(
+                dir,
+                format!(
+                    "{RUNS_JSONL} holds sample {} of {} twice: the shard's files were changed; run the shard again",
+                    row.sample, row.controller
+                ),
+            ));
+        }
+    }
+    let expected = range.count() * m.controllers.len();
+    if seen.len() != expected {
+        let missing: Vec<String> = m
+            .shard
+            .range(m.samples)
+            .flat_map(|i| m.controllers.iter().map(move |c| (i, *c)))
+            .filter(|k| !seen.contains(k))
+            .take(5)
+            .map(|(i, c)| format!("sample {i} of {c}"))
+            .collect();
+        return Err(directory(
+            dir,
+            format!(
+                "{RUNS_JSONL} has {} of the {expected} runs of shard {} (missing: {}{}); run the shard again to complete it",
+                seen.len(),
+                m.shard,
+                missing.join(", "),
+                if expected - seen.len() > missing.len() {
+                    ", ..."
+                } else {
+                    ""
+                }
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Merges finished shard directories into one complete sweep in `out`.
 pub fn merge_shards(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepResults, SweepError> {
     let mut first: Option<Manifest> = None;
@@ -438,6 +528,7 @@ pub fn merge_shards(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepRe
         if !seen_shards.insert(m.shard.index) {
             return Err(directory(dir, format!("shard {} is given twice", m.shard)));
         }
+        check_shard_rows(dir, &m, &r)?;
         first.get_or_insert(m);
         rows.extend(r);
     }
@@ -455,12 +546,7 @@ pub fn merge_shards(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepRe
         ));
     }
     manifest.shard = Shard::WHOLE;
-    if out.exists()
-        && std::fs::read_dir(out)
-            .map(|mut d| d.next().is_some())
-            .unwrap_or(false)
-        && !force
-    {
+    if out.exists() && crate::writers::has_results(out).unwrap_or(false) && !force {
         return Err(directory(
             out,
             "exists and is not empty; choose another --out or pass --force".into(),
@@ -476,4 +562,71 @@ pub fn merge_shards(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepRe
         rows,
         summary,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::row::RunStatus;
+
+    /// A journal that fails from its `fail_at`-th write on, as a full disk does.
+    struct FullDisk {
+        writes: usize,
+        fail_at: usize,
+    }
+
+    impl Write for FullDisk {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            self.writes += 1;
+            if self.writes >= self.fail_at {
+                Err(std::io::Error::other("no space left on device"))
+            } else {
+                Ok(buf.len())
+            }
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_failed_journal_write_stops_the_sweep_at_once() {
+        let pending: Vec<(u64, usize)> = (0..200).map(|i| (i, 0)).collect();
+        let ran = AtomicU64::new(0);
+        let counter = AtomicU64::new(0);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let result = pool.install(|| {
+            run_pending(
+                &pending,
+                FullDisk {
+                    writes: 0,
+                    fail_at: 3,
+                },
+                &RunOptions::default(),
+                &counter,
+                200,
+                |i, _| {
+                    ran.fetch_add(1, Ordering::SeqCst);
+                    std::thread::sleep(std::time::Duration::from_millis(2));
+                    SweepRow {
+                        sample: i,
+                        controller: ControllerId::Stsmc,
+                        status: RunStatus::Ok,
+                        reason: None,
+                        parameters: Default::default(),
+                        metrics: None,
+                    }
+                },
+            )
+        });
+        let e = result.unwrap_err();
+        assert!(e.to_string().contains("no space"), "{e}");
+        // The third write fails; only the runs already in flight on the
+        // other thread may finish after it.
+        let ran = ran.load(Ordering::SeqCst);
+        assert!(ran <= 5, "{ran} runs started, of 200");
+    }
 }

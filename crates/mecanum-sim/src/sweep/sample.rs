@@ -14,7 +14,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 use crate::controllers::ControllerId;
-use crate::runner::{RunError, run_scenario};
+use crate::runner::{RunError, RunSettings, run_scenario_with};
 use crate::scenario::Scenario;
 use crate::sweep::path::set_number;
 use crate::sweep::row::{RowMetrics, RunStatus, SweepRow};
@@ -84,7 +84,15 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> Sweep
         Ok(s) => s,
         Err(message) => return row(RunStatus::Invalid, Some(message), None),
     };
-    match run_scenario(&scenario, kind) {
+    let settings = RunSettings {
+        // Sweeps keep metrics only: no trace in memory, whatever the horizon.
+        memory_rows: 0,
+        ..RunSettings::from_scenario(&scenario)
+    };
+    if let Err(message) = settings.check_step_count(sweep.max_steps) {
+        return row(RunStatus::Invalid, Some(message), None);
+    }
+    match run_scenario_with(&scenario, kind, &settings) {
         Ok(r) => {
             let metrics = RowMetrics::from_metrics(&r.metrics, None);
             let margin = metrics.bound_margin.unwrap_or(f64::NEG_INFINITY);
@@ -110,6 +118,8 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> Sweep
                 RunError::Control { t, .. } | RunError::Diverged { t, .. } => {
                     (RunStatus::Diverged, *t)
                 }
+                // Sweeps keep no trace, so nothing is written during a run.
+                RunError::Output { t, .. } => (RunStatus::Diverged, *t),
             };
             row(
                 status,

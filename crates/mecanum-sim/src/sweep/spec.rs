@@ -167,6 +167,9 @@ pub struct Sweep {
     /// FNV-1a hash of the sweep and scenario texts: shards and resumed runs
     /// must have the same.
     pub fingerprint: String,
+    /// A sample whose run would take more steps is recorded as invalid
+    /// (default [`crate::runner::settings::MAX_STEPS`]).
+    pub max_steps: u64,
 }
 
 /// The sweep file's text, for locating its problems.
@@ -241,6 +244,7 @@ impl Sweep {
             seed: spec.seed,
             parameters,
             fingerprint: format!("{:016x}", fingerprint.0),
+            max_steps: crate::runner::settings::MAX_STEPS,
         })
     }
 
