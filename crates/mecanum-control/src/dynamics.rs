@@ -10,7 +10,7 @@
 //! taubar_applied = R(theta) J M^-1 tau_sat,   dbar = R(theta) J M^-1 d
 //! ```
 //!
-//! Erratum (NOTES.md section 3): the paper prints `M` with wheels 3 and 4
+//! Correction (docs/model.md §3): the paper prints `M` with wheels 3 and 4
 //! swapped relative to its own `J`; this crate derives `M` from `J` (the
 //! printed matrix is kept as [`RobotModel::printed_inertia`] for comparison).
 //! With `M` derived from `J`, `J M^-1 = M_q^-1 J+^T` holds exactly.
@@ -130,7 +130,7 @@ impl RobotModel {
     }
 
     /// Wheel torques from the 3-D command, `tau = M J+ R(theta)^T taubar`.
-    /// Paper: Eq. (17), with `R` read as `R^T` (NOTES.md section 2).
+    /// Paper: Eq. (17), with `R` read as `R^T` (docs/model.md §2).
     #[inline]
     pub fn wheel_torques(&self, theta: f64, taubar: &Vector3<f64>) -> Vector4<f64> {
         self.wheel_torques_at(&Heading::new(theta), taubar)
@@ -196,7 +196,7 @@ impl RobotModel {
     }
 
     /// The wheel disturbance seen through the design model, `dbar = R J M^-1 d`
-    /// (sign of (15), NOTES.md section 3).
+    /// (sign of (15), docs/model.md §3).
     #[inline]
     pub fn design_disturbance(&self, theta: f64, wheel_disturbance: &Vector4<f64>) -> Vector3<f64> {
         self.applied_input(theta, wheel_disturbance)

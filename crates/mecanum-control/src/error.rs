@@ -5,7 +5,7 @@ use core::fmt;
 /// Which quantity a [`ParameterError`] is about, for messages.
 pub type ParameterName = &'static str;
 
-/// A parameter that fails a validity check (NOTES.md section 5 list).
+/// A parameter that fails a validity check (the checks of docs/model.md §5).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ParameterError {
     /// A value that must be finite and strictly positive is not.

@@ -14,7 +14,7 @@
 //!
 //! The membership functions are not printed in the paper; the defaults
 //! (3 sets per input, centres {-1, 0, 1}, spread 1, 81 rules) are the
-//! project's (NOTES.md section 5). Rules are indexed with `theta` slowest and
+//! project's (docs/model.md §5). Rules are indexed with `theta` slowest and
 //! `thetadot` fastest: `k = ((l1 n2 + l2) n3 + l3) n4 + l4`.
 
 use crate::ParameterError;

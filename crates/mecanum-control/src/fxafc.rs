@@ -14,7 +14,7 @@
 //! ```
 //!
 //! with `v_i`, `sigma_i` from (20)-(21) (FXAFC-G) or `v_i = e_i`, `sigma_i = 1`
-//! (FXAFC, NOTES.md section 6), and `dhat_j` from the observer (33).
+//! (FXAFC, docs/model.md §6), and `dhat_j` from the observer (33).
 //!
 //! State layout: `[alphabar (3) | xhat (3) | dhat (3) | thetahat_4 (R) | thetahat_5 (R) | thetahat_6 (R)]`.
 //! `gamma_f` and `kappa_f` are not printed in the paper (empty cells of
@@ -169,7 +169,7 @@ impl Fxafc<Observer> {
 
 impl<O: ExtendedStateObserver> Fxafc<O> {
     /// Builds the controller; `funnel = None` gives FXAFC. Checks every
-    /// parameter (NOTES.md section 5 list) and returns the first problem.
+    /// parameter (the checks of docs/model.md §5) and returns the first problem.
     pub fn new(
         gains: FxafcGains,
         funnel: Option<[PrescribedPerformance; 3]>,

@@ -9,7 +9,7 @@
 //! w  = J+ R(theta)^T qdot                                  (14) with (10)
 //! ```
 //!
-//! Erratum (NOTES.md section 2): the paper prints (10) as `qdot_r = R(theta) qdot`,
+//! Correction (docs/model.md §2): the paper prints (10) as `qdot_r = R(theta) qdot`,
 //! which turns the velocity the wrong way once `theta != 0`; this crate uses
 //! the physical convention `qdot = R(theta) qdot_r` everywhere.
 

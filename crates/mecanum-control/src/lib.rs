@@ -5,9 +5,11 @@
 //!
 //! > *Fixed-time observer-based adaptive fuzzy tracking control for
 //! > Mecanum-wheel mobile robots with guaranteed transient performance*
-//! > (FXAFC-G), as pinned down by the project's `NOTES.md`.
+//! > (FXAFC-G).
 //!
-//! Equation numbers `(n)` in the docs are the paper's.
+//! `docs/model.md` in the repository states every equation and every choice
+//! the paper leaves open; the docs cite it as `docs/model.md §n`. Equation
+//! numbers `(n)` in the docs are the paper's.
 //!
 //! ## The model
 //!
@@ -24,13 +26,13 @@
 //! ## The controllers
 //!
 //! * [`Fxafc`] with a funnel: FXAFC-G, (24), (30)-(33); without: FXAFC.
-//! * [`Stsmc`]: the super-twisting baseline (reconstruction, NOTES.md section 7).
+//! * [`Stsmc`]: the super-twisting baseline (a reconstruction, docs/model.md §7).
 //!
 //! Each is a dynamic system ([`Controller`]): its state lives in a caller-owned
 //! `[f64]`, its output and state derivative are pure functions. Observers
 //! ([`Fxeso`], [`LinearEso`]) share one interface, [`ExtendedStateObserver`].
 //!
-//! ## Departures from the paper (NOTES.md)
+//! ## Departures from the paper (docs/model.md §9)
 //!
 //! * Rotation convention corrected: `qdot = R(theta) qdot_r` (the paper prints the inverse).
 //! * `M` derived from `J` (the printed `M` has wheels 3 and 4 swapped).

@@ -3,7 +3,7 @@
 //! All functions are `#[inline]`, branch-light and use [`libm`] so that std and
 //! no_std builds give the same bits.
 
-/// Sign of `x` with `sign(0) = 0` (NOTES.md section 7).
+/// Sign of `x` with `sign(0) = 0` (docs/model.md §7).
 ///
 /// ```
 /// use mecanum_control::math::sign;

@@ -8,7 +8,7 @@
 //! FXESO (33):  xt = x - xhat
 //!   xhat' = f + u + dhat + k4 sig^mu1(xt) + h4 sig^nu1(xt)
 //!   dhat' = kd sig^mu2(xt) + hd sig^nu2(xt) + wd tanh(xt)
-//! linear ESO (NOTES.md section 7):
+//! linear ESO (docs/model.md §7):
 //!   xhat' = f + u + dhat + beta1 xt
 //!   dhat' = beta2 xt
 //! ```
@@ -177,7 +177,7 @@ impl ExtendedStateObserver for Fxeso {
     }
 }
 
-/// A linear ESO with gains `beta1 = 2 w0`, `beta2 = w0^2` (NOTES.md section 7).
+/// A linear ESO with gains `beta1 = 2 w0`, `beta2 = w0^2` (docs/model.md §7).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(
     feature = "serde",
@@ -268,7 +268,7 @@ impl ExtendedStateObserver for Observer {
     }
 }
 
-/// Which input the observer is fed (NOTES.md sections 5 and 7).
+/// Which input the observer is fed (docs/model.md §5 and §7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[cfg_attr(
     feature = "serde",

@@ -1,5 +1,5 @@
 //! STSMC: the observer-based super-twisting sliding-mode baseline (the paper's
-//! reference \[40\]), as reconstructed in NOTES.md section 7.
+//! reference \[40\]), as reconstructed in docs/model.md §7.
 //!
 //! The paper prints only the gains (`K1 = 2, K2 = 0.1, lambda = 2, beta1 = 20,
 //! beta2 = 100`); the law below is the project's reconstruction on the design
@@ -66,7 +66,7 @@ pub struct Stsmc<O: ExtendedStateObserver = Observer> {
 }
 
 /// The paper's nominal friction for STSMC, `D0 = diag(0.3, 0.4, 0.35, 0.45)`
-/// (the printed "diag([0, 3, 0.4, 0.35, 0, 45])" is a typo, NOTES.md section 3).
+/// (the printed "diag([0, 3, 0.4, 0.35, 0, 45])" is a typo, docs/model.md §7).
 pub const PAPER_NOMINAL_FRICTION: [f64; 4] = [0.3, 0.4, 0.35, 0.45];
 
 /// The evaluation of STSMC at one `(t, state)`.

@@ -3,14 +3,13 @@
 //! real run, so every benchmark times the same work.
 
 use mecanum_control::integrate::Rk4;
-use mecanum_control::{
-    AnyReference, Controller, Measurement, Reference, ReferenceSample, RobotModel,
-};
+use mecanum_control::{Controller, Measurement, Reference, ReferenceSample, RobotModel};
 use nalgebra::Vector4;
 
 use crate::actuator::Actuator;
 use crate::closed_loop::ClosedLoop;
 use crate::controllers::{AnyController, ControllerId, WithController};
+use crate::path_reference::PathReference;
 use crate::scenario::Scenario;
 use crate::{Plant, PlantKind};
 
@@ -69,7 +68,7 @@ pub struct LoopFixture {
     /// The plant.
     pub plant: Plant,
     /// The reference.
-    pub reference: AnyReference,
+    pub reference: PathReference,
     /// The controllers' model.
     pub model: RobotModel,
     /// The controller.
@@ -87,7 +86,7 @@ impl LoopFixture {
     pub fn new(id: ControllerId) -> Self {
         let scenario = paper_disturbed();
         let plant = scenario.plant();
-        let reference = scenario.reference;
+        let reference = scenario.reference.clone();
         let model = scenario.robot_model();
         let controller = scenario.build_controller(id).expect("valid");
         let mut fixture = LoopFixture {

@@ -46,7 +46,7 @@ pub fn metrics_json(runs: &[RunRecord]) -> serde_json::Value {
 /// One claim, its deciding figure and verdict.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Claim {
-    /// Number in NOTES.md section 8.
+    /// Number in docs/model.md §8.
     pub number: u32,
     /// The claim as the paper states it.
     pub statement: String,

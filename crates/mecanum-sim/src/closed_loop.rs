@@ -11,12 +11,13 @@
 use mecanum_control::integrate::OdeSystem;
 use mecanum_control::kinematics::Heading;
 use mecanum_control::{
-    AnyReference, ControlError, ControlEvaluation, Controller, Measurement, Reference,
-    ReferenceSample, RobotModel,
+    ControlError, ControlEvaluation, Controller, Measurement, Reference, ReferenceSample,
+    RobotModel,
 };
 use nalgebra::{Vector3, Vector4};
 
 use crate::actuator::Actuator;
+use crate::path_reference::PathReference;
 use crate::time_cache::TimeCache;
 use crate::{Plant, PlantSignals};
 
@@ -31,7 +32,7 @@ pub struct ClosedLoop<'a, C> {
     /// The controller.
     pub controller: &'a C,
     /// The reference.
-    pub reference: &'a AnyReference,
+    pub reference: &'a PathReference,
     /// The controller's model of the robot, for the input map (17).
     pub input_model: &'a RobotModel,
     /// Saturation and lag of the wheel drives.
@@ -123,7 +124,7 @@ impl<'a, C: Controller> ClosedLoop<'a, C> {
     pub fn new(
         plant: &'a Plant,
         controller: &'a C,
-        reference: &'a AnyReference,
+        reference: &'a PathReference,
         input_model: &'a RobotModel,
         actuator: Actuator,
     ) -> Self {

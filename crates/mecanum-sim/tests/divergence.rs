@@ -69,7 +69,7 @@ fn non_finite_state_stops_the_run_and_names_the_entry() {
         ..RunSettings::from_scenario(&scenario)
     };
     let plant = scenario.plant();
-    let reference = scenario.reference;
+    let reference = scenario.reference.clone();
     let model = scenario.robot_model();
     let (pose, velocity) = scenario.initial_state();
     let job = Job {

@@ -119,8 +119,9 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         args.allow_long,
     )?;
     let mut out = format!(
-        "# `mecanum check {}`: valid\n\nScenario `{}`: plant `{}`, dt = {} s, t_end = {} s, {}.\n",
+        "# `mecanum check {}`\n\n## The file is valid\n\nEvery value passes the checks that `run` applies, and the run takes {} steps. Scenario `{}`: plant `{}`, dt = {} s, t_end = {} s, {}.\n\n## What the theory says about these gains\n\nBounds and conditions from the paper's lemmas. They do not make the file invalid: a condition that does not hold means the paper's proof does not cover these gains, not that the run fails.\n",
         args.scenario.display(),
+        (scenario.simulation.t_end / scenario.simulation.dt).round(),
         scenario.name,
         scenario.plant.model.name(),
         scenario.simulation.dt,
@@ -141,7 +142,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     };
     for spec in scenario.controllers.iter() {
         let id = spec.id();
-        let heading = format!("\n## {} (`[{}.{id}]`)\n\n", id.label(), ControllerSet::KEY);
+        let heading = format!("\n### {} (`[{}.{id}]`)\n\n", id.label(), ControllerSet::KEY);
         match spec {
             ControllerSpec::FxafcG(s) | ControllerSpec::Fxafc(s) => {
                 out.push_str(&heading);

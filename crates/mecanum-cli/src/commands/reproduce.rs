@@ -159,7 +159,9 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         &records,
         &ClaimCriteria::for_scenarios(&scenarios[0], &scenarios[1], ss),
     );
-    let document = claims_document(&claims, &step_study_markdown(&records, &study), &failures);
+    // The study's section only when there is a study.
+    let study_table = (!study_jobs.is_empty()).then(|| step_study_markdown(&records, &study));
+    let document = claims_document(&claims, study_table.as_deref(), &failures);
     write_atomic(&args.out.join("claims.md"), document.as_bytes()).map_err(failed)?;
     let figures = write_figures(&args, &scenarios, &responses, ss)?;
 
@@ -299,6 +301,9 @@ fn run_paper(
 
 /// Runs the step-size study; failures are noted in `failures`.
 fn step_study(study_jobs: &[Job<'_>], failures: &mut Vec<String>) -> Vec<RunRecord> {
+    if study_jobs.is_empty() {
+        return Vec::new();
+    }
     run_all(study_jobs, "step study")
         .into_iter()
         .filter_map(|o| match o {

@@ -116,6 +116,20 @@ pub fn print_results(out: &Path, title: &str, results: &SweepResults) -> Result<
     let m = &results.manifest;
     sweep_figures(out, title, &results.rows, &m.controllers, &m.keys)
         .map_err(|e| CliError::Failed(e.to_string()))?;
-    print!("{}", results.summary);
+    // The summary table and the failures counted by reason; each failed
+    // run is listed in summary.md.
+    let brief = results
+        .summary
+        .split("\n## Failed runs")
+        .next()
+        .unwrap_or(&results.summary);
+    print!("{brief}");
+    let failed = results.rows.iter().filter(|r| !r.succeeded()).count();
+    if failed > 0 {
+        println!(
+            "\n{failed} failed runs are listed one by one in {}",
+            out.join(mecanum_sim::sweep::run::SUMMARY_MD).display()
+        );
+    }
     Ok(())
 }

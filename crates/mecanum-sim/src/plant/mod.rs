@@ -1,4 +1,4 @@
-//! Plant models of NOTES.md section 3, selectable per scenario.
+//! Plant models of docs/model.md §3, selectable per scenario.
 //!
 //! | kind | state | equations |
 //! |---|---|---|

@@ -5,7 +5,7 @@ use mecanum_control::kinematics::Heading;
 use nalgebra::{Vector3, Vector4};
 
 /// `d/dt (q, qdot)` with `M_q qddot = R J+^T (tau + d - D J+ R^T qdot)` and the
-/// constant `M_q = diag(m + 4 I_M/r^2, m + 4 I_M/r^2, Iz + 4 I_M L^2/r^2)` (NOTES.md section 3).
+/// constant `M_q = diag(m + 4 I_M/r^2, m + 4 I_M/r^2, Iz + 4 I_M L^2/r^2)` (docs/model.md §3).
 #[inline]
 pub fn rigid_body_derivative(
     model: &RobotModel,

@@ -18,7 +18,9 @@ pub mod recording;
 pub mod sampled;
 pub mod settings;
 
-use mecanum_control::{AnyReference, ControlError, Controller, RobotModel};
+use mecanum_control::{ControlError, Controller, RobotModel};
+
+use crate::path_reference::PathReference;
 use nalgebra::Vector3;
 
 pub use recording::{NoSink, TraceSink};
@@ -141,7 +143,7 @@ pub struct Job<'a> {
     /// The plant.
     pub plant: &'a Plant,
     /// The reference.
-    pub reference: &'a AnyReference,
+    pub reference: &'a PathReference,
     /// The controller's model, for (17).
     pub input_model: &'a RobotModel,
     /// Initial pose.

@@ -136,16 +136,20 @@ impl Scenario {
         };
         let deserializer = toml::Deserializer::parse(text)
             .map_err(|e| locate(String::new(), e.message().to_string(), e.span()))?;
-        let scenario: Scenario = serde_path_to_error::deserialize(deserializer).map_err(|e| {
-            let key = e.path().to_string();
-            let inner = e.into_inner();
-            let span = inner.span().or_else(|| key_span(text, &key));
-            locate(
-                if key == "." { String::new() } else { key },
-                with_suggestion(inner.message()),
-                span,
-            )
-        })?;
+        let mut scenario: Scenario =
+            serde_path_to_error::deserialize(deserializer).map_err(|e| {
+                let key = e.path().to_string();
+                let inner = e.into_inner();
+                let span = inner.span().or_else(|| key_span(text, &key));
+                locate(
+                    if key == "." { String::new() } else { key },
+                    with_suggestion(inner.message()),
+                    span,
+                )
+            })?;
+        // A pose table is read relative to the scenario file.
+        let base = Path::new(file).parent().unwrap_or(Path::new(""));
+        scenario.reference.load_table(base)?;
         scenario.validate().map_err(|(key, message)| {
             let span = key_span(text, &key);
             locate(key, message, span)

@@ -16,13 +16,14 @@ pub mod suggest;
 pub mod validate;
 
 use mecanum_control::error::Num;
-use mecanum_control::{AnyReference, PrescribedPerformance, RobotModel, RobotParameters};
+use mecanum_control::{PrescribedPerformance, RobotModel, RobotParameters};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 pub use controller_set::ControllerSet;
 pub use load::{
     MAX_FILE_BYTES, ScenarioError, key_span, key_span_in, line_column, read_input_file,
+    read_limited,
 };
 pub use suggest::with_suggestion;
 pub use validate::is_multiple;
@@ -30,6 +31,7 @@ pub use validate::is_multiple;
 use crate::actuator::Actuator;
 use crate::conditions::{MismatchSettings, SamplingSettings};
 use crate::controllers::{AnyController, ControllerId, ControllerSpec, LocatedProblem};
+use crate::path_reference::PathReference;
 use crate::sensor::SensorSettings;
 use crate::{Plant, PlantKind, ViscousFriction, WheelDisturbance};
 
@@ -55,9 +57,9 @@ pub struct Scenario {
     pub disturbance: WheelDisturbance,
     /// Initial pose and velocity of the robot.
     pub initial: InitialState,
-    /// The trajectory to track: `[reference.lemniscate]`, `[reference.circle]`
-    /// or `[reference.constant]`.
-    pub reference: AnyReference,
+    /// The trajectory to track: `[reference.lemniscate]`, `.circle`,
+    /// `.constant`, or a path of one's own, `.table` or `.waypoints`.
+    pub reference: PathReference,
     /// The controllers this scenario configures, one table each.
     pub controllers: ControllerSet,
     /// The wheel drives: torque limit, saturation mode and lag.

@@ -258,6 +258,32 @@ impl Scenario {
     }
 
     fn validate_reference(&self) -> Result<(), Problem> {
+        use crate::path_reference::PathReference;
+        let key = match &self.reference {
+            PathReference::Analytic(_) => "reference",
+            PathReference::Table { .. } => "reference.table.file",
+            PathReference::Waypoints { waypoints, path } => {
+                if path.is_none() {
+                    let (key, message) = waypoints.path().expect_err("no path: it failed");
+                    return bad(&format!("reference.waypoints.{key}"), message);
+                }
+                "reference.waypoints.t"
+            }
+        };
+        if let Some((a, b)) = self.reference.span() {
+            let t_end = self.simulation.t_end;
+            if a > 0.0 || b < t_end {
+                return bad(
+                    key,
+                    format!(
+                        "the path covers [{}, {}] s, but the run goes from 0 to t_end = {} s: the poses must span the run",
+                        Num(a),
+                        Num(b),
+                        Num(t_end)
+                    ),
+                );
+            }
+        }
         for t in [0.0, self.simulation.t_end] {
             let smp = self.reference.sample(t);
             if smp

@@ -229,6 +229,7 @@ impl Sweep {
         let (scenario_file, scenario_text) = read_base(path, &spec, &controllers, &src)?;
         let mut base: toml::Table = toml::from_str(&scenario_text)
             .map_err(|e| src.locate("scenario", format!("cannot parse the base scenario: {e}")))?;
+        anchor_pose_table(&mut base, &scenario_file);
         apply_overrides(&spec, &mut base, &src)?;
         let parameters = check_parameters(&spec, &base, &src)?;
         let mut fingerprint = Fnv::default();
@@ -251,6 +252,23 @@ impl Sweep {
     /// The swept keys, in order.
     pub fn keys(&self) -> Vec<String> {
         self.parameters.iter().map(|p| p.key.clone()).collect()
+    }
+}
+
+/// Makes a relative `reference.table.file` of the base scenario relative to
+/// the scenario's file, as loading the scenario on its own reads it.
+fn anchor_pose_table(base: &mut toml::Table, scenario_file: &Path) {
+    let Some(toml::Value::Table(reference)) = base.get_mut("reference") else {
+        return;
+    };
+    let Some(toml::Value::Table(table)) = reference.get_mut("table") else {
+        return;
+    };
+    if let Some(toml::Value::String(file)) = table.get_mut("file") {
+        if Path::new(file.as_str()).is_relative() {
+            let dir = scenario_file.parent().unwrap_or(Path::new(""));
+            *file = dir.join(file.as_str()).display().to_string();
+        }
     }
 }
 
@@ -394,11 +412,16 @@ pub fn build_scenario(table: &toml::Table) -> Result<Scenario, String> {
 
 /// [`build_scenario`] with the failing scenario key apart from the message.
 fn build_scenario_keyed(table: &toml::Table) -> Result<Scenario, (String, String)> {
-    let scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table.clone()))
-        .map_err(|e| {
+    let mut scenario: Scenario =
+        serde_path_to_error::deserialize(toml::Value::Table(table.clone())).map_err(|e| {
             let key = e.path().to_string();
             (key, with_suggestion(e.into_inner().message()))
         })?;
+    // The table's path was made absolute when the sweep was loaded.
+    scenario
+        .reference
+        .load_table(Path::new(""))
+        .map_err(|e| ("reference.table.file".to_string(), e.to_string()))?;
     scenario.validate()?;
     Ok(scenario)
 }

@@ -164,6 +164,7 @@ pub fn summary_markdown(
             q(&s.chattering_tv_rate),
         ));
     }
+    out.push_str(&failures_by_reason(failures));
     if !failures.is_empty() {
         out.push_str(
             "\n## Failed runs\n\n| sample | controller | status | reason |\n|---|---|---|---|\n",
@@ -181,9 +182,92 @@ pub fn summary_markdown(
     out
 }
 
+/// The failed runs counted by controller, status and reason, with the
+/// numbers of the reasons left out (`fxafc-g stopped at t = # s: tracking
+/// error on axis y left ...`): what a terminal shows of a sweep's failures.
+pub fn failures_by_reason(failures: &[&SweepRow]) -> String {
+    if failures.is_empty() {
+        return String::new();
+    }
+    let mut counts: std::collections::BTreeMap<(String, &str, String), usize> = Default::default();
+    for r in failures {
+        let reason = without_numbers(r.reason.as_deref().unwrap_or(""));
+        *counts
+            .entry((r.controller.to_string(), r.status.name(), reason))
+            .or_default() += 1;
+    }
+    let mut out = String::from(
+        "\n## Failures by reason\n\n| controller | status | reason (numbers left out) | runs |\n|---|---|---|---|\n",
+    );
+    for ((controller, status, reason), n) in counts {
+        out.push_str(&format!(
+            "| {controller} | {status} | {} | {n} |\n",
+            reason.replace('|', "\\|")
+        ));
+    }
+    out
+}
+
+/// `reason` with every number replaced by `#`.
+fn without_numbers(reason: &str) -> String {
+    let mut out = String::with_capacity(reason.len());
+    let mut chars = reason.chars().peekable();
+    let mut previous: Option<char> = None;
+    while let Some(c) = chars.next() {
+        let starts_number = c.is_ascii_digit()
+            || (c == '-'
+                && chars.peek().is_some_and(|d| d.is_ascii_digit())
+                && !previous.is_some_and(|p| p.is_alphanumeric()));
+        if starts_number && !previous.is_some_and(|p| p.is_alphabetic() || p == '_') {
+            while let Some(&d) = chars.peek() {
+                if d.is_ascii_digit() || d == '.' || d == 'e' || d == '-' || d == '+' {
+                    chars.next();
+                } else {
+                    break;
+                }
+            }
+            out.push('#');
+            previous = Some('#');
+        } else {
+            out.push(c);
+            previous = Some(c);
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn failures_are_counted_by_reason_without_their_numbers() {
+        assert_eq!(
+            without_numbers(
+                "fxafc-g stopped at t = 4.216000 s: axis y (|z| = 1.002101 >= 1), min -5.2e-1"
+            ),
+            "fxafc-g stopped at t = # s: axis y (|z| = # >= #), min #"
+        );
+        let row = |sample, reason: &str| SweepRow {
+            sample,
+            controller: ControllerId::FxafcG,
+            status: RunStatus::FunnelViolated,
+            reason: Some(reason.into()),
+            parameters: Default::default(),
+            metrics: None,
+        };
+        let rows = [
+            row(1, "left at t = 4.1 s"),
+            row(2, "left at t = 4.3 s"),
+            row(3, "diverged"),
+        ];
+        let table = failures_by_reason(&rows.iter().collect::<Vec<_>>());
+        assert!(
+            table.contains("| fxafc-g | funnel-violated | left at t = # s | 2 |"),
+            "{table}"
+        );
+        assert!(table.contains("| diverged | 1 |"), "{table}");
+    }
 
     #[test]
     fn type_7_quantiles() {
