@@ -154,7 +154,7 @@ pub fn ablation_markdown(rows: &[AblationRow]) -> String {
             steady(format!("{:.3}", m.torque.chattering_tv_rate)),
             steady(ratio(|m| m.torque.chattering_tv_rate)),
             m.torque.energy,
-            r.failure.as_deref().unwrap_or("completed"),
+            r.failure.as_deref().unwrap_or("completed").replace('|', "\\|"),
         ));
     }
     out

@@ -77,6 +77,11 @@ pub mod stsmc;
 #[cfg(test)]
 mod test_seed;
 
+/// The README's Rust block, compiled and run by `cargo test` (doctests).
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+struct ReadmeDoctests;
+
 pub use controller::{ControlEvaluation, Controller, Measurement, StateEntry, StateIndex};
 pub use dynamics::RobotModel;
 pub use error::{ControlError, ParameterError};
