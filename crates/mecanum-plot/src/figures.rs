@@ -1,11 +1,15 @@
-//! The paper's figures from the six responses.
+//! The paper's figures from the six responses, and the figures of one run.
+//!
+//! Errors are drawn as `|e|` on a log scale wherever the controllers differ
+//! by orders of magnitude (the steady state), with the funnel `eta(t)` of
+//! FXAFC-G; the torques with the +-limit dashed.
 
 use std::path::{Path, PathBuf};
 
 use mecanum_sim::{ControllerId, SimulationResponse, TraceSample};
 use plotters::style::RGBColor;
 
-use crate::panel::{Panel, PlotError, Series, render};
+use crate::panel::{Legend, Panel, PlotError, Series, render};
 
 /// Colours per controller and for the reference.
 const REFERENCE: RGBColor = RGBColor(0, 0, 0);
@@ -38,6 +42,7 @@ pub(crate) fn label(id: ControllerId) -> String {
 
 const AXES: [&str; 3] = ["x", "y", "theta"];
 const UNITS: [&str; 3] = ["m", "m", "rad"];
+const LIMIT: RGBColor = RGBColor(120, 120, 120);
 
 /// The responses of one scenario, in controller order.
 pub struct FigureSet<'a> {
@@ -47,30 +52,30 @@ pub struct FigureSet<'a> {
     pub disturbed: Vec<&'a SimulationResponse>,
 }
 
+/// The line of one run.
 fn series(
     r: &SimulationResponse,
     samples: &[TraceSample],
     f: impl Fn(&TraceSample) -> f64,
 ) -> Series {
-    Series {
-        markers: false,
-        label: label(r.controller),
-        color: controller_color(r.controller),
-        width: 2,
-        points: samples.iter().map(|s| (s.t, f(s))).collect(),
-    }
+    Series::line(
+        label(r.controller),
+        controller_color(r.controller),
+        2,
+        samples.iter().map(|s| (s.t, f(s))).collect(),
+    )
 }
 
+/// `+-eta` of the funnel, dashed grey (the lower one without a legend).
 fn funnel(samples: &[TraceSample], axis: usize) -> [Series; 2] {
-    let upper = Series {
-        markers: false,
-        label: "±eta (FXAFC-G)".into(),
-        color: FUNNEL,
-        width: 1,
-        points: samples.iter().map(|s| (s.t, s.bound[axis])).collect(),
-    };
+    let upper = Series::line(
+        "±eta, FXAFC-G's funnel",
+        FUNNEL,
+        1,
+        samples.iter().map(|s| (s.t, s.bound[axis])).collect(),
+    )
+    .dashed();
     let lower = Series {
-        markers: false,
         label: String::new(),
         points: upper.points.iter().map(|&(t, v)| (t, -v)).collect(),
         ..upper.clone()
@@ -78,63 +83,115 @@ fn funnel(samples: &[TraceSample], axis: usize) -> [Series; 2] {
     [upper, lower]
 }
 
-/// Fig. 2: XY trajectories with the reference.
+/// `eta` alone, for `|e|` panels.
+fn funnel_bound(samples: &[TraceSample], axis: usize) -> Series {
+    Series::line(
+        "eta, FXAFC-G's funnel",
+        FUNNEL,
+        1,
+        samples.iter().map(|s| (s.t, s.bound[axis])).collect(),
+    )
+    .dashed()
+}
+
+/// `+-limit` as two dashed lines over `[t0, t1]`.
+fn torque_limits(limit: f64, (t0, t1): (f64, f64)) -> [Series; 2] {
+    let upper = Series::line(
+        format!("±{limit} N m limit"),
+        LIMIT,
+        1,
+        vec![(t0, limit), (t1, limit)],
+    )
+    .dashed();
+    let lower = Series {
+        label: String::new(),
+        points: vec![(t0, -limit), (t1, -limit)],
+        ..upper.clone()
+    };
+    [upper, lower]
+}
+
+/// The XY paths, the reference dashed on top, the starts marked, and the
+/// reference's heading every 10 s.
 fn trajectory(runs: &[&SimulationResponse], title: &str) -> Panel {
-    let mut series = vec![];
+    let mut lines = vec![];
     if let Some(r) = runs.first() {
-        series.push(Series {
-            markers: false,
-            label: "reference (48)".into(),
-            color: REFERENCE,
-            width: 1,
-            points: r
-                .trace
-                .iter()
-                .map(|s| (s.reference[0], s.reference[1]))
-                .collect(),
-        });
+        // Heading arrows: a short segment along theta_d every 10 s.
+        let mut first = true;
+        for s in r
+            .trace
+            .iter()
+            .filter(|s| (s.t / 10.0 - (s.t / 10.0).round()).abs() < 1e-9)
+        {
+            let (x, y, th) = (s.reference[0], s.reference[1], s.reference[2]);
+            let len = 0.45;
+            lines.push(Series::line(
+                if first {
+                    "reference heading, every 10 s"
+                } else {
+                    ""
+                },
+                REFERENCE,
+                2,
+                vec![(x, y), (x + len * th.cos(), y + len * th.sin())],
+            ));
+            first = false;
+        }
     }
     for r in runs {
-        series.push(Series {
+        lines.push(Series {
             points: r.trace.iter().map(|s| (s.pose[0], s.pose[1])).collect(),
-            ..series_stub(r)
+            ..series(r, &[], |_| 0.0)
         });
+    }
+    if let Some(r) = runs.first() {
+        let path: Vec<(f64, f64)> = r
+            .trace
+            .iter()
+            .map(|s| (s.reference[0], s.reference[1]))
+            .collect();
+        lines.push(Series::line("reference path", REFERENCE, 2, path).dashed());
+        if let Some(s0) = r.trace.first() {
+            lines.push(Series {
+                markers: true,
+                ..Series::line("robot start", REFERENCE, 5, vec![(s0.pose[0], s0.pose[1])])
+            });
+            lines.push(Series {
+                markers: true,
+                ..Series::line(
+                    "reference start",
+                    RGBColor(120, 120, 120),
+                    5,
+                    vec![(s0.reference[0], s0.reference[1])],
+                )
+            });
+        }
     }
     Panel {
         title: title.into(),
         x_label: "x (m)".into(),
         y_label: "y (m)".into(),
-        series,
+        series: lines,
+        equal_aspect: true,
+        legend: Legend::UpperLeft,
         ..Default::default()
     }
 }
 
-fn series_stub(r: &SimulationResponse) -> Series {
-    Series {
-        markers: false,
-        label: label(r.controller),
-        color: controller_color(r.controller),
-        width: 2,
-        points: vec![],
-    }
-}
-
+/// A linear error panel with the funnel (clipped at the panel's edge).
 fn error_panel(
     runs: &[&SimulationResponse],
     axis: usize,
     title: String,
     x_range: Option<(f64, f64)>,
-    with_funnel: bool,
     y_range: Option<(f64, f64)>,
 ) -> Panel {
     let mut s: Vec<Series> = runs
         .iter()
         .map(|r| series(r, &r.trace, |t| t.error[axis]))
         .collect();
-    if with_funnel {
-        if let Some(r) = runs.first() {
-            s.extend(funnel(&r.trace, axis));
-        }
+    if let Some(r) = runs.first() {
+        s.extend(funnel(&r.trace, axis));
     }
     Panel {
         title,
@@ -143,6 +200,37 @@ fn error_panel(
         series: s,
         x_range,
         y_range,
+        legend: Legend::LowerRight,
+        ..Default::default()
+    }
+}
+
+/// `|e|` on a log scale with `eta`.
+fn abs_error_panel(
+    runs: &[&SimulationResponse],
+    axis: usize,
+    title: String,
+    x_range: Option<(f64, f64)>,
+) -> Panel {
+    let mut s: Vec<Series> = runs
+        .iter()
+        .map(|r| Series {
+            label: format!("|e| {}", label(r.controller)),
+            ..series(r, &r.trace, |t| t.error[axis].abs())
+        })
+        .collect();
+    if let Some(r) = runs.first() {
+        s.push(funnel_bound(&r.trace, axis));
+    }
+    Panel {
+        title,
+        x_label: "t (s)".into(),
+        y_label: format!("|e{}| ({}), log scale", axis + 1, UNITS[axis]),
+        series: s,
+        x_range,
+        y_log: true,
+        legend: Legend::UpperRight,
+        ..Default::default()
     }
 }
 
@@ -156,9 +244,14 @@ fn error_extent(runs: &[&SimulationResponse], axis: usize, t0: f64, t1: f64) -> 
         .max(1e-12)
 }
 
+/// Panel letters: (a), (b), ...
+fn letter(i: usize) -> char {
+    (b'a' + (i % 26) as u8) as char
+}
+
 /// One figure: file stem, title and a grid of panels.
 struct Figure {
-    name: &'static str,
+    name: String,
     title: String,
     panels: Vec<Panel>,
     cols: usize,
@@ -174,183 +267,371 @@ pub fn paper_figures(
     let nominal = &set.nominal;
     let disturbed = &set.disturbed;
     let t_end = nominal.first().map(|r| r.t_end).unwrap_or(100.0);
+    let limit = torque_limit(nominal);
     let mut figures = vec![
         fig2_trajectory(nominal),
         fig3_states(nominal),
-        fig4_torques(nominal),
+        fig4_torques(nominal, limit),
         fig5_errors(nominal, steady_state_from, t_end),
     ];
     if !disturbed.is_empty() {
         figures.push(fig6_disturbed(disturbed, steady_state_from, t_end));
         figures.push(fig_observers(disturbed, steady_state_from));
     }
+    write(figures, dir)
+}
+
+/// The figures of one run (`mecanum run`): the path, the errors with the
+/// funnel and the torques with the limit.
+pub fn run_figures(
+    r: &SimulationResponse,
+    dir: &Path,
+    steady_state_from: f64,
+    torque_limit: f64,
+) -> Result<Vec<PathBuf>, PlotError> {
+    let runs = [r];
+    let stem = format!("{}-{}", r.scenario, r.controller);
+    let name = |what: &str| format!("{stem}-{what}");
+    let t_end = r.t_end;
+    let mut errors = vec![];
+    for axis in 0..3 {
+        errors.push(error_panel(
+            &runs,
+            axis,
+            format!(
+                "({}) e{} transient, 0-{:.0} s (funnel clipped at the edge)",
+                letter(2 * axis),
+                axis + 1,
+                t_end.min(10.0)
+            ),
+            Some((0.0, t_end.min(10.0))),
+            Some(symmetric(
+                error_extent(&runs, axis, 0.0, t_end.min(10.0)) * 1.15,
+            )),
+        ));
+        errors.push(abs_error_panel(
+            &runs,
+            axis,
+            format!("({}) |e{}| whole run", letter(2 * axis + 1), axis + 1),
+            None,
+        ));
+    }
+    let figures = vec![
+        Figure {
+            name: name("path"),
+            title: format!("{} on {}: path", label(r.controller), r.scenario),
+            panels: vec![trajectory(&runs, "XY path")],
+            cols: 1,
+            size: (900, 700),
+        },
+        Figure {
+            name: name("errors"),
+            title: format!("{} on {}: tracking errors", label(r.controller), r.scenario),
+            panels: errors,
+            cols: 2,
+            size: (700, 320),
+        },
+        Figure {
+            name: name("torques"),
+            title: format!("{} on {}: wheel torques", label(r.controller), r.scenario),
+            panels: torque_panels(r, torque_limit, 0, steady_state_from),
+            cols: 3,
+            size: (560, 320),
+        },
+    ];
+    write(figures, dir)
+}
+
+fn write(figures: Vec<Figure>, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
     let mut written = Vec::new();
     for f in figures {
-        let stem = dir.join(f.name);
+        let stem = dir.join(&f.name);
         render(&stem, &f.title, &f.panels, f.cols, f.size)?;
         written.push(stem);
     }
     Ok(written)
 }
 
+/// The torque limit the runs were saturated at (the largest applied torque
+/// of a saturated run is the limit; 12 N m, the paper's, otherwise).
+fn torque_limit(runs: &[&SimulationResponse]) -> f64 {
+    runs.iter()
+        .filter(|r| r.metrics.torque.sat_fraction > 0.0)
+        .map(|r| r.metrics.torque.max_abs_tau)
+        .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))))
+        .unwrap_or(12.0)
+}
+
+fn symmetric(half: f64) -> (f64, f64) {
+    (-half, half)
+}
+
 /// Fig. 2: the XY path of every controller with the reference.
 fn fig2_trajectory(nominal: &[&SimulationResponse]) -> Figure {
     Figure {
-        name: "fig2-trajectory",
-        title: "Fig. 2: trajectory tracking, nominal scenario".into(),
+        name: "fig2-trajectory".into(),
+        title: "Fig. 2: trajectory tracking, nominal scenario (equal axis scales)".into(),
         panels: vec![trajectory(nominal, "XY path")],
         cols: 1,
-        size: (900, 700),
+        size: (900, 760),
     }
 }
 
-/// Fig. 3: x, y, theta against time with the reference.
+/// Fig. 3: x, y, theta against time with the reference, the whole run and
+/// the transient.
 fn fig3_states(nominal: &[&SimulationResponse]) -> Figure {
     let mut panels = vec![];
     for axis in 0..3 {
-        let mut s = vec![];
-        if let Some(r) = nominal.first() {
-            s.push(Series {
-                markers: false,
-                label: "reference".into(),
-                color: REFERENCE,
-                width: 1,
-                points: r.trace.iter().map(|t| (t.t, t.reference[axis])).collect(),
+        for (k, window) in [None, Some((0.0, 10.0))].into_iter().enumerate() {
+            let mut s: Vec<Series> = nominal
+                .iter()
+                .map(|r| series(r, &r.trace, |t| t.pose[axis]))
+                .collect();
+            // The reference last, dashed, so the controllers do not hide it.
+            if let Some(r) = nominal.first() {
+                s.push(
+                    Series::line(
+                        "reference",
+                        REFERENCE,
+                        2,
+                        r.trace.iter().map(|t| (t.t, t.reference[axis])).collect(),
+                    )
+                    .dashed(),
+                );
+            }
+            panels.push(Panel {
+                title: format!(
+                    "({}) {} against time{}",
+                    letter(2 * axis + k),
+                    AXES[axis],
+                    if window.is_some() {
+                        ", transient 0-10 s"
+                    } else {
+                        ""
+                    }
+                ),
+                x_label: "t (s)".into(),
+                y_label: format!("{} ({})", AXES[axis], UNITS[axis]),
+                series: s,
+                x_range: window,
+                legend: if window.is_some() {
+                    Legend::LowerRight
+                } else {
+                    Legend::LowerLeft
+                },
+                ..Default::default()
             });
         }
-        s.extend(
-            nominal
-                .iter()
-                .map(|r| series(r, &r.trace, |t| t.pose[axis])),
-        );
-        panels.push(Panel {
-            title: format!("{} against time", AXES[axis]),
-            x_label: "t (s)".into(),
-            y_label: format!("{} ({})", AXES[axis], UNITS[axis]),
-            series: s,
-            ..Default::default()
-        });
     }
     Figure {
-        name: "fig3-states",
+        name: "fig3-states".into(),
         title: "Fig. 3: tracking in x, y, theta (nominal)".into(),
         panels,
-        cols: 1,
-        size: (1100, 330),
+        cols: 2,
+        size: (700, 330),
     }
 }
 
-/// Fig. 4: wheel torques, the whole run and the detail window.
-fn fig4_torques(nominal: &[&SimulationResponse]) -> Figure {
-    let mut panels = vec![];
-    for r in nominal {
-        let wheel = |w: usize, samples: &[TraceSample]| Series {
-            markers: false,
-            label: format!("tau{}", w + 1),
-            color: WHEELS[w],
-            width: 1,
-            points: samples.iter().map(|s| (s.t, s.torque[w])).collect(),
-        };
-        panels.push(Panel {
-            title: format!("(a) {}: wheel torques", label(r.controller)),
+/// Wheel torques of one run: the whole run and the start-up burst (with the
+/// limit dashed), and the detail window recorded at every step.
+fn torque_panels(
+    r: &SimulationResponse,
+    limit: f64,
+    first: usize,
+    steady_state_from: f64,
+) -> Vec<Panel> {
+    let wheel = |w: usize, samples: &[TraceSample]| {
+        Series::line(
+            format!("tau{}", w + 1),
+            WHEELS[w],
+            1,
+            samples.iter().map(|s| (s.t, s.torque[w])).collect(),
+        )
+    };
+    let room = (-1.45 * limit, 1.45 * limit);
+    let t_end = r.t_end;
+    let with_limits = |samples: &[TraceSample], window: (f64, f64)| {
+        let mut s: Vec<Series> = (0..4).map(|w| wheel(w, samples)).collect();
+        s.extend(torque_limits(limit, window));
+        s
+    };
+    let start = (0.0, t_end.min(8.0));
+    let detail = if r.detail.is_empty() {
+        &r.trace
+    } else {
+        &r.detail
+    };
+    let (a, b) = (
+        detail.first().map(|s| s.t).unwrap_or(steady_state_from),
+        detail.last().map(|s| s.t).unwrap_or(t_end),
+    );
+    let detail_extent = detail
+        .iter()
+        .flat_map(|s| s.torque.iter())
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+        .max(1e-9);
+    let who = label(r.controller);
+    vec![
+        Panel {
+            title: format!("({}) {who}: whole run", letter(first)),
             x_label: "t (s)".into(),
             y_label: "tau (N m)".into(),
-            series: (0..4).map(|w| wheel(w, &r.trace)).collect(),
-            y_range: Some((-13.0, 13.0)),
+            series: with_limits(&r.trace, (0.0, t_end)),
+            y_range: Some(room),
+            legend: Legend::LowerRight,
             ..Default::default()
-        });
-        let detail = if r.detail.is_empty() {
-            &r.trace
-        } else {
-            &r.detail
-        };
-        let (a, b) = (
-            detail.first().map(|s| s.t).unwrap_or(0.0),
-            detail.last().map(|s| s.t).unwrap_or(1.0),
-        );
-        panels.push(Panel {
+        },
+        Panel {
             title: format!(
-                "(b) {}: zoom {a:.0}-{b:.0} s, every step",
-                label(r.controller)
+                "({}) {who}: start-up, 0-{:.0} s",
+                letter(first + 1),
+                start.1
             ),
             x_label: "t (s)".into(),
             y_label: "tau (N m)".into(),
-            series: (0..4).map(|w| wheel(w, detail)).collect(),
+            series: with_limits(
+                if r.detail.is_empty() || a > 0.0 {
+                    &r.trace
+                } else {
+                    detail
+                },
+                start,
+            ),
+            x_range: Some(start),
+            y_range: Some(room),
+            legend: Legend::LowerRight,
             ..Default::default()
-        });
-    }
+        },
+        Panel {
+            title: format!("({}) {who}: {a:.0}-{b:.0} s, every step", letter(first + 2)),
+            x_label: "t (s)".into(),
+            y_label: "tau (N m)".into(),
+            series: (0..4).map(|w| wheel(w, detail)).collect(),
+            x_range: Some((a, b)),
+            y_range: Some((-1.6 * detail_extent, 1.6 * detail_extent)),
+            ..Default::default()
+        },
+    ]
+}
+
+/// Fig. 4: wheel torques, the whole run, the start-up and the detail window.
+fn fig4_torques(nominal: &[&SimulationResponse], limit: f64) -> Figure {
+    let panels = nominal
+        .iter()
+        .enumerate()
+        .flat_map(|(k, r)| torque_panels(r, limit, 3 * k, 60.0))
+        .collect();
     Figure {
-        name: "fig4-torques",
-        title: "Fig. 4: wheel torques (nominal)".into(),
+        name: "fig4-torques".into(),
+        title: format!("Fig. 4: wheel torques (nominal), limit ±{limit} N m dashed"),
         panels,
-        cols: 2,
-        size: (800, 320),
+        cols: 3,
+        size: (560, 320),
     }
 }
 
-/// Fig. 5: errors with the funnel: transient zoom, whole run, steady state.
+/// Fig. 5: errors with the funnel: the transient (linear, funnel clipped),
+/// and |e| on a log scale over the whole run and in the steady state.
 fn fig5_errors(nominal: &[&SimulationResponse], steady_state_from: f64, t_end: f64) -> Figure {
     let mut panels = vec![];
     for axis in 0..3 {
-        let early = error_extent(nominal, axis, 0.0, 10.0) * 1.1;
-        panels.push(error_panel(
-            nominal,
-            axis,
-            format!("(a) e{} transient, 0-10 s", axis + 1),
-            Some((0.0, 10.0)),
-            true,
-            Some((-early, early)),
-        ));
-        panels.push(error_panel(
-            nominal,
-            axis,
-            format!("(b) e{} whole run", axis + 1),
-            None,
-            false,
-            None,
-        ));
-        let late = error_extent(nominal, axis, steady_state_from, t_end) * 1.2;
+        let early = error_extent(nominal, axis, 0.0, 10.0) * 1.15;
         panels.push(error_panel(
             nominal,
             axis,
             format!(
-                "(c) e{} steady state, t >= {steady_state_from:.0} s",
+                "({}) e{} transient, 0-10 s (funnel clipped at the edge)",
+                letter(3 * axis),
+                axis + 1
+            ),
+            Some((0.0, 10.0)),
+            Some(symmetric(early)),
+        ));
+        panels.push(abs_error_panel(
+            nominal,
+            axis,
+            format!("({}) |e{}| whole run", letter(3 * axis + 1), axis + 1),
+            None,
+        ));
+        panels.push(abs_error_panel(
+            nominal,
+            axis,
+            format!(
+                "({}) |e{}| steady state, t >= {steady_state_from:.0} s",
+                letter(3 * axis + 2),
                 axis + 1
             ),
             Some((steady_state_from, t_end)),
-            false,
-            Some((-late, late)),
         ));
     }
     Figure {
-        name: "fig5-errors",
-        title: "Fig. 5: tracking errors with the FXAFC-G funnel (nominal)".into(),
+        name: "fig5-errors".into(),
+        title: "Fig. 5: tracking errors with the FXAFC-G funnel eta (nominal)".into(),
         panels,
         cols: 3,
-        size: (620, 320),
+        size: (620, 330),
     }
 }
 
-/// Fig. 6: the disturbed scenario's path and steady-state errors.
+/// Fig. 6: the disturbed scenario: path, |e| (log) with the funnel, and the
+/// torques that reject the disturbance.
 fn fig6_disturbed(disturbed: &[&SimulationResponse], steady_state_from: f64, t_end: f64) -> Figure {
-    let mut panels = vec![trajectory(disturbed, "(a) XY path under disturbance")];
+    // The path's legend would cover it in this wide panel: it is Fig. 2's.
+    let mut path = trajectory(
+        disturbed,
+        "(a) XY path under disturbance (lines as in Fig. 2)",
+    );
+    for s in &mut path.series {
+        s.label.clear();
+    }
+    let mut panels = vec![path];
     for axis in 0..3 {
-        let late = error_extent(disturbed, axis, steady_state_from, t_end) * 1.2;
-        panels.push(error_panel(
+        panels.push(abs_error_panel(
             disturbed,
             axis,
-            format!("e{} steady state, t >= {steady_state_from:.0} s", axis + 1),
+            format!(
+                "({}) |e{}|, t >= {steady_state_from:.0} s",
+                letter(axis + 1),
+                axis + 1
+            ),
             Some((steady_state_from, t_end)),
-            false,
-            Some((-late, late)),
         ));
     }
+    let window = (steady_state_from, (steady_state_from + 5.0).min(t_end));
+    for (w, panel) in [0usize, 1].into_iter().enumerate() {
+        let s: Vec<Series> = disturbed
+            .iter()
+            .map(|r| series(r, &r.trace, move |t| t.torque[w]))
+            .collect();
+        let extent = disturbed
+            .iter()
+            .flat_map(|r| r.trace.iter())
+            .filter(|t| t.t >= window.0 && t.t <= window.1)
+            .map(|t| t.torque[w].abs())
+            .fold(0.0f64, f64::max)
+            .max(1e-9);
+        panels.push(Panel {
+            title: format!(
+                "({}) wheel {} torque, {:.0}-{:.0} s",
+                letter(4 + panel),
+                w + 1,
+                window.0,
+                window.1
+            ),
+            x_label: "t (s)".into(),
+            y_label: format!("tau{} (N m)", w + 1),
+            series: s,
+            x_range: Some(window),
+            y_range: Some(symmetric(1.5 * extent)),
+            ..Default::default()
+        });
+    }
     Figure {
-        name: "fig6-disturbed",
+        name: "fig6-disturbed".into(),
         title: "Fig. 6: tracking under d = [sin 5t, sin 4t, cos 5t, cos 4t] N m".into(),
         panels,
         cols: 2,
-        size: (800, 420),
+        size: (760, 400),
     }
 }
 
@@ -360,19 +641,16 @@ fn fig_observers(disturbed: &[&SimulationResponse], steady_state_from: f64) -> F
     let mut panels = vec![];
     for axis in 0..3 {
         for r in disturbed {
-            let truth = Series {
-                markers: false,
-                label: "true lumped".into(),
-                color: REFERENCE,
-                width: 1,
-                points: r
-                    .trace
+            let truth = Series::line(
+                "true lumped",
+                REFERENCE,
+                1,
+                r.trace
                     .iter()
                     .map(|s| (s.t, s.lumped_disturbance[axis]))
                     .collect(),
-            };
+            );
             let est = Series {
-                markers: false,
                 label: format!("dhat ({})", label(r.controller)),
                 ..series(r, &r.trace, |s| s.disturbance_estimate[axis])
             };
@@ -385,12 +663,12 @@ fn fig_observers(disturbed: &[&SimulationResponse], steady_state_from: f64) -> F
                 ),
                 series: vec![truth, est],
                 x_range: Some((w0, w1)),
-                y_range: None,
+                ..Default::default()
             });
         }
     }
     Figure {
-        name: "fig-observers",
+        name: "fig-observers".into(),
         title: "Observer estimates dhat against qddot - F(theta) qdot - taubar_applied (disturbed)"
             .into(),
         cols: disturbed.len().max(1),

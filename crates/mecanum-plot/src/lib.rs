@@ -9,6 +9,6 @@ pub mod figures;
 pub mod panel;
 pub mod sweep_figures;
 
-pub use figures::{FigureSet, paper_figures};
+pub use figures::{FigureSet, paper_figures, run_figures};
 pub use panel::{Panel, PlotError, Series};
 pub use sweep_figures::sweep_figures;

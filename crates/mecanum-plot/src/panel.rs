@@ -20,6 +20,49 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Draw the points as dots instead of joining them with a line.
     pub markers: bool,
+    /// Draw the line dashed.
+    pub dashed: bool,
+}
+
+impl Series {
+    /// A solid line.
+    pub fn line(
+        label: impl Into<String>,
+        color: RGBColor,
+        width: u32,
+        points: Vec<(f64, f64)>,
+    ) -> Self {
+        Series {
+            label: label.into(),
+            color,
+            width,
+            points,
+            markers: false,
+            dashed: false,
+        }
+    }
+
+    /// The same series, dashed.
+    pub fn dashed(self) -> Self {
+        Series {
+            dashed: true,
+            ..self
+        }
+    }
+}
+
+/// Where a panel's legend goes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Legend {
+    /// Upper right corner (the default).
+    #[default]
+    UpperRight,
+    /// Upper left corner.
+    UpperLeft,
+    /// Lower right corner.
+    LowerRight,
+    /// Lower left corner.
+    LowerLeft,
 }
 
 /// One chart: title, axis labels, lines, optional fixed ranges.
@@ -37,6 +80,12 @@ pub struct Panel {
     pub x_range: Option<(f64, f64)>,
     /// Fixed y range; default: the data's inside the x range, padded.
     pub y_range: Option<(f64, f64)>,
+    /// A logarithmic y axis (values <= 0 are left out; `y_range` in the data's units).
+    pub y_log: bool,
+    /// One unit is as long on both axes (the ranges grow to fit the panel).
+    pub equal_aspect: bool,
+    /// Where the legend goes.
+    pub legend: Legend,
 }
 
 /// A figure could not be drawn or written.
@@ -62,8 +111,118 @@ fn register_font() {
     });
 }
 
+/// `log10(y)` for a log axis, `None` where it has no value.
+fn to_axis(y: f64, log: bool) -> Option<f64> {
+    if !log {
+        return y.is_finite().then_some(y);
+    }
+    (y > 0.0 && y.is_finite()).then(|| y.log10())
+}
+
+/// The points in axis coordinates, split where a point has no value on a
+/// log axis (so no line is drawn across it).
+fn axis_runs(points: &[(f64, f64)], log: bool, x: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let mut runs = vec![Vec::new()];
+    for &(px, py) in points {
+        match to_axis(py, log) {
+            Some(v) if px >= x.0 && px <= x.1 => runs.last_mut().expect("one").push((px, v)),
+            _ => {
+                if !runs.last().expect("one").is_empty() {
+                    runs.push(Vec::new());
+                }
+            }
+        }
+    }
+    runs.retain(|r| !r.is_empty());
+    runs.into_iter().map(thin).collect()
+}
+
+/// The most points a line keeps: more are more than the pixels (a figure is
+/// at most about 2000 pixels wide), and thick lines of many tiny segments
+/// draw with ragged joins.
+const MAX_POINTS: usize = 2500;
+
+/// A long line thinned to about [`MAX_POINTS`]: of each run of `k` points
+/// the lowest and the highest are kept, in their order, so the envelope of a
+/// chattering signal stays what it is (every k-th point would alias it).
+fn thin(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    if points.len() <= MAX_POINTS {
+        return points;
+    }
+    let k = (2 * points.len()).div_ceil(MAX_POINTS);
+    let mut out = Vec::with_capacity(MAX_POINTS + 2);
+    for chunk in points.chunks(k) {
+        let (mut lo, mut hi) = (0, 0);
+        for (i, p) in chunk.iter().enumerate() {
+            if p.1 < chunk[lo].1 {
+                lo = i;
+            }
+            if p.1 > chunk[hi].1 {
+                hi = i;
+            }
+        }
+        let (a, b) = (lo.min(hi), lo.max(hi));
+        out.push(chunk[a]);
+        if b != a {
+            out.push(chunk[b]);
+        }
+    }
+    out
+}
+
+/// Cuts a polyline into dashes: on and off pieces of equal length, measured
+/// in fractions of the plot's width and height.
+fn dashes(points: &[(f64, f64)], span: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    const MAX_DASHES: f64 = 4000.0;
+    let norm = |a: (f64, f64), b: (f64, f64)| {
+        (((b.0 - a.0) / span.0).powi(2) + ((b.1 - a.1) / span.1).powi(2)).sqrt()
+    };
+    // A line far outside the plot (a funnel of 100 on a panel of 1e-8) is
+    // long in plot units: lengthen the dashes so there are never too many.
+    let total: f64 = points.windows(2).map(|w| norm(w[0], w[1])).sum();
+    if !total.is_finite() {
+        return vec![points.to_vec()];
+    }
+    let dash = (0.012f64).max(total / MAX_DASHES);
+    let mut out = Vec::new();
+    let mut current = Vec::new();
+    let (mut on, mut left) = (true, dash);
+    for w in points.windows(2) {
+        let (mut a, b) = (w[0], w[1]);
+        let mut length = norm(a, b);
+        if on && current.is_empty() {
+            current.push(a);
+        }
+        while length > left {
+            let f = left / length;
+            let cut = (a.0 + f * (b.0 - a.0), a.1 + f * (b.1 - a.1));
+            if on {
+                current.push(cut);
+                out.push(std::mem::take(&mut current));
+            } else {
+                current.push(cut);
+            }
+            on = !on;
+            length -= left;
+            left = dash;
+            a = cut;
+        }
+        left -= length;
+        if on {
+            current.push(b);
+        } else {
+            current.clear();
+        }
+    }
+    if on && current.len() > 1 {
+        out.push(current);
+    }
+    out
+}
+
 impl Panel {
     fn ranges(&self) -> ((f64, f64), (f64, f64)) {
+        let log = self.y_log;
         let all = self.series.iter().flat_map(|s| s.points.iter());
         let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
         for &(x, _) in all.clone() {
@@ -73,10 +232,13 @@ impl Panel {
         let (x0, x1) = self
             .x_range
             .unwrap_or(if x0 < x1 { (x0, x1) } else { (0.0, 1.0) });
-        let y = self.y_range.unwrap_or_else(|| {
+        let fixed = self
+            .y_range
+            .and_then(|(a, b)| Some((to_axis(a, log)?, to_axis(b, log)?)));
+        let y = fixed.unwrap_or_else(|| {
             let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
             for &(x, y) in all {
-                if x >= x0 && x <= x1 && y.is_finite() {
+                if let Some(y) = to_axis(y, log).filter(|_| x >= x0 && x <= x1) {
                     y0 = y0.min(y);
                     y1 = y1.max(y);
                 }
@@ -93,8 +255,36 @@ impl Panel {
         ((x0, x1), y)
     }
 
+    /// Grows the shorter range so that a unit is as long on both axes in
+    /// the plot area of `area`.
+    fn equalise<DB: DrawingBackend>(
+        area: &DrawingArea<DB, Shift>,
+        (x0, x1): (f64, f64),
+        (y0, y1): (f64, f64),
+    ) -> ((f64, f64), (f64, f64)) {
+        let (w, h) = area.dim_in_pixel();
+        let (pw, ph) = (
+            (w as f64 - 72.0 - 16.0).max(1.0),
+            (h as f64 - 38.0 - 40.0).max(1.0),
+        );
+        let (sx, sy) = ((x1 - x0) / pw, (y1 - y0) / ph);
+        if sx > sy {
+            let (c, half) = (0.5 * (y0 + y1), 0.5 * sx * ph);
+            ((x0, x1), (c - half, c + half))
+        } else {
+            let (c, half) = (0.5 * (x0 + x1), 0.5 * sy * pw);
+            ((c - half, c + half), (y0, y1))
+        }
+    }
+
     fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let ((x0, x1), (y0, y1)) = self.ranges();
+        let (x, y) = self.ranges();
+        let ((x0, x1), (y0, y1)) = if self.equal_aspect {
+            Self::equalise(area, x, y)
+        } else {
+            (x, y)
+        };
+        let log = self.y_log;
         let mut chart = ChartBuilder::on(area)
             .caption(&self.title, ("sans-serif", 17))
             .margin(8)
@@ -108,31 +298,51 @@ impl Panel {
             .y_desc(&self.y_label)
             .label_style(("sans-serif", 13))
             .axis_desc_style(("sans-serif", 14))
-            .y_label_formatter(&|v| format_tick(*v))
+            .y_label_formatter(&|v| {
+                if log {
+                    let x = 10f64.powf(*v);
+                    if (1e-3..1e4).contains(&x) {
+                        format_tick(x)
+                    } else {
+                        format!("{x:.0e}")
+                    }
+                } else {
+                    format_tick(*v)
+                }
+            })
             .x_label_formatter(&|v| format_tick(*v))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(|e| e.to_string())?;
         for s in &self.series {
             let color = s.color;
-            // Clip to the x range so zoomed panels do not draw outside.
-            let pts: Vec<(f64, f64)> = s
-                .points
-                .iter()
-                .copied()
-                .filter(|(x, y)| *x >= x0 && *x <= x1 && y.is_finite())
-                .collect();
+            // Clip to the x range so zoomed panels do not draw outside; on a
+            // log axis, break the line where a value is <= 0.
+            let runs = axis_runs(&s.points, log, (x0, x1));
             let drawn = if s.markers {
                 let size = s.width.max(2);
                 chart
                     .draw_series(
-                        pts.into_iter()
+                        runs.into_iter()
+                            .flatten()
                             .map(|p| Circle::new(p, size, color.mix(0.7).filled())),
                     )
                     .map_err(|e| e.to_string())?
             } else {
+                let pieces: Vec<Vec<(f64, f64)>> = if s.dashed {
+                    runs.iter()
+                        .flat_map(|r| dashes(r, (x1 - x0, y1 - y0)))
+                        .collect()
+                } else {
+                    runs
+                };
+                let style = color.stroke_width(s.width);
                 chart
-                    .draw_series(LineSeries::new(pts, color.stroke_width(s.width)))
+                    .draw_series(
+                        pieces
+                            .into_iter()
+                            .map(move |piece| PathElement::new(piece, style)),
+                    )
                     .map_err(|e| e.to_string())?
             };
             if !s.label.is_empty() {
@@ -144,7 +354,12 @@ impl Panel {
         if self.series.iter().any(|s| !s.label.is_empty()) {
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                .position(match self.legend {
+                    Legend::UpperRight => SeriesLabelPosition::UpperRight,
+                    Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+                    Legend::LowerRight => SeriesLabelPosition::LowerRight,
+                    Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
+                })
                 .label_font(("sans-serif", 13))
                 .background_style(WHITE.mix(0.85))
                 .border_style(RGBColor(150, 150, 150))
@@ -247,4 +462,35 @@ fn encode_png(rgb: &[u8], size: (u32, u32)) -> Result<Vec<u8>, String> {
     writer.write_image_data(rgb).map_err(|e| e.to_string())?;
     writer.finish().map_err(|e| e.to_string())?;
     Ok(bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_line_far_outside_the_plot_gives_a_bounded_number_of_dashes() {
+        // A funnel of 100 on a panel 1e-8 high (found with `run` of a path
+        // that starts on the reference: it took all the memory).
+        let pieces = dashes(&[(0.0, 0.0), (1.0, 100.0)], (1.0, 1e-8));
+        assert!(pieces.len() <= 2001, "{}", pieces.len());
+        let ordinary = dashes(&[(0.0, 0.0), (1.0, 1.0)], (1.0, 1.0));
+        assert!(ordinary.len() > 20, "{}", ordinary.len());
+    }
+
+    #[test]
+    fn thinning_keeps_the_envelope_of_a_chattering_line() {
+        let points: Vec<(f64, f64)> = (0..100_000)
+            .map(|k| (k as f64, if k % 2 == 0 { 1.0 } else { -1.0 }))
+            .collect();
+        let thinned = thin(points);
+        assert!(thinned.len() <= MAX_POINTS + 2);
+        assert!(thinned.iter().any(|p| p.1 == 1.0) && thinned.iter().any(|p| p.1 == -1.0));
+        // Every stretch still spans the whole +-1 range.
+        for w in thinned.chunks(2) {
+            if w.len() == 2 {
+                assert_eq!((w[0].1 - w[1].1).abs(), 2.0);
+            }
+        }
+    }
 }

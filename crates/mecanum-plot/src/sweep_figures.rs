@@ -7,8 +7,32 @@ use mecanum_sim::sweep::SweepRow;
 use plotters::style::RGBColor;
 
 use crate::figures::{controller_color, label};
-use crate::panel::{Panel, PlotError, Series, render};
+use crate::panel::{Legend, Panel, PlotError, Series, render};
 use mecanum_sim::ControllerId;
+
+/// The unit of a swept scenario key, from its last part.
+fn unit_of(key: &str) -> &'static str {
+    let last = key.rsplit('.').next().unwrap_or(key);
+    let last = last.split('[').next().unwrap_or(last);
+    if key.starts_with("mismatch.") {
+        return "scale, 1 = nominal";
+    }
+    match last {
+        "mass" => "kg",
+        "yaw_inertia" | "wheel_inertia" => "kg m^2",
+        "half_length" | "half_width" | "wheel_radius" => "m",
+        "amplitude" if key.starts_with("disturbance") => "N m",
+        "frequency" => "rad/s",
+        "phase" => "rad",
+        "base" | "nominal_friction" => "N m s/rad",
+        "pose_noise" | "pose_resolution" | "pose" => "m or rad",
+        "velocity_noise" | "velocity_resolution" => "m/s or rad/s",
+        "dt" | "t_end" | "time_constant" | "psi" => "s",
+        "rate" => "Hz",
+        "torque_limit" => "N m",
+        _ => "as in the scenario file",
+    }
+}
 
 fn log_ss_rmse(r: &SweepRow) -> Option<f64> {
     let v = r.metrics.as_ref()?.ss_rmse?;
@@ -48,6 +72,7 @@ pub fn sweep_figures(
                 width: 2,
                 points,
                 markers: false,
+                dashed: false,
             }
         })
         .collect();
@@ -85,6 +110,7 @@ pub fn sweep_figures(
                             .filter_map(|r| Some((*r.parameters.get(k)?, log_ss_rmse(r)?)))
                             .collect(),
                         markers: true,
+                        dashed: false,
                     })
                     .collect();
                 series.push(Series {
@@ -97,12 +123,27 @@ pub fn sweep_figures(
                         .filter_map(|r| Some((*r.parameters.get(k)?, failed_at)))
                         .collect(),
                     markers: true,
+                    dashed: false,
                 });
+                // Room below the data for the legend, so it covers neither the
+                // runs nor the failed-run row on top.
+                let bottom = rows
+                    .iter()
+                    .filter_map(log_ss_rmse)
+                    .fold(f64::INFINITY, f64::min);
+                let (bottom, top) = if bottom.is_finite() {
+                    (bottom, failed_at)
+                } else {
+                    (failed_at - 1.0, failed_at)
+                };
+                let span = (top - bottom).max(0.5);
                 Panel {
-                    title: format!("ss_rmse against {k}"),
-                    x_label: k.clone(),
+                    title: format!("ss_rmse against {k} (failed runs on the top row)"),
+                    x_label: format!("{k} ({})", unit_of(k)),
                     y_label: "log10 ss_rmse".into(),
                     series,
+                    y_range: Some((bottom - 0.55 * span, top + 0.1 * span)),
+                    legend: Legend::LowerRight,
                     ..Panel::default()
                 }
             })

@@ -64,6 +64,13 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     match run_scenario_into(&scenario, kind, &settings, trace.sink()) {
         Ok(r) => {
             trace.complete()?;
+            let figures = mecanum_plot::run_figures(
+                &r,
+                &args.out,
+                settings.steady_state_from,
+                settings.actuator.torque_limit,
+            )
+            .map_err(|e| CliError::Failed(e.to_string()))?;
             let record = RunRecord::of(&r);
             write_json(
                 &args.out.join("metrics.json"),
@@ -71,6 +78,11 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             )
             .map_err(failed)?;
             print!("{}", metrics_markdown(&[record]));
+            println!(
+                "wrote the trace, metrics.json and {} figures to {}",
+                figures.len(),
+                args.out.display()
+            );
             Ok(())
         }
         Err(f) => {
