@@ -2,6 +2,8 @@
 //! any number of threads; an interrupted `reproduce` leaves complete files or
 //! none (no temporary file, no truncated CSV).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -209,17 +211,7 @@ fn interrupted_reproduce_leaves_complete_files_or_none() {
 fn a_run_that_leaves_the_funnel_writes_a_partial_trace_and_its_reason() {
     let dir = temp_dir("partial");
     std::fs::create_dir_all(&dir).unwrap();
-    let text = include_str!("../../../scenarios/paper-nominal.toml")
-        .replacen(
-            "observer_input = \"applied\"",
-            "observer_input = \"command\"",
-            1,
-        )
-        .replace("t_end = 100.0", "t_end = 10.0")
-        .replace("dt = 1e-4", "dt = 1e-3")
-        .replace("detail_window = [60.0, 62.0]", "detail_window = [1.0, 2.0]")
-        .replace("steady_state_from = 20.0", "steady_state_from = 5.0");
-    std::fs::write(dir.join("s.toml"), text).unwrap();
+    std::fs::write(dir.join("s.toml"), common::failing_scenario()).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_mecanum"))
         .args(["run", "s.toml", "--controller", "fxafc-g", "--out", "out"])
         .current_dir(&dir)

@@ -2,35 +2,16 @@
 //! outside `--out` or over an input, one command per output directory, honest
 //! merges and exit codes. Each test is named after the defect it guards.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use std::path::Path;
+use std::process::Output;
 use std::time::{Duration, Instant};
 
-const NOMINAL: &str = include_str!("../../../scenarios/paper-nominal.toml");
+use common::{NOMINAL, failing_scenario, mecanum, stderr};
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mecanum-rel-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn mecanum(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mecanum"))
-        .args(args)
-        .current_dir(cwd)
-        .env("NO_COLOR", "1")
-        .output()
-        .unwrap()
-}
-
-/// stderr with miette's frame and line wrapping removed.
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr)
-        .replace(['│', '×'], " ")
-        .split_whitespace()
-        .collect::<Vec<_>>()
-        .join(" ")
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    common::temp_dir("rel", name)
 }
 
 /// A short scenario: 1 s at dt = 1e-3.
@@ -316,17 +297,7 @@ fn a_locked_output_directory_is_refused() {
 fn force_after_a_failed_run_leaves_only_the_partial_trace() {
     let dir = temp_dir("force-partial");
     std::fs::write(dir.join("ok.toml"), short()).unwrap();
-    let failing = NOMINAL
-        .replacen(
-            "observer_input = \"applied\"",
-            "observer_input = \"command\"",
-            1,
-        )
-        .replace("t_end = 100.0", "t_end = 10.0")
-        .replace("dt = 1e-4", "dt = 1e-3")
-        .replace("detail_window = [60.0, 62.0]", "detail_window = [1.0, 2.0]")
-        .replace("steady_state_from = 20.0", "steady_state_from = 5.0");
-    std::fs::write(dir.join("fail.toml"), failing).unwrap();
+    std::fs::write(dir.join("fail.toml"), failing_scenario()).unwrap();
     assert!(
         mecanum(&["run", "ok.toml", "--out", "out"], &dir)
             .status

@@ -1,34 +1,15 @@
 //! Your own trajectory: `[reference.table]` (a CSV of poses) and
 //! `[reference.waypoints]`, run, checked and swept like the lemniscate.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use common::{mecanum, stderr};
 
 const CUSTOM: &str = include_str!("../../../scenarios/custom-path.toml");
 const PATH_CSV: &str = include_str!("../../../scenarios/custom-path.csv");
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mecanum-path-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn mecanum(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mecanum"))
-        .args(args)
-        .current_dir(cwd)
-        .env("NO_COLOR", "1")
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr)
-        .replace(['│', '×'], " ")
-        .split_whitespace()
-        .collect::<Vec<_>>()
-        .join(" ")
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    common::temp_dir("path", name)
 }
 
 /// The shipped custom-path scenario at dt = 1e-3.
