@@ -43,6 +43,8 @@ pub(crate) fn label(id: ControllerId) -> String {
 const AXES: [&str; 3] = ["x", "y", "theta"];
 const UNITS: [&str; 3] = ["m", "m", "rad"];
 const LIMIT: RGBColor = RGBColor(120, 120, 120);
+/// The reference's heading ticks: apart from the reference's black.
+const HEADING: RGBColor = RGBColor(148, 103, 189);
 
 /// The responses of one scenario, in controller order.
 pub struct FigureSet<'a> {
@@ -131,8 +133,8 @@ fn trajectory(runs: &[&SimulationResponse], title: &str) -> Panel {
                 } else {
                     ""
                 },
-                REFERENCE,
-                2,
+                HEADING,
+                3,
                 vec![(x, y), (x + len * th.cos(), y + len * th.sin())],
             ));
             first = false;
