@@ -26,7 +26,7 @@ use mecanum_control::{AnyReference, Circle, ConstantPose, Lemniscate, Reference,
 use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use crate::scenario::{MAX_FILE_BYTES, ScenarioError, read_limited};
+use crate::scenario::{MAX_FILE_BYTES, ScenarioError, quoted, read_limited};
 use crate::spline::{Boundary, Knot, SplinePath};
 
 /// `[reference.table]`: poses from a CSV file.
@@ -201,10 +201,9 @@ fn parse_pose_table(
         let mut v = [0.0; 4];
         for (k, &col) in index.iter().enumerate() {
             let cell = record.get(col).unwrap_or("");
-            v[k] = cell.parse().map_err(|_| {
-                let shown: String = cell.chars().take(40).collect();
-                row(format!("{shown:?} is not a number"))
-            })?;
+            v[k] = cell
+                .parse()
+                .map_err(|_| row(format!("{} is not a number", quoted(cell))))?;
         }
         knots.push((v[0], [v[1], v[2], v[3]]));
         spans.push(start..end.max(start + 1));

@@ -16,6 +16,7 @@ use mecanum_control::integrate::{OdeSystem, Rk4, step_time};
 use nalgebra::{Vector3, Vector4};
 
 use crate::Plant;
+use crate::scenario::quoted;
 
 /// A torque log: rows `(t, tau1..tau4)` with strictly increasing, finite time.
 #[derive(Clone, Debug, PartialEq)]
@@ -75,18 +76,6 @@ pub enum TorqueLogError {
         /// Rows found.
         rows: usize,
     },
-}
-
-/// The most characters of a cell quoted in an error message.
-const QUOTED_CHARS: usize = 40;
-
-/// `cell` for a message: at most [`QUOTED_CHARS`] characters, with `...`.
-fn quoted(cell: &str) -> String {
-    let mut out: String = cell.chars().take(QUOTED_CHARS).collect();
-    if cell.chars().nth(QUOTED_CHARS).is_some() {
-        out.push_str("...");
-    }
-    format!("{out:?}")
 }
 
 /// One row of a torque log.

@@ -79,6 +79,19 @@ impl ScenarioError {
     }
 }
 
+/// The most characters of an input quoted in a message.
+pub const QUOTED_CHARS: usize = 40;
+
+/// Text from an input, for a message: quoted, and cut at [`QUOTED_CHARS`]
+/// characters (`"abc..."`), so a huge cell or name gives a short message.
+pub fn quoted(text: &str) -> String {
+    let mut out: String = text.chars().take(QUOTED_CHARS).collect();
+    if text.chars().nth(QUOTED_CHARS).is_some() {
+        out.push_str("...");
+    }
+    format!("{out:?}")
+}
+
 /// Reads a scenario or sweep file, refusing files over [`MAX_FILE_BYTES`].
 /// The limit is applied while reading, so a device or a pipe that never ends
 /// (`/dev/zero`) is refused after [`MAX_FILE_BYTES`] bytes too.

@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 
 pub use controller_set::ControllerSet;
 pub use load::{
-    MAX_FILE_BYTES, ScenarioError, key_span, key_span_in, line_column, read_input_file,
+    MAX_FILE_BYTES, ScenarioError, key_span, key_span_in, line_column, quoted, read_input_file,
     read_limited,
 };
 pub use suggest::with_suggestion;

@@ -102,12 +102,11 @@ impl Scenario {
         if first_ok && n.len() <= 64 && n.chars().all(allowed) {
             return Ok(());
         }
-        let shown: String = n.chars().take(40).collect();
         bad(
             "name",
             format!(
-                "{shown:?}{} is not a valid scenario name: it names the output files, so it may hold only letters, digits, `-`, `_` and `.`, start with a letter or digit, and have at most 64 characters (no `/`, no spaces)",
-                if n.chars().count() > 40 { "..." } else { "" }
+                "{} is not a valid scenario name: it names the output files, so it may hold only letters, digits, `-`, `_` and `.`, start with a letter or digit, and have at most 64 characters (no `/`, no spaces)",
+                super::quoted(n)
             ),
         )
     }
