@@ -13,15 +13,20 @@
 //!
 //! ## The model
 //!
-//! With pose $q = (x, y, \theta)$, wheel speeds $w \in \mathbb{R}^4$ and
-//! $R(\theta)$ the body-to-world rotation,
+//! With pose `q = (x, y, theta)`, wheel speeds `w` (4) and `R(theta)` the
+//! body-to-world rotation:
 //!
-//! $$\dot q = R(\theta) J w, \qquad M \dot w + D(t) w = \tau_{sat} + d(t) \tag{15}$$
+//! ```text
+//! qdot = R(theta) J w,      M wdot + D(t) w = tau_sat + d(t)              (10)-(15)
+//! M    = J^T diag(m, m, Iz) J + I_M I4
+//! ```
 //!
-//! with $M = J^\top \mathrm{diag}(m, m, I_z) J + I_M I_4$. Mapping the 3-D
-//! command through $\tau = M J^+ R(\theta)^\top \bar\tau$ (17) gives the design model
+//! Mapping the 3-D command through `tau = M J+ R(theta)^T taubar` (17) gives
+//! the design model
 //!
-//! $$\ddot q = F(\theta) \dot q + \bar\tau + \bar d, \qquad F(\theta) = -R J M^{-1} D J^+ R^\top. \tag{18}$$
+//! ```text
+//! qddot = F(theta) qdot + taubar + dbar,   F(theta) = -R J M^-1 D J+ R^T   (18)
+//! ```
 //!
 //! ## The controllers
 //!

@@ -3,6 +3,24 @@
 //! The simulator of **mecanum**: plant models, friction and disturbance
 //! signals, scenario files, the closed-loop runner, the response object,
 //! metrics and writers. Built on the `no_std` core `mecanum-control`.
+//!
+//! A run in a few lines: load a scenario file ([`Scenario::load`]), run one
+//! of its controllers ([`run_scenario`], or [`run_scenario_with`] with other
+//! [`RunSettings`]) and read the [`SimulationResponse`]: its trace rows and
+//! its [`Metrics`].
+//!
+//! ```no_run
+//! use mecanum_sim::{ControllerId, Scenario, run_scenario};
+//!
+//! let scenario = Scenario::load("scenarios/paper-nominal.toml".as_ref()).unwrap();
+//! let response = run_scenario(&scenario, ControllerId::FxafcG).unwrap();
+//! println!("steady-state RMSE {:e}", response.metrics.overall.ss_rmse);
+//! ```
+//!
+//! A controller of one's own runs through [`runner::simulate`] with a
+//! [`runner::Job`] (see `examples/own_controller.rs`). The scenario file's
+//! tables are described in [`scenario`]; the equations and every project
+//! choice in the repository's `docs/model.md`.
 #![deny(missing_docs)]
 
 pub mod disturbance;
