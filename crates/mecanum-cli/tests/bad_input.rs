@@ -1,25 +1,14 @@
 //! Every bad input of issue #6: exit code 2, a message naming the file, line,
 //! column and key with what is wrong and what is allowed, and nothing written.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-const NOMINAL: &str = include_str!("../../../scenarios/paper-nominal.toml");
+use std::path::PathBuf;
+
+use common::{NOMINAL, mecanum, stderr};
 
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mecanum-bad-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn mecanum(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mecanum"))
-        .args(args)
-        .current_dir(cwd)
-        .env("NO_COLOR", "1")
-        .output()
-        .unwrap()
+    common::temp_dir("bad", name)
 }
 
 /// Replaces the first line starting with `key =` (after `section` if given).
@@ -49,22 +38,12 @@ fn set(text: &str, section: Option<&str>, key: &str, value: &str) -> String {
     out.join("\n") + "\n"
 }
 
-/// The report with miette's line wrapping undone: box characters removed and
-/// whitespace runs collapsed.
-fn normalised(stderr: &[u8]) -> String {
-    String::from_utf8_lossy(stderr)
-        .replace(['│', '×'], " ")
-        .split_whitespace()
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
 /// Runs `mecanum run` on the text and checks exit 2, the words and that nothing was written.
 fn refused(name: &str, text: &str, words: &[&str]) {
     let dir = temp_dir(name);
     std::fs::write(dir.join("s.toml"), text).unwrap();
     let out = mecanum(&["run", "s.toml", "--out", "out"], &dir);
-    let stderr = normalised(&out.stderr);
+    let stderr = stderr(&out);
     assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
     assert!(
         stderr.contains("s.toml:") && stderr.matches(':').count() >= 3,
@@ -522,7 +501,7 @@ fn sweep_refused(name: &str, sweep: &str, extra_args: &[&str], words: &[&str]) {
     let mut args = vec!["sweep", "sweep.toml", "--out", "out"];
     args.extend_from_slice(extra_args);
     let out = mecanum(&args, &dir);
-    let stderr = normalised(&out.stderr);
+    let stderr = stderr(&out);
     assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
     for w in words {
         assert!(stderr.contains(w), "{name}: `{w}` missing from:\n{stderr}");
@@ -626,7 +605,7 @@ fn huge_files_are_refused_before_reading() {
     text.push_str(&format!("\n# {}\n", "x".repeat(17 * 1024 * 1024)));
     std::fs::write(dir.join("s.toml"), text).unwrap();
     let out = mecanum(&["run", "s.toml", "--out", "out"], &dir);
-    let stderr = normalised(&out.stderr);
+    let stderr = stderr(&out);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("at most 16777216 bytes"), "{stderr}");
     assert!(!dir.join("out").exists());

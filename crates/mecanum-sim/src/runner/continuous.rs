@@ -49,7 +49,9 @@ pub(crate) fn simulate_continuous<C: Controller>(
         let recording = recorder.at(k, t);
         if recording.any() {
             let sample = trace_sample(job.plant, &x, rk4.k1_mut(n), &stage, bound, error);
-            recorder.push(recording, sample)?;
+            if let Err(e) = recorder.push(recording, sample) {
+                return Err(recorder.fail(e));
+            }
         }
         if k == steps {
             break;

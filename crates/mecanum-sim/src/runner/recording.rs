@@ -146,21 +146,19 @@ impl<'a> Recorder<'a> {
         }
     }
 
-    /// Records the step's sample where `recording` says.
+    /// Records the step's sample where `recording` says; a row the sink
+    /// cannot take is [`RunError::Output`].
     pub(crate) fn push(
         &mut self,
         recording: Recording,
         sample: TraceSample,
-    ) -> Result<(), Box<RunFailure>> {
+    ) -> Result<(), RunError> {
         if recording.trace {
-            if let Err(e) = self.sink.push(&sample) {
-                let error = RunError::Output {
-                    controller: self.response.controller,
-                    t: sample.t,
-                    message: e.to_string(),
-                };
-                return Err(self.fail_boxed(error));
-            }
+            self.sink.push(&sample).map_err(|e| RunError::Output {
+                controller: self.response.controller,
+                t: sample.t,
+                message: e.to_string(),
+            })?;
             self.keep(sample);
         }
         if recording.detail {
@@ -196,26 +194,11 @@ impl<'a> Recorder<'a> {
     }
 
     /// A stopped run: the error and what was recorded until then.
-    pub(crate) fn fail(mut self, error: RunError) -> Box<RunFailure> {
-        self.fail_boxed(error)
-    }
-
-    fn fail_boxed(&mut self, error: RunError) -> Box<RunFailure> {
-        let controller = self.response.controller;
-        let mut partial = std::mem::replace(
-            &mut self.response,
-            SimulationResponse {
-                scenario: String::new(),
-                controller,
-                dt: 0.0,
-                t_end: 0.0,
-                trace: Vec::new(),
-                detail: Vec::new(),
-                metrics: Default::default(),
-            },
-        );
-        partial.metrics = self.metrics.finish(self.started.elapsed().as_secs_f64());
-        Box::new(RunFailure { error, partial })
+    pub(crate) fn fail(self, error: RunError) -> Box<RunFailure> {
+        Box::new(RunFailure {
+            error,
+            partial: self.finish(),
+        })
     }
 }
 

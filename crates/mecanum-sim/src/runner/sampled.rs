@@ -174,7 +174,9 @@ pub(crate) fn simulate_sampled<C: Controller>(
         if recording.any() {
             let stage = StageSample::new(t, measurement, reference, evaluation, &command, torque);
             let sample = trace_sample(plant, &xp, rk4.k1_mut(np), &stage, bound, error);
-            recorder.push(recording, sample)?;
+            if let Err(e) = recorder.push(recording, sample) {
+                return Err(recorder.fail(e));
+            }
         }
         if k == steps {
             break;
