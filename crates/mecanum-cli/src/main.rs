@@ -25,6 +25,8 @@ enum Command {
     Reproduce(commands::reproduce::Args),
     /// Run one scenario with one controller.
     Run(commands::run::Args),
+    /// Run any controllers on any scenarios: one metrics table and overlay figures.
+    Compare(commands::compare::Args),
     /// Drive a plant open-loop with a logged torque time series.
     Replay(commands::replay::Args),
     /// Run FXAFC-G with one part changed at a time and tabulate the metrics.
@@ -45,6 +47,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Reproduce(args) => commands::reproduce::execute(args),
         Command::Run(args) => commands::run::execute(args),
+        Command::Compare(args) => commands::compare::execute(args),
         Command::Replay(args) => commands::replay::execute(args),
         Command::Ablate(args) => commands::ablate::execute(args),
         Command::Sweep(args) => commands::sweep::execute(args),

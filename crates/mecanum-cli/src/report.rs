@@ -112,6 +112,8 @@ pub fn claims_document(claims: &[Claim], step_study: Option<&str>, failures: &[S
 pub struct AblationRow {
     /// Variant name.
     pub name: &'static str,
+    /// The controller it runs.
+    pub controller: mecanum_sim::ControllerId,
     /// What it changes.
     pub change: String,
     /// Its metrics (up to the failure, if it failed).
@@ -155,6 +157,73 @@ pub fn ablation_markdown(rows: &[AblationRow]) -> String {
             steady(ratio(|m| m.torque.chattering_tv_rate)),
             m.torque.energy,
             r.failure.as_deref().unwrap_or("completed").replace('|', "\\|"),
+        ));
+    }
+    out
+}
+
+/// One row of `mecanum compare`'s table: a run's record and why it stopped, if it did.
+pub struct CompareRow {
+    /// Labels and metrics (up to the stop, for a run that stopped).
+    pub record: mecanum_sim::claims::RunRecord,
+    /// Why the run stopped early, if it did.
+    pub failure: Option<String>,
+}
+
+/// The comparison table: accuracy, whether the prescribed funnel was kept
+/// and how far and how long a controller widened its own, and the torques.
+pub fn compare_markdown(rows: &[CompareRow]) -> String {
+    let mut out = String::from(
+        "| scenario | controller | dt (s) | outcome | ss_rmse | settle (s) | prescribed funnel kept | max rho/eta | time widened (s) | back to eta at (s) | max abs tau_cmd (N m) | saturated | TV rate (N m/s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for row in rows {
+        let r = &row.record;
+        let m = &r.metrics;
+        let widest = m
+            .axes
+            .iter()
+            .map(|a| a.widening.max_ratio)
+            .fold(1.0, f64::max);
+        let widened_for = m
+            .axes
+            .iter()
+            .map(|a| a.widening.time_widened)
+            .fold(0.0, f64::max);
+        let returned = if m.axes.iter().any(|a| a.widening.widened_at_end) {
+            "not by the end".to_string()
+        } else {
+            m.axes
+                .iter()
+                .filter_map(|a| a.widening.returned_at)
+                .fold(None, |acc: Option<f64>, t| {
+                    Some(acc.map_or(t, |a| a.max(t)))
+                })
+                .map_or("-".into(), |t| format!("{t:.3}"))
+        };
+        let (outcome, steady) = match &row.failure {
+            None => ("completed".to_string(), true),
+            Some(f) => (format!("stopped: {}", f.replace('|', "\\|")), false),
+        };
+        let if_steady = |v: String| if steady { v } else { "-".into() };
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.3} | {} | {} | {:.2}% | {} |\n",
+            r.scenario,
+            r.controller,
+            r.dt,
+            outcome,
+            if_steady(format!("{:.3e}", m.overall.ss_rmse)),
+            if_steady(opt(m.overall.settle_time)),
+            if m.overall.prescribed_funnel_kept {
+                "yes"
+            } else {
+                "**no**"
+            },
+            fixed(widest, 3),
+            widened_for,
+            returned,
+            fixed(m.torque.max_abs_tau_cmd, 1),
+            100.0 * m.torque.sat_fraction,
+            if_steady(fixed(m.torque.chattering_tv_rate, 3)),
         ));
     }
     out

@@ -488,7 +488,8 @@ fn unknown_names() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
-        stderr.contains("unknown controller") && stderr.contains("fxafc-g, fxafc or stsmc"),
+        stderr.contains("unknown controller")
+            && stderr.contains("fxafc-g, fxafc, stsmc or fxafc-gs"),
         "{stderr}"
     );
     assert!(!dir.join("out").exists());

@@ -84,6 +84,22 @@ pub trait ControlEvaluation: Copy {
     fn command(&self) -> Vector3<f64>;
     /// The observer's disturbance estimate `dhat`.
     fn disturbance_estimate(&self) -> Vector3<f64>;
+    /// The funnel the controller enforced at this evaluation, beside the one
+    /// prescribed, if it can widen its funnel ([`crate::FxafcGs`]). `None`
+    /// (the default) for controllers whose funnel, if any, is the prescribed one.
+    fn funnel(&self) -> Option<FunnelSample> {
+        None
+    }
+}
+
+/// The prescribed funnel `eta_i(t)` and the funnel `rho_i(t) >= eta_i(t)` a
+/// controller actually enforced, per axis (m, m, rad).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FunnelSample {
+    /// `eta_i(t)`, the prescribed funnel (8).
+    pub prescribed: Vector3<f64>,
+    /// `rho_i(t)`, the funnel enforced (`|e_i| < rho_i`).
+    pub actual: Vector3<f64>,
 }
 
 /// A trajectory-tracking controller as a dynamic system.

@@ -111,6 +111,17 @@ pub enum ParameterError {
         /// The supported maximum.
         max: usize,
     },
+    /// A value that must lie strictly between two bounds does not.
+    OutsideInterval {
+        /// The parameter's name.
+        name: ParameterName,
+        /// The value given.
+        value: f64,
+        /// The lower bound (excluded).
+        low: f64,
+        /// The upper bound (excluded).
+        high: f64,
+    },
     /// A caller-provided state buffer has the wrong length.
     StateLength {
         /// Length given.
@@ -201,6 +212,18 @@ impl fmt::Display for ParameterError {
                 f,
                 "fuzzy grid has {rules} rules (the product of the set counts); at most {max} are supported, since each rule adds 3 adaptive weights to the controller state and its RK4 buffers"
             ),
+            ParameterError::OutsideInterval {
+                name,
+                value,
+                low,
+                high,
+            } => write!(
+                f,
+                "`{name}` must lie strictly between {} and {}, got {}",
+                Num(low),
+                Num(high),
+                Num(value)
+            ),
             ParameterError::StateLength { given, required } => {
                 write!(f, "state buffer has length {given}, {required} required")
             }
@@ -223,6 +246,7 @@ impl ParameterError {
             | ParameterError::NotFinite { name }
             | ParameterError::ExponentRange { name, .. }
             | ParameterError::ExponentRelation { name, .. }
+            | ParameterError::OutsideInterval { name, .. }
             | ParameterError::IllConditioned { name, .. } => Some(name),
             ParameterError::NotHurwitz { gains, values, .. } => {
                 Some(if values.0 > 0.0 { gains.1 } else { gains.0 })

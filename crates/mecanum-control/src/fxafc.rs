@@ -120,7 +120,8 @@ pub struct FxafcEvaluation {
     pub disturbance_estimate: Vector3<f64>,
     /// `e_1..e_3`.
     pub tracking_error: Vector3<f64>,
-    /// `e_4..e_6 = x_j - alpha_i`.
+    /// `e_4..e_6 = x_j - alpha_i`, less FXAFC-GS's anti-windup state if
+    /// any: the error that drives the adaptation (32).
     pub velocity_error: Vector3<f64>,
     /// `alpha_1..alpha_3` (24).
     pub virtual_control: Vector3<f64>,
@@ -219,31 +220,38 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
         &state[WEIGHTS + axis * self.rules..WEIGHTS + (axis + 1) * self.rules]
     }
 
-    /// The virtual control `alpha` (24) and the transformed error terms `(v sigma)`.
+    /// The prescribed funnel's `(eta_i(t), etadot_i(t))` per axis (8), if
+    /// the transform is on. The three funnels are usually equal: (8) is
+    /// evaluated once per distinct funnel.
+    #[inline]
+    pub fn prescribed_bounds(&self, t: f64) -> Option<FunnelBounds> {
+        let f = self.funnel.as_ref()?;
+        let mut bounds = [(0.0, 0.0); 3];
+        for i in 0..3 {
+            bounds[i] = if i > 0 && f[i] == f[i - 1] {
+                bounds[i - 1]
+            } else {
+                f[i].bound(t)
+            };
+        }
+        Some(bounds)
+    }
+
+    /// The virtual control `alpha` (24) and the transformed error terms
+    /// `(v sigma)` against the funnel `bounds` (none: FXAFC's plain feedback).
     #[inline]
     fn virtual_control(
         &self,
-        t: f64,
         e: &Vector3<f64>,
         reference: &ReferenceSample,
+        bounds: Option<&FunnelBounds>,
     ) -> Result<(Vector3<f64>, Vector3<f64>), ControlError> {
         let g = &self.gains;
         let mut alpha = Vector3::zeros();
         let mut v_sigma = Vector3::zeros();
-        // The three funnels are usually equal: evaluate (8) once per distinct funnel.
-        let mut bounds = [(0.0, 0.0); 3];
-        if let Some(f) = &self.funnel {
-            for i in 0..3 {
-                bounds[i] = if i > 0 && f[i] == f[i - 1] {
-                    bounds[i - 1]
-                } else {
-                    f[i].bound(t)
-                };
-            }
-        }
         for i in 0..3 {
-            match &self.funnel {
-                Some(_) => {
+            match bounds {
+                Some(bounds) => {
                     let (eta, eta_dot) = bounds[i];
                     let tr = PrescribedPerformance::transform(e[i], eta, i)?;
                     let v = tr.transformed;
@@ -262,7 +270,67 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
         }
         Ok((alpha, v_sigma))
     }
+
+    /// The output map (24), (30), (31) against the funnel `bounds` (the
+    /// prescribed one for FXAFC-G, none for FXAFC, a widened one for
+    /// [`crate::FxafcGs`]). The velocity error that drives the adaptation
+    /// (32) is `e_j - compensation_j` (FXAFC-GS's anti-windup state; zero
+    /// for FXAFC-G and FXAFC, which leaves every bit of the result
+    /// unchanged); (31) uses `e_j` itself. `state` is this
+    /// controller's state (the first [`Controller::state_dimension`] entries).
+    #[inline]
+    pub fn evaluate_with(
+        &self,
+        state: &[f64],
+        reference: &ReferenceSample,
+        measurement: &Measurement,
+        bounds: Option<&FunnelBounds>,
+        compensation: &Vector3<f64>,
+    ) -> Result<FxafcEvaluation, ControlError> {
+        measurement.check_finite()?;
+        let g = &self.gains;
+        let e = measurement.pose - reference.pose;
+        let (alpha, v_sigma) = self.virtual_control(&e, reference, bounds)?;
+        let v = &measurement.velocity;
+        let basis = self.basis.evaluate(&[measurement.pose.z, v.x, v.y, v.z]);
+        let r = self.rules;
+        let w = &state[WEIGHTS..WEIGHTS + 3 * r];
+        let dots = basis.dot3(&w[..r], &w[r..2 * r], &w[2 * r..]);
+        let mut command = Vector3::zeros();
+        let mut velocity_error = Vector3::zeros();
+        let mut filter_rate = Vector3::zeros();
+        let mut fuzzy_estimate = Vector3::zeros();
+        let mut dhat = Vector3::zeros();
+        for i in 0..3 {
+            filter_rate[i] = (alpha[i] - state[FILTER + i]) / g.psi; // (30)
+            let ej = v[i] - alpha[i];
+            velocity_error[i] = ej - compensation[i];
+            fuzzy_estimate[i] = dots[i];
+            dhat[i] = state[DHAT + i];
+            command[i] = -v_sigma[i] - fuzzy_estimate[i] - dhat[i] + filter_rate[i]
+                - g.a_velocity[i] * ej
+                - g.b_velocity[i] * g.power.apply(ej); // (31)
+        }
+        if !command.iter().all(|c| c.is_finite()) {
+            return Err(ControlError::NonFinite {
+                what: "FXAFC command (31)",
+            });
+        }
+        Ok(FxafcEvaluation {
+            command,
+            disturbance_estimate: dhat,
+            tracking_error: e,
+            velocity_error,
+            virtual_control: alpha,
+            filter_rate,
+            fuzzy_estimate,
+            basis,
+        })
+    }
 }
+
+/// `(rho_i, rhodot_i)` per axis: the funnel (24) and (20)-(21) use.
+pub type FunnelBounds = [(f64, f64); 3];
 
 impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
     type Evaluation = FxafcEvaluation;
@@ -311,7 +379,8 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
                 }
             }
         }
-        let (alpha, _) = self.virtual_control(t0, &e, reference)?;
+        let bounds = self.prescribed_bounds(t0);
+        let (alpha, _) = self.virtual_control(&e, reference, bounds.as_ref())?;
         state.fill(0.0); // thetahat(0) = 0, dhat(0) = 0
         for i in 0..3 {
             state[FILTER + i] = alpha[i]; // alphabar(0) = alpha(0)
@@ -328,45 +397,14 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
         reference: &ReferenceSample,
         measurement: &Measurement,
     ) -> Result<FxafcEvaluation, ControlError> {
-        measurement.check_finite()?;
-        let g = &self.gains;
-        let e = measurement.pose - reference.pose;
-        let (alpha, v_sigma) = self.virtual_control(t, &e, reference)?;
-        let v = &measurement.velocity;
-        let basis = self.basis.evaluate(&[measurement.pose.z, v.x, v.y, v.z]);
-        let r = self.rules;
-        let w = &state[WEIGHTS..WEIGHTS + 3 * r];
-        let dots = basis.dot3(&w[..r], &w[r..2 * r], &w[2 * r..]);
-        let mut command = Vector3::zeros();
-        let mut velocity_error = Vector3::zeros();
-        let mut filter_rate = Vector3::zeros();
-        let mut fuzzy_estimate = Vector3::zeros();
-        let mut dhat = Vector3::zeros();
-        for i in 0..3 {
-            filter_rate[i] = (alpha[i] - state[FILTER + i]) / g.psi; // (30)
-            let ej = v[i] - alpha[i];
-            velocity_error[i] = ej;
-            fuzzy_estimate[i] = dots[i];
-            dhat[i] = state[DHAT + i];
-            command[i] = -v_sigma[i] - fuzzy_estimate[i] - dhat[i] + filter_rate[i]
-                - g.a_velocity[i] * ej
-                - g.b_velocity[i] * g.power.apply(ej); // (31)
-        }
-        if !command.iter().all(|c| c.is_finite()) {
-            return Err(ControlError::NonFinite {
-                what: "FXAFC command (31)",
-            });
-        }
-        Ok(FxafcEvaluation {
-            command,
-            disturbance_estimate: dhat,
-            tracking_error: e,
-            velocity_error,
-            virtual_control: alpha,
-            filter_rate,
-            fuzzy_estimate,
-            basis,
-        })
+        let bounds = self.prescribed_bounds(t);
+        self.evaluate_with(
+            state,
+            reference,
+            measurement,
+            bounds.as_ref(),
+            &Vector3::zeros(),
+        )
     }
 
     #[inline]

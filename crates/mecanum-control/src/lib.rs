@@ -31,6 +31,9 @@
 //! ## The controllers
 //!
 //! * [`Fxafc`] with a funnel: FXAFC-G, (24), (30)-(33); without: FXAFC.
+//! * [`FxafcGs`]: FXAFC-G that keeps a hard funnel under the torque limit
+//!   (an anti-windup state and a funnel that widens only while the drive
+//!   saturates; not in the paper, docs/model.md §11).
 //! * [`Stsmc`]: the super-twisting baseline (a reconstruction, docs/model.md §7).
 //!
 //! Each is a dynamic system ([`Controller`]): its state lives in a caller-owned
@@ -71,6 +74,7 @@ pub mod fuzzy;
 #[cfg(feature = "serde")]
 pub mod fuzzy_serde;
 pub mod fxafc;
+pub mod fxafc_gs;
 pub mod integrate;
 pub mod kinematics;
 pub mod math;
@@ -87,11 +91,14 @@ mod test_seed;
 #[doc = include_str!("../../../README.md")]
 struct ReadmeDoctests;
 
-pub use controller::{ControlEvaluation, Controller, Measurement, StateEntry, StateIndex};
+pub use controller::{
+    ControlEvaluation, Controller, FunnelSample, Measurement, StateEntry, StateIndex,
+};
 pub use dynamics::RobotModel;
 pub use error::{ControlError, ParameterError};
 pub use fuzzy::{FuzzyBasis, MembershipSets};
-pub use fxafc::{Fxafc, FxafcEvaluation, FxafcGains};
+pub use fxafc::{FunnelBounds, Fxafc, FxafcEvaluation, FxafcGains};
+pub use fxafc_gs::{FxafcGs, FxafcGsEvaluation, SaturationAwareness};
 pub use kinematics::MecanumKinematics;
 pub use observer::{ExtendedStateObserver, Fxeso, LinearEso, Observer, ObserverInput};
 pub use params::RobotParameters;

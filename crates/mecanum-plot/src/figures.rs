@@ -13,8 +13,8 @@ use crate::panel::{Legend, Panel, PlotError, Series, render};
 
 /// Colours per controller and for the reference.
 const REFERENCE: RGBColor = RGBColor(0, 0, 0);
-const FUNNEL: RGBColor = RGBColor(150, 150, 150);
-const WHEELS: [RGBColor; 4] = [
+pub(crate) const FUNNEL: RGBColor = RGBColor(150, 150, 150);
+pub(crate) const WHEELS: [RGBColor; 4] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -41,7 +41,7 @@ pub(crate) fn label(id: ControllerId) -> String {
 }
 
 const AXES: [&str; 3] = ["x", "y", "theta"];
-const UNITS: [&str; 3] = ["m", "m", "rad"];
+pub(crate) const UNITS: [&str; 3] = ["m", "m", "rad"];
 const LIMIT: RGBColor = RGBColor(120, 120, 120);
 /// The reference's heading ticks: apart from the reference's black.
 const HEADING: RGBColor = RGBColor(148, 103, 189);
@@ -55,7 +55,7 @@ pub struct FigureSet<'a> {
 }
 
 /// The line of one run.
-fn series(
+pub(crate) fn series(
     r: &SimulationResponse,
     samples: &[TraceSample],
     f: impl Fn(&TraceSample) -> f64,
@@ -69,7 +69,7 @@ fn series(
 }
 
 /// `+-eta` of the funnel, dashed grey (the lower one without a legend).
-fn funnel(samples: &[TraceSample], axis: usize) -> [Series; 2] {
+pub(crate) fn funnel(samples: &[TraceSample], axis: usize) -> [Series; 2] {
     let upper = Series::line(
         "±eta, FXAFC-G's funnel",
         FUNNEL,
@@ -86,7 +86,7 @@ fn funnel(samples: &[TraceSample], axis: usize) -> [Series; 2] {
 }
 
 /// `eta` alone, for `|e|` panels.
-fn funnel_bound(samples: &[TraceSample], axis: usize) -> Series {
+pub(crate) fn funnel_bound(samples: &[TraceSample], axis: usize) -> Series {
     Series::line(
         "eta, FXAFC-G's funnel",
         FUNNEL,
@@ -97,7 +97,7 @@ fn funnel_bound(samples: &[TraceSample], axis: usize) -> Series {
 }
 
 /// `+-limit` as two dashed lines over `[t0, t1]`.
-fn torque_limits(limit: f64, (t0, t1): (f64, f64)) -> [Series; 2] {
+pub(crate) fn torque_limits(limit: f64, (t0, t1): (f64, f64)) -> [Series; 2] {
     let upper = Series::line(
         format!("±{limit} N m limit"),
         LIMIT,
@@ -237,7 +237,7 @@ fn abs_error_panel(
 }
 
 /// Largest |e| of any run on `axis` for t in `[t0, t1]`, for symmetric zoom ranges.
-fn error_extent(runs: &[&SimulationResponse], axis: usize, t0: f64, t1: f64) -> f64 {
+pub(crate) fn error_extent(runs: &[&SimulationResponse], axis: usize, t0: f64, t1: f64) -> f64 {
     runs.iter()
         .flat_map(|r| r.trace.iter())
         .filter(|s| s.t >= t0 && s.t <= t1)
@@ -247,17 +247,17 @@ fn error_extent(runs: &[&SimulationResponse], axis: usize, t0: f64, t1: f64) -> 
 }
 
 /// Panel letters: (a), (b), ...
-fn letter(i: usize) -> char {
+pub(crate) fn letter(i: usize) -> char {
     (b'a' + (i % 26) as u8) as char
 }
 
 /// One figure: file stem, title and a grid of panels.
-struct Figure {
-    name: String,
-    title: String,
-    panels: Vec<Panel>,
-    cols: usize,
-    size: (u32, u32),
+pub(crate) struct Figure {
+    pub(crate) name: String,
+    pub(crate) title: String,
+    pub(crate) panels: Vec<Panel>,
+    pub(crate) cols: usize,
+    pub(crate) size: (u32, u32),
 }
 
 /// Writes every figure into `dir`; returns the files' stems.
@@ -344,7 +344,7 @@ pub fn run_figures(
     write(figures, dir)
 }
 
-fn write(figures: Vec<Figure>, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
+pub(crate) fn write(figures: Vec<Figure>, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
     let mut written = Vec::new();
     for f in figures {
         let stem = dir.join(&f.name);
@@ -364,7 +364,7 @@ fn torque_limit(runs: &[&SimulationResponse]) -> f64 {
         .unwrap_or(12.0)
 }
 
-fn symmetric(half: f64) -> (f64, f64) {
+pub(crate) fn symmetric(half: f64) -> (f64, f64) {
     (-half, half)
 }
 

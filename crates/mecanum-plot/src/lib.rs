@@ -1,14 +1,16 @@
 //! # mecanum-plot
 //!
 //! Figures (PNG and SVG) built from [`mecanum_sim::SimulationResponse`]s and
-//! nothing else: the paper's Figs. 2-6, an observer figure, and the figures
-//! of a Monte Carlo sweep.
+//! nothing else: the paper's Figs. 2-6, an observer figure, the figures of a
+//! comparison of controllers, and the figures of a Monte Carlo sweep.
 #![deny(missing_docs)]
 
+pub mod compare_figures;
 pub mod figures;
 pub mod panel;
 pub mod sweep_figures;
 
+pub use compare_figures::compare_figures;
 pub use figures::{FigureSet, paper_figures, run_figures};
 pub use panel::{Panel, PlotError, Series};
 pub use sweep_figures::sweep_figures;

@@ -10,6 +10,14 @@
 //! | `observer-command` | the observer is fed the unsaturated command instead of the applied torque |
 //! | `direction-preserving` | the torque vector is scaled as a whole instead of saturated per wheel |
 //!
+//! A scenario with a `[controllers.fxafc-gs]` table gets two rows more, run
+//! with their own controller:
+//!
+//! | variant | change |
+//! |---|---|
+//! | `saturation-aware` | FXAFC-GS as configured |
+//! | `saturation-aware-off` | FXAFC-GS's table run as FXAFC-G: no anti-windup state, no widening |
+//!
 //! Every variant is a complete scenario, validated like one read from a file.
 
 use mecanum_control::{LinearEso, Observer, ObserverInput};
@@ -25,6 +33,8 @@ pub struct Ablation {
     pub name: &'static str,
     /// What is changed, in words.
     pub change: String,
+    /// The controller the variant runs.
+    pub controller: ControllerId,
     /// The scenario with FXAFC-G changed.
     pub scenario: Scenario,
 }
@@ -51,14 +61,22 @@ pub enum AblationError {
 pub fn ablations(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
     let g = fxafc_spec(base, ControllerId::FxafcG).ok_or(AblationError::NoFxafcG)?;
     let mut out = Vec::new();
-    let mut variant = |name: &'static str, change: String, edit: &dyn Fn(&mut Scenario)| {
+    let mut run_variant = |name: &'static str,
+                           controller: ControllerId,
+                           change: String,
+                           edit: &dyn Fn(&mut Scenario)| {
         let mut scenario = base.clone();
         edit(&mut scenario);
         out.push(Ablation {
             name,
             change,
+            controller,
             scenario,
         });
+    };
+    let saturation_aware = fxafc_spec(base, ControllerId::FxafcGs).cloned();
+    let mut variant = |name: &'static str, change: String, edit: &dyn Fn(&mut Scenario)| {
+        run_variant(name, ControllerId::FxafcG, change, edit)
     };
     variant("baseline", "none".into(), &|_| {});
     variant(
@@ -106,6 +124,24 @@ pub fn ablations(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
         "torque vector scaled as a whole at the limit".into(),
         &|s: &mut Scenario| s.actuator.saturation = SaturationMode::DirectionPreserving,
     );
+    if let Some(gs) = saturation_aware {
+        run_variant(
+            "saturation-aware",
+            ControllerId::FxafcGs,
+            "FXAFC-GS as configured".into(),
+            &|_| {},
+        );
+        run_variant(
+            "saturation-aware-off",
+            ControllerId::FxafcG,
+            "FXAFC-GS's table run as FXAFC-G (no anti-windup, no widening)".into(),
+            &|s: &mut Scenario| {
+                let mut spec = gs.clone();
+                spec.saturation = None;
+                s.controllers.insert(ControllerSpec::FxafcG(spec));
+            },
+        );
+    }
     for a in &out {
         a.scenario
             .validate()
@@ -121,7 +157,9 @@ pub fn ablations(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
 /// The FXAFC table of FXAFC-G or FXAFC, if the scenario has it.
 fn fxafc_spec(s: &Scenario, id: ControllerId) -> Option<&FxafcSpec> {
     match s.controllers.get(id)? {
-        ControllerSpec::FxafcG(spec) | ControllerSpec::Fxafc(spec) => Some(spec),
+        ControllerSpec::FxafcG(spec)
+        | ControllerSpec::Fxafc(spec)
+        | ControllerSpec::FxafcGs(spec) => Some(spec),
         ControllerSpec::Stsmc(_) => None,
     }
 }

@@ -18,6 +18,11 @@ pub const PAPER_NOMINAL: &str = include_str!("../../../scenarios/paper-nominal.t
 /// The paper's scenario B, as shipped in `scenarios/paper-disturbed.toml`.
 pub const PAPER_DISTURBED: &str = include_str!("../../../scenarios/paper-disturbed.toml");
 
+/// Scenario B with FXAFC-GS beside the paper's three controllers, as
+/// shipped in `scenarios/beyond/wheel-space-disturbed.toml`.
+pub const BEYOND_DISTURBED: &str =
+    include_str!("../../../scenarios/beyond/wheel-space-disturbed.toml");
+
 /// Scenario A parsed from the embedded text.
 pub fn paper_nominal() -> Scenario {
     Scenario::from_toml(PAPER_NOMINAL, "scenarios/paper-nominal.toml")
@@ -60,6 +65,15 @@ high = 1.1
         .map_err(|e| std::io::Error::other(e.to_string()))
 }
 
+/// Scenario B with every controller ([`BEYOND_DISTURBED`]) parsed from the embedded text.
+pub fn beyond_disturbed() -> Scenario {
+    Scenario::from_toml(
+        BEYOND_DISTURBED,
+        "scenarios/beyond/wheel-space-disturbed.toml",
+    )
+    .expect("shipped scenario is valid")
+}
+
 /// One controller of scenario B, with the joint state of a run at `t = 2 s`
 /// (weights and observer states away from their initial zeros).
 pub struct LoopFixture {
@@ -82,9 +96,10 @@ pub struct LoopFixture {
 }
 
 impl LoopFixture {
-    /// The fixture for one controller, advanced to `t = 2 s` at `dt = 1e-3`.
+    /// The fixture for one controller (any of [`ControllerId::ALL`], from
+    /// [`beyond_disturbed`]), advanced to `t = 2 s` at `dt = 1e-3`.
     pub fn new(id: ControllerId) -> Self {
-        let scenario = paper_disturbed();
+        let scenario = beyond_disturbed();
         let plant = scenario.plant();
         let reference = scenario.reference.clone();
         let model = scenario.robot_model();

@@ -28,9 +28,10 @@ use std::fmt;
 use std::str::FromStr;
 
 use mecanum_control::{
-    ControlError, ControlEvaluation, Controller, FuzzyBasis, Fxafc, FxafcEvaluation, FxafcGains,
-    Measurement, Observer, ObserverInput, ParameterError, PrescribedPerformance, ReferenceSample,
-    RobotModel, Stsmc, StsmcEvaluation, StsmcGains,
+    ControlError, ControlEvaluation, Controller, FunnelSample, FuzzyBasis, Fxafc, FxafcEvaluation,
+    FxafcGains, FxafcGs, FxafcGsEvaluation, Measurement, Observer, ObserverInput, ParameterError,
+    PrescribedPerformance, ReferenceSample, RobotModel, SaturationAwareness, Stsmc,
+    StsmcEvaluation, StsmcGains,
 };
 use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
@@ -49,29 +50,34 @@ pub enum ControllerId {
     Fxafc,
     /// STSMC: the observer-based super-twisting sliding-mode baseline.
     Stsmc,
+    /// FXAFC-GS: FXAFC-G that keeps a hard funnel under the torque limit
+    /// (not in the paper; [`mecanum_control::FxafcGs`]).
+    FxafcGs,
     /// A controller of the caller's own, by its name (used in file names:
     /// letters, digits, `-` and `_`).
     Custom(&'static str),
 }
 
 impl ControllerId {
-    /// Every controller with a scenario table, in the paper's order (the
-    /// order of runs and tables).
-    pub const ALL: [ControllerId; 3] = [
+    /// Every controller with a scenario table: the paper's three in the
+    /// paper's order, then this project's (the order of runs and tables).
+    pub const ALL: [ControllerId; 4] = [
         ControllerId::FxafcG,
         ControllerId::Fxafc,
         ControllerId::Stsmc,
+        ControllerId::FxafcGs,
     ];
 
     /// The names of [`ControllerId::ALL`].
-    pub const NAMES: &'static [&'static str] = &["fxafc-g", "fxafc", "stsmc"];
+    pub const NAMES: &'static [&'static str] = &["fxafc-g", "fxafc", "stsmc", "fxafc-gs"];
 
-    /// `fxafc-g`, `fxafc`, `stsmc`, or a custom controller's name.
+    /// `fxafc-g`, `fxafc`, `stsmc`, `fxafc-gs`, or a custom controller's name.
     pub fn name(self) -> &'static str {
         match self {
             ControllerId::FxafcG => "fxafc-g",
             ControllerId::Fxafc => "fxafc",
             ControllerId::Stsmc => "stsmc",
+            ControllerId::FxafcGs => "fxafc-gs",
             ControllerId::Custom(name) => name,
         }
     }
@@ -89,7 +95,7 @@ impl ControllerId {
             .unwrap_or(Self::ALL.len())
     }
 
-    /// The names, for messages: `fxafc-g, fxafc or stsmc`.
+    /// The names, for messages: `fxafc-g, fxafc, stsmc or fxafc-gs`.
     pub fn choices() -> String {
         match Self::NAMES.split_last() {
             Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
@@ -162,6 +168,8 @@ pub enum ControllerSpec {
     Fxafc(FxafcSpec),
     /// `[controllers.stsmc]`.
     Stsmc(StsmcSpec),
+    /// `[controllers.fxafc-gs]`: as FXAFC-G, with a `saturation` table.
+    FxafcGs(FxafcSpec),
 }
 
 /// FXAFC-G / FXAFC: everything [`Fxafc::new`] takes. Paper: Eqs. (24), (30)-(33), Table 1.
@@ -181,6 +189,10 @@ pub struct FxafcSpec {
     /// The fuzzy sets (default 3 per input at {-1, 0, 1}, spread 1: 81 rules).
     #[serde(default)]
     pub fuzzy: Option<FuzzyBasis>,
+    /// FXAFC-GS only: its saturation awareness (default
+    /// [`SaturationAwareness::DEFAULT`]); refused in the other tables.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub saturation: Option<SaturationAwareness>,
 }
 
 /// STSMC: everything [`Stsmc::new`] takes besides the robot model (the
@@ -206,6 +218,7 @@ impl ControllerSpec {
             ControllerSpec::FxafcG(_) => ControllerId::FxafcG,
             ControllerSpec::Fxafc(_) => ControllerId::Fxafc,
             ControllerSpec::Stsmc(_) => ControllerId::Stsmc,
+            ControllerSpec::FxafcGs(_) => ControllerId::FxafcGs,
         }
     }
 
@@ -221,13 +234,16 @@ impl ControllerSpec {
             ControllerId::FxafcG => ControllerSpec::FxafcG(FxafcSpec::deserialize(deserializer)?),
             ControllerId::Fxafc => ControllerSpec::Fxafc(FxafcSpec::deserialize(deserializer)?),
             ControllerId::Stsmc => ControllerSpec::Stsmc(StsmcSpec::deserialize(deserializer)?),
+            ControllerId::FxafcGs => ControllerSpec::FxafcGs(FxafcSpec::deserialize(deserializer)?),
         })
     }
 
     /// Serialises the table without its name (the name is its key in `[controllers]`).
     pub fn serialize_table<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         match self {
-            ControllerSpec::FxafcG(s) | ControllerSpec::Fxafc(s) => s.serialize(serializer),
+            ControllerSpec::FxafcG(s) | ControllerSpec::Fxafc(s) | ControllerSpec::FxafcGs(s) => {
+                s.serialize(serializer)
+            }
             ControllerSpec::Stsmc(s) => s.serialize(serializer),
         }
     }
@@ -235,7 +251,9 @@ impl ControllerSpec {
     /// The prescribed funnel, if the controller has one.
     pub fn funnel(&self) -> Option<PrescribedPerformance> {
         match self {
-            ControllerSpec::FxafcG(s) | ControllerSpec::Fxafc(s) => s.funnel,
+            ControllerSpec::FxafcG(s) | ControllerSpec::Fxafc(s) | ControllerSpec::FxafcGs(s) => {
+                s.funnel
+            }
             ControllerSpec::Stsmc(_) => None,
         }
     }
@@ -245,8 +263,12 @@ impl ControllerSpec {
     pub fn build(&self, model: &RobotModel) -> Result<AnyController, LocatedProblem> {
         match self {
             ControllerSpec::FxafcG(s) | ControllerSpec::Fxafc(s) => {
+                s.refuse_saturation()?;
                 s.build().map(|c| AnyController::Fxafc(Box::new(c)))
             }
+            ControllerSpec::FxafcGs(s) => s
+                .build_saturation_aware()
+                .map(|c| AnyController::FxafcGs(Box::new(c))),
             ControllerSpec::Stsmc(s) => s.build(model).map(|c| AnyController::Stsmc(Box::new(c))),
         }
     }
@@ -292,6 +314,42 @@ impl FxafcSpec {
     }
 }
 
+impl FxafcSpec {
+    /// FXAFC-GS: the FXAFC-G of this table with its saturation awareness;
+    /// the funnel is required.
+    pub fn build_saturation_aware(&self) -> Result<FxafcGs, LocatedProblem> {
+        let fxafc_g = self.build()?;
+        let Some(funnel) = self.funnel else {
+            return Err((
+                "funnel".into(),
+                "FXAFC-GS needs a `funnel` table: the funnel it keeps".into(),
+            ));
+        };
+        let awareness = self.saturation.unwrap_or_default();
+        awareness.validate().map_err(|e| located("saturation", e))?;
+        FxafcGs::new(
+            *fxafc_g.gains(),
+            [funnel; 3],
+            *fxafc_g.basis(),
+            self.observer,
+            self.observer_input,
+            awareness,
+        )
+        .map_err(|e| located("", e))
+    }
+
+    /// Fails if a table other than `[controllers.fxafc-gs]` has a `saturation` table.
+    fn refuse_saturation(&self) -> Result<(), LocatedProblem> {
+        match self.saturation {
+            None => Ok(()),
+            Some(_) => Err((
+                "saturation".into(),
+                "only [controllers.fxafc-gs] takes a `saturation` table".into(),
+            )),
+        }
+    }
+}
+
 impl StsmcSpec {
     /// The controller on the nominal robot `model`, each part checked at its own key.
     pub fn build(&self, model: &RobotModel) -> Result<Stsmc, LocatedProblem> {
@@ -330,6 +388,8 @@ pub enum AnyController {
     Fxafc(Box<Fxafc>),
     /// STSMC.
     Stsmc(Box<Stsmc>),
+    /// FXAFC-GS.
+    FxafcGs(Box<FxafcGs>),
 }
 
 /// Work that is generic over the controller type: [`AnyController::dispatch`]
@@ -350,6 +410,7 @@ impl AnyController {
         match self {
             AnyController::Fxafc(c) => work.call(c.as_ref()),
             AnyController::Stsmc(c) => work.call(c.as_ref()),
+            AnyController::FxafcGs(c) => work.call(c.as_ref()),
         }
     }
 }
@@ -364,6 +425,8 @@ pub enum AnyEvaluation {
     Fxafc(FxafcEvaluation),
     /// STSMC.
     Stsmc(StsmcEvaluation),
+    /// FXAFC-GS.
+    FxafcGs(FxafcGsEvaluation),
 }
 
 impl ControlEvaluation for AnyEvaluation {
@@ -372,6 +435,7 @@ impl ControlEvaluation for AnyEvaluation {
         match self {
             AnyEvaluation::Fxafc(e) => e.command(),
             AnyEvaluation::Stsmc(e) => e.command(),
+            AnyEvaluation::FxafcGs(e) => e.command(),
         }
     }
 
@@ -380,6 +444,16 @@ impl ControlEvaluation for AnyEvaluation {
         match self {
             AnyEvaluation::Fxafc(e) => e.disturbance_estimate(),
             AnyEvaluation::Stsmc(e) => e.disturbance_estimate(),
+            AnyEvaluation::FxafcGs(e) => e.disturbance_estimate(),
+        }
+    }
+
+    #[inline]
+    fn funnel(&self) -> Option<FunnelSample> {
+        match self {
+            AnyEvaluation::Fxafc(e) => e.funnel(),
+            AnyEvaluation::Stsmc(e) => e.funnel(),
+            AnyEvaluation::FxafcGs(e) => e.funnel(),
         }
     }
 }
@@ -391,6 +465,7 @@ impl Controller for AnyController {
         match self {
             AnyController::Fxafc(c) => c.state_dimension(),
             AnyController::Stsmc(c) => c.state_dimension(),
+            AnyController::FxafcGs(c) => c.state_dimension(),
         }
     }
 
@@ -398,6 +473,7 @@ impl Controller for AnyController {
         match self {
             AnyController::Fxafc(c) => c.state_entry(index),
             AnyController::Stsmc(c) => c.state_entry(index),
+            AnyController::FxafcGs(c) => c.state_entry(index),
         }
     }
 
@@ -411,6 +487,7 @@ impl Controller for AnyController {
         match self {
             AnyController::Fxafc(c) => c.initialize(t0, reference, measurement, state),
             AnyController::Stsmc(c) => c.initialize(t0, reference, measurement, state),
+            AnyController::FxafcGs(c) => c.initialize(t0, reference, measurement, state),
         }
     }
 
@@ -429,6 +506,9 @@ impl Controller for AnyController {
             AnyController::Stsmc(c) => c
                 .evaluate(t, state, reference, measurement)
                 .map(AnyEvaluation::Stsmc),
+            AnyController::FxafcGs(c) => c
+                .evaluate(t, state, reference, measurement)
+                .map(AnyEvaluation::FxafcGs),
         }
     }
 
@@ -447,6 +527,9 @@ impl Controller for AnyController {
                 c.state_derivative(t, state, e, measurement, applied_input, state_derivative)
             }
             (AnyController::Stsmc(c), AnyEvaluation::Stsmc(e)) => {
+                c.state_derivative(t, state, e, measurement, applied_input, state_derivative)
+            }
+            (AnyController::FxafcGs(c), AnyEvaluation::FxafcGs(e)) => {
                 c.state_derivative(t, state, e, measurement, applied_input, state_derivative)
             }
             // An evaluation is only ever made by the controller it is given
@@ -469,7 +552,7 @@ mod tests {
         let e = "pid".parse::<ControllerId>().unwrap_err();
         assert_eq!(
             e.to_string(),
-            "unknown controller \"pid\"; choose fxafc-g, fxafc or stsmc"
+            "unknown controller \"pid\"; choose fxafc-g, fxafc, stsmc or fxafc-gs"
         );
         // A custom controller has a name but no scenario table to parse.
         assert!("mine".parse::<ControllerId>().is_err());
@@ -490,6 +573,7 @@ mod tests {
             }),
             observer_input: ObserverInput::Applied,
             fuzzy: None,
+            saturation: None,
         };
         let (key, message) = spec.build().unwrap_err();
         assert_eq!(key, "observer.fxeso.h_d");

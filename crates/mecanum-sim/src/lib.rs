@@ -36,6 +36,7 @@ pub mod bench;
 pub mod closed_loop;
 pub mod conditions;
 pub mod controllers;
+pub mod feasibility;
 pub mod metrics;
 pub mod path_reference;
 pub mod response;

@@ -18,6 +18,35 @@ pub struct AxisMetrics {
     pub bound_margin: f64,
     /// `max_t |e| / eta`.
     pub max_abs_z: f64,
+    /// How far and how long the controller widened its funnel (FXAFC-GS).
+    pub widening: WideningMetrics,
+}
+
+/// How a controller that can widen its funnel (FXAFC-GS) used that, on one
+/// axis: its enforced funnel `rho(t)` against its prescribed `eta(t)`. A
+/// controller that cannot widen has ratio 1, time 0 and no return.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WideningMetrics {
+    /// `max_t rho / eta` (1 = never widened).
+    pub max_ratio: f64,
+    /// Time with `rho > eta`, s.
+    pub time_widened: f64,
+    /// The time the funnel last came back to the prescribed one (None if it
+    /// never widened, or had not come back by the end).
+    pub returned_at: Option<f64>,
+    /// True if the funnel was still widened at the end of the run.
+    pub widened_at_end: bool,
+}
+
+impl Default for WideningMetrics {
+    fn default() -> Self {
+        WideningMetrics {
+            max_ratio: 1.0,
+            time_widened: 0.0,
+            returned_at: None,
+            widened_at_end: false,
+        }
+    }
 }
 
 /// Metrics over the three axes together.
@@ -29,6 +58,10 @@ pub struct OverallMetrics {
     pub ss_rmse: f64,
     /// Settle time of all three axes together.
     pub settle_time: Option<f64>,
+    /// True if `|e_i| < eta_i` held at every step on every axis, with the
+    /// scoring (prescribed) funnel: false for a run that left it, and for
+    /// one that finished only because its own funnel widened.
+    pub prescribed_funnel_kept: bool,
 }
 
 /// Torque metrics.
@@ -123,6 +156,7 @@ pub struct MetricsAccumulator {
     previous_torque: Option<[f64; 4]>,
     energy: f64,
     last_t: f64,
+    widening: [WideningMetrics; 3],
 }
 
 impl MetricsAccumulator {
@@ -150,6 +184,24 @@ impl MetricsAccumulator {
             previous_torque: None,
             energy: 0.0,
             last_t: 0.0,
+            widening: [WideningMetrics::default(); 3],
+        }
+    }
+
+    /// Adds the step at time `t` of a controller that can widen its funnel:
+    /// its prescribed funnel and the one it enforced, per axis.
+    pub fn push_widening(&mut self, t: f64, prescribed: &[f64; 3], actual: &[f64; 3]) {
+        for i in 0..3 {
+            let w = &mut self.widening[i];
+            w.max_ratio = w.max_ratio.max(actual[i] / prescribed[i]);
+            if actual[i] > prescribed[i] {
+                w.time_widened += self.dt;
+                w.widened_at_end = true;
+                w.returned_at = None;
+            } else if w.widened_at_end {
+                w.widened_at_end = false;
+                w.returned_at = Some(t);
+            }
         }
     }
 
@@ -231,6 +283,7 @@ impl MetricsAccumulator {
             settle_time: settle(i),
             bound_margin: self.bound_margin[i],
             max_abs_z: self.max_z[i],
+            widening: self.widening[i],
         });
         let overall_settle = (0..3)
             .map(settle)
@@ -243,6 +296,7 @@ impl MetricsAccumulator {
                 rmse: (self.sum_sq.iter().sum::<f64>() / n).sqrt(),
                 ss_rmse: (self.ss_sum_sq.iter().sum::<f64>() / nss).sqrt(),
                 settle_time: overall_settle,
+                prescribed_funnel_kept: self.bound_margin.iter().all(|m| *m > 0.0),
             },
             torque: TorqueMetrics {
                 max_abs_tau: self.max_tau,
@@ -297,6 +351,26 @@ mod tests {
         assert_eq!(m.torque.sat_fraction, 1.0);
         assert!((m.torque.energy - 10.0 * dt).abs() < 1e-12);
         assert_eq!(m.steps, 10);
+    }
+
+    #[test]
+    fn widening_is_measured_against_the_prescribed_funnel() {
+        let mut acc = MetricsAccumulator::new(0.5, 0.0, 0.05);
+        let actual = |k: usize| if (2..5).contains(&k) { 3.0 } else { 2.0 };
+        for k in 0..8 {
+            let t = k as f64 * 0.5;
+            acc.push(t, &[2.5, 0.0, 0.0], &[2.0; 3], &[0.0; 4], &[0.0; 4], 12.0);
+            acc.push_widening(t, &[2.0; 3], &[actual(k), 2.0, 2.0]);
+        }
+        let m = acc.finish(1.0);
+        let w = m.axes[0].widening;
+        assert_eq!(w.max_ratio, 1.5);
+        assert_eq!(w.time_widened, 1.5);
+        assert_eq!(w.returned_at, Some(2.5));
+        assert!(!w.widened_at_end);
+        assert_eq!(m.axes[1].widening, WideningMetrics::default());
+        // |e| = 2.5 > eta = 2 on x: the prescribed funnel was not kept.
+        assert!(!m.overall.prescribed_funnel_kept);
     }
 
     #[test]

@@ -20,6 +20,9 @@ pub struct TraceSample {
     pub error: [f64; 3],
     /// The scoring funnel `eta(t)` (FXAFC-G's), per axis.
     pub bound: [f64; 3],
+    /// The funnel the controller enforced, `rho(t)`: FXAFC-GS's widened
+    /// funnel; `eta(t)` for the other controllers.
+    pub funnel: [f64; 3],
     /// Applied (saturated) wheel torques, N m.
     pub torque: [f64; 4],
     /// Commanded wheel torques before saturation, N m.
@@ -38,7 +41,7 @@ pub struct TraceSample {
 
 impl TraceSample {
     /// CSV column names, in the order of [`TraceSample::values`].
-    pub const COLUMNS: [&'static str; 40] = [
+    pub const COLUMNS: [&'static str; 43] = [
         "t",
         "x",
         "y",
@@ -79,10 +82,13 @@ impl TraceSample {
         "w2",
         "w3",
         "w4",
+        "rho1",
+        "rho2",
+        "rho3",
     ];
 
     /// Number of meaningful columns.
-    pub const WIDTH: usize = 40;
+    pub const WIDTH: usize = 43;
 
     /// The values, in the order of [`TraceSample::COLUMNS`].
     pub fn values(&self) -> [f64; Self::WIDTH] {
@@ -107,6 +113,7 @@ impl TraceSample {
         put(&self.disturbance_estimate);
         put(&self.lumped_disturbance);
         put(&self.wheel_speeds);
+        put(&self.funnel);
         out
     }
 }

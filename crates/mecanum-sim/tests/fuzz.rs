@@ -7,7 +7,7 @@
 //! `MECANUM_FUZZ_CASES=200000 MECANUM_FUZZ_SEED=7 cargo test --release -p mecanum-sim --test fuzz -- --nocapture`.
 
 use mecanum_control::{ControlEvaluation, Controller, Measurement, Reference, ReferenceSample};
-use mecanum_sim::bench::{PAPER_DISTURBED, paper_disturbed};
+use mecanum_sim::bench::{PAPER_DISTURBED, beyond_disturbed};
 use mecanum_sim::{ControllerId, RunSettings, Scenario, run_scenario_with};
 use nalgebra::Vector3;
 use proptest::prelude::*;
@@ -154,7 +154,7 @@ proptest! {
         magnitude in -6i32..6,
         state_seed in any::<u64>(),
     ) {
-        let scenario = paper_disturbed();
+        let scenario = beyond_disturbed();
         let built = scenario.build_controller(kind).unwrap();
         let measurement = Measurement { pose, velocity };
         let mut reference: ReferenceSample = scenario.reference.sample(t);

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use mecanum_sim::ablation::{Ablation, ablations};
 use mecanum_sim::writers::{write_atomic, write_json};
-use mecanum_sim::{ControllerId, Scenario, run_scenario_with};
+use mecanum_sim::{Scenario, run_scenario_with};
 use rayon::prelude::*;
 use serde_json::json;
 
@@ -52,9 +52,10 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 memory_rows: 0,
                 ..mecanum_sim::RunSettings::from_scenario(&a.scenario)
             };
-            let outcome = run_scenario_with(&a.scenario, ControllerId::FxafcG, &settings);
+            let outcome = run_scenario_with(&a.scenario, a.controller, &settings);
             AblationRow {
                 name: a.name,
+                controller: a.controller,
                 change: a.change.clone(),
                 metrics: match &outcome {
                     Ok(r) => r.metrics,
@@ -75,7 +76,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         .iter()
         .map(|r| {
             let record = mecanum_sim::claims::RunRecord {
-                controller: ControllerId::FxafcG,
+                controller: r.controller,
                 scenario: scenario.name.clone(),
                 dt: scenario.simulation.dt,
                 t_end: scenario.simulation.t_end,

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use mecanum_sim::bench::{LoopFixture, PlantFixture, paper_disturbed};
+use mecanum_sim::bench::{LoopFixture, PlantFixture, beyond_disturbed};
 use mecanum_sim::sweep::{RunOptions, Shard, SweepOutcome, run_sweep};
 use mecanum_sim::{ControllerId, PlantKind, RunSettings, run_scenario_with};
 
@@ -66,14 +66,26 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         rayon::current_num_threads()
     );
     println!("| figure | value | target | |\n|---|---|---|---|");
+    let mut step_ns = Vec::new();
     for kind in ControllerId::ALL {
         let mut fixture = LoopFixture::new(kind);
         let ns = ns_per_call(|| {
             black_box(fixture.controller_step());
         });
+        step_ns.push((kind, ns));
         let (target, mark) = match kind {
-            ControllerId::FxafcG => ("<= 500 ns", verdict(ns, 500.0)),
-            _ => ("", ""),
+            ControllerId::FxafcG => ("<= 500 ns".to_string(), verdict(ns, 500.0)),
+            ControllerId::FxafcGs => {
+                let of_g = step_ns
+                    .iter()
+                    .find(|(k, _)| *k == ControllerId::FxafcG)
+                    .map_or(f64::NAN, |(_, g)| ns / g);
+                (
+                    format!("<= 1.3x fxafc-g's (now {of_g:.2}x)"),
+                    if of_g <= 1.3 { "met" } else { "missed" },
+                )
+            }
+            _ => (String::new(), ""),
         };
         println!(
             "| controller step, {} (evaluate + state derivative) | {ns:.0} ns | {target} | {mark} |",
@@ -96,7 +108,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         });
         println!("| closed-loop RK4 step, {} | {ns:.0} ns | | |", kind.name());
     }
-    let scenario = paper_disturbed();
+    let scenario = beyond_disturbed();
     let steps: &[f64] = if args.quick { &[1e-3] } else { &[1e-3, 1e-4] };
     for &dt in steps {
         for kind in ControllerId::ALL {

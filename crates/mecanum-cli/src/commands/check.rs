@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use mecanum_control::nalgebra::Matrix2;
 use mecanum_control::{Fxeso, LinearEso, Observer};
 use mecanum_sim::controllers::{ControllerSpec, FxafcSpec};
+use mecanum_sim::feasibility::{Feasibility, feasibility};
 use mecanum_sim::scenario::{ControllerSet, Scenario};
 use mecanum_sim::theory::{
     companion_poles, fixed_time_bound, lyapunov_rates, observer_bound, symmetric_extremes,
@@ -144,7 +145,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         let id = spec.id();
         let heading = format!("\n### {} (`[{}.{id}]`)\n\n", id.label(), ControllerSet::KEY);
         match spec {
-            ControllerSpec::FxafcG(s) | ControllerSpec::Fxafc(s) => {
+            ControllerSpec::FxafcG(s) | ControllerSpec::Fxafc(s) | ControllerSpec::FxafcGs(s) => {
                 out.push_str(&heading);
                 out.push_str(&fxafc_report(&scenario, s, &lemmas));
             }
@@ -154,6 +155,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             }
         }
     }
+    out.push_str(&feasibility_report(&scenario));
     out.push_str("\nQuantities the paper leaves open and what `check` assumes: p and phi of Lemma 1 (default 1/2), sigma_i (its lower bound 1/eta0), varpi of Lemma 5 (lambda_min(Omega2)), Q1 = Q2 = I, and the first Lyapunov equation read in the standard form.\n");
     print!("{out}");
     Ok(())
@@ -274,4 +276,73 @@ fn observer_poles(o: &Observer) -> String {
             poles(f.h_x, f.h_d)
         ),
     }
+}
+
+/// The sufficient condition of `mecanum_sim::feasibility` for the scoring
+/// (prescribed) funnel: the margin per axis and a warning where it is tight.
+fn feasibility_report(scenario: &Scenario) -> String {
+    let funnel = scenario.scoring_funnel();
+    let f = feasibility(scenario, &funnel);
+    let limit = f.torque_limit;
+    let mut out = format!(
+        "\n## Can the prescribed funnel be followed under the torque limit?\n\nA sufficient condition (docs/model.md §12): each axis catches up with the reference bang-coast-bang (acceleration a, the error rate capped at the least v_c that keeps it inside {:.0} % of the funnel eta = ({} - {}) e^(-{} t) + {}; of 25 accelerations, the one with the best torque margin); the wheel torques of that motion (heading included) follow from the design model and the input map (17), with the scenario's friction, disturbance and [mismatch]. A positive margin means a motion inside the funnel exists that the drives (limit {limit} N m) can produce; a negative one means the condition does not show it (it is sufficient, not necessary).\n\n| axis | catch-up acceleration a | speed cap v_c | caught up at (s) | torque margin, this axis catching up (N m) | at t (s) | |\n|---|---|---|---|---|---|---|\n",
+        100.0 * mecanum_sim::feasibility::WITNESS_SHARE,
+        funnel.eta0,
+        funnel.eta_inf,
+        funnel.decay_rate,
+        funnel.eta_inf,
+    );
+    for (i, (axis, unit)) in [("x", "m/s"), ("y", "m/s"), ("theta", "rad/s")]
+        .iter()
+        .enumerate()
+    {
+        let a = &f.axes[i];
+        out.push_str(&format!(
+            "| {axis} | {:.4} {unit}^2 | {:.4} {unit} | {:.2} | {:.3} | {:.2} | {} |\n",
+            a.authority,
+            a.speed_cap,
+            a.caught_up_at,
+            a.torque_margin,
+            a.tightest_at,
+            if a.torque_margin <= 0.0 {
+                "**not shown feasible**"
+            } else if f.is_tight(i) {
+                "**tight**"
+            } else {
+                "ok"
+            }
+        ));
+    }
+    out.push_str(&format!(
+        "\nAll axes catching up together: margin {:.3} N m (tightest at t = {:.2} s, wheel {}); following the reference alone: margin {:.3} N m.\n",
+        f.torque_margin, f.tightest_at, f.tightest_wheel, f.reference_margin
+    ));
+    for line in feasibility_warnings(&f) {
+        out.push_str(&format!("\n**warning:** {line}\n"));
+    }
+    out
+}
+
+/// The warnings of a feasibility check, one line each (empty if it holds
+/// with room on every axis).
+pub fn feasibility_warnings(f: &Feasibility) -> Vec<String> {
+    let names = ["x", "y", "theta"];
+    let mut lines = Vec::new();
+    if !f.holds() {
+        lines.push(format!(
+            "the prescribed funnel is not shown to be followable under the {} N m torque limit: the witness motion needs {:.3} N m more than the limit at t = {:.2} s (wheel {}); a controller that keeps this funnel must saturate there, and FXAFC-G may leave it",
+            f.torque_limit, -f.torque_margin, f.tightest_at, f.tightest_wheel
+        ));
+    }
+    for (i, name) in names.iter().enumerate() {
+        if f.holds() && f.is_tight(i) {
+            lines.push(format!(
+                "the funnel is tight on axis {name}: {:.3} N m of margin (below {:.0} % of the limit) at t = {:.2} s",
+                f.axes[i].torque_margin,
+                100.0 * mecanum_sim::feasibility::TIGHT_SHARE,
+                f.axes[i].tightest_at
+            ));
+        }
+    }
+    lines
 }

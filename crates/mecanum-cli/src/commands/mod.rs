@@ -3,6 +3,7 @@
 pub mod ablate;
 pub mod bench;
 pub mod check;
+pub mod compare;
 pub mod replay;
 pub mod reproduce;
 pub mod run;

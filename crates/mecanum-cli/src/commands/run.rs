@@ -16,7 +16,7 @@ use crate::report::metrics_markdown;
 pub struct Args {
     /// Scenario file (TOML), e.g. scenarios/paper-nominal.toml.
     pub scenario: PathBuf,
-    /// Controller: fxafc-g, fxafc or stsmc.
+    /// Controller: fxafc-g, fxafc, stsmc or fxafc-gs.
     #[arg(long, default_value = "fxafc-g", value_parser = parse_controller)]
     pub controller: ControllerId,
     /// Output directory.

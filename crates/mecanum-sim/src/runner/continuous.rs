@@ -3,8 +3,8 @@
 //! evaluated once at `t_k`; that evaluation is RK4's `k1` and also the sample
 //! scored for the metrics and recorded in the trace.
 
-use mecanum_control::Controller;
 use mecanum_control::integrate::Rk4;
+use mecanum_control::{ControlEvaluation, Controller};
 
 use super::recording::{Recorder, trace_sample};
 use super::{Job, RunFailure};
@@ -39,16 +39,17 @@ pub(crate) fn simulate_continuous<C: Controller>(
             Ok(stage) => stage,
             Err(e) => return Err(recorder.fail(control_error(t, e))),
         };
-        let (bound, error) = recorder.score(
+        let scored = recorder.score(
             t,
             &stage.measurement.pose,
             &stage.reference.pose,
             &stage.torque,
             &stage.torque_command,
+            stage.evaluation.funnel(),
         );
         let recording = recorder.at(k, t);
         if recording.any() {
-            let sample = trace_sample(job.plant, &x, rk4.k1_mut(n), &stage, bound, error);
+            let sample = trace_sample(job.plant, &x, rk4.k1_mut(n), &stage, scored);
             if let Err(e) = recorder.push(recording, sample) {
                 return Err(recorder.fail(e));
             }

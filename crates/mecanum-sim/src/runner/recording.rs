@@ -5,7 +5,7 @@
 
 use std::time::Instant;
 
-use mecanum_control::{ControlError, ControlEvaluation, Controller};
+use mecanum_control::{ControlError, ControlEvaluation, Controller, FunnelSample};
 use nalgebra::{Vector3, Vector4};
 
 use super::settings::RunSettings;
@@ -110,8 +110,8 @@ impl<'a> Recorder<'a> {
     }
 
     /// Scores one step (true pose against the reference, the scoring funnel,
-    /// applied and commanded torques); returns the funnel bound and the error
-    /// for the trace.
+    /// the controller's own funnel if it can widen it, applied and commanded
+    /// torques); returns what the trace row needs of it.
     pub(crate) fn score(
         &mut self,
         t: f64,
@@ -119,7 +119,8 @@ impl<'a> Recorder<'a> {
         reference_pose: &Vector3<f64>,
         torque: &Vector4<f64>,
         torque_command: &Vector4<f64>,
-    ) -> ([f64; 3], [f64; 3]) {
+        funnel: Option<FunnelSample>,
+    ) -> Scored {
         let s = self.settings;
         let bound = [s.scoring_funnel.bound(t).0; 3];
         let error: [f64; 3] = (pose - reference_pose).into();
@@ -131,7 +132,19 @@ impl<'a> Recorder<'a> {
             &(*torque_command).into(),
             s.actuator.torque_limit,
         );
-        (bound, error)
+        let actual = match funnel {
+            Some(f) => {
+                self.metrics
+                    .push_widening(t, &f.prescribed.into(), &f.actual.into());
+                f.actual.into()
+            }
+            None => bound,
+        };
+        Scored {
+            bound,
+            error,
+            funnel: actual,
+        }
     }
 
     /// Which records step `k` at time `t` goes to: a trace row every
@@ -193,13 +206,31 @@ impl<'a> Recorder<'a> {
         self.response
     }
 
-    /// A stopped run: the error and what was recorded until then.
+    /// A stopped run: the error and what was recorded until then. A run
+    /// stopped because it left its funnel did not keep the prescribed one
+    /// (its own funnel is never narrower).
     pub(crate) fn fail(self, error: RunError) -> Box<RunFailure> {
-        Box::new(RunFailure {
-            error,
-            partial: self.finish(),
-        })
+        let mut partial = self.finish();
+        if let RunError::Control {
+            source: ControlError::FunnelViolated { .. },
+            ..
+        } = error
+        {
+            partial.metrics.overall.prescribed_funnel_kept = false;
+        }
+        Box::new(RunFailure { error, partial })
     }
+}
+
+/// What scoring a step gives the trace row.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Scored {
+    /// The scoring funnel `eta(t)`.
+    bound: [f64; 3],
+    /// `e = q - q_d`.
+    error: [f64; 3],
+    /// The funnel the controller enforced (`eta(t)` unless it widened its own).
+    funnel: [f64; 3],
 }
 
 /// Which records one step goes to.
@@ -241,8 +272,7 @@ pub(crate) fn trace_sample<E: ControlEvaluation>(
     x: &[f64],
     dx: &[f64],
     stage: &StageSample<E>,
-    bound: [f64; 3],
-    error: [f64; 3],
+    scored: Scored,
 ) -> TraceSample {
     let n = plant.dimension();
     let acceleration = plant.world_acceleration(&x[..n], &dx[..n]);
@@ -253,8 +283,9 @@ pub(crate) fn trace_sample<E: ControlEvaluation>(
         pose: stage.measurement.pose.into(),
         velocity: stage.measurement.velocity.into(),
         reference: stage.reference.pose.into(),
-        error,
-        bound,
+        error: scored.error,
+        bound: scored.bound,
+        funnel: scored.funnel,
         torque: stage.torque.into(),
         torque_command: stage.torque_command.into(),
         command: stage.evaluation.command().into(),

@@ -159,12 +159,13 @@ pub(crate) fn simulate_sampled<C: Controller>(
         let torque = s.actuator.wheel_torque(lag, &drive.saturated);
         let measurement = plant.measure(&xp);
         let reference = job.reference.sample(t);
-        let (bound, error) = recorder.score(
+        let scored = recorder.score(
             t,
             &measurement.pose,
             &reference.pose,
             &torque,
             &command.torque_command,
+            evaluation.funnel(),
         );
         let recording = recorder.at(k, t);
         let k1 = rk4.k1_mut(np);
@@ -173,7 +174,7 @@ pub(crate) fn simulate_sampled<C: Controller>(
         }
         if recording.any() {
             let stage = StageSample::new(t, measurement, reference, evaluation, &command, torque);
-            let sample = trace_sample(plant, &xp, rk4.k1_mut(np), &stage, bound, error);
+            let sample = trace_sample(plant, &xp, rk4.k1_mut(np), &stage, scored);
             if let Err(e) = recorder.push(recording, sample) {
                 return Err(recorder.fail(e));
             }

@@ -131,7 +131,7 @@ mod tests {
     #[test]
     fn controllers_come_in_the_paper_order_whatever_the_file_order() {
         let scenario = paper_nominal();
-        assert_eq!(scenario.controller_ids(), ControllerId::ALL);
+        assert_eq!(scenario.controller_ids(), ControllerId::ALL[..3]);
         // STSMC's tables first in the file.
         let start = PAPER_NOMINAL.find("[controllers.stsmc]").unwrap();
         let first = PAPER_NOMINAL.find("[controllers.fxafc-g]").unwrap();
@@ -142,7 +142,7 @@ mod tests {
             &PAPER_NOMINAL[first..start]
         );
         let reordered = Scenario::from_toml(&text, "reordered.toml").unwrap();
-        assert_eq!(reordered.controller_ids(), ControllerId::ALL);
+        assert_eq!(reordered.controller_ids(), ControllerId::ALL[..3]);
         assert_eq!(reordered, scenario);
     }
 

@@ -12,6 +12,7 @@
 
 pub mod controller_set;
 pub mod load;
+pub mod overrides;
 pub mod suggest;
 pub mod validate;
 
@@ -25,6 +26,7 @@ pub use load::{
     MAX_FILE_BYTES, ScenarioError, key_span, key_span_in, line_column, quoted, read_input_file,
     read_limited,
 };
+pub use overrides::{OverrideError, parse_value};
 pub use suggest::with_suggestion;
 pub use validate::is_multiple;
 

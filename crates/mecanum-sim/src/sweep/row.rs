@@ -18,6 +18,9 @@ use crate::controllers::ControllerId;
 pub enum RunStatus {
     /// Ran to the end inside the funnel.
     Ok,
+    /// Ran to the end inside the controller's own funnel, but only because
+    /// it widened that funnel (FXAFC-GS): the prescribed funnel was left.
+    Widened,
     /// The tracking error reached the FXAFC-G funnel (stopped, or scored outside it).
     FunnelViolated,
     /// A state or command became non-finite.
@@ -27,10 +30,11 @@ pub enum RunStatus {
 }
 
 impl RunStatus {
-    /// `ok`, `funnel-violated`, `diverged`, `invalid`.
+    /// `ok`, `widened`, `funnel-violated`, `diverged`, `invalid`.
     pub fn name(&self) -> &'static str {
         match self {
             RunStatus::Ok => "ok",
+            RunStatus::Widened => "widened",
             RunStatus::FunnelViolated => "funnel-violated",
             RunStatus::Diverged => "diverged",
             RunStatus::Invalid => "invalid",
@@ -53,6 +57,22 @@ pub struct RowMetrics {
     pub bound_margin: Option<f64>,
     /// `max |e| / eta`.
     pub max_abs_z: Option<f64>,
+    /// `max_i (steady-state max |e_i|) / eta_inf`: at most 1 if the steady
+    /// state stayed within the funnel's final width on every axis.
+    #[serde(default)]
+    pub ss_max_abs_over_eta_inf: Option<f64>,
+    /// `max_i max_t rho_i / eta_i`: how far the controller widened its own
+    /// funnel (1 = never; FXAFC-GS only).
+    #[serde(default)]
+    pub max_widening_ratio: Option<f64>,
+    /// `max_i` time with `rho_i > eta_i`, s.
+    #[serde(default)]
+    pub time_widened: Option<f64>,
+    /// The sample's torque margin of following the reference exactly over
+    /// the steady-state window, N m: negative if no controller can track
+    /// there ([`crate::feasibility::reference_torque_margin`]).
+    #[serde(default)]
+    pub reference_torque_margin: Option<f64>,
     /// Largest applied wheel torque, N m.
     pub max_abs_tau: Option<f64>,
     /// Largest commanded wheel torque, N m.
@@ -77,7 +97,7 @@ impl RowMetrics {
     /// The CSV columns of a row, name and value, in order: the one list of
     /// them (the header is the names of any row's columns). Integers and
     /// absent values are written as `steps` and an empty cell.
-    pub fn columns(&self) -> [(&'static str, Cell); 15] {
+    pub fn columns(&self) -> [(&'static str, Cell); 19] {
         let [x, y, theta] = self.ss_rmse_axes;
         [
             ("rmse", Cell::Number(self.rmse)),
@@ -88,6 +108,16 @@ impl RowMetrics {
             ("settle_time", Cell::Number(self.settle_time)),
             ("bound_margin", Cell::Number(self.bound_margin)),
             ("max_abs_z", Cell::Number(self.max_abs_z)),
+            (
+                "ss_max_abs_over_eta_inf",
+                Cell::Number(self.ss_max_abs_over_eta_inf),
+            ),
+            ("max_widening_ratio", Cell::Number(self.max_widening_ratio)),
+            ("time_widened", Cell::Number(self.time_widened)),
+            (
+                "reference_torque_margin",
+                Cell::Number(self.reference_torque_margin),
+            ),
             ("max_abs_tau", Cell::Number(self.max_abs_tau)),
             ("max_abs_tau_cmd", Cell::Number(self.max_abs_tau_cmd)),
             ("sat_fraction", Cell::Number(self.sat_fraction)),
@@ -98,8 +128,8 @@ impl RowMetrics {
         ]
     }
 
-    /// From a run's metrics.
-    pub fn from_metrics(m: &Metrics, stopped_at: Option<f64>) -> Self {
+    /// From a run's metrics; `eta_inf` is the final width of the scoring funnel.
+    pub fn from_metrics(m: &Metrics, stopped_at: Option<f64>, eta_inf: f64) -> Self {
         RowMetrics {
             rmse: finite(m.overall.rmse),
             ss_rmse: finite(m.overall.ss_rmse),
@@ -112,6 +142,22 @@ impl RowMetrics {
                     .fold(f64::INFINITY, f64::min),
             ),
             max_abs_z: finite(m.axes.iter().map(|a| a.max_abs_z).fold(0.0, f64::max)),
+            ss_max_abs_over_eta_inf: finite(
+                m.axes.iter().map(|a| a.ss_max_abs).fold(0.0, f64::max) / eta_inf,
+            ),
+            max_widening_ratio: finite(
+                m.axes
+                    .iter()
+                    .map(|a| a.widening.max_ratio)
+                    .fold(1.0, f64::max),
+            ),
+            time_widened: finite(
+                m.axes
+                    .iter()
+                    .map(|a| a.widening.time_widened)
+                    .fold(0.0, f64::max),
+            ),
+            reference_torque_margin: None,
             max_abs_tau: finite(m.torque.max_abs_tau),
             max_abs_tau_cmd: finite(m.torque.max_abs_tau_cmd),
             sat_fraction: finite(m.torque.sat_fraction),
@@ -201,7 +247,7 @@ pub fn rows_csv(rows: &[SweepRow], keys: &[String]) -> String {
         .map(String::from)
         .to_vec();
     header.extend(keys.iter().cloned());
-    let metric_names = RowMetrics::from_metrics(&Metrics::default(), None).columns();
+    let metric_names = RowMetrics::from_metrics(&Metrics::default(), None, 1.0).columns();
     header.extend(metric_names.iter().map(|(name, _)| name.to_string()));
     w.write_record(&header).expect("in memory");
     for r in rows {

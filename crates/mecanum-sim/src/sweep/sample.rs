@@ -14,6 +14,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 use crate::controllers::ControllerId;
+use crate::feasibility::reference_torque_margin;
 use crate::runner::{RunError, RunSettings, run_scenario_with};
 use crate::scenario::Scenario;
 use crate::sweep::path::set_number;
@@ -92,12 +93,32 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> Sweep
     if let Err(message) = settings.check_step_count(sweep.max_steps) {
         return row(RunStatus::Invalid, Some(message), None);
     }
+    let eta_inf = settings.scoring_funnel.eta_inf;
+    let reference_margin = Some(reference_torque_margin(
+        &scenario,
+        settings.steady_state_from.min(settings.t_end),
+        settings.t_end,
+    ));
+    let with_margin = |mut m: RowMetrics| {
+        m.reference_torque_margin = reference_margin;
+        m
+    };
     match run_scenario_with(&scenario, kind, &settings) {
         Ok(r) => {
-            let metrics = RowMetrics::from_metrics(&r.metrics, None);
+            let metrics = with_margin(RowMetrics::from_metrics(&r.metrics, None, eta_inf));
             let margin = metrics.bound_margin.unwrap_or(f64::NEG_INFINITY);
+            let widened = metrics.max_widening_ratio.is_some_and(|w| w > 1.0);
             if margin > 0.0 {
                 row(RunStatus::Ok, None, Some(metrics))
+            } else if widened {
+                row(
+                    RunStatus::Widened,
+                    Some(format!(
+                        "finished inside its own funnel only by widening it (up to {:.3}x): the prescribed funnel was left (min eta - |e| = {margin:.3e})",
+                        metrics.max_widening_ratio.unwrap_or(1.0)
+                    )),
+                    Some(metrics),
+                )
             } else {
                 row(
                     RunStatus::FunnelViolated,
@@ -124,7 +145,11 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> Sweep
             row(
                 status,
                 Some(f.error.to_string()),
-                Some(RowMetrics::from_metrics(&f.partial.metrics, Some(t))),
+                Some(with_margin(RowMetrics::from_metrics(
+                    &f.partial.metrics,
+                    Some(t),
+                    eta_inf,
+                ))),
             )
         }
     }

@@ -60,10 +60,21 @@ pub struct ControllerSummary {
     pub controller: ControllerId,
     /// Runs.
     pub runs: usize,
-    /// Successful runs.
+    /// Successful runs: to the end inside the prescribed funnel.
     pub succeeded: usize,
     /// `succeeded / runs`.
     pub success_rate: f64,
+    /// Runs that finished only because the controller widened its own
+    /// funnel: the prescribed one was left (FXAFC-GS).
+    pub widened: usize,
+    /// Runs that finished (successful or widened) with the steady-state
+    /// error within `eta_inf` on every axis.
+    pub within_eta_inf: usize,
+    /// Runs whose sample the drives can follow at all: a positive
+    /// reference torque margin over the steady-state window.
+    pub trackable: usize,
+    /// Of those, the runs within `eta_inf` (as `within_eta_inf`).
+    pub trackable_within_eta_inf: usize,
     /// Runs that left the funnel.
     pub funnel_violated: usize,
     /// Runs that diverged.
@@ -78,6 +89,26 @@ pub struct ControllerSummary {
     pub max_abs_tau_cmd: Quantiles,
     /// Torque variation rate, N m/s.
     pub chattering_tv_rate: Quantiles,
+    /// `max rho/eta` over the finished runs (successful or widened).
+    pub max_widening_ratio: Quantiles,
+    /// Time widened, s, over the finished runs.
+    pub time_widened: Quantiles,
+}
+
+/// True if the run finished with the steady state within `eta_inf` on every axis.
+fn within(r: &SweepRow) -> bool {
+    r.metrics
+        .as_ref()
+        .and_then(|m| m.ss_max_abs_over_eta_inf)
+        .is_some_and(|v| v <= 1.0)
+}
+
+/// True if the drives can follow the run's reference over the steady-state window.
+fn trackable(r: &SweepRow) -> bool {
+    r.metrics
+        .as_ref()
+        .and_then(|m| m.reference_torque_margin)
+        .is_some_and(|v| v > 0.0)
 }
 
 /// Summaries per controller, in `controllers` order.
@@ -87,7 +118,20 @@ pub fn summarize(rows: &[SweepRow], controllers: &[ControllerId]) -> Vec<Control
         .map(|c| {
             let mine: Vec<&SweepRow> = rows.iter().filter(|r| r.controller == *c).collect();
             let ok: Vec<&SweepRow> = mine.iter().copied().filter(|r| r.succeeded()).collect();
+            let finished: Vec<&SweepRow> = mine
+                .iter()
+                .copied()
+                .filter(|r| matches!(r.status, RunStatus::Ok | RunStatus::Widened))
+                .collect();
             let count = |s: RunStatus| mine.iter().filter(|r| r.status == s).count();
+            let of_finished = |f: fn(&crate::sweep::row::RowMetrics) -> Option<f64>| {
+                Quantiles::of(
+                    finished
+                        .iter()
+                        .filter_map(|r| r.metrics.as_ref().and_then(f))
+                        .collect(),
+                )
+            };
             let figure = |f: fn(&crate::sweep::row::RowMetrics) -> Option<f64>, none: f64| {
                 Quantiles::of(
                     ok.iter()
@@ -105,6 +149,13 @@ pub fn summarize(rows: &[SweepRow], controllers: &[ControllerId]) -> Vec<Control
                 } else {
                     ok.len() as f64 / mine.len() as f64
                 },
+                widened: count(RunStatus::Widened),
+                within_eta_inf: finished.iter().filter(|r| within(r)).count(),
+                trackable: mine.iter().filter(|r| trackable(r)).count(),
+                trackable_within_eta_inf: finished
+                    .iter()
+                    .filter(|r| trackable(r) && within(r))
+                    .count(),
                 funnel_violated: count(RunStatus::FunnelViolated),
                 diverged: count(RunStatus::Diverged),
                 invalid: count(RunStatus::Invalid),
@@ -112,6 +163,8 @@ pub fn summarize(rows: &[SweepRow], controllers: &[ControllerId]) -> Vec<Control
                 settle_time: figure(|m| m.settle_time, f64::INFINITY),
                 max_abs_tau_cmd: figure(|m| m.max_abs_tau_cmd, f64::NAN),
                 chattering_tv_rate: figure(|m| m.chattering_tv_rate, f64::NAN),
+                max_widening_ratio: of_finished(|m| m.max_widening_ratio),
+                time_widened: of_finished(|m| m.time_widened),
             }
         })
         .collect()
@@ -134,8 +187,8 @@ pub fn summary_markdown(
     failures: &[&SweepRow],
 ) -> String {
     let mut out = format!("# {title}\n\n");
-    out.push_str("Success = reached the horizon with the error inside the FXAFC-G funnel throughout. Quantiles over the successful runs (p05 / p50 / p95 / max).\n\n");
-    out.push_str("| controller | runs | success | funnel violated | diverged | invalid | ss_rmse | settle time (s) | max abs tau_cmd (N m) | TV rate (N m/s) |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    out.push_str("Success = reached the horizon with the error inside the prescribed (FXAFC-G) funnel throughout. Widened = reached the horizon inside the controller's own funnel only by widening it (FXAFC-GS), so the prescribed funnel was left. Within eta_inf = finished (successful or widened) with the steady-state max |e| <= eta_inf on every axis, as a share of all runs, and of the trackable runs: those whose reference the drives can follow at all over the steady-state window (a positive reference torque margin; `mecanum check` explains it). Quantiles of ss_rmse, settle time, torque and TV rate over the successful runs, of the widening over the finished runs (p05 / p50 / p95 / max).\n\n");
+    out.push_str("| controller | runs | success | widened | funnel violated | diverged | invalid | within eta_inf | trackable | within eta_inf, trackable | ss_rmse | settle time (s) | max abs tau_cmd (N m) | TV rate (N m/s) | max rho/eta | time widened (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for s in summaries {
         let q = |q: &Quantiles| {
             format!(
@@ -148,13 +201,17 @@ pub fn summary_markdown(
         };
         let t = &s.settle_time;
         out.push_str(&format!(
-            "| {} | {} | {:.1}% | {} | {} | {} | {} | {} / {} / {} / {} | {} | {} |\n",
+            "| {} | {} | {:.1}% | {} | {} | {} | {} | {:.1}% | {} | {:.1}% | {} | {} / {} / {} / {} | {} | {} | {} | {} |\n",
             s.controller,
             s.runs,
             100.0 * s.success_rate,
+            s.widened,
             s.funnel_violated,
             s.diverged,
             s.invalid,
+            100.0 * s.within_eta_inf as f64 / s.runs.max(1) as f64,
+            s.trackable,
+            100.0 * s.trackable_within_eta_inf as f64 / s.trackable.max(1) as f64,
             q(&s.ss_rmse),
             seconds(t.p05),
             seconds(t.p50),
@@ -162,6 +219,8 @@ pub fn summary_markdown(
             seconds(t.max),
             q(&s.max_abs_tau_cmd),
             q(&s.chattering_tv_rate),
+            q(&s.max_widening_ratio),
+            q(&s.time_widened),
         ));
     }
     out.push_str(&failures_by_reason(failures));

@@ -1,0 +1,261 @@
+//! `mecanum compare`: any controllers on any scenarios, in parallel, with
+//! one metrics table and overlay figures per scenario.
+
+use std::path::PathBuf;
+
+use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
+use mecanum_sim::claims::RunRecord;
+use mecanum_sim::runner::run_scenario_into;
+use mecanum_sim::scenario::parse_value;
+use mecanum_sim::writers::{write_atomic, write_json};
+use mecanum_sim::{ControllerId, RunSettings, Scenario, SimulationResponse};
+use rayon::prelude::*;
+use serde_json::json;
+
+use super::RunTrace;
+use super::run::parse_controller;
+use crate::error::CliError;
+use crate::report::{CompareRow, compare_markdown};
+
+/// Arguments of `mecanum compare`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scenario files (TOML), e.g. scenarios/beyond/rigid-body-nominal.toml.
+    #[arg(required = true)]
+    pub scenarios: Vec<PathBuf>,
+    /// Controllers to run, comma-separated (default: every controller each
+    /// scenario configures).
+    #[arg(long, value_delimiter = ',', value_parser = parse_controller)]
+    pub controllers: Vec<ControllerId>,
+    /// Override the step of every scenario, s.
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Set a scenario value by key path, as a sweep file's overrides do
+    /// (repeatable): `--set plant.model=wheel-space --set robot.mass=9.0`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+    /// Output directory (compare.md, compare.json, traces, figures).
+    #[arg(long, default_value = "compare")]
+    pub out: PathBuf,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Overwrite files in a non-empty output directory.
+    #[arg(long)]
+    pub force: bool,
+    /// Run even if a run takes more than 1e8 steps.
+    #[arg(long)]
+    pub allow_long: bool,
+}
+
+/// One run to do.
+struct Job {
+    scenario: usize,
+    controller: ControllerId,
+}
+
+/// The scenarios as given, with `--dt` and `--set` applied; every named
+/// controller checked against every scenario.
+fn load_scenarios(args: &Args) -> Result<Vec<Scenario>, CliError> {
+    let mut overrides = Vec::new();
+    for text in &args.overrides {
+        let Some((key, value)) = text.split_once('=') else {
+            return Err(CliError::Input(format!(
+                "--set {text:?}: give KEY=VALUE, e.g. --set robot.mass=9.0"
+            )));
+        };
+        overrides.push((key.trim().to_string(), parse_value(value.trim())));
+    }
+    if let Some(dt) = args.dt {
+        overrides.push(("simulation.dt".into(), toml::Value::Float(dt)));
+    }
+    let mut scenarios = Vec::new();
+    for path in &args.scenarios {
+        let what = path.display().to_string();
+        let loaded = Scenario::load(path)?;
+        let scenario = loaded
+            .with_overrides(overrides.iter().map(|(k, v)| (k.as_str(), v.clone())))
+            .map_err(|e| CliError::Input(format!("{what} with --set/--dt: {e}")))?;
+        super::check_step_count(
+            &what,
+            &RunSettings::from_scenario(&scenario),
+            args.allow_long,
+        )?;
+        for id in &args.controllers {
+            if let Err((key, message)) = scenario.build_controller(*id) {
+                return Err(CliError::Input(format!(
+                    "{what} cannot run {id}: `{key}`: {message}"
+                )));
+            }
+        }
+        if scenarios.iter().any(|s: &Scenario| s.name == scenario.name) {
+            return Err(CliError::Input(format!(
+                "{what}: another scenario given is also named {:?}; their result files would collide",
+                scenario.name
+            )));
+        }
+        scenarios.push(scenario);
+    }
+    Ok(scenarios)
+}
+
+/// Runs the command.
+pub fn execute(args: Args) -> Result<(), CliError> {
+    super::check_threads(args.threads)?;
+    let scenarios = load_scenarios(&args)?;
+    let jobs: Vec<Job> = scenarios
+        .iter()
+        .enumerate()
+        .flat_map(|(k, s)| {
+            let ids = if args.controllers.is_empty() {
+                s.controller_ids()
+            } else {
+                args.controllers.clone()
+            };
+            ids.into_iter().map(move |controller| Job {
+                scenario: k,
+                controller,
+            })
+        })
+        .collect();
+    // What `check` would warn about, before the runs.
+    for s in &scenarios {
+        let f = mecanum_sim::feasibility::feasibility(s, &s.scoring_funnel());
+        for line in super::check::feasibility_warnings(&f) {
+            eprintln!("warning: {}: {line} (see `mecanum check`)", s.name);
+        }
+    }
+    let _lock = super::prepare_output(&args.out, args.force)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::Failed(format!("cannot start the worker threads: {e}")))?;
+    let bar = ProgressBar::new(jobs.len() as u64).with_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, eta {eta}")
+            .expect("static template"),
+    );
+    let outcomes: Vec<Result<(SimulationResponse, Option<String>), CliError>> =
+        pool.install(|| {
+            jobs.par_iter()
+                .progress_with(bar)
+                .map(|j| run_one(&args, &scenarios[j.scenario], j.controller))
+                .collect()
+        });
+    let mut runs = Vec::new();
+    for o in outcomes {
+        runs.push(o?);
+    }
+    let figures = write_figures(&args, &scenarios, &runs)?;
+    write_results(&args, &runs)?;
+    let rows: Vec<CompareRow> = runs
+        .iter()
+        .map(|(r, failure)| CompareRow {
+            record: RunRecord::of(r),
+            failure: failure.clone(),
+        })
+        .collect();
+    print!("{}", compare_markdown(&rows));
+    println!(
+        "wrote compare.md, compare.json, {} traces and {} figures to {}",
+        runs.len(),
+        figures,
+        args.out.display()
+    );
+    let failed: Vec<&str> = runs.iter().filter_map(|(_, f)| f.as_deref()).collect();
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(CliError::Failed(format!(
+            "{} of {} runs stopped early (their rows say where; the tables and figures show them up to then)",
+            failed.len(),
+            runs.len()
+        )))
+    }
+}
+
+/// One run, its trace streamed to `<scenario>-<controller>.csv` (or
+/// `.partial.csv`); a run that stops gives its partial response and why.
+fn run_one(
+    args: &Args,
+    scenario: &Scenario,
+    controller: ControllerId,
+) -> Result<(SimulationResponse, Option<String>), CliError> {
+    let stem = format!("{}-{controller}", scenario.name);
+    let mut trace = RunTrace::start(&args.out, &stem)?;
+    let settings = RunSettings {
+        memory_rows: super::run::MEMORY_ROWS,
+        ..RunSettings::from_scenario(scenario)
+    };
+    match run_scenario_into(scenario, controller, &settings, trace.sink()) {
+        Ok(r) => {
+            trace.complete()?;
+            Ok((r, None))
+        }
+        Err(f) => {
+            trace.partial(&f)?;
+            let failure = f.error.to_string();
+            Ok((f.partial, Some(failure)))
+        }
+    }
+}
+
+/// The overlay figures of each scenario; returns how many were written.
+fn write_figures(
+    args: &Args,
+    scenarios: &[Scenario],
+    runs: &[(SimulationResponse, Option<String>)],
+) -> Result<usize, CliError> {
+    let mut written = 0;
+    for s in scenarios {
+        let of_scenario: Vec<&SimulationResponse> = runs
+            .iter()
+            .map(|(r, _)| r)
+            .filter(|r| r.scenario == s.name)
+            .collect();
+        if of_scenario.is_empty() {
+            continue;
+        }
+        written += mecanum_plot::compare_figures(
+            &s.name,
+            &of_scenario,
+            &args.out,
+            s.actuator.torque_limit,
+        )
+        .map_err(|e| CliError::Failed(e.to_string()))?
+        .len();
+    }
+    Ok(written)
+}
+
+/// `compare.json` (every run's labels and metrics, and why it stopped if it
+/// did) and `compare.md`.
+fn write_results(
+    args: &Args,
+    runs: &[(SimulationResponse, Option<String>)],
+) -> Result<(), CliError> {
+    let failed = |e: mecanum_sim::writers::WriteError| CliError::Failed(e.to_string());
+    let rows: Vec<CompareRow> = runs
+        .iter()
+        .map(|(r, failure)| CompareRow {
+            record: RunRecord::of(r),
+            failure: failure.clone(),
+        })
+        .collect();
+    let entries: Vec<_> = rows
+        .iter()
+        .map(|row| {
+            let mut entry = serde_json::to_value(&row.record).expect("metrics serialise");
+            entry["completed"] = json!(row.failure.is_none());
+            entry["failure"] = json!(row.failure);
+            entry
+        })
+        .collect();
+    write_json(&args.out.join("compare.json"), &json!({ "runs": entries })).map_err(failed)?;
+    let given: Vec<String> = std::env::args().skip(1).collect();
+    let document = format!(
+        "# Controller comparison\n\nGenerated by `mecanum {}`. Every figure from every integration step; `eta` is the prescribed (scoring) funnel, `rho` the funnel a controller enforced (FXAFC-GS widens it while the drive saturates).\n\n{}",
+        given.join(" "),
+        compare_markdown(&rows)
+    );
+    write_atomic(&args.out.join("compare.md"), document.as_bytes()).map_err(failed)
+}

@@ -1,0 +1,167 @@
+//! `mecanum compare` and the feasibility part of `mecanum check`.
+
+mod common;
+
+use std::path::Path;
+
+use common::{mecanum, stderr};
+
+fn root() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    common::temp_dir("compare", name)
+}
+
+#[test]
+fn compare_runs_every_pair_and_writes_tables_figures_and_traces() {
+    let dir = temp_dir("pairs");
+    let out = dir.join("out");
+    let o = mecanum(
+        &[
+            "compare",
+            "scenarios/beyond/rigid-body-nominal.toml",
+            "scenarios/beyond/wheel-space-nominal.toml",
+            "--controllers",
+            "fxafc-g,fxafc-gs",
+            "--dt",
+            "1e-3",
+            "--set",
+            "simulation.t_end=8.0",
+            "--set",
+            "simulation.steady_state_from=6.0",
+            "--set",
+            "simulation.detail_window=[6.0,6.5]",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        root(),
+    );
+    // FXAFC-G stops on the rigid-body plant: the command says so (exit 1)
+    // after writing everything.
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("1 of 4 runs stopped early"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        stderr(&o).contains("warning: rigid-body-nominal"),
+        "{}",
+        stderr(&o)
+    );
+    for file in [
+        "compare.md",
+        "compare.json",
+        "rigid-body-nominal-errors.png",
+        "rigid-body-nominal-errors.svg",
+        "rigid-body-nominal-torques.png",
+        "wheel-space-nominal-errors.png",
+        "rigid-body-nominal-fxafc-g.partial.csv",
+        "rigid-body-nominal-fxafc-gs.csv",
+        "wheel-space-nominal-fxafc-g.csv",
+        "wheel-space-nominal-fxafc-gs.csv",
+    ] {
+        assert!(out.join(file).exists(), "{file} missing");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    let runs = json["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 4);
+    let find = |scenario: &str, controller: &str| {
+        runs.iter()
+            .find(|r| r["scenario"] == scenario && r["controller"] == controller)
+            .unwrap()
+    };
+    let stopped = find("rigid-body-nominal", "fxafc-g");
+    assert_eq!(stopped["completed"], false);
+    assert!(stopped["failure"].as_str().unwrap().contains("axis y"));
+    let widened = find("rigid-body-nominal", "fxafc-gs");
+    assert_eq!(widened["completed"], true);
+    assert_eq!(widened["overall"]["prescribed_funnel_kept"], false);
+    assert!(
+        widened["axes"]["y"]["widening"]["max_ratio"]
+            .as_f64()
+            .unwrap()
+            > 1.0
+    );
+    let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    assert!(
+        md.contains("| rigid-body-nominal | fxafc-gs | 0.001 | completed |"),
+        "{md}"
+    );
+    // The trace has the enforced funnel beside the prescribed one.
+    let csv = std::fs::read_to_string(out.join("rigid-body-nominal-fxafc-gs.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().ends_with(",rho1,rho2,rho3"));
+}
+
+#[test]
+fn compare_refuses_bad_input_before_writing_anything() {
+    let dir = temp_dir("bad");
+    let out = dir.join("out");
+    let out = out.to_str().unwrap();
+    let cases: [(&[&str], &str); 4] = [
+        (&["--set", "robot.mass"], "give KEY=VALUE"),
+        (&["--set", "robot.mass=-1.0"], "`robot.mass`"),
+        (&["--set", "robot.masss=1.0"], "masss"),
+        (&["--controllers", "fxafc-gs,pid"], "unknown controller"),
+    ];
+    for (extra, expected) in cases {
+        let mut args = vec!["compare", "scenarios/paper-nominal.toml", "--out", out];
+        args.extend_from_slice(extra);
+        let o = mecanum(&args, root());
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(expected), "{extra:?}: {}", stderr(&o));
+        assert!(!Path::new(out).exists(), "{extra:?} wrote {out}");
+    }
+    // A controller the scenario has no table for.
+    let o = mecanum(
+        &[
+            "compare",
+            "scenarios/paper-nominal.toml",
+            "--controllers",
+            "fxafc-gs",
+            "--out",
+            out,
+        ],
+        root(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("cannot run fxafc-gs"), "{}", stderr(&o));
+    assert!(!Path::new(out).exists());
+}
+
+#[test]
+fn check_prints_the_feasibility_margins_and_warns_where_they_fail() {
+    let o = mecanum(
+        &["check", "scenarios/beyond/rigid-body-nominal.toml"],
+        root(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("## Can the prescribed funnel be followed"),
+        "{text}"
+    );
+    assert!(
+        text.contains("| x |") && text.contains("**not shown feasible**"),
+        "{text}"
+    );
+    assert!(
+        text.contains("**warning:** the prescribed funnel is not shown"),
+        "{text}"
+    );
+    // With a 20 N m limit the condition holds: no warning.
+    let dir = temp_dir("check");
+    let scenario = std::fs::read_to_string(root().join("scenarios/beyond/rigid-body-nominal.toml"))
+        .unwrap()
+        .replace("torque_limit = 12.0", "torque_limit = 20.0");
+    std::fs::write(dir.join("strong.toml"), scenario).unwrap();
+    let o = mecanum(&["check", "strong.toml"], &dir);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && !text.contains("**warning:**"),
+        "{text}"
+    );
+}

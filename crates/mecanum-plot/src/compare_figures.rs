@@ -1,0 +1,174 @@
+//! The figures of `mecanum compare`: for one scenario, every controller's
+//! tracking errors with the prescribed funnel `eta(t)` and, for a controller
+//! that widened its own (FXAFC-GS), the funnel `rho(t)` it enforced; and the
+//! wheel torques of every controller with the limit.
+
+use std::path::{Path, PathBuf};
+
+use mecanum_sim::SimulationResponse;
+
+use crate::figures::{
+    Figure, UNITS, WHEELS, controller_color, error_extent, funnel, funnel_bound, label, letter,
+    series, symmetric, torque_limits, write,
+};
+use crate::panel::{Legend, Panel, PlotError, Series};
+
+/// The transient window of the figures: the first 10 s (or the run).
+fn transient(runs: &[&SimulationResponse]) -> (f64, f64) {
+    let t_end = runs.iter().map(|r| r.t_end).fold(0.0, f64::max);
+    (0.0, t_end.min(10.0))
+}
+
+/// True if the run's controller widened its funnel on some axis.
+fn widened(r: &SimulationResponse) -> bool {
+    r.metrics.axes.iter().any(|a| a.widening.max_ratio > 1.0)
+}
+
+/// `+-rho` of a run that widened its funnel, dashed in its colour.
+fn widened_funnel(r: &SimulationResponse, axis: usize, both_sides: bool) -> Vec<Series> {
+    let upper = Series::line(
+        format!("rho, {}'s widened funnel", label(r.controller)),
+        controller_color(r.controller),
+        2,
+        r.trace.iter().map(|s| (s.t, s.funnel[axis])).collect(),
+    )
+    .dashed();
+    let mut out = vec![];
+    if both_sides {
+        out.push(Series {
+            label: String::new(),
+            points: upper.points.iter().map(|&(t, v)| (t, -v)).collect(),
+            ..upper.clone()
+        });
+    }
+    out.insert(0, upper);
+    out
+}
+
+/// The errors of every run on each axis: the transient with `+-eta` (and
+/// `+-rho` where widened), and `|e|` over the whole run on a log scale.
+fn errors_figure(scenario: &str, runs: &[&SimulationResponse]) -> Figure {
+    let window = transient(runs);
+    let mut panels = vec![];
+    for axis in 0..3 {
+        let mut lines: Vec<Series> = runs
+            .iter()
+            .map(|r| series(r, &r.trace, |s| s.error[axis]))
+            .collect();
+        let mut abs_lines: Vec<Series> = runs
+            .iter()
+            .map(|r| Series {
+                label: format!("|e| {}", label(r.controller)),
+                ..series(r, &r.trace, |s| s.error[axis].abs())
+            })
+            .collect();
+        // A widened funnel under the prescribed one, so that the prescribed
+        // one stays visible where they agree; eta from the longest run (a
+        // run that stopped early has it only up to its stop).
+        for r in runs.iter().filter(|r| widened(r)) {
+            lines.extend(widened_funnel(r, axis, true));
+            abs_lines.extend(widened_funnel(r, axis, false));
+        }
+        if let Some(r) = runs.iter().max_by_key(|r| r.trace.len()) {
+            lines.extend(funnel(&r.trace, axis));
+            abs_lines.push(funnel_bound(&r.trace, axis));
+        }
+        let extent = error_extent(runs, axis, window.0, window.1);
+        panels.push(Panel {
+            title: format!(
+                "({}) e{} transient, {:.0}-{:.0} s",
+                letter(2 * axis),
+                axis + 1,
+                window.0,
+                window.1
+            ),
+            x_label: "t (s)".into(),
+            y_label: format!("e{} ({})", axis + 1, UNITS[axis]),
+            series: lines,
+            x_range: Some(window),
+            y_range: Some(symmetric(extent * 1.6)),
+            legend: Legend::LowerRight,
+            ..Default::default()
+        });
+        panels.push(Panel {
+            title: format!("({}) |e{}| whole run", letter(2 * axis + 1), axis + 1),
+            x_label: "t (s)".into(),
+            y_label: format!("|e{}| ({}), log scale", axis + 1, UNITS[axis]),
+            series: abs_lines,
+            y_log: true,
+            legend: Legend::UpperRight,
+            ..Default::default()
+        });
+    }
+    Figure {
+        name: format!("{scenario}-errors"),
+        title: format!(
+            "{scenario}: tracking errors, the prescribed funnel eta (grey) and any widened funnel rho"
+        ),
+        panels,
+        cols: 2,
+        size: (760, 330),
+    }
+}
+
+/// The wheel torques of every run over the transient, with `+-limit`.
+fn torques_figure(scenario: &str, runs: &[&SimulationResponse], limit: f64) -> Figure {
+    let window = transient(runs);
+    let panels = runs
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let mut lines: Vec<Series> = (0..4)
+                .map(|w| {
+                    Series::line(
+                        format!("tau{}", w + 1),
+                        WHEELS[w],
+                        1,
+                        r.trace.iter().map(|s| (s.t, s.torque[w])).collect(),
+                    )
+                })
+                .collect();
+            lines.extend(torque_limits(limit, window));
+            Panel {
+                title: format!(
+                    "({}) {}: {:.0}-{:.0} s",
+                    letter(k),
+                    label(r.controller),
+                    window.0,
+                    window.1
+                ),
+                x_label: "t (s)".into(),
+                y_label: "tau (N m)".into(),
+                series: lines,
+                x_range: Some(window),
+                y_range: Some((-1.45 * limit, 1.45 * limit)),
+                legend: Legend::LowerRight,
+                ..Default::default()
+            }
+        })
+        .collect();
+    Figure {
+        name: format!("{scenario}-torques"),
+        title: format!("{scenario}: wheel torques, limit ±{limit} N m dashed"),
+        panels,
+        cols: runs.len().clamp(1, 2),
+        size: (700, 320),
+    }
+}
+
+/// Writes the figures of one scenario's runs into `dir` (PNG and SVG):
+/// `<scenario>-errors` and `<scenario>-torques`. Returns the files' stems.
+pub fn compare_figures(
+    scenario: &str,
+    runs: &[&SimulationResponse],
+    dir: &Path,
+    torque_limit: f64,
+) -> Result<Vec<PathBuf>, PlotError> {
+    write(
+        vec![
+            errors_figure(scenario, runs),
+            torques_figure(scenario, runs, torque_limit),
+        ],
+        dir,
+    )
+}

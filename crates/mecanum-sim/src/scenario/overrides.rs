@@ -1,0 +1,130 @@
+//! A scenario with some values replaced by key path, as a sweep file's
+//! `[overrides]` do: `robot.mass = 9.0`, `plant.model = "rigid-body"`,
+//! `friction.base[2] = 0.5` (`mecanum compare --set`, the Python package's
+//! `Scenario.with_overrides`).
+
+use crate::path_reference::PathReference;
+use crate::sweep::path::KeyPath;
+
+use super::Scenario;
+use super::suggest::with_suggestion;
+
+/// An override that cannot be applied, or that makes the scenario invalid.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("`{key}`: {message}")]
+pub struct OverrideError {
+    /// The key path at fault: the override's own, or the scenario key it
+    /// made invalid.
+    pub key: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// Parses the value of `key=value` as TOML (`9.0`, `[1, 2]`, `"text"`); a
+/// bare word that is not TOML (`rigid-body`) is taken as a string.
+pub fn parse_value(text: &str) -> toml::Value {
+    match toml::from_str::<toml::Table>(&format!("value = {text}")) {
+        Ok(mut table) => table.remove("value").expect("parsed `value = ...`"),
+        Err(_) => toml::Value::String(text.to_string()),
+    }
+}
+
+impl Scenario {
+    /// The scenario with each `(key path, value)` set in turn, validated as
+    /// a whole like a file. A pose table that is not overridden keeps the
+    /// path it was read with; an overridden `reference.table.file` is read
+    /// relative to the working directory.
+    pub fn with_overrides<'a>(
+        &self,
+        overrides: impl IntoIterator<Item = (&'a str, toml::Value)>,
+    ) -> Result<Scenario, OverrideError> {
+        let mut table = toml::Table::try_from(self).map_err(|e| OverrideError {
+            key: String::new(),
+            message: format!("the scenario cannot be written as TOML: {e}"),
+        })?;
+        for (key, value) in overrides {
+            let at = |message: String| OverrideError {
+                key: key.to_string(),
+                message,
+            };
+            let path = KeyPath::parse(key).map_err(at)?;
+            path.set(&mut table, value).map_err(at)?;
+        }
+        let mut scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(|e| OverrideError {
+                key: e.path().to_string(),
+                message: with_suggestion(e.into_inner().message()),
+            })?;
+        match (&self.reference, &mut scenario.reference) {
+            (
+                PathReference::Table { table, path },
+                PathReference::Table {
+                    table: new_table,
+                    path: new_path,
+                },
+            ) if table == new_table => *new_path = path.clone(),
+            (_, reference) => reference
+                .load_table(std::path::Path::new(""))
+                .map_err(|e| OverrideError {
+                    key: "reference.table.file".into(),
+                    message: e.to_string(),
+                })?,
+        }
+        scenario
+            .validate()
+            .map_err(|(key, message)| OverrideError { key, message })?;
+        Ok(scenario)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper_nominal() -> Scenario {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/paper-nominal.toml"
+        );
+        Scenario::load(std::path::Path::new(path)).unwrap()
+    }
+
+    #[test]
+    fn values_are_set_by_key_path() {
+        let s = paper_nominal();
+        let changed = s
+            .with_overrides([
+                ("robot.mass", parse_value("9.0")),
+                ("plant.model", parse_value("rigid-body")),
+                ("friction.base[2]", parse_value("0.5")),
+            ])
+            .unwrap();
+        assert_eq!(changed.robot.mass, 9.0);
+        assert_eq!(changed.plant.model, crate::PlantKind::RigidBody);
+        assert_eq!(changed.friction.base[2], 0.5);
+        assert_eq!(changed.robot.half_length, s.robot.half_length);
+        assert_eq!(s.with_overrides([]).unwrap(), s);
+    }
+
+    #[test]
+    fn a_bad_override_names_its_key() {
+        let s = paper_nominal();
+        let e = s
+            .with_overrides([("robot.mass", parse_value("-1.0"))])
+            .unwrap_err();
+        assert_eq!(e.key, "robot.mass");
+        let e = s
+            .with_overrides([("plant.model", parse_value("rigid"))])
+            .unwrap_err();
+        assert_eq!(e.key, "plant.model");
+        assert!(e.message.contains("`rigid-body`"), "{e}");
+        let e = s
+            .with_overrides([("robot.mass.x", parse_value("1"))])
+            .unwrap_err();
+        assert!(e.message.contains("not a table"), "{e}");
+        let e = s
+            .with_overrides([("robot.masss", parse_value("1.0"))])
+            .unwrap_err();
+        assert!(e.message.contains("masss"), "{e}");
+    }
+}
