@@ -61,6 +61,7 @@
 //! | `k4, h4, kd, hd, wd, mu1, mu2, nu1, nu2` | [`Fxeso`] `k_x`, `h_x`, `k_d`, `h_d`, `w_d`, `mu1`, `mu2`, `nu1`, `nu2` |
 //! | `xi(x)`, `thetahat` | [`fuzzy::BasisValues`], [`Fxafc::weights`] |
 //! | `K1, K2, lambda, beta1, beta2` | [`StsmcGains`] `k1`, `k2`, `lambda`; [`LinearEso`] `beta1`, `beta2` |
+//! | FXAFC-GS's `z_on, l, k, c, g` (not in the paper) | [`SaturationAwareness`] `activation`, `return_rate`, `return_gain`, `compensation_rate`, `hold_rate` |
 #![no_std]
 #![deny(missing_docs)]
 

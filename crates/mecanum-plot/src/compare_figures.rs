@@ -11,6 +11,8 @@ use crate::figures::{
     Figure, UNITS, WHEELS, controller_color, error_extent, funnel, funnel_bound, label, letter,
     series, symmetric, torque_limits, write,
 };
+use plotters::style::RGBColor;
+
 use crate::panel::{Legend, Panel, PlotError, Series};
 
 /// The transient window of the figures: the first 10 s (or the run).
@@ -24,12 +26,25 @@ fn widened(r: &SimulationResponse) -> bool {
     r.metrics.axes.iter().any(|a| a.widening.max_ratio > 1.0)
 }
 
+/// The prescribed funnel, dark and on top of any widened one (which shows
+/// beside it only where it widened).
+fn prescribed_style(s: Series) -> Series {
+    Series {
+        color: PRESCRIBED,
+        width: 2,
+        ..s
+    }
+}
+
+/// The colour of the prescribed funnel.
+const PRESCRIBED: RGBColor = RGBColor(70, 70, 70);
+
 /// `+-rho` of a run that widened its funnel, dashed in its colour.
 fn widened_funnel(r: &SimulationResponse, axis: usize, both_sides: bool) -> Vec<Series> {
     let upper = Series::line(
         format!("rho, {}'s widened funnel", label(r.controller)),
         controller_color(r.controller),
-        2,
+        4,
         r.trace.iter().map(|s| (s.t, s.funnel[axis])).collect(),
     )
     .dashed();
@@ -70,8 +85,8 @@ fn errors_figure(scenario: &str, runs: &[&SimulationResponse]) -> Figure {
             abs_lines.extend(widened_funnel(r, axis, false));
         }
         if let Some(r) = runs.iter().max_by_key(|r| r.trace.len()) {
-            lines.extend(funnel(&r.trace, axis));
-            abs_lines.push(funnel_bound(&r.trace, axis));
+            lines.extend(funnel(&r.trace, axis).map(prescribed_style));
+            abs_lines.push(prescribed_style(funnel_bound(&r.trace, axis)));
         }
         let extent = error_extent(runs, axis, window.0, window.1);
         panels.push(Panel {
@@ -103,7 +118,7 @@ fn errors_figure(scenario: &str, runs: &[&SimulationResponse]) -> Figure {
     Figure {
         name: format!("{scenario}-errors"),
         title: format!(
-            "{scenario}: tracking errors, the prescribed funnel eta (grey) and any widened funnel rho"
+            "{scenario}: tracking errors, the prescribed funnel eta (dark) and any widened funnel rho"
         ),
         panels,
         cols: 2,

@@ -208,4 +208,35 @@ mod tests {
         assert_eq!(g(1).gains.lambda_f, 0.0);
         assert!(g(3).funnel.is_none());
     }
+
+    #[test]
+    fn a_scenario_with_fxafc_gs_gets_its_saturation_aware_rows() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/beyond/rigid-body-nominal.toml"
+        );
+        let base = Scenario::load(std::path::Path::new(path)).unwrap();
+        let all = ablations(&base).unwrap();
+        let tail: Vec<_> = all[6..].iter().map(|a| (a.name, a.controller)).collect();
+        assert_eq!(
+            tail,
+            [
+                ("saturation-aware", ControllerId::FxafcGs),
+                ("saturation-aware-off", ControllerId::FxafcG)
+            ]
+        );
+        assert!(
+            all[..6]
+                .iter()
+                .all(|a| a.controller == ControllerId::FxafcG)
+        );
+        // "Off" is FXAFC-GS's own table without its saturation table.
+        let mut gs = fxafc_spec(&base, ControllerId::FxafcGs).unwrap().clone();
+        assert!(gs.saturation.is_some());
+        gs.saturation = None;
+        assert_eq!(
+            fxafc_spec(&all[7].scenario, ControllerId::FxafcG),
+            Some(&gs)
+        );
+    }
 }

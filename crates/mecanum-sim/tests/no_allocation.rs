@@ -63,15 +63,21 @@ fn controller_steps_allocate_nothing() {
     let st = Stsmc::paper(model);
     let (mut s, mut ds) = ([0.0; 9], [0.0; 9]);
     assert_eq!(step(&st, &mut s, &mut ds), 0, "STSMC step allocated");
+    // FXAFC-GS with the applied input clipped, so every part of it works.
+    let gs = mecanum_control::FxafcGs::paper();
+    let mut s = vec![0.0; gs.state_dimension()];
+    let mut ds = vec![0.0; gs.state_dimension()];
+    assert_eq!(step(&gs, &mut s, &mut ds), 0, "FXAFC-GS step allocated");
 }
 
 #[test]
 fn closed_loop_evaluation_allocates_nothing() {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/paper-disturbed.toml"
+        "/../../scenarios/beyond/wheel-space-disturbed.toml"
     );
     let scenario = Scenario::load(std::path::Path::new(path)).unwrap();
+    assert_eq!(scenario.controller_ids().len(), 4, "every controller");
     let plant = scenario.plant();
     let model = scenario.robot_model();
     // Every controller the scenario configures, as the runner dispatches it.
