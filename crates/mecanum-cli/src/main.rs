@@ -1,61 +1,15 @@
-//! The `mecanum` command-line tool: reproduce the paper, run a scenario,
-//! replay a torque log, ablate FXAFC-G, sweep and merge sweeps.
-
-mod commands;
-mod error;
-mod interrupt;
-mod report;
+//! The `mecanum` command-line tool: reproduce the paper, run and compare
+//! scenarios, replay a torque log, ablate FXAFC-G, sweep and merge sweeps.
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
-
-/// Simulate and compare robust trajectory-tracking controllers for
-/// four-Mecanum-wheel robots (FXAFC-G, FXAFC, STSMC).
-#[derive(Parser, Debug)]
-#[command(name = "mecanum", version, about, long_about = None)]
-struct Cli {
-    #[command(subcommand)]
-    command: Command,
-}
-
-#[derive(Subcommand, Debug)]
-enum Command {
-    /// Reproduce the paper's Section 4: 3 controllers x 2 scenarios, figures, metrics, claims.
-    Reproduce(commands::reproduce::Args),
-    /// Run one scenario with one controller.
-    Run(commands::run::Args),
-    /// Run any controllers on any scenarios: one metrics table and overlay figures.
-    Compare(commands::compare::Args),
-    /// Drive a plant open-loop with a logged torque time series.
-    Replay(commands::replay::Args),
-    /// Run FXAFC-G with one part changed at a time and tabulate the metrics.
-    Ablate(commands::ablate::Args),
-    /// Monte Carlo robustness sweep over scenario parameters (resumable, shardable).
-    Sweep(commands::sweep::Args),
-    /// Merge the shard directories of one sweep.
-    SweepMerge(commands::sweep_merge::Args),
-    /// Validate a scenario without running it and print what the theory says about its gains.
-    Check(commands::check::Args),
-    /// Print the performance figures on this machine (controller step, runs, reproduce, sweep, memory).
-    Bench(commands::bench::Args),
-}
+use clap::Parser;
+use mecanum_cli::{Cli, execute, interrupt};
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     interrupt::install();
-    let result = match cli.command {
-        Command::Reproduce(args) => commands::reproduce::execute(args),
-        Command::Run(args) => commands::run::execute(args),
-        Command::Compare(args) => commands::compare::execute(args),
-        Command::Replay(args) => commands::replay::execute(args),
-        Command::Ablate(args) => commands::ablate::execute(args),
-        Command::Sweep(args) => commands::sweep::execute(args),
-        Command::SweepMerge(args) => commands::sweep_merge::execute(args),
-        Command::Bench(args) => commands::bench::execute(args),
-        Command::Check(args) => commands::check::execute(args),
-    };
-    match result {
+    match execute(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => e.report(),
     }

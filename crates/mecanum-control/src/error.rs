@@ -305,6 +305,12 @@ pub enum ControlError {
         /// What was non-finite.
         what: &'static str,
     },
+    /// A controller of one's own failed in a way of its own (e.g. a Python
+    /// callback raised); the caller keeps the details.
+    Failed {
+        /// What failed.
+        what: &'static str,
+    },
 }
 
 impl fmt::Display for ControlError {
@@ -324,6 +330,7 @@ impl fmt::Display for ControlError {
                 }
             }
             ControlError::NonFinite { what } => write!(f, "{what} is not finite"),
+            ControlError::Failed { what } => write!(f, "{what} failed"),
         }
     }
 }

@@ -1,0 +1,18 @@
+from typing import Any, List, Optional
+
+from ._mecanum import (
+    CONTROLLERS as CONTROLLERS,
+    Controller as Controller,
+    Response as Response,
+    RunFailed as RunFailed,
+    Scenario as Scenario,
+    ScenarioError as ScenarioError,
+    __version__ as __version__,
+    load_scenario as load_scenario,
+    reproduce as reproduce,
+    run as run,
+    sweep as sweep,
+)
+
+def plot(response: Response, path: Optional[str] = None, window: Optional[float] = 10.0) -> Any: ...
+def metrics_table(responses: List[Response]) -> str: ...

@@ -1,0 +1,36 @@
+//! The Python package `mecanum` (module `mecanum._mecanum`): the scenario
+//! files, the runner, the controllers and the sweeps of `mecanum-sim`, and
+//! the CLI's `reproduce`, with numpy arrays in and out. The Python layer
+//! (`python/mecanum/__init__.py`) adds plotting and documentation.
+//!
+//! Runs and sweeps release the GIL; Ctrl-C is checked about every 0.1 s of
+//! wall time and stops a run without writing anything.
+
+mod controller;
+mod errors;
+mod json;
+mod reproduce;
+mod response;
+mod run;
+mod scenario;
+mod sweep;
+
+use pyo3::prelude::*;
+
+/// The compiled part of the `mecanum` package.
+#[pymodule]
+fn _mecanum(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("ScenarioError", py.get_type::<errors::ScenarioError>())?;
+    m.add("RunFailed", py.get_type::<errors::RunFailed>())?;
+    m.add_class::<scenario::Scenario>()?;
+    m.add_class::<response::Response>()?;
+    m.add_class::<controller::Controller>()?;
+    m.add_function(wrap_pyfunction!(scenario::load_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(run::run, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(reproduce::reproduce, m)?)?;
+    m.add("CONTROLLERS", mecanum_sim::ControllerId::NAMES.to_vec())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,355 @@
+//! `mecanum.run`: one scenario with one controller, the scenario's own or a
+//! Python callable, in the Rust loop, with the GIL released.
+
+use std::cell::RefCell;
+use std::io;
+use std::time::{Duration, Instant};
+
+use mecanum_control::{ControlError, ControlEvaluation, Controller as CoreController};
+use mecanum_control::{Measurement, ReferenceSample, RobotModel};
+use mecanum_sim::runner::{
+    Job, RunSettings, Sampling, TraceSink, run_scenario_into, simulate_into,
+};
+use mecanum_sim::sensor::SensorSettings;
+use mecanum_sim::{ControllerId, RunFailure, SimulationResponse, TraceSample};
+use nalgebra::{Vector3, Vector4};
+use numpy::{PyArray2, PyReadonlyArray1};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+use crate::errors::{RunFailed, ScenarioError};
+use crate::response::Response;
+use crate::scenario::{Scenario, load_scenario};
+
+/// Checks for Ctrl-C about every 0.1 s of wall time while a run goes on;
+/// a pending `KeyboardInterrupt` stops the run (nothing is written).
+pub struct InterruptCheck {
+    last: Instant,
+    /// The interrupt, once seen.
+    pub interrupted: Option<PyErr>,
+}
+
+impl InterruptCheck {
+    pub fn new() -> Self {
+        InterruptCheck {
+            last: Instant::now(),
+            interrupted: None,
+        }
+    }
+
+    /// Checks now if 0.1 s have passed; an error if Python has a signal pending.
+    pub fn poll(&mut self) -> Result<(), ()> {
+        if self.last.elapsed() < Duration::from_millis(100) {
+            return Ok(());
+        }
+        self.last = Instant::now();
+        match Python::attach(|py| py.check_signals()) {
+            Ok(()) => Ok(()),
+            Err(e) => {
+                self.interrupted = Some(e);
+                Err(())
+            }
+        }
+    }
+}
+
+impl TraceSink for InterruptCheck {
+    fn push(&mut self, _: &TraceSample) -> io::Result<()> {
+        self.poll()
+            .map_err(|()| io::Error::other("interrupted (Ctrl-C)"))
+    }
+}
+
+/// A scenario given as a `Scenario` or as a path to its file.
+pub fn scenario_of(scenario: &Bound<'_, PyAny>) -> PyResult<Scenario> {
+    if let Ok(s) = scenario.cast::<Scenario>() {
+        return Ok(s.get().clone());
+    }
+    match scenario.extract::<std::path::PathBuf>() {
+        Ok(path) => load_scenario(path),
+        Err(_) => Err(ScenarioError::new_err(format!(
+            "give a mecanum.Scenario or the path of a scenario file, got {}",
+            scenario.get_type().name()?
+        ))),
+    }
+}
+
+/// A controller name the scenario can run.
+pub fn controller_of(scenario: &Scenario, name: &str) -> PyResult<ControllerId> {
+    let id: ControllerId =
+        name.parse()
+            .map_err(|e: mecanum_sim::controllers::UnknownController| {
+                PyValueError::new_err(e.to_string())
+            })?;
+    scenario
+        .inner
+        .build_controller(id)
+        .map_err(|(key, message)| {
+            ScenarioError::new_err(format!(
+                "scenario {:?} cannot run {id}: `{key}`: {message}",
+                scenario.inner.name
+            ))
+        })?;
+    Ok(id)
+}
+
+/// The run settings of the CLI's `run`, keeping every trace row in memory.
+fn settings_of(scenario: &mecanum_sim::Scenario) -> RunSettings {
+    let settings = RunSettings::from_scenario(scenario);
+    let stride = ((settings.record_interval / settings.dt).round() as u64).max(1);
+    RunSettings {
+        memory_rows: (settings.steps() / stride + 2) as usize,
+        ..settings
+    }
+}
+
+/// `RunFailed` carrying the partial response and the reason.
+fn run_failed(py: Python<'_>, failure: RunFailure, has_funnel: bool, limit: f64) -> PyErr {
+    let reason = failure.error.to_string();
+    let err = RunFailed::new_err(reason.clone());
+    let value = err.value(py);
+    let response = Response {
+        inner: failure.partial,
+        has_funnel,
+        torque_limit: limit,
+    };
+    let _ = value.setattr("reason", reason);
+    if let Ok(r) = Py::new(py, response) {
+        let _ = value.setattr("response", r);
+    }
+    err
+}
+
+/// Runs a scenario with one controller.
+///
+/// `controller` is the name of a controller the scenario configures
+/// (default: its first), or a callable `f(t, measurement, reference)` called
+/// at every sample with `measurement` = `[pose, velocity]` (2, 3) and
+/// `reference` = `[pose, velocity, acceleration]` (3, 3), returning the 3-D
+/// command `taubar` (m/s^2, rad/s^2) or 4 wheel torques (N m). A callable is
+/// run in sampled-data mode: at the scenario's `[sampling]` rate, or once
+/// per step `dt`.
+#[pyfunction]
+#[pyo3(signature = (scenario, controller = None))]
+pub fn run(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    controller: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Response> {
+    let scenario = scenario_of(scenario)?;
+    let limit = scenario.inner.actuator.torque_limit;
+    let name: Option<String> = match controller {
+        None => None,
+        Some(c) if c.is_callable() => return run_callable(py, &scenario, c),
+        Some(c) => Some(c.extract().map_err(|_| {
+            PyValueError::new_err("controller must be a controller name or a callable")
+        })?),
+    };
+    let id = match name {
+        Some(name) => controller_of(&scenario, &name)?,
+        None => *scenario
+            .inner
+            .controller_ids()
+            .first()
+            .ok_or_else(|| ScenarioError::new_err("the scenario configures no controller"))?,
+    };
+    let has_funnel = scenario
+        .inner
+        .controllers
+        .get(id)
+        .and_then(|s| s.funnel())
+        .is_some();
+    let settings = settings_of(&scenario.inner);
+    let inner = &scenario.inner;
+    let (outcome, check) = py.detach(|| {
+        let mut check = InterruptCheck::new();
+        let outcome = run_scenario_into(inner, id, &settings, &mut check);
+        (outcome, check)
+    });
+    if let Some(e) = check.interrupted {
+        return Err(e);
+    }
+    match outcome {
+        Ok(inner) => Ok(Response {
+            inner,
+            has_funnel,
+            torque_limit: limit,
+        }),
+        Err(f) => Err(run_failed(py, *f, has_funnel, limit)),
+    }
+}
+
+/// A Python callable as a controller: stateless, evaluated once per sample.
+struct PythonController {
+    callable: Py<PyAny>,
+    model: RobotModel,
+    error: RefCell<Option<PyErr>>,
+}
+
+/// What the callable returned, as the design model's command.
+#[derive(Clone, Copy, Debug)]
+struct PythonEvaluation {
+    command: Vector3<f64>,
+}
+
+impl ControlEvaluation for PythonEvaluation {
+    fn command(&self) -> Vector3<f64> {
+        self.command
+    }
+    fn disturbance_estimate(&self) -> Vector3<f64> {
+        Vector3::zeros()
+    }
+}
+
+impl PythonController {
+    /// Calls the callable; its exception, or a result of the wrong shape, is kept.
+    fn call(&self, t: f64, reference: &ReferenceSample, m: &Measurement) -> PyResult<Vector3<f64>> {
+        Python::attach(|py| {
+            let measurement = PyArray2::from_vec2(
+                py,
+                &[
+                    m.pose.iter().copied().collect::<Vec<_>>(),
+                    m.velocity.iter().copied().collect(),
+                ],
+            )?;
+            let r = PyArray2::from_vec2(
+                py,
+                &[
+                    reference.pose.iter().copied().collect::<Vec<_>>(),
+                    reference.velocity.iter().copied().collect(),
+                    reference.acceleration.iter().copied().collect(),
+                ],
+            )?;
+            let out = self.callable.bind(py).call1((t, measurement, r))?;
+            let values: Vec<f64> = match out.extract::<PyReadonlyArray1<'_, f64>>() {
+                Ok(a) => a.as_slice()?.to_vec(),
+                Err(_) => out.extract().map_err(|_| {
+                    PyValueError::new_err(format!(
+                        "the controller returned {}; return 3 values (taubar) or 4 (wheel torques)",
+                        out.get_type()
+                            .name()
+                            .map(|n| n.to_string())
+                            .unwrap_or_default()
+                    ))
+                })?,
+            };
+            match values.len() {
+                3 => Ok(Vector3::new(values[0], values[1], values[2])),
+                4 => Ok(self.model.applied_input(
+                    m.pose.z,
+                    &Vector4::new(values[0], values[1], values[2], values[3]),
+                )),
+                n => Err(PyValueError::new_err(format!(
+                    "the controller returned {n} values; return 3 (taubar) or 4 (wheel torques)"
+                ))),
+            }
+        })
+    }
+}
+
+impl CoreController for PythonController {
+    type Evaluation = PythonEvaluation;
+
+    fn state_dimension(&self) -> usize {
+        0
+    }
+
+    fn initialize(
+        &self,
+        _: f64,
+        _: &ReferenceSample,
+        _: &Measurement,
+        _: &mut [f64],
+    ) -> Result<(), ControlError> {
+        Ok(())
+    }
+
+    fn evaluate(
+        &self,
+        t: f64,
+        _: &[f64],
+        reference: &ReferenceSample,
+        measurement: &Measurement,
+    ) -> Result<PythonEvaluation, ControlError> {
+        match self.call(t, reference, measurement) {
+            Ok(command) if command.iter().all(|c| c.is_finite()) => {
+                Ok(PythonEvaluation { command })
+            }
+            Ok(_) => Err(ControlError::NonFinite {
+                what: "the Python controller's output",
+            }),
+            Err(e) => {
+                *self.error.borrow_mut() = Some(e);
+                Err(ControlError::Failed {
+                    what: "the Python controller",
+                })
+            }
+        }
+    }
+
+    fn state_derivative(
+        &self,
+        _: f64,
+        _: &[f64],
+        _: &PythonEvaluation,
+        _: &Measurement,
+        _: &Vector3<f64>,
+        _: &mut [f64],
+    ) {
+    }
+}
+
+/// Runs `callable` as the controller (sampled-data mode).
+fn run_callable(
+    py: Python<'_>,
+    scenario: &Scenario,
+    callable: &Bound<'_, PyAny>,
+) -> PyResult<Response> {
+    let s = &scenario.inner;
+    let limit = s.actuator.torque_limit;
+    let mut settings = settings_of(s);
+    if settings.sampling.is_none() {
+        settings.sampling = Some(Sampling {
+            period: settings.dt,
+            sensor: SensorSettings::default(),
+        });
+    }
+    let controller = PythonController {
+        callable: callable.clone().unbind(),
+        model: s.robot_model(),
+        error: RefCell::new(None),
+    };
+    let plant = s.plant();
+    let model = s.robot_model();
+    let (pose, velocity) = s.initial_state();
+    let (outcome, check, controller): (Result<SimulationResponse, Box<RunFailure>>, _, _) = py
+        .detach(move || {
+            let job = Job {
+                scenario: &s.name,
+                controller: ControllerId::Custom("python"),
+                plant: &plant,
+                reference: &s.reference,
+                input_model: &model,
+                pose,
+                velocity,
+                settings: &settings,
+            };
+            let mut check = InterruptCheck::new();
+            let outcome = simulate_into(&job, &controller, &mut check);
+            (outcome, check, controller)
+        });
+    if let Some(e) = check.interrupted {
+        return Err(e);
+    }
+    if let Some(e) = controller.error.into_inner() {
+        return Err(e);
+    }
+    match outcome {
+        Ok(inner) => Ok(Response {
+            inner,
+            has_funnel: false,
+            torque_limit: limit,
+        }),
+        Err(f) => Err(run_failed(py, *f, false, limit)),
+    }
+}

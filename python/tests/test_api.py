@@ -1,0 +1,96 @@
+"""The Python API: scenarios, runs, responses, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import mecanum
+from conftest import SCENARIOS
+
+
+def test_a_scenario_loads_and_overrides_by_key_path(nominal_fast):
+    sc = mecanum.load_scenario(SCENARIOS / "paper-nominal.toml")
+    assert sc.name == "nominal"
+    assert sc.controllers == ["fxafc-g", "fxafc", "stsmc"]
+    assert sc.dt == 1e-4 and sc.t_end == 100.0 and sc.torque_limit == 12.0
+    assert sc.plant == "wheel-space"
+    heavy = sc.with_overrides({"robot.mass": 9.0, "plant.model": "rigid-body", "friction.base[1]": 0.5})
+    assert heavy.plant == "rigid-body"
+    assert "mass = 9.0" in heavy.to_toml()
+    # The text form reads back to the same scenario.
+    again = mecanum.Scenario.from_toml(heavy.to_toml(), "again.toml")
+    assert again.to_toml() == heavy.to_toml()
+    assert nominal_fast.dt == 1e-3
+
+
+def test_bad_scenarios_raise_scenario_error_with_file_line_column_and_key(tmp_path):
+    text = (SCENARIOS / "paper-nominal.toml").read_text().replace("mass = 8.0", "mass = -8.0")
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(mecanum.ScenarioError) as e:
+        mecanum.load_scenario(path)
+    assert isinstance(e.value, ValueError)
+    line = next(i for i, l in enumerate(text.splitlines(), 1) if l.startswith("mass = -8.0"))
+    assert f"bad.toml:{line}:" in str(e.value)
+    assert "`robot.mass`" in str(e.value)
+    with pytest.raises(mecanum.ScenarioError, match="masss"):
+        mecanum.Scenario.from_toml(text.replace("mass = -8.0", "masss = 8.0"))
+    sc = mecanum.load_scenario(SCENARIOS / "paper-nominal.toml")
+    with pytest.raises(mecanum.ScenarioError, match="`robot.mass`"):
+        sc.with_overrides({"robot.mass": -1.0})
+    with pytest.raises(mecanum.ScenarioError, match="not a key path"):
+        sc.with_overrides({"robot..mass": 1.0})
+
+
+def test_a_run_gives_arrays_of_the_documented_shapes(nominal_fast):
+    r = mecanum.run(nominal_fast, controller="fxafc-g")
+    n = len(r)
+    assert n == 3001 and r.t.shape == (n,)
+    for name in ["pose", "velocity", "reference", "error", "prescribed_funnel", "command", "disturbance_estimate"]:
+        a = getattr(r, name)
+        assert a.shape == (n, 3) and a.dtype == np.float64, name
+    for name in ["torque", "torque_command", "wheel_speeds"]:
+        assert getattr(r, name).shape == (n, 4), name
+    assert r.funnel.shape == (n, 3)
+    np.testing.assert_array_equal(r.error, r.pose - r.reference)
+    assert np.abs(r.torque).max() <= 12.0
+    assert r.metrics["overall"]["ss_rmse"] < 1e-6
+    assert set(r.metrics) == {"controller", "scenario", "dt", "t_end", "axes", "overall", "torque", "wall_time_s", "steps_per_s"}
+    columns = r.to_dict()
+    assert list(columns)[:4] == ["t", "x", "y", "theta"] and list(columns)[-1] == "rho3"
+    np.testing.assert_array_equal(columns["y"], r.pose[:, 1])
+    # Controllers without a funnel of their own have none.
+    assert mecanum.run(nominal_fast, controller="stsmc").funnel is None
+
+
+def test_controller_names_and_tables_are_checked(nominal_fast):
+    with pytest.raises(ValueError, match="fxafc-g, fxafc, stsmc or fxafc-gs"):
+        mecanum.run(nominal_fast, controller="pid")
+    with pytest.raises(mecanum.ScenarioError, match="cannot run fxafc-gs"):
+        mecanum.run(nominal_fast, controller="fxafc-gs")
+    with pytest.raises(mecanum.ScenarioError, match="give a mecanum.Scenario"):
+        mecanum.run(42)
+
+
+def test_a_stopped_run_raises_run_failed_with_the_partial_response():
+    sc = mecanum.load_scenario(SCENARIOS / "beyond" / "rigid-body-nominal.toml").with_overrides(
+        {"simulation.dt": 1e-3, "simulation.t_end": 8.0, "simulation.steady_state_from": 6.0, "simulation.detail_window": [6.0, 6.5]}
+    )
+    with pytest.raises(mecanum.RunFailed) as e:
+        mecanum.run(sc, controller="fxafc-g")
+    assert isinstance(e.value, RuntimeError)
+    assert "axis y" in e.value.reason
+    partial = e.value.response
+    assert isinstance(partial, mecanum.Response)
+    assert 4.0 < partial.t[-1] < 4.5
+    assert partial.metrics["overall"]["prescribed_funnel_kept"] is False
+    # FXAFC-GS finishes the same scenario, reporting how it widened its funnel.
+    r = mecanum.run(sc, controller="fxafc-gs")
+    assert (r.funnel >= r.prescribed_funnel).all()
+    assert r.metrics["axes"]["y"]["widening"]["max_ratio"] > 1.0
+
+
+def test_a_file_path_works_in_place_of_a_scenario():
+    r = mecanum.run(str(SCENARIOS / "custom-path.toml"), controller="stsmc")
+    assert r.scenario == mecanum.load_scenario(SCENARIOS / "custom-path.toml").name

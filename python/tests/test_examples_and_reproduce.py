@@ -1,0 +1,63 @@
+"""The example, the README's Python block, `Response.plot` and `reproduce`."""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+
+import mecanum
+from conftest import ROOT, SCENARIOS
+
+
+def test_the_example_prints_the_table_and_saves_its_figure(tmp_path):
+    figure = tmp_path / "compare.png"
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "python" / "examples" / "compare_controllers.py"), "--out", str(figure)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.count("| nominal |") == 3 and done.stdout.count("| disturbed |") == 3
+    assert figure.stat().st_size > 20_000
+    assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_readme_python_example_runs_as_written(tmp_path, monkeypatch):
+    readme = (ROOT / "README.md").read_text()
+    section = readme[readme.index("## Python") :]
+    block = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    assert len(block.strip().splitlines()) <= 12
+    monkeypatch.chdir(ROOT)
+    namespace: dict = {}
+    exec(compile(block, "README.md", "exec"), namespace)
+    assert isinstance(namespace["r"], mecanum.Response)
+
+
+def test_a_response_plots_with_matplotlib(tmp_path):
+    sc = mecanum.load_scenario(SCENARIOS / "beyond" / "rigid-body-nominal.toml").with_overrides(
+        {"simulation.dt": 1e-3, "simulation.t_end": 10.0, "simulation.steady_state_from": 8.0, "simulation.detail_window": [8.0, 8.5]}
+    )
+    r = mecanum.run(sc, controller="fxafc-gs")
+    path = tmp_path / "run.png"
+    fig = r.plot(path)
+    assert path.stat().st_size > 20_000
+    labels = [line.get_label() for line in fig.axes[1].get_lines()]
+    assert "enforced funnel rho" in labels, labels
+
+
+def test_reproduce_writes_the_cli_files(tmp_path):
+    out = tmp_path / "results"
+    assert mecanum.reproduce(out=str(out), dt=1e-3) == str(out)
+    runs = json.loads((out / "metrics.json").read_text())["runs"]
+    assert len(runs) == 6
+    assert (out / "claims.md").exists() and (out / "fig5-errors.png").exists()
+    # A second call into the same directory is refused, as by the CLI.
+    try:
+        mecanum.reproduce(out=str(out), dt=1e-3)
+    except mecanum.ScenarioError as e:
+        assert "not empty" in str(e)
+    else:
+        raise AssertionError("reproduce into a non-empty directory must be refused")

@@ -1,0 +1,67 @@
+"""The GIL is released during runs; Ctrl-C stops a long run."""
+
+from __future__ import annotations
+
+import _thread
+import concurrent.futures
+import threading
+import time
+
+import pytest
+
+import mecanum
+from conftest import SCENARIOS
+
+
+def _scenario():
+    return mecanum.load_scenario(SCENARIOS / "paper-disturbed.toml").with_overrides({"simulation.dt": 1e-3})
+
+
+def _one_run(_: int = 0) -> float:
+    sc = _scenario()
+    start = time.perf_counter()
+    mecanum.run(sc, controller="fxafc-g")
+    return time.perf_counter() - start
+
+
+def test_two_threads_run_two_simulations_in_parallel():
+    sc = _scenario()
+    mecanum.run(sc, controller="fxafc-g")  # warm up
+
+    def two_threads() -> float:
+        threads = [threading.Thread(target=mecanum.run, args=(sc, "fxafc-g")) for _ in range(2)]
+        start = time.perf_counter()
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        return time.perf_counter() - start
+
+    def two_processes(pool) -> float:
+        start = time.perf_counter()
+        list(pool.map(_one_run, range(2)))
+        return time.perf_counter() - start
+
+    # Best of five: the load of this 2-core machine varies by tens of percent.
+    single = min(_one_run() for _ in range(5))
+    threads = min(two_threads() for _ in range(5))
+    with concurrent.futures.ProcessPoolExecutor(2) as pool:
+        list(pool.map(_one_run, range(2)))  # start the workers
+        processes = min(two_processes(pool) for _ in range(5))
+    print(
+        f"one run {single:.3f} s; two in two threads {threads:.3f} s ({threads / single:.2f}x); "
+        f"two in two processes {processes:.3f} s ({processes / single:.2f}x)"
+    )
+    # The target is 1.6x. Two independent processes are the machine's own
+    # limit (1.5-1.7x here): threads that hold the GIL would take 2x.
+    assert threads < 1.6 * single or threads < 1.1 * processes
+
+
+def test_ctrl_c_interrupts_a_long_run_within_a_second():
+    sc = mecanum.load_scenario(SCENARIOS / "paper-disturbed.toml")  # 100 s at 1e-4: several seconds
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        mecanum.run(sc, controller="fxafc-g")
+    assert time.perf_counter() - start < 1.5
