@@ -65,3 +65,20 @@ def test_ctrl_c_interrupts_a_long_run_within_a_second():
     with pytest.raises(KeyboardInterrupt):
         mecanum.run(sc, controller="fxafc-g")
     assert time.perf_counter() - start < 1.5
+
+
+def test_ctrl_c_stops_reproduce_and_leaves_no_summary_of_unfinished_runs(tmp_path):
+    out = tmp_path / "results"
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        mecanum.reproduce(out=str(out))  # dt = 1e-4: about 10 s
+    assert time.perf_counter() - start < 2.0
+    names = sorted(p.name for p in out.iterdir())
+    assert not any(n.endswith(".tmp") for n in names), names
+    assert "metrics.json" not in names and "claims.md" not in names, names
+    assert any(n.endswith(".partial.csv") for n in names), names
+    # Later runs are not cancelled.
+    sc = _scenario().with_overrides({"simulation.t_end": 5.0, "simulation.steady_state_from": 4.0, "simulation.detail_window": [4.0, 4.5]})
+    assert len(mecanum.run(sc, controller="stsmc")) == 501

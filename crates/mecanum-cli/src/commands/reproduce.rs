@@ -150,6 +150,13 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let responses = run_paper(&args, &jobs, &mut failures)?;
     let records: Vec<RunRecord> = responses.iter().map(RunRecord::of).collect();
     let study = step_study(&study_jobs, &mut failures);
+    if mecanum_sim::runner::cancel::requested() {
+        // Cancelled by the host (the Python package's Ctrl-C): no summary of
+        // runs that did not finish; their traces are named .partial.
+        return Err(CliError::Failed(
+            "interrupted: the runs were cancelled, and no summary was written".into(),
+        ));
+    }
 
     write_json(&args.out.join("metrics.json"), &metrics_json(&records)).map_err(failed)?;
     let metrics_table = metrics_markdown(&records);

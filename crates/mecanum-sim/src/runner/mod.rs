@@ -13,6 +13,7 @@
 //! Both compute metrics from every plant step and record a decimated trace
 //! ([`recording`]).
 
+pub mod cancel;
 pub mod continuous;
 pub mod recording;
 pub mod sampled;
@@ -65,6 +66,14 @@ pub enum RunError {
         t: f64,
         /// Which part of the state.
         what: String,
+    },
+    /// The run was cancelled ([`cancel::request`]).
+    #[error("{controller} stopped at t = {t:.6} s: cancelled (Ctrl-C)")]
+    Cancelled {
+        /// The controller.
+        controller: ControllerId,
+        /// Time, s.
+        t: f64,
     },
 }
 

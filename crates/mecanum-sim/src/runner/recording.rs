@@ -160,13 +160,20 @@ impl<'a> Recorder<'a> {
     }
 
     /// Records the step's sample where `recording` says; a row the sink
-    /// cannot take is [`RunError::Output`].
+    /// cannot take is [`RunError::Output`], a cancelled run
+    /// [`RunError::Cancelled`].
     pub(crate) fn push(
         &mut self,
         recording: Recording,
         sample: TraceSample,
     ) -> Result<(), RunError> {
         if recording.trace {
+            if super::cancel::requested() {
+                return Err(RunError::Cancelled {
+                    controller: self.response.controller,
+                    t: sample.t,
+                });
+            }
             self.sink.push(&sample).map_err(|e| RunError::Output {
                 controller: self.response.controller,
                 t: sample.t,

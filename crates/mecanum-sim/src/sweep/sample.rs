@@ -140,7 +140,9 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> Sweep
                     (RunStatus::Diverged, *t)
                 }
                 // Sweeps keep no trace, so nothing is written during a run.
-                RunError::Output { t, .. } => (RunStatus::Diverged, *t),
+                RunError::Output { t, .. } | RunError::Cancelled { t, .. } => {
+                    (RunStatus::Diverged, *t)
+                }
             };
             row(
                 status,
