@@ -46,6 +46,9 @@ def test_a_response_plots_with_matplotlib(tmp_path):
     assert path.stat().st_size > 20_000
     labels = [line.get_label() for line in fig.axes[1].get_lines()]
     assert "enforced funnel rho" in labels, labels
+    # The module-level function is the same figure, over the whole run.
+    whole = mecanum.plot(r, path=tmp_path / "whole.png", window=None)
+    assert whole.axes[3].get_xlim()[1] >= 9.9
 
 
 def test_reproduce_writes_the_cli_files(tmp_path):

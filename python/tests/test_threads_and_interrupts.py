@@ -24,6 +24,18 @@ def _one_run(_: int = 0) -> float:
     return time.perf_counter() - start
 
 
+def test_python_runs_while_a_simulation_runs():
+    """The GIL is released: the main thread counts while a run goes on."""
+    sc = _scenario()
+    worker = threading.Thread(target=mecanum.run, args=(sc, "fxafc-g"))
+    count = 0
+    worker.start()
+    while worker.is_alive():
+        count += 1
+    # Held, the GIL would let this loop run only at the run's 0.1 s checks.
+    assert count > 100_000, count
+
+
 def test_two_threads_run_two_simulations_in_parallel():
     sc = _scenario()
     mecanum.run(sc, controller="fxafc-g")  # warm up
@@ -42,19 +54,23 @@ def test_two_threads_run_two_simulations_in_parallel():
         list(pool.map(_one_run, range(2)))
         return time.perf_counter() - start
 
-    # Best of five: the load of this 2-core machine varies by tens of percent.
-    single = min(_one_run() for _ in range(5))
-    threads = min(two_threads() for _ in range(5))
+    # Best of five, threads and processes interleaved: the load of this
+    # 2-core machine varies by tens of percent from one second to the next.
+    single, threads, processes = [], [], []
     with concurrent.futures.ProcessPoolExecutor(2) as pool:
         list(pool.map(_one_run, range(2)))  # start the workers
-        processes = min(two_processes(pool) for _ in range(5))
+        for _ in range(5):
+            single.append(_one_run())
+            threads.append(two_threads())
+            processes.append(two_processes(pool))
+    single, threads, processes = min(single), min(threads), min(processes)
     print(
         f"one run {single:.3f} s; two in two threads {threads:.3f} s ({threads / single:.2f}x); "
         f"two in two processes {processes:.3f} s ({processes / single:.2f}x)"
     )
-    # The target is 1.6x. Two independent processes are the machine's own
-    # limit (1.5-1.7x here): threads that hold the GIL would take 2x.
-    assert threads < 1.6 * single or threads < 1.1 * processes
+    # The target is 1.6x. Two independent processes are this machine's own
+    # limit (1.4-1.8x measured here); threads holding the GIL would take 2x.
+    assert threads < 1.6 * single or threads < 1.25 * processes
 
 
 def test_ctrl_c_interrupts_a_long_run_within_a_second():
