@@ -94,3 +94,15 @@ def test_a_stopped_run_raises_run_failed_with_the_partial_response():
 def test_a_file_path_works_in_place_of_a_scenario():
     r = mecanum.run(str(SCENARIOS / "custom-path.toml"), controller="stsmc")
     assert r.scenario == mecanum.load_scenario(SCENARIOS / "custom-path.toml").name
+
+
+def test_bad_sweep_files_and_controller_tables_raise_scenario_error(tmp_path):
+    with pytest.raises(mecanum.ScenarioError, match="missing.toml"):
+        mecanum.sweep(tmp_path / "missing.toml")
+    (tmp_path / "s.toml").write_text('scenario = "nowhere.toml"\ncontrollers = ["fxafc-g"]\nsamples = 1\nseed = 1\n')
+    with pytest.raises(mecanum.ScenarioError, match="nowhere.toml"):
+        mecanum.sweep(tmp_path / "s.toml")
+    with pytest.raises(mecanum.ScenarioError, match="cannot run fxafc-gs"):
+        mecanum.Controller("fxafc-gs", SCENARIOS / "paper-nominal.toml")
+    with pytest.raises(ValueError, match="a controller name or a callable"):
+        mecanum.run(SCENARIOS / "paper-nominal.toml", controller=3)
