@@ -79,11 +79,42 @@ fn measurement_of(a: &Bound<'_, PyAny>) -> PyResult<Measurement> {
     Ok(Measurement { pose, velocity })
 }
 
+/// The input the wheels received, as the design model's command: the one
+/// given, or the evaluation's own command (no saturation).
+fn applied_or_command(
+    ev: &AnyEvaluation,
+    applied_input: Option<PyReadonlyArray1<'_, f64>>,
+) -> PyResult<Vector3<f64>> {
+    match applied_input {
+        Some(a) => vector3(a.as_slice()?, "applied_input"),
+        None => Ok(ev.command()),
+    }
+}
+
 fn control_error(e: mecanum_control::ControlError) -> PyErr {
     PyRuntimeError::new_err(e.to_string())
 }
 
 impl Controller {
+    /// `evaluate` at `(t, state)`, kept for `state_derivative`.
+    fn evaluate_at(
+        &mut self,
+        t: f64,
+        state: &[f64],
+        reference: &Bound<'_, PyAny>,
+        measurement: &Bound<'_, PyAny>,
+    ) -> PyResult<AnyEvaluation> {
+        self.check_state(state.len())?;
+        let (r, m) = (reference_of(reference)?, measurement_of(measurement)?);
+        let ev = self
+            .inner
+            .evaluate(t, state, &r, &m)
+            .map_err(control_error)?;
+        self.last = Some(ev);
+        self.last_measurement = Some(m);
+        Ok(ev)
+    }
+
     fn check_state(&self, n: usize) -> PyResult<()> {
         let required = self.inner.state_dimension();
         if n == required {
@@ -173,15 +204,7 @@ impl Controller {
         reference: &Bound<'_, PyAny>,
         measurement: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let state = state.as_slice()?;
-        self.check_state(state.len())?;
-        let (r, m) = (reference_of(reference)?, measurement_of(measurement)?);
-        let ev = self
-            .inner
-            .evaluate(t, state, &r, &m)
-            .map_err(control_error)?;
-        self.last = Some(ev);
-        self.last_measurement = Some(m);
+        let ev = self.evaluate_at(t, state.as_slice()?, reference, measurement)?;
         Ok(PyArray1::from_slice(py, ev.command().as_slice()))
     }
 
@@ -201,10 +224,7 @@ impl Controller {
         let (Some(ev), Some(m)) = (self.last, self.last_measurement) else {
             return Err(PyRuntimeError::new_err("call evaluate first"));
         };
-        let applied = match applied_input {
-            Some(a) => vector3(a.as_slice()?, "applied_input")?,
-            None => ev.command(),
-        };
+        let applied = applied_or_command(&ev, applied_input)?;
         let mut dstate = vec![0.0; state.len()];
         self.inner
             .state_derivative(t, state, &ev, &m, &applied, &mut dstate);
@@ -224,25 +244,16 @@ impl Controller {
         measurement: &Bound<'_, PyAny>,
         applied_input: Option<PyReadonlyArray1<'_, f64>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (r, m) = (reference_of(reference)?, measurement_of(measurement)?);
         let state = state.as_slice_mut()?;
-        self.check_state(state.len())?;
-        let ev = self
-            .inner
-            .evaluate(t, state, &r, &m)
-            .map_err(control_error)?;
-        let applied = match applied_input {
-            Some(a) => vector3(a.as_slice()?, "applied_input")?,
-            None => ev.command(),
-        };
+        let ev = self.evaluate_at(t, state, reference, measurement)?;
+        let m = self.last_measurement.expect("set by evaluate_at");
+        let applied = applied_or_command(&ev, applied_input)?;
         self.scratch.resize(state.len(), 0.0);
         self.inner
             .state_derivative(t, state, &ev, &m, &applied, &mut self.scratch);
         for (x, dx) in state.iter_mut().zip(&self.scratch) {
             *x += dt * dx;
         }
-        self.last = Some(ev);
-        self.last_measurement = Some(m);
         Ok(PyArray1::from_slice(py, ev.command().as_slice()))
     }
 

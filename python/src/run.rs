@@ -169,6 +169,16 @@ pub fn run(
     if let Some(e) = check.interrupted {
         return Err(e);
     }
+    response_of(py, outcome, has_funnel, limit)
+}
+
+/// A finished run as a `Response`, a stopped one as `RunFailed`.
+fn response_of(
+    py: Python<'_>,
+    outcome: Result<SimulationResponse, Box<RunFailure>>,
+    has_funnel: bool,
+    limit: f64,
+) -> PyResult<Response> {
     match outcome {
         Ok(inner) => Ok(Response {
             inner,
@@ -344,12 +354,5 @@ fn run_callable(
     if let Some(e) = controller.error.into_inner() {
         return Err(e);
     }
-    match outcome {
-        Ok(inner) => Ok(Response {
-            inner,
-            has_funnel: false,
-            torque_limit: limit,
-        }),
-        Err(f) => Err(run_failed(py, *f, false, limit)),
-    }
+    response_of(py, outcome, false, limit)
 }

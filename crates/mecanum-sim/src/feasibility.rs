@@ -322,16 +322,30 @@ pub fn reference_torque_margin(scenario: &Scenario, from: f64, to: f64) -> f64 {
     let torque = MotionTorque {
         plant: scenario.plant(),
     };
+    reference_margin(scenario, &torque, from, to).0
+}
+
+/// The torque margin of following the reference exactly over `[from, to]`:
+/// `(margin, time, wheel)`.
+fn reference_margin(
+    scenario: &Scenario,
+    torque: &MotionTorque,
+    from: f64,
+    to: f64,
+) -> (f64, f64, usize) {
     let limit = scenario.actuator.torque_limit;
     let h = grid_step(to - from);
     let steps = ((to - from) / h).ceil().max(0.0) as u64;
-    (0..=steps)
-        .map(|k| {
-            let t = (from + k as f64 * h).min(to);
-            let r = scenario.reference.sample(t);
-            limit - torque.worst(t, &r.pose, &r.velocity, &r.acceleration).0
-        })
-        .fold(f64::INFINITY, f64::min)
+    let mut worst = (f64::INFINITY, from, 0);
+    for k in 0..=steps {
+        let t = (from + k as f64 * h).min(to);
+        let r = scenario.reference.sample(t);
+        let (demand, wheel) = torque.worst(t, &r.pose, &r.velocity, &r.acceleration);
+        if limit - demand < worst.0 {
+            worst = (limit - demand, t, wheel);
+        }
+    }
+    worst
 }
 
 /// The sufficient condition for `scenario` with the prescribed `funnel` on
@@ -350,7 +364,7 @@ pub fn feasibility(scenario: &Scenario, funnel: &PrescribedPerformance) -> Feasi
     let on_reference = [Witness::new(1.0, 1.0, 0.0, 0.0); 3];
     // After the witnesses arrive the motion is the reference's: its margin
     // over the whole run is computed once.
-    let reference = margin_of(scenario, &torque, &on_reference, [false; 3], t_end);
+    let reference = reference_margin(scenario, &torque, 0.0, t_end);
     let with_reference = |m: (f64, f64, usize)| if reference.0 < m.0 { reference } else { m };
     // Per axis, the witness (acceleration, least speed cap) with the best
     // torque margin while the other two axes stay on the reference.
