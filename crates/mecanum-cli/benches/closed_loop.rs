@@ -1,7 +1,8 @@
 //! `cargo bench`: controller steps, plant derivatives, closed-loop RK4 steps
 //! and a 100 s run at dt = 1e-3, on the paper's scenario B.
 //! `mecanum bench` prints the same figures plus whole-run, reproduce and sweep
-//! timings without divan.
+//! timings without divan; after divan's table, this binary prints
+//! `mecanum bench --quick`'s, each figure next to its target with met/missed.
 
 use divan::{Bencher, black_box};
 use mecanum_sim::bench::{LoopFixture, PlantFixture};
@@ -9,6 +10,13 @@ use mecanum_sim::{ControllerId, PlantKind, RunSettings, run_scenario_with};
 
 fn main() {
     divan::main();
+    println!();
+    if let Err(e) =
+        mecanum_cli::commands::bench::execute(mecanum_cli::commands::bench::Args { quick: true })
+    {
+        eprintln!("the targets table failed: {e}");
+        std::process::exit(1);
+    }
 }
 
 const CONTROLLERS: [&str; 3] = ["fxafc-g", "fxafc", "stsmc"];

@@ -175,22 +175,29 @@ impl MembershipSets {
     #[inline]
     fn normalised(&self, x: f64, out: &mut [f64; MAX_SETS_PER_INPUT]) {
         if let Some(grid) = &self.uniform {
-            if self.normalised_uniform(grid, x, out) {
+            // Three sets (the default) get a copy with the count a constant,
+            // so its loops unroll; the operations are the same.
+            let done = match self.count {
+                3 => self.normalised_uniform(grid, x, out, 3),
+                n => self.normalised_uniform(grid, x, out, n),
+            };
+            if done {
                 return;
             }
         }
         self.normalised_direct(x, out);
     }
 
-    /// The uniform-grid path; false (nothing written) when `x` is far outside the grid.
-    #[inline]
+    /// The uniform-grid path for `n = count` sets; false (nothing written)
+    /// when `x` is far outside the grid.
+    #[inline(always)]
     fn normalised_uniform(
         &self,
         grid: &UniformGrid,
         x: f64,
         out: &mut [f64; MAX_SETS_PER_INPUT],
+        n: usize,
     ) -> bool {
-        let n = self.count;
         let position = (x - self.centres[0]) / grid.spacing;
         if !position.is_finite() {
             return false;
@@ -353,10 +360,63 @@ impl BasisValues {
         }
     }
 
-    /// Writes `xi` into `out[..len]`.
+    /// Writes `xi` into `out[..len]`, in the order and with the products of
+    /// [`BasisValues::for_each`] (bit for bit). The last input's count is a
+    /// compile-time constant for 1 to 5 sets, so the innermost loop unrolls
+    /// into straight multiplies and stores.
     #[inline]
     pub fn write_to(&self, out: &mut [f64]) {
-        self.for_each(|k, v| out[k] = v);
+        match self.counts[3] {
+            1 => self.write_with_last::<1>(out),
+            2 => self.write_with_last::<2>(out),
+            3 => self.write_with_last::<3>(out),
+            4 => self.write_with_last::<4>(out),
+            5 => self.write_with_last::<5>(out),
+            _ => self.for_each(|k, v| out[k] = v),
+        }
+    }
+
+    /// [`BasisValues::write_to`] for a last input of `N` sets.
+    #[inline(always)]
+    fn write_with_last<const N: usize>(&self, out: &mut [f64]) {
+        let [n1, n2, n3, _] = self.counts;
+        let m = &self.memberships;
+        let last: [f64; N] = core::array::from_fn(|d| m[3][d]);
+        let mut blocks = out[..n1 * n2 * n3 * N].chunks_exact_mut(N);
+        for &ma in &m[0][..n1] {
+            for &mb in &m[1][..n2] {
+                let pab = ma * mb;
+                for (&mc, block) in m[2][..n3].iter().zip(&mut blocks) {
+                    let pabc = pab * mc;
+                    for d in 0..N {
+                        block[d] = pabc * last[d];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Calls `f` with `xi` expanded into a stack buffer of the smallest of
+    /// 32, 128 or [`EXPANDED_RULES`] entries that holds it (so an 81-rule
+    /// basis does not clear 2 KiB per call). `None` above [`EXPANDED_RULES`].
+    #[inline]
+    pub fn with_expanded<R>(&self, f: impl FnOnce(&[f64]) -> R) -> Option<R> {
+        fn expanded<const N: usize, R>(
+            b: &BasisValues,
+            n: usize,
+            f: impl FnOnce(&[f64]) -> R,
+        ) -> R {
+            let mut xi = [0.0; N];
+            b.write_to(&mut xi[..n]);
+            f(&xi[..n])
+        }
+        let n = self.len();
+        Some(match n {
+            0..=32 => expanded::<32, R>(self, n, f),
+            33..=128 => expanded::<128, R>(self, n, f),
+            129..=EXPANDED_RULES => expanded::<EXPANDED_RULES, R>(self, n, f),
+            _ => return None,
+        })
     }
 
     /// `(theta_4^T xi, theta_5^T xi, theta_6^T xi)` in one pass over the rules. Paper: Eq. (5).
@@ -369,14 +429,13 @@ impl BasisValues {
     pub fn dot3(&self, w4: &[f64], w5: &[f64], w6: &[f64]) -> [f64; 3] {
         let n = self.len();
         let (w4, w5, w6) = (&w4[..n], &w5[..n], &w6[..n]);
-        if n <= EXPANDED_RULES {
-            let mut xi = [0.0; EXPANDED_RULES];
-            self.write_to(&mut xi[..n]);
-            return [
-                dot_expanded(&xi[..n], w4),
-                dot_expanded(&xi[..n], w5),
-                dot_expanded(&xi[..n], w6),
-            ];
+        let expanded = self.with_expanded(|xi| {
+            let mut dots = [0.0; 3];
+            dot3_expanded(xi, w4, w5, w6, &mut dots);
+            dots
+        });
+        if let Some(dots) = expanded {
+            return dots;
         }
         let mut s = [0.0; 3];
         self.for_each(|k, v| {
@@ -396,8 +455,43 @@ impl BasisValues {
     }
 }
 
+/// `dot_expanded` for the three axes, in one pass: the three axes' sums
+/// are independent chains, so one loop overlaps their additions (each
+/// axis's sum is formed in the same order as `dot_expanded`'s).
+#[inline(always)]
+fn dot3_expanded_plain(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut [f64; 3]) {
+    let n = xi.len();
+    let (w4, w5, w6) = (&w4[..n], &w5[..n], &w6[..n]);
+    let mut acc = [[0.0; 4]; 3];
+    let whole = n - n % 4;
+    for c in (0..whole).step_by(4) {
+        for l in 0..4 {
+            acc[0][l] += w4[c + l] * xi[c + l];
+            acc[1][l] += w5[c + l] * xi[c + l];
+            acc[2][l] += w6[c + l] * xi[c + l];
+        }
+    }
+    let mut rest = [0.0; 3];
+    for k in whole..n {
+        rest[0] += w4[k] * xi[k];
+        rest[1] += w5[k] * xi[k];
+        rest[2] += w6[k] * xi[k];
+    }
+    for j in 0..3 {
+        let a = &acc[j];
+        out[j] = (a[0] + a[1]) + (a[2] + a[3]) + rest[j];
+    }
+}
+
+crate::wide_loops::multiversion!(
+    /// The three axes' sums in the widest vectors the CPU has
+    /// (the four partial sums are one vector's lanes, so every copy gives the
+    /// same bits).
+    fn dot3_expanded(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut [f64; 3]) = dot3_expanded_plain
+);
+
 /// `sum_k w_k xi_k` with four interleaved partial sums.
-#[inline]
+#[cfg(test)]
 fn dot_expanded(xi: &[f64], w: &[f64]) -> f64 {
     let mut acc = [0.0; 4];
     let (xi_chunks, w_chunks) = (xi.chunks_exact(4), w.chunks_exact(4));
@@ -512,6 +606,53 @@ mod tests {
                 prop_assert!(n == 81);
                 prop_assert!((fast[j] - plain).abs() <= 1e-14 * scale, "{} vs {}", fast[j], plain);
             }
+        }
+    }
+
+    #[test]
+    fn expansion_is_bit_identical_to_the_rule_by_rule_products() {
+        // Grids of every shape class: single-set inputs, uneven counts, the default.
+        let shapes: [[usize; 4]; 4] = [[3, 3, 3, 3], [1, 4, 2, 5], [5, 1, 1, 2], [6, 6, 7, 1]];
+        for shape in shapes {
+            let inputs: [MembershipSets; 4] = core::array::from_fn(|i| {
+                let n = shape[i];
+                let centres: [f64; MAX_SETS_PER_INPUT] = core::array::from_fn(|l| l as f64 - 1.3);
+                let spreads = [0.7 + 0.1 * i as f64; MAX_SETS_PER_INPUT];
+                MembershipSets::new(i, &centres[..n], &spreads[..n]).unwrap()
+            });
+            let basis = FuzzyBasis::new(inputs).unwrap();
+            for x in [[0.3, -0.2, 1.7, -2.9], [-1.1, 0.0, 0.45, 3.3]] {
+                let values = basis.evaluate(&x);
+                let n = values.len();
+                let mut expanded = [f64::NAN; 256];
+                values.write_to(&mut expanded[..n]);
+                let mut visited = 0;
+                values.for_each(|k, xi| {
+                    assert_eq!(expanded[k].to_bits(), xi.to_bits(), "{shape:?} rule {k}");
+                    visited += 1;
+                });
+                assert_eq!(visited, n);
+                let same = values.with_expanded(|xi| xi == &expanded[..n]);
+                assert_eq!(same, Some(true));
+            }
+        }
+    }
+
+    #[test]
+    fn dispatched_dot3_is_bit_identical_to_the_plain_sums() {
+        for n in [1, 5, 81, 250] {
+            let v = |seed: f64| -> [f64; 256] {
+                core::array::from_fn(|k| {
+                    libm::sin(k as f64 * seed) * 10f64.powi((k % 7) as i32 - 3)
+                })
+            };
+            let (xi, w4, w5, w6) = (v(0.3), v(0.7), v(1.1), v(1.7));
+            let (mut fast, mut plain) = ([0.0; 3], [0.0; 3]);
+            dot3_expanded(&xi[..n], &w4[..n], &w5[..n], &w6[..n], &mut fast);
+            dot3_expanded_plain(&xi[..n], &w4[..n], &w5[..n], &w6[..n], &mut plain);
+            assert_eq!(fast.map(f64::to_bits), plain.map(f64::to_bits), "{n}");
+            let one_at_a_time = [w4, w5, w6].map(|w| dot_expanded(&xi[..n], &w[..n]).to_bits());
+            assert_eq!(plain.map(f64::to_bits), one_at_a_time, "{n}");
         }
     }
 

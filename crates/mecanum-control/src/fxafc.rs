@@ -24,7 +24,7 @@ use nalgebra::Vector3;
 
 use crate::controller::{ControlEvaluation, Controller, Measurement, StateEntry, StateIndex};
 use crate::error::{require_non_negative, require_positive};
-use crate::fuzzy::{BasisValues, EXPANDED_RULES, FuzzyBasis};
+use crate::fuzzy::{BasisValues, FuzzyBasis};
 use crate::math::OddPower;
 use crate::observer::{ExtendedStateObserver, Fxeso, Observer, ObserverInput};
 use crate::{ControlError, ParameterError, PrescribedPerformance, ReferenceSample};
@@ -435,17 +435,15 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
         let weights = &state[WEIGHTS..WEIGHTS + 3 * r];
         let rates = &mut dstate[WEIGHTS..WEIGHTS + 3 * r];
         let gain = ev.velocity_error * g.lambda_f;
-        if r <= EXPANDED_RULES {
-            // (32) in one pass per axis over contiguous memory (vectorises).
-            let mut xi = [0.0; EXPANDED_RULES];
-            ev.basis.write_to(&mut xi[..r]);
-            let xi = &xi[..r];
+        // (32) in one pass per axis over contiguous memory (vectorises).
+        let expanded = ev.basis.with_expanded(|xi| {
             for j in 0..3 {
                 let w = &weights[j * r..(j + 1) * r];
                 let d = &mut rates[j * r..(j + 1) * r];
                 weight_rates(w, d, xi, gain[j], g.gamma_f, g.kappa_f, g.power);
             }
-        } else {
+        });
+        if expanded.is_none() {
             // (32), leakage part, then the adaptation part rule by rule.
             for (d, &w) in rates.iter_mut().zip(weights) {
                 *d = -g.gamma_f * w - g.kappa_f * g.power.apply(w);
@@ -461,57 +459,20 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
     }
 }
 
-/// `thetahat' = -gamma thetahat - kappa thetahat^(2q-1) + lambda_f e xi` (32) for one axis.
-///
-/// With the `std` feature on x86_64 the loop runs in a copy compiled for
-/// AVX-512 or AVX2 when the CPU has it (detected at run time). The copies
-/// compute the same operations in the same order, element by element (no
-/// fused multiply-add, no reassociation), so the results are bit-identical.
-#[inline(always)]
-fn weight_rates(
-    weights: &[f64],
-    rates: &mut [f64],
-    xi: &[f64],
-    gain: f64,
-    gamma: f64,
-    kappa: f64,
-    power: OddPower,
-) {
-    #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    {
-        if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512dq") {
-            // SAFETY: the CPU has the features the copy was compiled for.
-            return unsafe { weight_rates_avx512(weights, rates, xi, gain, gamma, kappa, power) };
-        }
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: as above.
-            return unsafe { weight_rates_avx2(weights, rates, xi, gain, gamma, kappa, power) };
-        }
-    }
-    weight_rates_portable(weights, rates, xi, gain, gamma, kappa, power)
-}
-
-/// A copy of [`weight_rates_portable`] compiled with the given target features.
-macro_rules! weight_rates_with {
-    ($name:ident, $features:literal) => {
-        #[cfg(all(feature = "std", target_arch = "x86_64"))]
-        #[target_feature(enable = $features)]
-        unsafe fn $name(
-            weights: &[f64],
-            rates: &mut [f64],
-            xi: &[f64],
-            gain: f64,
-            gamma: f64,
-            kappa: f64,
-            power: OddPower,
-        ) {
-            weight_rates_portable(weights, rates, xi, gain, gamma, kappa, power)
-        }
-    };
-}
-
-weight_rates_with!(weight_rates_avx512, "avx512f,avx512dq");
-weight_rates_with!(weight_rates_avx2, "avx2");
+crate::wide_loops::multiversion!(
+    /// `thetahat' = -gamma thetahat - kappa thetahat^(2q-1) + lambda_f e xi`
+    /// (32) for one axis, in the widest vectors the CPU has
+    /// ([`crate::wide_loops`]; every copy gives the same bits).
+    fn weight_rates(
+        weights: &[f64],
+        rates: &mut [f64],
+        xi: &[f64],
+        gain: f64,
+        gamma: f64,
+        kappa: f64,
+        power: OddPower,
+    ) = weight_rates_portable
+);
 
 /// The loop of [`weight_rates`]; the 5/3 test is hoisted out of it so the
 /// body has no branch.
@@ -528,9 +489,29 @@ fn weight_rates_portable(
     let n = weights.len();
     let (rates, xi) = (&mut rates[..n], &xi[..n]);
     if power == OddPower::PAPER {
-        for k in 0..n {
-            let w = weights[k];
-            rates[k] = (-gamma * w - kappa * crate::math::pow_five_thirds(w)) + gain * xi[k];
+        let rate =
+            |w: f64, xi: f64| (-gamma * w - kappa * crate::math::pow_five_thirds(w)) + gain * xi;
+        // Blocks of 8 (one 512-bit vector), the last block overlapping the
+        // one before it instead of a scalar tail: each rate is a function of
+        // its own weight only, so the overlap writes the same bits again.
+        const BLOCK: usize = 8;
+        if n < BLOCK {
+            for k in 0..n {
+                rates[k] = rate(weights[k], xi[k]);
+            }
+            return;
+        }
+        let mut start = 0;
+        loop {
+            let (w, x) = (&weights[start..start + BLOCK], &xi[start..start + BLOCK]);
+            let out = &mut rates[start..start + BLOCK];
+            for l in 0..BLOCK {
+                out[l] = rate(w[l], x[l]);
+            }
+            if start + BLOCK == n {
+                break;
+            }
+            start = (start + BLOCK).min(n - BLOCK);
         }
     } else {
         for k in 0..n {
@@ -600,6 +581,34 @@ mod tests {
         let e = -5.0f64;
         let expected = -10.0 * e - 10.0 * (-(5.0f64.powf(5.0 / 3.0)));
         assert!((ev.virtual_control[0] - expected).abs() < 1e-9);
+    }
+
+    #[test]
+    fn blocked_weight_rates_equal_the_formula_for_every_length() {
+        let weights: [f64; 243] =
+            core::array::from_fn(|k| libm::cos(k as f64 * 0.53) * 10f64.powi((k % 5) as i32 - 2));
+        let xi: [f64; 243] = core::array::from_fn(|k| libm::sin(k as f64 * 0.17).abs() / 81.0);
+        for n in [0, 1, 7, 8, 9, 15, 16, 17, 81, 243] {
+            let mut rates = [f64::NAN; 243];
+            weight_rates_portable(
+                &weights[..n],
+                &mut rates[..n],
+                &xi[..n],
+                -2.5,
+                0.1,
+                0.1,
+                OddPower::PAPER,
+            );
+            for k in 0..n {
+                let w = weights[k];
+                let direct = (-0.1 * w - 0.1 * crate::math::pow_five_thirds(w)) + -2.5 * xi[k];
+                assert_eq!(rates[k].to_bits(), direct.to_bits(), "n = {n}, k = {k}");
+            }
+            assert!(
+                rates[n..].iter().all(|r| r.is_nan()),
+                "n = {n}: wrote past the end"
+            );
+        }
     }
 
     #[test]

@@ -5,6 +5,8 @@
 //! the simulator), so one implementation serves fixed and run-time sizes.
 //! Time is never accumulated: step `k` is at `t_k = t0 + k h` ([`step_time`]).
 
+use crate::wide_loops::{rk4_update, stage_point};
+
 /// A system of ODEs `xdot = f(t, x)`.
 pub trait OdeSystem {
     /// What a derivative evaluation can fail with.
@@ -101,22 +103,13 @@ impl<S: AsMut<[f64]>> Rk4<S> {
             &mut tmp.as_mut()[..n],
         );
         let half = 0.5 * h;
-        for i in 0..n {
-            tmp[i] = x[i] + half * k1[i];
-        }
+        stage_point(tmp, x, half, k1);
         system.derivative(t + half, tmp, k2)?;
-        for i in 0..n {
-            tmp[i] = x[i] + half * k2[i];
-        }
+        stage_point(tmp, x, half, k2);
         system.derivative(t + half, tmp, k3)?;
-        for i in 0..n {
-            tmp[i] = x[i] + h * k3[i];
-        }
+        stage_point(tmp, x, h, k3);
         system.derivative(t_end, tmp, k4)?;
-        let sixth = h / 6.0;
-        for i in 0..n {
-            x[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-        }
+        rk4_update(x, h / 6.0, k1, k2, k3, k4);
         Ok(())
     }
 }

@@ -86,6 +86,7 @@ pub mod reference;
 pub mod stsmc;
 #[cfg(test)]
 mod test_seed;
+mod wide_loops;
 
 /// The README's Rust block, compiled and run by `cargo test` (doctests).
 #[cfg(doctest)]

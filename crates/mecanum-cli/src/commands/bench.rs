@@ -1,4 +1,5 @@
-//! `mecanum bench`: the performance figures of issue #5 on this machine.
+//! `mecanum bench`: the performance figures on this machine, each next to
+//! its target ([`TARGETS`]) with met/missed.
 //!
 //! Per-call timings are the median over 7 batches of the mean time per call
 //! in a batch of at least 20 ms, after 100 ms of warm-up. Whole runs are timed once each (they are
@@ -55,9 +56,74 @@ fn ns_per_call(mut f: impl FnMut()) -> f64 {
     samples[3]
 }
 
-fn verdict(value: f64, target: f64) -> &'static str {
-    if value <= target { "met" } else { "missed" }
+/// A performance target: a figure must stay at or below (or, for
+/// throughputs, at or above) `bound`, in the unit the table prints.
+#[derive(Clone, Copy, Debug)]
+pub struct Target {
+    /// The bound, in the printed unit.
+    pub bound: f64,
+    /// True for throughputs (more is better).
+    pub at_least: bool,
+    /// The printed unit.
+    pub unit: &'static str,
 }
+
+impl Target {
+    const fn at_most(bound: f64, unit: &'static str) -> Target {
+        Target {
+            bound,
+            at_least: false,
+            unit,
+        }
+    }
+
+    /// `"<= 150 ms"` and `"met"` / `"missed"` for a measured `value`.
+    pub fn judge(&self, value: f64) -> (String, &'static str) {
+        let (sign, met) = if self.at_least {
+            (">=", value >= self.bound)
+        } else {
+            ("<=", value <= self.bound)
+        };
+        (
+            format!("{sign} {} {}", self.bound, self.unit),
+            if met { "met" } else { "missed" },
+        )
+    }
+}
+
+/// The targets the table judges (the performance issue's table, measured
+/// on a 2-core machine; the figures vary by up to 30 % between runs there).
+pub struct Targets {
+    /// FXAFC-G `evaluate` + `state_derivative`, ns.
+    pub fxafc_g_step: Target,
+    /// FXAFC-GS's step over FXAFC-G's.
+    pub fxafc_gs_step_ratio: Target,
+    /// A 100 s FXAFC-G run at dt = 1e-3, one thread, ms.
+    pub fxafc_g_run: Target,
+    /// A 100 s STSMC run at dt = 1e-3, one thread, ms.
+    pub stsmc_run: Target,
+    /// The continuous-mode sweep, runs per minute.
+    pub sweep: Target,
+    /// `reproduce` at its defaults, wall, s.
+    pub reproduce: Target,
+    /// Peak memory of `reproduce`, MB.
+    pub reproduce_memory: Target,
+}
+
+/// The targets of this build.
+pub const TARGETS: Targets = Targets {
+    fxafc_g_step: Target::at_most(300.0, "ns"),
+    fxafc_gs_step_ratio: Target::at_most(1.3, "x fxafc-g's"),
+    fxafc_g_run: Target::at_most(150.0, "ms"),
+    stsmc_run: Target::at_most(20.0, "ms"),
+    sweep: Target {
+        bound: 4000.0,
+        at_least: true,
+        unit: "runs/min",
+    },
+    reproduce: Target::at_most(4.0, "s"),
+    reproduce_memory: Target::at_most(100.0, "MB"),
+};
 
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
@@ -74,16 +140,14 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         });
         step_ns.push((kind, ns));
         let (target, mark) = match kind {
-            ControllerId::FxafcG => ("<= 500 ns".to_string(), verdict(ns, 500.0)),
+            ControllerId::FxafcG => TARGETS.fxafc_g_step.judge(ns),
             ControllerId::FxafcGs => {
                 let of_g = step_ns
                     .iter()
                     .find(|(k, _)| *k == ControllerId::FxafcG)
                     .map_or(f64::NAN, |(_, g)| ns / g);
-                (
-                    format!("<= 1.3x fxafc-g's (now {of_g:.2}x)"),
-                    if of_g <= 1.3 { "met" } else { "missed" },
-                )
+                let (target, mark) = TARGETS.fxafc_gs_step_ratio.judge(of_g);
+                (format!("{target} (now {of_g:.2}x)"), mark)
             }
             _ => (String::new(), ""),
         };
@@ -122,9 +186,9 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 .map_err(|f| CliError::Failed(f.error.to_string()))?;
             let wall = t.elapsed().as_secs_f64();
             let (target, mark) = match (kind, dt == 1e-3) {
-                (ControllerId::FxafcG, true) => ("<= 75 ms", verdict(wall, 0.075)),
-                (ControllerId::Stsmc, true) => ("<= 20 ms", verdict(wall, 0.020)),
-                _ => ("", ""),
+                (ControllerId::FxafcG, true) => TARGETS.fxafc_g_run.judge(wall * 1e3),
+                (ControllerId::Stsmc, true) => TARGETS.stsmc_run.judge(wall * 1e3),
+                _ => (String::new(), ""),
             };
             println!(
                 "| 100 s run, {}, dt = {dt:e} (one thread) | {:.1} ms, real-time factor {:.0} | {target} | {mark} |",
@@ -135,23 +199,23 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         }
     }
     let sweep = sweep_throughput(if args.quick { 8 } else { 40 })?;
+    let (target, mark) = TARGETS.sweep.judge(sweep);
     println!(
-        "| sweep throughput, 30 s runs at dt = 1e-3, 3 controllers, all cores | {sweep:.0} runs/min | >= 500 runs/min | {} |",
-        if sweep >= 500.0 { "met" } else { "missed" }
+        "| sweep throughput, 30 s runs at dt = 1e-3, 3 controllers, all cores | {sweep:.0} runs/min | {target} | {mark} |"
     );
     if !args.quick {
         let (wall, peak_mb) = reproduce_wall_and_memory()?;
+        let (target, mark) = TARGETS.reproduce.judge(wall);
         println!(
-            "| `reproduce` at its defaults (6 runs x 100 s at dt = 1e-4) | {wall:.1} s | <= 3 s | {} |",
-            verdict(wall, 3.0)
+            "| `reproduce` at its defaults (6 runs x 100 s at dt = 1e-4) | {wall:.1} s | {target} | {mark} |"
         );
+        let (target, mark) = TARGETS.reproduce_memory.judge(peak_mb.unwrap_or(f64::NAN));
         match peak_mb {
             Some(mb) => println!(
-                "| peak memory of `reproduce` (max RSS) | {mb:.0} MB | <= 100 MB | {} |",
-                verdict(mb, 100.0)
+                "| peak memory of `reproduce` (max RSS) | {mb:.0} MB | {target} | {mark} |"
             ),
             None => println!(
-                "| peak memory of `reproduce` | not measured on this platform | <= 100 MB | |"
+                "| peak memory of `reproduce` | not measured on this platform | {target} | |"
             ),
         }
     }
@@ -216,4 +280,22 @@ fn peak_child_memory_mb() -> Option<f64> {
 #[cfg(not(unix))]
 fn peak_child_memory_mb() -> Option<f64> {
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn targets_judge_both_directions_and_the_boundary() {
+        let time = Target::at_most(150.0, "ms");
+        assert_eq!(time.judge(150.0), ("<= 150 ms".to_string(), "met"));
+        assert_eq!(time.judge(150.1).1, "missed");
+        assert_eq!(time.judge(f64::NAN).1, "missed");
+        assert_eq!(
+            TARGETS.sweep.judge(4000.0),
+            (">= 4000 runs/min".to_string(), "met")
+        );
+        assert_eq!(TARGETS.sweep.judge(3999.0).1, "missed");
+    }
 }
