@@ -14,7 +14,7 @@ fn main() {
     if let Err(e) =
         mecanum_cli::commands::bench::execute(mecanum_cli::commands::bench::Args { quick: true })
     {
-        eprintln!("the targets table failed: {e}");
+        eprintln!("the targets table failed: {e:?}");
         std::process::exit(1);
     }
 }
