@@ -37,7 +37,7 @@ pub fn paper_disturbed() -> Scenario {
 
 /// Writes the throughput sweep into `dir` and loads it: `samples` samples
 /// of scenario B x the three controllers, 30 s at dt = 1e-3, mass mismatch
-/// uniform in [0.9, 1.1] (the sweep target of issue #5).
+/// uniform in [0.9, 1.1] (the sweep throughput figure of `mecanum bench`).
 pub fn throughput_sweep(
     dir: &std::path::Path,
     samples: u64,
