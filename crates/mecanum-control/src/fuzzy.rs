@@ -58,6 +58,14 @@ struct UniformGrid {
     falloff: [f64; MAX_SETS_PER_INPUT],
 }
 
+/// Where an input lies on its uniform grid: the nearest set and
+/// `u = (x - c_n) D / s^2`.
+#[derive(Clone, Copy, Debug)]
+struct UniformStep {
+    nearest: usize,
+    u: f64,
+}
+
 /// Largest `|u|` the uniform-grid path takes (beyond it, `x` is far outside
 /// the grid and the direct formula is used).
 const UNIFORM_MAX_EXPONENT: f64 = 20.0;
@@ -171,48 +179,60 @@ impl MembershipSets {
         &self.spreads[..self.count]
     }
 
-    /// Memberships normalised to sum to one, written into `out[..count]`.
+    /// The first half of the uniform-grid path: the nearest set and the
+    /// exponent `u` (docs of [`UniformGrid`]), or `None` when the grid is
+    /// not uniform or `x` is far outside it (the direct formula then runs).
     #[inline]
-    fn normalised(&self, x: f64, out: &mut [f64; MAX_SETS_PER_INPUT]) {
-        if let Some(grid) = &self.uniform {
-            // Three sets (the default) get a copy with the count a constant,
-            // so its loops unroll; the operations are the same.
-            let done = match self.count {
-                3 => self.normalised_uniform(grid, x, out, 3),
-                n => self.normalised_uniform(grid, x, out, n),
-            };
-            if done {
-                return;
-            }
-        }
-        self.normalised_direct(x, out);
-    }
-
-    /// The uniform-grid path for `n = count` sets; false (nothing written)
-    /// when `x` is far outside the grid.
-    #[inline(always)]
-    fn normalised_uniform(
-        &self,
-        grid: &UniformGrid,
-        x: f64,
-        out: &mut [f64; MAX_SETS_PER_INPUT],
-        n: usize,
-    ) -> bool {
+    fn uniform_step(&self, x: f64) -> Option<UniformStep> {
+        let grid = self.uniform.as_ref()?;
+        let n = self.count;
         let position = (x - self.centres[0]) / grid.spacing;
         if !position.is_finite() {
-            return false;
+            return None;
         }
         let nearest = libm::round(position).clamp(0.0, (n - 1) as f64) as usize;
         let u = (x - self.centres[nearest]) * grid.rate;
         if !(libm::fabs(u) <= UNIFORM_MAX_EXPONENT) {
-            return false;
+            return None;
         }
+        Some(UniformStep { nearest, u })
+    }
+
+    /// The second half: the memberships from `exponential`, which is
+    /// `exp(u)` when sets lie above the nearest one, else `exp(-u)`
+    /// (unused when there is one set). Three sets (the default) get a copy
+    /// with the count a constant, so its loops unroll; the operations are
+    /// the same.
+    #[inline]
+    fn uniform_memberships(
+        &self,
+        step: UniformStep,
+        exponential: f64,
+        out: &mut [f64; MAX_SETS_PER_INPUT],
+    ) {
+        match self.count {
+            3 => self.uniform_memberships_of(step, exponential, out, 3),
+            n => self.uniform_memberships_of(step, exponential, out, n),
+        }
+    }
+
+    #[inline(always)]
+    fn uniform_memberships_of(
+        &self,
+        UniformStep { nearest, .. }: UniformStep,
+        exponential: f64,
+        out: &mut [f64; MAX_SETS_PER_INPUT],
+        n: usize,
+    ) {
+        let Some(grid) = self.uniform.as_ref() else {
+            return;
+        };
         let (above, below) = (n - 1 - nearest, nearest);
-        let up = if above > 0 { libm::exp(u) } else { 0.0 };
+        let up = if above > 0 { exponential } else { 0.0 };
         let down = match (below > 0, above > 0) {
             (false, _) => 0.0,
             (true, true) => 1.0 / up,
-            (true, false) => libm::exp(-u),
+            (true, false) => exponential,
         };
         out[nearest] = 1.0;
         let mut power = 1.0;
@@ -233,7 +253,29 @@ impl MembershipSets {
         for v in out.iter_mut().take(n) {
             *v *= inv;
         }
-        true
+    }
+
+    /// Memberships normalised to sum to one, written into `out[..count]`,
+    /// for one input alone (what [`FuzzyBasis::evaluate`] does for four
+    /// inputs at once).
+    #[cfg(test)]
+    fn normalised(&self, x: f64, out: &mut [f64; MAX_SETS_PER_INPUT]) {
+        match self.uniform_step(x) {
+            Some(step) => {
+                self.uniform_memberships(step, libm::exp(self.exponent_argument(&step)), out)
+            }
+            None => self.normalised_direct(x, out),
+        }
+    }
+
+    /// The argument of the one exponential [`MembershipSets::uniform_memberships`] needs.
+    #[inline]
+    fn exponent_argument(&self, step: &UniformStep) -> f64 {
+        if step.nearest + 1 < self.count {
+            step.u
+        } else {
+            -step.u
+        }
     }
 
     /// The direct formula, one exponential per set.
@@ -314,9 +356,25 @@ impl FuzzyBasis {
             counts: [0; FUZZY_INPUTS],
             memberships: [[0.0; MAX_SETS_PER_INPUT]; FUZZY_INPUTS],
         };
+        // The uniform-grid inputs' exponentials in one call on four lanes
+        // (libm's bits, crate::lane_math), then each input's memberships.
+        let steps: [Option<UniformStep>; FUZZY_INPUTS] =
+            core::array::from_fn(|i| self.inputs[i].uniform_step(x[i]));
+        let arguments: [f64; FUZZY_INPUTS] = core::array::from_fn(|i| {
+            steps[i]
+                .as_ref()
+                .map_or(0.0, |step| self.inputs[i].exponent_argument(step))
+        });
+        let exponentials = crate::lane_math::exp_lanes(arguments);
         for i in 0..FUZZY_INPUTS {
-            values.counts[i] = self.inputs[i].count;
-            self.inputs[i].normalised(x[i], &mut values.memberships[i]);
+            let sets = &self.inputs[i];
+            values.counts[i] = sets.count;
+            match steps[i] {
+                Some(step) => {
+                    sets.uniform_memberships(step, exponentials[i], &mut values.memberships[i])
+                }
+                None => sets.normalised_direct(x[i], &mut values.memberships[i]),
+            }
         }
         values
     }
@@ -653,6 +711,38 @@ mod tests {
             assert_eq!(fast.map(f64::to_bits), plain.map(f64::to_bits), "{n}");
             let one_at_a_time = [w4, w5, w6].map(|w| dot_expanded(&xi[..n], &w[..n]).to_bits());
             assert_eq!(plain.map(f64::to_bits), one_at_a_time, "{n}");
+        }
+    }
+
+    #[test]
+    fn four_inputs_at_once_equal_each_input_alone_bit_for_bit() {
+        let uneven = MembershipSets::new(1, &[-1.0, 0.0, 2.0], &[1.0, 1.0, 1.0]).unwrap();
+        let one = MembershipSets::new(2, &[0.5], &[0.3]).unwrap();
+        let five = MembershipSets::new(3, &[-2.0, -1.0, 0.0, 1.0, 2.0], &[0.4; 5]).unwrap();
+        let basis =
+            FuzzyBasis::new([MembershipSets::project_default(), uneven, one, five]).unwrap();
+        for k in 0..2000 {
+            let t = k as f64 * 0.0137;
+            // Inside, at the edges of and far outside every grid.
+            let x = [
+                libm::sin(t) * 3.0,
+                libm::cos(1.3 * t) * 4.0,
+                t - 10.0,
+                libm::sin(0.7 * t) * 30.0,
+            ];
+            let values = basis.evaluate(&x);
+            for (i, sets) in basis.inputs().iter().enumerate() {
+                let mut alone = [0.0; MAX_SETS_PER_INPUT];
+                sets.normalised(x[i], &mut alone);
+                let n = sets.count();
+                for l in 0..n {
+                    assert_eq!(
+                        values.memberships[i][l].to_bits(),
+                        alone[l].to_bits(),
+                        "x = {x:?}, input {i}, set {l}"
+                    );
+                }
+            }
         }
     }
 

@@ -249,18 +249,25 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
         let g = &self.gains;
         let mut alpha = Vector3::zeros();
         let mut v_sigma = Vector3::zeros();
+        let transformed = match bounds {
+            Some(bounds) => Some(PrescribedPerformance::transform_axes(
+                (*e).into(),
+                bounds.map(|(eta, _)| eta),
+            )?),
+            None => None,
+        };
         for i in 0..3 {
-            match bounds {
-                Some(bounds) => {
+            match (bounds, &transformed) {
+                (Some(bounds), Some(transformed)) => {
                     let (eta, eta_dot) = bounds[i];
-                    let tr = PrescribedPerformance::transform(e[i], eta, i)?;
+                    let tr = transformed[i];
                     let v = tr.transformed;
                     alpha[i] = reference.velocity[i] + e[i] * eta_dot / eta
                         - g.a_position[i] * v
                         - g.b_position[i] * g.power.apply(v); // (24)
                     v_sigma[i] = v * tr.sensitivity;
                 }
-                None => {
+                _ => {
                     alpha[i] = reference.velocity[i]
                         - g.a_position[i] * e[i]
                         - g.b_position[i] * g.power.apply(e[i]);
@@ -422,14 +429,16 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
             ObserverInput::Applied => *applied_input,
             ObserverInput::Command => ev.command,
         };
+        // (33), the three axes at once.
+        let observed = self.observer.derivative3(
+            core::array::from_fn(|i| measurement.velocity[i] - state[XHAT + i]),
+            ev.fuzzy_estimate.into(),
+            input.into(),
+            core::array::from_fn(|i| state[DHAT + i]),
+        );
         for i in 0..3 {
             dstate[FILTER + i] = ev.filter_rate[i]; // (30)
-            let xtilde = measurement.velocity[i] - state[XHAT + i];
-            let (dx, dd) =
-                self.observer
-                    .derivative(xtilde, ev.fuzzy_estimate[i], input[i], state[DHAT + i]); // (33)
-            dstate[XHAT + i] = dx;
-            dstate[DHAT + i] = dd;
+            (dstate[XHAT + i], dstate[DHAT + i]) = observed[i];
         }
         let r = self.rules;
         let weights = &state[WEIGHTS..WEIGHTS + 3 * r];

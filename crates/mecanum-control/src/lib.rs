@@ -78,6 +78,7 @@ pub mod fxafc;
 pub mod fxafc_gs;
 pub mod integrate;
 pub mod kinematics;
+pub mod lane_math;
 pub mod math;
 pub mod observer;
 pub mod params;

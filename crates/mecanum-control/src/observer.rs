@@ -21,6 +21,19 @@ pub trait ExtendedStateObserver {
     /// `(xhat', dhat')` for the estimation error `xt = x - xhat`, the model
     /// term `f`, the input `u` and the current estimate `dhat`.
     fn derivative(&self, xtilde: f64, model: f64, input: f64, dhat: f64) -> (f64, f64);
+    /// [`ExtendedStateObserver::derivative`] for the three axes at once,
+    /// each axis equal to its own call (an observer may compute them in
+    /// lanes; the default calls `derivative` per axis).
+    #[inline]
+    fn derivative3(
+        &self,
+        xtilde: [f64; 3],
+        model: [f64; 3],
+        input: [f64; 3],
+        dhat: [f64; 3],
+    ) -> [(f64, f64); 3] {
+        core::array::from_fn(|i| self.derivative(xtilde[i], model[i], input[i], dhat[i]))
+    }
     /// Checks the observer's gains.
     fn validate(&self) -> Result<(), ParameterError>;
 }
@@ -80,44 +93,84 @@ fn related(second: f64, first: f64) -> bool {
     libm::fabs(second - (2.0 * first - 1.0)) <= 4.0 * f64::EPSILON
 }
 
-impl ExtendedStateObserver for Fxeso {
+impl Fxeso {
+    /// (33) for `N` independent estimation errors at once: the logarithms and
+    /// exponentials run on lanes with libm's bits ([`crate::lane_math`]), so
+    /// each lane equals the one-axis [`ExtendedStateObserver::derivative`]
+    /// (which is this with `N = 1`).
     #[inline]
-    fn derivative(&self, xt: f64, model: f64, input: f64, dhat: f64) -> (f64, f64) {
+    pub fn derivative_lanes<const N: usize>(
+        &self,
+        xt: [f64; N],
+        model: [f64; N],
+        input: [f64; N],
+        dhat: [f64; N],
+    ) -> [(f64, f64); N] {
         // One logarithm serves the four signed powers of |xt|. With the
         // relations of Lemma 5 (mu2 = 2 mu1 - 1, nu2 = 2 nu1 - 1, to rounding)
         // |xt|^mu2 = (|xt|^mu1)^2 / |xt|, and with mu1 + nu1 = 2 one
         // exponential gives both first powers: one exponential instead of four.
-        let (p_mu1, p_nu1, p_mu2, p_nu2) = if xt == 0.0 {
-            (0.0, 0.0, 0.0, 0.0)
+        // A lane with xt = 0 computes with |xt| = 1 and is set to 0 below.
+        let a: [f64; N] =
+            core::array::from_fn(|i| if xt[i] == 0.0 { 1.0 } else { libm::fabs(xt[i]) });
+        let l = crate::lane_math::ln_lanes(a);
+        // The paper's mu1 = 0.8, nu1 = 1.2 are 1 -+ delta: a^(1 -+ delta) = a / r, a r
+        // with r = a^delta, one exponential for both.
+        let delta = self.nu1 - 1.0;
+        let (a_mu1, a_nu1): ([f64; N], [f64; N]) =
+            if libm::fabs((1.0 - self.mu1) - delta) <= 4.0 * f64::EPSILON {
+                let r = crate::lane_math::exp_lanes(l.map(|l| delta * l));
+                (
+                    core::array::from_fn(|i| a[i] / r[i]),
+                    core::array::from_fn(|i| a[i] * r[i]),
+                )
+            } else {
+                (
+                    crate::lane_math::exp_lanes(l.map(|l| self.mu1 * l)),
+                    crate::lane_math::exp_lanes(l.map(|l| self.nu1 * l)),
+                )
+            };
+        let a_mu2: [f64; N] = if related(self.mu2, self.mu1) {
+            core::array::from_fn(|i| a_mu1[i] * a_mu1[i] / a[i])
         } else {
-            let s = crate::math::sign(xt);
-            let a = libm::fabs(xt);
-            let l = libm::log(a);
-            // The paper's mu1 = 0.8, nu1 = 1.2 are 1 -+ delta: a^(1 -+ delta) = a / r, a r
-            // with r = a^delta, one exponential for both.
-            let delta = self.nu1 - 1.0;
-            let (a_mu1, a_nu1) = if libm::fabs((1.0 - self.mu1) - delta) <= 4.0 * f64::EPSILON {
-                let r = libm::exp(delta * l);
-                (a / r, a * r)
-            } else {
-                (libm::exp(self.mu1 * l), libm::exp(self.nu1 * l))
-            };
-            let a_mu2 = if related(self.mu2, self.mu1) {
-                a_mu1 * a_mu1 / a
-            } else {
-                libm::exp(self.mu2 * l)
-            };
-            let a_nu2 = if related(self.nu2, self.nu1) {
-                a_nu1 * a_nu1 / a
-            } else {
-                libm::exp(self.nu2 * l)
-            };
-            (s * a_mu1, s * a_nu1, s * a_mu2, s * a_nu2)
+            crate::lane_math::exp_lanes(l.map(|l| self.mu2 * l))
         };
-        (
-            model + input + dhat + self.k_x * p_mu1 + self.h_x * p_nu1, // (33)
-            self.k_d * p_mu2 + self.h_d * p_nu2 + self.w_d * libm::tanh(xt), // (33)
-        )
+        let a_nu2: [f64; N] = if related(self.nu2, self.nu1) {
+            core::array::from_fn(|i| a_nu1[i] * a_nu1[i] / a[i])
+        } else {
+            crate::lane_math::exp_lanes(l.map(|l| self.nu2 * l))
+        };
+        let tanh = crate::lane_math::tanh_lanes(xt);
+        core::array::from_fn(|i| {
+            let (p_mu1, p_nu1, p_mu2, p_nu2) = if xt[i] == 0.0 {
+                (0.0, 0.0, 0.0, 0.0)
+            } else {
+                let s = crate::math::sign(xt[i]);
+                (s * a_mu1[i], s * a_nu1[i], s * a_mu2[i], s * a_nu2[i])
+            };
+            (
+                model[i] + input[i] + dhat[i] + self.k_x * p_mu1 + self.h_x * p_nu1, // (33)
+                self.k_d * p_mu2 + self.h_d * p_nu2 + self.w_d * tanh[i],            // (33)
+            )
+        })
+    }
+}
+
+impl ExtendedStateObserver for Fxeso {
+    #[inline]
+    fn derivative(&self, xt: f64, model: f64, input: f64, dhat: f64) -> (f64, f64) {
+        self.derivative_lanes([xt], [model], [input], [dhat])[0]
+    }
+
+    #[inline]
+    fn derivative3(
+        &self,
+        xt: [f64; 3],
+        model: [f64; 3],
+        input: [f64; 3],
+        dhat: [f64; 3],
+    ) -> [(f64, f64); 3] {
+        self.derivative_lanes(xt, model, input, dhat)
     }
 
     fn validate(&self) -> Result<(), ParameterError> {
@@ -260,6 +313,20 @@ impl ExtendedStateObserver for Observer {
         }
     }
 
+    #[inline]
+    fn derivative3(
+        &self,
+        xt: [f64; 3],
+        model: [f64; 3],
+        input: [f64; 3],
+        dhat: [f64; 3],
+    ) -> [(f64, f64); 3] {
+        match self {
+            Observer::FixedTime(o) => o.derivative3(xt, model, input, dhat),
+            Observer::Linear(o) => o.derivative3(xt, model, input, dhat),
+        }
+    }
+
     fn validate(&self) -> Result<(), ParameterError> {
         match self {
             Observer::FixedTime(o) => o.validate(),
@@ -361,6 +428,40 @@ mod tests {
                 (dd - want_dd).abs() <= 1e-13 * want_dd.abs().max(1.0),
                 "{xt}: {dd} vs {want_dd}"
             );
+        }
+    }
+
+    #[test]
+    fn three_axes_at_once_equal_each_axis_alone_bit_for_bit() {
+        let unrelated = Fxeso {
+            mu1: 0.7,
+            mu2: 0.45,
+            nu1: 1.5,
+            nu2: 1.9,
+            ..Fxeso::default()
+        };
+        let values = [
+            -3.7, -1e-6, 0.0, 2e-9, 0.01, 0.7, 1.0, 12.5, 1e5, -0.0, 5e-310,
+        ];
+        for o in [Fxeso::default(), unrelated] {
+            for (k, &a) in values.iter().enumerate() {
+                let xt = [
+                    a,
+                    values[(k + 3) % values.len()],
+                    values[(k + 7) % values.len()],
+                ];
+                let lanes = o.derivative3(xt, [0.3, -1.0, 2.0], [-0.2, 0.5, 0.0], [0.1, 0.0, -4.0]);
+                for i in 0..3 {
+                    let alone = o.derivative(
+                        xt[i],
+                        [0.3, -1.0, 2.0][i],
+                        [-0.2, 0.5, 0.0][i],
+                        [0.1, 0.0, -4.0][i],
+                    );
+                    assert_eq!(lanes[i].0.to_bits(), alone.0.to_bits(), "{xt:?} axis {i}");
+                    assert_eq!(lanes[i].1.to_bits(), alone.1.to_bits(), "{xt:?} axis {i}");
+                }
+            }
         }
     }
 

@@ -76,20 +76,40 @@ impl PrescribedPerformance {
     /// Paper: Eqs. (20), (21).
     #[inline]
     pub fn transform(e: f64, eta: f64, axis: usize) -> Result<TransformedError, ControlError> {
-        let z = e / eta;
-        if !(z > -1.0 && z < 1.0) {
-            if z.is_nan() {
-                return Err(ControlError::NonFinite {
-                    what: "tracking error",
-                });
+        Self::transform_axes([e], [eta])
+            .map_err(|error| match error {
+                ControlError::FunnelViolated { z, .. } => ControlError::FunnelViolated { axis, z },
+                other => other,
+            })
+            .map(|[t]| t)
+    }
+
+    /// [`PrescribedPerformance::transform`] for `N` axes at once (axis `i`
+    /// is lane `i`, and the first axis outside its funnel is the error);
+    /// the `atanh` runs on lanes with libm's bits ([`crate::lane_math`]).
+    /// Paper: Eqs. (20), (21).
+    #[inline]
+    pub fn transform_axes<const N: usize>(
+        e: [f64; N],
+        eta: [f64; N],
+    ) -> Result<[TransformedError; N], ControlError> {
+        let z: [f64; N] = core::array::from_fn(|i| e[i] / eta[i]);
+        for (axis, &z) in z.iter().enumerate() {
+            if !(z > -1.0 && z < 1.0) {
+                if z.is_nan() {
+                    return Err(ControlError::NonFinite {
+                        what: "tracking error",
+                    });
+                }
+                return Err(ControlError::FunnelViolated { axis, z });
             }
-            return Err(ControlError::FunnelViolated { axis, z });
         }
-        Ok(TransformedError {
-            normalised: z,
-            transformed: libm::atanh(z),              // (20)
-            sensitivity: 1.0 / ((1.0 - z * z) * eta), // (21)
-        })
+        let transformed = crate::lane_math::atanh_lanes(z); // (20)
+        Ok(core::array::from_fn(|i| TransformedError {
+            normalised: z[i],
+            transformed: transformed[i],
+            sensitivity: 1.0 / ((1.0 - z[i] * z[i]) * eta[i]), // (21)
+        }))
     }
 
     /// The error that a transformed value `v` stands for: `e = eta tanh v`.
@@ -102,6 +122,42 @@ impl PrescribedPerformance {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn axes_at_once_equal_each_axis_alone_and_name_the_first_violation() {
+        let eta = [1.0, 0.37, 5.0];
+        for k in 0..5000 {
+            let e = [
+                libm::sin(k as f64 * 0.013) * 0.999,
+                libm::cos(k as f64 * 0.029) * 0.36,
+                (k as f64 - 2500.0) * 1.9e-3,
+            ];
+            let together = PrescribedPerformance::transform_axes(e, eta).unwrap();
+            for i in 0..3 {
+                let alone = PrescribedPerformance::transform(e[i], eta[i], i).unwrap();
+                assert_eq!(
+                    together[i].transformed.to_bits(),
+                    alone.transformed.to_bits()
+                );
+                assert_eq!(
+                    together[i].sensitivity.to_bits(),
+                    alone.sensitivity.to_bits()
+                );
+                assert_eq!(
+                    together[i].transformed.to_bits(),
+                    libm::atanh(e[i] / eta[i]).to_bits()
+                );
+            }
+        }
+        assert!(matches!(
+            PrescribedPerformance::transform_axes([0.1, 2.0, -9.0], eta),
+            Err(ControlError::FunnelViolated { axis: 1, .. })
+        ));
+        assert!(matches!(
+            PrescribedPerformance::transform(2.0, 1.0, 2),
+            Err(ControlError::FunnelViolated { axis: 2, z }) if z == 2.0
+        ));
+    }
 
     #[test]
     fn leaving_the_funnel_is_an_error() {

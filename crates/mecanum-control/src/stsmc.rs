@@ -230,14 +230,15 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
             ObserverInput::Applied => *applied_input,
             ObserverInput::Command => ev.command,
         };
+        let observed = self.observer.derivative3(
+            core::array::from_fn(|i| measurement.velocity[i] - state[XHAT + i]),
+            ev.nominal_drift.into(),
+            input.into(),
+            core::array::from_fn(|i| state[DHAT + i]),
+        );
         for i in 0..3 {
             dstate[NU + i] = -self.gains.k2 * sign(ev.sliding[i]);
-            let xtilde = measurement.velocity[i] - state[XHAT + i];
-            let (dx, dd) =
-                self.observer
-                    .derivative(xtilde, ev.nominal_drift[i], input[i], state[DHAT + i]);
-            dstate[XHAT + i] = dx;
-            dstate[DHAT + i] = dd;
+            (dstate[XHAT + i], dstate[DHAT + i]) = observed[i];
         }
     }
 }

@@ -7,6 +7,7 @@ pub mod compare;
 pub mod replay;
 pub mod reproduce;
 pub mod run;
+pub mod schedule;
 pub mod sweep;
 pub mod sweep_merge;
 

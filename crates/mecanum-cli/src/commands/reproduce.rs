@@ -3,14 +3,14 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
+use indicatif::{ProgressBar, ProgressStyle};
 use mecanum_plot::{FigureSet, paper_figures};
 use mecanum_sim::claims::{Claim, ClaimCriteria, RunRecord, evaluate_claims, metrics_json};
 use mecanum_sim::runner::run_scenario_into;
 use mecanum_sim::writers::{WriteError, write_atomic, write_json};
 use mecanum_sim::{ControllerId, RunSettings, Scenario, SimulationResponse, run_scenario_with};
-use rayon::prelude::*;
 
+use super::schedule::longest_first;
 use crate::error::CliError;
 use crate::report::{claims_document, metrics_markdown, step_study_markdown};
 
@@ -115,13 +115,26 @@ fn progress(len: usize, what: &str) -> ProgressBar {
 
 type Outcome = Result<SimulationResponse, Box<mecanum_sim::RunFailure>>;
 
+/// The relative cost of a run for [`longest_first`]: its steps times a
+/// fixed part plus one per controller state (the adaptive controllers'
+/// 252 states make their steps about 7 times STSMC's 9, as measured).
+fn estimated_cost(job: &Job<'_>) -> f64 {
+    use mecanum_control::Controller;
+    let states = job
+        .scenario
+        .build_controller(job.controller)
+        .map_or(0, |c| c.state_dimension());
+    job.settings.t_end / job.settings.dt * (32 + states) as f64
+}
+
 fn run_all(jobs: &[Job<'_>], what: &str) -> Vec<Outcome> {
     let bar = progress(jobs.len(), what);
-    let out: Vec<Outcome> = jobs
-        .par_iter()
-        .progress_with(bar.clone())
-        .map(|j| run_scenario_with(j.scenario, j.controller, &j.settings))
-        .collect();
+    let out = longest_first(
+        jobs,
+        estimated_cost,
+        |j| run_scenario_with(j.scenario, j.controller, &j.settings),
+        || bar.inc(1),
+    );
     bar.finish();
     out
 }
@@ -272,10 +285,10 @@ fn run_paper(
     failures: &mut Vec<String>,
 ) -> Result<Vec<SimulationResponse>, CliError> {
     let bar = progress(jobs.len(), "paper");
-    let outcomes: Vec<Result<Result<SimulationResponse, String>, CliError>> = jobs
-        .par_iter()
-        .progress_with(bar.clone())
-        .map(|j| {
+    let outcomes: Vec<Result<Result<SimulationResponse, String>, CliError>> = longest_first(
+        jobs,
+        estimated_cost,
+        |j| {
             let stem = format!("{}-{}", j.scenario.name, j.controller);
             let mut trace = super::RunTrace::start(&args.out, &stem)?;
             let mut settings = j.settings;
@@ -293,8 +306,9 @@ fn run_paper(
                     )))
                 }
             }
-        })
-        .collect();
+        },
+        || bar.inc(1),
+    );
     bar.finish();
     let mut responses = Vec::new();
     for o in outcomes {
