@@ -234,24 +234,31 @@ impl MembershipSets {
             (true, true) => 1.0 / up,
             (true, false) => exponential,
         };
-        out[nearest] = 1.0;
-        let mut power = 1.0;
-        for k in 1..=above {
-            power *= up;
-            out[nearest + k] = power * grid.falloff[k];
+        // mu_{n+-k} / mu_n = (up or down)^k exp(-k^2 q), the powers by
+        // repeated multiplication. Each membership is formed in a register
+        // and stored once: storing them one by one and summing them from
+        // memory would stall on store-to-load forwarding.
+        let mut up_power = [1.0; MAX_SETS_PER_INPUT];
+        let mut down_power = [1.0; MAX_SETS_PER_INPUT];
+        for k in 1..n {
+            up_power[k] = up_power[k - 1] * up;
+            down_power[k] = down_power[k - 1] * down;
         }
-        power = 1.0;
-        for k in 1..=below {
-            power *= down;
-            out[nearest - k] = power * grid.falloff[k];
-        }
+        let mut relative = [0.0; MAX_SETS_PER_INPUT];
         let mut sum = 0.0;
-        for v in out.iter().take(n) {
-            sum += v;
+        for l in 0..n {
+            relative[l] = if l > nearest {
+                up_power[l - nearest] * grid.falloff[l - nearest]
+            } else if l < nearest {
+                down_power[nearest - l] * grid.falloff[nearest - l]
+            } else {
+                1.0
+            };
+            sum += relative[l];
         }
         let inv = 1.0 / sum;
-        for v in out.iter_mut().take(n) {
-            *v *= inv;
+        for l in 0..n {
+            out[l] = relative[l] * inv;
         }
     }
 
