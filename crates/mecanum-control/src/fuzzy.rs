@@ -527,14 +527,76 @@ impl BasisValues {
 fn dot3_expanded_plain(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut [f64; 3]) {
     let n = xi.len();
     let (w4, w5, w6) = (&w4[..n], &w5[..n], &w6[..n]);
-    let mut acc = [[0.0; 4]; 3];
-    let whole = n - n % 4;
-    for c in (0..whole).step_by(4) {
+    // One accumulator of 4 lanes per axis; each chunk of xi is loaded once.
+    let (mut a4, mut a5, mut a6) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+    let chunks = xi
+        .chunks_exact(4)
+        .zip(w4.chunks_exact(4))
+        .zip(w5.chunks_exact(4).zip(w6.chunks_exact(4)));
+    for ((x, p4), (p5, p6)) in chunks {
         for l in 0..4 {
-            acc[0][l] += w4[c + l] * xi[c + l];
-            acc[1][l] += w5[c + l] * xi[c + l];
-            acc[2][l] += w6[c + l] * xi[c + l];
+            a4[l] += p4[l] * x[l];
+            a5[l] += p5[l] * x[l];
+            a6[l] += p6[l] * x[l];
         }
+    }
+    let whole = n - n % 4;
+    let mut rest = [0.0; 3];
+    for k in whole..n {
+        rest[0] += w4[k] * xi[k];
+        rest[1] += w5[k] * xi[k];
+        rest[2] += w6[k] * xi[k];
+    }
+    for (j, a) in [a4, a5, a6].iter().enumerate() {
+        out[j] = (a[0] + a[1]) + (a[2] + a[3]) + rest[j];
+    }
+}
+
+/// The three axes' sums: with the `std` feature on an x86_64 CPU with AVX2,
+/// each axis's four partial sums are the lanes of one 256-bit register
+/// (written with intrinsics: the compiler pairs the axes in 128-bit
+/// registers instead). The lanes add the same products in the same order,
+/// so the bits are those of [`dot3_expanded_plain`] (tested).
+#[inline(always)]
+fn dot3_expanded(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut [f64; 3]) {
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2.
+        return unsafe { dot3_expanded_avx2(xi, w4, w5, w6, out) };
+    }
+    dot3_expanded_plain(xi, w4, w5, w6, out)
+}
+
+/// [`dot3_expanded_plain`] with one 256-bit accumulator per axis.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[target_feature(enable = "avx2")]
+unsafe fn dot3_expanded_avx2(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut [f64; 3]) {
+    use core::arch::x86_64::{
+        _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_setzero_pd, _mm256_storeu_pd,
+    };
+    let n = xi.len();
+    let (w4, w5, w6) = (&w4[..n], &w5[..n], &w6[..n]);
+    let whole = n - n % 4;
+    let (mut a4, mut a5, mut a6) = (
+        _mm256_setzero_pd(),
+        _mm256_setzero_pd(),
+        _mm256_setzero_pd(),
+    );
+    let mut c = 0;
+    while c < whole {
+        // SAFETY: c + 4 <= whole <= n, the length of every slice.
+        unsafe {
+            let x = _mm256_loadu_pd(xi.as_ptr().add(c));
+            a4 = _mm256_add_pd(a4, _mm256_mul_pd(_mm256_loadu_pd(w4.as_ptr().add(c)), x));
+            a5 = _mm256_add_pd(a5, _mm256_mul_pd(_mm256_loadu_pd(w5.as_ptr().add(c)), x));
+            a6 = _mm256_add_pd(a6, _mm256_mul_pd(_mm256_loadu_pd(w6.as_ptr().add(c)), x));
+        }
+        c += 4;
+    }
+    let mut lanes = [[0.0; 4]; 3];
+    for (lane, a) in lanes.iter_mut().zip([a4, a5, a6]) {
+        // SAFETY: four f64 fit in the array.
+        unsafe { _mm256_storeu_pd(lane.as_mut_ptr(), a) };
     }
     let mut rest = [0.0; 3];
     for k in whole..n {
@@ -542,18 +604,10 @@ fn dot3_expanded_plain(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut
         rest[1] += w5[k] * xi[k];
         rest[2] += w6[k] * xi[k];
     }
-    for j in 0..3 {
-        let a = &acc[j];
+    for (j, a) in lanes.iter().enumerate() {
         out[j] = (a[0] + a[1]) + (a[2] + a[3]) + rest[j];
     }
 }
-
-crate::wide_loops::multiversion!(
-    /// The three axes' sums in the widest vectors the CPU has
-    /// (the four partial sums are one vector's lanes, so every copy gives the
-    /// same bits).
-    fn dot3_expanded(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut [f64; 3]) = dot3_expanded_plain
-);
 
 /// `sum_k w_k xi_k` with four interleaved partial sums.
 #[cfg(test)]
