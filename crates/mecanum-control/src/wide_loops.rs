@@ -1,5 +1,6 @@
 //! Runtime CPU dispatch for the few loops over many values: the weight
-//! rates (32), the RK4 stage updates and the fuzzy dot products (5).
+//! rates (32) and the RK4 stage updates. (The fuzzy dot products (5) have
+//! their own AVX2 copy in `fuzzy.rs`, written with intrinsics.)
 //!
 //! A loop written once as a plain function `f` gets, with the `std` feature on
 //! x86_64, copies compiled for AVX-512 and AVX2; [`multiversion!`] defines a
