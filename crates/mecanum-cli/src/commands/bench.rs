@@ -84,8 +84,10 @@ impl Target {
         } else {
             ("<=", value <= self.bound)
         };
+        // "<= 150 ms", but "<= 1.3x fxafc-g's" for a ratio.
+        let gap = if self.unit.starts_with('x') { "" } else { " " };
         (
-            format!("{sign} {} {}", self.bound, self.unit),
+            format!("{sign} {}{gap}{}", self.bound, self.unit),
             if met { "met" } else { "missed" },
         )
     }
@@ -297,5 +299,6 @@ mod tests {
             (">= 4000 runs/min".to_string(), "met")
         );
         assert_eq!(TARGETS.sweep.judge(3999.0).1, "missed");
+        assert_eq!(TARGETS.fxafc_gs_step_ratio.judge(1.1).0, "<= 1.3x fxafc-g's");
     }
 }
