@@ -299,6 +299,9 @@ mod tests {
             (">= 4000 runs/min".to_string(), "met")
         );
         assert_eq!(TARGETS.sweep.judge(3999.0).1, "missed");
-        assert_eq!(TARGETS.fxafc_gs_step_ratio.judge(1.1).0, "<= 1.3x fxafc-g's");
+        assert_eq!(
+            TARGETS.fxafc_gs_step_ratio.judge(1.1).0,
+            "<= 1.3x fxafc-g's"
+        );
     }
 }
