@@ -22,6 +22,39 @@
 /// product `y 2^k` exact).
 const LANE_LIMIT: f64 = 700.0;
 
+/// `lane` of each argument, except that the arguments off the lane path
+/// (`on_path` false) are computed by `libm_fn` itself. The lanes run
+/// first, all of them, as straight-line code; the fallback loop runs only
+/// when some argument needs it.
+#[inline(always)]
+fn on_lanes<const N: usize>(
+    x: [f64; N],
+    on_path: impl Fn(f64) -> bool,
+    lane: impl Fn(f64) -> f64,
+    libm_fn: impl Fn(f64) -> f64,
+) -> [f64; N] {
+    let mut out = [0.0; N];
+    let mut all_on_path = true;
+    for i in 0..N {
+        out[i] = lane(x[i]);
+        all_on_path &= on_path(x[i]);
+    }
+    if !all_on_path {
+        for (o, &v) in out.iter_mut().zip(&x) {
+            if !on_path(v) {
+                *o = libm_fn(v);
+            }
+        }
+    }
+    out
+}
+
+/// The high 32 bits of `x`.
+#[inline(always)]
+fn high_word(x: f64) -> u32 {
+    (x.to_bits() >> 32) as u32
+}
+
 // libm's constants, by their bits (as its sources give them).
 const LN2HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
 const LN2LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
@@ -44,46 +77,38 @@ const P5: f64 = f64::from_bits(0x3e66_3769_72be_a4d0);
 /// ```
 #[inline]
 pub fn exp_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
-    let mut out = [0.0; N];
-    let mut outside = false;
-    for i in 0..N {
-        let xi = x[i];
-        outside |= !(libm::fabs(xi) < LANE_LIMIT);
-        let hx = ((xi.to_bits() >> 32) as u32) & 0x7fff_ffff;
-        let negative = xi.to_bits() >> 63 == 1;
-        // Argument reduction, as libm: |x| > 0.5 ln2 reduces by k ln2
-        // (k from rounding for |x| >= 1.5 ln2, else +-1); 2^-28 < |x| <=
-        // 0.5 ln2 keeps x (k = 0); smaller |x| returns 1 + x.
-        let reduce = hx > 0x3fd6_2e42;
-        let rounded = (INVLN2 * xi + if negative { -0.5 } else { 0.5 }) as i32;
-        let k_reduced = if hx >= 0x3ff0_a2b2 {
-            rounded
-        } else if negative {
-            -1
-        } else {
-            1
-        };
-        let k = if reduce { k_reduced } else { 0 };
-        let kf = k as f64;
-        let hi = if reduce { xi - kf * LN2HI } else { xi };
-        let lo = if reduce { kf * LN2LO } else { 0.0 };
-        let r = if reduce { hi - lo } else { xi };
-        let rr = r * r;
-        let c = r - rr * (P1 + rr * (P2 + rr * (P3 + rr * (P4 + rr * P5))));
-        let y = 1.0 + (r * c / (2.0 - c) - lo + hi);
-        // 2^k for |k| <= 1010, exactly.
-        let scale = f64::from_bits(((0x3ff + k as i64) as u64) << 52);
-        let scaled = if k == 0 { y } else { y * scale };
-        out[i] = if hx > 0x3e30_0000 { scaled } else { 1.0 + xi };
-    }
-    if outside {
-        for i in 0..N {
-            if !(libm::fabs(x[i]) < LANE_LIMIT) {
-                out[i] = libm::exp(x[i]);
-            }
-        }
-    }
-    out
+    on_lanes(x, |v| libm::fabs(v) < LANE_LIMIT, exp_lane, libm::exp)
+}
+
+/// libm's `exp` for `|x| < 700`, one lane; straight-line code with selections.
+#[inline(always)]
+fn exp_lane(x: f64) -> f64 {
+    let hx = high_word(x) & 0x7fff_ffff;
+    let negative = x.to_bits() >> 63 == 1;
+    // Argument reduction, as libm: |x| > 0.5 ln2 reduces by k ln2
+    // (k from rounding for |x| >= 1.5 ln2, else +-1); 2^-28 < |x| <=
+    // 0.5 ln2 keeps x (k = 0); smaller |x| returns 1 + x.
+    let reduce = hx > 0x3fd6_2e42;
+    let rounded = (INVLN2 * x + if negative { -0.5 } else { 0.5 }) as i32;
+    let k_reduced = if hx >= 0x3ff0_a2b2 {
+        rounded
+    } else if negative {
+        -1
+    } else {
+        1
+    };
+    let k = if reduce { k_reduced } else { 0 };
+    let kf = k as f64;
+    let hi = if reduce { x - kf * LN2HI } else { x };
+    let lo = if reduce { kf * LN2LO } else { 0.0 };
+    let r = if reduce { hi - lo } else { x };
+    let rr = r * r;
+    let c = r - rr * (P1 + rr * (P2 + rr * (P3 + rr * (P4 + rr * P5))));
+    let y = 1.0 + (r * c / (2.0 - c) - lo + hi);
+    // 2^k for |k| <= 1010, exactly.
+    let scale = f64::from_bits(((0x3ff + k as i64) as u64) << 52);
+    let scaled = if k == 0 { y } else { y * scale };
+    if hx > 0x3e30_0000 { scaled } else { 1.0 + x }
 }
 
 const LG1: f64 = f64::from_bits(0x3fe5_5555_5555_5593);
@@ -106,44 +131,42 @@ const LG7: f64 = f64::from_bits(0x3fc2_f112_df3e_5244);
 /// ```
 #[inline]
 pub fn ln_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
-    let mut out = [0.0; N];
-    let mut outside = false;
-    for i in 0..N {
-        let ui = x[i].to_bits();
-        let hx = (ui >> 32) as u32;
-        // Positive, normal and finite: hx in [0x00100000, 0x7ff00000).
-        outside |= !(0x0010_0000..0x7ff0_0000).contains(&hx);
-        // Reduce x into [sqrt(2)/2, sqrt(2)] times 2^k, as libm.
-        let shifted = hx.wrapping_add(0x3ff0_0000 - 0x3fe6_a09e);
-        let k = ((shifted >> 20) as i32) - 0x3ff;
-        let reduced_hx = (shifted & 0x000f_ffff) + 0x3fe6_a09e;
-        let m = f64::from_bits(((reduced_hx as u64) << 32) | (ui & 0xffff_ffff));
-        let f = m - 1.0;
-        let hfsq = 0.5 * f * f;
-        let s = f / (2.0 + f);
-        let z = s * s;
-        let w = z * z;
-        let t1 = w * (LG2 + w * (LG4 + w * LG6));
-        let t2 = z * (LG1 + w * (LG3 + w * (LG5 + w * LG7)));
-        let r = t2 + t1;
-        let dk = k as f64;
-        let value = s * (hfsq + r) + dk * LN2LO - hfsq + f + dk * LN2HI;
-        // libm returns +0 for exactly 1.
-        out[i] = if ui == 0x3ff0_0000_0000_0000 {
-            0.0
-        } else {
-            value
-        };
+    // Positive, normal and finite: high word in [0x00100000, 0x7ff00000).
+    let on_path = |v: f64| (0x0010_0000..0x7ff0_0000).contains(&high_word(v));
+    on_lanes(x, on_path, ln_lane, libm::log)
+}
+
+/// libm's `log` for a positive normal finite `x`, one lane.
+#[inline(always)]
+fn ln_lane(x: f64) -> f64 {
+    let ui = x.to_bits();
+    // Reduce x into [sqrt(2)/2, sqrt(2)] times 2^k, as libm.
+    let shifted = high_word(x).wrapping_add(0x3ff0_0000 - 0x3fe6_a09e);
+    let k = ((shifted >> 20) as i32) - 0x3ff;
+    let reduced_hx = (shifted & 0x000f_ffff) + 0x3fe6_a09e;
+    let m = f64::from_bits(((reduced_hx as u64) << 32) | (ui & 0xffff_ffff));
+    // libm returns +0 for exactly 1.
+    if ui == 0x3ff0_0000_0000_0000 {
+        0.0
+    } else {
+        log_reduced(m - 1.0, k, 0.0)
     }
-    if outside {
-        for i in 0..N {
-            let hx = (x[i].to_bits() >> 32) as u32;
-            if !(0x0010_0000..0x7ff0_0000).contains(&hx) {
-                out[i] = libm::log(x[i]);
-            }
-        }
-    }
-    out
+}
+
+/// The common end of libm's `log` and `log1p`: `log(1 + f) + k ln 2`, with
+/// `c` the correction term of `log1p` (0 for `log`, where `dk LN2LO + 0`
+/// is `dk LN2LO` bit for bit: `dk` is an integer, never `-0`).
+#[inline(always)]
+fn log_reduced(f: f64, k: i32, c: f64) -> f64 {
+    let hfsq = 0.5 * f * f;
+    let s = f / (2.0 + f);
+    let z = s * s;
+    let w = z * z;
+    let t1 = w * (LG2 + w * (LG4 + w * LG6));
+    let t2 = z * (LG1 + w * (LG3 + w * (LG5 + w * LG7)));
+    let r = t2 + t1;
+    let dk = k as f64;
+    s * (hfsq + r) + (dk * LN2LO + c) - hfsq + f + dk * LN2HI
 }
 
 const Q1: f64 = f64::from_bits(0xbfa1_1111_1111_10f4);
@@ -156,7 +179,7 @@ const Q5: f64 = f64::from_bits(0xbe8a_fdb7_6e09_c32d);
 /// one lane; straight-line code with selections.
 #[inline(always)]
 fn expm1_lane(x: f64) -> f64 {
-    let hx = ((x.to_bits() >> 32) & 0x7fff_ffff) as u32;
+    let hx = high_word(x) & 0x7fff_ffff;
     let negative = x.to_bits() >> 63 == 1;
     // Argument reduction: |x| > 0.5 ln2 reduces by k ln2.
     let reduce = hx > 0x3fd6_2e42;
@@ -225,45 +248,38 @@ fn expm1_lane(x: f64) -> f64 {
 /// ```
 #[inline]
 pub fn tanh_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
-    let mut out = [0.0; N];
-    let mut outside = false;
-    for i in 0..N {
-        let a = libm::fabs(x[i]);
-        let w = (a.to_bits() >> 32) as u32;
-        // |x| > 20, NaN and subnormal |x| take libm itself.
-        outside |= !(0x0010_0000..=0x4034_0000).contains(&w);
-        let large = w > 0x3fe1_93ea; // |x| > log(3)/2
-        let middle = w > 0x3fd0_58ae; // |x| > log(5/3)/2
-        let t = expm1_lane(if middle { 2.0 * a } else { -2.0 * a });
-        let value = if large {
-            1.0 - 2.0 / (t + 2.0)
-        } else if middle {
-            t / (t + 2.0)
-        } else {
-            -t / (t + 2.0)
-        };
-        out[i] = if x[i].to_bits() >> 63 == 1 {
-            -value
-        } else {
-            value
-        };
+    // |x| > 20, NaN and subnormal |x| take libm itself.
+    let on_path = |v: f64| (0x0010_0000..=0x4034_0000).contains(&high_word(libm::fabs(v)));
+    on_lanes(x, on_path, tanh_lane, libm::tanh)
+}
+
+/// libm's `tanh` for normal `|x| <= 20`, one lane.
+#[inline(always)]
+fn tanh_lane(x: f64) -> f64 {
+    let a = libm::fabs(x);
+    let w = high_word(a);
+    let large = w > 0x3fe1_93ea; // |x| > log(3)/2
+    let middle = w > 0x3fd0_58ae; // |x| > log(5/3)/2
+    let t = expm1_lane(if middle { 2.0 * a } else { -2.0 * a });
+    let value = if large {
+        1.0 - 2.0 / (t + 2.0)
+    } else if middle {
+        t / (t + 2.0)
+    } else {
+        -t / (t + 2.0)
+    };
+    if x.to_bits() >> 63 == 1 {
+        -value
+    } else {
+        value
     }
-    if outside {
-        for i in 0..N {
-            let w = (libm::fabs(x[i]).to_bits() >> 32) as u32;
-            if !(0x0010_0000..=0x4034_0000).contains(&w) {
-                out[i] = libm::tanh(x[i]);
-            }
-        }
-    }
-    out
 }
 
 /// libm's `log1p` for the arguments `atanh` gives it on its lane path
 /// (positive, finite, at least `2^-31`), one lane.
 #[inline(always)]
 fn log1p_lane(x: f64) -> f64 {
-    let hx = (x.to_bits() >> 32) as u32;
+    let hx = high_word(x);
     // sqrt(2)/2- <= 1 + x < sqrt(2)+ keeps x (k = 0); otherwise reduce 1 + x.
     let keep = (hx < 0x3fda_827a || hx >> 31 > 0) && hx <= 0xbfd2_bec4;
     let u = 1.0 + x;
@@ -287,15 +303,7 @@ fn log1p_lane(x: f64) -> f64 {
     } else {
         (k_reduced, c_reduced, f_reduced)
     };
-    let hfsq = 0.5 * f * f;
-    let s = f / (2.0 + f);
-    let z = s * s;
-    let w = z * z;
-    let t1 = w * (LG2 + w * (LG4 + w * LG6));
-    let t2 = z * (LG1 + w * (LG3 + w * (LG5 + w * LG7)));
-    let r = t2 + t1;
-    let dk = k as f64;
-    s * (hfsq + r) + (dk * LN2LO + c) - hfsq + f + dk * LN2HI
+    log_reduced(f, k, c)
 }
 
 /// `libm::atanh` of each lane, bit for bit.
@@ -310,50 +318,59 @@ fn log1p_lane(x: f64) -> f64 {
 /// ```
 #[inline]
 pub fn atanh_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
-    let mut out = [0.0; N];
-    let mut outside = false;
-    for i in 0..N {
-        let y = libm::fabs(x[i]);
-        let e = ((y.to_bits() >> 52) as usize) & 0x7ff;
-        // |x| >= 1, |x| < 2^-32 and NaN take libm itself.
-        outside |= !(y < 1.0 && e >= 0x3ff - 32);
-        let argument = if e < 0x3ff - 1 {
-            2.0 * y + 2.0 * y * y / (1.0 - y) // |x| < 0.5
-        } else {
-            2.0 * (y / (1.0 - y))
-        };
-        let value = 0.5 * log1p_lane(argument);
-        out[i] = if x[i].to_bits() >> 63 == 1 {
-            -value
-        } else {
-            value
-        };
+    // |x| >= 1, |x| < 2^-32 and NaN take libm itself.
+    let on_path = |v: f64| {
+        let y = libm::fabs(v);
+        y < 1.0 && biased_exponent(y) >= 0x3ff - 32
+    };
+    on_lanes(x, on_path, atanh_lane, libm::atanh)
+}
+
+/// The biased exponent field of `x`.
+#[inline(always)]
+fn biased_exponent(x: f64) -> usize {
+    ((x.to_bits() >> 52) as usize) & 0x7ff
+}
+
+/// libm's `atanh` for `2^-32 <= |x| < 1`, one lane.
+#[inline(always)]
+fn atanh_lane(x: f64) -> f64 {
+    let y = libm::fabs(x);
+    let argument = if biased_exponent(y) < 0x3ff - 1 {
+        2.0 * y + 2.0 * y * y / (1.0 - y) // |x| < 0.5
+    } else {
+        2.0 * (y / (1.0 - y))
+    };
+    let value = 0.5 * log1p_lane(argument);
+    if x.to_bits() >> 63 == 1 {
+        -value
+    } else {
+        value
     }
-    if outside {
-        for i in 0..N {
-            let y = libm::fabs(x[i]);
-            let e = ((y.to_bits() >> 52) as usize) & 0x7ff;
-            if !(y < 1.0 && e >= 0x3ff - 32) {
-                out[i] = libm::atanh(x[i]);
-            }
-        }
-    }
-    out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn check(x: f64) {
-        let lanes = exp_lanes([x, -x, 0.5 * x, x + 1e-3]);
-        for (got, arg) in lanes.iter().zip([x, -x, 0.5 * x, x + 1e-3]) {
-            let want = libm::exp(arg);
+    /// Asserts that `lanes` gives `libm_f`'s bits (or NaN for NaN) on `args`.
+    fn assert_libm_bits(
+        lanes: fn([f64; 4]) -> [f64; 4],
+        libm_f: fn(f64) -> f64,
+        name: &str,
+        args: [f64; 4],
+    ) {
+        for (got, arg) in lanes(args).iter().zip(args) {
+            let want = libm_f(arg);
             assert!(
                 got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
-                "exp({arg:e}): lanes {got:e}, libm {want:e}"
+                "{name}({arg:e}): lanes {got:e}, libm {want:e}"
             );
         }
+    }
+
+    fn check(x: f64) {
+        assert_libm_bits(exp_lanes, libm::exp, "exp", [x, -x, 0.5 * x, x + 1e-3]);
     }
 
     #[test]
@@ -384,14 +401,12 @@ mod tests {
     }
 
     fn check_ln(x: f64) {
-        let args = [x, 1.0 / x, x * 1.000_000_1, -x];
-        for (got, arg) in ln_lanes(args).iter().zip(args) {
-            let want = libm::log(arg);
-            assert!(
-                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
-                "log({arg:e}): lanes {got:e}, libm {want:e}"
-            );
-        }
+        assert_libm_bits(
+            ln_lanes,
+            libm::log,
+            "log",
+            [x, 1.0 / x, x * 1.000_000_1, -x],
+        );
     }
 
     #[test]
@@ -425,14 +440,12 @@ mod tests {
     }
 
     fn check_with(lanes: fn([f64; 4]) -> [f64; 4], libm_f: fn(f64) -> f64, name: &str, x: f64) {
-        let args = [x, -x, x * 0.999_999_9, x * 1.000_000_3];
-        for (got, arg) in lanes(args).iter().zip(args) {
-            let want = libm_f(arg);
-            assert!(
-                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
-                "{name}({arg:e}): lanes {got:e}, libm {want:e}"
-            );
-        }
+        assert_libm_bits(
+            lanes,
+            libm_f,
+            name,
+            [x, -x, x * 0.999_999_9, x * 1.000_000_3],
+        );
     }
 
     #[test]
