@@ -61,7 +61,8 @@ struct UniformGrid {
 /// Where an input lies on its uniform grid: the nearest set and
 /// `u = (x - c_n) D / s^2`.
 #[derive(Clone, Copy, Debug)]
-struct UniformStep {
+struct UniformStep<'a> {
+    grid: &'a UniformGrid,
     nearest: usize,
     u: f64,
 }
@@ -183,7 +184,7 @@ impl MembershipSets {
     /// exponent `u` (docs of [`UniformGrid`]), or `None` when the grid is
     /// not uniform or `x` is far outside it (the direct formula then runs).
     #[inline]
-    fn uniform_step(&self, x: f64) -> Option<UniformStep> {
+    fn uniform_step(&self, x: f64) -> Option<UniformStep<'_>> {
         let grid = self.uniform.as_ref()?;
         let n = self.count;
         let position = (x - self.centres[0]) / grid.spacing;
@@ -195,7 +196,7 @@ impl MembershipSets {
         if !(libm::fabs(u) <= UNIFORM_MAX_EXPONENT) {
             return None;
         }
-        Some(UniformStep { nearest, u })
+        Some(UniformStep { grid, nearest, u })
     }
 
     /// The second half: the memberships from `exponential`, which is
@@ -206,7 +207,7 @@ impl MembershipSets {
     #[inline]
     fn uniform_memberships(
         &self,
-        step: UniformStep,
+        step: UniformStep<'_>,
         exponential: f64,
         out: &mut [f64; MAX_SETS_PER_INPUT],
     ) {
@@ -219,14 +220,11 @@ impl MembershipSets {
     #[inline(always)]
     fn uniform_memberships_of(
         &self,
-        UniformStep { nearest, .. }: UniformStep,
+        UniformStep { grid, nearest, .. }: UniformStep<'_>,
         exponential: f64,
         out: &mut [f64; MAX_SETS_PER_INPUT],
         n: usize,
     ) {
-        let Some(grid) = self.uniform.as_ref() else {
-            return;
-        };
         let (above, below) = (n - 1 - nearest, nearest);
         let up = if above > 0 { exponential } else { 0.0 };
         let down = match (below > 0, above > 0) {
@@ -277,7 +275,7 @@ impl MembershipSets {
 
     /// The argument of the one exponential [`MembershipSets::uniform_memberships`] needs.
     #[inline]
-    fn exponent_argument(&self, step: &UniformStep) -> f64 {
+    fn exponent_argument(&self, step: &UniformStep<'_>) -> f64 {
         if step.nearest + 1 < self.count {
             step.u
         } else {
@@ -365,7 +363,7 @@ impl FuzzyBasis {
         };
         // The uniform-grid inputs' exponentials in one call on four lanes
         // (libm's bits, crate::lane_math), then each input's memberships.
-        let steps: [Option<UniformStep>; FUZZY_INPUTS] =
+        let steps: [Option<UniformStep<'_>>; FUZZY_INPUTS] =
             core::array::from_fn(|i| self.inputs[i].uniform_step(x[i]));
         let arguments: [f64; FUZZY_INPUTS] = core::array::from_fn(|i| {
             steps[i]
@@ -540,14 +538,28 @@ fn dot3_expanded_plain(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut
             a6[l] += p6[l] * x[l];
         }
     }
-    let whole = n - n % 4;
+    dot3_finish([a4, a5, a6], xi, w4, w5, w6, out);
+}
+
+/// The end of both copies of the three sums: the rules after the last
+/// whole chunk of 4, then `(a0 + a1) + (a2 + a3) + rest` per axis.
+#[inline(always)]
+fn dot3_finish(
+    lanes: [[f64; 4]; 3],
+    xi: &[f64],
+    w4: &[f64],
+    w5: &[f64],
+    w6: &[f64],
+    out: &mut [f64; 3],
+) {
+    let n = xi.len();
     let mut rest = [0.0; 3];
-    for k in whole..n {
+    for k in n - n % 4..n {
         rest[0] += w4[k] * xi[k];
         rest[1] += w5[k] * xi[k];
         rest[2] += w6[k] * xi[k];
     }
-    for (j, a) in [a4, a5, a6].iter().enumerate() {
+    for (j, a) in lanes.iter().enumerate() {
         out[j] = (a[0] + a[1]) + (a[2] + a[3]) + rest[j];
     }
 }
@@ -598,15 +610,7 @@ unsafe fn dot3_expanded_avx2(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out
         // SAFETY: four f64 fit in the array.
         unsafe { _mm256_storeu_pd(lane.as_mut_ptr(), a) };
     }
-    let mut rest = [0.0; 3];
-    for k in whole..n {
-        rest[0] += w4[k] * xi[k];
-        rest[1] += w5[k] * xi[k];
-        rest[2] += w6[k] * xi[k];
-    }
-    for (j, a) in lanes.iter().enumerate() {
-        out[j] = (a[0] + a[1]) + (a[2] + a[3]) + rest[j];
-    }
+    dot3_finish(lanes, xi, w4, w5, w6, out);
 }
 
 /// `sum_k w_k xi_k` with four interleaved partial sums.
