@@ -77,6 +77,14 @@ impl Target {
         }
     }
 
+    const fn at_least(bound: f64, unit: &'static str) -> Target {
+        Target {
+            bound,
+            at_least: true,
+            unit,
+        }
+    }
+
     /// `"<= 150 ms"` and `"met"` / `"missed"` for a measured `value`.
     pub fn judge(&self, value: f64) -> (String, &'static str) {
         let (sign, met) = if self.at_least {
@@ -118,11 +126,7 @@ pub const TARGETS: Targets = Targets {
     fxafc_gs_step_ratio: Target::at_most(1.3, "x fxafc-g's"),
     fxafc_g_run: Target::at_most(150.0, "ms"),
     stsmc_run: Target::at_most(20.0, "ms"),
-    sweep: Target {
-        bound: 4000.0,
-        at_least: true,
-        unit: "runs/min",
-    },
+    sweep: Target::at_least(4000.0, "runs/min"),
     reproduce: Target::at_most(4.0, "s"),
     reproduce_memory: Target::at_most(100.0, "MB"),
 };
