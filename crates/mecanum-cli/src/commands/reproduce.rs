@@ -127,16 +127,23 @@ fn estimated_cost(job: &Job<'_>) -> f64 {
     job.settings.t_end / job.settings.dt * (32 + states) as f64
 }
 
-fn run_all(jobs: &[Job<'_>], what: &str) -> Vec<Outcome> {
+/// `run` on every job, costliest first, under a progress bar named `what`;
+/// the results in the jobs' order.
+fn run_scheduled<R: Send>(
+    jobs: &[Job<'_>],
+    what: &str,
+    run: impl Fn(&Job<'_>) -> R + Sync,
+) -> Vec<R> {
     let bar = progress(jobs.len(), what);
-    let out = longest_first(
-        jobs,
-        estimated_cost,
-        |j| run_scenario_with(j.scenario, j.controller, &j.settings),
-        || bar.inc(1),
-    );
+    let out = longest_first(jobs, estimated_cost, run, || bar.inc(1));
     bar.finish();
     out
+}
+
+fn run_all(jobs: &[Job<'_>], what: &str) -> Vec<Outcome> {
+    run_scheduled(jobs, what, |j| {
+        run_scenario_with(j.scenario, j.controller, &j.settings)
+    })
 }
 
 fn failed(e: WriteError) -> CliError {
@@ -284,11 +291,8 @@ fn run_paper(
     jobs: &[Job<'_>],
     failures: &mut Vec<String>,
 ) -> Result<Vec<SimulationResponse>, CliError> {
-    let bar = progress(jobs.len(), "paper");
-    let outcomes: Vec<Result<Result<SimulationResponse, String>, CliError>> = longest_first(
-        jobs,
-        estimated_cost,
-        |j| {
+    let outcomes: Vec<Result<Result<SimulationResponse, String>, CliError>> =
+        run_scheduled(jobs, "paper", |j| {
             let stem = format!("{}-{}", j.scenario.name, j.controller);
             let mut trace = super::RunTrace::start(&args.out, &stem)?;
             let mut settings = j.settings;
@@ -306,10 +310,7 @@ fn run_paper(
                     )))
                 }
             }
-        },
-        || bar.inc(1),
-    );
-    bar.finish();
+        });
     let mut responses = Vec::new();
     for o in outcomes {
         match o? {
