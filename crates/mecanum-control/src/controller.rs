@@ -151,3 +151,28 @@ pub trait Controller {
         state_derivative: &mut [f64],
     );
 }
+
+/// A controller built from one parameter table: the table a scenario file
+/// names `[controllers.<name>]` (with the `serde` feature, the table's type
+/// derives `Deserialize`), and the one place its parameters are checked.
+///
+/// The controller registry ([`crate::for_each_controller`]) names a type
+/// implementing this trait for each controller a scenario can run.
+pub trait Configurable: Controller + Sized {
+    /// The parameter table.
+    type Parameters: Clone + core::fmt::Debug + PartialEq;
+
+    /// Builds the controller on the nominal robot `model`, checking every
+    /// parameter; an error names the part of the table at fault.
+    fn from_parameters(
+        parameters: &Self::Parameters,
+        model: &crate::RobotModel,
+    ) -> Result<Self, crate::error::LocatedParameterError>;
+
+    /// The prescribed funnel (8) the table asks for, if the controller has
+    /// one (default none): the funnel that scores every controller of a scenario.
+    fn prescribed_funnel(parameters: &Self::Parameters) -> Option<crate::PrescribedPerformance> {
+        let _ = parameters;
+        None
+    }
+}

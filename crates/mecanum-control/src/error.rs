@@ -122,6 +122,14 @@ pub enum ParameterError {
         /// The upper bound (excluded).
         high: f64,
     },
+    /// A table that breaks a rule of the controller it configures (a part
+    /// it needs but lacks, or one it does not take).
+    TableRule {
+        /// The part at fault (e.g. `funnel`, `saturation`).
+        name: ParameterName,
+        /// What the rule is, as a sentence.
+        message: &'static str,
+    },
     /// A caller-provided state buffer has the wrong length.
     StateLength {
         /// Length given.
@@ -224,6 +232,7 @@ impl fmt::Display for ParameterError {
                 Num(high),
                 Num(value)
             ),
+            ParameterError::TableRule { message, .. } => f.write_str(message),
             ParameterError::StateLength { given, required } => {
                 write!(f, "state buffer has length {given}, {required} required")
             }
@@ -247,7 +256,8 @@ impl ParameterError {
             | ParameterError::ExponentRange { name, .. }
             | ParameterError::ExponentRelation { name, .. }
             | ParameterError::OutsideInterval { name, .. }
-            | ParameterError::IllConditioned { name, .. } => Some(name),
+            | ParameterError::IllConditioned { name, .. }
+            | ParameterError::TableRule { name, .. } => Some(name),
             ParameterError::NotHurwitz { gains, values, .. } => {
                 Some(if values.0 > 0.0 { gains.1 } else { gains.0 })
             }
@@ -259,6 +269,90 @@ impl ParameterError {
             | ParameterError::FuzzySpread { .. }
             | ParameterError::FuzzyRuleCount { .. }
             | ParameterError::StateLength { .. } => None,
+        }
+    }
+}
+
+impl ParameterError {
+    /// This error, found in the part `section` of a controller's parameter
+    /// table (`gains`, `funnel`, `observer.fxeso`; `""` for the table itself).
+    pub fn within(self, section: ParameterName) -> LocatedParameterError {
+        LocatedParameterError {
+            section,
+            error: self,
+        }
+    }
+}
+
+/// A [`ParameterError`] and where in a controller's parameter table it was
+/// found: what a controller's constructor returns, so a scenario file's
+/// error names the key (`observer.fxeso.k_d`) without a second check.
+///
+/// ```
+/// use mecanum_control::ParameterError;
+/// let e = ParameterError::NotPositive { name: "k_d", value: -1.0 }.within("observer.fxeso");
+/// assert_eq!(e.key().to_string(), "observer.fxeso.k_d");
+/// assert_eq!(ParameterError::Degenerate { what: "M" }.within("").key().to_string(), "");
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocatedParameterError {
+    /// The part of the table (`gains`, `observer.fxeso`, ...; `""` for the table itself).
+    pub section: ParameterName,
+    /// What is wrong.
+    pub error: ParameterError,
+}
+
+impl LocatedParameterError {
+    /// The key path of the value at fault inside the table: `section.field`,
+    /// the section alone when no one field is to blame.
+    pub fn key(&self) -> KeyPath {
+        KeyPath {
+            section: self.section,
+            field: self.error.field(),
+        }
+    }
+}
+
+impl From<ParameterError> for LocatedParameterError {
+    /// An error about the table itself (section `""`).
+    fn from(error: ParameterError) -> Self {
+        error.within("")
+    }
+}
+
+impl fmt::Display for LocatedParameterError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let key = self.key();
+        if key.is_empty() {
+            write!(f, "{}", self.error)
+        } else {
+            write!(f, "{key}: {}", self.error)
+        }
+    }
+}
+
+impl core::error::Error for LocatedParameterError {}
+
+/// A key path `section.field` inside a parameter table (see [`LocatedParameterError::key`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KeyPath {
+    section: ParameterName,
+    field: Option<ParameterName>,
+}
+
+impl KeyPath {
+    /// True for the table itself (no section, no field).
+    pub fn is_empty(&self) -> bool {
+        self.section.is_empty() && self.field.is_none()
+    }
+}
+
+impl fmt::Display for KeyPath {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match (self.section, self.field) {
+            ("", Some(field)) => f.write_str(field),
+            (section, Some(field)) => write!(f, "{section}.{field}"),
+            (section, None) => f.write_str(section),
         }
     }
 }

@@ -22,8 +22,10 @@
 
 use nalgebra::Vector3;
 
-use crate::controller::{ControlEvaluation, Controller, Measurement, StateEntry, StateIndex};
-use crate::error::{require_non_negative, require_positive};
+use crate::controller::{
+    Configurable, ControlEvaluation, Controller, Measurement, StateEntry, StateIndex,
+};
+use crate::error::{LocatedParameterError, require_non_negative, require_positive};
 use crate::fuzzy::{BasisValues, FuzzyBasis};
 use crate::math::OddPower;
 use crate::observer::{ExtendedStateObserver, Fxeso, Observer, ObserverInput};
@@ -91,6 +93,68 @@ impl FxafcGains {
         require_non_negative("kappa_f", self.kappa_f)?;
         require_positive("psi", self.psi)?;
         self.power.validate()
+    }
+}
+
+/// The parameter table of FXAFC-G, FXAFC and FXAFC-GS: everything
+/// [`Fxafc::new`] (or [`crate::FxafcGs::new`]) takes, as a scenario file's
+/// `[controllers.fxafc-g]` (`.fxafc`, `.fxafc-gs`) writes it. Paper: Eqs.
+/// (24), (30)-(33), Table 1.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct FxafcParameters {
+    /// The gains.
+    pub gains: FxafcGains,
+    /// The funnel (8), the same on the three axes; absent = no transform (FXAFC).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub funnel: Option<PrescribedPerformance>,
+    /// The observer (the paper's: the FXESO (33)).
+    pub observer: Observer,
+    /// Which input the observer is fed (default `applied`).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub observer_input: ObserverInput,
+    /// The fuzzy sets (default 3 per input at {-1, 0, 1}, spread 1: 81 rules).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub fuzzy: Option<FuzzyBasis>,
+    /// FXAFC-GS only: its saturation awareness (default
+    /// [`crate::SaturationAwareness::DEFAULT`]); refused by FXAFC-G and FXAFC.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub saturation: Option<crate::SaturationAwareness>,
+}
+
+impl Configurable for Fxafc {
+    type Parameters = FxafcParameters;
+
+    /// FXAFC-G (with a `funnel`) or FXAFC (without); a `saturation` table is refused.
+    fn from_parameters(
+        p: &FxafcParameters,
+        _model: &crate::RobotModel,
+    ) -> Result<Self, LocatedParameterError> {
+        if p.saturation.is_some() {
+            return Err(ParameterError::TableRule {
+                name: "saturation",
+                message: "only [controllers.fxafc-gs] takes a `saturation` table",
+            }
+            .into());
+        }
+        Fxafc::new(
+            p.gains,
+            p.funnel.map(|f| [f; 3]),
+            p.fuzzy.unwrap_or_default(),
+            p.observer,
+            p.observer_input,
+        )
+    }
+
+    fn prescribed_funnel(p: &FxafcParameters) -> Option<PrescribedPerformance> {
+        p.funnel
     }
 }
 
@@ -170,21 +234,25 @@ impl Fxafc<Observer> {
 
 impl<O: ExtendedStateObserver> Fxafc<O> {
     /// Builds the controller; `funnel = None` gives FXAFC. Checks every
-    /// parameter (the checks of docs/model.md §5) and returns the first problem.
+    /// parameter (the checks of docs/model.md §5) and returns the first
+    /// problem with the part of the table it is in (`gains`, `funnel`,
+    /// `observer.fxeso`).
     pub fn new(
         gains: FxafcGains,
         funnel: Option<[PrescribedPerformance; 3]>,
         basis: FuzzyBasis,
         observer: O,
         observer_input: ObserverInput,
-    ) -> Result<Self, ParameterError> {
-        gains.validate()?;
+    ) -> Result<Self, LocatedParameterError> {
+        gains.validate().map_err(|e| e.within("gains"))?;
         if let Some(f) = &funnel {
             for axis in f {
-                axis.validate()?;
+                axis.validate().map_err(|e| e.within("funnel"))?;
             }
         }
-        observer.validate()?;
+        observer
+            .validate()
+            .map_err(|e| e.within(observer.table_key()))?;
         Ok(Fxafc {
             gains,
             funnel,

@@ -39,11 +39,11 @@
 use nalgebra::Vector3;
 
 use crate::controller::{
-    ControlEvaluation, Controller, FunnelSample, Measurement, StateEntry, StateIndex,
+    Configurable, ControlEvaluation, Controller, FunnelSample, Measurement, StateEntry, StateIndex,
 };
-use crate::error::require_positive;
+use crate::error::{LocatedParameterError, require_positive};
 use crate::fuzzy::FuzzyBasis;
-use crate::fxafc::{FunnelBounds, Fxafc, FxafcEvaluation, FxafcGains};
+use crate::fxafc::{FunnelBounds, Fxafc, FxafcEvaluation, FxafcGains, FxafcParameters};
 use crate::observer::{ExtendedStateObserver, Fxeso, Observer, ObserverInput};
 use crate::{ControlError, ParameterError, PrescribedPerformance, ReferenceSample};
 
@@ -203,6 +203,37 @@ impl FxafcGs<Observer> {
     }
 }
 
+impl Configurable for FxafcGs {
+    type Parameters = FxafcParameters;
+
+    /// The FXAFC-G of the table with its `saturation` awareness (default
+    /// [`SaturationAwareness::DEFAULT`]); the `funnel` is required.
+    fn from_parameters(
+        p: &FxafcParameters,
+        _model: &crate::RobotModel,
+    ) -> Result<Self, LocatedParameterError> {
+        let Some(funnel) = p.funnel else {
+            return Err(ParameterError::TableRule {
+                name: "funnel",
+                message: "FXAFC-GS needs a `funnel` table: the funnel it keeps",
+            }
+            .into());
+        };
+        FxafcGs::new(
+            p.gains,
+            [funnel; 3],
+            p.fuzzy.unwrap_or_default(),
+            p.observer,
+            p.observer_input,
+            p.saturation.unwrap_or_default(),
+        )
+    }
+
+    fn prescribed_funnel(p: &FxafcParameters) -> Option<PrescribedPerformance> {
+        p.funnel
+    }
+}
+
 impl<O: ExtendedStateObserver> FxafcGs<O> {
     /// Builds the controller; checks every parameter and returns the first problem.
     pub fn new(
@@ -212,8 +243,8 @@ impl<O: ExtendedStateObserver> FxafcGs<O> {
         observer: O,
         observer_input: ObserverInput,
         awareness: SaturationAwareness,
-    ) -> Result<Self, ParameterError> {
-        awareness.validate()?;
+    ) -> Result<Self, LocatedParameterError> {
+        awareness.validate().map_err(|e| e.within("saturation"))?;
         Ok(FxafcGs {
             inner: Fxafc::new(gains, Some(funnel), basis, observer, observer_input)?,
             awareness,

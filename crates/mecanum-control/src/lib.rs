@@ -95,18 +95,60 @@ mod wide_loops;
 struct ReadmeDoctests;
 
 pub use controller::{
-    ControlEvaluation, Controller, FunnelSample, Measurement, StateEntry, StateIndex,
+    Configurable, ControlEvaluation, Controller, FunnelSample, Measurement, StateEntry, StateIndex,
 };
 pub use dynamics::RobotModel;
-pub use error::{ControlError, ParameterError};
+pub use error::{ControlError, LocatedParameterError, ParameterError};
 pub use fuzzy::{FuzzyBasis, MembershipSets};
-pub use fxafc::{FunnelBounds, Fxafc, FxafcEvaluation, FxafcGains};
+pub use fxafc::{FunnelBounds, Fxafc, FxafcEvaluation, FxafcGains, FxafcParameters};
 pub use fxafc_gs::{FxafcGs, FxafcGsEvaluation, SaturationAwareness};
 pub use kinematics::MecanumKinematics;
 pub use observer::{ExtendedStateObserver, Fxeso, LinearEso, Observer, ObserverInput};
 pub use params::RobotParameters;
 pub use performance::PrescribedPerformance;
 pub use reference::{AnyReference, Circle, ConstantPose, Lemniscate, Reference, ReferenceSample};
-pub use stsmc::{Stsmc, StsmcEvaluation, StsmcGains};
+pub use stsmc::{Stsmc, StsmcEvaluation, StsmcGains, StsmcParameters};
 
 pub use nalgebra;
+
+/// The controller registry: every controller a scenario file can name,
+/// declared once, in the order of runs, tables and figure colours (the
+/// paper's three in the paper's order, then this project's).
+///
+/// Each entry is `Variant = "name": Type`, with `Type` implementing
+/// [`Configurable`] (its parameter table is the scenario's
+/// `[controllers.<name>]`). Two names may share a type: FXAFC-G and FXAFC are
+/// one [`Fxafc`], with and without a funnel.
+///
+/// The macro hands the list to `$callback!`, which the simulator uses to
+/// generate its controller identity, table, dispatch and name lists
+/// (`mecanum_sim::controllers`): adding a controller is its core file, a
+/// line here and its scenario table.
+///
+/// ```
+/// macro_rules! names {
+///     ($($(#[$doc:meta])* $variant:ident = $name:literal: $ty:ty,)*) => {
+///         [$($name),*]
+///     };
+/// }
+/// assert_eq!(
+///     mecanum_control::for_each_controller!(names),
+///     ["fxafc-g", "fxafc", "stsmc", "fxafc-gs"]
+/// );
+/// ```
+#[macro_export]
+macro_rules! for_each_controller {
+    ($callback:ident) => {
+        $callback! {
+            /// FXAFC-G: the paper's controller, with the prescribed-performance funnel.
+            FxafcG = "fxafc-g": $crate::Fxafc,
+            /// FXAFC: FXAFC-G without the funnel.
+            Fxafc = "fxafc": $crate::Fxafc,
+            /// STSMC: the observer-based super-twisting sliding-mode baseline.
+            Stsmc = "stsmc": $crate::Stsmc,
+            /// FXAFC-GS: FXAFC-G that keeps a hard funnel under the torque
+            /// limit (not in the paper; [`mecanum_control::FxafcGs`]).
+            FxafcGs = "fxafc-gs": $crate::FxafcGs,
+        }
+    };
+}

@@ -36,6 +36,11 @@ pub trait ExtendedStateObserver {
     }
     /// Checks the observer's gains.
     fn validate(&self) -> Result<(), ParameterError>;
+    /// Its table's key inside a controller's table: `observer.fxeso`,
+    /// `observer.linear` (default `observer`).
+    fn table_key(&self) -> &'static str {
+        "observer"
+    }
 }
 
 /// The fixed-time extended state observer. Paper: Eq. (33), gains of Table 1.
@@ -173,6 +178,10 @@ impl ExtendedStateObserver for Fxeso {
         self.derivative_lanes(xt, model, input, dhat)
     }
 
+    fn table_key(&self) -> &'static str {
+        "observer.fxeso"
+    }
+
     fn validate(&self) -> Result<(), ParameterError> {
         for (name, v) in [
             ("k_x", self.k_x),
@@ -266,6 +275,10 @@ impl ExtendedStateObserver for LinearEso {
         (model + input + dhat + self.beta1 * xt, self.beta2 * xt)
     }
 
+    fn table_key(&self) -> &'static str {
+        "observer.linear"
+    }
+
     fn validate(&self) -> Result<(), ParameterError> {
         // [[-beta1, 1], [-beta2, 0]] is Hurwitz iff both gains are positive.
         if !(self.beta1.is_finite() && self.beta2.is_finite()) {
@@ -331,6 +344,13 @@ impl ExtendedStateObserver for Observer {
         match self {
             Observer::FixedTime(o) => o.validate(),
             Observer::Linear(o) => o.validate(),
+        }
+    }
+
+    fn table_key(&self) -> &'static str {
+        match self {
+            Observer::FixedTime(o) => o.table_key(),
+            Observer::Linear(o) => o.table_key(),
         }
     }
 }

@@ -17,8 +17,10 @@
 
 use nalgebra::{Vector3, Vector4};
 
-use crate::controller::{ControlEvaluation, Controller, Measurement, StateEntry, StateIndex};
-use crate::error::require_positive;
+use crate::controller::{
+    Configurable, ControlEvaluation, Controller, Measurement, StateEntry, StateIndex,
+};
+use crate::error::{LocatedParameterError, require_positive};
 use crate::math::sign;
 use crate::observer::{ExtendedStateObserver, LinearEso, Observer, ObserverInput};
 use crate::{ControlError, ParameterError, ReferenceSample, RobotModel};
@@ -52,6 +54,44 @@ impl StsmcGains {
         require_positive("k1", self.k1)?;
         crate::error::require_non_negative("k2", self.k2)?;
         require_positive("lambda", self.lambda)
+    }
+}
+
+/// The parameter table of STSMC: everything [`Stsmc::new`] takes besides
+/// the robot model (the scenario's `[robot]`), as a scenario file's
+/// `[controllers.stsmc]` writes it. See `docs/model.md`, "STSMC".
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+pub struct StsmcParameters {
+    /// The gains.
+    pub gains: StsmcGains,
+    /// `D0`: the friction STSMC assumes per wheel, N m s/rad.
+    pub nominal_friction: [f64; 4],
+    /// The observer (the paper's: linear, `beta = 20, 100`).
+    pub observer: Observer,
+    /// Which input the observer is fed (default `applied`).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub observer_input: ObserverInput,
+}
+
+impl Configurable for Stsmc {
+    type Parameters = StsmcParameters;
+
+    fn from_parameters(
+        p: &StsmcParameters,
+        model: &RobotModel,
+    ) -> Result<Self, LocatedParameterError> {
+        Stsmc::new(
+            p.gains,
+            p.observer,
+            p.observer_input,
+            *model,
+            Vector4::from(p.nominal_friction),
+        )
     }
 }
 
@@ -117,12 +157,14 @@ impl<O: ExtendedStateObserver> Stsmc<O> {
         observer_input: ObserverInput,
         model: RobotModel,
         nominal_friction: Vector4<f64>,
-    ) -> Result<Self, ParameterError> {
-        gains.validate()?;
+    ) -> Result<Self, LocatedParameterError> {
+        gains.validate().map_err(|e| e.within("gains"))?;
         for d in nominal_friction.iter() {
             crate::error::require_non_negative("nominal_friction", *d)?;
         }
-        observer.validate()?;
+        observer
+            .validate()
+            .map_err(|e| e.within(observer.table_key()))?;
         Ok(Stsmc {
             gains,
             observer,

@@ -20,10 +20,10 @@
 //!
 //! Every variant is a complete scenario, validated like one read from a file.
 
-use mecanum_control::{LinearEso, Observer, ObserverInput};
+use mecanum_control::{FxafcParameters, LinearEso, Observer, ObserverInput, StsmcParameters};
 
 use crate::actuator::SaturationMode;
-use crate::controllers::{ControllerId, ControllerSpec, FxafcSpec};
+use crate::controllers::{ControllerId, ControllerSpec};
 use crate::scenario::Scenario;
 
 /// One ablation: a name, what it changes, and the changed scenario.
@@ -84,11 +84,12 @@ pub fn ablations(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
         format!("lambda_f = 0 (was {})", g.gains.lambda_f),
         &|s: &mut Scenario| fxafc_g(s).gains.lambda_f = 0.0,
     );
-    let linear = match base.controllers.get(ControllerId::Stsmc) {
-        Some(ControllerSpec::Stsmc(s)) => match s.observer {
-            Observer::Linear(eso) => eso,
-            Observer::FixedTime(_) => LinearEso::PAPER,
-        },
+    let stsmc = base
+        .controllers
+        .get(ControllerId::Stsmc)
+        .and_then(ControllerSpec::parameters::<StsmcParameters>);
+    let linear = match stsmc.map(|s| s.observer) {
+        Some(Observer::Linear(eso)) => eso,
         _ => LinearEso::PAPER,
     };
     let LinearEso { beta1, beta2 } = linear;
@@ -154,21 +155,16 @@ pub fn ablations(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
     Ok(out)
 }
 
-/// The FXAFC table of FXAFC-G or FXAFC, if the scenario has it.
-fn fxafc_spec(s: &Scenario, id: ControllerId) -> Option<&FxafcSpec> {
-    match s.controllers.get(id)? {
-        ControllerSpec::FxafcG(spec)
-        | ControllerSpec::Fxafc(spec)
-        | ControllerSpec::FxafcGs(spec) => Some(spec),
-        ControllerSpec::Stsmc(_) => None,
-    }
+/// The FXAFC-family table of controller `id`, if the scenario has it.
+fn fxafc_spec(s: &Scenario, id: ControllerId) -> Option<&FxafcParameters> {
+    s.controllers.get(id)?.parameters()
 }
 
-fn fxafc_g(s: &mut Scenario) -> &mut FxafcSpec {
-    match s.controllers.get_mut(ControllerId::FxafcG) {
-        Some(ControllerSpec::FxafcG(spec)) => spec,
-        _ => unreachable!("checked in ablations()"),
-    }
+fn fxafc_g(s: &mut Scenario) -> &mut FxafcParameters {
+    s.controllers
+        .get_mut(ControllerId::FxafcG)
+        .and_then(ControllerSpec::parameters_mut)
+        .expect("checked in ablations()")
 }
 
 #[cfg(test)]

@@ -5,8 +5,7 @@
 use std::path::PathBuf;
 
 use mecanum_control::nalgebra::Matrix2;
-use mecanum_control::{Fxeso, LinearEso, Observer};
-use mecanum_sim::controllers::{ControllerSpec, FxafcSpec};
+use mecanum_control::{FxafcParameters, Fxeso, LinearEso, Observer, StsmcParameters};
 use mecanum_sim::feasibility::{Feasibility, feasibility};
 use mecanum_sim::scenario::{ControllerSet, Scenario};
 use mecanum_sim::theory::{
@@ -144,15 +143,15 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     for spec in scenario.controllers.iter() {
         let id = spec.id();
         let heading = format!("\n### {} (`[{}.{id}]`)\n\n", id.label(), ControllerSet::KEY);
-        match spec {
-            ControllerSpec::FxafcG(s) | ControllerSpec::Fxafc(s) | ControllerSpec::FxafcGs(s) => {
-                out.push_str(&heading);
-                out.push_str(&fxafc_report(&scenario, s, &lemmas));
-            }
-            ControllerSpec::Stsmc(s) => {
-                out.push_str(&heading);
-                out.push_str(&observer_poles(&s.observer));
-            }
+        out.push_str(&heading);
+        // The theory `check` knows, by family; a controller of another
+        // family is listed with nothing to check.
+        if let Some(s) = spec.parameters::<FxafcParameters>() {
+            out.push_str(&fxafc_report(&scenario, s, &lemmas));
+        } else if let Some(s) = spec.parameters::<StsmcParameters>() {
+            out.push_str(&observer_poles(&s.observer));
+        } else {
+            out.push_str("No theory to check for this controller.\n");
         }
     }
     out.push_str(&feasibility_report(&scenario));
@@ -173,7 +172,7 @@ struct Lemmas {
 }
 
 /// FXAFC-G / FXAFC: the funnel at t = 0, the observer and the Lemma 1 bound.
-fn fxafc_report(scenario: &Scenario, s: &FxafcSpec, lemmas: &Lemmas) -> String {
+fn fxafc_report(scenario: &Scenario, s: &FxafcParameters, lemmas: &Lemmas) -> String {
     let mut out = String::new();
     let (pose, _) = scenario.initial_state();
     let r0 = mecanum_control::Reference::sample(&scenario.reference, 0.0);
