@@ -13,10 +13,11 @@ numbers as the CLI, bit for bit. Runs and sweeps release the GIL.
 
 from __future__ import annotations
 
-from typing import Any, Dict, Optional
+from typing import Any, Optional
 
 from ._mecanum import (
     CONTROLLERS,
+    METRICS,
     Controller,
     Response,
     RunFailed,
@@ -24,6 +25,7 @@ from ._mecanum import (
     ScenarioError,
     __version__,
     load_scenario,
+    metrics_table,
     reproduce,
     run,
     sweep,
@@ -31,6 +33,7 @@ from ._mecanum import (
 
 __all__ = [
     "CONTROLLERS",
+    "METRICS",
     "Controller",
     "Response",
     "RunFailed",
@@ -38,6 +41,7 @@ __all__ = [
     "ScenarioError",
     "__version__",
     "load_scenario",
+    "metrics_table",
     "plot",
     "reproduce",
     "run",
@@ -55,28 +59,3 @@ def plot(response: Response, path: Optional[str] = None, window: Optional[float]
 
     return plot_response(response, path=path, window=window)
 
-
-def _metrics_table(responses: "list[Response]") -> str:
-    """A Markdown table of the main metrics of several responses."""
-    lines = [
-        "| scenario | controller | ss_rmse | settle (s) | max abs tau_cmd (N m) | TV rate (N m/s) |",
-        "|---|---|---|---|---|---|",
-    ]
-    for r in responses:
-        m: Dict[str, Any] = r.metrics
-        settle = m["overall"]["settle_time"]
-        lines.append(
-            "| {} | {} | {:.3e} | {} | {:.1f} | {:.3f} |".format(
-                r.scenario,
-                r.controller,
-                m["overall"]["ss_rmse"],
-                "never" if settle is None else "{:.3f}".format(settle),
-                m["torque"]["max_abs_tau_cmd"],
-                m["torque"]["chattering_tv_rate"],
-            )
-        )
-    return "\n".join(lines)
-
-
-metrics_table = _metrics_table
-__all__.append("metrics_table")

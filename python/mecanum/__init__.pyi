@@ -1,7 +1,8 @@
-from typing import Any, List, Optional
+from typing import Any, Optional
 
 from ._mecanum import (
     CONTROLLERS as CONTROLLERS,
+    METRICS as METRICS,
     Controller as Controller,
     Response as Response,
     RunFailed as RunFailed,
@@ -9,10 +10,10 @@ from ._mecanum import (
     ScenarioError as ScenarioError,
     __version__ as __version__,
     load_scenario as load_scenario,
+    metrics_table as metrics_table,
     reproduce as reproduce,
     run as run,
     sweep as sweep,
 )
 
 def plot(response: Response, path: Optional[str] = None, window: Optional[float] = 10.0) -> Any: ...
-def metrics_table(responses: List[Response]) -> str: ...

@@ -1,13 +1,14 @@
 """Type stubs of the compiled module `mecanum._mecanum` (re-exported by `mecanum`)."""
 
 from os import PathLike
-from typing import Any, Callable, Dict, List, Optional, Sequence, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
 CONTROLLERS: List[str]
+METRICS: List[Tuple[str, str, str, str]]
 
 Array = npt.NDArray[np.float64]
 ArrayLike = Union[Array, Sequence[Sequence[float]]]
@@ -81,6 +82,7 @@ class Response:
     def wheel_speeds(self) -> Array: ...
     @property
     def metrics(self) -> Dict[str, Any]: ...
+    def figures(self) -> Dict[str, Optional[float]]: ...
     def to_dict(self) -> Dict[str, Array]: ...
     def plot(self, path: Optional[Union[str, PathLike[str]]] = None, window: Optional[float] = 10.0) -> Any: ...
     def __len__(self) -> int: ...
@@ -110,6 +112,7 @@ class Controller:
     def applied_input(self, torques: Array, heading: float) -> Array: ...
 
 def load_scenario(path: Union[str, PathLike[str]]) -> Scenario: ...
+def metrics_table(responses: List[Response], full: bool = False) -> str: ...
 def run(
     scenario: Union[Scenario, str, PathLike[str]],
     controller: Union[str, PythonController, None] = None,

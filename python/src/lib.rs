@@ -30,7 +30,9 @@ fn _mecanum(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce::reproduce, m)?)?;
+    m.add_function(wrap_pyfunction!(response::metrics_table, m)?)?;
     m.add("CONTROLLERS", mecanum_sim::ControllerId::NAMES.to_vec())?;
+    m.add("METRICS", response::metric_list())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

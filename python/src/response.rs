@@ -2,6 +2,8 @@
 //! dict (the same keys and values as one entry of the CLI's `metrics.json`).
 
 use mecanum_sim::claims::RunRecord;
+use mecanum_sim::metric_columns::METRIC_COLUMNS;
+use mecanum_sim::table::Detail;
 use mecanum_sim::{SimulationResponse, TraceSample};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
@@ -129,6 +131,18 @@ impl Response {
             serde_json::to_value(RunRecord::of(&self.inner)).expect("metrics serialise to JSON");
         crate::json::to_python(py, &value)
     }
+    /// The figures of the run by name (`ss_rmse`, `chattering_tv_rate`, ...;
+    /// `mecanum.METRICS` lists them with their units): the columns of
+    /// every result table, `None` where not defined.
+    fn figures<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let record = RunRecord::of(&self.inner);
+        let score = record.score();
+        let dict = PyDict::new(py);
+        for c in &METRIC_COLUMNS {
+            dict.set_item(c.name, (c.value)(&score))?;
+        }
+        Ok(dict)
+    }
     /// Every trace column by its CSV name (`t`, `x`, ..., `rho3`) as 1-D
     /// arrays: e.g. `pandas.DataFrame(r.to_dict())`.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
@@ -173,4 +187,23 @@ impl Response {
             self.inner.metrics.overall.ss_rmse
         )
     }
+}
+
+/// A Markdown table of several responses: the headline figures, or every
+/// figure with `full=True` (the CLI's `metrics.md` columns).
+#[pyfunction]
+#[pyo3(signature = (responses, full = false))]
+pub fn metrics_table(responses: Vec<PyRef<'_, Response>>, full: bool) -> String {
+    let records: Vec<RunRecord> = responses.iter().map(|r| RunRecord::of(&r.inner)).collect();
+    let detail = if full { Detail::Full } else { Detail::Headline };
+    mecanum_cli::report::metrics_markdown(&records, detail)
+}
+
+/// The figures of every result table: `(name, header, unit, meaning)` for
+/// each, in column order (`mecanum.METRICS`).
+pub fn metric_list() -> Vec<(&'static str, &'static str, &'static str, &'static str)> {
+    METRIC_COLUMNS
+        .iter()
+        .map(|c| (c.name, c.header, c.unit.symbol(), c.meaning))
+        .collect()
 }

@@ -96,9 +96,8 @@ pub fn controller_of(scenario: &Scenario, name: &str) -> PyResult<ControllerId> 
 /// The run settings of the CLI's `run`, keeping every trace row in memory.
 fn settings_of(scenario: &mecanum_sim::Scenario) -> RunSettings {
     let settings = RunSettings::from_scenario(scenario);
-    let stride = ((settings.record_interval / settings.dt).round() as u64).max(1);
     RunSettings {
-        memory_rows: (settings.steps() / stride + 2) as usize,
+        memory_rows: (settings.steps() / settings.trace_stride() + 2) as usize,
         ..settings
     }
 }

@@ -65,8 +65,10 @@ def test_a_run_gives_arrays_of_the_documented_shapes(nominal_fast):
 
 
 def test_controller_names_and_tables_are_checked(nominal_fast):
-    with pytest.raises(ValueError, match="fxafc-g, fxafc, stsmc or fxafc-gs"):
+    with pytest.raises(ValueError, match="unknown controller") as refused:
         mecanum.run(nominal_fast, controller="pid")
+    for name in mecanum.CONTROLLERS:
+        assert name in str(refused.value)
     with pytest.raises(mecanum.ScenarioError, match="cannot run fxafc-gs"):
         mecanum.run(nominal_fast, controller="fxafc-gs")
     with pytest.raises(mecanum.ScenarioError, match="give a mecanum.Scenario"):
@@ -106,3 +108,19 @@ def test_bad_sweep_files_and_controller_tables_raise_scenario_error(tmp_path):
         mecanum.Controller("fxafc-gs", SCENARIOS / "paper-nominal.toml")
     with pytest.raises(ValueError, match="a controller name or a callable"):
         mecanum.run(SCENARIOS / "paper-nominal.toml", controller=3)
+
+
+def test_the_metric_columns_are_the_figures_and_the_tables(nominal_fast):
+    r = mecanum.run(nominal_fast, controller="stsmc")
+    names = [name for name, _, _, _ in mecanum.METRICS]
+    figures = r.figures()
+    assert list(figures) == names
+    assert figures["ss_rmse"] == r.metrics["overall"]["ss_rmse"]
+    assert figures["chattering_tv_rate"] == r.metrics["torque"]["chattering_tv_rate"]
+    full = mecanum.metrics_table([r], full=True).splitlines()[0]
+    short = mecanum.metrics_table([r]).splitlines()[0]
+    for name, header, unit, meaning in mecanum.METRICS:
+        assert meaning, name
+        assert header in full, header
+    assert len(short) < len(full)
+    assert "TV rate (N m/s)" in short

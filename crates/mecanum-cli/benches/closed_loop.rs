@@ -19,29 +19,42 @@ fn main() {
     }
 }
 
-const CONTROLLERS: [&str; 3] = ["fxafc-g", "fxafc", "stsmc"];
-const PLANTS: [&str; 3] = ["wheel-space", "rigid-body", "design"];
+/// The controllers the step fixture's scenario configures (every one of the registry).
+fn fixture_controllers() -> Vec<&'static str> {
+    let ids = mecanum_sim::bench::beyond_disturbed().controller_ids();
+    ids.into_iter().map(ControllerId::name).collect()
+}
+
+/// The controllers of the paper's scenario B.
+fn paper_controllers() -> Vec<&'static str> {
+    let ids = mecanum_sim::bench::paper_disturbed().controller_ids();
+    ids.into_iter().map(ControllerId::name).collect()
+}
+
+fn plants() -> Vec<&'static str> {
+    PlantKind::ALL.iter().map(PlantKind::name).collect()
+}
 
 fn kind(name: &str) -> ControllerId {
     name.parse().expect("known")
 }
 
 /// `evaluate` + `state_derivative` (81 rules for the fuzzy controllers).
-#[divan::bench(args = CONTROLLERS)]
+#[divan::bench(args = fixture_controllers())]
 fn controller_step(bencher: Bencher, controller: &str) {
     let mut fixture = LoopFixture::new(kind(controller));
     bencher.bench_local(|| black_box(fixture.controller_step()));
 }
 
 /// One plant derivative.
-#[divan::bench(args = PLANTS)]
+#[divan::bench(args = plants())]
 fn plant_derivative(bencher: Bencher, plant: &str) {
     let mut fixture = PlantFixture::new(PlantKind::from_name(plant).expect("known"));
     bencher.bench_local(|| black_box(fixture.derivative(black_box(2.0))));
 }
 
 /// One closed-loop RK4 step (four evaluations of plant and controller).
-#[divan::bench(args = CONTROLLERS)]
+#[divan::bench(args = fixture_controllers())]
 fn closed_loop_rk4_step(bencher: Bencher, controller: &str) {
     let mut fixture = LoopFixture::new(kind(controller));
     let mut rk4 = fixture.rk4();
@@ -50,7 +63,7 @@ fn closed_loop_rk4_step(bencher: Bencher, controller: &str) {
 }
 
 /// A whole 100 s run at dt = 1e-3 (continuous mode, one thread).
-#[divan::bench(args = CONTROLLERS, sample_count = 5, sample_size = 1)]
+#[divan::bench(args = paper_controllers(), sample_count = 5, sample_size = 1)]
 fn run_100_s_at_1e_3(bencher: Bencher, controller: &str) {
     let scenario = mecanum_sim::bench::paper_disturbed();
     let settings = RunSettings {
@@ -65,7 +78,7 @@ fn run_100_s_at_1e_3(bencher: Bencher, controller: &str) {
 }
 
 /// A whole 100 s run at dt = 1e-4 (continuous mode, one thread).
-#[divan::bench(args = CONTROLLERS, sample_count = 1, sample_size = 1)]
+#[divan::bench(args = paper_controllers(), sample_count = 1, sample_size = 1)]
 fn run_100_s_at_1e_4(bencher: Bencher, controller: &str) {
     let scenario = mecanum_sim::bench::paper_disturbed();
     let settings = RunSettings {

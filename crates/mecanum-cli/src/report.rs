@@ -3,48 +3,39 @@
 
 use mecanum_sim::Metrics;
 use mecanum_sim::claims::{Claim, RunRecord, claims_markdown};
-
-/// Fixed notation with `decimals`, or scientific when the value is huge or tiny
-/// (a diverging run must not print 200-digit numbers).
-fn fixed(v: f64, decimals: usize) -> String {
-    if v.is_finite() && (v == 0.0 || (1e-3..1e6).contains(&v.abs())) {
-        format!("{v:.decimals$}")
-    } else {
-        format!("{v:.3e}")
-    }
-}
+use mecanum_sim::table::{Detail, Table, metric_cells};
 
 fn opt(t: Option<f64>) -> String {
     t.map(|t| format!("{t:.3}"))
         .unwrap_or_else(|| "never".into())
 }
 
-/// The metrics of every run as a Markdown table.
-pub fn metrics_markdown(runs: &[RunRecord]) -> String {
-    let mut out = String::from(
-        "| scenario | controller | rmse | ss_rmse | ss max abs e (x, y, theta) | settle (s) | min(eta - abs e) | max abs tau_cmd (N m) | saturated | TV rate (N m/s) | energy | wall (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-    );
+/// The metrics of every run as a Markdown table: the metric columns of
+/// `detail` and the wall time.
+pub fn metrics_markdown(runs: &[RunRecord], detail: Detail) -> String {
+    let columns = detail.columns();
+    let mut table = Table::new(["scenario", "controller"])
+        .metric_headers(&columns)
+        .headers(["wall (s)"]);
     for r in runs {
-        let m = &r.metrics;
-        out.push_str(&format!(
-            "| {} | {} | {} | {:.3e} | {:.2e}, {:.2e}, {:.2e} | {} | {:.3e} | {} | {:.2}% | {} | {:.3e} | {:.2} |\n",
-            r.scenario,
-            r.controller,
-            fixed(m.overall.rmse, 4),
-            m.overall.ss_rmse,
-            m.axes[0].ss_max_abs,
-            m.axes[1].ss_max_abs,
-            m.axes[2].ss_max_abs,
-            opt(m.overall.settle_time),
-            m.axes.iter().map(|a| a.bound_margin).fold(f64::INFINITY, f64::min),
-            fixed(m.torque.max_abs_tau_cmd, 1),
-            100.0 * m.torque.sat_fraction,
-            fixed(m.torque.chattering_tv_rate, 3),
-            m.torque.energy,
-            m.wall_time_s,
-        ));
+        let mut cells = vec![r.scenario.clone(), r.controller.to_string()];
+        cells.extend(metric_cells(&columns, &r.score(), false));
+        cells.push(format!("{:.2}", r.metrics.wall_time_s));
+        table.row(cells);
     }
-    out
+    table.markdown()
+}
+
+/// `metrics.md`: the headline table, then every figure.
+pub fn metrics_document(runs: &[RunRecord]) -> String {
+    format!(
+        "{}
+## Every figure
+
+{}",
+        metrics_markdown(runs, Detail::Headline),
+        metrics_markdown(runs, Detail::Full)
+    )
 }
 
 /// The step-size study: the same runs at other steps, with the relative
@@ -116,50 +107,36 @@ pub struct AblationRow {
     pub controller: mecanum_sim::ControllerId,
     /// What it changes.
     pub change: String,
-    /// Its metrics (up to the failure, if it failed).
-    pub metrics: Metrics,
+    /// Its record (metrics up to the failure, if it failed).
+    pub record: RunRecord,
     /// Why it stopped, if it did.
     pub failure: Option<String>,
 }
 
-/// The ablation table, with each variant's ss_rmse and TV rate relative to the baseline's.
-pub fn ablation_markdown(rows: &[AblationRow]) -> String {
-    let mut out = String::from(
-        "| variant | change | rmse | ss_rmse | ss_rmse / baseline | settle (s) | min(eta - abs e) | max abs tau_cmd (N m) | saturated | TV rate (N m/s) | TV / baseline | energy | outcome |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-    );
-    let base = rows.first().map(|r| r.metrics);
+/// The ablation table: the metric columns of `detail`, each variant's
+/// ss_rmse and TV rate relative to the baseline's, and the outcome.
+pub fn ablation_markdown(rows: &[AblationRow], detail: Detail) -> String {
+    let columns = detail.columns();
+    let mut table = Table::new(["variant", "change"])
+        .metric_headers(&columns)
+        .headers(["ss_rmse / baseline", "TV / baseline", "outcome"]);
+    let base = rows.first().map(|r| r.record.metrics);
     for r in rows {
-        let m = &r.metrics;
+        let m = &r.record.metrics;
+        let stopped = r.failure.is_some();
+        // A run that stopped early has no (or a truncated) steady-state window.
         let ratio = |f: fn(&Metrics) -> f64| match base {
-            Some(b) if f(&b) > 0.0 => format!("{:.3}", f(m) / f(&b)),
+            Some(b) if !stopped && f(&b) > 0.0 => format!("{:.3}", f(m) / f(&b)),
             _ => "-".into(),
         };
-        // A run that stopped early has no (or a truncated) steady-state window.
-        let steady = |v: String| {
-            if r.failure.is_some() {
-                "-".to_string()
-            } else {
-                v
-            }
-        };
-        out.push_str(&format!(
-            "| {} | {} | {:.4} | {} | {} | {} | {:.3e} | {:.1} | {:.2}% | {} | {} | {:.3e} | {} |\n",
-            r.name,
-            r.change,
-            m.overall.rmse,
-            steady(format!("{:.3e}", m.overall.ss_rmse)),
-            steady(ratio(|m| m.overall.ss_rmse)),
-            opt(m.overall.settle_time),
-            m.axes.iter().map(|a| a.bound_margin).fold(f64::INFINITY, f64::min),
-            m.torque.max_abs_tau_cmd,
-            100.0 * m.torque.sat_fraction,
-            steady(format!("{:.3}", m.torque.chattering_tv_rate)),
-            steady(ratio(|m| m.torque.chattering_tv_rate)),
-            m.torque.energy,
-            r.failure.as_deref().unwrap_or("completed").replace('|', "\\|"),
-        ));
+        let mut cells = vec![r.name.to_string(), r.change.clone()];
+        cells.extend(metric_cells(&columns, &r.record.score(), stopped));
+        cells.push(ratio(|m| m.overall.ss_rmse));
+        cells.push(ratio(|m| m.torque.chattering_tv_rate));
+        cells.push(r.failure.clone().unwrap_or_else(|| "completed".into()));
+        table.row(cells);
     }
-    out
+    table.markdown()
 }
 
 /// One row of `mecanum compare`'s table: a run's record and why it stopped, if it did.
@@ -170,61 +147,111 @@ pub struct CompareRow {
     pub failure: Option<String>,
 }
 
-/// The comparison table: accuracy, whether the prescribed funnel was kept
-/// and how far and how long a controller widened its own, and the torques.
-pub fn compare_markdown(rows: &[CompareRow]) -> String {
-    let mut out = String::from(
-        "| scenario | controller | dt (s) | outcome | ss_rmse | settle (s) | prescribed funnel kept | max rho/eta | time widened (s) | back to eta at (s) | max abs tau_cmd (N m) | saturated | TV rate (N m/s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-    );
+/// When the last widened axis came back to the prescribed funnel.
+fn back_to_eta(m: &Metrics) -> String {
+    if m.axes.iter().any(|a| a.widening.widened_at_end) {
+        return "not by the end".to_string();
+    }
+    m.axes
+        .iter()
+        .filter_map(|a| a.widening.returned_at)
+        .fold(None, |acc: Option<f64>, t| {
+            Some(acc.map_or(t, |a| a.max(t)))
+        })
+        .map_or("-".into(), |t| format!("{t:.3}"))
+}
+
+/// The comparison table: the outcome, whether the prescribed funnel was
+/// kept and when a widened funnel came back, then the metric columns of `detail`.
+pub fn compare_markdown(rows: &[CompareRow], detail: Detail) -> String {
+    let columns = detail.columns();
+    let mut table = Table::new([
+        "scenario",
+        "controller",
+        "dt (s)",
+        "outcome",
+        "prescribed funnel kept",
+        "back to eta at (s)",
+    ])
+    .metric_headers(&columns);
     for row in rows {
         let r = &row.record;
         let m = &r.metrics;
-        let widest = m
-            .axes
-            .iter()
-            .map(|a| a.widening.max_ratio)
-            .fold(1.0, f64::max);
-        let widened_for = m
-            .axes
-            .iter()
-            .map(|a| a.widening.time_widened)
-            .fold(0.0, f64::max);
-        let returned = if m.axes.iter().any(|a| a.widening.widened_at_end) {
-            "not by the end".to_string()
+        let outcome = match &row.failure {
+            None => "completed".to_string(),
+            Some(f) => format!("stopped: {f}"),
+        };
+        let kept = if m.overall.prescribed_funnel_kept {
+            "yes"
         } else {
-            m.axes
-                .iter()
-                .filter_map(|a| a.widening.returned_at)
-                .fold(None, |acc: Option<f64>, t| {
-                    Some(acc.map_or(t, |a| a.max(t)))
-                })
-                .map_or("-".into(), |t| format!("{t:.3}"))
+            "**no**"
         };
-        let (outcome, steady) = match &row.failure {
-            None => ("completed".to_string(), true),
-            Some(f) => (format!("stopped: {}", f.replace('|', "\\|")), false),
-        };
-        let if_steady = |v: String| if steady { v } else { "-".into() };
-        out.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.3} | {} | {} | {:.2}% | {} |\n",
-            r.scenario,
-            r.controller,
-            r.dt,
+        let mut cells = vec![
+            r.scenario.clone(),
+            r.controller.to_string(),
+            r.dt.to_string(),
             outcome,
-            if_steady(format!("{:.3e}", m.overall.ss_rmse)),
-            if_steady(opt(m.overall.settle_time)),
-            if m.overall.prescribed_funnel_kept {
-                "yes"
-            } else {
-                "**no**"
-            },
-            fixed(widest, 3),
-            widened_for,
-            returned,
-            fixed(m.torque.max_abs_tau_cmd, 1),
-            100.0 * m.torque.sat_fraction,
-            if_steady(fixed(m.torque.chattering_tv_rate, 3)),
-        ));
+            kept.to_string(),
+            back_to_eta(m),
+        ];
+        cells.extend(metric_cells(&columns, &r.score(), row.failure.is_some()));
+        table.row(cells);
     }
-    out
+    table.markdown()
+}
+
+#[cfg(test)]
+mod tests {
+    use mecanum_sim::ControllerId;
+    use mecanum_sim::metric_columns::METRIC_COLUMNS;
+
+    use super::*;
+
+    fn record() -> RunRecord {
+        RunRecord {
+            controller: ControllerId::FxafcG,
+            scenario: "s".into(),
+            dt: 1e-3,
+            t_end: 1.0,
+            metrics: Metrics::default(),
+            eta_inf: 0.01,
+        }
+    }
+
+    /// A figure given a column appears in every file table, with its unit.
+    #[test]
+    fn every_metric_column_is_in_every_full_table() {
+        let tables = [
+            metrics_markdown(&[record()], Detail::Full),
+            compare_markdown(
+                &[CompareRow {
+                    record: record(),
+                    failure: None,
+                }],
+                Detail::Full,
+            ),
+            ablation_markdown(
+                &[AblationRow {
+                    name: "baseline",
+                    controller: ControllerId::FxafcG,
+                    change: "none".into(),
+                    record: record(),
+                    failure: Some("stopped | early".into()),
+                }],
+                Detail::Full,
+            ),
+        ];
+        for table in &tables {
+            let header = table.lines().next().unwrap();
+            for c in &METRIC_COLUMNS {
+                assert!(
+                    header.contains(&format!("| {} |", c.header_with_unit())),
+                    "{} not in {header}",
+                    c.name
+                );
+            }
+        }
+        // A stopped run's steady-state figures are not shown; its reason is escaped.
+        assert!(tables[2].contains("stopped \\| early"), "{}", tables[2]);
+    }
 }

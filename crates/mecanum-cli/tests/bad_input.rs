@@ -3,13 +3,7 @@
 
 mod common;
 
-use std::path::PathBuf;
-
-use common::{NOMINAL, mecanum, stderr};
-
-fn temp_dir(name: &str) -> PathBuf {
-    common::temp_dir("bad", name)
-}
+use common::{mecanum, nominal, stderr};
 
 /// Replaces the first line starting with `key =` (after `section` if given).
 fn set(text: &str, section: Option<&str>, key: &str, value: &str) -> String {
@@ -40,7 +34,7 @@ fn set(text: &str, section: Option<&str>, key: &str, value: &str) -> String {
 
 /// Runs `mecanum run` on the text and checks exit 2, the words and that nothing was written.
 fn refused(name: &str, text: &str, words: &[&str]) {
-    let dir = temp_dir(name);
+    let dir = common::temp_dir(name);
     std::fs::write(dir.join("s.toml"), text).unwrap();
     let out = mecanum(&["run", "s.toml", "--out", "out"], &dir);
     let stderr = stderr(&out);
@@ -67,7 +61,7 @@ fn refused(name: &str, text: &str, words: &[&str]) {
 fn unknown_key_suggests_the_right_one() {
     refused(
         "unknown-key",
-        &NOMINAL.replacen("\nmass = 8.0", "\nmas = 8.0", 1),
+        &nominal().replacen("\nmass = 8.0", "\nmas = 8.0", 1),
         &[
             "s.toml:22:1",
             "robot.mas",
@@ -77,7 +71,7 @@ fn unknown_key_suggests_the_right_one() {
     );
     refused(
         "unknown-controller-table",
-        &NOMINAL.replace("[controllers.stsmc", "[controllers.stsmcc"),
+        &nominal().replace("[controllers.stsmc", "[controllers.stsmcc"),
         &[
             "controllers",
             "unknown variant `stsmcc`",
@@ -86,7 +80,7 @@ fn unknown_key_suggests_the_right_one() {
     );
     refused(
         "unknown-gain",
-        &NOMINAL.replace("k1 = 2.0", "k1 = 2.0\nk3 = 0.1"),
+        &nominal().replace("k1 = 2.0", "k1 = 2.0\nk3 = 0.1"),
         &[
             "controllers.stsmc.gains",
             "unknown field `k3`",
@@ -95,7 +89,7 @@ fn unknown_key_suggests_the_right_one() {
     );
     refused(
         "unknown-section",
-        &format!("{NOMINAL}\n[sampler]\nrate = 1000.0\n"),
+        &format!("{}\n[sampler]\nrate = 1000.0\n", nominal()),
         &["unknown field `sampler`", "did you mean `sampling`?"],
     );
 }
@@ -105,7 +99,7 @@ fn wrong_type_and_missing_key() {
     refused(
         "wrong-type",
         &set(
-            NOMINAL,
+            &nominal(),
             Some("controllers.fxafc-g.gains"),
             "psi",
             "\"fast\"",
@@ -118,7 +112,7 @@ fn wrong_type_and_missing_key() {
     );
     refused(
         "missing-key",
-        &set(NOMINAL, Some("actuator"), "torque_limit", ""),
+        &set(&nominal(), Some("actuator"), "torque_limit", ""),
         &["actuator", "missing field `torque_limit`"],
     );
 }
@@ -127,18 +121,18 @@ fn wrong_type_and_missing_key() {
 fn non_finite_values() {
     refused(
         "nan-mass",
-        &set(NOMINAL, Some("robot"), "mass", "nan"),
+        &set(&nominal(), Some("robot"), "mass", "nan"),
         &["robot.mass", "finite number", "nan and inf are not allowed"],
     );
     refused(
         "inf-radius",
-        &set(NOMINAL, Some("robot"), "wheel_radius", "inf"),
+        &set(&nominal(), Some("robot"), "wheel_radius", "inf"),
         &["robot.wheel_radius", "finite"],
     );
     refused(
         "nan-gain",
         &set(
-            NOMINAL,
+            &nominal(),
             Some("controllers.fxafc-g.gains"),
             "lambda_f",
             "nan",
@@ -147,7 +141,12 @@ fn non_finite_values() {
     );
     refused(
         "inf-friction",
-        &set(NOMINAL, Some("friction"), "base", "[inf, 0.4, 0.35, 0.45]"),
+        &set(
+            &nominal(),
+            Some("friction"),
+            "base",
+            "[inf, 0.4, 0.35, 0.45]",
+        ),
         &["friction.base", "finite"],
     );
 }
@@ -156,37 +155,37 @@ fn non_finite_values() {
 fn non_positive_physical_values() {
     refused(
         "negative-mass",
-        &set(NOMINAL, Some("robot"), "mass", "-8.0"),
+        &set(&nominal(), Some("robot"), "mass", "-8.0"),
         &["robot.mass", "> 0", "-8"],
     );
     refused(
         "zero-inertia",
-        &set(NOMINAL, Some("robot"), "yaw_inertia", "0.0"),
+        &set(&nominal(), Some("robot"), "yaw_inertia", "0.0"),
         &["robot.yaw_inertia", "> 0"],
     );
     refused(
         "zero-wheel-inertia",
-        &set(NOMINAL, Some("robot"), "wheel_inertia", "0.0"),
+        &set(&nominal(), Some("robot"), "wheel_inertia", "0.0"),
         &["robot.wheel_inertia", "> 0"],
     );
     refused(
         "zero-radius",
-        &set(NOMINAL, Some("robot"), "wheel_radius", "0.0"),
+        &set(&nominal(), Some("robot"), "wheel_radius", "0.0"),
         &["robot.wheel_radius", "> 0"],
     );
     refused(
         "zero-step",
-        &set(NOMINAL, Some("simulation"), "dt", "0.0"),
+        &set(&nominal(), Some("simulation"), "dt", "0.0"),
         &["simulation.dt", "> 0"],
     );
     refused(
         "negative-horizon",
-        &set(NOMINAL, Some("simulation"), "t_end", "-5.0"),
+        &set(&nominal(), Some("simulation"), "t_end", "-5.0"),
         &["simulation.t_end", "> 0"],
     );
     refused(
         "zero-torque-limit",
-        &set(NOMINAL, Some("actuator"), "torque_limit", "0.0"),
+        &set(&nominal(), Some("actuator"), "torque_limit", "0.0"),
         &["actuator.torque_limit", "> 0"],
     );
 }
@@ -195,21 +194,21 @@ fn non_positive_physical_values() {
 fn steps_that_do_not_fit() {
     refused(
         "step-above-horizon",
-        &set(NOMINAL, Some("simulation"), "dt", "200.0"),
+        &set(&nominal(), Some("simulation"), "dt", "200.0"),
         &["simulation.dt", "larger than the horizon"],
     );
     refused(
         "horizon-not-whole-steps",
-        &set(NOMINAL, Some("simulation"), "t_end", "100.00005"),
+        &set(&nominal(), Some("simulation"), "t_end", "100.00005"),
         &["simulation.t_end", "whole number of steps"],
     );
-    let sampled = format!("{NOMINAL}\n[sampling]\nrate = 3000.0\n");
+    let sampled = format!("{}\n[sampling]\nrate = 3000.0\n", nominal());
     refused(
         "period-not-multiple",
         &sampled,
         &["sampling.rate", "whole multiple", "simulation.dt"],
     );
-    let sensor_alone = format!("{NOMINAL}\n[sensor]\npose_noise = [1e-3, 1e-3, 1e-3]\n");
+    let sensor_alone = format!("{}\n[sensor]\npose_noise = [1e-3, 1e-3, 1e-3]\n", nominal());
     refused(
         "sensor-without-sampling",
         &sensor_alone,
@@ -221,13 +220,18 @@ fn steps_that_do_not_fit() {
 fn funnel_problems() {
     refused(
         "eta-order",
-        &set(NOMINAL, Some("controllers.fxafc-g.funnel"), "eta0", "0.005"),
+        &set(
+            &nominal(),
+            Some("controllers.fxafc-g.funnel"),
+            "eta0",
+            "0.005",
+        ),
         &["controllers.fxafc-g.funnel.eta0", "eta0 > eta_inf > 0"],
     );
     refused(
         "eta-inf-zero",
         &set(
-            NOMINAL,
+            &nominal(),
             Some("controllers.fxafc-g.funnel"),
             "eta_inf",
             "0.0",
@@ -236,7 +240,12 @@ fn funnel_problems() {
     );
     refused(
         "infeasible-start",
-        &set(NOMINAL, Some("controllers.fxafc-g.funnel"), "eta0", "4.0"),
+        &set(
+            &nominal(),
+            Some("controllers.fxafc-g.funnel"),
+            "eta0",
+            "4.0",
+        ),
         &[
             "controllers.fxafc-g.funnel.eta0",
             "infeasible from the start on axis x",
@@ -252,7 +261,7 @@ fn observer_problems() {
     refused(
         "p1-not-hurwitz",
         &set(
-            NOMINAL,
+            &nominal(),
             Some("controllers.fxafc-g.observer.fxeso"),
             "k_x",
             "-10.0",
@@ -267,7 +276,7 @@ fn observer_problems() {
     refused(
         "p2-not-hurwitz",
         &set(
-            NOMINAL,
+            &nominal(),
             Some("controllers.fxafc-g.observer.fxeso"),
             "h_d",
             "0.0",
@@ -283,7 +292,7 @@ fn observer_problems() {
         "mu-range",
         &set(
             &set(
-                NOMINAL,
+                &nominal(),
                 Some("controllers.fxafc-g.observer.fxeso"),
                 "mu1",
                 "1.2",
@@ -298,7 +307,7 @@ fn observer_problems() {
         "nu-range",
         &set(
             &set(
-                NOMINAL,
+                &nominal(),
                 Some("controllers.fxafc-g.observer.fxeso"),
                 "nu1",
                 "0.9",
@@ -312,7 +321,7 @@ fn observer_problems() {
     refused(
         "mu2-relation",
         &set(
-            NOMINAL,
+            &nominal(),
             Some("controllers.fxafc-g.observer.fxeso"),
             "mu2",
             "0.5",
@@ -326,7 +335,7 @@ fn observer_problems() {
     refused(
         "nu2-relation",
         &set(
-            NOMINAL,
+            &nominal(),
             Some("controllers.fxafc-g.observer.fxeso"),
             "nu2",
             "1.5",
@@ -336,7 +345,7 @@ fn observer_problems() {
     refused(
         "linear-eso",
         &set(
-            NOMINAL,
+            &nominal(),
             Some("controllers.stsmc.observer.linear"),
             "beta2",
             "-1.0",
@@ -350,7 +359,7 @@ fn controller_gain_problems() {
     refused(
         "even-power",
         &set(
-            NOMINAL,
+            &nominal(),
             Some("controllers.fxafc-g.gains"),
             "power",
             "[4, 3]",
@@ -363,7 +372,7 @@ fn controller_gain_problems() {
     refused(
         "power-below-one",
         &set(
-            NOMINAL,
+            &nominal(),
             Some("controllers.fxafc-g.gains"),
             "power",
             "[3, 5]",
@@ -375,7 +384,7 @@ fn controller_gain_problems() {
     );
     refused(
         "psi-zero",
-        &set(NOMINAL, Some("controllers.fxafc-g.gains"), "psi", "0.0"),
+        &set(&nominal(), Some("controllers.fxafc-g.gains"), "psi", "0.0"),
         &["controllers.fxafc-g.gains.psi", "> 0"],
     );
 }
@@ -386,7 +395,7 @@ fn fuzzy_set_problems() {
     refused(
         "empty-spreads",
         &set(
-            NOMINAL,
+            &nominal(),
             section,
             "spreads",
             "[[], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]",
@@ -401,7 +410,7 @@ fn fuzzy_set_problems() {
     refused(
         "zero-spread",
         &set(
-            NOMINAL,
+            &nominal(),
             section,
             "spreads",
             "[[1.0, 0.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]",
@@ -410,7 +419,7 @@ fn fuzzy_set_problems() {
     );
     let none = set(
         &set(
-            NOMINAL,
+            &nominal(),
             section,
             "centres",
             "[[], [-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0]]",
@@ -432,7 +441,7 @@ fn fuzzy_set_problems() {
     let s = format!("[{}]", vec!["1.0"; 15].join(", "));
     let many = set(
         &set(
-            NOMINAL,
+            &nominal(),
             section,
             "centres",
             &format!("[{c}, {c}, {c}, {c}]"),
@@ -449,7 +458,7 @@ fn fuzzy_set_problems() {
     let sixteen: Vec<String> = (0..16).map(|i| format!("{}.0", i)).collect();
     let wide = set(
         &set(
-            NOMINAL,
+            &nominal(),
             section,
             "centres",
             &format!(
@@ -471,33 +480,32 @@ fn fuzzy_set_problems() {
 fn unknown_names() {
     refused(
         "unknown-plant",
-        &set(NOMINAL, Some("plant"), "model", "\"bicycle\""),
+        &set(&nominal(), Some("plant"), "model", "\"bicycle\""),
         &["plant.model", "unknown variant `bicycle`", "wheel-space"],
     );
     refused(
         "plant-typo",
-        &set(NOMINAL, Some("plant"), "model", "\"wheelspace\""),
+        &set(&nominal(), Some("plant"), "model", "\"wheelspace\""),
         &["did you mean `wheel-space`?"],
     );
-    let dir = temp_dir("unknown-controller");
-    std::fs::write(dir.join("s.toml"), NOMINAL).unwrap();
+    let dir = common::temp_dir("unknown-controller");
+    std::fs::write(dir.join("s.toml"), nominal()).unwrap();
     let out = mecanum(
         &["run", "s.toml", "--controller", "pid", "--out", "out"],
         &dir,
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains("unknown controller")
-            && stderr.contains("fxafc-g, fxafc, stsmc or fxafc-gs"),
-        "{stderr}"
-    );
+    assert!(stderr.contains("invalid value 'pid'"), "{stderr}");
+    for name in mecanum_sim::ControllerId::NAMES {
+        assert!(stderr.contains(name), "{name} missing from: {stderr}");
+    }
     assert!(!dir.join("out").exists());
 }
 
 fn sweep_refused(name: &str, sweep: &str, extra_args: &[&str], words: &[&str]) {
-    let dir = temp_dir(name);
-    std::fs::write(dir.join("base.toml"), NOMINAL).unwrap();
+    let dir = common::temp_dir(name);
+    std::fs::write(dir.join("base.toml"), nominal()).unwrap();
     std::fs::write(dir.join("sweep.toml"), sweep).unwrap();
     let mut args = vec!["sweep", "sweep.toml", "--out", "out"];
     args.extend_from_slice(extra_args);
@@ -601,8 +609,8 @@ fn sweep_problems() {
 
 #[test]
 fn huge_files_are_refused_before_reading() {
-    let dir = temp_dir("huge");
-    let mut text = String::from(NOMINAL);
+    let dir = common::temp_dir("huge");
+    let mut text = String::from(&nominal());
     text.push_str(&format!("\n# {}\n", "x".repeat(17 * 1024 * 1024)));
     std::fs::write(dir.join("s.toml"), text).unwrap();
     let out = mecanum(&["run", "s.toml", "--out", "out"], &dir);
@@ -615,8 +623,8 @@ fn huge_files_are_refused_before_reading() {
 
 #[test]
 fn check_reports_the_theory() {
-    let dir = temp_dir("check");
-    std::fs::write(dir.join("s.toml"), NOMINAL).unwrap();
+    let dir = common::temp_dir("check");
+    std::fs::write(dir.join("s.toml"), nominal()).unwrap();
     let out = mecanum(&["check", "s.toml"], &dir);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(
@@ -639,7 +647,7 @@ fn check_reports_the_theory() {
     // check validates like run: a bad file exits 2.
     std::fs::write(
         dir.join("bad.toml"),
-        set(NOMINAL, Some("robot"), "mass", "0.0"),
+        set(&nominal(), Some("robot"), "mass", "0.0"),
     )
     .unwrap();
     let out = mecanum(&["check", "bad.toml"], &dir);

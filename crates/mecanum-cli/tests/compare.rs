@@ -10,13 +10,9 @@ fn root() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
 }
 
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    common::temp_dir("compare", name)
-}
-
 #[test]
 fn compare_runs_every_pair_and_writes_tables_figures_and_traces() {
-    let dir = temp_dir("pairs");
+    let dir = common::temp_dir("pairs");
     let out = dir.join("out");
     let o = mecanum(
         &[
@@ -98,14 +94,14 @@ fn compare_runs_every_pair_and_writes_tables_figures_and_traces() {
 
 #[test]
 fn compare_refuses_bad_input_before_writing_anything() {
-    let dir = temp_dir("bad");
+    let dir = common::temp_dir("bad");
     let out = dir.join("out");
     let out = out.to_str().unwrap();
     let cases: [(&[&str], &str); 4] = [
         (&["--set", "robot.mass"], "give KEY=VALUE"),
         (&["--set", "robot.mass=-1.0"], "`robot.mass`"),
         (&["--set", "robot.masss=1.0"], "masss"),
-        (&["--controllers", "fxafc-gs,pid"], "unknown controller"),
+        (&["--controllers", "fxafc-gs,pid"], "invalid value 'pid'"),
     ];
     for (extra, expected) in cases {
         let mut args = vec!["compare", "scenarios/paper-nominal.toml", "--out", out];
@@ -153,7 +149,7 @@ fn check_prints_the_feasibility_margins_and_warns_where_they_fail() {
         "{text}"
     );
     // With a 20 N m limit the condition holds: no warning.
-    let dir = temp_dir("check");
+    let dir = common::temp_dir("check");
     let scenario = std::fs::read_to_string(root().join("scenarios/beyond/rigid-body-nominal.toml"))
         .unwrap()
         .replace("torque_limit = 12.0", "torque_limit = 20.0");

@@ -8,12 +8,6 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mecanum-out-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
 fn reproduce(out: &Path, threads: &str, extra: &[&str]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_mecanum"));
     c.args(["reproduce", "--out"])
@@ -62,7 +56,7 @@ fn reproduce_is_byte_identical_across_runs_and_thread_counts() {
     let args = ["--dt", "1e-3", "--t-end", "10"];
     let dirs: Vec<PathBuf> = ["one-a", "one-b", "two"]
         .iter()
-        .map(|n| temp_dir(n))
+        .map(|n| common::temp_dir(n))
         .collect();
     for (dir, threads) in dirs.iter().zip(["1", "1", "2"]) {
         let status = reproduce(dir, threads, &args).output().unwrap();
@@ -152,7 +146,7 @@ fn interrupted_reproduce_leaves_complete_files_or_none() {
     ];
     let mut interrupted = 0;
     for (i, moment) in moments.into_iter().enumerate() {
-        let dir = temp_dir(&format!("sigint-{i}"));
+        let dir = common::temp_dir(&format!("sigint-{i}"));
         let mut child = reproduce(&dir, "2", &["--dt", "5e-4"])
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::null())
@@ -209,7 +203,7 @@ fn interrupted_reproduce_leaves_complete_files_or_none() {
 
 #[test]
 fn a_run_that_leaves_the_funnel_writes_a_partial_trace_and_its_reason() {
-    let dir = temp_dir("partial");
+    let dir = common::temp_dir("partial");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("s.toml"), common::failing_scenario()).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_mecanum"))
@@ -241,13 +235,9 @@ fn a_run_that_leaves_the_funnel_writes_a_partial_trace_and_its_reason() {
 
 #[test]
 fn a_stopped_sweep_resumes_from_the_command_line() {
-    let dir = temp_dir("sweep-resume");
+    let dir = common::temp_dir("sweep-resume");
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(
-        dir.join("base.toml"),
-        include_str!("../../../scenarios/paper-nominal.toml"),
-    )
-    .unwrap();
+    std::fs::write(dir.join("base.toml"), common::nominal()).unwrap();
     std::fs::write(
         dir.join("sweep.toml"),
         "scenario = \"base.toml\"\ncontrollers = [\"stsmc\", \"fxafc-g\"]\nsamples = 6\nseed = 3\n[overrides]\n\"simulation.t_end\" = 1.0\n\"simulation.dt\" = 1e-3\n\"simulation.steady_state_from\" = 0.5\n\"simulation.detail_window\" = [0.0, 0.5]\n[[parameter]]\nkey = \"mismatch.friction\"\ndistribution = \"log-uniform\"\nlow = 0.5\nhigh = 2.0\n",
@@ -283,10 +273,10 @@ fn a_stopped_sweep_resumes_from_the_command_line() {
 
 #[test]
 fn a_non_empty_output_directory_is_kept_unless_forced() {
-    let dir = temp_dir("force");
+    let dir = common::temp_dir("force");
     std::fs::create_dir_all(dir.join("out")).unwrap();
     std::fs::write(dir.join("out/keep.txt"), "mine").unwrap();
-    let scenario = include_str!("../../../scenarios/paper-nominal.toml")
+    let scenario = common::nominal()
         .replace("t_end = 100.0", "t_end = 1.0")
         .replace("dt = 1e-4", "dt = 1e-3")
         .replace("detail_window = [60.0, 62.0]", "detail_window = [0.0, 0.5]")

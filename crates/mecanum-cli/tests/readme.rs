@@ -46,8 +46,8 @@ fn the_readme_tables_are_what_reproduce_prints() {
         "README's claims table differs from `reproduce`'s claims.md: update it from a fresh run"
     );
     assert_eq!(
-        table(&readme, "| scenario | controller | rmse |", true),
-        table(&metrics, "| scenario | controller | rmse |", true),
+        table(&readme, "| scenario | controller | rmse (m, rad) |", true),
+        table(&metrics, "| scenario | controller | rmse (m, rad) |", true),
         "README's metrics table differs from `reproduce`'s metrics.md: update it from a fresh run"
     );
     let _ = std::fs::remove_dir_all(&out);

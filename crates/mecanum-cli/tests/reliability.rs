@@ -8,15 +8,11 @@ use std::path::Path;
 use std::process::Output;
 use std::time::{Duration, Instant};
 
-use common::{NOMINAL, failing_scenario, mecanum, stderr};
-
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    common::temp_dir("rel", name)
-}
+use common::{failing_scenario, mecanum, nominal, stderr};
 
 /// A short scenario: 1 s at dt = 1e-3.
 fn short() -> String {
-    NOMINAL
+    nominal()
         .replace("t_end = 100.0", "t_end = 1.0")
         .replace("dt = 1e-4", "dt = 1e-3")
         .replace("detail_window = [60.0, 62.0]", "detail_window = [0.0, 0.5]")
@@ -37,8 +33,8 @@ fn assert_refused(o: &Output, words: &[&str]) {
 
 #[test]
 fn a_huge_horizon_is_refused_up_front_with_its_step_count() {
-    let dir = temp_dir("horizon");
-    let text = NOMINAL.replace("t_end = 100.0", "t_end = 1e7");
+    let dir = common::temp_dir("horizon");
+    let text = nominal().replace("t_end = 100.0", "t_end = 1e7");
     std::fs::write(dir.join("long.toml"), &text).unwrap();
     let started = Instant::now();
     let o = mecanum(&["run", "long.toml", "--out", "out"], &dir);
@@ -94,7 +90,7 @@ fn a_huge_horizon_is_refused_up_front_with_its_step_count() {
 
 #[test]
 fn an_endless_input_is_read_through_the_size_limit() {
-    let dir = temp_dir("endless");
+    let dir = common::temp_dir("endless");
     let started = Instant::now();
     let o = mecanum(&["run", "/dev/zero", "--out", "out"], &dir);
     assert_refused(&o, &["/dev/zero", "more than 16777216 bytes"]);
@@ -111,8 +107,8 @@ fn an_endless_input_is_read_through_the_size_limit() {
 
 #[test]
 fn a_wide_detail_window_and_too_many_threads_are_refused() {
-    let dir = temp_dir("bounds");
-    let text = NOMINAL.replace(
+    let dir = common::temp_dir("bounds");
+    let text = nominal().replace(
         "detail_window = [60.0, 62.0]",
         "detail_window = [0.0, 100.0]",
     );
@@ -144,7 +140,7 @@ fn a_wide_detail_window_and_too_many_threads_are_refused() {
 
 #[test]
 fn a_scenario_name_cannot_write_outside_the_output_directory() {
-    let dir = temp_dir("name");
+    let dir = common::temp_dir("name");
     for name in ["../../x", "/tmp/evil", "a b", ".hidden", ""] {
         let text = short().replace("name = \"nominal\"", &format!("name = {name:?}"));
         std::fs::write(dir.join("s.toml"), text).unwrap();
@@ -158,7 +154,7 @@ fn a_scenario_name_cannot_write_outside_the_output_directory() {
 
 #[test]
 fn replay_never_overwrites_its_input_or_an_existing_output() {
-    let dir = temp_dir("replay-out");
+    let dir = common::temp_dir("replay-out");
     std::fs::create_dir_all(dir.join("sub")).unwrap();
     let log = "t,tau1,tau2,tau3,tau4\n0,1,1,1,1\n0.5,0,0,0,0\n1,0,0,0,0\n";
     std::fs::write(dir.join("log.csv"), log).unwrap();
@@ -225,7 +221,7 @@ fn replay_never_overwrites_its_input_or_an_existing_output() {
 
 #[test]
 fn a_diverging_replay_exits_1_and_keeps_its_rows_as_partial() {
-    let dir = temp_dir("replay-nan");
+    let dir = common::temp_dir("replay-nan");
     std::fs::write(
         dir.join("log.csv"),
         "t,tau1,tau2,tau3,tau4\n0,1e308,1e308,1e308,1e308\n10,0,0,0,0\n",
@@ -263,7 +259,7 @@ fn a_diverging_replay_exits_1_and_keeps_its_rows_as_partial() {
 
 #[test]
 fn a_locked_output_directory_is_refused() {
-    let dir = temp_dir("lock");
+    let dir = common::temp_dir("lock");
     std::fs::write(dir.join("s.toml"), short()).unwrap();
     let held = mecanum_sim::writers::lock_output_directory(&dir.join("out")).unwrap();
     let o = mecanum(&["run", "s.toml", "--out", "out"], &dir);
@@ -295,7 +291,7 @@ fn a_locked_output_directory_is_refused() {
 
 #[test]
 fn force_after_a_failed_run_leaves_only_the_partial_trace() {
-    let dir = temp_dir("force-partial");
+    let dir = common::temp_dir("force-partial");
     std::fs::write(dir.join("ok.toml"), short()).unwrap();
     std::fs::write(dir.join("fail.toml"), failing_scenario()).unwrap();
     assert!(
@@ -325,7 +321,7 @@ fn force_after_a_failed_run_leaves_only_the_partial_trace() {
 
 #[test]
 fn sweep_merge_refuses_shards_whose_rows_do_not_match_their_manifest() {
-    let dir = temp_dir("merge");
+    let dir = common::temp_dir("merge");
     std::fs::write(dir.join("base.toml"), short()).unwrap();
     std::fs::write(
         dir.join("sweep.toml"),
@@ -363,7 +359,7 @@ fn sweep_merge_refuses_shards_whose_rows_do_not_match_their_manifest() {
 
 #[test]
 fn messages_give_huge_numbers_in_scientific_notation_and_name_the_key() {
-    let dir = temp_dir("numbers");
+    let dir = common::temp_dir("numbers");
     let text = short().replace("mass = 8.0", "mass = 1e20");
     std::fs::write(dir.join("s.toml"), text).unwrap();
     let o = mecanum(&["run", "s.toml", "--out", "out"], &dir);
@@ -378,7 +374,7 @@ fn messages_give_huge_numbers_in_scientific_notation_and_name_the_key() {
 
 #[test]
 fn fuzzy_sets_out_of_order_or_too_narrow_are_refused() {
-    let dir = temp_dir("fuzzy");
+    let dir = common::temp_dir("fuzzy");
     let centres =
         "centres = [[-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0]]";
     let spreads = "spreads = [[1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]";

@@ -1,22 +1,13 @@
 //! `mecanum replay` end to end: round trip against the library, and bad files.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+
+use std::path::Path;
 
 use mecanum_control::nalgebra::Vector3;
 use mecanum_control::{RobotModel, RobotParameters};
 use mecanum_sim::replay::{TorqueLog, replay, replay_csv};
 use mecanum_sim::{Plant, PlantKind, ViscousFriction, WheelDisturbance};
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mecanum-cli-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn mecanum() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_mecanum"))
-}
 
 fn torque_csv(path: &Path) {
     let mut s = String::from("t,tau1,tau2,tau3,tau4\n");
@@ -35,11 +26,11 @@ fn torque_csv(path: &Path) {
 
 #[test]
 fn replay_round_trip_matches_the_library() {
-    let dir = temp_dir("replay");
+    let dir = common::temp_dir("replay");
     let torques = dir.join("torques.csv");
     let out = dir.join("trace.csv");
     torque_csv(&torques);
-    let status = mecanum()
+    let status = common::command()
         .args(["replay", "--torques"])
         .arg(&torques)
         .args([
@@ -77,7 +68,7 @@ fn replay_round_trip_matches_the_library() {
 
 #[test]
 fn replay_rejects_bad_files_naming_the_row() {
-    let dir = temp_dir("replay-bad");
+    let dir = common::temp_dir("replay-bad");
     let torques = dir.join("bad.csv");
     std::fs::write(
         &torques,
@@ -85,7 +76,7 @@ fn replay_rejects_bad_files_naming_the_row() {
     )
     .unwrap();
     let out = dir.join("trace.csv");
-    let o = mecanum()
+    let o = common::command()
         .args(["replay", "--torques"])
         .arg(&torques)
         .arg("--out")
@@ -97,7 +88,7 @@ fn replay_rejects_bad_files_naming_the_row() {
     assert!(err.contains("line 3") && err.contains("tau2"), "{err}");
     assert!(!out.exists(), "nothing may be written on bad input");
     std::fs::write(&torques, "time,tau1,tau2,tau3,tau4\n0,1,1,1,1\n").unwrap();
-    let o = mecanum()
+    let o = common::command()
         .args(["replay", "--torques"])
         .arg(&torques)
         .arg("--out")
@@ -106,7 +97,7 @@ fn replay_rejects_bad_files_naming_the_row() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no `t` column"));
-    let o = mecanum()
+    let o = common::command()
         .args(["replay", "--plant", "tank", "--torques"])
         .arg(&torques)
         .arg("--out")
@@ -120,7 +111,7 @@ fn replay_rejects_bad_files_naming_the_row() {
 
 #[test]
 fn scenario_errors_point_at_file_line_column() {
-    let dir = temp_dir("scenario");
+    let dir = common::temp_dir("scenario");
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../scenarios/paper-nominal.toml"
@@ -156,7 +147,7 @@ fn scenario_errors_point_at_file_line_column() {
     for (i, (bad, key, words)) in cases.iter().enumerate() {
         let file = dir.join(format!("bad{i}.toml"));
         std::fs::write(&file, bad).unwrap();
-        let o = mecanum()
+        let o = common::command()
             .arg("run")
             .arg(&file)
             .arg("--out")

@@ -5,23 +5,20 @@ mod common;
 
 use common::{mecanum, stderr};
 
-const CUSTOM: &str = include_str!("../../../scenarios/custom-path.toml");
-const PATH_CSV: &str = include_str!("../../../scenarios/custom-path.csv");
-
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    common::temp_dir("path", name)
-}
-
 /// The shipped custom-path scenario at dt = 1e-3.
 fn coarse() -> String {
-    CUSTOM.replace("dt = 1e-4", "dt = 1e-3")
+    common::shipped("custom-path.toml").replace("dt = 1e-4", "dt = 1e-3")
 }
 
 #[test]
 fn the_shipped_path_runs_and_tracks() {
-    let dir = temp_dir("run");
+    let dir = common::temp_dir("run");
     std::fs::create_dir_all(dir.join("sub")).unwrap();
-    std::fs::write(dir.join("sub/custom-path.csv"), PATH_CSV).unwrap();
+    std::fs::write(
+        dir.join("sub/custom-path.csv"),
+        common::shipped("custom-path.csv"),
+    )
+    .unwrap();
     std::fs::write(dir.join("sub/s.toml"), coarse()).unwrap();
     // Run from another directory: the table is found relative to the scenario.
     let o = mecanum(
@@ -54,15 +51,15 @@ fn the_shipped_path_runs_and_tracks() {
 
 #[test]
 fn a_bad_table_is_reported_at_its_file_and_row() {
-    let dir = temp_dir("bad");
+    let dir = common::temp_dir("bad");
     std::fs::write(dir.join("s.toml"), coarse()).unwrap();
     let cases = [
         (
-            PATH_CSV.replace("15,4,1,1.0", "15,4,x,1.0"),
+            common::shipped("custom-path.csv").replace("15,4,1,1.0", "15,4,x,1.0"),
             vec!["custom-path.csv:", "\"x\" is not a number"],
         ),
         (
-            PATH_CSV.replace("15,4,1,1.0", "9,4,1,1.0"),
+            common::shipped("custom-path.csv").replace("15,4,1,1.0", "9,4,1,1.0"),
             vec!["custom-path.csv:", "row 4", "does not increase"],
         ),
         (
@@ -70,7 +67,7 @@ fn a_bad_table_is_reported_at_its_file_and_row() {
             vec!["at least 4 poses"],
         ),
         (
-            PATH_CSV.replace("40,0,0,3.14", ""),
+            common::shipped("custom-path.csv").replace("40,0,0,3.14", ""),
             vec!["reference.table.file", "covers [0, 35] s", "t_end = 40"],
         ),
         ("t,x,theta\n0,0,0\n".to_string(), vec!["no `y` column"]),
@@ -100,11 +97,11 @@ fn a_bad_table_is_reported_at_its_file_and_row() {
 
 #[test]
 fn waypoints_in_the_scenario_file_are_checked_at_their_keys() {
-    let dir = temp_dir("waypoints");
+    let dir = common::temp_dir("waypoints");
     let table = "[reference.table]          # a path of one's own: poses from a CSV file\nfile = \"custom-path.csv\"   # relative to this file; columns t,x,y,theta\nboundary = \"rest\"          # rest (zero velocity at both ends) | natural\n";
-    assert!(CUSTOM.contains(table));
+    assert!(common::shipped("custom-path.toml").contains(table));
     let with = |waypoints: &str| {
-        CUSTOM
+        common::shipped("custom-path.toml")
             .replace("dt = 1e-4", "dt = 1e-3")
             .replace(table, waypoints)
     };
@@ -149,9 +146,13 @@ fn waypoints_in_the_scenario_file_are_checked_at_their_keys() {
 
 #[test]
 fn a_sweep_reads_the_table_next_to_its_base_scenario() {
-    let dir = temp_dir("sweep");
+    let dir = common::temp_dir("sweep");
     std::fs::create_dir_all(dir.join("scen")).unwrap();
-    std::fs::write(dir.join("scen/custom-path.csv"), PATH_CSV).unwrap();
+    std::fs::write(
+        dir.join("scen/custom-path.csv"),
+        common::shipped("custom-path.csv"),
+    )
+    .unwrap();
     std::fs::write(dir.join("scen/base.toml"), coarse()).unwrap();
     std::fs::write(
         dir.join("sweep.toml"),

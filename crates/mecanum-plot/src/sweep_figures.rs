@@ -9,33 +9,10 @@ use plotters::style::RGBColor;
 use crate::figures::{controller_color, label};
 use crate::panel::{Legend, Panel, PlotError, Series, render};
 use mecanum_sim::ControllerId;
-
-/// The unit of a swept scenario key, from its last part.
-fn unit_of(key: &str) -> &'static str {
-    let last = key.rsplit('.').next().unwrap_or(key);
-    let last = last.split('[').next().unwrap_or(last);
-    if key.starts_with("mismatch.") {
-        return "scale, 1 = nominal";
-    }
-    match last {
-        "mass" => "kg",
-        "yaw_inertia" | "wheel_inertia" => "kg m^2",
-        "half_length" | "half_width" | "wheel_radius" => "m",
-        "amplitude" if key.starts_with("disturbance") => "N m",
-        "frequency" => "rad/s",
-        "phase" => "rad",
-        "base" | "nominal_friction" => "N m s/rad",
-        "pose_noise" | "pose_resolution" | "pose" => "m or rad",
-        "velocity_noise" | "velocity_resolution" => "m/s or rad/s",
-        "dt" | "t_end" | "time_constant" | "psi" => "s",
-        "rate" => "Hz",
-        "torque_limit" => "N m",
-        _ => "as in the scenario file",
-    }
-}
+use mecanum_sim::metric_columns::MetricId;
 
 fn log_ss_rmse(r: &SweepRow) -> Option<f64> {
-    let v = r.metrics.as_ref()?.ss_rmse?;
+    let v = r.metrics.as_ref()?.get(MetricId::SsRmse)?;
     (r.succeeded() && v > 0.0).then(|| v.log10())
 }
 
@@ -48,6 +25,35 @@ pub fn sweep_figures(
     keys: &[String],
 ) -> Result<Vec<PathBuf>, PlotError> {
     let mut written = Vec::new();
+    let stem = dir.join("sweep-ecdf");
+    render(
+        &stem,
+        title,
+        &[ecdf_panel(rows, controllers)],
+        1,
+        (900, 520),
+    )?;
+    written.push(stem);
+    if !keys.is_empty() {
+        let panels: Vec<Panel> = keys
+            .iter()
+            .map(|k| parameter_panel(rows, controllers, k))
+            .collect();
+        let cols = panels.len().min(2);
+        let stem = dir.join("sweep-parameters");
+        render(&stem, title, &panels, cols, (620, 380))?;
+        written.push(stem);
+    }
+    Ok(written)
+}
+
+/// `log10 ss_rmse (m, rad)`: the figure's axis label, its unit from its column.
+fn log_ss_rmse_label() -> String {
+    format!("log10 {}", MetricId::SsRmse.column().header_with_unit())
+}
+
+/// The ECDF of the steady-state RMSE per controller (successful runs).
+fn ecdf_panel(rows: &[SweepRow], controllers: &[ControllerId]) -> Panel {
     let ecdf_series: Vec<Series> = controllers
         .iter()
         .map(|c| {
@@ -76,82 +82,71 @@ pub fn sweep_figures(
             }
         })
         .collect();
-    let ecdf = Panel {
+    Panel {
         title: "ECDF of the steady-state RMSE (successful runs)".into(),
-        x_label: "log10 ss_rmse (m, rad)".into(),
+        x_label: log_ss_rmse_label(),
         y_label: "fraction of runs".into(),
         series: ecdf_series,
         y_range: Some((0.0, 1.02)),
         ..Panel::default()
-    };
-    let stem = dir.join("sweep-ecdf");
-    render(&stem, title, &[ecdf], 1, (900, 520))?;
-    written.push(stem);
-    if !keys.is_empty() {
-        // Failed runs have no steady-state error: they are drawn in grey on a
-        // line above the successful ones, so the region where runs fail shows.
-        let top = rows
-            .iter()
-            .filter_map(log_ss_rmse)
-            .fold(f64::NEG_INFINITY, f64::max);
-        let failed_at = if top.is_finite() { top + 0.25 } else { 0.0 };
-        let panels: Vec<Panel> = keys
-            .iter()
-            .map(|k| {
-                let mut series: Vec<Series> = controllers
-                    .iter()
-                    .map(|c| Series {
-                        label: label(*c),
-                        color: controller_color(*c),
-                        width: 2,
-                        points: rows
-                            .iter()
-                            .filter(|r| r.controller == *c)
-                            .filter_map(|r| Some((*r.parameters.get(k)?, log_ss_rmse(r)?)))
-                            .collect(),
-                        markers: true,
-                        dashed: false,
-                    })
-                    .collect();
-                series.push(Series {
-                    label: "failed run (any controller)".into(),
-                    color: RGBColor(120, 120, 120),
-                    width: 2,
-                    points: rows
-                        .iter()
-                        .filter(|r| !r.succeeded())
-                        .filter_map(|r| Some((*r.parameters.get(k)?, failed_at)))
-                        .collect(),
-                    markers: true,
-                    dashed: false,
-                });
-                // Room below the data for the legend, so it covers neither the
-                // runs nor the failed-run row on top.
-                let bottom = rows
-                    .iter()
-                    .filter_map(log_ss_rmse)
-                    .fold(f64::INFINITY, f64::min);
-                let (bottom, top) = if bottom.is_finite() {
-                    (bottom, failed_at)
-                } else {
-                    (failed_at - 1.0, failed_at)
-                };
-                let span = (top - bottom).max(0.5);
-                Panel {
-                    title: format!("ss_rmse against {k} (failed runs on the top row)"),
-                    x_label: format!("{k} ({})", unit_of(k)),
-                    y_label: "log10 ss_rmse".into(),
-                    series,
-                    y_range: Some((bottom - 0.55 * span, top + 0.1 * span)),
-                    legend: Legend::LowerRight,
-                    ..Panel::default()
-                }
-            })
-            .collect();
-        let cols = panels.len().min(2);
-        let stem = dir.join("sweep-parameters");
-        render(&stem, title, &panels, cols, (620, 380))?;
-        written.push(stem);
     }
-    Ok(written)
+}
+
+/// The steady-state RMSE against swept key `k`, failed runs in grey on a
+/// line above the successful ones (so the region where runs fail shows).
+/// The key's values are in the units of the scenario file.
+fn parameter_panel(rows: &[SweepRow], controllers: &[ControllerId], k: &str) -> Panel {
+    let top = rows
+        .iter()
+        .filter_map(log_ss_rmse)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let failed_at = if top.is_finite() { top + 0.25 } else { 0.0 };
+    let mut series: Vec<Series> = controllers
+        .iter()
+        .map(|c| Series {
+            label: label(*c),
+            color: controller_color(*c),
+            width: 2,
+            points: rows
+                .iter()
+                .filter(|r| r.controller == *c)
+                .filter_map(|r| Some((*r.parameters.get(k)?, log_ss_rmse(r)?)))
+                .collect(),
+            markers: true,
+            dashed: false,
+        })
+        .collect();
+    series.push(Series {
+        label: "failed run (any controller)".into(),
+        color: RGBColor(120, 120, 120),
+        width: 2,
+        points: rows
+            .iter()
+            .filter(|r| !r.succeeded())
+            .filter_map(|r| Some((*r.parameters.get(k)?, failed_at)))
+            .collect(),
+        markers: true,
+        dashed: false,
+    });
+    // Room below the data for the legend, so it covers neither the
+    // runs nor the failed-run row on top.
+    let bottom = rows
+        .iter()
+        .filter_map(log_ss_rmse)
+        .fold(f64::INFINITY, f64::min);
+    let (bottom, top) = if bottom.is_finite() {
+        (bottom, failed_at)
+    } else {
+        (failed_at - 1.0, failed_at)
+    };
+    let span = (top - bottom).max(0.5);
+    Panel {
+        title: format!("ss_rmse against {k} (failed runs on the top row)"),
+        x_label: format!("{k} (as in the scenario file)"),
+        y_label: log_ss_rmse_label(),
+        series,
+        y_range: Some((bottom - 0.55 * span, top + 0.1 * span)),
+        legend: Legend::LowerRight,
+        ..Panel::default()
+    }
 }

@@ -13,26 +13,41 @@ use crate::path_reference::PathReference;
 use crate::scenario::Scenario;
 use crate::{Plant, PlantKind};
 
-/// The paper's scenario A, as shipped in `scenarios/paper-nominal.toml`.
-pub const PAPER_NOMINAL: &str = include_str!("../../../scenarios/paper-nominal.toml");
-/// The paper's scenario B, as shipped in `scenarios/paper-disturbed.toml`.
-pub const PAPER_DISTURBED: &str = include_str!("../../../scenarios/paper-disturbed.toml");
-
-/// Scenario B with FXAFC-GS beside the paper's three controllers, as
-/// shipped in `scenarios/beyond/wheel-space-disturbed.toml`.
-pub const BEYOND_DISTURBED: &str =
-    include_str!("../../../scenarios/beyond/wheel-space-disturbed.toml");
-
-/// Scenario A parsed from the embedded text.
-pub fn paper_nominal() -> Scenario {
-    Scenario::from_toml(PAPER_NOMINAL, "scenarios/paper-nominal.toml")
-        .expect("shipped scenario is valid")
+/// The path of a file shipped in the repository's `scenarios/` folder. The
+/// fixtures read the shipped files at run time (not embedded in the build),
+/// so editing a scenario rebuilds nothing; they need the source tree this
+/// crate was built from.
+pub fn shipped_path(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name)
 }
 
-/// Scenario B parsed from the embedded text.
+/// The text of a shipped scenario file (`paper-nominal.toml`, `beyond/...`).
+pub fn shipped_text(name: &str) -> String {
+    let path = shipped_path(name);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "cannot read the shipped scenario {} ({e}): the fixtures need the source tree",
+            path.display()
+        )
+    })
+}
+
+/// A shipped scenario file, loaded and validated as `run` loads it.
+pub fn shipped(name: &str) -> Scenario {
+    Scenario::load(&shipped_path(name))
+        .unwrap_or_else(|e| panic!("shipped scenario {name} is invalid: {e}"))
+}
+
+/// The paper's scenario A (`scenarios/paper-nominal.toml`).
+pub fn paper_nominal() -> Scenario {
+    shipped("paper-nominal.toml")
+}
+
+/// The paper's scenario B (`scenarios/paper-disturbed.toml`).
 pub fn paper_disturbed() -> Scenario {
-    Scenario::from_toml(PAPER_DISTURBED, "scenarios/paper-disturbed.toml")
-        .expect("shipped scenario is valid")
+    shipped("paper-disturbed.toml")
 }
 
 /// Writes the throughput sweep into `dir` and loads it: `samples` samples
@@ -43,7 +58,7 @@ pub fn throughput_sweep(
     samples: u64,
 ) -> std::io::Result<crate::sweep::Sweep> {
     std::fs::create_dir_all(dir)?;
-    std::fs::write(dir.join("base.toml"), PAPER_DISTURBED)?;
+    std::fs::write(dir.join("base.toml"), shipped_text("paper-disturbed.toml"))?;
     let text = format!(
         r#"scenario = "base.toml"
 controllers = ["fxafc-g", "fxafc", "stsmc"]
@@ -65,13 +80,11 @@ high = 1.1
         .map_err(|e| std::io::Error::other(e.to_string()))
 }
 
-/// Scenario B with every controller ([`BEYOND_DISTURBED`]) parsed from the embedded text.
+/// Scenario B with FXAFC-GS beside the paper's three controllers
+/// (`scenarios/beyond/wheel-space-disturbed.toml`): the scenario of the
+/// step fixtures, which configures every controller of the registry.
 pub fn beyond_disturbed() -> Scenario {
-    Scenario::from_toml(
-        BEYOND_DISTURBED,
-        "scenarios/beyond/wheel-space-disturbed.toml",
-    )
-    .expect("shipped scenario is valid")
+    shipped("beyond/wheel-space-disturbed.toml")
 }
 
 /// One controller of scenario B, with the joint state of a run at `t = 2 s`
@@ -278,5 +291,27 @@ impl PlantFixture {
         self.plant
             .derivative(t, &self.state, &self.torque, &mut self.derivative);
         self.derivative[0]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fuzz test, the no-allocation test and `mecanum bench` cover the
+    /// controllers this scenario configures: it must configure every one.
+    #[test]
+    fn the_fixture_scenario_configures_every_controller() {
+        let configured = beyond_disturbed().controller_ids();
+        let missing: Vec<_> = ControllerId::ALL
+            .into_iter()
+            .filter(|id| !configured.contains(id))
+            .map(|id| format!("[controllers.{id}]"))
+            .collect();
+        assert!(
+            missing.is_empty(),
+            "scenarios/beyond/wheel-space-disturbed.toml lacks {}: every controller of the registry needs a table there (the fixtures of the fuzz, no-allocation and bench tests)",
+            missing.join(", ")
+        );
     }
 }

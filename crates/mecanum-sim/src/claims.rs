@@ -22,10 +22,15 @@ pub struct RunRecord {
     /// The metrics, at the same level as the labels.
     #[serde(flatten)]
     pub metrics: Metrics,
+    /// `eta_inf` of the scoring funnel, m or rad (not in `metrics.json`,
+    /// whose keys predate it; 0 when read back, which leaves the figures
+    /// relative to it undefined).
+    #[serde(skip)]
+    pub eta_inf: f64,
 }
 
 impl RunRecord {
-    /// The record of a finished run.
+    /// The record of a run (finished, or up to its stop).
     pub fn of(r: &SimulationResponse) -> Self {
         RunRecord {
             controller: r.controller,
@@ -33,6 +38,17 @@ impl RunRecord {
             dt: r.dt,
             t_end: r.t_end,
             metrics: r.metrics,
+            eta_inf: r.eta_inf,
+        }
+    }
+
+    /// What the table columns read ([`crate::metric_columns`]).
+    pub fn score(&self) -> crate::metric_columns::RunScore<'_> {
+        crate::metric_columns::RunScore {
+            metrics: &self.metrics,
+            stopped_at: None,
+            eta_inf: self.eta_inf,
+            reference_torque_margin: None,
         }
     }
 }
@@ -178,7 +194,7 @@ pub fn evaluate_claims(runs: &[RunRecord], c: &ClaimCriteria) -> Vec<Claim> {
 
 /// Claim 1: every controller of the nominal scenario tracks.
 fn tracking(runs: &[RunRecord], c: &ClaimCriteria) -> Claim {
-    let s1 = "All three controllers track the reference (Figs. 2-3).";
+    let s1 = "Every controller of the nominal scenario tracks the reference (Figs. 2-3).";
     let controllers = c
         .expected_runs
         .iter()

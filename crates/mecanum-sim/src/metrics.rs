@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::runner::StepSample;
+
 /// Metrics of one axis.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct AxisMetrics {
@@ -135,6 +137,7 @@ mod per_axis {
 /// One-pass accumulator of [`Metrics`].
 #[derive(Clone, Debug)]
 pub struct MetricsAccumulator {
+    torque_limit: f64,
     steady_state_from: f64,
     threshold: f64,
     dt: f64,
@@ -160,9 +163,12 @@ pub struct MetricsAccumulator {
 }
 
 impl MetricsAccumulator {
-    /// A fresh accumulator for steps of `dt`.
-    pub fn new(dt: f64, steady_state_from: f64, threshold: f64) -> Self {
+    /// A fresh accumulator for steps of `dt`: the steady state from
+    /// `steady_state_from`, the settle `threshold` (m or rad), and the wheel
+    /// `torque_limit` (N m) above which a commanded torque counts as saturated.
+    pub fn new(dt: f64, steady_state_from: f64, threshold: f64, torque_limit: f64) -> Self {
         MetricsAccumulator {
+            torque_limit,
             steady_state_from,
             threshold,
             dt,
@@ -188,9 +194,24 @@ impl MetricsAccumulator {
         }
     }
 
-    /// Adds the step at time `t` of a controller that can widen its funnel:
-    /// its prescribed funnel and the one it enforced, per axis.
-    pub fn push_widening(&mut self, t: f64, prescribed: &[f64; 3], actual: &[f64; 3]) {
+    /// Adds one plant step: its error against the scoring funnel, its
+    /// torques, and the widening of the controller's own funnel, if any.
+    pub fn push(&mut self, step: &StepSample<'_>) {
+        self.push_tracking(
+            step.t,
+            &step.error,
+            &step.bound,
+            &step.torque,
+            &step.torque_command,
+        );
+        if let Some(f) = step.funnel {
+            self.push_widening(step.t, &f.prescribed.into(), &f.actual.into());
+        }
+    }
+
+    /// The widening at `t` of a controller that can widen its funnel: its
+    /// prescribed funnel and the one it enforced, per axis.
+    fn push_widening(&mut self, t: f64, prescribed: &[f64; 3], actual: &[f64; 3]) {
         for i in 0..3 {
             let w = &mut self.widening[i];
             w.max_ratio = w.max_ratio.max(actual[i] / prescribed[i]);
@@ -205,15 +226,14 @@ impl MetricsAccumulator {
         }
     }
 
-    /// Adds the step at time `t`.
-    pub fn push(
+    /// The error and torque figures of the step at `t`.
+    fn push_tracking(
         &mut self,
         t: f64,
         error: &[f64; 3],
         bound: &[f64; 3],
         torque: &[f64; 4],
         torque_command: &[f64; 4],
-        limit: f64,
     ) {
         self.first_time.get_or_insert(t);
         let in_ss = t >= self.steady_state_from;
@@ -244,7 +264,7 @@ impl MetricsAccumulator {
         for w in 0..4 {
             self.max_tau = self.max_tau.max(torque[w].abs());
             self.max_tau_cmd = self.max_tau_cmd.max(torque_command[w].abs());
-            any_saturated |= torque_command[w].abs() > limit;
+            any_saturated |= torque_command[w].abs() > self.torque_limit;
         }
         if any_saturated {
             self.saturated += 1;
@@ -324,18 +344,17 @@ mod tests {
     fn known_signal() {
         // e = 1 until t = 2, then 0.01; torque alternates +-1 after t >= 3.
         let dt = 0.5;
-        let mut acc = MetricsAccumulator::new(dt, 3.0, 0.05);
+        let mut acc = MetricsAccumulator::new(dt, 3.0, 0.05, 1.5);
         for k in 0..=10 {
             let t = k as f64 * dt;
             let e = if t < 2.0 { 1.0 } else { 0.01 };
             let tau = if k % 2 == 0 { 1.0 } else { -1.0 };
-            acc.push(
+            acc.push_tracking(
                 t,
                 &[e, 0.0, -e],
                 &[2.0; 3],
                 &[tau, 0.0, 0.0, 0.0],
                 &[2.0 * tau, 0.0, 0.0, 0.0],
-                1.5,
             );
         }
         let m = acc.finish(1.0);
@@ -355,11 +374,11 @@ mod tests {
 
     #[test]
     fn widening_is_measured_against_the_prescribed_funnel() {
-        let mut acc = MetricsAccumulator::new(0.5, 0.0, 0.05);
+        let mut acc = MetricsAccumulator::new(0.5, 0.0, 0.05, 12.0);
         let actual = |k: usize| if (2..5).contains(&k) { 3.0 } else { 2.0 };
         for k in 0..8 {
             let t = k as f64 * 0.5;
-            acc.push(t, &[2.5, 0.0, 0.0], &[2.0; 3], &[0.0; 4], &[0.0; 4], 12.0);
+            acc.push_tracking(t, &[2.5, 0.0, 0.0], &[2.0; 3], &[0.0; 4], &[0.0; 4]);
             acc.push_widening(t, &[2.0; 3], &[actual(k), 2.0, 2.0]);
         }
         let m = acc.finish(1.0);
@@ -375,16 +394,9 @@ mod tests {
 
     #[test]
     fn never_settles() {
-        let mut acc = MetricsAccumulator::new(1.0, 0.0, 0.05);
+        let mut acc = MetricsAccumulator::new(1.0, 0.0, 0.05, 12.0);
         for k in 0..5 {
-            acc.push(
-                k as f64,
-                &[1.0, 0.0, 0.0],
-                &[2.0; 3],
-                &[0.0; 4],
-                &[0.0; 4],
-                12.0,
-            );
+            acc.push_tracking(k as f64, &[1.0, 0.0, 0.0], &[2.0; 3], &[0.0; 4], &[0.0; 4]);
         }
         assert_eq!(acc.finish(1.0).axes[0].settle_time, None);
         assert_eq!(acc.finish(1.0).overall.settle_time, None);

@@ -129,6 +129,9 @@ pub struct SimulationResponse {
     pub dt: f64,
     /// Horizon, s.
     pub t_end: f64,
+    /// `eta_inf` of the funnel every controller is scored by (the scenario's
+    /// [`crate::Scenario::scoring_funnel`]), m or rad.
+    pub eta_inf: f64,
     /// Samples every `record_interval`.
     pub trace: Vec<TraceSample>,
     /// Samples at every step inside the detail window.

@@ -7,8 +7,8 @@
 //! `MECANUM_FUZZ_CASES=200000 MECANUM_FUZZ_SEED=7 cargo test --release -p mecanum-sim --test fuzz -- --nocapture`.
 
 use mecanum_control::{ControlEvaluation, Controller, Measurement, Reference, ReferenceSample};
-use mecanum_sim::bench::{PAPER_DISTURBED, beyond_disturbed};
-use mecanum_sim::{ControllerId, RunSettings, Scenario, run_scenario_with};
+use mecanum_sim::bench::{beyond_disturbed, shipped_text};
+use mecanum_sim::{RunSettings, Scenario, run_scenario_with};
 use nalgebra::Vector3;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
@@ -98,7 +98,8 @@ proptest! {
         cut in any::<prop::sample::Index>(),
         truncate in any::<bool>(),
     ) {
-        let spans = number_spans(PAPER_DISTURBED);
+        let paper_disturbed = shipped_text("paper-disturbed.toml");
+        let spans = number_spans(&paper_disturbed);
         prop_assert!(spans.len() > 50);
         let mut chosen: Vec<(usize, usize, String)> = edits
             .iter()
@@ -110,7 +111,7 @@ proptest! {
             .collect();
         chosen.sort_by_key(|c| std::cmp::Reverse(c.0));
         chosen.dedup_by_key(|c| c.0);
-        let mut text = PAPER_DISTURBED.to_string();
+        let mut text = paper_disturbed.clone();
         for (a, b, r) in chosen {
             text.replace_range(a..b, &r);
         }
@@ -146,7 +147,7 @@ proptest! {
 
     #[test]
     fn controller_step_gives_a_finite_command_or_a_typed_error(
-        kind in prop::sample::select(ControllerId::ALL.to_vec()),
+        kind in prop::sample::select(beyond_disturbed().controller_ids()),
         t in 0.0f64..200.0,
         pose in finite_vector(1e3),
         velocity in finite_vector(1e3),
@@ -213,7 +214,8 @@ fn every_number_of_a_scenario_refuses_nan_and_inf() {
     // The paper scenario with a [sampling], [sensor], [actuator] and [mismatch]
     // table, so every kind of value is covered.
     let text = format!(
-        "{PAPER_DISTURBED}\n[sampling]\nrate = 1000.0\n[sensor]\npose_noise = [1e-3, 1e-3, 2e-3]\nvelocity_noise = [1e-2, 1e-2, 2e-2]\npose_resolution = [0.0, 0.0, 0.0]\nvelocity_resolution = [0.0, 0.0, 0.0]\n[mismatch]\nmass = 1.1\nyaw_inertia = 0.9\nwheel_inertia = 1.0\nfriction = 1.2\n"
+        "{}\n[sampling]\nrate = 1000.0\n[sensor]\npose_noise = [1e-3, 1e-3, 2e-3]\nvelocity_noise = [1e-2, 1e-2, 2e-2]\npose_resolution = [0.0, 0.0, 0.0]\nvelocity_resolution = [0.0, 0.0, 0.0]\n[mismatch]\nmass = 1.1\nyaw_inertia = 0.9\nwheel_inertia = 1.0\nfriction = 1.2\n",
+        shipped_text("paper-disturbed.toml")
     );
     // The shipped [actuator] table with a lag.
     let text = text.replace("time_constant = 0.0", "time_constant = 0.01");

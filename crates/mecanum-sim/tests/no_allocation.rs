@@ -5,7 +5,6 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use mecanum_control::{Controller, Fxafc, Measurement, Reference, Stsmc};
-use mecanum_sim::Scenario;
 use mecanum_sim::closed_loop::ClosedLoop;
 use nalgebra::Vector3;
 
@@ -72,12 +71,9 @@ fn controller_steps_allocate_nothing() {
 
 #[test]
 fn closed_loop_evaluation_allocates_nothing() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../scenarios/beyond/wheel-space-disturbed.toml"
-    );
-    let scenario = Scenario::load(std::path::Path::new(path)).unwrap();
-    assert_eq!(scenario.controller_ids().len(), 4, "every controller");
+    let scenario = mecanum_sim::bench::beyond_disturbed();
+    // The scenario configures every controller of the registry (checked by
+    // `bench::tests::the_fixture_scenario_configures_every_controller`).
     let plant = scenario.plant();
     let model = scenario.robot_model();
     // Every controller the scenario configures, as the runner dispatches it.

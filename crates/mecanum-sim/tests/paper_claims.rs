@@ -5,17 +5,9 @@
 //! `mecanum reproduce` shows that the deciding figures change little between
 //! the two (the claims' verdicts do not change).
 
-use std::path::Path;
-
+use mecanum_sim::bench::shipped as scenario;
 use mecanum_sim::claims::{ClaimCriteria, RunRecord, evaluate_claims};
 use mecanum_sim::{ControllerId, RunSettings, Scenario, run_scenario_with};
-
-fn scenario(name: &str) -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenarios")
-        .join(name);
-    Scenario::load(&path).unwrap()
-}
 
 fn scenarios() -> [Scenario; 2] {
     [

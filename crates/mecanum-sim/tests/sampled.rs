@@ -1,18 +1,10 @@
 //! Sampled-data mode against continuous mode, seeded noise end to end, and
 //! the chattering claim at 1 kHz.
 
-use std::path::Path;
-
+use mecanum_sim::bench::shipped as scenario;
 use mecanum_sim::runner::Sampling;
 use mecanum_sim::sensor::SensorSettings;
 use mecanum_sim::{ControllerId, Metrics, RunSettings, Scenario, run_scenario_with};
-
-fn scenario(name: &str) -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenarios")
-        .join(name);
-    Scenario::load(&path).unwrap()
-}
 
 /// 30 s (10 s of steady state), plant step 1e-4, sampled at `rate` (None: continuous).
 fn run(s: &Scenario, kind: ControllerId, rate: Option<f64>) -> Metrics {

@@ -3,8 +3,6 @@
 //! reported honestly, nothing changed where the limit never binds, and the
 //! check flagging and passing the cases it must.
 
-use std::path::Path;
-
 use mecanum_control::ControlError;
 use mecanum_sim::feasibility::feasibility;
 use mecanum_sim::scenario::parse_value;
@@ -13,10 +11,7 @@ use mecanum_sim::{
 };
 
 fn beyond(name: &str) -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenarios/beyond")
-        .join(name);
-    Scenario::load(&path).unwrap()
+    mecanum_sim::bench::shipped(&format!("beyond/{name}"))
 }
 
 fn with(s: &Scenario, overrides: &[(&str, &str)]) -> Scenario {

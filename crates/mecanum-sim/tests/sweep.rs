@@ -14,8 +14,7 @@ fn workdir(name: &str) -> PathBuf {
 
 /// A small sweep: 9 samples x 3 controllers of 2 s at 1 kHz, noisy sensor.
 fn small_sweep(dir: &Path) -> Sweep {
-    let scenario =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-disturbed-1khz.toml");
+    let scenario = mecanum_sim::bench::shipped_path("paper-disturbed-1khz.toml");
     let text = format!(
         r#"
 scenario = "{}"

@@ -131,37 +131,74 @@ pub const TARGETS: Targets = Targets {
     reproduce_memory: Target::at_most(100.0, "MB"),
 };
 
-/// Runs the command.
+/// Runs the command: one table row per figure.
 pub fn execute(args: Args) -> Result<(), CliError> {
     println!(
         "# mecanum bench ({} threads available)\n",
         rayon::current_num_threads()
     );
     println!("| figure | value | target | |\n|---|---|---|---|");
-    let mut step_ns = Vec::new();
-    for kind in ControllerId::ALL {
+    // Every controller the fixture scenario configures (a test checks that
+    // it configures every controller of the registry).
+    let scenario = beyond_disturbed();
+    let controllers = scenario.controller_ids();
+    controller_steps(&controllers);
+    plant_derivatives();
+    closed_loop_steps(&controllers);
+    let steps: &[f64] = if args.quick { &[1e-3] } else { &[1e-3, 1e-4] };
+    for &dt in steps {
+        whole_runs(&scenario, &controllers, dt)?;
+    }
+    let sweep = sweep_throughput(if args.quick { 8 } else { 40 })?;
+    let (target, mark) = TARGETS.sweep.judge(sweep);
+    println!(
+        "| sweep throughput, 30 s runs at dt = 1e-3, 3 controllers, all cores | {sweep:.0} runs/min | {target} | {mark} |"
+    );
+    if !args.quick {
+        reproduce_row()?;
+    }
+    Ok(())
+}
+
+/// The target a controller's step is judged by, given the steps timed so far.
+fn step_target(
+    kind: ControllerId,
+    ns: f64,
+    timed: &[(ControllerId, f64)],
+) -> (String, &'static str) {
+    match kind {
+        ControllerId::FxafcG => TARGETS.fxafc_g_step.judge(ns),
+        ControllerId::FxafcGs => {
+            let of_g = timed
+                .iter()
+                .find(|(k, _)| *k == ControllerId::FxafcG)
+                .map_or(f64::NAN, |(_, g)| ns / g);
+            let (target, mark) = TARGETS.fxafc_gs_step_ratio.judge(of_g);
+            (format!("{target} (now {of_g:.2}x)"), mark)
+        }
+        _ => (String::new(), ""),
+    }
+}
+
+/// One row per controller: `evaluate` + `state_derivative`.
+fn controller_steps(controllers: &[ControllerId]) {
+    let mut timed = Vec::new();
+    for &kind in controllers {
         let mut fixture = LoopFixture::new(kind);
         let ns = ns_per_call(|| {
             black_box(fixture.controller_step());
         });
-        step_ns.push((kind, ns));
-        let (target, mark) = match kind {
-            ControllerId::FxafcG => TARGETS.fxafc_g_step.judge(ns),
-            ControllerId::FxafcGs => {
-                let of_g = step_ns
-                    .iter()
-                    .find(|(k, _)| *k == ControllerId::FxafcG)
-                    .map_or(f64::NAN, |(_, g)| ns / g);
-                let (target, mark) = TARGETS.fxafc_gs_step_ratio.judge(of_g);
-                (format!("{target} (now {of_g:.2}x)"), mark)
-            }
-            _ => (String::new(), ""),
-        };
+        timed.push((kind, ns));
+        let (target, mark) = step_target(kind, ns, &timed);
         println!(
             "| controller step, {} (evaluate + state derivative) | {ns:.0} ns | {target} | {mark} |",
             kind.name()
         );
     }
+}
+
+/// One row per plant model: its derivative.
+fn plant_derivatives() {
     for plant in PlantKind::ALL {
         let mut fixture = PlantFixture::new(plant);
         let ns = ns_per_call(|| {
@@ -169,7 +206,11 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         });
         println!("| plant derivative, {} | {ns:.0} ns | | |", plant.name());
     }
-    for kind in ControllerId::ALL {
+}
+
+/// One row per controller: a closed-loop RK4 step.
+fn closed_loop_steps(controllers: &[ControllerId]) {
+    for &kind in controllers {
         let mut fixture = LoopFixture::new(kind);
         let mut rk4 = fixture.rk4();
         let start = fixture.state.clone();
@@ -178,51 +219,53 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         });
         println!("| closed-loop RK4 step, {} | {ns:.0} ns | | |", kind.name());
     }
-    let scenario = beyond_disturbed();
-    let steps: &[f64] = if args.quick { &[1e-3] } else { &[1e-3, 1e-4] };
-    for &dt in steps {
-        for kind in ControllerId::ALL {
-            let settings = RunSettings {
-                dt,
-                detail_window: None,
-                ..RunSettings::from_scenario(&scenario)
-            };
-            let t = Instant::now();
-            run_scenario_with(&scenario, kind, &settings)
-                .map_err(|f| CliError::Failed(f.error.to_string()))?;
-            let wall = t.elapsed().as_secs_f64();
-            let (target, mark) = match (kind, dt == 1e-3) {
-                (ControllerId::FxafcG, true) => TARGETS.fxafc_g_run.judge(wall * 1e3),
-                (ControllerId::Stsmc, true) => TARGETS.stsmc_run.judge(wall * 1e3),
-                _ => (String::new(), ""),
-            };
-            println!(
-                "| 100 s run, {}, dt = {dt:e} (one thread) | {:.1} ms, real-time factor {:.0} | {target} | {mark} |",
-                kind.name(),
-                wall * 1e3,
-                100.0 / wall
-            );
-        }
-    }
-    let sweep = sweep_throughput(if args.quick { 8 } else { 40 })?;
-    let (target, mark) = TARGETS.sweep.judge(sweep);
-    println!(
-        "| sweep throughput, 30 s runs at dt = 1e-3, 3 controllers, all cores | {sweep:.0} runs/min | {target} | {mark} |"
-    );
-    if !args.quick {
-        let (wall, peak_mb) = reproduce_wall_and_memory()?;
-        let (target, mark) = TARGETS.reproduce.judge(wall);
+}
+
+/// One row per controller: a whole 100 s run at `dt`, one thread.
+fn whole_runs(
+    scenario: &mecanum_sim::Scenario,
+    controllers: &[ControllerId],
+    dt: f64,
+) -> Result<(), CliError> {
+    for &kind in controllers {
+        let settings = RunSettings {
+            dt,
+            detail_window: None,
+            ..RunSettings::from_scenario(scenario)
+        };
+        let t = Instant::now();
+        run_scenario_with(scenario, kind, &settings)
+            .map_err(|f| CliError::Failed(f.error.to_string()))?;
+        let wall = t.elapsed().as_secs_f64();
+        let (target, mark) = match (kind, dt == 1e-3) {
+            (ControllerId::FxafcG, true) => TARGETS.fxafc_g_run.judge(wall * 1e3),
+            (ControllerId::Stsmc, true) => TARGETS.stsmc_run.judge(wall * 1e3),
+            _ => (String::new(), ""),
+        };
         println!(
-            "| `reproduce` at its defaults (6 runs x 100 s at dt = 1e-4) | {wall:.1} s | {target} | {mark} |"
+            "| 100 s run, {}, dt = {dt:e} (one thread) | {:.1} ms, real-time factor {:.0} | {target} | {mark} |",
+            kind.name(),
+            wall * 1e3,
+            100.0 / wall
         );
-        let (target, mark) = TARGETS.reproduce_memory.judge(peak_mb.unwrap_or(f64::NAN));
-        match peak_mb {
-            Some(mb) => println!(
-                "| peak memory of `reproduce` (max RSS) | {mb:.0} MB | {target} | {mark} |"
-            ),
-            None => println!(
-                "| peak memory of `reproduce` | not measured on this platform | {target} | |"
-            ),
+    }
+    Ok(())
+}
+
+/// The rows of `reproduce`'s wall time and peak memory.
+fn reproduce_row() -> Result<(), CliError> {
+    let (wall, peak_mb) = reproduce_wall_and_memory()?;
+    let (target, mark) = TARGETS.reproduce.judge(wall);
+    println!(
+        "| `reproduce` at its defaults (6 runs x 100 s at dt = 1e-4) | {wall:.1} s | {target} | {mark} |"
+    );
+    let (target, mark) = TARGETS.reproduce_memory.judge(peak_mb.unwrap_or(f64::NAN));
+    match peak_mb {
+        Some(mb) => {
+            println!("| peak memory of `reproduce` (max RSS) | {mb:.0} MB | {target} | {mark} |")
+        }
+        None => {
+            println!("| peak memory of `reproduce` | not measured on this platform | {target} | |")
         }
     }
     Ok(())

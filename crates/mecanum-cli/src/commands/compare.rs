@@ -13,9 +13,10 @@ use rayon::prelude::*;
 use serde_json::json;
 
 use super::RunTrace;
-use super::run::parse_controller;
+use super::run::controller_parser;
 use crate::error::CliError;
 use crate::report::{CompareRow, compare_markdown};
+use mecanum_sim::table::Detail;
 
 /// Arguments of `mecanum compare`.
 #[derive(clap::Args, Debug)]
@@ -25,7 +26,7 @@ pub struct Args {
     pub scenarios: Vec<PathBuf>,
     /// Controllers to run, comma-separated (default: every controller each
     /// scenario configures).
-    #[arg(long, value_delimiter = ',', value_parser = parse_controller)]
+    #[arg(long, value_delimiter = ',', value_parser = controller_parser())]
     pub controllers: Vec<ControllerId>,
     /// Override the step of every scenario, s.
     #[arg(long)]
@@ -153,9 +154,8 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             failure: failure.clone(),
         })
         .collect();
-    let table = compare_markdown(&rows);
-    write_results(&args, &rows, &table)?;
-    print!("{table}");
+    write_results(&args, &rows, &compare_markdown(&rows, Detail::Full))?;
+    print!("{}", compare_markdown(&rows, Detail::Headline));
     println!(
         "wrote compare.md, compare.json, {} traces and {} figures to {}",
         runs.len(),

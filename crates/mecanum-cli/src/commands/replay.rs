@@ -113,7 +113,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     )?;
     let stride = args
         .every
-        .unwrap_or_else(|| ((record_interval / args.dt).round() as u64).max(1));
+        .unwrap_or_else(|| mecanum_sim::runner::trace_stride(record_interval, args.dt));
     write_replay(&args, &plant, &span, limit, stride)
 }
 

@@ -12,7 +12,7 @@ use mecanum_sim::{ControllerId, RunSettings, Scenario, SimulationResponse, run_s
 
 use super::schedule::longest_first;
 use crate::error::CliError;
-use crate::report::{claims_document, metrics_markdown, step_study_markdown};
+use crate::report::{claims_document, metrics_document, step_study_markdown};
 
 /// Arguments of `mecanum reproduce`.
 #[derive(clap::Args, Debug)]
@@ -94,8 +94,7 @@ fn settings_for(
     set.check_steps()
         .map_err(|e| CliError::Input(format!("--dt / --t-end: {e}")))?;
     // Keep the record interval a multiple of the step.
-    let stride = (set.record_interval / set.dt).round().max(1.0);
-    set.record_interval = stride * set.dt;
+    set.record_interval = set.trace_stride() as f64 * set.dt;
     set.steady_state_from = set.steady_state_from.min(0.5 * set.t_end);
     Ok(set)
 }
@@ -179,7 +178,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     }
 
     write_json(&args.out.join("metrics.json"), &metrics_json(&records)).map_err(failed)?;
-    let metrics_table = metrics_markdown(&records);
+    let metrics_table = metrics_document(&records);
     write_atomic(&args.out.join("metrics.md"), metrics_table.as_bytes()).map_err(failed)?;
     let ss = jobs[0].settings.steady_state_from;
     let claims = evaluate_claims(

@@ -10,14 +10,15 @@ use mecanum_sim::{ControllerId, RunSettings, Scenario};
 use super::RunTrace;
 use crate::error::CliError;
 use crate::report::metrics_markdown;
+use mecanum_sim::table::Detail;
 
 /// Arguments of `mecanum run`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Scenario file (TOML), e.g. scenarios/paper-nominal.toml.
     pub scenario: PathBuf,
-    /// Controller: fxafc-g, fxafc, stsmc or fxafc-gs.
-    #[arg(long, default_value = "fxafc-g", value_parser = parse_controller)]
+    /// Controller to run.
+    #[arg(long, default_value = "fxafc-g", value_parser = controller_parser())]
     pub controller: ControllerId,
     /// Output directory.
     #[arg(long, default_value = "run")]
@@ -34,9 +35,12 @@ pub struct Args {
 /// file gets every row.
 pub const MEMORY_ROWS: usize = 100_000;
 
-/// Parses a controller name for clap (its error is a usage error, exit 2).
-pub fn parse_controller(name: &str) -> Result<ControllerId, String> {
-    name.parse().map_err(|e| format!("{e}"))
+/// Parses a controller name for clap: one of [`ControllerId::NAMES`], which
+/// `--help` and the usage error (exit 2) list.
+pub fn controller_parser() -> impl clap::builder::TypedValueParser<Value = ControllerId> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(ControllerId::NAMES)
+        .map(|name| name.parse().expect("a name of ControllerId::NAMES"))
 }
 
 /// Runs the command.
@@ -77,7 +81,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 &metrics_json(std::slice::from_ref(&record)),
             )
             .map_err(failed)?;
-            print!("{}", metrics_markdown(&[record]));
+            print!("{}", metrics_markdown(&[record], Detail::Headline));
             println!(
                 "wrote the trace, metrics.json and {} figures to {}",
                 figures.len(),

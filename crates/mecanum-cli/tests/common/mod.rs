@@ -5,25 +5,42 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// The shipped scenario A.
-pub const NOMINAL: &str = include_str!("../../../../scenarios/paper-nominal.toml");
+/// The text of a file shipped in `scenarios/`, read at run time (so editing
+/// a scenario rebuilds no test).
+pub fn shipped(name: &str) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
 
-/// A fresh, empty temporary directory for one test.
-pub fn temp_dir(prefix: &str, name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mecanum-{prefix}-{name}-{}", std::process::id()));
+/// The shipped scenario A.
+pub fn nominal() -> String {
+    shipped("paper-nominal.toml")
+}
+
+/// A fresh, empty temporary directory for test `name` of this test binary.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "mecanum-{}-{name}-{}",
+        env!("CARGO_CRATE_NAME"),
+        std::process::id()
+    ));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
 }
 
+/// The `mecanum` binary under test, without colour.
+pub fn command() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_mecanum"));
+    c.env("NO_COLOR", "1");
+    c
+}
+
 /// Runs `mecanum` in `cwd`.
 pub fn mecanum(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mecanum"))
-        .args(args)
-        .current_dir(cwd)
-        .env("NO_COLOR", "1")
-        .output()
-        .unwrap()
+    command().args(args).current_dir(cwd).output().unwrap()
 }
 
 /// stderr with miette's frame and line wrapping removed.
@@ -38,7 +55,7 @@ pub fn stderr(o: &Output) -> String {
 /// Scenario A whose FXAFC-G leaves its funnel at about 3.9 s (its observer
 /// fed the unsaturated command), 10 s at dt = 1e-3.
 pub fn failing_scenario() -> String {
-    NOMINAL
+    nominal()
         .replacen(
             "observer_input = \"applied\"",
             "observer_input = \"command\"",

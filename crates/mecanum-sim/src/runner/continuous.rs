@@ -3,11 +3,11 @@
 //! evaluated once at `t_k`; that evaluation is RK4's `k1` and also the sample
 //! scored for the metrics and recorded in the trace.
 
+use mecanum_control::Controller;
 use mecanum_control::integrate::Rk4;
-use mecanum_control::{ControlEvaluation, Controller};
 
-use super::recording::{Recorder, trace_sample};
-use super::{Job, RunFailure};
+use super::recording::Recorder;
+use super::{Job, RunFailure, StepSample};
 use crate::closed_loop::ClosedLoop;
 use crate::response::SimulationResponse;
 
@@ -39,17 +39,12 @@ pub(crate) fn simulate_continuous<C: Controller>(
             Ok(stage) => stage,
             Err(e) => return Err(recorder.fail(control_error(t, e))),
         };
-        let scored = recorder.score(
-            t,
-            &stage.measurement.pose,
-            &stage.reference.pose,
-            &stage.torque,
-            &stage.torque_command,
-            stage.evaluation.funnel(),
-        );
+        let np = job.plant.dimension();
+        let step = StepSample::new(&stage, job.plant, &x[..np], recorder.scoring_funnel());
+        recorder.score(&step);
         let recording = recorder.at(k, t);
         if recording.any() {
-            let sample = trace_sample(job.plant, &x, rk4.k1_mut(n), &stage, scored);
+            let sample = step.trace_row(rk4.k1_mut(n));
             if let Err(e) = recorder.push(recording, sample) {
                 return Err(recorder.fail(e));
             }

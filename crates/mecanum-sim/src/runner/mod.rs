@@ -18,6 +18,7 @@ pub mod continuous;
 pub mod recording;
 pub mod sampled;
 pub mod settings;
+mod step;
 
 use mecanum_control::{ControlError, Controller, RobotModel};
 
@@ -25,7 +26,8 @@ use crate::path_reference::PathReference;
 use nalgebra::Vector3;
 
 pub use recording::{NoSink, TraceSink};
-pub use settings::{RunSettings, Sampling};
+pub use settings::{RunSettings, Sampling, trace_stride};
+pub use step::StepSample;
 
 use recording::Recorder;
 

@@ -5,13 +5,12 @@
 
 use std::time::Instant;
 
-use mecanum_control::{ControlError, ControlEvaluation, Controller, FunnelSample};
-use nalgebra::{Vector3, Vector4};
+use mecanum_control::{ControlError, Controller, PrescribedPerformance};
 
+use super::StepSample;
 use super::settings::RunSettings;
 use super::{Job, RunError, RunFailure};
 use crate::Plant;
-use crate::closed_loop::StageSample;
 use crate::metrics::MetricsAccumulator;
 use crate::response::{SimulationResponse, TraceSample};
 
@@ -84,8 +83,13 @@ impl<'a> Recorder<'a> {
     /// A fresh recording for a job.
     pub(crate) fn new(job: &Job<'a>, sink: &'a mut dyn TraceSink) -> Self {
         let s = job.settings;
-        let stride = ((s.record_interval / s.dt).round() as u64).max(1);
-        let metrics = MetricsAccumulator::new(s.dt, s.steady_state_from, s.settle_threshold);
+        let stride = s.trace_stride();
+        let metrics = MetricsAccumulator::new(
+            s.dt,
+            s.steady_state_from,
+            s.settle_threshold,
+            s.actuator.torque_limit,
+        );
         // Capacity for the rows expected, but never more than the memory bound.
         let expected = (s.steps() / stride + 2).min(s.memory_rows as u64) as usize;
         let response = SimulationResponse {
@@ -93,6 +97,7 @@ impl<'a> Recorder<'a> {
             controller: job.controller,
             dt: s.dt,
             t_end: s.t_end,
+            eta_inf: s.scoring_funnel.eta_inf,
             trace: Vec::with_capacity(expected.min(1 << 20)),
             detail: Vec::new(),
             metrics: metrics.finish(0.0),
@@ -109,42 +114,15 @@ impl<'a> Recorder<'a> {
         }
     }
 
-    /// Scores one step (true pose against the reference, the scoring funnel,
-    /// the controller's own funnel if it can widen it, applied and commanded
-    /// torques); returns what the trace row needs of it.
-    pub(crate) fn score(
-        &mut self,
-        t: f64,
-        pose: &Vector3<f64>,
-        reference_pose: &Vector3<f64>,
-        torque: &Vector4<f64>,
-        torque_command: &Vector4<f64>,
-        funnel: Option<FunnelSample>,
-    ) -> Scored {
-        let s = self.settings;
-        let bound = [s.scoring_funnel.bound(t).0; 3];
-        let error: [f64; 3] = (pose - reference_pose).into();
-        self.metrics.push(
-            t,
-            &error,
-            &bound,
-            &(*torque).into(),
-            &(*torque_command).into(),
-            s.actuator.torque_limit,
-        );
-        let actual = match funnel {
-            Some(f) => {
-                self.metrics
-                    .push_widening(t, &f.prescribed.into(), &f.actual.into());
-                f.actual.into()
-            }
-            None => bound,
-        };
-        Scored {
-            bound,
-            error,
-            funnel: actual,
-        }
+    /// Scores one plant step (the metrics of every step).
+    #[inline]
+    pub(crate) fn score(&mut self, step: &StepSample<'_>) {
+        self.metrics.push(step);
+    }
+
+    /// The scoring funnel of the run.
+    pub(crate) fn scoring_funnel(&self) -> &PrescribedPerformance {
+        &self.settings.scoring_funnel
     }
 
     /// Which records step `k` at time `t` goes to: a trace row every
@@ -229,17 +207,6 @@ impl<'a> Recorder<'a> {
     }
 }
 
-/// What scoring a step gives the trace row.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Scored {
-    /// The scoring funnel `eta(t)`.
-    bound: [f64; 3],
-    /// `e = q - q_d`.
-    error: [f64; 3],
-    /// The funnel the controller enforced (`eta(t)` unless it widened its own).
-    funnel: [f64; 3],
-}
-
 /// Which records one step goes to.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Recording {
@@ -270,35 +237,5 @@ fn state_description<C: Controller>(
             "controller state {}",
             controller.state_entry(i - plant_dimension)
         )
-    }
-}
-
-/// One trace row from the true plant state `x` (its derivative `dx`) and a stage.
-pub(crate) fn trace_sample<E: ControlEvaluation>(
-    plant: &Plant,
-    x: &[f64],
-    dx: &[f64],
-    stage: &StageSample<E>,
-    scored: Scored,
-) -> TraceSample {
-    let n = plant.dimension();
-    let acceleration = plant.world_acceleration(&x[..n], &dx[..n]);
-    let lumped =
-        plant.lumped_disturbance(stage.t, &stage.measurement, &acceleration, &stage.torque);
-    TraceSample {
-        t: stage.t,
-        pose: stage.measurement.pose.into(),
-        velocity: stage.measurement.velocity.into(),
-        reference: stage.reference.pose.into(),
-        error: scored.error,
-        bound: scored.bound,
-        funnel: scored.funnel,
-        torque: stage.torque.into(),
-        torque_command: stage.torque_command.into(),
-        command: stage.evaluation.command().into(),
-        applied_input: stage.applied_input.into(),
-        disturbance_estimate: stage.evaluation.disturbance_estimate().into(),
-        lumped_disturbance: lumped.into(),
-        wheel_speeds: plant.wheel_speeds(&x[..n]).into(),
     }
 }

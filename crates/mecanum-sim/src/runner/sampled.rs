@@ -24,8 +24,8 @@ use mecanum_control::kinematics::Heading;
 use mecanum_control::{ControlEvaluation, Controller, Measurement, Reference};
 use nalgebra::{Vector3, Vector4};
 
-use super::recording::{Recorder, trace_sample};
-use super::{Job, RunFailure, Sampling};
+use super::recording::Recorder;
+use super::{Job, RunFailure, Sampling, StepSample};
 use crate::actuator::Actuator;
 use crate::closed_loop::{DriveCommand, StageSample, drive_command};
 use crate::response::SimulationResponse;
@@ -159,22 +159,21 @@ pub(crate) fn simulate_sampled<C: Controller>(
         let torque = s.actuator.wheel_torque(lag, &drive.saturated);
         let measurement = plant.measure(&xp);
         let reference = job.reference.sample(t);
-        let scored = recorder.score(
-            t,
-            &measurement.pose,
-            &reference.pose,
-            &torque,
-            &command.torque_command,
-            evaluation.funnel(),
+        let stage = StageSample::new(t, measurement, reference, evaluation, &command, torque);
+        let step = StepSample::new(
+            &stage,
+            plant,
+            &xp[..plant.dimension()],
+            recorder.scoring_funnel(),
         );
+        recorder.score(&step);
         let recording = recorder.at(k, t);
         let k1 = rk4.k1_mut(np);
         if recording.any() || k < steps {
             let Ok(()) = drive.derivative(t, &xp, k1);
         }
         if recording.any() {
-            let stage = StageSample::new(t, measurement, reference, evaluation, &command, torque);
-            let sample = trace_sample(plant, &xp, rk4.k1_mut(np), &stage, scored);
+            let sample = step.trace_row(rk4.k1_mut(np));
             if let Err(e) = recorder.push(recording, sample) {
                 return Err(recorder.fail(e));
             }

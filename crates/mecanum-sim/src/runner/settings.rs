@@ -33,6 +33,17 @@ pub fn duration_words(seconds: f64) -> String {
     }
 }
 
+/// Steps of `dt` between two trace rows recorded every `record_interval`:
+/// `max(1, round(record_interval / dt))`, so a row is recorded at least every step.
+///
+/// ```
+/// assert_eq!(mecanum_sim::runner::trace_stride(0.01, 1e-4), 100);
+/// assert_eq!(mecanum_sim::runner::trace_stride(1e-5, 1e-4), 1);
+/// ```
+pub fn trace_stride(record_interval: f64, dt: f64) -> u64 {
+    ((record_interval / dt).round() as u64).max(1)
+}
+
 /// Refuses integrating `span` seconds at steps of `dt` if that takes more
 /// than `limit` steps, naming the step count and a time estimate.
 pub fn check_step_count(span: f64, dt: f64, limit: u64) -> Result<(), String> {
@@ -165,6 +176,12 @@ impl RunSettings {
             )),
             _ => Ok(()),
         }
+    }
+
+    /// Steps between two trace rows, `max(1, round(record_interval / dt))`
+    /// ([`trace_stride`]).
+    pub fn trace_stride(&self) -> u64 {
+        trace_stride(self.record_interval, self.dt)
     }
 
     /// Number of steps, `round(t_end / dt)`.

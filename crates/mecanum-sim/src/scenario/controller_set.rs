@@ -116,7 +116,7 @@ impl Serialize for ControllerSet {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::{PAPER_NOMINAL, paper_nominal};
+    use crate::bench::{paper_nominal, shipped_text};
     use crate::scenario::Scenario;
 
     #[test]
@@ -131,15 +131,16 @@ mod tests {
     #[test]
     fn controllers_come_in_the_paper_order_whatever_the_file_order() {
         let scenario = paper_nominal();
+        let text = shipped_text("paper-nominal.toml");
         assert_eq!(scenario.controller_ids(), ControllerId::ALL[..3]);
         // STSMC's tables first in the file.
-        let start = PAPER_NOMINAL.find("[controllers.stsmc]").unwrap();
-        let first = PAPER_NOMINAL.find("[controllers.fxafc-g]").unwrap();
+        let start = text.find("[controllers.stsmc]").unwrap();
+        let first = text.find("[controllers.fxafc-g]").unwrap();
         let text = format!(
             "{}{}\n{}",
-            &PAPER_NOMINAL[..first],
-            &PAPER_NOMINAL[start..],
-            &PAPER_NOMINAL[first..start]
+            &text[..first],
+            &text[start..],
+            &text[first..start]
         );
         let reordered = Scenario::from_toml(&text, "reordered.toml").unwrap();
         assert_eq!(reordered.controller_ids(), ControllerId::ALL[..3]);
@@ -148,9 +149,10 @@ mod tests {
 
     #[test]
     fn a_scenario_may_configure_some_controllers_only() {
-        let start = PAPER_NOMINAL.find("[controllers.fxafc-g]").unwrap();
-        let end = PAPER_NOMINAL.find("[controllers.stsmc]").unwrap();
-        let text = format!("{}{}", &PAPER_NOMINAL[..start], &PAPER_NOMINAL[end..]);
+        let text = shipped_text("paper-nominal.toml");
+        let start = text.find("[controllers.fxafc-g]").unwrap();
+        let end = text.find("[controllers.stsmc]").unwrap();
+        let text = format!("{}{}", &text[..start], &text[end..]);
         let scenario = Scenario::from_toml(&text, "stsmc-only.toml").unwrap();
         assert_eq!(scenario.controller_ids(), [ControllerId::Stsmc]);
         let (key, message) = scenario.build_controller(ControllerId::FxafcG).unwrap_err();

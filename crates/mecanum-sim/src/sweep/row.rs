@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Metrics;
 use crate::controllers::ControllerId;
+use crate::metric_columns::{METRIC_COLUMNS, METRIC_NAMES, MetricId, RunScore, Style};
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -42,149 +43,110 @@ impl RunStatus {
     }
 }
 
-/// The metrics of a row (None where not finite or not defined).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RowMetrics {
-    /// Overall RMSE.
-    pub rmse: Option<f64>,
-    /// Overall steady-state RMSE.
-    pub ss_rmse: Option<f64>,
-    /// Steady-state RMSE of x, y, theta.
-    pub ss_rmse_axes: [Option<f64>; 3],
-    /// Overall settle time (None: never).
-    pub settle_time: Option<f64>,
-    /// `min_t min_i (eta - |e_i|)`.
-    pub bound_margin: Option<f64>,
-    /// `max |e| / eta`.
-    pub max_abs_z: Option<f64>,
-    /// `max_i (steady-state max |e_i|) / eta_inf`: at most 1 if the steady
-    /// state stayed within the funnel's final width on every axis.
-    #[serde(default)]
-    pub ss_max_abs_over_eta_inf: Option<f64>,
-    /// `max_i max_t rho_i / eta_i`: how far the controller widened its own
-    /// funnel (1 = never; FXAFC-GS only).
-    #[serde(default)]
-    pub max_widening_ratio: Option<f64>,
-    /// `max_i` time with `rho_i > eta_i`, s.
-    #[serde(default)]
-    pub time_widened: Option<f64>,
-    /// The sample's torque margin of following the reference exactly over
-    /// the steady-state window, N m: negative if no controller can track
-    /// there ([`crate::feasibility::reference_torque_margin`]).
-    #[serde(default)]
-    pub reference_torque_margin: Option<f64>,
-    /// Largest applied wheel torque, N m.
-    pub max_abs_tau: Option<f64>,
-    /// Largest commanded wheel torque, N m.
-    pub max_abs_tau_cmd: Option<f64>,
-    /// Share of steps with a wheel saturated.
-    pub sat_fraction: Option<f64>,
-    /// Torque variation rate, N m/s.
-    pub chattering_tv_rate: Option<f64>,
-    /// `sum tau^2 dt`.
-    pub energy: Option<f64>,
-    /// Steps integrated.
-    pub steps: u64,
-    /// Time the run stopped, if it stopped early, s.
-    pub stopped_at: Option<f64>,
-}
-
-fn finite(v: f64) -> Option<f64> {
-    v.is_finite().then_some(v)
-}
+/// The figures of a row, one per [`METRIC_COLUMNS`] entry (None where not
+/// finite or not defined). In JSON a table keyed by the columns' names, in
+/// their order; a name missing from an older journal reads as None, so a
+/// figure added to the columns needs no migration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RowMetrics([Option<f64>; METRIC_COLUMNS.len()]);
 
 impl RowMetrics {
-    /// The CSV columns of a row, name and value, in order: the one list of
-    /// them (the header is the names of any row's columns). Integers and
-    /// absent values are written as `steps` and an empty cell.
-    pub fn columns(&self) -> [(&'static str, Cell); 19] {
-        let [x, y, theta] = self.ss_rmse_axes;
-        [
-            ("rmse", Cell::Number(self.rmse)),
-            ("ss_rmse", Cell::Number(self.ss_rmse)),
-            ("ss_rmse_x", Cell::Number(x)),
-            ("ss_rmse_y", Cell::Number(y)),
-            ("ss_rmse_theta", Cell::Number(theta)),
-            ("settle_time", Cell::Number(self.settle_time)),
-            ("bound_margin", Cell::Number(self.bound_margin)),
-            ("max_abs_z", Cell::Number(self.max_abs_z)),
-            (
-                "ss_max_abs_over_eta_inf",
-                Cell::Number(self.ss_max_abs_over_eta_inf),
-            ),
-            ("max_widening_ratio", Cell::Number(self.max_widening_ratio)),
-            ("time_widened", Cell::Number(self.time_widened)),
-            (
-                "reference_torque_margin",
-                Cell::Number(self.reference_torque_margin),
-            ),
-            ("max_abs_tau", Cell::Number(self.max_abs_tau)),
-            ("max_abs_tau_cmd", Cell::Number(self.max_abs_tau_cmd)),
-            ("sat_fraction", Cell::Number(self.sat_fraction)),
-            ("chattering_tv_rate", Cell::Number(self.chattering_tv_rate)),
-            ("energy", Cell::Number(self.energy)),
-            ("steps", Cell::Count(self.steps)),
-            ("stopped_at", Cell::Number(self.stopped_at)),
-        ]
+    /// From a run's score.
+    pub fn of(score: &RunScore) -> Self {
+        RowMetrics(METRIC_COLUMNS.map(|c| (c.value)(score)))
     }
 
-    /// From a run's metrics; `eta_inf` is the final width of the scoring funnel.
+    /// From a run's metrics; `eta_inf` is the final width of the scoring
+    /// funnel (no reference torque margin: [`RowMetrics::set`] it).
     pub fn from_metrics(m: &Metrics, stopped_at: Option<f64>, eta_inf: f64) -> Self {
-        RowMetrics {
-            rmse: finite(m.overall.rmse),
-            ss_rmse: finite(m.overall.ss_rmse),
-            ss_rmse_axes: std::array::from_fn(|i| finite(m.axes[i].ss_rmse)),
-            settle_time: m.overall.settle_time,
-            bound_margin: finite(
-                m.axes
-                    .iter()
-                    .map(|a| a.bound_margin)
-                    .fold(f64::INFINITY, f64::min),
-            ),
-            max_abs_z: finite(m.axes.iter().map(|a| a.max_abs_z).fold(0.0, f64::max)),
-            ss_max_abs_over_eta_inf: finite(
-                m.axes.iter().map(|a| a.ss_max_abs).fold(0.0, f64::max) / eta_inf,
-            ),
-            max_widening_ratio: finite(
-                m.axes
-                    .iter()
-                    .map(|a| a.widening.max_ratio)
-                    .fold(1.0, f64::max),
-            ),
-            time_widened: finite(
-                m.axes
-                    .iter()
-                    .map(|a| a.widening.time_widened)
-                    .fold(0.0, f64::max),
-            ),
-            reference_torque_margin: None,
-            max_abs_tau: finite(m.torque.max_abs_tau),
-            max_abs_tau_cmd: finite(m.torque.max_abs_tau_cmd),
-            sat_fraction: finite(m.torque.sat_fraction),
-            chattering_tv_rate: finite(m.torque.chattering_tv_rate),
-            energy: finite(m.torque.energy),
-            steps: m.steps,
+        RowMetrics::of(&RunScore {
+            metrics: m,
             stopped_at,
-        }
+            eta_inf,
+            reference_torque_margin: None,
+        })
+    }
+
+    /// The value of one figure.
+    pub fn get(&self, id: MetricId) -> Option<f64> {
+        self.0[id as usize]
+    }
+
+    /// Sets one figure.
+    pub fn set(&mut self, id: MetricId, value: Option<f64>) {
+        self.0[id as usize] = value;
+    }
+
+    /// The CSV cells of a row, in column order: `1.5e0` style, plain
+    /// digits for counts, empty where absent.
+    fn csv_cells(&self) -> impl Iterator<Item = String> + '_ {
+        METRIC_COLUMNS
+            .iter()
+            .zip(self.0)
+            .map(|(c, v)| csv_cell(v, c.style == Style::Count))
     }
 }
 
-/// One CSV cell of [`RowMetrics::columns`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Cell {
-    /// A figure, absent where not finite or not defined.
-    Number(Option<f64>),
-    /// A count.
-    Count(u64),
+/// A CSV cell: `1.5e0` style, plain digits for a count, empty if absent.
+fn csv_cell(v: Option<f64>, count: bool) -> String {
+    match v {
+        Some(v) if count => format!("{v}"),
+        Some(v) => format!("{v:e}"),
+        None => String::new(),
+    }
 }
 
-impl Cell {
-    /// `1.5e0` style for numbers, plain digits for counts, empty if absent.
-    fn text(self) -> String {
-        match self {
-            Cell::Number(v) => v.map(|v| format!("{v:e}")).unwrap_or_default(),
-            Cell::Count(n) => n.to_string(),
+impl Serialize for RowMetrics {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = s.serialize_map(Some(METRIC_COLUMNS.len()))?;
+        for (c, v) in METRIC_COLUMNS.iter().zip(self.0) {
+            match v {
+                // Counts as JSON integers.
+                Some(v) if c.style == Style::Count => map.serialize_entry(c.name, &(v as u64))?,
+                v => map.serialize_entry(c.name, &v)?,
+            }
         }
+        map.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for RowMetrics {
+    /// A table of figures by name; names not in [`METRIC_COLUMNS`] are
+    /// refused, absent ones are None. The array `ss_rmse_axes` of journals
+    /// written before the columns had one name each reads as `ss_rmse_x`,
+    /// `ss_rmse_y`, `ss_rmse_theta`.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Entry {
+            Value(Option<f64>),
+            Axes([Option<f64>; 3]),
+        }
+        let by_name = BTreeMap::<String, Entry>::deserialize(d)?;
+        let mut row = RowMetrics([None; METRIC_COLUMNS.len()]);
+        for (name, entry) in by_name {
+            match (name.as_str(), entry) {
+                ("ss_rmse_axes", Entry::Axes([x, y, theta])) => {
+                    row.set(MetricId::SsRmseX, x);
+                    row.set(MetricId::SsRmseY, y);
+                    row.set(MetricId::SsRmseTheta, theta);
+                }
+                (_, Entry::Value(v)) => {
+                    let column = METRIC_COLUMNS
+                        .iter()
+                        .find(|c| c.name == name)
+                        .ok_or_else(|| serde::de::Error::unknown_field(&name, &METRIC_NAMES))?;
+                    row.set(column.id, v);
+                }
+                (_, Entry::Axes(_)) => {
+                    return Err(serde::de::Error::custom(format!(
+                        "`{name}` must be a number or null"
+                    )));
+                }
+            }
+        }
+        Ok(row)
     }
 }
 
@@ -247,8 +209,7 @@ pub fn rows_csv(rows: &[SweepRow], keys: &[String]) -> String {
         .map(String::from)
         .to_vec();
     header.extend(keys.iter().cloned());
-    let metric_names = RowMetrics::from_metrics(&Metrics::default(), None, 1.0).columns();
-    header.extend(metric_names.iter().map(|(name, _)| name.to_string()));
+    header.extend(METRIC_COLUMNS.iter().map(|c| c.name.to_string()));
     w.write_record(&header).expect("in memory");
     for r in rows {
         let mut record = vec![
@@ -259,11 +220,11 @@ pub fn rows_csv(rows: &[SweepRow], keys: &[String]) -> String {
         ];
         record.extend(
             keys.iter()
-                .map(|k| Cell::Number(r.parameters.get(k).copied()).text()),
+                .map(|k| csv_cell(r.parameters.get(k).copied(), false)),
         );
         match &r.metrics {
-            Some(m) => record.extend(m.columns().iter().map(|(_, cell)| cell.text())),
-            None => record.extend(std::iter::repeat_n(String::new(), metric_names.len())),
+            Some(m) => record.extend(m.csv_cells()),
+            None => record.extend(std::iter::repeat_n(String::new(), METRIC_COLUMNS.len())),
         }
         w.write_record(&record).expect("in memory");
     }

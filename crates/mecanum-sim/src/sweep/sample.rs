@@ -15,6 +15,7 @@ use rand_distr::StandardNormal;
 
 use crate::controllers::ControllerId;
 use crate::feasibility::reference_torque_margin;
+use crate::metric_columns::MetricId;
 use crate::runner::{RunError, RunSettings, run_scenario_with};
 use crate::scenario::Scenario;
 use crate::sweep::path::set_number;
@@ -100,14 +101,18 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> Sweep
         settings.t_end,
     ));
     let with_margin = |mut m: RowMetrics| {
-        m.reference_torque_margin = reference_margin;
+        m.set(MetricId::ReferenceTorqueMargin, reference_margin);
         m
     };
     match run_scenario_with(&scenario, kind, &settings) {
         Ok(r) => {
             let metrics = with_margin(RowMetrics::from_metrics(&r.metrics, None, eta_inf));
-            let margin = metrics.bound_margin.unwrap_or(f64::NEG_INFINITY);
-            let widened = metrics.max_widening_ratio.is_some_and(|w| w > 1.0);
+            let margin = metrics
+                .get(MetricId::BoundMargin)
+                .unwrap_or(f64::NEG_INFINITY);
+            let widened = metrics
+                .get(MetricId::MaxWideningRatio)
+                .is_some_and(|w| w > 1.0);
             if margin > 0.0 {
                 row(RunStatus::Ok, None, Some(metrics))
             } else if widened {
@@ -115,7 +120,7 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> Sweep
                     RunStatus::Widened,
                     Some(format!(
                         "finished inside its own funnel only by widening it (up to {:.3}x): the prescribed funnel was left (min eta - |e| = {margin:.3e})",
-                        metrics.max_widening_ratio.unwrap_or(1.0)
+                        metrics.get(MetricId::MaxWideningRatio).unwrap_or(1.0)
                     )),
                     Some(metrics),
                 )

@@ -9,6 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::controllers::ControllerId;
+use crate::metric_columns::{METRIC_COLUMNS, MetricColumn, MetricId, Style, Summary};
 
 use crate::sweep::row::{RunStatus, SweepRow};
 
@@ -81,25 +82,47 @@ pub struct ControllerSummary {
     pub diverged: usize,
     /// Samples that were not valid scenarios.
     pub invalid: usize,
-    /// Steady-state RMSE.
-    pub ss_rmse: Quantiles,
-    /// Settle time, s.
-    pub settle_time: Quantiles,
-    /// Largest commanded wheel torque, N m.
-    pub max_abs_tau_cmd: Quantiles,
-    /// Torque variation rate, N m/s.
-    pub chattering_tv_rate: Quantiles,
-    /// `max rho/eta` over the finished runs (successful or widened).
-    pub max_widening_ratio: Quantiles,
-    /// Time widened, s, over the finished runs.
-    pub time_widened: Quantiles,
+    /// The quantiles of each figure whose column asks for them
+    /// ([`MetricColumn::summary`]), by the column's name.
+    #[serde(flatten)]
+    pub quantiles: FigureQuantiles,
+}
+
+/// Quantiles per figure, in column order; in JSON a table keyed by the
+/// columns' names.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FigureQuantiles(pub Vec<(MetricId, Quantiles)>);
+
+impl FigureQuantiles {
+    /// The quantiles of figure `id`, if summarised.
+    pub fn get(&self, id: MetricId) -> Option<&Quantiles> {
+        self.0.iter().find(|(m, _)| *m == id).map(|(_, q)| q)
+    }
+}
+
+impl Serialize for FigureQuantiles {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_map(self.0.iter().map(|(id, q)| (id.name(), q)))
+    }
+}
+
+impl<'de> Deserialize<'de> for FigureQuantiles {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let by_name = std::collections::BTreeMap::<String, Quantiles>::deserialize(d)?;
+        Ok(FigureQuantiles(
+            METRIC_COLUMNS
+                .iter()
+                .filter_map(|c| by_name.get(c.name).map(|q| (c.id, *q)))
+                .collect(),
+        ))
+    }
 }
 
 /// True if the run finished with the steady state within `eta_inf` on every axis.
 fn within(r: &SweepRow) -> bool {
     r.metrics
         .as_ref()
-        .and_then(|m| m.ss_max_abs_over_eta_inf)
+        .and_then(|m| m.get(MetricId::SsMaxAbsOverEtaInf))
         .is_some_and(|v| v <= 1.0)
 }
 
@@ -107,7 +130,7 @@ fn within(r: &SweepRow) -> bool {
 fn trackable(r: &SweepRow) -> bool {
     r.metrics
         .as_ref()
-        .and_then(|m| m.reference_torque_margin)
+        .and_then(|m| m.get(MetricId::ReferenceTorqueMargin))
         .is_some_and(|v| v > 0.0)
 }
 
@@ -124,21 +147,20 @@ pub fn summarize(rows: &[SweepRow], controllers: &[ControllerId]) -> Vec<Control
                 .filter(|r| matches!(r.status, RunStatus::Ok | RunStatus::Widened))
                 .collect();
             let count = |s: RunStatus| mine.iter().filter(|r| r.status == s).count();
-            let of_finished = |f: fn(&crate::sweep::row::RowMetrics) -> Option<f64>| {
-                Quantiles::of(
-                    finished
+            let quantiles = |c: &MetricColumn| -> Option<(MetricId, Quantiles)> {
+                let values = match c.summary {
+                    Summary::None => return None,
+                    Summary::Succeeded { absent } => ok
                         .iter()
-                        .filter_map(|r| r.metrics.as_ref().and_then(f))
-                        .collect(),
-                )
-            };
-            let figure = |f: fn(&crate::sweep::row::RowMetrics) -> Option<f64>, none: f64| {
-                Quantiles::of(
-                    ok.iter()
                         .filter_map(|r| r.metrics.as_ref())
-                        .map(|m| f(m).unwrap_or(none))
+                        .map(|m| m.get(c.id).unwrap_or(absent))
                         .collect(),
-                )
+                    Summary::Finished => finished
+                        .iter()
+                        .filter_map(|r| r.metrics.as_ref().and_then(|m| m.get(c.id)))
+                        .collect(),
+                };
+                Some((c.id, Quantiles::of(values)))
             };
             ControllerSummary {
                 controller: *c,
@@ -159,25 +181,21 @@ pub fn summarize(rows: &[SweepRow], controllers: &[ControllerId]) -> Vec<Control
                 funnel_violated: count(RunStatus::FunnelViolated),
                 diverged: count(RunStatus::Diverged),
                 invalid: count(RunStatus::Invalid),
-                ss_rmse: figure(|m| m.ss_rmse, f64::NAN),
-                settle_time: figure(|m| m.settle_time, f64::INFINITY),
-                max_abs_tau_cmd: figure(|m| m.max_abs_tau_cmd, f64::NAN),
-                chattering_tv_rate: figure(|m| m.chattering_tv_rate, f64::NAN),
-                max_widening_ratio: of_finished(|m| m.max_widening_ratio),
-                time_widened: of_finished(|m| m.time_widened),
+                quantiles: FigureQuantiles(METRIC_COLUMNS.iter().filter_map(quantiles).collect()),
             }
         })
         .collect()
 }
 
-fn cell(v: Option<f64>, digits: usize) -> String {
-    v.map(|v| format!("{v:.digits$e}"))
-        .unwrap_or_else(|| "-".into())
-}
-
-fn seconds(v: Option<f64>) -> String {
-    v.map(|v| format!("{v:.2}"))
-        .unwrap_or_else(|| "never".into())
+/// A quantile in the summary table: a time to 0.01 s (`never` if absent),
+/// anything else in scientific notation with 2 decimals (`-` if absent).
+fn quantile_cell(v: Option<f64>, style: Style) -> String {
+    match (v, style) {
+        (Some(v), Style::Time) => format!("{v:.2}"),
+        (None, Style::Time) => "never".into(),
+        (Some(v), _) => format!("{v:.2e}"),
+        (None, _) => "-".into(),
+    }
 }
 
 /// The summary as Markdown.
@@ -188,20 +206,23 @@ pub fn summary_markdown(
 ) -> String {
     let mut out = format!("# {title}\n\n");
     out.push_str("Success = reached the horizon with the error inside the prescribed (FXAFC-G) funnel throughout. Widened = reached the horizon inside the controller's own funnel only by widening it (FXAFC-GS), so the prescribed funnel was left. Within eta_inf = finished (successful or widened) with the steady-state max |e| <= eta_inf on every axis, as a share of all runs, and of the trackable runs: those whose reference the drives can follow at all over the steady-state window (a positive reference torque margin; `mecanum check` explains it). Quantiles of ss_rmse, settle time, torque and TV rate over the successful runs, of the widening over the finished runs (p05 / p50 / p95 / max).\n\n");
-    out.push_str("| controller | runs | success | widened | funnel violated | diverged | invalid | within eta_inf | trackable | within eta_inf, trackable | ss_rmse | settle time (s) | max abs tau_cmd (N m) | TV rate (N m/s) | max rho/eta | time widened (s) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    let summarised: Vec<&MetricColumn> = METRIC_COLUMNS
+        .iter()
+        .filter(|c| c.summary != Summary::None)
+        .collect();
+    let mut header = String::from(
+        "| controller | runs | success | widened | funnel violated | diverged | invalid | within eta_inf | trackable | within eta_inf, trackable |",
+    );
+    for c in &summarised {
+        header.push_str(&format!(" {} |", c.header_with_unit()));
+    }
+    out.push_str(&header);
+    out.push('\n');
+    out.push_str(&"|---".repeat(10 + summarised.len()));
+    out.push_str("|\n");
     for s in summaries {
-        let q = |q: &Quantiles| {
-            format!(
-                "{} / {} / {} / {}",
-                cell(q.p05, 2),
-                cell(q.p50, 2),
-                cell(q.p95, 2),
-                cell(q.max, 2)
-            )
-        };
-        let t = &s.settle_time;
         out.push_str(&format!(
-            "| {} | {} | {:.1}% | {} | {} | {} | {} | {:.1}% | {} | {:.1}% | {} | {} / {} / {} / {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {:.1}% | {} | {} | {} | {} | {:.1}% | {} | {:.1}% |",
             s.controller,
             s.runs,
             100.0 * s.success_rate,
@@ -212,16 +233,17 @@ pub fn summary_markdown(
             100.0 * s.within_eta_inf as f64 / s.runs.max(1) as f64,
             s.trackable,
             100.0 * s.trackable_within_eta_inf as f64 / s.trackable.max(1) as f64,
-            q(&s.ss_rmse),
-            seconds(t.p05),
-            seconds(t.p50),
-            seconds(t.p95),
-            seconds(t.max),
-            q(&s.max_abs_tau_cmd),
-            q(&s.chattering_tv_rate),
-            q(&s.max_widening_ratio),
-            q(&s.time_widened),
         ));
+        for c in &summarised {
+            let cells = match s.quantiles.get(c.id) {
+                Some(q) => [q.p05, q.p50, q.p95, q.max]
+                    .map(|v| quantile_cell(v, c.style))
+                    .join(" / "),
+                None => "-".into(),
+            };
+            out.push_str(&format!(" {cells} |"));
+        }
+        out.push('\n');
     }
     out.push_str(&failures_by_reason(failures));
     if !failures.is_empty() {
