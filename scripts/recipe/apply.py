@@ -48,8 +48,8 @@ def metric(root: pathlib.Path) -> None:
            "    pub peak_wheel_speed: f64,\n")
     insert(metrics, "pub struct MetricsAccumulator {\n", "    peak_wheel_speed: f64,\n")
     insert(metrics, "        MetricsAccumulator {\n", "            peak_wheel_speed: 0.0,\n")
-    insert(metrics, "    pub fn push(&mut self, step: &StepSample) {\n",
-           "        for w in step.wheel_speeds {\n"
+    insert(metrics, "    pub fn push(&mut self, step: &StepSample<'_>) {\n",
+           "        for w in step.wheel_speeds() {\n"
            "            self.peak_wheel_speed = self.peak_wheel_speed.max(w.abs());\n"
            "        }\n")
     insert(metrics, "            torque: TorqueMetrics {\n",
@@ -57,7 +57,7 @@ def metric(root: pathlib.Path) -> None:
     columns = root / "crates/mecanum-sim/src/metric_columns.rs"
     insert(columns, "        |s| s.stopped_at;\n",
            "    /// Largest wheel speed.\n"
-           "    PeakWheelSpeed = \"peak_wheel_speed\", \"peak wheel speed\", Unit::WheelSpeed, Style::Fixed(2),\n"
+           "    PeakWheelSpeed = \"peak_wheel_speed\", \"peak wheel speed\", Unit::AngularSpeed, Style::Fixed(2),\n"
            "        headline: false, steady: false, summary: Summary::None,\n"
            "        |s| Some(s.metrics.torque.peak_wheel_speed);\n")
 

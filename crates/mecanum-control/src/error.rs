@@ -97,12 +97,15 @@ pub enum ParameterError {
         /// 0-based index of the first centre not above its predecessor.
         index: usize,
     },
-    /// A fuzzy set narrower than [`crate::fuzzy::MIN_SPREAD`].
+    /// A fuzzy set narrower than the narrowest supported (the fuzzy
+    /// basis's `MIN_SPREAD`).
     FuzzySpread {
         /// Input index.
         input: usize,
         /// The spread given.
         value: f64,
+        /// The narrowest spread supported.
+        min: f64,
     },
     /// The full rule grid is larger than supported.
     FuzzyRuleCount {
@@ -140,6 +143,8 @@ pub enum ParameterError {
 }
 
 impl fmt::Display for ParameterError {
+    /// One message per variant, naming the value and what is allowed (the
+    /// function is as long as the enum has variants).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             ParameterError::NotPositive { name, value } => {
@@ -210,11 +215,11 @@ impl fmt::Display for ParameterError {
                 "fuzzy input {input}: centre {index} is not above centre {}; the centres must be strictly increasing (one set per distinct centre)",
                 index.saturating_sub(1)
             ),
-            ParameterError::FuzzySpread { input, value } => write!(
+            ParameterError::FuzzySpread { input, value, min } => write!(
                 f,
                 "fuzzy input {input}: spread {} is below {}; narrower sets are steps, not Gaussians, and their memberships underflow",
                 Num(value),
-                Num(crate::fuzzy::MIN_SPREAD)
+                Num(min)
             ),
             ParameterError::FuzzyRuleCount { rules, max } => write!(
                 f,

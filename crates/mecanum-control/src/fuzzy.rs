@@ -125,7 +125,11 @@ impl MembershipSets {
         for &s in spreads {
             crate::error::require_positive("fuzzy spread", s)?;
             if s < MIN_SPREAD {
-                return Err(ParameterError::FuzzySpread { input, value: s });
+                return Err(ParameterError::FuzzySpread {
+                    input,
+                    value: s,
+                    min: MIN_SPREAD,
+                });
             }
         }
         Ok(())
@@ -904,7 +908,8 @@ mod tests {
             MembershipSets::new(3, &[0.0], &[1e-300]),
             Err(ParameterError::FuzzySpread {
                 input: 3,
-                value: 1e-300
+                value: 1e-300,
+                min: MIN_SPREAD
             })
         );
         assert!(MembershipSets::new(3, &[0.0], &[MIN_SPREAD]).is_ok());

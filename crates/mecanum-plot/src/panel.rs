@@ -5,6 +5,7 @@ use std::sync::Once;
 
 use mecanum_sim::writers::write_atomic;
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 /// One line of a panel.
@@ -298,75 +299,103 @@ impl Panel {
             .y_desc(&self.y_label)
             .label_style(("sans-serif", 13))
             .axis_desc_style(("sans-serif", 14))
-            .y_label_formatter(&|v| {
-                if log {
-                    let x = 10f64.powf(*v);
-                    if (1e-3..1e4).contains(&x) {
-                        format_tick(x)
-                    } else {
-                        format!("{x:.0e}")
-                    }
-                } else {
-                    format_tick(*v)
-                }
-            })
+            .y_label_formatter(&|v| y_tick(*v, log))
             .x_label_formatter(&|v| format_tick(*v))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(|e| e.to_string())?;
         for s in &self.series {
-            let color = s.color;
-            // Clip to the x range so zoomed panels do not draw outside; on a
-            // log axis, break the line where a value is <= 0.
-            let runs = axis_runs(&s.points, log, (x0, x1));
-            let drawn = if s.markers {
-                let size = s.width.max(2);
-                chart
-                    .draw_series(
-                        runs.into_iter()
-                            .flatten()
-                            .map(|p| Circle::new(p, size, color.mix(0.7).filled())),
-                    )
-                    .map_err(|e| e.to_string())?
-            } else {
-                let pieces: Vec<Vec<(f64, f64)>> = if s.dashed {
-                    runs.iter()
-                        .flat_map(|r| dashes(r, (x1 - x0, y1 - y0)))
-                        .collect()
-                } else {
-                    runs
-                };
-                let style = color.stroke_width(s.width);
-                chart
-                    .draw_series(
-                        pieces
-                            .into_iter()
-                            .map(move |piece| PathElement::new(piece, style)),
-                    )
-                    .map_err(|e| e.to_string())?
-            };
-            if !s.label.is_empty() {
-                drawn.label(s.label.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(3))
-                });
-            }
+            draw_series(&mut chart, s, log, ((x0, x1), (y0, y1)))?;
         }
         if self.series.iter().any(|s| !s.label.is_empty()) {
-            chart
-                .configure_series_labels()
-                .position(match self.legend {
-                    Legend::UpperRight => SeriesLabelPosition::UpperRight,
-                    Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
-                    Legend::LowerRight => SeriesLabelPosition::LowerRight,
-                    Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
-                })
-                .label_font(("sans-serif", 13))
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(150, 150, 150))
-                .draw()
-                .map_err(|e| e.to_string())?;
+            self.draw_legend(&mut chart)?;
         }
         Ok(())
+    }
+}
+
+/// The chart of one panel: plotters' context on two `f64` axes.
+type Chart<'a, DB> =
+    plotters::chart::ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+impl Panel {
+    /// The legend of the labelled series, where [`Panel::legend`] puts it.
+    fn draw_legend<'a, DB: DrawingBackend + 'a>(
+        &self,
+        chart: &mut Chart<'a, DB>,
+    ) -> Result<(), String> {
+        chart
+            .configure_series_labels()
+            .position(match self.legend {
+                Legend::UpperRight => SeriesLabelPosition::UpperRight,
+                Legend::UpperLeft => SeriesLabelPosition::UpperLeft,
+                Legend::LowerRight => SeriesLabelPosition::LowerRight,
+                Legend::LowerLeft => SeriesLabelPosition::LowerLeft,
+            })
+            .label_font(("sans-serif", 13))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(150, 150, 150))
+            .draw()
+            .map_err(|e| e.to_string())
+    }
+}
+
+/// Draws one series (markers, a line or a dashed line), clipped to the x
+/// range so zoomed panels do not draw outside; on a log axis the line breaks
+/// where a value is <= 0. A labelled series gets a legend entry.
+fn draw_series<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    s: &Series,
+    log: bool,
+    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+) -> Result<(), String> {
+    let color = s.color;
+    let runs = axis_runs(&s.points, log, (x0, x1));
+    let drawn = if s.markers {
+        let size = s.width.max(2);
+        chart
+            .draw_series(
+                runs.into_iter()
+                    .flatten()
+                    .map(|p| Circle::new(p, size, color.mix(0.7).filled())),
+            )
+            .map_err(|e| e.to_string())?
+    } else {
+        let pieces: Vec<Vec<(f64, f64)>> = if s.dashed {
+            runs.iter()
+                .flat_map(|r| dashes(r, (x1 - x0, y1 - y0)))
+                .collect()
+        } else {
+            runs
+        };
+        let style = color.stroke_width(s.width);
+        chart
+            .draw_series(
+                pieces
+                    .into_iter()
+                    .map(move |piece| PathElement::new(piece, style)),
+            )
+            .map_err(|e| e.to_string())?
+    };
+    if !s.label.is_empty() {
+        drawn.label(s.label.clone()).legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(3))
+        });
+    }
+    Ok(())
+}
+
+/// A y tick: the value, or on a log axis `10^v` (in scientific notation
+/// outside 1e-3..1e4).
+fn y_tick(v: f64, log: bool) -> String {
+    if !log {
+        return format_tick(v);
+    }
+    let x = 10f64.powf(v);
+    if (1e-3..1e4).contains(&x) {
+        format_tick(x)
+    } else {
+        format!("{x:.0e}")
     }
 }
 

@@ -57,92 +57,12 @@ pub enum AblationError {
     },
 }
 
-/// The baseline and the five ablations of FXAFC-G, in the order of the table above.
+/// The baseline and the five ablations of FXAFC-G, then FXAFC-GS with and
+/// without its saturation awareness if the scenario configures it, in the
+/// order of the table above; each validated like a file.
 pub fn ablations(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
-    let g = fxafc_spec(base, ControllerId::FxafcG).ok_or(AblationError::NoFxafcG)?;
-    let mut out = Vec::new();
-    let mut run_variant = |name: &'static str,
-                           controller: ControllerId,
-                           change: String,
-                           edit: &dyn Fn(&mut Scenario)| {
-        let mut scenario = base.clone();
-        edit(&mut scenario);
-        out.push(Ablation {
-            name,
-            change,
-            controller,
-            scenario,
-        });
-    };
-    let saturation_aware = fxafc_spec(base, ControllerId::FxafcGs).cloned();
-    let mut variant = |name: &'static str, change: String, edit: &dyn Fn(&mut Scenario)| {
-        run_variant(name, ControllerId::FxafcG, change, edit)
-    };
-    variant("baseline", "none".into(), &|_| {});
-    variant(
-        "no-adaptation",
-        format!("lambda_f = 0 (was {})", g.gains.lambda_f),
-        &|s: &mut Scenario| fxafc_g(s).gains.lambda_f = 0.0,
-    );
-    let stsmc = base
-        .controllers
-        .get(ControllerId::Stsmc)
-        .and_then(ControllerSpec::parameters::<StsmcParameters>);
-    let linear = match stsmc.map(|s| s.observer) {
-        Some(Observer::Linear(eso)) => eso,
-        _ => LinearEso::PAPER,
-    };
-    let LinearEso { beta1, beta2 } = linear;
-    let linear = Observer::Linear(linear);
-    variant(
-        "linear-eso",
-        format!("FXESO -> linear ESO, beta1 = {beta1}, beta2 = {beta2}"),
-        &|s: &mut Scenario| fxafc_g(s).observer = linear,
-    );
-    let fxafc = fxafc_spec(base, ControllerId::Fxafc).map(|f| f.gains);
-    let transform_change = match &fxafc {
-        Some(f) => format!(
-            "no funnel, a_position = {:?}, b_position = {:?} (FXAFC's gains)",
-            f.a_position, f.b_position
-        ),
-        None => "no funnel".into(),
-    };
-    variant("no-transform", transform_change, &|s: &mut Scenario| {
-        let g = fxafc_g(s);
-        g.funnel = None;
-        if let Some(f) = &fxafc {
-            g.gains.a_position = f.a_position;
-            g.gains.b_position = f.b_position;
-        }
-    });
-    variant(
-        "observer-command",
-        "observer fed the unsaturated command".into(),
-        &|s: &mut Scenario| fxafc_g(s).observer_input = ObserverInput::Command,
-    );
-    variant(
-        "direction-preserving",
-        "torque vector scaled as a whole at the limit".into(),
-        &|s: &mut Scenario| s.actuator.saturation = SaturationMode::DirectionPreserving,
-    );
-    if let Some(gs) = saturation_aware {
-        run_variant(
-            "saturation-aware",
-            ControllerId::FxafcGs,
-            "FXAFC-GS as configured".into(),
-            &|_| {},
-        );
-        run_variant(
-            "saturation-aware-off",
-            ControllerId::FxafcG,
-            "FXAFC-GS's table run as FXAFC-G (no anti-windup, no widening)".into(),
-            &|s: &mut Scenario| {
-                let mut spec = gs.clone();
-                spec.saturation = None;
-                s.controllers.insert(ControllerSpec::FxafcG(spec));
-            },
-        );
-    }
+    let mut out = fxafc_g_variants(base)?;
+    out.extend(saturation_aware_variants(base));
     for a in &out {
         a.scenario
             .validate()
@@ -153,6 +73,108 @@ pub fn ablations(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
             })?;
     }
     Ok(out)
+}
+
+/// A variant of `base` run with `controller`: `edit` applied to a copy.
+fn variant(
+    base: &Scenario,
+    name: &'static str,
+    controller: ControllerId,
+    change: String,
+    edit: impl Fn(&mut Scenario),
+) -> Ablation {
+    let mut scenario = base.clone();
+    edit(&mut scenario);
+    Ablation {
+        name,
+        change,
+        controller,
+        scenario,
+    }
+}
+
+/// The baseline and FXAFC-G with one part changed at a time.
+fn fxafc_g_variants(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
+    let g = fxafc_spec(base, ControllerId::FxafcG).ok_or(AblationError::NoFxafcG)?;
+    let of_g = |name, change, edit: &dyn Fn(&mut Scenario)| {
+        variant(base, name, ControllerId::FxafcG, change, edit)
+    };
+    let stsmc = base
+        .controllers
+        .get(ControllerId::Stsmc)
+        .and_then(ControllerSpec::parameters::<StsmcParameters>);
+    let linear = match stsmc.map(|s| s.observer) {
+        Some(Observer::Linear(eso)) => eso,
+        _ => LinearEso::PAPER,
+    };
+    let LinearEso { beta1, beta2 } = linear;
+    let fxafc = fxafc_spec(base, ControllerId::Fxafc).map(|f| f.gains);
+    let transform_change = match &fxafc {
+        Some(f) => format!(
+            "no funnel, a_position = {:?}, b_position = {:?} (FXAFC's gains)",
+            f.a_position, f.b_position
+        ),
+        None => "no funnel".into(),
+    };
+    Ok(vec![
+        of_g("baseline", "none".into(), &|_| {}),
+        of_g(
+            "no-adaptation",
+            format!("lambda_f = 0 (was {})", g.gains.lambda_f),
+            &|s| fxafc_g(s).gains.lambda_f = 0.0,
+        ),
+        of_g(
+            "linear-eso",
+            format!("FXESO -> linear ESO, beta1 = {beta1}, beta2 = {beta2}"),
+            &|s| fxafc_g(s).observer = Observer::Linear(linear),
+        ),
+        of_g("no-transform", transform_change, &|s| {
+            let g = fxafc_g(s);
+            g.funnel = None;
+            if let Some(f) = &fxafc {
+                g.gains.a_position = f.a_position;
+                g.gains.b_position = f.b_position;
+            }
+        }),
+        of_g(
+            "observer-command",
+            "observer fed the unsaturated command".into(),
+            &|s| fxafc_g(s).observer_input = ObserverInput::Command,
+        ),
+        of_g(
+            "direction-preserving",
+            "torque vector scaled as a whole at the limit".into(),
+            &|s| s.actuator.saturation = SaturationMode::DirectionPreserving,
+        ),
+    ])
+}
+
+/// FXAFC-GS as configured, and its table run as FXAFC-G; none if the
+/// scenario has no FXAFC-GS table.
+fn saturation_aware_variants(base: &Scenario) -> Vec<Ablation> {
+    let Some(gs) = fxafc_spec(base, ControllerId::FxafcGs).cloned() else {
+        return Vec::new();
+    };
+    vec![
+        variant(
+            base,
+            "saturation-aware",
+            ControllerId::FxafcGs,
+            "FXAFC-GS as configured".into(),
+            |_| {},
+        ),
+        variant(
+            base,
+            "saturation-aware-off",
+            ControllerId::FxafcG,
+            "FXAFC-GS's table run as FXAFC-G (no anti-windup, no widening)".into(),
+            |s| {
+                let mut spec = gs.clone();
+                spec.saturation = None;
+                s.controllers.insert(ControllerSpec::FxafcG(spec));
+            },
+        ),
+    ]
 }
 
 /// The FXAFC-family table of controller `id`, if the scenario has it.

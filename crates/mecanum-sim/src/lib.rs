@@ -37,6 +37,7 @@ pub mod closed_loop;
 pub mod conditions;
 pub mod controllers;
 pub mod feasibility;
+pub mod input;
 pub mod metric_columns;
 pub mod metrics;
 pub mod path_reference;

@@ -41,6 +41,8 @@ pub enum Unit {
     Metres,
     /// Radians.
     Radians,
+    /// Radians per second (a wheel speed).
+    AngularSpeed,
     /// Newton metres (a wheel torque).
     Torque,
     /// Newton metres per second (a torque rate).
@@ -62,6 +64,7 @@ impl Unit {
             Unit::Pose => "m, rad",
             Unit::Metres => "m",
             Unit::Radians => "rad",
+            Unit::AngularSpeed => "rad/s",
             Unit::Torque => "N m",
             Unit::TorqueRate => "N m/s",
             Unit::TorqueSquaredTime => "N^2 m^2 s",

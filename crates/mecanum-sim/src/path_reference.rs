@@ -26,7 +26,7 @@ use mecanum_control::{AnyReference, Circle, ConstantPose, Lemniscate, Reference,
 use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use crate::scenario::{MAX_FILE_BYTES, ScenarioError, quoted, read_limited};
+use crate::input::{MAX_FILE_BYTES, ScenarioError, quoted, read_limited};
 use crate::spline::{Boundary, Knot, SplinePath};
 
 /// `[reference.table]`: poses from a CSV file.

@@ -25,7 +25,7 @@ use mecanum_control::{ControlEvaluation, Controller, Measurement, Reference};
 use nalgebra::{Vector3, Vector4};
 
 use super::recording::Recorder;
-use super::{Job, RunFailure, Sampling, StepSample};
+use super::{Job, RunError, RunFailure, Sampling, StepSample};
 use crate::actuator::Actuator;
 use crate::closed_loop::{DriveCommand, StageSample, drive_command};
 use crate::response::SimulationResponse;
@@ -84,6 +84,71 @@ impl<C: Controller> OdeSystem for HeldController<'_, C> {
     }
 }
 
+/// The controller's side of a sampled-data loop: its state, the sensor it
+/// reads, and forward Euler over the sampling period.
+struct SampledController<'a, C: Controller> {
+    controller: &'a C,
+    state: Vec<f64>,
+    euler: Euler<Vec<f64>>,
+    sensor: Sensor,
+    /// Plant steps per sample: `Ts = substeps dt`.
+    substeps: u64,
+}
+
+impl<C: Controller> SampledController<'_, C> {
+    /// One sample at step `k` (time `t`) with the plant in state `xp`: the
+    /// sensor's measurement, the controller's evaluation and command (17)
+    /// at the measured heading, and, unless `last`, the controller state
+    /// advanced over `Ts` by forward Euler with both held.
+    fn sample(
+        &mut self,
+        job: &Job<'_>,
+        xp: &[f64],
+        k: u64,
+        t: f64,
+        last: bool,
+    ) -> Result<(C::Evaluation, DriveCommand), RunError> {
+        let s = job.settings;
+        let control_error = |t, source| job.control_error(t, source);
+        let measured = self.sensor.sample(&job.plant.measure(xp));
+        let reference = job.reference.sample(t);
+        if k == 0 {
+            self.controller
+                .initialize(t, &reference, &measured, &mut self.state)
+                .map_err(|e| control_error(t, e))?;
+        }
+        let evaluation = self
+            .controller
+            .evaluate(t, &self.state, &reference, &measured)
+            .map_err(|e| control_error(t, e))?;
+        // (17) at the measured heading: the controller knows no other.
+        let heading = Heading::new(measured.pose.z);
+        let command = drive_command(
+            job.input_model,
+            &heading,
+            &evaluation.command(),
+            &s.actuator,
+        )
+        .map_err(|e| control_error(t, e))?;
+        if !last {
+            let mut state_equation = HeldController {
+                controller: self.controller,
+                evaluation: &evaluation,
+                measurement: &measured,
+                applied_input: &command.applied_input,
+            };
+            let period = s.time(self.substeps);
+            let Ok(()) = self
+                .euler
+                .step(&mut state_equation, t, period, &mut self.state);
+            let np = xp.len();
+            let next = s.time(k + self.substeps);
+            job.check_finite(self.controller, &self.state, np, np, next)?;
+        }
+        Ok((evaluation, command))
+    }
+}
+
 /// Runs the job in sampled-data mode.
 pub(crate) fn simulate_sampled<C: Controller>(
     job: &Job<'_>,
@@ -96,11 +161,8 @@ pub(crate) fn simulate_sampled<C: Controller>(
     let np = plant.dimension() + s.actuator.dimension();
     let nc = controller.state_dimension();
     let mut xp = vec![0.0; np];
-    let mut xc = vec![0.0; nc];
-    let mut euler = Euler::new(vec![0.0; nc]);
     plant.initial_state(&job.pose, &job.velocity, &mut xp[..plant.dimension()]);
     let mut rk4 = Rk4::new(std::array::from_fn(|_| vec![0.0; np]));
-    let mut sensor = Sensor::new(sampling.sensor, sampling.period);
     let mut drive = HeldInput {
         plant,
         actuator: s.actuator,
@@ -109,48 +171,22 @@ pub(crate) fn simulate_sampled<C: Controller>(
     };
     let steps = s.steps();
     let substeps = sampling.substeps(s.dt);
-    let ts = s.time(substeps);
-    let control_error = |t, source| job.control_error(t, source);
+    let mut sampled = SampledController {
+        controller,
+        state: vec![0.0; nc],
+        euler: Euler::new(vec![0.0; nc]),
+        sensor: Sensor::new(sampling.sensor, sampling.period),
+        substeps,
+    };
     // The latest sample, held between samples.
     let mut held = None;
     for k in 0..=steps {
         let t = s.time(k);
         if k % substeps == 0 {
-            let truth = plant.measure(&xp);
-            let measured = sensor.sample(&truth);
-            let reference = job.reference.sample(t);
-            if k == 0 {
-                if let Err(e) = controller.initialize(t, &reference, &measured, &mut xc) {
-                    return Err(recorder.fail(control_error(t, e)));
-                }
-            }
-            let evaluation = match controller.evaluate(t, &xc, &reference, &measured) {
-                Ok(ev) => ev,
-                Err(e) => return Err(recorder.fail(control_error(t, e))),
+            let (evaluation, command) = match sampled.sample(job, &xp, k, t, k == steps) {
+                Ok(sample) => sample,
+                Err(e) => return Err(recorder.fail(e)),
             };
-            // (17) at the measured heading: the controller knows no other.
-            let heading = Heading::new(measured.pose.z);
-            let command = match drive_command(
-                job.input_model,
-                &heading,
-                &evaluation.command(),
-                &s.actuator,
-            ) {
-                Ok(command) => command,
-                Err(e) => return Err(recorder.fail(control_error(t, e))),
-            };
-            if k < steps {
-                let mut state_equation = HeldController {
-                    controller,
-                    evaluation: &evaluation,
-                    measurement: &measured,
-                    applied_input: &command.applied_input,
-                };
-                let Ok(()) = euler.step(&mut state_equation, t, ts, &mut xc);
-                if let Err(e) = job.check_finite(controller, &xc, np, np, s.time(k + substeps)) {
-                    return Err(recorder.fail(e));
-                }
-            }
             drive.saturated = command.saturated;
             held = Some((evaluation, command));
         }

@@ -21,11 +21,11 @@ use mecanum_control::{PrescribedPerformance, RobotModel, RobotParameters};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-pub use controller_set::ControllerSet;
-pub use load::{
+pub use crate::input::{
     MAX_FILE_BYTES, ScenarioError, key_span, key_span_in, line_column, quoted, read_input_file,
     read_limited,
 };
+pub use controller_set::ControllerSet;
 pub use overrides::{OverrideError, parse_value};
 pub use suggest::with_suggestion;
 pub use validate::is_multiple;

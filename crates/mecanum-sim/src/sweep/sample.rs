@@ -15,7 +15,7 @@ use rand_distr::StandardNormal;
 
 use crate::controllers::ControllerId;
 use crate::feasibility::reference_torque_margin;
-use crate::metric_columns::MetricId;
+use crate::metric_columns::{MetricId, RunScore};
 use crate::runner::{RunError, RunSettings, run_scenario_with};
 use crate::scenario::Scenario;
 use crate::sweep::path::set_number;
@@ -94,70 +94,72 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> Sweep
     if let Err(message) = settings.check_step_count(sweep.max_steps) {
         return row(RunStatus::Invalid, Some(message), None);
     }
-    let eta_inf = settings.scoring_funnel.eta_inf;
     let reference_margin = Some(reference_torque_margin(
         &scenario,
         settings.steady_state_from.min(settings.t_end),
         settings.t_end,
     ));
-    let with_margin = |mut m: RowMetrics| {
-        m.set(MetricId::ReferenceTorqueMargin, reference_margin);
-        m
+    let figures = |metrics: &crate::Metrics, stopped_at| {
+        RowMetrics::of(&RunScore {
+            metrics,
+            stopped_at,
+            eta_inf: settings.scoring_funnel.eta_inf,
+            reference_torque_margin: reference_margin,
+        })
     };
     match run_scenario_with(&scenario, kind, &settings) {
         Ok(r) => {
-            let metrics = with_margin(RowMetrics::from_metrics(&r.metrics, None, eta_inf));
-            let margin = metrics
-                .get(MetricId::BoundMargin)
-                .unwrap_or(f64::NEG_INFINITY);
-            let widened = metrics
-                .get(MetricId::MaxWideningRatio)
-                .is_some_and(|w| w > 1.0);
-            if margin > 0.0 {
-                row(RunStatus::Ok, None, Some(metrics))
-            } else if widened {
-                row(
-                    RunStatus::Widened,
-                    Some(format!(
-                        "finished inside its own funnel only by widening it (up to {:.3}x): the prescribed funnel was left (min eta - |e| = {margin:.3e})",
-                        metrics.get(MetricId::MaxWideningRatio).unwrap_or(1.0)
-                    )),
-                    Some(metrics),
-                )
-            } else {
-                row(
-                    RunStatus::FunnelViolated,
-                    Some(format!(
-                        "the error left the FXAFC-G funnel (min eta - |e| = {margin:.3e})"
-                    )),
-                    Some(metrics),
-                )
-            }
+            let metrics = figures(&r.metrics, None);
+            let (status, reason) = finished_status(&metrics);
+            row(status, reason, Some(metrics))
         }
         Err(f) => {
-            let (status, t) = match &f.error {
-                RunError::Control {
-                    source: ControlError::FunnelViolated { .. },
-                    t,
-                    ..
-                } => (RunStatus::FunnelViolated, *t),
-                RunError::Control { t, .. } | RunError::Diverged { t, .. } => {
-                    (RunStatus::Diverged, *t)
-                }
-                // Sweeps keep no trace, so nothing is written during a run.
-                RunError::Output { t, .. } | RunError::Cancelled { t, .. } => {
-                    (RunStatus::Diverged, *t)
-                }
-            };
+            let (status, t) = stopped_status(&f.error);
             row(
                 status,
                 Some(f.error.to_string()),
-                Some(with_margin(RowMetrics::from_metrics(
-                    &f.partial.metrics,
-                    Some(t),
-                    eta_inf,
-                ))),
+                Some(figures(&f.partial.metrics, Some(t))),
             )
         }
+    }
+}
+
+/// How a run that reached the horizon ended: inside the prescribed funnel
+/// (`ok`), inside its own only by widening it, or outside the prescribed one.
+fn finished_status(metrics: &RowMetrics) -> (RunStatus, Option<String>) {
+    let margin = metrics
+        .get(MetricId::BoundMargin)
+        .unwrap_or(f64::NEG_INFINITY);
+    let widening = metrics.get(MetricId::MaxWideningRatio).unwrap_or(1.0);
+    if margin > 0.0 {
+        (RunStatus::Ok, None)
+    } else if widening > 1.0 {
+        (
+            RunStatus::Widened,
+            Some(format!(
+                "finished inside its own funnel only by widening it (up to {widening:.3}x): the prescribed funnel was left (min eta - |e| = {margin:.3e})"
+            )),
+        )
+    } else {
+        (
+            RunStatus::FunnelViolated,
+            Some(format!(
+                "the error left the FXAFC-G funnel (min eta - |e| = {margin:.3e})"
+            )),
+        )
+    }
+}
+
+/// How a run that stopped early ended, and when.
+fn stopped_status(error: &RunError) -> (RunStatus, f64) {
+    match error {
+        RunError::Control {
+            source: ControlError::FunnelViolated { .. },
+            t,
+            ..
+        } => (RunStatus::FunnelViolated, *t),
+        RunError::Control { t, .. } | RunError::Diverged { t, .. } => (RunStatus::Diverged, *t),
+        // Sweeps keep no trace, so nothing is written during a run.
+        RunError::Output { t, .. } | RunError::Cancelled { t, .. } => (RunStatus::Diverged, *t),
     }
 }

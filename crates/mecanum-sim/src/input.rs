@@ -1,0 +1,190 @@
+//! Reading the files a run takes (scenarios, sweep files, reference
+//! tables, torque logs): the size limit, and errors located at
+//! file:line:col with the key path and the source text. Below every module
+//! that reads files, so none of them imports another for these.
+
+use std::ops::Range;
+use std::path::Path;
+
+/// The largest scenario or sweep file read (the parser holds it in memory).
+pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
+
+/// A scenario problem, located in its file: `file:line:col: `key`: message`,
+/// or `file: message` for a problem of the whole file (no position, no key).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{}: {}", self.location(), self.keyed_message())]
+pub struct ScenarioError {
+    /// The file (or `<string>`).
+    pub file: String,
+    /// 1-based line (0 if unknown).
+    pub line: usize,
+    /// 1-based column (0 if unknown).
+    pub column: usize,
+    /// The dotted key path, e.g. `controllers.fxafc-g.observer.fxeso.k_d`.
+    pub key: String,
+    /// What is wrong and what is allowed.
+    pub message: String,
+    /// Byte span in the source, if known.
+    pub span: Option<Range<usize>>,
+    /// The source text, for reports.
+    pub source_text: String,
+}
+
+impl ScenarioError {
+    /// An error at a byte span of `text` (line and column computed from it).
+    pub fn at(
+        file: &str,
+        text: &str,
+        key: &str,
+        message: String,
+        span: Option<Range<usize>>,
+    ) -> Self {
+        let (line, column) = span
+            .as_ref()
+            .map(|s| line_column(text, s.start))
+            .unwrap_or((0, 0));
+        ScenarioError {
+            file: file.to_string(),
+            line,
+            column,
+            key: key.to_string(),
+            message,
+            span,
+            source_text: text.to_string(),
+        }
+    }
+
+    /// An error about a file as a whole (unreadable, too large).
+    pub fn whole_file(file: &str, message: String) -> Self {
+        ScenarioError::at(file, "", "", message, None)
+    }
+
+    /// `file:line:col`, or `file` alone when there is no position.
+    pub fn location(&self) -> String {
+        if self.line == 0 {
+            self.file.clone()
+        } else {
+            format!("{}:{}:{}", self.file, self.line, self.column)
+        }
+    }
+
+    /// `` `key`: message ``, or the message alone when there is no key.
+    pub fn keyed_message(&self) -> String {
+        if self.key.is_empty() {
+            self.message.clone()
+        } else {
+            format!("`{}`: {}", self.key, self.message)
+        }
+    }
+}
+
+/// The most characters of an input quoted in a message.
+pub const QUOTED_CHARS: usize = 40;
+
+/// Text from an input, for a message: quoted, and cut at [`QUOTED_CHARS`]
+/// characters (`"abc..."`), so a huge cell or name gives a short message.
+pub fn quoted(text: &str) -> String {
+    let mut out: String = text.chars().take(QUOTED_CHARS).collect();
+    if text.chars().nth(QUOTED_CHARS).is_some() {
+        out.push_str("...");
+    }
+    format!("{out:?}")
+}
+
+/// Reads a scenario or sweep file, refusing files over [`MAX_FILE_BYTES`].
+/// The limit is applied while reading, so a device or a pipe that never ends
+/// (`/dev/zero`) is refused after [`MAX_FILE_BYTES`] bytes too.
+pub fn read_input_file(path: &Path) -> Result<String, ScenarioError> {
+    read_limited(path, MAX_FILE_BYTES, "scenario and sweep files")
+}
+
+/// Reads at most `limit` bytes of a UTF-8 text file; more is an error that
+/// names `what` is limited.
+pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<String, ScenarioError> {
+    use std::io::Read;
+    let file = path.display().to_string();
+    let cannot =
+        |e: std::io::Error| ScenarioError::whole_file(&file, format!("cannot read the file: {e}"));
+    if path.is_dir() {
+        return Err(ScenarioError::whole_file(
+            &file,
+            "is a directory, not a file".into(),
+        ));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .map_err(cannot)?
+        .take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if bytes.len() as u64 > limit {
+        return Err(ScenarioError::whole_file(
+            &file,
+            format!("the file has more than {limit} bytes; {what} are at most {limit} bytes"),
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        ScenarioError::whole_file(
+            &file,
+            format!(
+                "cannot read the file: it is not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })
+}
+
+/// 1-based line and column of a byte offset.
+pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before
+        .rsplit('\n')
+        .next()
+        .map(|l| l.chars().count())
+        .unwrap_or(0)
+        + 1;
+    (line, column)
+}
+
+/// The byte span of a dotted key path (`a.b[2].c`) in TOML text, if present;
+/// falls back to the nearest enclosing key that is present.
+pub fn key_span(text: &str, path: &str) -> Option<Range<usize>> {
+    let mut parts: Vec<(&str, Option<usize>)> = Vec::new();
+    for seg in path.split('.').filter(|s| !s.is_empty()) {
+        match seg.split_once('[') {
+            Some((name, idx)) => parts.push((name, idx.trim_end_matches(']').parse().ok())),
+            None => parts.push((seg, None)),
+        }
+    }
+    key_span_in(text, &parts)
+}
+
+/// [`key_span`] for a path given as (key, optional array index) segments, so
+/// a key may itself contain dots (a quoted TOML key like `"simulation.t_end"`).
+pub fn key_span_in(text: &str, parts: &[(&str, Option<usize>)]) -> Option<Range<usize>> {
+    use toml::de::{DeTable, DeValue};
+    let doc = DeTable::parse(text).ok()?;
+    let mut table = doc.get_ref();
+    let mut best: Option<Range<usize>> = None;
+    for &(name, index) in parts {
+        let Some((key, value)) = table.iter().find(|(k, _)| k.get_ref().as_ref() == name) else {
+            return best;
+        };
+        best = Some(key.span());
+        let mut value = value;
+        if let Some(i) = index {
+            if let DeValue::Array(a) = value.get_ref() {
+                if let Some(v) = a.get(i) {
+                    best = Some(v.span());
+                    value = v;
+                }
+            }
+        }
+        match value.get_ref() {
+            DeValue::Table(t) => table = t,
+            _ => return best,
+        }
+    }
+    best
+}
