@@ -230,3 +230,49 @@ pub fn rows_csv(rows: &[SweepRow], keys: &[String]) -> String {
     }
     String::from_utf8(w.into_inner().expect("in memory")).expect("utf-8")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn figures() -> RowMetrics {
+        let mut m = Metrics::default();
+        m.overall.ss_rmse = 1.5e-3;
+        m.axes[1].ss_rmse = 2e-3;
+        m.steps = 30_000;
+        RowMetrics::from_metrics(&m, Some(4.25), 0.01)
+    }
+
+    #[test]
+    fn a_row_reads_back_the_same_with_counts_as_integers() {
+        let row = figures();
+        let json = serde_json::to_string(&row).unwrap();
+        assert!(json.contains("\"steps\":30000,"), "{json}");
+        assert!(json.starts_with("{\"rmse\":"), "{json}");
+        assert_eq!(serde_json::from_str::<RowMetrics>(&json).unwrap(), row);
+    }
+
+    /// A journal written before a figure had a column resumes: the figure
+    /// is None, and the old `ss_rmse_axes` array reads as its three columns.
+    #[test]
+    fn an_older_journal_row_reads_with_absent_figures_as_none() {
+        let old = r#"{"rmse":0.5,"ss_rmse_axes":[1e-3,2e-3,null],"steps":10}"#;
+        let row: RowMetrics = serde_json::from_str(old).unwrap();
+        assert_eq!(row.get(MetricId::Rmse), Some(0.5));
+        assert_eq!(row.get(MetricId::SsRmseY), Some(2e-3));
+        assert_eq!(row.get(MetricId::SsRmseTheta), None);
+        assert_eq!(row.get(MetricId::ChatteringTvRate), None);
+        assert_eq!(row.get(MetricId::Steps), Some(10.0));
+        let unknown = serde_json::from_str::<RowMetrics>(r#"{"rmse_typo":1.0}"#).unwrap_err();
+        assert!(unknown.to_string().contains("rmse_typo"), "{unknown}");
+    }
+
+    #[test]
+    fn csv_cells_follow_the_columns() {
+        let cells: Vec<String> = figures().csv_cells().collect();
+        assert_eq!(cells.len(), METRIC_COLUMNS.len());
+        assert_eq!(cells[MetricId::Steps as usize], "30000");
+        assert_eq!(cells[MetricId::StoppedAt as usize], "4.25e0");
+        assert_eq!(cells[MetricId::ReferenceTorqueMargin as usize], "");
+    }
+}
