@@ -36,7 +36,10 @@ pub struct Controller {
 
 fn vector3(values: &[f64], what: &str) -> PyResult<Vector3<f64>> {
     match values {
-        [a, b, c] => Ok(Vector3::new(*a, *b, *c)),
+        [a, b, c] if values.iter().all(|v| v.is_finite()) => Ok(Vector3::new(*a, *b, *c)),
+        [_, _, _] => Err(PyValueError::new_err(format!(
+            "{what} must be finite, got {values:?}"
+        ))),
         _ => Err(PyValueError::new_err(format!(
             "{what} must have 3 entries, got {}",
             values.len()
@@ -59,6 +62,9 @@ fn rows<const R: usize>(value: &Bound<'_, PyAny>, what: &str) -> PyResult<[Vecto
     }
     let a: PyReadonlyArray2<'_, f64> = array.extract()?;
     let v = a.as_array();
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(PyValueError::new_err(format!("{what} must be finite")));
+    }
     Ok(std::array::from_fn(|i| {
         Vector3::new(v[[i, 0]], v[[i, 1]], v[[i, 2]])
     }))
@@ -95,6 +101,31 @@ fn control_error(e: mecanum_control::ControlError) -> PyErr {
     PyRuntimeError::new_err(e.to_string())
 }
 
+/// `value` if it is a finite number, else `ValueError` naming `what`.
+fn finite(value: f64, what: &str) -> PyResult<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{what} must be a finite number, got {value}"
+        )))
+    }
+}
+
+/// The longest step `Controller.step` takes, s: a sample period, not a horizon.
+const MAX_STEP: f64 = 1.0;
+
+/// `dt` if `0 < dt <= MAX_STEP`, else `ValueError`.
+fn step_length(dt: f64) -> PyResult<f64> {
+    if dt.is_finite() && dt > 0.0 && dt <= MAX_STEP {
+        Ok(dt)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "dt must be > 0 and at most {MAX_STEP} s (a sample period), got {dt}"
+        )))
+    }
+}
+
 impl Controller {
     /// `evaluate` at `(t, state)`, kept for `state_derivative`.
     fn evaluate_at(
@@ -104,6 +135,7 @@ impl Controller {
         reference: &Bound<'_, PyAny>,
         measurement: &Bound<'_, PyAny>,
     ) -> PyResult<AnyEvaluation> {
+        finite(t, "t")?;
         self.check_state(state.len())?;
         let (r, m) = (reference_of(reference)?, measurement_of(measurement)?);
         let ev = self
@@ -165,7 +197,7 @@ impl Controller {
 
     /// The scenario's reference at `t`: `[pose, velocity, acceleration]` (3, 3).
     fn reference<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let r = self.reference.sample(t);
+        let r = self.reference.sample(finite(t, "t")?);
         PyArray2::from_vec2(
             py,
             &[
@@ -186,6 +218,7 @@ impl Controller {
         reference: &Bound<'_, PyAny>,
         measurement: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        finite(t0, "t0")?;
         let (r, m) = (reference_of(reference)?, measurement_of(measurement)?);
         let mut state = vec![0.0; self.inner.state_dimension()];
         self.inner
@@ -219,6 +252,7 @@ impl Controller {
         state: PyReadonlyArray1<'_, f64>,
         applied_input: Option<PyReadonlyArray1<'_, f64>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        finite(t, "t")?;
         let state = state.as_slice()?;
         self.check_state(state.len())?;
         let (Some(ev), Some(m)) = (self.last, self.last_measurement) else {
@@ -244,6 +278,7 @@ impl Controller {
         measurement: &Bound<'_, PyAny>,
         applied_input: Option<PyReadonlyArray1<'_, f64>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let dt = step_length(dt)?;
         let state = state.as_slice_mut()?;
         let ev = self.evaluate_at(t, state, reference, measurement)?;
         let m = self.last_measurement.expect("set by evaluate_at");
@@ -251,6 +286,17 @@ impl Controller {
         self.scratch.resize(state.len(), 0.0);
         self.inner
             .state_derivative(t, state, &ev, &m, &applied, &mut self.scratch);
+        // The state is written only if every new entry is finite.
+        if let Some(i) = state
+            .iter()
+            .zip(&self.scratch)
+            .position(|(x, dx)| !(x + dt * dx).is_finite())
+        {
+            return Err(PyRuntimeError::new_err(format!(
+                "the step would make controller state {} non-finite; the state is unchanged",
+                self.inner.state_entry(i)
+            )));
+        }
         for (x, dx) in state.iter_mut().zip(&self.scratch) {
             *x += dt * dx;
         }
@@ -265,6 +311,7 @@ impl Controller {
         heading: f64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let c = vector3(command.as_slice()?, "command")?;
+        let heading = finite(heading, "heading")?;
         Ok(PyArray1::from_slice(
             py,
             self.model.wheel_torques(heading, &c).as_slice(),
@@ -288,6 +335,7 @@ impl Controller {
             )));
         };
         let tau = Vector4::new(*a, *b, *c, *d);
+        let heading = finite(heading, "heading")?;
         Ok(PyArray1::from_slice(
             py,
             self.model.applied_input(heading, &tau).as_slice(),

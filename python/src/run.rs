@@ -230,8 +230,9 @@ impl PythonController {
                 ],
             )?;
             let out = self.callable.bind(py).call1((t, measurement, r))?;
+            // Any array-like numpy takes: a strided view reads like a copy.
             let values: Vec<f64> = match out.extract::<PyReadonlyArray1<'_, f64>>() {
-                Ok(a) => a.as_slice()?.to_vec(),
+                Ok(a) => a.as_array().iter().copied().collect(),
                 Err(_) => out.extract().map_err(|_| {
                     PyValueError::new_err(format!(
                         "the controller returned {}; return 3 values (taubar) or 4 (wheel torques)",

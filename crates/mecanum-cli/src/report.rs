@@ -3,7 +3,22 @@
 
 use mecanum_sim::Metrics;
 use mecanum_sim::claims::{Claim, RunRecord, claims_markdown};
+use mecanum_sim::sweep::{RowMetrics, RunStatus};
 use mecanum_sim::table::{Detail, Table, metric_cells};
+
+/// How a run ended, as sweeps label it: `completed` inside the prescribed
+/// funnel, `widened: ...` or `funnel-violated: ...` if it reached the horizon
+/// only outside it, `stopped: ...` if it stopped early.
+fn outcome(record: &RunRecord, failure: Option<&str>) -> String {
+    if let Some(f) = failure {
+        return format!("stopped: {f}");
+    }
+    let figures = RowMetrics::of(&record.score());
+    match RunStatus::of_finished(&figures) {
+        (RunStatus::Ok, _) => "completed".into(),
+        (status, reason) => format!("{}: {}", status.name(), reason.unwrap_or_default()),
+    }
+}
 
 fn opt(t: Option<f64>) -> String {
     t.map(|t| format!("{t:.3}"))
@@ -133,7 +148,7 @@ pub fn ablation_markdown(rows: &[AblationRow], detail: Detail) -> String {
         cells.extend(metric_cells(&columns, &r.record.score(), stopped));
         cells.push(ratio(|m| m.overall.ss_rmse));
         cells.push(ratio(|m| m.torque.chattering_tv_rate));
-        cells.push(r.failure.clone().unwrap_or_else(|| "completed".into()));
+        cells.push(outcome(&r.record, r.failure.as_deref()));
         table.row(cells);
     }
     table.markdown()
@@ -177,10 +192,6 @@ pub fn compare_markdown(rows: &[CompareRow], detail: Detail) -> String {
     for row in rows {
         let r = &row.record;
         let m = &r.metrics;
-        let outcome = match &row.failure {
-            None => "completed".to_string(),
-            Some(f) => format!("stopped: {f}"),
-        };
         let kept = if m.overall.prescribed_funnel_kept {
             "yes"
         } else {
@@ -190,7 +201,7 @@ pub fn compare_markdown(rows: &[CompareRow], detail: Detail) -> String {
             r.scenario.clone(),
             r.controller.to_string(),
             r.dt.to_string(),
-            outcome,
+            outcome(r, row.failure.as_deref()),
             kept.to_string(),
             back_to_eta(m),
         ];
@@ -253,5 +264,26 @@ mod tests {
         }
         // A stopped run's steady-state figures are not shown; its reason is escaped.
         assert!(tables[2].contains("stopped \\| early"), "{}", tables[2]);
+    }
+
+    /// Case 18 of the third reliability round: an ablation row of FXAFC-GS
+    /// that finished only by widening was labelled "completed".
+    #[test]
+    fn a_run_that_finished_only_by_widening_is_labelled_as_sweeps_do() {
+        let mut r = record();
+        for a in &mut r.metrics.axes {
+            a.bound_margin = 1e-3;
+        }
+        assert_eq!(outcome(&r, None), "completed");
+        r.metrics.axes[1].bound_margin = -4.417;
+        r.metrics.axes[1].widening.max_ratio = 1.81;
+        assert!(
+            outcome(&r, None).starts_with("widened: "),
+            "{}",
+            outcome(&r, None)
+        );
+        r.metrics.axes[1].widening.max_ratio = 1.0;
+        assert!(outcome(&r, None).starts_with("funnel-violated: "));
+        assert!(outcome(&r, Some("diverged")).starts_with("stopped: diverged"));
     }
 }

@@ -83,8 +83,14 @@ fn compare_runs_every_pair_and_writes_tables_figures_and_traces() {
             > 1.0
     );
     let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    // It finished, but only by widening its own funnel: labelled as sweeps do.
     assert!(
-        md.contains("| rigid-body-nominal | fxafc-gs | 0.001 | completed |"),
+        md.contains("| rigid-body-nominal | fxafc-gs | 0.001 | widened: finished inside its own funnel only by widening it"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| wheel-space-nominal | fxafc-gs | 0.001 | completed |")
+            || !md.contains("| wheel-space-nominal |"),
         "{md}"
     );
     // The trace has the enforced funnel beside the prescribed one.

@@ -106,6 +106,24 @@ impl Feasibility {
     }
 }
 
+/// A torque margin, N m, with when it is smallest (s) and at which wheel (0-3).
+type Margin = (f64, f64, usize);
+
+/// The condition cannot be evaluated: on this axis no witness of the family
+/// tried (25 accelerations from 0.02 to 20, speed caps up to 1000) stays
+/// inside the funnel, so nothing is shown either way (the funnel may still
+/// be followable by another motion).
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error(
+    "not shown feasible: no catch-up of the witness family (accelerations 0.02 to 20, error rates up to 1000 per second) stays inside {:.0} % of the prescribed funnel on axis {}, so the sufficient condition says nothing here (the funnel may be too narrow or too fast for the initial error)",
+    100.0 * WITNESS_SHARE,
+    mecanum_control::error::AXIS_NAMES[*axis]
+)]
+pub struct NoWitness {
+    /// The axis (0 = x, 1 = y, 2 = theta).
+    pub axis: usize,
+}
+
 /// The wheel torques of a motion of the true robot: (17) of the design model (18).
 struct MotionTorque {
     plant: Plant,
@@ -350,8 +368,12 @@ fn reference_margin(
 
 /// The sufficient condition for `scenario` with the prescribed `funnel` on
 /// every axis, from the scenario's initial state, reference, robot (with
-/// `[mismatch]`), friction, disturbance and torque limit.
-pub fn feasibility(scenario: &Scenario, funnel: &PrescribedPerformance) -> Feasibility {
+/// `[mismatch]`), friction, disturbance and torque limit; [`NoWitness`] where
+/// no witness stays inside the funnel on some axis.
+pub fn feasibility(
+    scenario: &Scenario,
+    funnel: &PrescribedPerformance,
+) -> Result<Feasibility, NoWitness> {
     let torque = MotionTorque {
         plant: scenario.plant(),
     };
@@ -368,7 +390,7 @@ pub fn feasibility(scenario: &Scenario, funnel: &PrescribedPerformance) -> Feasi
     let with_reference = |m: (f64, f64, usize)| if reference.0 < m.0 { reference } else { m };
     // Per axis, the witness (acceleration, least speed cap) with the best
     // torque margin while the other two axes stay on the reference.
-    let best: [(Witness, (f64, f64, usize)); 3] = std::array::from_fn(|i| {
+    let best: [Option<(Witness, Margin)>; 3] = std::array::from_fn(|i| {
         let mut only = [false; 3];
         only[i] = true;
         authorities()
@@ -380,15 +402,16 @@ pub fn feasibility(scenario: &Scenario, funnel: &PrescribedPerformance) -> Feasi
                 let margin = margin_of(scenario, &torque, &witnesses, only, until);
                 Some((witnesses[i], with_reference(margin)))
             })
-            .fold(
-                None,
-                |best: Option<(Witness, (f64, f64, usize))>, x| match best {
-                    Some(b) if b.1.0 >= x.1.0 => Some(b),
-                    _ => Some(x),
-                },
-            )
-            .expect("a fast enough catch-up stays inside any funnel")
+            .fold(None, |best: Option<(Witness, Margin)>, x| match best {
+                Some(b) if b.1.0 >= x.1.0 => Some(b),
+                _ => Some(x),
+            })
     });
+    let mut found = [(on_reference[0], (0.0, 0.0, 0)); 3];
+    for (axis, b) in best.iter().enumerate() {
+        found[axis] = b.ok_or(NoWitness { axis })?;
+    }
+    let best = found;
     let witnesses = [best[0].0, best[1].0, best[2].0];
     let axes = std::array::from_fn(|i| {
         let (w, (torque_margin, tightest_at, _)) = best[i];
@@ -407,14 +430,14 @@ pub fn feasibility(scenario: &Scenario, funnel: &PrescribedPerformance) -> Feasi
     let (torque_margin, tightest_at, wheel) =
         with_reference(margin_of(scenario, &torque, &witnesses, [true; 3], until));
     let reference_margin = reference.0;
-    Feasibility {
+    Ok(Feasibility {
         axes,
         torque_margin,
         tightest_at,
         tightest_wheel: wheel + 1,
         reference_margin,
         torque_limit: scenario.actuator.torque_limit,
-    }
+    })
 }
 
 #[cfg(test)]
@@ -440,5 +463,50 @@ mod tests {
         assert!(!Witness::new(1.0, 0.95 * cap, -5.0, 0.0).stays_inside(&funnel, 100.0));
         // Too little acceleration cannot catch up at any speed.
         assert_eq!(least_speed_cap(1e-3, -5.0, 0.0, &funnel, 100.0), None);
+    }
+
+    /// Regression (reliability round 3, case 1): a funnel no witness can
+    /// stay inside was an assertion failure in `check` and `compare`.
+    #[test]
+    fn a_funnel_without_a_witness_is_not_shown_feasible_instead_of_a_panic() {
+        let base = crate::bench::shipped("beyond/rigid-body-nominal.toml");
+        for (key, value) in [
+            ("controllers.fxafc-g.funnel.decay_rate", "10.0"),
+            ("controllers.fxafc-g.funnel.decay_rate", "1e300"),
+            ("controllers.fxafc-g.funnel.decay_rate", "5e3"),
+            ("initial.pose", "[50.0, 0.0, 0.0]"),
+            ("initial.pose", "[0.0, -80.0, 0.0]"),
+        ] {
+            let mut s = base.clone();
+            if key == "initial.pose" {
+                // The funnel must still contain the initial error.
+                for id in s.controller_ids() {
+                    let spec = s.controllers.get_mut(id).unwrap();
+                    if let Some(p) = spec.parameters_mut::<mecanum_control::FxafcParameters>() {
+                        if let Some(f) = p.funnel.as_mut() {
+                            f.eta0 = 100.0;
+                        }
+                    }
+                }
+            }
+            let s = s
+                .with_overrides([(key, crate::scenario::parse_value(value).unwrap())])
+                .unwrap();
+            let outcome = feasibility(&s, &s.scoring_funnel());
+            if let Err(e) = outcome {
+                assert!(e.to_string().starts_with("not shown feasible"), "{e}");
+            }
+        }
+        let mut s = base.clone();
+        s.controllers
+            .get_mut(crate::ControllerId::FxafcG)
+            .and_then(|c| c.parameters_mut::<mecanum_control::FxafcParameters>())
+            .and_then(|p| p.funnel.as_mut())
+            .unwrap()
+            .decay_rate = 10.0;
+        assert_eq!(
+            feasibility(&s, &s.scoring_funnel()),
+            Err(NoWitness { axis: 0 })
+        );
     }
 }

@@ -188,3 +188,91 @@ pub fn key_span_in(text: &str, parts: &[(&str, Option<usize>)]) -> Option<Range<
     }
     best
 }
+
+/// The largest torque log or other streamed table read, bytes.
+pub const MAX_STREAM_BYTES: u64 = 1 << 30;
+
+/// The longest line of a streamed table, bytes: a row of numbers is far
+/// shorter, so a longer line is not a table (`/dev/zero`, a binary file).
+pub const MAX_LINE_BYTES: u64 = 1 << 16;
+
+/// A reader of a streamed text input that fails, rather than reading on
+/// without end, after [`MAX_STREAM_BYTES`] in all or a line longer than
+/// [`MAX_LINE_BYTES`]: memory stays bounded whatever the input is.
+///
+/// ```
+/// use std::io::Read;
+/// let mut r = mecanum_sim::input::BoundedLines::new(std::io::repeat(b'0'));
+/// let e = r.read_to_end(&mut Vec::new()).unwrap_err();
+/// assert!(e.to_string().contains("longer than"), "{e}");
+/// ```
+pub struct BoundedLines<R> {
+    inner: R,
+    total: u64,
+    line: u64,
+}
+
+impl<R> BoundedLines<R> {
+    /// Wraps `inner`.
+    pub fn new(inner: R) -> Self {
+        BoundedLines {
+            inner,
+            total: 0,
+            line: 0,
+        }
+    }
+}
+
+impl<R: std::io::Read> std::io::Read for BoundedLines<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.total += n as u64;
+        if self.total > MAX_STREAM_BYTES {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("the input has more than {MAX_STREAM_BYTES} bytes, the most read"),
+            ));
+        }
+        for &b in &buf[..n] {
+            if b == b'\n' {
+                self.line = 0;
+            } else {
+                self.line += 1;
+                if self.line > MAX_LINE_BYTES {
+                    return Err(std::io::Error::new(
+                        std::io::ErrorKind::InvalidData,
+                        format!(
+                            "a line is longer than {MAX_LINE_BYTES} bytes: this is not a table of numbers"
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(n)
+    }
+}
+
+/// Reads a whole text file through [`BoundedLines`]: for the files a
+/// command writes and reads back (a sweep's manifest, journal and rows),
+/// which may be large but are never endless.
+pub fn read_bounded(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut text = String::new();
+    BoundedLines::new(std::fs::File::open(path)?).read_to_string(&mut text)?;
+    Ok(text)
+}
+
+/// Refuses a CSV header that names a column twice (which of the two would
+/// be read is not the reader's to guess): the repeated name.
+///
+/// ```
+/// assert_eq!(mecanum_sim::input::repeated_column(["t", "x", "y", "x"]), Some("x".to_string()));
+/// assert_eq!(mecanum_sim::input::repeated_column(["t", "x"]), None);
+/// ```
+pub fn repeated_column<'a>(headers: impl IntoIterator<Item = &'a str>) -> Option<String> {
+    let mut seen = std::collections::BTreeSet::new();
+    headers
+        .into_iter()
+        .find(|h| !seen.insert(*h))
+        .map(str::to_string)
+}

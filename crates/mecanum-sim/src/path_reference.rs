@@ -128,7 +128,10 @@ impl Waypoints {
     pub fn path(&self) -> Result<SplinePath, (String, String)> {
         let knots = self.knots()?;
         SplinePath::new(&knots, self.boundary).map_err(|e| match e.knot {
-            Some(k) => (format!("t[{k}]"), format!("waypoint {k}: {e}")),
+            Some(k) => (
+                format!("{}[{k}]", e.column.unwrap_or("t")),
+                format!("waypoint {k}: {e}"),
+            ),
             None => ("t".into(), e.to_string()),
         })
     }
@@ -180,6 +183,12 @@ fn parse_pose_table(
         .headers()
         .map_err(|e| at(format!("cannot read the header: {e}"), None))?
         .clone();
+    if let Some(name) = crate::input::repeated_column(headers.iter()) {
+        return Err(at(
+            format!("the header names the column `{name}` twice; name each column once"),
+            None,
+        ));
+    }
     let mut index = [0usize; 4];
     for (slot, column) in index.iter_mut().zip(["t", "x", "y", "theta"]) {
         *slot = headers.iter().position(|h| h == column).ok_or_else(|| {

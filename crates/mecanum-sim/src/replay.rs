@@ -101,8 +101,9 @@ pub struct LogRows<R: Read> {
 
 const COLUMNS: [&str; 5] = ["t", "tau1", "tau2", "tau3", "tau4"];
 
-impl LogRows<std::fs::File> {
-    /// Opens a file.
+impl LogRows<crate::input::BoundedLines<std::fs::File>> {
+    /// Opens a file, read through [`crate::input::BoundedLines`] (bounded
+    /// memory whatever the file is: `/dev/zero` is refused).
     pub fn open(path: &Path) -> Result<Self, TorqueLogError> {
         let file = path.display().to_string();
         let read_error = |message: String| TorqueLogError::Read {
@@ -113,7 +114,7 @@ impl LogRows<std::fs::File> {
             return Err(read_error("is a directory, not a file".into()));
         }
         let f = std::fs::File::open(path).map_err(|e| read_error(e.to_string()))?;
-        LogRows::new(f, &file)
+        LogRows::new(crate::input::BoundedLines::new(f), &file)
     }
 }
 
@@ -131,6 +132,14 @@ impl<R: Read> LogRows<R> {
                 message: e.to_string(),
             })?
             .clone();
+        if let Some(name) = crate::input::repeated_column(headers.iter()) {
+            return Err(TorqueLogError::Read {
+                file: file.to_string(),
+                message: format!(
+                    "the header names the column `{name}` twice; name each column once"
+                ),
+            });
+        }
         let mut index = [0usize; 5];
         for (slot, name) in index.iter_mut().zip(COLUMNS) {
             *slot = headers.iter().position(|h| h == name).ok_or_else(|| {

@@ -58,6 +58,8 @@ pub struct SplinePath {
 pub struct KnotError {
     /// The offending knot, if one is to blame.
     pub knot: Option<usize>,
+    /// The offending column of that knot (`t`, `x`, `y`, `theta`), if one is to blame.
+    pub column: Option<&'static str>,
     /// What is wrong.
     pub message: String,
 }
@@ -69,6 +71,7 @@ impl SplinePath {
         if knots.len() < MIN_KNOTS {
             return Err(KnotError {
                 knot: None,
+                column: None,
                 message: format!(
                     "a path needs at least {MIN_KNOTS} poses for a cubic spline, got {}",
                     knots.len()
@@ -76,15 +79,22 @@ impl SplinePath {
             });
         }
         for (k, (t, pose)) in knots.iter().enumerate() {
-            if !t.is_finite() || pose.iter().any(|v| !v.is_finite()) {
+            let values = [*t, pose[0], pose[1], pose[2]];
+            if let Some(c) = values.iter().position(|v| !v.is_finite()) {
+                let column = ["t", "x", "y", "theta"][c];
                 return Err(KnotError {
                     knot: Some(k),
-                    message: "t, x, y and theta must be finite numbers".into(),
+                    column: Some(column),
+                    message: format!(
+                        "`{column}` = {} is not a finite number; t, x, y and theta must be finite",
+                        values[c]
+                    ),
                 });
             }
             if k > 0 && !(*t > knots[k - 1].0) {
                 return Err(KnotError {
                     knot: Some(k),
+                    column: Some("t"),
                     message: format!(
                         "time {t} does not increase (previous pose at {})",
                         knots[k - 1].0

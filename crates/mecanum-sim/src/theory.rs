@@ -84,7 +84,9 @@ pub struct ObserverBound {
 }
 
 /// Lemma 5 for FXESO gains `(k4, kd, h4, hd, mu1, nu1)`, weights `q1`, `q2`,
-/// and `varpi` (None: `lambda_min(O2)`). None if a Lyapunov equation is singular.
+/// and `varpi` (None: `lambda_min(O2)`). None if a Lyapunov equation is
+/// singular, or its solution or the bound is not finite (weights or gains
+/// far out of range).
 pub fn observer_bound(
     gains: [f64; 4],
     mu1: f64,
@@ -107,6 +109,13 @@ pub fn observer_bound(
     let varpi = varpi.unwrap_or(o2_min);
     let settling_time =
         o1_max.powf(theta) / (gamma1 * theta) + 1.0 / (gamma2 * varsigma * varpi.powf(varsigma));
+    // Weights or gains so large or small that the solution overflows give no bound.
+    let parts = [gamma1, gamma2, varpi, o2_min, settling_time];
+    if !(parts.iter().all(|v| v.is_finite())
+        && omega1.iter().chain(omega2.iter()).all(|v| v.is_finite()))
+    {
+        return None;
+    }
     Some(ObserverBound {
         omega1,
         omega2,

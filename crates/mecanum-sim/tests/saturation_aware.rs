@@ -15,7 +15,7 @@ fn beyond(name: &str) -> Scenario {
 }
 
 fn with(s: &Scenario, overrides: &[(&str, &str)]) -> Scenario {
-    s.with_overrides(overrides.iter().map(|(k, v)| (*k, parse_value(v))))
+    s.with_overrides(overrides.iter().map(|(k, v)| (*k, parse_value(v).unwrap())))
         .unwrap()
 }
 
@@ -128,7 +128,7 @@ fn where_fxafc_g_keeps_its_funnel_fxafc_gs_loses_nothing() {
 #[test]
 fn the_feasibility_check_flags_the_paper_funnel_and_passes_where_fxafc_g_survives() {
     let paper = beyond("rigid-body-nominal.toml");
-    let f = feasibility(&paper, &paper.scoring_funnel());
+    let f = feasibility(&paper, &paper.scoring_funnel()).unwrap();
     assert!(!f.holds(), "{f:?}");
     assert!(
         f.axes[0].torque_margin < 0.0,
@@ -143,7 +143,7 @@ fn the_feasibility_check_flags_the_paper_funnel_and_passes_where_fxafc_g_survive
         [("controllers.fxafc-g.funnel.decay_rate", "0.5")],
     ] {
         let s = with(&paper, &overrides);
-        let f = feasibility(&s, &s.scoring_funnel());
+        let f = feasibility(&s, &s.scoring_funnel()).unwrap();
         assert!(f.holds(), "{overrides:?}: {f:?}");
         let r = run(&s, ControllerId::FxafcG, 15.0)
             .unwrap_or_else(|e| panic!("{overrides:?}: FXAFC-G stopped: {}", e.error));

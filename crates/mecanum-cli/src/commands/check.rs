@@ -156,7 +156,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     }
     out.push_str(&feasibility_report(&scenario));
     out.push_str("\nQuantities the paper leaves open and what `check` assumes: p and phi of Lemma 1 (default 1/2), sigma_i (its lower bound 1/eta0), varpi of Lemma 5 (lambda_min(Omega2)), Q1 = Q2 = I, and the first Lyapunov equation read in the standard form.\n");
-    print!("{out}");
+    print!("{}", readable_numbers(&out));
     Ok(())
 }
 
@@ -258,7 +258,7 @@ fn fxeso_report(o: &Fxeso, lemmas: &Lemmas) -> String {
             if b.condition_holds { "holds" } else { "**does not hold**" },
             b.settling_time
         )),
-        None => out.push_str("Lemma 5: a Lyapunov equation is singular for these gains.\n\n"),
+        None => out.push_str("Lemma 5: no bound for these gains and weights: a Lyapunov equation is singular, or its solution overflows (weights or gains far out of range).\n\n"),
     }
     out
 }
@@ -281,10 +281,14 @@ fn observer_poles(o: &Observer) -> String {
 /// (prescribed) funnel: the margin per axis and a warning where it is tight.
 fn feasibility_report(scenario: &Scenario) -> String {
     let funnel = scenario.scoring_funnel();
-    let f = feasibility(scenario, &funnel);
+    let heading = "\n## Can the prescribed funnel be followed under the torque limit?\n\n";
+    let f = match feasibility(scenario, &funnel) {
+        Ok(f) => f,
+        Err(not_shown) => return format!("{heading}**warning:** {not_shown}.\n"),
+    };
     let limit = f.torque_limit;
     let mut out = format!(
-        "\n## Can the prescribed funnel be followed under the torque limit?\n\nA sufficient condition (docs/model.md §12): each axis catches up with the reference bang-coast-bang (acceleration a, the error rate capped at the least v_c that keeps it inside {:.0} % of the funnel eta = ({} - {}) e^(-{} t) + {}; of 25 accelerations, the one with the best torque margin); the wheel torques of that motion (heading included) follow from the design model and the input map (17), with the scenario's friction, disturbance and [mismatch]. A positive margin means a motion inside the funnel exists that the drives (limit {limit} N m) can produce; a negative one means the condition does not show it (it is sufficient, not necessary).\n\n| axis | catch-up acceleration a | speed cap v_c | caught up at (s) | torque margin, this axis catching up (N m) | at t (s) | |\n|---|---|---|---|---|---|---|\n",
+        "{heading}A sufficient condition (docs/model.md §12): each axis catches up with the reference bang-coast-bang (acceleration a, the error rate capped at the least v_c that keeps it inside {:.0} % of the funnel eta = ({} - {}) e^(-{} t) + {}; of 25 accelerations, the one with the best torque margin); the wheel torques of that motion (heading included) follow from the design model and the input map (17), with the scenario's friction, disturbance and [mismatch]. A positive margin means a motion inside the funnel exists that the drives (limit {limit} N m) can produce; a negative one means the condition does not show it (it is sufficient, not necessary).\n\n| axis | catch-up acceleration a | speed cap v_c | caught up at (s) | torque margin, this axis catching up (N m) | at t (s) | |\n|---|---|---|---|---|---|---|\n",
         100.0 * mecanum_sim::feasibility::WITNESS_SHARE,
         funnel.eta0,
         funnel.eta_inf,
@@ -344,4 +348,61 @@ pub fn feasibility_warnings(f: &Feasibility) -> Vec<String> {
         }
     }
     lines
+}
+
+/// The report with every number of more than 9 digits before its point
+/// (`1e300` printed in full by `{:.4}`) in scientific notation: the one place
+/// the report's text leaves, so no value prints as hundreds of digits.
+/// A value that is not finite reads "not finite".
+fn readable_numbers(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let bytes = text.as_bytes();
+    let mut i = 0;
+    while i < bytes.len() {
+        let starts = bytes[i].is_ascii_digit() && (i == 0 || !is_word(bytes[i - 1]));
+        if starts {
+            let mut j = i;
+            while j < bytes.len() && bytes[j].is_ascii_digit() {
+                j += 1;
+            }
+            let integer_digits = j - i;
+            if j < bytes.len() && bytes[j] == b'.' {
+                j += 1;
+                while j < bytes.len() && bytes[j].is_ascii_digit() {
+                    j += 1;
+                }
+            }
+            let token = &text[i..j];
+            match token.parse::<f64>() {
+                Ok(v) if integer_digits > 9 => out.push_str(&format!("{v:.3e}")),
+                _ => out.push_str(token),
+            }
+            i = j;
+        } else {
+            out.push(text[i..].chars().next().expect("in bounds"));
+            i += text[i..].chars().next().map_or(1, char::len_utf8);
+        }
+    }
+    out.replace("NaN", "not finite")
+        .replace("inf s", "infinite s")
+}
+
+/// Part of a word or a name (a digit there is not a number of its own).
+fn is_word(b: u8) -> bool {
+    b.is_ascii_alphanumeric() || b == b'_' || b == b'.'
+}
+
+#[cfg(test)]
+mod tests {
+    use super::readable_numbers;
+
+    #[test]
+    fn long_numbers_are_written_in_scientific_notation() {
+        let huge = format!("| x | {:.4} | 0.01 |", 1e300);
+        assert_eq!(readable_numbers(&huge), "| x | 1.000e300 | 0.01 |");
+        assert_eq!(readable_numbers("T_b <= NaN s"), "T_b <= not finite s");
+        // Names with digits and moderate numbers are left as they are.
+        let text = "fxafc-g2 at t = 123456789.5 s, rho1, 2q - 1 = 5/3";
+        assert_eq!(readable_numbers(text), text);
+    }
 }

@@ -58,6 +58,13 @@ struct Job {
 /// The scenarios as given, with `--dt` and `--set` applied; every named
 /// controller checked against every scenario.
 fn load_scenarios(args: &Args) -> Result<Vec<Scenario>, CliError> {
+    for (i, id) in args.controllers.iter().enumerate() {
+        if args.controllers[..i].contains(id) {
+            return Err(CliError::Input(format!(
+                "--controllers names {id} twice; name each controller once"
+            )));
+        }
+    }
     let mut overrides = Vec::new();
     for text in &args.overrides {
         let Some((key, value)) = text.split_once('=') else {
@@ -65,7 +72,9 @@ fn load_scenarios(args: &Args) -> Result<Vec<Scenario>, CliError> {
                 "--set {text:?}: give KEY=VALUE, e.g. --set robot.mass=9.0"
             )));
         };
-        overrides.push((key.trim().to_string(), parse_value(value.trim())));
+        let value = parse_value(value.trim())
+            .map_err(|e| CliError::Input(format!("--set {text:?}: {e}")))?;
+        overrides.push((key.trim().to_string(), value));
     }
     if let Some(dt) = args.dt {
         overrides.push(("simulation.dt".into(), toml::Value::Float(dt)));
@@ -121,8 +130,11 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         .collect();
     // What `check` would warn about, before the runs.
     for s in &scenarios {
-        let f = mecanum_sim::feasibility::feasibility(s, &s.scoring_funnel());
-        for line in super::check::feasibility_warnings(&f) {
+        let lines = match mecanum_sim::feasibility::feasibility(s, &s.scoring_funnel()) {
+            Ok(f) => super::check::feasibility_warnings(&f),
+            Err(not_shown) => vec![not_shown.to_string()],
+        };
+        for line in lines {
             eprintln!("warning: {}: {line} (see `mecanum check`)", s.name);
         }
     }

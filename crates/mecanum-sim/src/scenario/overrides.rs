@@ -21,11 +21,44 @@ pub struct OverrideError {
 }
 
 /// Parses the value of `key=value` as TOML (`9.0`, `[1, 2]`, `"text"`); a
-/// bare word that is not TOML (`rigid-body`) is taken as a string.
-pub fn parse_value(text: &str) -> toml::Value {
+/// bare word that is not TOML (`rigid-body`) is taken as a string. A number
+/// TOML cannot hold is an error that says so (`1e400` is out of range for
+/// f64), not a string that fails later as the wrong type.
+///
+/// ```
+/// use mecanum_sim::scenario::parse_value;
+/// assert_eq!(parse_value("9.0"), Ok(toml::Value::Float(9.0)));
+/// assert_eq!(parse_value("rigid-body"), Ok(toml::Value::String("rigid-body".into())));
+/// assert!(parse_value("1e400").unwrap_err().contains("out of range for f64"));
+/// assert!(parse_value("18446744073709551615").unwrap_err().contains("out of range"));
+/// ```
+pub fn parse_value(text: &str) -> Result<toml::Value, String> {
     match toml::from_str::<toml::Table>(&format!("value = {text}")) {
-        Ok(mut table) => table.remove("value").expect("parsed `value = ...`"),
-        Err(_) => toml::Value::String(text.to_string()),
+        Ok(mut table) => Ok(table.remove("value").expect("parsed `value = ...`")),
+        Err(_) => match number_out_of_range(text) {
+            Some(message) => Err(message),
+            None => Ok(toml::Value::String(text.to_string())),
+        },
+    }
+}
+
+/// Why `text`, which reads as a number, is not one TOML can hold.
+fn number_out_of_range(text: &str) -> Option<String> {
+    let t = text.trim();
+    let digits = t.trim_start_matches(['-', '+']);
+    let integer = !digits.is_empty() && digits.chars().all(|c| c.is_ascii_digit() || c == '_');
+    if integer {
+        return Some(format!(
+            "{t} is out of range for an integer (from {} to {})",
+            i64::MIN,
+            i64::MAX
+        ));
+    }
+    match t.parse::<f64>() {
+        Ok(v) if v.is_infinite() && !t.to_ascii_lowercase().contains("inf") => Some(format!(
+            "{t} is out of range for f64 (the largest magnitude is about 1.8e308)"
+        )),
+        _ => None,
     }
 }
 
@@ -94,9 +127,9 @@ mod tests {
         let s = paper_nominal();
         let changed = s
             .with_overrides([
-                ("robot.mass", parse_value("9.0")),
-                ("plant.model", parse_value("rigid-body")),
-                ("friction.base[2]", parse_value("0.5")),
+                ("robot.mass", parse_value("9.0").unwrap()),
+                ("plant.model", parse_value("rigid-body").unwrap()),
+                ("friction.base[2]", parse_value("0.5").unwrap()),
             ])
             .unwrap();
         assert_eq!(changed.robot.mass, 9.0);
@@ -110,20 +143,20 @@ mod tests {
     fn a_bad_override_names_its_key() {
         let s = paper_nominal();
         let e = s
-            .with_overrides([("robot.mass", parse_value("-1.0"))])
+            .with_overrides([("robot.mass", parse_value("-1.0").unwrap())])
             .unwrap_err();
         assert_eq!(e.key, "robot.mass");
         let e = s
-            .with_overrides([("plant.model", parse_value("rigid"))])
+            .with_overrides([("plant.model", parse_value("rigid").unwrap())])
             .unwrap_err();
         assert_eq!(e.key, "plant.model");
         assert!(e.message.contains("`rigid-body`"), "{e}");
         let e = s
-            .with_overrides([("robot.mass.x", parse_value("1"))])
+            .with_overrides([("robot.mass.x", parse_value("1").unwrap())])
             .unwrap_err();
         assert!(e.message.contains("not a table"), "{e}");
         let e = s
-            .with_overrides([("robot.masss", parse_value("1.0"))])
+            .with_overrides([("robot.masss", parse_value("1.0").unwrap())])
             .unwrap_err();
         assert!(e.message.contains("masss"), "{e}");
     }

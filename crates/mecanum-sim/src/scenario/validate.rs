@@ -14,6 +14,10 @@ fn bad(key: &str, message: String) -> Result<(), Problem> {
     Err((key.to_string(), message))
 }
 
+/// The fastest drive lag a run integrates, in steps: `time_constant >= 0.5
+/// dt` (RK4 diverges on a decay at rate 1/T once dt/T > 2.785).
+pub const MIN_LAG_STEPS: f64 = 0.5;
+
 impl Scenario {
     /// Checks every value; returns the offending key path and a message.
     pub fn validate(&self) -> Result<(), Problem> {
@@ -193,6 +197,23 @@ impl Scenario {
                 ),
             );
         }
+        // RK4 on the lag's decay at rate 1/T is stable only for dt/T < 2.785
+        // (the real end of its stability region): a faster lag diverges
+        // numerically, which is not the controller's doing. A margin keeps
+        // the decay accurate as well as stable.
+        let dt = self.simulation.dt;
+        let least = MIN_LAG_STEPS * dt;
+        if a.time_constant > 0.0 && a.time_constant < least {
+            return bad(
+                "actuator.time_constant",
+                format!(
+                    "{} s is too fast for the step dt = {} s: RK4 integrates a lag stably only if time_constant >= {MIN_LAG_STEPS} dt = {} s; raise it, set 0 for no lag, or lower simulation.dt",
+                    Num(a.time_constant),
+                    Num(dt),
+                    Num(least)
+                ),
+            );
+        }
         Ok(())
     }
 
@@ -270,6 +291,25 @@ impl Scenario {
             }
         };
         if let Some((a, b)) = self.reference.span() {
+            // A time far beyond the horizon is represented more coarsely than
+            // the step (1e16 s is spaced 2 s apart in f64): the spline through
+            // it loses the path to round-off. Refuse it before the run.
+            let dt = self.simulation.dt;
+            for (t, which) in [(a, "first"), (b, "last")] {
+                let spacing = ulp(t.abs());
+                if !(spacing <= 1e-6 * dt) {
+                    return bad(
+                        key,
+                        format!(
+                            "the path's {which} time t = {} s is too large to be resolved at the step dt = {} s (floating-point times that large are {} s apart); keep the path's times within {} s",
+                            Num(t),
+                            Num(dt),
+                            Num(spacing),
+                            Num(largest_resolved_time(dt))
+                        ),
+                    );
+                }
+            }
             let t_end = self.simulation.t_end;
             if a > 0.0 || b < t_end {
                 return bad(
@@ -319,4 +359,18 @@ fn locate_parameter(section: &str, e: &ParameterError) -> Problem {
 pub fn is_multiple(a: f64, b: f64) -> bool {
     let n = (a / b).round();
     n >= 1.0 && (n * b - a).abs() <= 1e-9 * a.abs().max(b)
+}
+
+/// The spacing of `f64` values at `t` (its unit in the last place).
+fn ulp(t: f64) -> f64 {
+    if !t.is_finite() {
+        return f64::INFINITY;
+    }
+    f64::from_bits(t.to_bits() + 1) - t
+}
+
+/// The largest time whose `f64` spacing is at most `1e-6 dt`.
+fn largest_resolved_time(dt: f64) -> f64 {
+    // Spacing at t is t * 2^-52 (to a factor of 2).
+    1e-6 * dt * 2f64.powi(52)
 }

@@ -14,7 +14,7 @@ pub mod sample;
 pub mod spec;
 pub mod summary;
 
-pub use row::{RunStatus, SweepRow};
+pub use row::{RowMetrics, RunStatus, SweepRow};
 pub use run::{
     Manifest, RunOptions, Shard, SweepError, SweepOutcome, SweepResults, merge_shards, run_sweep,
 };

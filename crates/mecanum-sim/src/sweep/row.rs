@@ -31,6 +31,32 @@ pub enum RunStatus {
 }
 
 impl RunStatus {
+    /// How a run that reached the horizon ended: inside the prescribed funnel
+    /// (`ok`), inside its own only by widening it, or outside the prescribed one.
+    pub fn of_finished(metrics: &RowMetrics) -> (RunStatus, Option<String>) {
+        let margin = metrics
+            .get(MetricId::BoundMargin)
+            .unwrap_or(f64::NEG_INFINITY);
+        let widening = metrics.get(MetricId::MaxWideningRatio).unwrap_or(1.0);
+        if margin > 0.0 {
+            (RunStatus::Ok, None)
+        } else if widening > 1.0 {
+            (
+                RunStatus::Widened,
+                Some(format!(
+                    "finished inside its own funnel only by widening it (up to {widening:.3}x): the prescribed funnel was left (min eta - |e| = {margin:.3e})"
+                )),
+            )
+        } else {
+            (
+                RunStatus::FunnelViolated,
+                Some(format!(
+                    "the error left the FXAFC-G funnel (min eta - |e| = {margin:.3e})"
+                )),
+            )
+        }
+    }
+
     /// `ok`, `widened`, `funnel-violated`, `diverged`, `invalid`.
     pub fn name(&self) -> &'static str {
         match self {

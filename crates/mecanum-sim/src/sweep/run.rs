@@ -110,7 +110,7 @@ impl Manifest {
     /// Reads `manifest.json` of a directory.
     pub fn read(dir: &Path) -> Result<Manifest, SweepError> {
         let path = dir.join(MANIFEST);
-        let text = std::fs::read_to_string(&path).map_err(|e| SweepError::Directory {
+        let text = crate::input::read_bounded(&path).map_err(|e| SweepError::Directory {
             dir: dir.to_path_buf(),
             message: format!("cannot read {MANIFEST}: {e}; is this a sweep output directory?"),
         })?;
@@ -366,7 +366,11 @@ fn open_directory(
 /// without a torn last line so appends start on a fresh line.
 fn read_journal(dir: &Path, manifest: &Manifest) -> Result<Vec<SweepRow>, SweepError> {
     let path = dir.join(JOURNAL);
-    let text = std::fs::read_to_string(&path).unwrap_or_default();
+    let text = match crate::input::read_bounded(&path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+        Err(e) => return Err(directory(dir, format!("cannot read {JOURNAL}: {e}"))),
+    };
     let range = manifest.shard.range(manifest.samples);
     let mut seen = BTreeSet::new();
     let mut rows = Vec::new();
@@ -430,7 +434,7 @@ pub fn write_results(
 /// Reads the complete rows of a finished shard directory.
 pub fn read_results(dir: &Path) -> Result<(Manifest, Vec<SweepRow>), SweepError> {
     let manifest = Manifest::read(dir)?;
-    let text = std::fs::read_to_string(dir.join(RUNS_JSONL)).map_err(|_| {
+    let text = crate::input::read_bounded(&dir.join(RUNS_JSONL)).map_err(|_| {
         directory(
             dir,
             format!(

@@ -15,7 +15,7 @@ use rand_distr::StandardNormal;
 
 use crate::controllers::ControllerId;
 use crate::feasibility::reference_torque_margin;
-use crate::metric_columns::{MetricId, RunScore};
+use crate::metric_columns::RunScore;
 use crate::runner::{RunError, RunSettings, run_scenario_with};
 use crate::scenario::Scenario;
 use crate::sweep::path::set_number;
@@ -110,7 +110,7 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> Sweep
     match run_scenario_with(&scenario, kind, &settings) {
         Ok(r) => {
             let metrics = figures(&r.metrics, None);
-            let (status, reason) = finished_status(&metrics);
+            let (status, reason) = RunStatus::of_finished(&metrics);
             row(status, reason, Some(metrics))
         }
         Err(f) => {
@@ -121,32 +121,6 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> Sweep
                 Some(figures(&f.partial.metrics, Some(t))),
             )
         }
-    }
-}
-
-/// How a run that reached the horizon ended: inside the prescribed funnel
-/// (`ok`), inside its own only by widening it, or outside the prescribed one.
-fn finished_status(metrics: &RowMetrics) -> (RunStatus, Option<String>) {
-    let margin = metrics
-        .get(MetricId::BoundMargin)
-        .unwrap_or(f64::NEG_INFINITY);
-    let widening = metrics.get(MetricId::MaxWideningRatio).unwrap_or(1.0);
-    if margin > 0.0 {
-        (RunStatus::Ok, None)
-    } else if widening > 1.0 {
-        (
-            RunStatus::Widened,
-            Some(format!(
-                "finished inside its own funnel only by widening it (up to {widening:.3}x): the prescribed funnel was left (min eta - |e| = {margin:.3e})"
-            )),
-        )
-    } else {
-        (
-            RunStatus::FunnelViolated,
-            Some(format!(
-                "the error left the FXAFC-G funnel (min eta - |e| = {margin:.3e})"
-            )),
-        )
     }
 }
 

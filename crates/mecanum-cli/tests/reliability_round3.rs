@@ -1,0 +1,236 @@
+//! The third reliability round: each test reproduces a numbered case of the
+//! round's report first, then variants of it. Named after the defect.
+
+mod common;
+
+use std::path::Path;
+use std::process::Output;
+use std::time::{Duration, Instant};
+
+use common::{mecanum, nominal, stderr};
+
+/// Scenario A, 1 s at dt = 1e-3.
+fn short() -> String {
+    nominal()
+        .replace("t_end = 100.0", "t_end = 1.0")
+        .replace("dt = 1e-4", "dt = 1e-3")
+        .replace("detail_window = [60.0, 62.0]", "detail_window = [0.0, 0.5]")
+        .replace("steady_state_from = 20.0", "steady_state_from = 0.5")
+}
+
+fn assert_refused(o: &Output, words: &[&str]) {
+    let e = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    for w in words {
+        assert!(e.contains(w), "`{w}` missing from: {e}");
+    }
+    assert!(!e.contains("panicked"), "{e}");
+}
+
+fn no_panic(o: &Output) -> String {
+    let e = stderr(o);
+    assert_ne!(o.status.code(), Some(101), "panicked: {e}");
+    assert!(!e.contains("panicked"), "{e}");
+    e
+}
+
+/// Case 1: `check` and `compare` panicked on a funnel no witness stays in.
+#[test]
+fn a_funnel_without_a_witness_is_not_shown_feasible_in_check_and_compare() {
+    let dir = common::temp_dir("no-witness");
+    let cases = [
+        short().replacen("decay_rate = 1.0", "decay_rate = 10.0", 1),
+        short().replacen("decay_rate = 1.0", "decay_rate = 1e300", 1),
+        short().replace("pose = [0.0, 0.0, 0.0]", "pose = [50.0, 0.0, 0.0]"),
+    ];
+    for (k, text) in cases.iter().enumerate() {
+        assert_ne!(text, &short(), "case {k} edits the scenario");
+        let file = format!("s{k}.toml");
+        std::fs::write(dir.join(&file), text).unwrap();
+        let o = mecanum(&["check", &file], &dir);
+        let out = String::from_utf8_lossy(&o.stdout);
+        no_panic(&o);
+        assert!(o.status.success(), "case {k}: {}", stderr(&o));
+        assert!(out.contains("funnel"), "case {k}: {out}");
+        let out_dir = format!("c{k}");
+        let o = mecanum(
+            &[
+                "compare",
+                &file,
+                "--controllers",
+                "stsmc",
+                "--out",
+                &out_dir,
+            ],
+            &dir,
+        );
+        no_panic(&o);
+        assert!(dir.join(&out_dir).join("compare.md").exists(), "case {k}");
+    }
+    let o = mecanum(&["check", "s0.toml"], &dir);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("not shown feasible"));
+}
+
+/// Case 2: `replay --torques /dev/zero` grew to 4 GB and aborted.
+#[test]
+fn an_endless_torque_log_is_refused_with_bounded_memory() {
+    let dir = common::temp_dir("dev-zero");
+    let started = Instant::now();
+    let o = mecanum(&["replay", "--torques", "/dev/zero", "--out", "out"], &dir);
+    assert_refused(&o, &["longer than"]);
+    assert!(started.elapsed() < Duration::from_secs(20));
+    // A binary file with no newline is refused the same way.
+    std::fs::write(dir.join("blob.csv"), vec![b'1'; 200_000]).unwrap();
+    let o = mecanum(&["replay", "--torques", "blob.csv", "--out", "out2"], &dir);
+    assert_refused(&o, &["longer than"]);
+}
+
+/// Case 3: `compare --controllers stsmc,stsmc` ran both, then failed to write.
+#[test]
+fn a_controller_named_twice_is_refused_before_anything_runs() {
+    let dir = common::temp_dir("twice");
+    std::fs::write(dir.join("s.toml"), short()).unwrap();
+    for list in ["stsmc,stsmc", "fxafc-g,stsmc,fxafc-g"] {
+        let o = mecanum(
+            &["compare", "s.toml", "--controllers", list, "--out", "out"],
+            &dir,
+        );
+        assert_refused(&o, &["twice"]);
+        assert!(!dir.join("out").exists(), "{list}: nothing may be written");
+    }
+}
+
+/// Case 15: a drive lag faster than RK4 can integrate was reported as the
+/// controller diverging.
+#[test]
+fn a_drive_lag_too_fast_for_the_step_is_refused_with_its_key() {
+    let dir = common::temp_dir("lag");
+    for lag in ["1e-5", "4e-4", "1e-300"] {
+        let text = short().replace("time_constant = 0.0", &format!("time_constant = {lag}"));
+        assert_ne!(text, short());
+        std::fs::write(dir.join("s.toml"), &text).unwrap();
+        assert_refused(
+            &mecanum(&["check", "s.toml"], &dir),
+            &["actuator.time_constant", "too fast", "dt"],
+        );
+        assert_refused(
+            &mecanum(
+                &["run", "s.toml", "--controller", "stsmc", "--out", "o"],
+                &dir,
+            ),
+            &["actuator.time_constant"],
+        );
+    }
+    // At half a step and above it runs.
+    let text = short().replace("time_constant = 0.0", "time_constant = 5e-4");
+    std::fs::write(dir.join("s.toml"), &text).unwrap();
+    assert!(mecanum(&["check", "s.toml"], &dir).status.success());
+}
+
+/// Case 16: a table reaching t = 1e16 passed `check`, then the run lost the
+/// path to round-off.
+#[test]
+fn a_table_time_too_large_for_the_step_is_refused() {
+    let dir = common::temp_dir("table-time");
+    let scenario = common::shipped("custom-path.toml");
+    for last in ["1e16", "1e20", "1e300"] {
+        let csv = format!("{}{last},0,0,0\n", common::shipped("custom-path.csv"));
+        std::fs::write(dir.join("custom-path.csv"), csv).unwrap();
+        std::fs::write(dir.join("s.toml"), &scenario).unwrap();
+        assert_refused(
+            &mecanum(&["check", "s.toml"], &dir),
+            &["reference.table.file", "too large to be resolved"],
+        );
+    }
+}
+
+/// Case 20: a NaN waypoint `x` was reported at the `t` line.
+#[test]
+fn a_bad_waypoint_is_named_by_its_own_column() {
+    let dir = common::temp_dir("waypoints");
+    let text = short().replace(
+        "[reference.lemniscate]    # (48)",
+        "[reference.waypoints]\nt = [0.0, 0.5, 1.0, 2.0]\nx = [0.0, nan, 2.0, 1.0]\ny = [0.0, 0.0, 0.0, 0.0]\ntheta = [0.0, 0.0, 0.0, 0.0]\n[unused.lemniscate]",
+    );
+    // Drop the lemniscate's own keys with the table they were in.
+    let text: String = text
+        .lines()
+        .filter(|l| !l.contains("_amplitude") && !l.contains("_frequency"))
+        .filter(|l| *l != "[unused.lemniscate]")
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(dir.join("s.toml"), &text).unwrap();
+    let o = mecanum(&["check", "s.toml"], &dir);
+    assert_refused(&o, &["reference.waypoints.x[1]"]);
+    let e = stderr(&o);
+    assert!(!e.contains("waypoints.t"), "{e}");
+}
+
+/// Case 22: `--set robot.mass=1e400` said "invalid type: string".
+#[test]
+fn an_out_of_range_number_says_so() {
+    let dir = common::temp_dir("range");
+    std::fs::write(dir.join("s.toml"), short()).unwrap();
+    for (set, words) in [
+        ("robot.mass=1e400", &["out of range for f64"][..]),
+        ("robot.mass=-1e999", &["out of range for f64"][..]),
+        (
+            "sensor.delay_samples=18446744073709551615",
+            &["out of range for an integer"][..],
+        ),
+    ] {
+        let o = mecanum(&["compare", "s.toml", "--set", set, "--out", "out"], &dir);
+        assert_refused(&o, words);
+        assert!(!stderr(&o).contains("invalid type"), "{}", stderr(&o));
+    }
+}
+
+/// Case 24: `check` printed `T_b <= NaN s` and 300-digit numbers.
+#[test]
+fn check_prints_no_nan_and_no_endless_digits() {
+    let dir = common::temp_dir("check-numbers");
+    std::fs::write(dir.join("s.toml"), short()).unwrap();
+    let o = mecanum(&["check", "s.toml", "--q2", "1e308,0,1e308"], &dir);
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!out.contains("NaN"), "{out}");
+    assert!(
+        out.contains("no bound for these gains and weights"),
+        "{out}"
+    );
+    // An initial pose of 1e300 inside a funnel of 1e301.
+    let text = short()
+        .replace("pose = [0.0, 0.0, 0.0]", "pose = [1e300, 0.0, 0.0]")
+        .replace("eta0 = 100.0", "eta0 = 1e301");
+    assert_ne!(text, short());
+    std::fs::write(dir.join("big.toml"), &text).unwrap();
+    let o = mecanum(&["check", "big.toml"], &dir);
+    let out = String::from_utf8_lossy(&o.stdout).to_string() + &stderr(&o);
+    no_panic(&o);
+    let longest_digits = out
+        .split(|c: char| !c.is_ascii_digit())
+        .map(str::len)
+        .max()
+        .unwrap_or(0);
+    assert!(
+        longest_digits < 30,
+        "a {longest_digits}-digit number: {out}"
+    );
+}
+
+/// Case 25: a CSV header naming a column twice was accepted.
+#[test]
+fn a_csv_header_with_a_repeated_column_is_refused() {
+    let dir = common::temp_dir("repeated");
+    let csv = common::shipped("custom-path.csv").replace("t,x,y,theta", "t,x,y,theta,x");
+    std::fs::write(dir.join("custom-path.csv"), csv).unwrap();
+    std::fs::write(dir.join("s.toml"), common::shipped("custom-path.toml")).unwrap();
+    assert_refused(&mecanum(&["check", "s.toml"], &dir), &["`x` twice"]);
+    let log = "t,tau1,tau2,tau3,tau4,tau1\n0,0,0,0,0,0\n1,0,0,0,0,0\n";
+    std::fs::write(dir.join("log.csv"), log).unwrap();
+    assert_refused(
+        &mecanum(&["replay", "--torques", "log.csv", "--out", "r"], &dir),
+        &["`tau1` twice"],
+    );
+    assert!(!Path::new(&dir.join("r")).exists());
+}
