@@ -123,7 +123,8 @@ def reproduce(
     dt: Optional[float] = None,
     t_end: Optional[float] = None,
     force: bool = False,
-    step_study: Optional[str] = None,
-    nominal: Optional[str] = None,
-    disturbed: Optional[str] = None,
+    step_study: Optional[Sequence[float]] = None,
+    nominal: Optional[Union[str, PathLike[str]]] = None,
+    disturbed: Optional[Union[str, PathLike[str]]] = None,
+    allow_long: bool = False,
 ) -> str: ...

@@ -1,55 +1,63 @@
 //! `mecanum.reproduce`: the CLI's `reproduce`, the same code and files.
 
-use clap::Parser;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::errors::cli_error;
 
-/// Runs `mecanum reproduce` with these options (the CLI's flags: `dt`,
-/// `t_end`, `force`, `step_study`, `nominal`, `disturbed`) and
-/// writes its files into `out`. Returns `out`. Ctrl-C stops it within about
-/// 0.1 s plus one trace row of each run: the traces so far are named
-/// `.partial`, and no metrics, claims or figures are written.
+/// A float argument that must be finite and > 0.
+fn positive(value: Option<f64>, name: &str) -> PyResult<Option<f64>> {
+    match value {
+        Some(v) if !(v.is_finite() && v > 0.0) => Err(PyValueError::new_err(format!(
+            "{name} must be a finite number > 0, got {v}"
+        ))),
+        other => Ok(other),
+    }
+}
+
+/// Runs `mecanum reproduce` with these options (those of the CLI: `dt`,
+/// `t_end`, `force`, `step_study` as a list of step multipliers such as
+/// `[2, 0.5]`, `nominal`, `disturbed`, `allow_long`) and writes its files
+/// into `out`. Returns `out`. The arguments are checked here and handed to
+/// the command as values (not as command-line text). Ctrl-C stops it
+/// within about 0.1 s plus one trace row of each run: the traces so far are
+/// named `.partial`, and no metrics, claims or figures are written.
 #[pyfunction]
-#[pyo3(signature = (out = "results".to_string(), dt = None, t_end = None, force = false, step_study = None, nominal = None, disturbed = None))]
+#[pyo3(signature = (out = "results".to_string(), dt = None, t_end = None, force = false, step_study = None, nominal = None, disturbed = None, allow_long = false))]
+#[allow(clippy::too_many_arguments)] // Python keyword arguments, one per CLI option
 pub fn reproduce(
     py: Python<'_>,
     out: String,
     dt: Option<f64>,
     t_end: Option<f64>,
     force: bool,
-    step_study: Option<String>,
-    nominal: Option<String>,
-    disturbed: Option<String>,
+    step_study: Option<Vec<f64>>,
+    nominal: Option<std::path::PathBuf>,
+    disturbed: Option<std::path::PathBuf>,
+    allow_long: bool,
 ) -> PyResult<String> {
-    let mut args = vec![
-        "mecanum".to_string(),
-        "reproduce".into(),
-        "--out".into(),
-        out.clone(),
-    ];
-    let mut flag = |name: &str, value: Option<String>| {
-        if let Some(v) = value {
-            args.push(format!("--{name}"));
-            args.push(v);
-        }
-    };
-    flag("dt", dt.map(|v| v.to_string()));
-    flag("t-end", t_end.map(|v| v.to_string()));
-    flag("step-study", step_study);
-    flag("nominal", nominal);
-    flag("disturbed", disturbed);
-    if force {
-        args.push("--force".into());
+    let step_study = step_study.unwrap_or_default();
+    if let Some(m) = step_study.iter().find(|m| !(m.is_finite() && **m > 0.0)) {
+        return Err(PyValueError::new_err(format!(
+            "step_study multipliers must be finite numbers > 0, got {m}"
+        )));
     }
-    let cli = mecanum_cli::Cli::try_parse_from(&args)
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let args = mecanum_cli::commands::reproduce::Args {
+        out: out.clone().into(),
+        dt: positive(dt, "dt")?,
+        t_end: positive(t_end, "t_end")?,
+        step_study: mecanum_cli::commands::reproduce::Multipliers(step_study),
+        nominal,
+        disturbed,
+        force,
+        allow_long,
+    };
+    let command = mecanum_cli::Command::Reproduce(args);
     // The command runs on a thread of its own; this one checks for Ctrl-C
     // every 0.1 s and, on it, cancels the runs (they stop at their next
     // trace row, their traces named .partial, no summary written).
     let (outcome, interrupted) = py.detach(|| {
-        let worker = std::thread::spawn(move || mecanum_cli::execute(cli.command));
+        let worker = std::thread::spawn(move || mecanum_cli::execute(command));
         let mut interrupted = None;
         while !worker.is_finished() {
             std::thread::sleep(std::time::Duration::from_millis(100));

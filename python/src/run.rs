@@ -128,14 +128,20 @@ fn run_failed(py: Python<'_>, failure: RunFailure, has_funnel: bool, limit: f64)
 /// command `taubar` (m/s^2, rad/s^2) or 4 wheel torques (N m). A callable is
 /// run in sampled-data mode: at the scenario's `[sampling]` rate, or once
 /// per step `dt`.
+///
+/// A run of more than 1e8 steps is refused (as the CLI refuses it) unless
+/// `allow_long=True`.
 #[pyfunction]
-#[pyo3(signature = (scenario, controller = None))]
+#[pyo3(signature = (scenario, controller = None, allow_long = false))]
 pub fn run(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     controller: Option<&Bound<'_, PyAny>>,
+    allow_long: bool,
 ) -> PyResult<Response> {
     let scenario = scenario_of(scenario)?;
+    check_steps(&scenario.inner, allow_long)?;
+    let _nested = NestedRun::enter()?;
     let limit = scenario.inner.actuator.torque_limit;
     let name: Option<String> = match controller {
         None => None,
@@ -169,6 +175,52 @@ pub fn run(
         return Err(e);
     }
     response_of(py, outcome, has_funnel, limit)
+}
+
+/// The deepest that runs may nest: a Python controller that calls
+/// `mecanum.run` runs a run inside a run, each holding a closed loop on the
+/// stack.
+const MAX_NESTED_RUNS: usize = 16;
+
+thread_local! {
+    static NESTED_RUNS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// One level of run nesting, held for the run; `RecursionError` past
+/// [`MAX_NESTED_RUNS`] instead of a stack overflow.
+struct NestedRun;
+
+impl NestedRun {
+    fn enter() -> PyResult<NestedRun> {
+        NESTED_RUNS.with(|n| {
+            if n.get() >= MAX_NESTED_RUNS {
+                Err(pyo3::exceptions::PyRecursionError::new_err(format!(
+                    "mecanum.run nested more than {MAX_NESTED_RUNS} deep (a controller that calls mecanum.run)"
+                )))
+            } else {
+                n.set(n.get() + 1);
+                Ok(NestedRun)
+            }
+        })
+    }
+}
+
+impl Drop for NestedRun {
+    fn drop(&mut self) {
+        NESTED_RUNS.with(|n| n.set(n.get() - 1));
+    }
+}
+
+/// The CLI's step guard ([`mecanum_sim::runner::settings::MAX_STEPS`]), in Python's words.
+fn check_steps(scenario: &mecanum_sim::Scenario, allow_long: bool) -> PyResult<()> {
+    let limit = if allow_long {
+        u64::MAX
+    } else {
+        mecanum_sim::runner::settings::MAX_STEPS
+    };
+    RunSettings::from_scenario(scenario)
+        .check_step_count(limit)
+        .map_err(|e| PyValueError::new_err(e.replace("--allow-long", "allow_long=True")))
 }
 
 /// A finished run as a `Response`, a stopped one as `RunFailed`.

@@ -16,9 +16,24 @@ pub struct Scenario {
     pub inner: mecanum_sim::Scenario,
 }
 
+/// The deepest nesting of lists and dicts an override value may have (a
+/// scenario's deepest is 3): deeper, or a list that contains itself, is an
+/// error, not a stack overflow.
+const MAX_DEPTH: usize = 32;
+
 /// A Python value as a TOML value (for overrides): bool, int, float, str,
-/// and lists, tuples or dicts of them.
+/// and lists, tuples or dicts of them, nested at most [`MAX_DEPTH`] deep.
 fn to_toml(value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    to_toml_at(value, 0)
+}
+
+fn to_toml_at(value: &Bound<'_, PyAny>, depth: usize) -> PyResult<toml::Value> {
+    if depth > MAX_DEPTH {
+        return Err(ScenarioError::new_err(format!(
+            "an override value is nested more than {MAX_DEPTH} lists or dicts deep (or contains itself)"
+        )));
+    }
+    let to_toml = |v: &Bound<'_, PyAny>| to_toml_at(v, depth + 1);
     if value.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(value.extract()?));
     }
@@ -49,7 +64,7 @@ fn to_toml(value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
         return Ok(toml::Value::Float(f));
     }
     if value.hasattr("tolist")? {
-        return to_toml(&value.call_method0("tolist")?);
+        return to_toml_at(&value.call_method0("tolist")?, depth + 1);
     }
     Err(ScenarioError::new_err(format!(
         "an override value must be a number, string, bool or a list of them, got {}",

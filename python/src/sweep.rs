@@ -23,9 +23,9 @@ use crate::run::InterruptCheck;
 #[pyo3(signature = (path, threads = None))]
 pub fn sweep(py: Python<'_>, path: PathBuf, threads: Option<usize>) -> PyResult<Py<PyAny>> {
     let spec = Sweep::load(&path).map_err(|e| scenario_error(&e))?;
-    if threads == Some(0) {
-        return Err(PyValueError::new_err("threads must be at least 1"));
-    }
+    mecanum_sim::runner::check_threads(threads).map_err(|e| {
+        PyValueError::new_err(format!("threads={}: {e}", threads.unwrap_or_default()))
+    })?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()

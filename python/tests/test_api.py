@@ -124,3 +124,46 @@ def test_the_metric_columns_are_the_figures_and_the_tables(nominal_fast):
         assert header in full, header
     assert len(short) < len(full)
     assert "TV rate (N m/s)" in short
+
+
+def test_override_values_nested_too_deep_or_in_themselves_are_refused(nominal_fast):
+    """Reliability round 3, case 5: these segfaulted the interpreter."""
+    looped = [1.0]
+    looped.append(looped)
+    selfish = {}
+    selfish["a"] = selfish
+    deep = 1.0
+    for _ in range(100_000):
+        deep = [deep]
+    for value in (looped, selfish, deep):
+        with pytest.raises(mecanum.ScenarioError, match="nested more than"):
+            nominal_fast.with_overrides({"robot.mass": value})
+
+
+def test_nested_runs_raise_recursion_error(nominal_fast):
+    """Reliability round 3, case 5: a callback calling mecanum.run recursively segfaulted."""
+    short = nominal_fast.with_overrides(
+        {"simulation.t_end": 0.01, "simulation.steady_state_from": 0.0, "simulation.detail_window": [0.0, 0.001]}
+    )
+
+    def recurse(t, measurement, reference):
+        mecanum.run(short, controller=recurse)
+        return [0.0, 0.0, 0.0]
+
+    with pytest.raises(RecursionError, match="nested more than"):
+        mecanum.run(short, controller=recurse)
+    # The nesting count is back to zero afterwards.
+    assert mecanum.run(short, controller="stsmc").controller == "stsmc"
+
+
+def test_python_arguments_go_through_the_cli_checks(nominal_fast, tmp_path):
+    """Reliability round 3, cases 6 and 23."""
+    with pytest.raises(ValueError, match="at most 256"):
+        mecanum.sweep(SCENARIOS / "sweep-disturbed-1khz.toml", threads=10**6)
+    with pytest.raises(ValueError, match="allow_long=True"):
+        mecanum.run(nominal_fast.with_overrides({"simulation.t_end": 1e300, "simulation.dt": 1e-3}), controller="stsmc")
+    with pytest.raises(ValueError, match="dt must be a finite number > 0"):
+        mecanum.reproduce(out=str(tmp_path / "r"), dt=-1e-3)
+    with pytest.raises(ValueError, match="step_study multipliers"):
+        mecanum.reproduce(out=str(tmp_path / "r"), step_study=[2.0, -1.0])
+    assert not (tmp_path / "r").exists()

@@ -98,3 +98,40 @@ def test_the_python_loop_reproduces_the_sampled_runner(nominal_fast):
     state = c.initialize(0.0, c.reference(0.0), measurement)
     command = c.evaluate(0.0, state, c.reference(0.0), measurement)
     np.testing.assert_allclose(c.wheel_torques(command, r.pose[0][2]), r.torque_command[0], rtol=1e-12)
+
+
+def test_controller_arguments_out_of_range_raise_value_error(nominal_fast):
+    """Reliability round 3, case 19: t = nan, dt = -1 or 1e300 were taken."""
+    c = mecanum.Controller("fxafc-g", nominal_fast)
+    ref = c.reference(0.0)
+    meas = np.array([ref[0], ref[1]])
+    state = c.initialize(0.0, ref, meas)
+    before = state.copy()
+    for bad_t in (float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="t must be a finite number"):
+            c.reference(bad_t)
+        with pytest.raises(ValueError, match="t must be a finite number"):
+            c.step(1e-3, bad_t, state, ref, meas)
+    for bad_dt in (-1.0, 0.0, 1e300, float("nan")):
+        with pytest.raises(ValueError, match="dt must be > 0"):
+            c.step(bad_dt, 0.0, state, ref, meas)
+    bad_ref = ref.copy()
+    bad_ref[0, 1] = float("nan")
+    with pytest.raises(ValueError, match="must be finite"):
+        c.step(1e-3, 0.0, state, bad_ref, meas)
+    np.testing.assert_array_equal(state, before)
+    c.step(1e-3, 0.0, state, ref, meas)
+    assert np.all(np.isfinite(state))
+
+
+def test_a_callback_may_return_a_strided_view(nominal_fast):
+    """Reliability round 3, case 25: np.zeros(6)[::2] raised TypeError."""
+
+    def strided(t, measurement, reference):
+        out = np.zeros(6)
+        out[::2] = pd(t, measurement, reference)
+        return out[::2]
+
+    a = mecanum.run(nominal_fast, controller=strided)
+    b = mecanum.run(nominal_fast, controller=pd)
+    np.testing.assert_array_equal(a.error, b.error)

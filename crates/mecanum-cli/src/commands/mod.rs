@@ -47,20 +47,12 @@ pub fn lock_output(dir: &Path) -> Result<DirectoryLock, CliError> {
 
 /// The largest worker-thread count accepted: more threads than this only
 /// queue on the cores.
-pub const MAX_THREADS: usize = 256;
+pub use mecanum_sim::runner::MAX_THREADS;
 
-/// Checks a `--threads` value.
+/// Checks a `--threads` value ([`mecanum_sim::runner::check_threads`]).
 pub fn check_threads(threads: Option<usize>) -> Result<(), CliError> {
-    match threads {
-        Some(0) => Err(CliError::Input(
-            "--threads 0: give at least one thread".into(),
-        )),
-        Some(n) if n > MAX_THREADS => Err(CliError::Input(format!(
-            "--threads {n}: at most {MAX_THREADS} (this machine has {} cores; more threads only wait for them)",
-            std::thread::available_parallelism().map_or(1, |n| n.get())
-        ))),
-        _ => Ok(()),
-    }
+    mecanum_sim::runner::check_threads(threads)
+        .map_err(|e| CliError::Input(format!("--threads {}: {e}", threads.unwrap_or_default())))
 }
 
 /// The step limit a command applies: [`MAX_STEPS`] unless `--allow-long`.

@@ -26,7 +26,7 @@ use crate::path_reference::PathReference;
 use nalgebra::Vector3;
 
 pub use recording::{NoSink, TraceSink};
-pub use settings::{RunSettings, Sampling, trace_stride};
+pub use settings::{MAX_THREADS, RunSettings, Sampling, check_threads, trace_stride};
 pub use step::StepSample;
 
 use recording::Recorder;

@@ -44,6 +44,22 @@ pub fn trace_stride(record_interval: f64, dt: f64) -> u64 {
     ((record_interval / dt).round() as u64).max(1)
 }
 
+/// The most worker threads a command or the Python package starts.
+pub const MAX_THREADS: usize = 256;
+
+/// Checks a number of worker threads (`None`: one per core): at least 1 and
+/// at most [`MAX_THREADS`]; the error says why, without naming the option.
+pub fn check_threads(threads: Option<usize>) -> Result<(), String> {
+    match threads {
+        Some(0) => Err("give at least one thread".into()),
+        Some(n) if n > MAX_THREADS => Err(format!(
+            "at most {MAX_THREADS} (this machine has {} cores; more threads only wait for them)",
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// Refuses integrating `span` seconds at steps of `dt` if that takes more
 /// than `limit` steps, naming the step count and a time estimate.
 pub fn check_step_count(span: f64, dt: f64, limit: u64) -> Result<(), String> {
