@@ -234,3 +234,92 @@ fn a_csv_header_with_a_repeated_column_is_refused() {
     );
     assert!(!Path::new(&dir.join("r")).exists());
 }
+
+/// Case 8: a scenario named `v1.2` wrote its three figures to `v1.png`, and
+/// in `compare` scenarios `v1.2` and `v1.3` overwrote each other's figures.
+#[test]
+fn names_with_dots_keep_every_output_apart() {
+    let dir = common::temp_dir("dots");
+    let named =
+        |name: &str| short().replacen("name = \"nominal\"", &format!("name = \"{name}\""), 1);
+    assert_ne!(named("v1.2"), short());
+    std::fs::write(dir.join("a.toml"), named("v1.2")).unwrap();
+    std::fs::write(dir.join("b.toml"), named("v1.3")).unwrap();
+    let o = mecanum(
+        &["run", "a.toml", "--controller", "stsmc", "--out", "run"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let pngs: Vec<String> = std::fs::read_dir(dir.join("run"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n.ends_with(".png"))
+        .collect();
+    assert_eq!(pngs.len(), 3, "{pngs:?}");
+    assert!(
+        pngs.iter().all(|n| n.starts_with("v1.2-stsmc-")),
+        "{pngs:?}"
+    );
+    let o = mecanum(
+        &[
+            "compare",
+            "a.toml",
+            "b.toml",
+            "--controllers",
+            "stsmc",
+            "--out",
+            "cmp",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    for stem in ["v1.2-errors", "v1.3-errors", "v1.2-torques", "v1.3-torques"] {
+        assert!(
+            dir.join("cmp").join(format!("{stem}.png")).exists(),
+            "{stem}"
+        );
+    }
+}
+
+/// Case 4: `torque_limit = 1e308` hung drawing the torque figure (an axis
+/// with no finite span) after everything else was written.
+#[test]
+fn figures_of_extreme_ranges_are_drawn_and_the_command_ends() {
+    let dir = common::temp_dir("extreme-axes");
+    for limit in ["1e308", "9e307", "1e300"] {
+        let text = short().replace("torque_limit = 12.0", &format!("torque_limit = {limit}"));
+        assert_ne!(text, short());
+        std::fs::write(dir.join("s.toml"), &text).unwrap();
+        let out = format!("out-{limit}");
+        let mut child = common::command()
+            .args(["run", "s.toml", "--controller", "stsmc", "--out", &out])
+            .current_dir(&dir)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let started = Instant::now();
+        let status = loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                break status;
+            }
+            if started.elapsed() > Duration::from_secs(120) {
+                let _ = child.kill();
+                panic!("limit {limit}: still drawing after 120 s");
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        assert!(status.success(), "limit {limit}");
+        let svg =
+            std::fs::read_to_string(dir.join(&out).join("nominal-stsmc-torques.svg")).unwrap();
+        let longest_digits = svg
+            .split(|c: char| !c.is_ascii_digit())
+            .map(str::len)
+            .max()
+            .unwrap_or(0);
+        assert!(
+            longest_digits < 40,
+            "limit {limit}: a {longest_digits}-digit label"
+        );
+    }
+}

@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
+use mecanum_control::error::Num;
 use mecanum_sim::SimulationResponse;
 
 use crate::figures::{
@@ -164,7 +165,10 @@ fn torques_figure(scenario: &str, runs: &[&SimulationResponse], limit: f64) -> F
         .collect();
     Figure {
         name: format!("{scenario}-torques"),
-        title: format!("{scenario}: wheel torques, limit ±{limit} N m dashed"),
+        title: format!(
+            "{scenario}: wheel torques, limit ±{} N m dashed",
+            Num(limit)
+        ),
         panels,
         cols: runs.len().clamp(1, 2),
         size: (700, 320),

@@ -6,6 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
+use mecanum_control::error::Num;
 use mecanum_sim::{ControllerId, SimulationResponse, TraceSample};
 use plotters::style::RGBColor;
 
@@ -99,7 +100,7 @@ pub(crate) fn funnel_bound(samples: &[TraceSample], axis: usize) -> Series {
 /// `+-limit` as two dashed lines over `[t0, t1]`.
 pub(crate) fn torque_limits(limit: f64, (t0, t1): (f64, f64)) -> [Series; 2] {
     let upper = Series::line(
-        format!("±{limit} N m limit"),
+        format!("±{} N m limit", Num(limit)),
         LIMIT,
         1,
         vec![(t0, limit), (t1, limit)],
@@ -525,7 +526,10 @@ fn fig4_torques(nominal: &[&SimulationResponse], limit: f64) -> Figure {
         .collect();
     Figure {
         name: "fig4-torques".into(),
-        title: format!("Fig. 4: wheel torques (nominal), limit ±{limit} N m dashed"),
+        title: format!(
+            "Fig. 4: wheel torques (nominal), limit ±{} N m dashed",
+            Num(limit)
+        ),
         panels,
         cols: 3,
         size: (560, 320),

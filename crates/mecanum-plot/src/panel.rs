@@ -253,7 +253,7 @@ impl Panel {
                 (y0 - pad, y1 + pad)
             }
         });
-        ((x0, x1), y)
+        (drawable((x0, x1)), drawable(y))
     }
 
     /// Grows the shorter range so that a unit is as long on both axes in
@@ -311,6 +311,29 @@ impl Panel {
             self.draw_legend(&mut chart)?;
         }
         Ok(())
+    }
+}
+
+/// The largest magnitude an axis reaches: a range beyond it (a torque limit
+/// of 1e308 drawn as a line) has no finite span, and the ticks of such an
+/// axis are never done.
+const MAX_AXIS: f64 = 1e300;
+
+/// `(a, b)` as a finite, increasing range within [`MAX_AXIS`]; one that is
+/// not becomes `(-1, 1)`.
+fn drawable((a, b): (f64, f64)) -> (f64, f64) {
+    let clamp = |v: f64| {
+        if v.is_nan() {
+            v
+        } else {
+            v.clamp(-MAX_AXIS, MAX_AXIS)
+        }
+    };
+    let (a, b) = (clamp(a), clamp(b));
+    if a < b && (b - a).is_finite() {
+        (a, b)
+    } else {
+        (-1.0, 1.0)
     }
 }
 
@@ -448,8 +471,8 @@ pub fn render(
     register_font();
     let rows = panels.len().div_ceil(cols) as u32;
     let size = (panel_size.0 * cols as u32, panel_size.1 * rows + 40);
-    let png_path = stem.with_extension("png");
-    let svg_path = stem.with_extension("svg");
+    let png_path = mecanum_sim::writers::with_suffix(stem, "png");
+    let svg_path = mecanum_sim::writers::with_suffix(stem, "svg");
     let failed = |path: &Path| {
         let path = path.to_path_buf();
         move |message: String| PlotError { path, message }

@@ -148,9 +148,25 @@ pub fn hold_outputs_and_discard_streams() -> MutexGuard<'static, ()> {
 }
 
 fn temporary(path: &Path) -> PathBuf {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    PathBuf::from(tmp)
+    with_suffix(path, "tmp")
+}
+
+/// `stem.suffix`: the suffix appended to the whole file name, never in
+/// place of a part after a dot (`v1.2-nominal` + `png` is
+/// `v1.2-nominal.png`, where `Path::with_extension` gives `v1.png`). Every
+/// output name of a command is made with it.
+///
+/// ```
+/// use std::path::Path;
+/// use mecanum_sim::writers::with_suffix;
+/// assert_eq!(with_suffix(Path::new("out/v1.2-fxafc-g"), "png"), Path::new("out/v1.2-fxafc-g.png"));
+/// assert_eq!(with_suffix(Path::new("a"), "partial.csv"), Path::new("a.partial.csv"));
+/// ```
+pub fn with_suffix(stem: &Path, suffix: &str) -> PathBuf {
+    let mut name = stem.as_os_str().to_owned();
+    name.push(".");
+    name.push(suffix);
+    PathBuf::from(name)
 }
 
 /// A file written piece by piece to `path.tmp` and renamed to its final

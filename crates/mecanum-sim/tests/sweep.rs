@@ -192,3 +192,158 @@ fn shard_specs() {
     }
     assert_eq!(all, (0..200).collect::<Vec<_>>());
 }
+
+/// Reliability round 3, case 13: resuming by another spelling of the sweep
+/// file's path (another directory, an absolute path) was refused as
+/// "another sweep" with the same fingerprint and shard.
+#[test]
+fn a_sweep_resumes_whatever_the_spelling_of_its_file() {
+    let root = workdir("spelling");
+    let sweep = small_sweep(&root);
+    let out = root.join("out");
+    let stopped = pool(1).install(|| {
+        run_sweep(
+            &sweep,
+            Shard::WHOLE,
+            &out,
+            &RunOptions {
+                stop_after: Some(3),
+                ..RunOptions::default()
+            },
+        )
+        .unwrap()
+    });
+    assert!(
+        matches!(stopped, SweepOutcome::Stopped { done: 3, .. }),
+        "{stopped:?}"
+    );
+    // The same file by a path spelled otherwise.
+    let elsewhere = root.join("sub");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    let spelled = elsewhere.join("..").join("sweep.toml");
+    let again = Sweep::load(&spelled).unwrap();
+    assert_ne!(again.file, sweep.file);
+    assert_eq!(again.fingerprint, sweep.fingerprint);
+    match pool(2).install(|| run_sweep(&again, Shard::WHOLE, &out, &RunOptions::default()).unwrap())
+    {
+        SweepOutcome::Complete { ran, .. } => assert_eq!(ran, 24, "only the runs not yet done"),
+        other => panic!("{other:?}"),
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// Reliability round 3, case 17: a key both overridden and swept ran with
+/// the override silently ignored.
+#[test]
+fn a_key_both_overridden_and_swept_is_refused() {
+    let root = workdir("overridden-and-swept");
+    let base = mecanum_sim::bench::shipped_path("paper-disturbed-1khz.toml");
+    for (overridden, swept) in [
+        ("mismatch.friction", "mismatch.friction"),
+        ("friction.base", "friction.base[2]"),
+        ("sensor.pose_noise[0]", "sensor.pose_noise[0]"),
+    ] {
+        let value = if overridden.ends_with("base") {
+            "[0.5, 0.5, 0.5, 0.5]"
+        } else {
+            "1e-3"
+        };
+        let text = format!(
+            "scenario = \"{}\"\ncontrollers = [\"stsmc\"]\nsamples = 2\nseed = 1\n[overrides]\n\"{overridden}\" = {value}\n[[parameter]]\nkey = \"{swept}\"\ndistribution = \"uniform\"\nlow = 0.0\nhigh = 1e-3\n",
+            base.display()
+        );
+        let path = root.join("sweep.toml");
+        std::fs::write(&path, text).unwrap();
+        let e = Sweep::load(&path).unwrap_err().to_string();
+        assert!(
+            e.contains("is swept, and [overrides] sets"),
+            "{overridden}/{swept}: {e}"
+        );
+    }
+    // Neighbouring keys are fine.
+    let text = format!(
+        "scenario = \"{}\"\ncontrollers = [\"stsmc\"]\nsamples = 2\nseed = 1\n[overrides]\n\"mismatch.mass\" = 1.1\n[[parameter]]\nkey = \"mismatch.friction\"\ndistribution = \"uniform\"\nlow = 0.9\nhigh = 1.1\n",
+        base.display()
+    );
+    std::fs::write(root.join("ok.toml"), text).unwrap();
+    Sweep::load(&root.join("ok.toml")).unwrap();
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// Reliability round 3, cases 11 and 12: the fingerprint did not cover the
+/// pose table's bytes, and a relative table path in `[overrides]` was read
+/// from the working directory instead of the sweep file's.
+#[test]
+fn the_pose_table_is_fingerprinted_and_found_beside_the_sweep_file() {
+    let root = workdir("table-fingerprint");
+    let scenario = mecanum_sim::bench::shipped_path("custom-path.toml");
+    let csv = std::fs::read_to_string(mecanum_sim::bench::shipped_path("custom-path.csv")).unwrap();
+    std::fs::write(root.join("mine.csv"), &csv).unwrap();
+    let text = format!(
+        "scenario = \"{}\"\ncontrollers = [\"stsmc\"]\nsamples = 2\nseed = 1\n[overrides]\n\"reference.table.file\" = \"mine.csv\"\n\"simulation.dt\" = 1e-3\n",
+        scenario.display()
+    );
+    // The test's working directory is the crate's, which has no mine.csv.
+    assert!(!Path::new("mine.csv").exists());
+    let path = root.join("sweep.toml");
+    std::fs::write(&path, text).unwrap();
+    let before = Sweep::load(&path).unwrap().fingerprint;
+    assert_eq!(
+        Sweep::load(&path).unwrap().fingerprint,
+        before,
+        "deterministic"
+    );
+    std::fs::write(root.join("mine.csv"), csv.replacen("\n10,", "\n10.5,", 1)).unwrap();
+    let after = Sweep::load(&path).unwrap().fingerprint;
+    assert_ne!(after, before, "an edited table is another sweep");
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// Reliability round 3, case 26: an edited journal row of a killed sweep
+/// was taken into runs.csv on resume.
+#[test]
+fn an_edited_journal_row_is_refused_on_resume() {
+    let root = workdir("edited-journal");
+    let sweep = small_sweep(&root);
+    let out = root.join("out");
+    let options = RunOptions {
+        stop_after: Some(4),
+        ..RunOptions::default()
+    };
+    pool(1).install(|| run_sweep(&sweep, Shard::WHOLE, &out, &options).unwrap());
+    let journal = out.join("journal.jsonl");
+    let text = std::fs::read_to_string(&journal).unwrap();
+    assert_eq!(text.lines().count(), 4);
+    assert!(text.lines().all(|l| l.contains("\"check\":\"")), "{text}");
+    // A figure edited by hand.
+    let edited = text.replacen("\"steps\":", "\"steps\":1", 1);
+    assert_ne!(edited, text);
+    std::fs::write(&journal, &edited).unwrap();
+    let e = pool(1)
+        .install(|| run_sweep(&sweep, Shard::WHOLE, &out, &RunOptions::default()))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("journal.jsonl line 1 does not match its check"),
+        "{e}"
+    );
+    // A row without a check (an older journal, or one written by hand).
+    let unchecked: String = text
+        .lines()
+        .map(|l| format!("{}}}\n", &l[..l.rfind(",\"check\"").unwrap()]))
+        .collect();
+    std::fs::write(&journal, unchecked).unwrap();
+    let e = pool(1)
+        .install(|| run_sweep(&sweep, Shard::WHOLE, &out, &RunOptions::default()))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("has no check"), "{e}");
+    // The journal as written resumes.
+    std::fs::write(&journal, &text).unwrap();
+    match pool(2).install(|| run_sweep(&sweep, Shard::WHOLE, &out, &RunOptions::default()).unwrap())
+    {
+        SweepOutcome::Complete { ran, .. } => assert_eq!(ran, 23),
+        other => panic!("{other:?}"),
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}

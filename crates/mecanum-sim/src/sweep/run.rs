@@ -94,6 +94,20 @@ pub struct Manifest {
 }
 
 impl Manifest {
+    /// True if `other` is the same shard of the same sweep: all but the
+    /// sweep file's path as typed, which differs when the sweep is resumed
+    /// from another directory or by an absolute path (the fingerprint
+    /// covers what the file says).
+    pub fn same_shard_as(&self, other: &Manifest) -> bool {
+        Manifest {
+            sweep_file: String::new(),
+            ..self.clone()
+        } == Manifest {
+            sweep_file: String::new(),
+            ..other.clone()
+        }
+    }
+
     /// The manifest of one shard of a sweep.
     pub fn new(sweep: &Sweep, shard: Shard) -> Self {
         Manifest {
@@ -228,9 +242,16 @@ pub fn run_sweep(
             source,
         })?;
     let counter = AtomicU64::new(done.len() as u64);
-    let new_rows = run_pending(&pending, journal, options, &counter, total, |i, c| {
-        run_sample(sweep, &draw(sweep, i), sweep.controllers[c])
-    })
+    let fingerprint = manifest.fingerprint.clone();
+    let new_rows = run_pending(
+        &pending,
+        journal,
+        &fingerprint,
+        options,
+        &counter,
+        total,
+        |i, c| run_sample(sweep, &draw(sweep, i), sweep.controllers[c]),
+    )
     .map_err(|source| SweepError::Journal {
         path: dir.join(JOURNAL),
         source,
@@ -261,6 +282,7 @@ pub fn run_sweep(
 fn run_pending<W: Write + Send>(
     pending: &[(u64, usize)],
     journal: W,
+    fingerprint: &str,
     options: &RunOptions<'_>,
     counter: &AtomicU64,
     total: u64,
@@ -280,7 +302,7 @@ fn run_pending<W: Write + Send>(
             return;
         }
         let row = run(i, c);
-        let line = format!("{}\n", row.to_json_line());
+        let line = journal_line(&row, fingerprint);
         {
             let mut file = journal.lock().expect("journal lock");
             if let Err(e) = file.write_all(line.as_bytes()).and_then(|_| file.flush()) {
@@ -331,7 +353,7 @@ fn open_directory(
             ));
         }
         let existing = Manifest::read(dir)?;
-        if &existing != manifest {
+        if !existing.same_shard_as(manifest) {
             return Err(directory(
                 dir,
                 format!(
@@ -375,13 +397,24 @@ fn read_journal(dir: &Path, manifest: &Manifest) -> Result<Vec<SweepRow>, SweepE
     let mut seen = BTreeSet::new();
     let mut rows = Vec::new();
     let mut torn = false;
-    for line in text.split_inclusive('\n') {
-        let parsed = line
-            .strip_suffix('\n')
-            .and_then(|l| serde_json::from_str::<SweepRow>(l).ok());
-        let Some(row) = parsed else {
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    for (n, line) in lines.iter().enumerate() {
+        let Some(line) = line.strip_suffix('\n') else {
+            // The last line, cut short by a kill mid-write.
             torn = true;
             break;
+        };
+        let row = match parse_journal_line(line, &manifest.fingerprint) {
+            Ok(row) => row,
+            Err(why) => {
+                return Err(directory(
+                    dir,
+                    format!(
+                        "{JOURNAL} line {} {why}: it was edited or written by another sweep; remove the line to run that sample again, or pass --force to start over",
+                        n + 1
+                    ),
+                ));
+            }
         };
         if range.contains(&row.sample)
             && manifest.controllers.contains(&row.controller)
@@ -391,9 +424,52 @@ fn read_journal(dir: &Path, manifest: &Manifest) -> Result<Vec<SweepRow>, SweepE
         }
     }
     if torn {
-        write_atomic(&path, rows_jsonl(&rows).as_bytes())?;
+        write_atomic(&path, journal_text(&rows, &manifest.fingerprint).as_bytes())?;
     }
     Ok(rows)
+}
+
+/// One journal line: the row's JSON with a `check` of it and the sweep's
+/// fingerprint last, so a resumed sweep takes no row it did not write.
+fn journal_line(row: &SweepRow, fingerprint: &str) -> String {
+    let json = row.to_json_line();
+    let body = json.strip_suffix('}').expect("a JSON object");
+    format!(
+        "{body},\"check\":\"{}\"}}\n",
+        line_check(&json, fingerprint)
+    )
+}
+
+/// The journal of `rows`, one checked line each.
+fn journal_text(rows: &[SweepRow], fingerprint: &str) -> String {
+    rows.iter().map(|r| journal_line(r, fingerprint)).collect()
+}
+
+/// FNV-1a of the sweep's fingerprint and a row's JSON.
+fn line_check(json: &str, fingerprint: &str) -> String {
+    let mut h = crate::sweep::spec::Fnv::default();
+    h.write(fingerprint.as_bytes());
+    h.write(&[0]);
+    h.write(json.as_bytes());
+    format!("{:016x}", h.0)
+}
+
+/// A journal line back to its row if its check holds.
+fn parse_journal_line(line: &str, fingerprint: &str) -> Result<SweepRow, &'static str> {
+    const TAIL: usize = ",\"check\":\"0123456789abcdef\"}".len();
+    if line.len() < TAIL || !line.is_char_boundary(line.len() - TAIL) {
+        return Err("has no check");
+    }
+    let (body, tail) = line.split_at(line.len() - TAIL);
+    let check = tail
+        .strip_prefix(",\"check\":\"")
+        .and_then(|t| t.strip_suffix("\"}"))
+        .ok_or("has no check")?;
+    let json = format!("{body}}}");
+    if line_check(&json, fingerprint) != check {
+        return Err("does not match its check");
+    }
+    serde_json::from_str(&json).map_err(|_| "is not a result row")
 }
 
 /// Writes runs.jsonl, runs.csv, summary.json and summary.md for sorted,
@@ -559,7 +635,10 @@ pub fn merge_shards(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepRe
     std::fs::create_dir_all(out).map_err(|e| directory(out, format!("cannot create: {e}")))?;
     sort_rows(&mut rows, &manifest.controllers);
     write_json(&out.join(MANIFEST), &manifest)?;
-    write_atomic(&out.join(JOURNAL), rows_jsonl(&rows).as_bytes())?;
+    write_atomic(
+        &out.join(JOURNAL),
+        journal_text(&rows, &manifest.fingerprint).as_bytes(),
+    )?;
     let summary = write_results(out, &manifest, &rows)?;
     Ok(SweepResults {
         manifest,
@@ -609,6 +688,7 @@ mod tests {
                     writes: 0,
                     fail_at: 3,
                 },
+                "0123456789abcdef",
                 &RunOptions::default(),
                 &counter,
                 200,

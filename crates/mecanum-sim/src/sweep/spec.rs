@@ -236,6 +236,10 @@ impl Sweep {
         fingerprint.write(text.as_bytes());
         fingerprint.write(&[0]);
         fingerprint.write(scenario_text.as_bytes());
+        for (_, bytes) in files_read(&base) {
+            fingerprint.write(&[0]);
+            fingerprint.write(&bytes);
+        }
         Ok(Sweep {
             file: path.to_path_buf(),
             scenario_file,
@@ -253,6 +257,32 @@ impl Sweep {
     pub fn keys(&self) -> Vec<String> {
         self.parameters.iter().map(|p| p.key.clone()).collect()
     }
+}
+
+/// The key of a pose table's file, the one path a scenario reads.
+const TABLE_FILE: &str = "reference.table.file";
+
+/// The bytes of every file the scenario `base` reads (its pose table, if
+/// any), for the fingerprint: editing the table between shards gives
+/// another sweep. `(path, bytes)`.
+fn files_read(base: &toml::Table) -> Vec<(String, Vec<u8>)> {
+    let file = base
+        .get("reference")
+        .and_then(|r| r.get("table"))
+        .and_then(|t| t.get("file"))
+        .and_then(toml::Value::as_str);
+    file.into_iter()
+        .map(|f| {
+            let bytes = crate::input::read_limited(
+                Path::new(f),
+                crate::input::MAX_FILE_BYTES,
+                "pose tables",
+            )
+            .map(String::into_bytes)
+            .unwrap_or_default();
+            (f.to_string(), bytes)
+        })
+        .collect()
 }
 
 /// Makes a relative `reference.table.file` of the base scenario relative to
@@ -338,7 +368,15 @@ fn apply_overrides(
     for (key, value) in &spec.overrides {
         let path = KeyPath::parse(key)
             .map_err(|m| src.locate_override(key, format!("key {key:?}: {m}")))?;
-        path.set(base, value.clone())
+        // A relative path is relative to the file that wrote it: this sweep file.
+        let value = match value {
+            toml::Value::String(file) if key == TABLE_FILE && Path::new(file).is_relative() => {
+                let dir = Path::new(&src.file).parent().unwrap_or(Path::new(""));
+                toml::Value::String(dir.join(file).display().to_string())
+            }
+            other => other.clone(),
+        };
+        path.set(base, value)
             .map_err(|m| src.locate_override(key, format!("key {key:?}: {m}")))?;
     }
     let Err((scenario_key, message)) = build_scenario_keyed(base) else {
@@ -348,11 +386,6 @@ fn apply_overrides(
         format!("the base scenario with these overrides is invalid: `{scenario_key}`: {message}");
     // At the override that set the offending value if one did: the
     // same key, or the only override under the offending key or above it.
-    let nested = |outer: &str, inner: &str| {
-        inner
-            .strip_prefix(outer)
-            .is_some_and(|rest| rest.starts_with('.') || rest.starts_with('['))
-    };
     let exact = spec.overrides.keys().find(|k| **k == scenario_key);
     let mut related = spec
         .overrides
@@ -382,6 +415,15 @@ fn check_parameters(
         if parameters.iter().any(|q| q.key == p.key) {
             return Err(src.locate(&at("key"), format!("{:?} is swept twice", p.key)));
         }
+        if let Some(o) = spec.overrides.keys().find(|o| overlaps(o, &p.key)) {
+            return Err(src.locate(
+                &at("key"),
+                format!(
+                    "{:?} is swept, and [overrides] sets {o:?}: each draw would replace the override; keep one of the two",
+                    p.key
+                ),
+            ));
+        }
         let distribution = check_distribution(p).map_err(|(field, m)| src.locate(&at(field), m))?;
         let mut probe = base.clone();
         set_number(&path, &mut probe, distribution.centre())
@@ -403,6 +445,19 @@ fn check_parameters(
         });
     }
     Ok(parameters)
+}
+
+/// True if key path `inner` lies inside `outer` (`robot.mass` in `robot`,
+/// `friction.base[2]` in `friction.base`).
+fn nested(outer: &str, inner: &str) -> bool {
+    inner
+        .strip_prefix(outer)
+        .is_some_and(|rest| rest.starts_with('.') || rest.starts_with('['))
+}
+
+/// True if two key paths address the same value or one contains the other.
+fn overlaps(a: &str, b: &str) -> bool {
+    a == b || nested(a, b) || nested(b, a)
 }
 
 /// Deserialises and validates a scenario table; the error names the key.
