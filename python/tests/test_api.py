@@ -167,3 +167,16 @@ def test_python_arguments_go_through_the_cli_checks(nominal_fast, tmp_path):
     with pytest.raises(ValueError, match="step_study multipliers"):
         mecanum.reproduce(out=str(tmp_path / "r"), step_study=[2.0, -1.0])
     assert not (tmp_path / "r").exists()
+
+
+def test_a_serialised_scenario_reads_the_same_from_any_directory(tmp_path, monkeypatch):
+    """Reliability round 3, case 14: to_toml wrote the table's path as typed."""
+    sc = mecanum.load_scenario(SCENARIOS / "custom-path.toml")
+    text = sc.to_toml()
+    # Another custom-path.csv, in the directory the text is read from.
+    (tmp_path / "custom-path.csv").write_text("t,x,y,theta\n0,5,5,0\n50,5,5,0\n100,5,5,0\n200,5,5,0\n")
+    monkeypatch.chdir(tmp_path)
+    back = mecanum.Scenario.from_toml(text)
+    expected = mecanum.Controller("stsmc", sc).reference(10.0)
+    np.testing.assert_array_equal(mecanum.Controller("stsmc", back).reference(10.0), expected)
+    assert expected[0, 0] != 5.0

@@ -139,7 +139,8 @@ impl Waypoints {
 
 impl PathReference {
     /// Reads a table's CSV (relative paths from `base`), so the reference can
-    /// be sampled; a problem is located in the CSV file.
+    /// be sampled, and keeps its absolute path; a problem is located in the
+    /// CSV file.
     pub fn load_table(&mut self, base: &Path) -> Result<(), ScenarioError> {
         let PathReference::Table { table, path } = self else {
             return Ok(());
@@ -151,6 +152,10 @@ impl PathReference {
         };
         let text = read_limited(&file, MAX_FILE_BYTES, "pose tables")?;
         *path = Some(Arc::new(parse_pose_table(&text, &file, table.boundary)?));
+        // The table keeps the file it was read from, absolute: a scenario
+        // written back (Python's `to_toml`, overrides) is self-contained,
+        // read the same from any directory.
+        table.file = std::path::absolute(&file).unwrap_or(file);
         Ok(())
     }
 
