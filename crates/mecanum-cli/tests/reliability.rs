@@ -5,31 +5,9 @@
 mod common;
 
 use std::path::Path;
-use std::process::Output;
 use std::time::{Duration, Instant};
 
-use common::{failing_scenario, mecanum, nominal, stderr};
-
-/// A short scenario: 1 s at dt = 1e-3.
-fn short() -> String {
-    nominal()
-        .replace("t_end = 100.0", "t_end = 1.0")
-        .replace("dt = 1e-4", "dt = 1e-3")
-        .replace("detail_window = [60.0, 62.0]", "detail_window = [0.0, 0.5]")
-        .replace("steady_state_from = 20.0", "steady_state_from = 0.5")
-}
-
-fn assert_refused(o: &Output, words: &[&str]) {
-    let e = stderr(o);
-    assert_eq!(o.status.code(), Some(2), "{e}");
-    for w in words {
-        assert!(e.contains(w), "`{w}` missing from: {e}");
-    }
-    assert!(
-        !e.contains("panicked") && !e.contains("memory allocation"),
-        "{e}"
-    );
-}
+use common::{assert_refused, failing_scenario, mecanum, nominal, short, stderr};
 
 #[test]
 fn a_huge_horizon_is_refused_up_front_with_its_step_count() {

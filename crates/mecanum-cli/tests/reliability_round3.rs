@@ -7,25 +7,7 @@ use std::path::Path;
 use std::process::Output;
 use std::time::{Duration, Instant};
 
-use common::{mecanum, nominal, stderr};
-
-/// Scenario A, 1 s at dt = 1e-3.
-fn short() -> String {
-    nominal()
-        .replace("t_end = 100.0", "t_end = 1.0")
-        .replace("dt = 1e-4", "dt = 1e-3")
-        .replace("detail_window = [60.0, 62.0]", "detail_window = [0.0, 0.5]")
-        .replace("steady_state_from = 20.0", "steady_state_from = 0.5")
-}
-
-fn assert_refused(o: &Output, words: &[&str]) {
-    let e = stderr(o);
-    assert_eq!(o.status.code(), Some(2), "{e}");
-    for w in words {
-        assert!(e.contains(w), "`{w}` missing from: {e}");
-    }
-    assert!(!e.contains("panicked"), "{e}");
-}
+use common::{assert_refused, longest_digit_run, mecanum, short, stderr};
 
 fn no_panic(o: &Output) -> String {
     let e = stderr(o);
@@ -207,11 +189,7 @@ fn check_prints_no_nan_and_no_endless_digits() {
     let o = mecanum(&["check", "big.toml"], &dir);
     let out = String::from_utf8_lossy(&o.stdout).to_string() + &stderr(&o);
     no_panic(&o);
-    let longest_digits = out
-        .split(|c: char| !c.is_ascii_digit())
-        .map(str::len)
-        .max()
-        .unwrap_or(0);
+    let longest_digits = longest_digit_run(&out);
     assert!(
         longest_digits < 30,
         "a {longest_digits}-digit number: {out}"
@@ -312,11 +290,7 @@ fn figures_of_extreme_ranges_are_drawn_and_the_command_ends() {
         assert!(status.success(), "limit {limit}");
         let svg =
             std::fs::read_to_string(dir.join(&out).join("nominal-stsmc-torques.svg")).unwrap();
-        let longest_digits = svg
-            .split(|c: char| !c.is_ascii_digit())
-            .map(str::len)
-            .max()
-            .unwrap_or(0);
+        let longest_digits = longest_digit_run(&svg);
         assert!(
             longest_digits < 40,
             "limit {limit}: a {longest_digits}-digit label"

@@ -43,6 +43,38 @@ pub fn mecanum(args: &[&str], cwd: &Path) -> Output {
     command().args(args).current_dir(cwd).output().unwrap()
 }
 
+/// Scenario A, 1 s at dt = 1e-3.
+pub fn short() -> String {
+    nominal()
+        .replace("t_end = 100.0", "t_end = 1.0")
+        .replace("dt = 1e-4", "dt = 1e-3")
+        .replace("detail_window = [60.0, 62.0]", "detail_window = [0.0, 0.5]")
+        .replace("steady_state_from = 20.0", "steady_state_from = 0.5")
+}
+
+/// Asserts a usage error (exit 2) whose message has every one of `words`,
+/// and no panic or failed allocation.
+pub fn assert_refused(o: &Output, words: &[&str]) {
+    let e = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    for w in words {
+        assert!(e.contains(w), "`{w}` missing from: {e}");
+    }
+    assert!(
+        !e.contains("panicked") && !e.contains("memory allocation"),
+        "{e}"
+    );
+}
+
+/// The longest run of digits in `text`: a number printed in full (1e300
+/// as 301 digits) is a long run.
+pub fn longest_digit_run(text: &str) -> usize {
+    text.split(|c: char| !c.is_ascii_digit())
+        .map(str::len)
+        .max()
+        .unwrap_or(0)
+}
+
 /// stderr with miette's frame and line wrapping removed.
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr)
