@@ -297,3 +297,37 @@ fn figures_of_extreme_ranges_are_drawn_and_the_command_ends() {
         );
     }
 }
+
+/// Case 21: a full disk named `nominal-stsmc.partial.csv` and left the
+/// `.csv.tmp` behind.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_disk_is_named_with_the_file_being_written_and_leaves_nothing() {
+    let dir = common::temp_dir("full-disk");
+    std::fs::write(dir.join("s.toml"), short()).unwrap();
+    std::fs::create_dir_all(dir.join("out")).unwrap();
+    // /dev/full in the place of the trace's temporary file.
+    std::os::unix::fs::symlink("/dev/full", dir.join("out/nominal-stsmc.csv.tmp")).unwrap();
+    let o = mecanum(
+        &[
+            "run",
+            "s.toml",
+            "--controller",
+            "stsmc",
+            "--out",
+            "out",
+            "--force",
+        ],
+        &dir,
+    );
+    let e = no_panic(&o);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("nominal-stsmc.csv: the disk is full"), "{e}");
+    assert!(!e.contains("partial.csv"), "{e}");
+    let left: Vec<String> = std::fs::read_dir(dir.join("out"))
+        .unwrap()
+        .map(|f| f.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n != ".mecanum.lock")
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}

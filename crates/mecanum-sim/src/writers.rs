@@ -12,12 +12,26 @@ use crate::response::TraceSample;
 
 /// A write failure, naming the file.
 #[derive(Debug, thiserror::Error)]
-#[error("cannot write {path}: {source}")]
+#[error("cannot write {}: {}", path.display(), io_cause(source))]
 pub struct WriteError {
     /// The target file.
     pub path: PathBuf,
     /// The cause.
     pub source: std::io::Error,
+}
+
+/// An I/O error as a cause in a message: a full disk says so first.
+///
+/// ```
+/// let full = std::io::Error::from(std::io::ErrorKind::StorageFull);
+/// assert!(mecanum_sim::writers::io_cause(&full).starts_with("the disk is full"));
+/// ```
+pub fn io_cause(e: &std::io::Error) -> String {
+    if e.kind() == std::io::ErrorKind::StorageFull {
+        format!("the disk is full ({e}); free some space and run it again")
+    } else {
+        e.to_string()
+    }
 }
 
 /// Held by [`write_atomic`] from the creation of a temporary file to its
@@ -212,12 +226,18 @@ impl StreamFile {
             source,
         };
         let out = self.out.take().expect("finished once");
-        let file = out.into_inner().map_err(|e| err(e.into_error()))?;
-        file.sync_all().map_err(err)?;
+        let flushed = out
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .and_then(|file| file.sync_all());
         let _no_interrupt_meanwhile = hold_outputs();
-        let renamed = std::fs::rename(&self.tmp, to).map_err(err);
+        let renamed = flushed.and_then(|()| std::fs::rename(&self.tmp, to));
+        if renamed.is_err() {
+            // A file that could not be written whole is not kept.
+            let _ = std::fs::remove_file(&self.tmp);
+        }
         self.forget();
-        renamed
+        renamed.map_err(err)
     }
 
     /// Takes the temporary file off the interrupt handler's list.
@@ -438,5 +458,33 @@ mod tests {
         push_row(&mut s, &[0.1, 1.0 / 3.0, -2e-300]);
         let back: Vec<f64> = s.trim().split(',').map(|v| v.parse().unwrap()).collect();
         assert_eq!(back, vec![0.1, 1.0 / 3.0, -2e-300]);
+    }
+
+    /// Reliability round 3, case 21: a full disk left the `.tmp` behind
+    /// and did not say the disk was full.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_full_disk_is_named_and_leaves_no_temporary() {
+        let dir = std::env::temp_dir().join(format!("mecanum-full-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let target = dir.join("nominal-stsmc.csv");
+        // /dev/full takes the file's place: every write fails with ENOSPC.
+        std::os::unix::fs::symlink("/dev/full", temporary(&target)).unwrap();
+        let mut f = StreamFile::create(&target).unwrap();
+        let written = (0..100).try_for_each(|_| f.write_all(&[b'1'; 4096]));
+        let e = written.unwrap_err();
+        assert!(io_cause(&e).starts_with("the disk is full"), "{e}");
+        let e = f.finish(&target).unwrap_err().to_string();
+        assert!(
+            e.contains("nominal-stsmc.csv") && e.contains("the disk is full"),
+            "{e}"
+        );
+        assert!(
+            std::fs::symlink_metadata(temporary(&target)).is_err(),
+            "the .tmp is removed"
+        );
+        assert!(!target.exists());
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

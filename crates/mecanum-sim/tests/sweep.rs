@@ -240,14 +240,9 @@ fn a_key_both_overridden_and_swept_is_refused() {
     let base = mecanum_sim::bench::shipped_path("paper-disturbed-1khz.toml");
     for (overridden, swept) in [
         ("mismatch.friction", "mismatch.friction"),
-        ("friction.base", "friction.base[2]"),
         ("sensor.pose_noise[0]", "sensor.pose_noise[0]"),
     ] {
-        let value = if overridden.ends_with("base") {
-            "[0.5, 0.5, 0.5, 0.5]"
-        } else {
-            "1e-3"
-        };
+        let value = "1e-3";
         let text = format!(
             "scenario = \"{}\"\ncontrollers = [\"stsmc\"]\nsamples = 2\nseed = 1\n[overrides]\n\"{overridden}\" = {value}\n[[parameter]]\nkey = \"{swept}\"\ndistribution = \"uniform\"\nlow = 0.0\nhigh = 1e-3\n",
             base.display()
@@ -260,13 +255,31 @@ fn a_key_both_overridden_and_swept_is_refused() {
             "{overridden}/{swept}: {e}"
         );
     }
-    // Neighbouring keys are fine.
-    let text = format!(
-        "scenario = \"{}\"\ncontrollers = [\"stsmc\"]\nsamples = 2\nseed = 1\n[overrides]\n\"mismatch.mass\" = 1.1\n[[parameter]]\nkey = \"mismatch.friction\"\ndistribution = \"uniform\"\nlow = 0.9\nhigh = 1.1\n",
-        base.display()
-    );
-    std::fs::write(root.join("ok.toml"), text).unwrap();
-    Sweep::load(&root.join("ok.toml")).unwrap();
+    // Neighbouring keys are fine, and so is an array overridden whole with
+    // one element swept (the others keep the override).
+    for (overridden, value, swept) in [
+        ("mismatch.mass", "1.1", "mismatch.friction"),
+        (
+            "sensor.pose_noise",
+            "[1e-3, 1e-3, 2e-3]",
+            "sensor.pose_noise[0]",
+        ),
+    ] {
+        let text = format!(
+            "scenario = \"{}\"\ncontrollers = [\"stsmc\"]\nsamples = 2\nseed = 1\n[overrides]\n\"{overridden}\" = {value}\n[[parameter]]\nkey = \"{swept}\"\ndistribution = \"uniform\"\nlow = 0.9e-3\nhigh = 1.1e-3\n",
+            base.display()
+        );
+        std::fs::write(root.join("ok.toml"), text).unwrap();
+        Sweep::load(&root.join("ok.toml")).unwrap_or_else(|e| panic!("{overridden}/{swept}: {e}"));
+    }
+    // The shipped sweep files load.
+    for shipped in [
+        "sweep-disturbed-1khz.toml",
+        "beyond/sweep-disturbed-1khz.toml",
+    ] {
+        Sweep::load(&mecanum_sim::bench::shipped_path(shipped))
+            .unwrap_or_else(|e| panic!("{shipped}: {e}"));
+    }
     let _ = std::fs::remove_dir_all(&root);
 }
 
@@ -287,7 +300,15 @@ fn the_pose_table_is_fingerprinted_and_found_beside_the_sweep_file() {
     assert!(!Path::new("mine.csv").exists());
     let path = root.join("sweep.toml");
     std::fs::write(&path, text).unwrap();
-    let before = Sweep::load(&path).unwrap().fingerprint;
+    let loaded = Sweep::load(&path).unwrap();
+    // The file read is recorded for the manifest, found beside the sweep file.
+    assert_eq!(loaded.inputs.len(), 1);
+    assert!(
+        Path::new(&loaded.inputs[0].path).starts_with(&root),
+        "{:?}",
+        loaded.inputs
+    );
+    let before = loaded.fingerprint;
     assert_eq!(
         Sweep::load(&path).unwrap().fingerprint,
         before,

@@ -32,7 +32,9 @@ pub struct Args {
     #[arg(long)]
     pub dt: Option<f64>,
     /// Set a scenario value by key path, as a sweep file's overrides do
-    /// (repeatable): `--set plant.model=wheel-space --set robot.mass=9.0`.
+    /// (repeatable): `--set plant.model=wheel-space --set robot.mass=9.0`. A
+    /// relative path (`reference.table.file`) is relative to the current
+    /// directory.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
     /// Output directory (compare.md, compare.json, traces, figures).

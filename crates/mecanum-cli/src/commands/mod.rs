@@ -130,8 +130,20 @@ impl RunTrace {
     }
 
     /// Names the trace partial and writes why the run stopped; returns the stem.
+    ///
+    /// A run stopped because its trace could not be written (a full disk)
+    /// keeps nothing: the temporary file is removed and the error names
+    /// the trace being written.
     pub fn partial(self, failure: &mecanum_sim::RunFailure) -> Result<String, CliError> {
         let stem = self.stem.clone();
+        if let mecanum_sim::RunError::Output { message, .. } = &failure.error {
+            let path = self.dir.join(format!("{stem}.csv"));
+            drop(self.writer);
+            return Err(CliError::Failed(format!(
+                "cannot write {}: {message}; nothing of this run is kept",
+                path.display()
+            )));
+        }
         self.writer
             .finish(&self.dir.join(format!("{stem}.partial.csv")))
             .map_err(failed)?;

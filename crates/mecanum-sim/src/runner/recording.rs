@@ -155,7 +155,7 @@ impl<'a> Recorder<'a> {
             self.sink.push(&sample).map_err(|e| RunError::Output {
                 controller: self.response.controller,
                 t: sample.t,
-                message: e.to_string(),
+                message: crate::writers::io_cause(&e),
             })?;
             self.keep(sample);
         }

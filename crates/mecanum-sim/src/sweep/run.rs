@@ -91,21 +91,24 @@ pub struct Manifest {
     pub controllers: Vec<ControllerId>,
     /// Swept keys, in order.
     pub keys: Vec<String>,
+    /// The files the scenario reads besides itself, with the fingerprints
+    /// of their bytes (none for manifests written before they were recorded).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub inputs: Vec<crate::sweep::spec::InputFile>,
 }
 
 impl Manifest {
     /// True if `other` is the same shard of the same sweep: all but the
-    /// sweep file's path as typed, which differs when the sweep is resumed
-    /// from another directory or by an absolute path (the fingerprint
-    /// covers what the file says).
+    /// paths of the sweep file and its inputs as spelled, which differ when
+    /// the sweep is resumed from another directory or by an absolute path
+    /// (the fingerprint covers what the files say).
     pub fn same_shard_as(&self, other: &Manifest) -> bool {
-        Manifest {
+        let what_matters = |m: &Manifest| Manifest {
             sweep_file: String::new(),
-            ..self.clone()
-        } == Manifest {
-            sweep_file: String::new(),
-            ..other.clone()
-        }
+            inputs: Vec::new(),
+            ..m.clone()
+        };
+        what_matters(self) == what_matters(other)
     }
 
     /// The manifest of one shard of a sweep.
@@ -118,6 +121,7 @@ impl Manifest {
             shard,
             controllers: sweep.controllers.clone(),
             keys: sweep.keys(),
+            inputs: sweep.inputs.clone(),
         }
     }
 

@@ -167,6 +167,9 @@ pub struct Sweep {
     /// FNV-1a hash of the sweep and scenario texts: shards and resumed runs
     /// must have the same.
     pub fingerprint: String,
+    /// The files the base scenario reads besides itself (its pose table),
+    /// each with the fingerprint of its bytes; they are in [`Sweep::fingerprint`] too.
+    pub inputs: Vec<InputFile>,
     /// A sample whose run would take more steps is recorded as invalid
     /// (default [`crate::runner::settings::MAX_STEPS`]).
     pub max_steps: u64,
@@ -236,9 +239,16 @@ impl Sweep {
         fingerprint.write(text.as_bytes());
         fingerprint.write(&[0]);
         fingerprint.write(scenario_text.as_bytes());
-        for (_, bytes) in files_read(&base) {
+        let mut inputs = Vec::new();
+        for (file, bytes) in files_read(&base) {
             fingerprint.write(&[0]);
             fingerprint.write(&bytes);
+            let mut own = Fnv::default();
+            own.write(&bytes);
+            inputs.push(InputFile {
+                path: file,
+                fingerprint: format!("{:016x}", own.0),
+            });
         }
         Ok(Sweep {
             file: path.to_path_buf(),
@@ -249,6 +259,7 @@ impl Sweep {
             seed: spec.seed,
             parameters,
             fingerprint: format!("{:016x}", fingerprint.0),
+            inputs,
             max_steps: crate::runner::settings::MAX_STEPS,
         })
     }
@@ -257,6 +268,15 @@ impl Sweep {
     pub fn keys(&self) -> Vec<String> {
         self.parameters.iter().map(|p| p.key.clone()).collect()
     }
+}
+
+/// A file a sweep's scenario reads, as the manifest records it.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct InputFile {
+    /// Its path, as the sweep resolved it.
+    pub path: String,
+    /// FNV-1a of its bytes.
+    pub fingerprint: String,
 }
 
 /// The key of a pose table's file, the one path a scenario reads.
@@ -415,7 +435,7 @@ fn check_parameters(
         if parameters.iter().any(|q| q.key == p.key) {
             return Err(src.locate(&at("key"), format!("{:?} is swept twice", p.key)));
         }
-        if let Some(o) = spec.overrides.keys().find(|o| overlaps(o, &p.key)) {
+        if let Some(o) = spec.overrides.keys().find(|o| replaced_by_draw(o, &p.key)) {
             return Err(src.locate(
                 &at("key"),
                 format!(
@@ -455,9 +475,11 @@ fn nested(outer: &str, inner: &str) -> bool {
         .is_some_and(|rest| rest.starts_with('.') || rest.starts_with('['))
 }
 
-/// True if two key paths address the same value or one contains the other.
-fn overlaps(a: &str, b: &str) -> bool {
-    a == b || nested(a, b) || nested(b, a)
+/// True if every draw of the swept key `swept` replaces the override at
+/// `overridden` whole: the same key, or one inside it. (An override of a
+/// whole array with one element swept is kept for the other elements.)
+fn replaced_by_draw(overridden: &str, swept: &str) -> bool {
+    overridden == swept || nested(swept, overridden)
 }
 
 /// Deserialises and validates a scenario table; the error names the key.
