@@ -116,6 +116,8 @@ def metrics_table(responses: List[Response], full: bool = False) -> str: ...
 def run(
     scenario: Union[Scenario, str, PathLike[str]],
     controller: Union[str, PythonController, None] = None,
+    allow_long: bool = False,
+    allow_large: bool = False,
 ) -> Response: ...
 def sweep(path: Union[str, PathLike[str]], threads: Optional[int] = None) -> Dict[str, List[Dict[str, Any]]]: ...
 def reproduce(
@@ -127,4 +129,5 @@ def reproduce(
     nominal: Optional[Union[str, PathLike[str]]] = None,
     disturbed: Optional[Union[str, PathLike[str]]] = None,
     allow_long: bool = False,
+    allow_large: bool = False,
 ) -> str: ...

@@ -22,11 +22,26 @@ pub fn scenario_error(e: &mecanum_sim::ScenarioError) -> PyErr {
     ScenarioError::new_err(e.to_string())
 }
 
-/// A CLI error: bad input is a [`ScenarioError`], a failed run a `RuntimeError`.
+/// A CLI error: bad input is a [`ScenarioError`], a failed run a
+/// `RuntimeError`. The command's switches are named as the keyword
+/// arguments that set them (`allow_long=True` for `--allow-long`).
 pub fn cli_error(e: mecanum_cli::CliError) -> PyErr {
     match e {
-        mecanum_cli::CliError::Input(message) => ScenarioError::new_err(message),
+        mecanum_cli::CliError::Input(message) => ScenarioError::new_err(keyword_words(&message)),
         mecanum_cli::CliError::Scenario(e) => scenario_error(&e),
-        mecanum_cli::CliError::Failed(message) => PyRuntimeError::new_err(message),
+        mecanum_cli::CliError::Failed(message) => PyRuntimeError::new_err(keyword_words(&message)),
     }
+}
+
+/// `message` with the CLI's switches written as keyword arguments.
+fn keyword_words(message: &str) -> String {
+    [
+        ("--allow-long", "allow_long=True"),
+        ("--allow-large", "allow_large=True"),
+        ("--force", "force=True"),
+    ]
+    .iter()
+    .fold(message.to_string(), |m, (flag, keyword)| {
+        m.replace(flag, keyword)
+    })
 }

@@ -17,13 +17,13 @@ fn positive(value: Option<f64>, name: &str) -> PyResult<Option<f64>> {
 
 /// Runs `mecanum reproduce` with these options (those of the CLI: `dt`,
 /// `t_end`, `force`, `step_study` as a list of step multipliers such as
-/// `[2, 0.5]`, `nominal`, `disturbed`, `allow_long`) and writes its files
+/// `[2, 0.5]`, `nominal`, `disturbed`, `allow_long`, `allow_large`) and writes its files
 /// into `out`. Returns `out`. The arguments are checked here and handed to
 /// the command as values (not as command-line text). Ctrl-C stops it
 /// within about 0.1 s plus one trace row of each run: the traces so far are
 /// named `.partial`, and no metrics, claims or figures are written.
 #[pyfunction]
-#[pyo3(signature = (out = "results".to_string(), dt = None, t_end = None, force = false, step_study = None, nominal = None, disturbed = None, allow_long = false))]
+#[pyo3(signature = (out = "results".to_string(), dt = None, t_end = None, force = false, step_study = None, nominal = None, disturbed = None, allow_long = false, allow_large = false))]
 #[allow(clippy::too_many_arguments)] // Python keyword arguments, one per CLI option
 pub fn reproduce(
     py: Python<'_>,
@@ -35,6 +35,7 @@ pub fn reproduce(
     nominal: Option<std::path::PathBuf>,
     disturbed: Option<std::path::PathBuf>,
     allow_long: bool,
+    allow_large: bool,
 ) -> PyResult<String> {
     let step_study = step_study.unwrap_or_default();
     if let Some(m) = step_study.iter().find(|m| !(m.is_finite() && **m > 0.0)) {
@@ -51,6 +52,7 @@ pub fn reproduce(
         disturbed,
         force,
         allow_long,
+        allow_large,
     };
     let command = mecanum_cli::Command::Reproduce(args);
     // The command runs on a thread of its own; this one checks for Ctrl-C

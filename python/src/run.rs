@@ -130,17 +130,19 @@ fn run_failed(py: Python<'_>, failure: RunFailure, has_funnel: bool, limit: f64)
 /// per step `dt`.
 ///
 /// A run of more than 1e8 steps is refused (as the CLI refuses it) unless
-/// `allow_long=True`.
+/// `allow_long=True`, and one whose trace rows take more than 2 GB of
+/// memory unless `allow_large=True`.
 #[pyfunction]
-#[pyo3(signature = (scenario, controller = None, allow_long = false))]
+#[pyo3(signature = (scenario, controller = None, allow_long = false, allow_large = false))]
 pub fn run(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     controller: Option<&Bound<'_, PyAny>>,
     allow_long: bool,
+    allow_large: bool,
 ) -> PyResult<Response> {
     let scenario = scenario_of(scenario)?;
-    check_steps(&scenario.inner, allow_long)?;
+    check_size(&scenario.inner, allow_long, allow_large)?;
     let _nested = NestedRun::enter()?;
     let limit = scenario.inner.actuator.torque_limit;
     let name: Option<String> = match controller {
@@ -212,15 +214,33 @@ impl Drop for NestedRun {
 }
 
 /// The CLI's step guard ([`mecanum_sim::runner::settings::MAX_STEPS`]), in Python's words.
-fn check_steps(scenario: &mecanum_sim::Scenario, allow_long: bool) -> PyResult<()> {
-    let limit = if allow_long {
-        u64::MAX
-    } else {
-        mecanum_sim::runner::settings::MAX_STEPS
+/// The CLI's guards for a run kept in memory: at most 1e8 steps unless
+/// `allow_long`, at most 2 GB of trace rows unless `allow_large`.
+fn check_size(
+    scenario: &mecanum_sim::Scenario,
+    allow_long: bool,
+    allow_large: bool,
+) -> PyResult<()> {
+    use mecanum_sim::runner::settings::{
+        MAX_STEPS, MAX_TRACE_BYTES, TRACE_MEMORY_ROW_BYTES, check_trace_size,
     };
-    RunSettings::from_scenario(scenario)
-        .check_step_count(limit)
-        .map_err(|e| PyValueError::new_err(e.replace("--allow-long", "allow_long=True")))
+    let settings = RunSettings::from_scenario(scenario);
+    settings
+        .check_step_count(if allow_long { u64::MAX } else { MAX_STEPS })
+        .map_err(|e| PyValueError::new_err(e.replace("--allow-long", "allow_long=True")))?;
+    let rows = settings.trace_rows() as f64;
+    check_trace_size(
+        rows,
+        rows * TRACE_MEMORY_ROW_BYTES as f64,
+        "of memory",
+        if allow_large {
+            u64::MAX
+        } else {
+            MAX_TRACE_BYTES
+        },
+        "allow_large=True",
+    )
+    .map_err(PyValueError::new_err)
 }
 
 /// A finished run as a `Response`, a stopped one as `RunFailed`.

@@ -162,6 +162,12 @@ def test_python_arguments_go_through_the_cli_checks(nominal_fast, tmp_path):
         mecanum.sweep(SCENARIOS / "sweep-disturbed-1khz.toml", threads=10**6)
     with pytest.raises(ValueError, match="allow_long=True"):
         mecanum.run(nominal_fast.with_overrides({"simulation.t_end": 1e300, "simulation.dt": 1e-3}), controller="stsmc")
+    # Case 7: 1e7 rows kept in memory are refused up front, in run and reproduce.
+    big = {"simulation.t_end": 1000.0, "simulation.dt": 1e-4, "simulation.record_interval": 1e-4}
+    with pytest.raises(ValueError, match=r"1.000e7 rows, about 3.\d GB of memory.*allow_large=True"):
+        mecanum.run(nominal_fast.with_overrides(big), controller="stsmc")
+    with pytest.raises(ValueError, match="GB of trace files.*allow_large=True"):
+        mecanum.reproduce(out=str(tmp_path / "r"), t_end=10000.0, dt=1e-3)
     with pytest.raises(ValueError, match="dt must be a finite number > 0"):
         mecanum.reproduce(out=str(tmp_path / "r"), dt=-1e-3)
     with pytest.raises(ValueError, match="step_study multipliers"):

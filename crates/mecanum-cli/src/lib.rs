@@ -6,6 +6,7 @@
 pub mod commands;
 pub mod error;
 pub mod interrupt;
+pub mod outputs;
 pub mod report;
 
 use clap::{Parser, Subcommand};

@@ -18,9 +18,13 @@ fn a_huge_horizon_is_refused_up_front_with_its_step_count() {
     let o = mecanum(&["run", "long.toml", "--out", "out"], &dir);
     assert_refused(&o, &["1.000e11 steps", "days", "--allow-long"]);
     assert!(!dir.join("out").exists(), "nothing may be written");
-    // `check` reports what `run` refuses, and accepts it with --allow-long.
+    // `check` reports what `run` refuses, and accepts it with --allow-long
+    // (and --allow-large for its trace).
     assert_refused(&mecanum(&["check", "long.toml"], &dir), &["steps"]);
-    let o = mecanum(&["check", "long.toml", "--allow-long"], &dir);
+    let o = mecanum(
+        &["check", "long.toml", "--allow-long", "--allow-large"],
+        &dir,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     // reproduce's flags and the step study go through the same check.
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
@@ -138,7 +142,7 @@ fn replay_never_overwrites_its_input_or_an_existing_output() {
     std::fs::write(dir.join("log.csv"), log).unwrap();
     for out in ["log.csv", "./log.csv", "sub/../log.csv"] {
         let o = mecanum(&["replay", "--torques", "log.csv", "--out", out], &dir);
-        assert_refused(&o, &["is the torque log itself"]);
+        assert_refused(&o, &["an input of this command"]);
     }
     assert_eq!(std::fs::read_to_string(dir.join("log.csv")).unwrap(), log);
     std::fs::write(dir.join("old.csv"), "mine").unwrap();

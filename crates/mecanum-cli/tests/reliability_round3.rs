@@ -299,35 +299,32 @@ fn figures_of_extreme_ranges_are_drawn_and_the_command_ends() {
 }
 
 /// Case 21: a full disk named `nominal-stsmc.partial.csv` and left the
-/// `.csv.tmp` behind.
+/// `.csv.tmp` behind. (`--force` now removes a stale `.tmp`, so the disk is
+/// made full under a run's trace through the library that `run` calls.)
 #[cfg(target_os = "linux")]
 #[test]
 fn a_full_disk_is_named_with_the_file_being_written_and_leaves_nothing() {
+    use mecanum_cli::CliError;
+    use mecanum_cli::commands::RunTrace;
+    use mecanum_sim::runner::run_scenario_into;
+    use mecanum_sim::{ControllerId, RunSettings, Scenario};
+
     let dir = common::temp_dir("full-disk");
-    std::fs::write(dir.join("s.toml"), short()).unwrap();
-    std::fs::create_dir_all(dir.join("out")).unwrap();
+    let scenario = Scenario::from_toml(&short(), "s.toml").unwrap();
+    let settings = RunSettings::from_scenario(&scenario);
     // /dev/full in the place of the trace's temporary file.
-    std::os::unix::fs::symlink("/dev/full", dir.join("out/nominal-stsmc.csv.tmp")).unwrap();
-    let o = mecanum(
-        &[
-            "run",
-            "s.toml",
-            "--controller",
-            "stsmc",
-            "--out",
-            "out",
-            "--force",
-        ],
-        &dir,
-    );
-    let e = no_panic(&o);
-    assert_eq!(o.status.code(), Some(1), "{e}");
+    std::os::unix::fs::symlink("/dev/full", dir.join("nominal-stsmc.csv.tmp")).unwrap();
+    let mut trace = RunTrace::start(&dir, "nominal-stsmc").unwrap();
+    let failure = run_scenario_into(&scenario, ControllerId::Stsmc, &settings, trace.sink())
+        .expect_err("the disk is full");
+    let Err(CliError::Failed(e)) = trace.partial(&failure) else {
+        panic!("a full disk is a failure")
+    };
     assert!(e.contains("nominal-stsmc.csv: the disk is full"), "{e}");
     assert!(!e.contains("partial.csv"), "{e}");
-    let left: Vec<String> = std::fs::read_dir(dir.join("out"))
+    let left: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|f| f.unwrap().file_name().to_string_lossy().to_string())
-        .filter(|n| n != ".mecanum.lock")
         .collect();
     assert!(left.is_empty(), "{left:?}");
 }

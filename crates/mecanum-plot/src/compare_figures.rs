@@ -117,7 +117,7 @@ fn errors_figure(scenario: &str, runs: &[&SimulationResponse]) -> Figure {
         });
     }
     Figure {
-        name: format!("{scenario}-errors"),
+        name: crate::names::compare_figures(scenario)[0].clone(),
         title: format!(
             "{scenario}: tracking errors, the prescribed funnel eta (dark) and any widened funnel rho"
         ),
@@ -164,7 +164,7 @@ fn torques_figure(scenario: &str, runs: &[&SimulationResponse], limit: f64) -> F
         })
         .collect();
     Figure {
-        name: format!("{scenario}-torques"),
+        name: crate::names::compare_figures(scenario)[1].clone(),
         title: format!(
             "{scenario}: wheel torques, limit ±{} N m dashed",
             Num(limit)

@@ -293,8 +293,8 @@ pub fn run_figures(
     torque_limit: f64,
 ) -> Result<Vec<PathBuf>, PlotError> {
     let runs = [r];
-    let stem = format!("{}-{}", r.scenario, r.controller);
-    let name = |what: &str| format!("{stem}-{what}");
+    let [path_name, errors_name, torques_name] =
+        crate::names::run_figures(&format!("{}-{}", r.scenario, r.controller));
     let t_end = r.t_end;
     let mut errors = vec![];
     for axis in 0..3 {
@@ -321,21 +321,21 @@ pub fn run_figures(
     }
     let figures = vec![
         Figure {
-            name: name("path"),
+            name: path_name,
             title: format!("{} on {}: path", label(r.controller), r.scenario),
             panels: vec![trajectory(&runs, "XY path")],
             cols: 1,
             size: (900, 700),
         },
         Figure {
-            name: name("errors"),
+            name: errors_name,
             title: format!("{} on {}: tracking errors", label(r.controller), r.scenario),
             panels: errors,
             cols: 2,
             size: (700, 320),
         },
         Figure {
-            name: name("torques"),
+            name: torques_name,
             title: format!("{} on {}: wheel torques", label(r.controller), r.scenario),
             panels: torque_panels(r, torque_limit, 0, steady_state_from),
             cols: 3,
@@ -372,7 +372,7 @@ pub(crate) fn symmetric(half: f64) -> (f64, f64) {
 /// Fig. 2: the XY path of every controller with the reference.
 fn fig2_trajectory(nominal: &[&SimulationResponse]) -> Figure {
     Figure {
-        name: "fig2-trajectory".into(),
+        name: crate::names::PAPER_NOMINAL[0].into(),
         title: "Fig. 2: trajectory tracking, nominal scenario (equal axis scales)".into(),
         panels: vec![trajectory(nominal, "XY path")],
         cols: 1,
@@ -427,7 +427,7 @@ fn fig3_states(nominal: &[&SimulationResponse]) -> Figure {
         }
     }
     Figure {
-        name: "fig3-states".into(),
+        name: crate::names::PAPER_NOMINAL[1].into(),
         title: "Fig. 3: tracking in x, y, theta (nominal)".into(),
         panels,
         cols: 2,
@@ -525,7 +525,7 @@ fn fig4_torques(nominal: &[&SimulationResponse], limit: f64) -> Figure {
         .flat_map(|(k, r)| torque_panels(r, limit, 3 * k, 60.0))
         .collect();
     Figure {
-        name: "fig4-torques".into(),
+        name: crate::names::PAPER_NOMINAL[2].into(),
         title: format!(
             "Fig. 4: wheel torques (nominal), limit ±{} N m dashed",
             Num(limit)
@@ -571,7 +571,7 @@ fn fig5_errors(nominal: &[&SimulationResponse], steady_state_from: f64, t_end: f
         ));
     }
     Figure {
-        name: "fig5-errors".into(),
+        name: crate::names::PAPER_NOMINAL[3].into(),
         title: "Fig. 5: tracking errors with the FXAFC-G funnel eta (nominal)".into(),
         panels,
         cols: 3,
@@ -633,7 +633,7 @@ fn fig6_disturbed(disturbed: &[&SimulationResponse], steady_state_from: f64, t_e
         });
     }
     Figure {
-        name: "fig6-disturbed".into(),
+        name: crate::names::PAPER_DISTURBED[0].into(),
         title: "Fig. 6: tracking under d = [sin 5t, sin 4t, cos 5t, cos 4t] N m".into(),
         panels,
         cols: 2,
@@ -674,7 +674,7 @@ fn fig_observers(disturbed: &[&SimulationResponse], steady_state_from: f64) -> F
         }
     }
     Figure {
-        name: "fig-observers".into(),
+        name: crate::names::PAPER_DISTURBED[1].into(),
         title: "Observer estimates dhat against qddot - F(theta) qdot - taubar_applied (disturbed)"
             .into(),
         cols: disturbed.len().max(1),

@@ -7,6 +7,7 @@
 
 pub mod compare_figures;
 pub mod figures;
+pub mod names;
 pub mod panel;
 pub mod sweep_figures;
 

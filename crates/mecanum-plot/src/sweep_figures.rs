@@ -25,7 +25,7 @@ pub fn sweep_figures(
     keys: &[String],
 ) -> Result<Vec<PathBuf>, PlotError> {
     let mut written = Vec::new();
-    let stem = dir.join("sweep-ecdf");
+    let stem = dir.join(crate::names::SWEEP_ECDF);
     render(
         &stem,
         title,
@@ -40,7 +40,7 @@ pub fn sweep_figures(
             .map(|k| parameter_panel(rows, controllers, k))
             .collect();
         let cols = panels.len().min(2);
-        let stem = dir.join("sweep-parameters");
+        let stem = dir.join(crate::names::SWEEP_PARAMETERS);
         render(&stem, title, &panels, cols, (620, 380))?;
         written.push(stem);
     }

@@ -135,11 +135,22 @@ pub fn lock_output_directory(dir: &Path) -> Result<DirectoryLock, DirectoryError
     }
 }
 
-/// True if `dir` holds files other than its [`LOCK_FILE`].
+/// The record of the files the last command in an output directory may
+/// have written, one name a line: `--force` removes exactly these (and
+/// their `.tmp` files), never a file of the user's.
+pub const OUTPUT_RECORD: &str = ".mecanum-outputs";
+
+/// True for the directory's own bookkeeping files ([`LOCK_FILE`],
+/// [`OUTPUT_RECORD`]), which are not results.
+pub fn is_bookkeeping(name: &std::ffi::OsStr) -> bool {
+    name == LOCK_FILE || name == OUTPUT_RECORD
+}
+
+/// True if `dir` holds files other than its bookkeeping ([`is_bookkeeping`]).
 pub fn has_results(dir: &Path) -> std::io::Result<bool> {
     Ok(std::fs::read_dir(dir)?
         .filter_map(Result::ok)
-        .any(|e| e.file_name() != LOCK_FILE))
+        .any(|e| !is_bookkeeping(&e.file_name())))
 }
 
 /// Temporary files of [`TraceWriter`]s in progress, for the interrupt handler.

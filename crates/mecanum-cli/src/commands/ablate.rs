@@ -10,6 +10,7 @@ use rayon::prelude::*;
 use serde_json::json;
 
 use crate::error::CliError;
+use crate::outputs::{Existing, OutputPlan};
 use crate::report::{AblationRow, ablation_markdown};
 use mecanum_sim::claims::RunRecord;
 use mecanum_sim::table::Detail;
@@ -40,7 +41,11 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         &mecanum_sim::RunSettings::from_scenario(&scenario),
         args.allow_long,
     )?;
-    let _lock = super::prepare_output(&args.out, args.force)?;
+    let mut plan = OutputPlan::new(&args.out);
+    plan.scenario(&args.scenario, &scenario);
+    plan.file("ablation.json", "the metrics")?;
+    plan.file("ablation.md", "the ablation table")?;
+    let _outputs = plan.take(args.force, Existing::Refuse)?;
     let bar = ProgressBar::new(variants.len() as u64).with_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} ablations, eta {eta}")
             .expect("static template"),

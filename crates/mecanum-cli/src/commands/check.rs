@@ -43,6 +43,9 @@ pub struct Args {
     /// Accept a run of more than 1e8 steps, as `run --allow-long` does.
     #[arg(long)]
     pub allow_long: bool,
+    /// Accept a trace file of more than 2 GB, as `run --allow-large` does.
+    #[arg(long)]
+    pub allow_large: bool,
 }
 
 fn open_unit(name: &str, v: f64) -> Result<f64, CliError> {
@@ -113,15 +116,18 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let q2 = weight("q2", &args.q2)?;
     let scenario = Scenario::load(&args.scenario)?;
     // What `run` would refuse beyond the file itself.
-    super::check_step_count(
-        &args.scenario.display().to_string(),
-        &mecanum_sim::RunSettings::from_scenario(&scenario),
-        args.allow_long,
-    )?;
+    let settings = mecanum_sim::RunSettings::from_scenario(&scenario);
+    let what = args.scenario.display().to_string();
+    super::check_step_count(&what, &settings, args.allow_long)?;
+    super::check_trace_files(&what, [&settings], args.allow_large)?;
+    let trace_bytes =
+        settings.trace_rows() as f64 * mecanum_sim::runner::settings::TRACE_FILE_ROW_BYTES as f64;
     let mut out = format!(
-        "# `mecanum check {}`\n\n## The file is valid\n\nEvery value passes the checks that `run` applies, and the run takes {} steps. Scenario `{}`: plant `{}`, dt = {} s, t_end = {} s, {}.\n\n## What the theory says about these gains\n\nBounds and conditions from the paper's lemmas. They do not make the file invalid: a condition that does not hold means the paper's proof does not cover these gains, not that the run fails.\n",
+        "# `mecanum check {}`\n\n## The file is valid\n\nEvery value passes the checks that `run` applies. The run takes {} steps and writes a trace of {} rows, about {} per controller. Scenario `{}`: plant `{}`, dt = {} s, t_end = {} s, {}.\n\n## What the theory says about these gains\n\nBounds and conditions from the paper's lemmas. They do not make the file invalid: a condition that does not hold means the paper's proof does not cover these gains, not that the run fails.\n",
         args.scenario.display(),
-        (scenario.simulation.t_end / scenario.simulation.dt).round(),
+        settings.steps(),
+        settings.trace_rows(),
+        mecanum_sim::runner::settings::size_words(trace_bytes),
         scenario.name,
         scenario.plant.model.name(),
         scenario.simulation.dt,

@@ -15,6 +15,7 @@ use serde_json::json;
 use super::RunTrace;
 use super::run::controller_parser;
 use crate::error::CliError;
+use crate::outputs::{Existing, OutputPlan};
 use crate::report::{CompareRow, compare_markdown};
 use mecanum_sim::table::Detail;
 
@@ -49,6 +50,9 @@ pub struct Args {
     /// Run even if a run takes more than 1e8 steps.
     #[arg(long)]
     pub allow_long: bool,
+    /// Run even if the trace files together take more than 2 GB.
+    #[arg(long)]
+    pub allow_large: bool,
 }
 
 /// One run to do.
@@ -130,6 +134,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             })
         })
         .collect();
+    let settings: Vec<RunSettings> = scenarios.iter().map(RunSettings::from_scenario).collect();
     // What `check` would warn about, before the runs.
     for s in &scenarios {
         let lines = match mecanum_sim::feasibility::feasibility(s, &s.scoring_funnel()) {
@@ -140,7 +145,12 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             eprintln!("warning: {}: {line} (see `mecanum check`)", s.name);
         }
     }
-    let _lock = super::prepare_output(&args.out, args.force)?;
+    super::check_trace_files(
+        "the runs",
+        jobs.iter().map(|j| &settings[j.scenario]),
+        args.allow_large,
+    )?;
+    let _outputs = plan_outputs(&args, &scenarios, &jobs)?.take(args.force, Existing::Refuse)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()
@@ -188,6 +198,27 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     }
 }
 
+/// Every file the command reads and writes.
+fn plan_outputs(args: &Args, scenarios: &[Scenario], jobs: &[Job]) -> Result<OutputPlan, CliError> {
+    let mut plan = OutputPlan::new(&args.out);
+    for (path, s) in args.scenarios.iter().zip(scenarios) {
+        plan.scenario(path, s);
+        for figure in mecanum_plot::names::compare_figures(&s.name) {
+            plan.figure(&figure, &format!("{figure} of scenario {}", s.name))?;
+        }
+    }
+    for j in jobs {
+        let name = &scenarios[j.scenario].name;
+        plan.trace(
+            &super::run_stem(name, j.controller),
+            &format!("{name} with {}", j.controller),
+        )?;
+    }
+    plan.file("compare.json", "the metrics")?;
+    plan.file("compare.md", "the comparison table")?;
+    Ok(plan)
+}
+
 /// One run, its trace streamed to `<scenario>-<controller>.csv` (or
 /// `.partial.csv`); a run that stops gives its partial response and why.
 fn run_one(
@@ -195,7 +226,7 @@ fn run_one(
     scenario: &Scenario,
     controller: ControllerId,
 ) -> Result<(SimulationResponse, Option<String>), CliError> {
-    let stem = format!("{}-{controller}", scenario.name);
+    let stem = super::run_stem(&scenario.name, controller);
     let mut trace = RunTrace::start(&args.out, &stem)?;
     let settings = RunSettings {
         memory_rows: super::run::MEMORY_ROWS,

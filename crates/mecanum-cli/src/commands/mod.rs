@@ -14,30 +14,14 @@ pub mod sweep_merge;
 use std::path::{Path, PathBuf};
 
 use mecanum_sim::runner::settings::MAX_STEPS;
+use mecanum_sim::runner::settings::{MAX_TRACE_BYTES, TRACE_FILE_ROW_BYTES};
 use mecanum_sim::writers::{
-    DirectoryError, DirectoryLock, TraceWriter, WriteError, has_results, lock_output_directory,
-    write_atomic,
+    DirectoryError, DirectoryLock, TraceWriter, WriteError, lock_output_directory, write_atomic,
 };
 
 use crate::error::CliError;
 
-/// Takes the output directory for this command: creates it, locks it
-/// against other commands (the lock is held while the returned guard
-/// lives), and refuses a non-empty one unless `force`.
-pub fn prepare_output(dir: &Path, force: bool) -> Result<DirectoryLock, CliError> {
-    let lock = lock_output(dir)?;
-    let non_empty = has_results(dir)
-        .map_err(|e| CliError::Input(format!("cannot read {}: {e}", dir.display())))?;
-    if non_empty && !force {
-        return Err(CliError::Input(format!(
-            "output directory {} exists and is not empty; pass --force to overwrite its files",
-            dir.display()
-        )));
-    }
-    Ok(lock)
-}
-
-/// Locks an output directory (creating it) without the emptiness check.
+/// Locks an output directory (creating it), as [`crate::outputs::OutputPlan::take`] does first.
 pub fn lock_output(dir: &Path) -> Result<DirectoryLock, CliError> {
     lock_output_directory(dir).map_err(|e| match e {
         DirectoryError::Io { .. } => CliError::Failed(e.to_string()),
@@ -73,6 +57,35 @@ pub fn check_step_count(
 pub fn check_span(what: &str, span: f64, dt: f64, allow_long: bool) -> Result<(), CliError> {
     mecanum_sim::runner::settings::check_step_count(span, dt, step_limit(allow_long))
         .map_err(|m| CliError::Input(format!("{what}: {m}")))
+}
+
+/// Refuses runs whose trace files together would take more than
+/// [`MAX_TRACE_BYTES`] (exit 2) unless `--allow-large`, before anything is written.
+pub fn check_trace_files<'a>(
+    what: &str,
+    runs: impl IntoIterator<Item = &'a mecanum_sim::RunSettings>,
+    allow_large: bool,
+) -> Result<(), CliError> {
+    let rows: f64 = runs.into_iter().map(|s| s.trace_rows() as f64).sum();
+    let limit = if allow_large {
+        u64::MAX
+    } else {
+        MAX_TRACE_BYTES
+    };
+    mecanum_sim::runner::settings::check_trace_size(
+        rows,
+        rows * TRACE_FILE_ROW_BYTES as f64,
+        "of trace files",
+        limit,
+        "--allow-large",
+    )
+    .map_err(|m| CliError::Input(format!("{what}: {m}")))
+}
+
+/// The file stem of the trace of `controller` on scenario `scenario`,
+/// `<scenario>-<controller>` (`nominal-fxafc-g.csv`).
+pub fn run_stem(scenario: &str, controller: mecanum_sim::ControllerId) -> String {
+    format!("{scenario}-{controller}")
 }
 
 /// Finds a file shipped in the repository's `scenarios/` folder, from the

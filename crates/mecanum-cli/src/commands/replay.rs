@@ -1,18 +1,17 @@
 //! `mecanum replay`: drive a plant open-loop with a torque log (zero-order hold).
 
-use std::path::PathBuf;
-
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use mecanum_control::nalgebra::Vector3;
 use mecanum_control::{RobotModel, RobotParameters};
 use mecanum_sim::replay::{
     LogRows, ReplayError, TorqueLogError, push_replay_row, replay_header, replay_rows, scan,
 };
-use mecanum_sim::writers::StreamFile;
+use mecanum_sim::writers::{StreamFile, with_suffix};
 use mecanum_sim::{Plant, PlantKind, Scenario, ViscousFriction, WheelDisturbance};
 
 use crate::error::CliError;
+use crate::outputs::Inputs;
 
 /// Arguments of `mecanum replay`.
 #[derive(clap::Args, Debug)]
@@ -96,7 +95,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     if args.every == Some(0) {
         return Err(CliError::Input("--every must be at least 1".into()));
     }
-    check_output(&args.torques, &args.out, args.force)?;
+    check_output(&args)?;
     let (plant, limit, record_interval) = plant_from(&args, kind)?;
     let span = scan(&args.torques).map_err(|e| CliError::Input(e.to_string()))?;
     if args.dt > span.end - span.start {
@@ -154,36 +153,37 @@ fn plant_from(args: &Args, kind: PlantKind) -> Result<(Plant, f64, f64), CliErro
     Ok((plant, args.torque_limit, DEFAULT_RECORD_INTERVAL))
 }
 
-/// Refuses an output that is the input (under any spelling of the path), a
-/// directory, or an existing file without `--force`.
-fn check_output(input: &Path, out: &Path, force: bool) -> Result<(), CliError> {
-    let canonical_out = match std::fs::canonicalize(out) {
-        Ok(p) => Some(p),
-        // Not there yet: its directory, canonical, and its name.
-        Err(_) => out.file_name().and_then(|name| {
-            let parent = match out.parent() {
-                Some(p) if !p.as_os_str().is_empty() => p,
-                _ => Path::new("."),
-            };
-            std::fs::canonicalize(parent).ok().map(|p| p.join(name))
-        }),
-    };
-    if let (Some(o), Ok(i)) = (&canonical_out, std::fs::canonicalize(input)) {
-        if *o == i {
-            return Err(CliError::Input(format!(
-                "--out {} is the torque log itself ({}); give another output file",
-                out.display(),
-                i.display()
-            )));
+/// Where a replay that diverges writes its rows: `<out without .csv>.partial.csv`.
+fn partial_path(out: &Path) -> PathBuf {
+    let text = out.as_os_str().to_string_lossy();
+    match text.strip_suffix(".csv") {
+        Some(stem) => with_suffix(Path::new(stem), "partial.csv"),
+        None => with_suffix(out, "partial.csv"),
+    }
+}
+
+/// Refuses an output that is an input (the torque log, the scenario or its
+/// pose table, under any spelling of the path), a directory, or an
+/// existing file without `--force`.
+fn check_output(args: &Args) -> Result<(), CliError> {
+    let out = &args.out;
+    let mut given = vec![args.torques.clone()];
+    if let Some(path) = &args.scenario {
+        given.push(path.clone());
+        if let Ok(s) = Scenario::load(path) {
+            given.extend(s.files_read().into_iter().map(Path::to_path_buf));
         }
     }
+    let inputs = Inputs::resolve(&given);
+    inputs.refuse(out, "the replay")?;
+    inputs.refuse(&partial_path(out), "the replay's partial rows")?;
     if out.is_dir() {
         return Err(CliError::Input(format!(
             "--out {} is a directory; give the output CSV file's path",
             out.display()
         )));
     }
-    if out.exists() && !force {
+    if out.exists() && !args.force {
         return Err(CliError::Input(format!(
             "--out {} exists; pass --force to overwrite it",
             out.display()
@@ -229,7 +229,7 @@ fn write_replay(
             Ok(())
         }
         Err(ReplayError::Log(TorqueLogError::Diverged { t, what })) => {
-            let partial = out.with_extension("partial.csv");
+            let partial = partial_path(out);
             file.finish(&partial).map_err(|e| failed(e.to_string()))?;
             Err(failed(format!(
                 "the replay diverged at t = {t:.6} s: the plant state `{what}` became non-finite; the rows up to then are in {}",

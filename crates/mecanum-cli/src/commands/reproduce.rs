@@ -12,7 +12,9 @@ use mecanum_sim::{ControllerId, RunSettings, Scenario, SimulationResponse, run_s
 
 use super::schedule::longest_first;
 use crate::error::CliError;
+use crate::outputs::{Existing, OutputPlan};
 use crate::report::{claims_document, metrics_document, step_study_markdown};
+use mecanum_plot::names::{PAPER_DISTURBED, PAPER_NOMINAL};
 
 /// Arguments of `mecanum reproduce`.
 #[derive(clap::Args, Debug)]
@@ -42,6 +44,9 @@ pub struct Args {
     /// Run even if a run takes more than 1e8 steps.
     #[arg(long)]
     pub allow_long: bool,
+    /// Run even if the trace files together take more than 2 GB.
+    #[arg(long)]
+    pub allow_large: bool,
 }
 
 /// Step multipliers of the step-size study.
@@ -152,7 +157,7 @@ fn failed(e: WriteError) -> CliError {
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
     let started = Instant::now();
-    let scenarios = load_scenarios(&args)?;
+    let (paths, scenarios) = load_scenarios(&args)?;
     check_multipliers(&args.step_study)?;
     let jobs = paper_jobs(&scenarios, &args)?;
     let study_jobs = step_study_jobs(&jobs, &args.step_study)?;
@@ -163,7 +168,13 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         );
         super::check_step_count(&what, &j.settings, args.allow_long)?;
     }
-    let _lock = super::prepare_output(&args.out, args.force)?;
+    super::check_trace_files(
+        "the paper's runs",
+        jobs.iter().map(|j| &j.settings),
+        args.allow_large,
+    )?;
+    let _outputs =
+        plan_outputs(&args, &paths, &scenarios, &jobs)?.take(args.force, Existing::Refuse)?;
 
     let mut failures = Vec::new();
     let responses = run_paper(&args, &jobs, &mut failures)?;
@@ -210,8 +221,36 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     }
 }
 
-/// Scenario A and B: the shipped files unless `--nominal` / `--disturbed` are given.
-fn load_scenarios(args: &Args) -> Result<[Scenario; 2], CliError> {
+/// Every file the command reads and writes.
+fn plan_outputs(
+    args: &Args,
+    paths: &[PathBuf; 2],
+    scenarios: &[Scenario; 2],
+    jobs: &[Job<'_>],
+) -> Result<OutputPlan, CliError> {
+    let mut plan = OutputPlan::new(&args.out);
+    for (path, s) in paths.iter().zip(scenarios) {
+        plan.scenario(path, s);
+    }
+    for j in jobs {
+        let name = &j.scenario.name;
+        plan.trace(
+            &super::run_stem(name, j.controller),
+            &format!("{name} with {}", j.controller),
+        )?;
+    }
+    for figure in PAPER_NOMINAL.iter().chain(&PAPER_DISTURBED) {
+        plan.figure(figure, figure)?;
+    }
+    plan.file("metrics.json", "the metrics")?;
+    plan.file("metrics.md", "the metrics table")?;
+    plan.file("claims.md", "the claims")?;
+    Ok(plan)
+}
+
+/// Scenario A and B (their paths and the scenarios): the shipped files
+/// unless `--nominal` / `--disturbed` are given.
+fn load_scenarios(args: &Args) -> Result<([PathBuf; 2], [Scenario; 2]), CliError> {
     let nominal_path = args
         .nominal
         .clone()
@@ -220,10 +259,11 @@ fn load_scenarios(args: &Args) -> Result<[Scenario; 2], CliError> {
         .disturbed
         .clone()
         .unwrap_or_else(|| super::shipped_scenario("paper-disturbed.toml"));
-    Ok([
+    let scenarios = [
         Scenario::load(&nominal_path)?,
         Scenario::load(&disturbed_path)?,
-    ])
+    ];
+    Ok(([nominal_path, disturbed_path], scenarios))
 }
 
 fn check_multipliers(study: &Multipliers) -> Result<(), CliError> {
@@ -292,7 +332,7 @@ fn run_paper(
 ) -> Result<Vec<SimulationResponse>, CliError> {
     let outcomes: Vec<Result<Result<SimulationResponse, String>, CliError>> =
         run_scheduled(jobs, "paper", |j| {
-            let stem = format!("{}-{}", j.scenario.name, j.controller);
+            let stem = super::run_stem(&j.scenario.name, j.controller);
             let mut trace = super::RunTrace::start(&args.out, &stem)?;
             let mut settings = j.settings;
             settings.memory_rows = super::run::MEMORY_ROWS;

@@ -9,6 +9,7 @@ use mecanum_sim::{ControllerId, RunSettings, Scenario};
 
 use super::RunTrace;
 use crate::error::CliError;
+use crate::outputs::{Existing, OutputPlan};
 use crate::report::metrics_markdown;
 use mecanum_sim::table::Detail;
 
@@ -29,6 +30,9 @@ pub struct Args {
     /// Run even if the run takes more than 1e8 steps.
     #[arg(long)]
     pub allow_long: bool,
+    /// Run even if the trace file takes more than 2 GB.
+    #[arg(long)]
+    pub allow_large: bool,
 }
 
 /// Trace rows a command keeps in memory per run (for figures); the trace
@@ -59,10 +63,23 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         &settings,
         args.allow_long,
     )?;
+    super::check_trace_files(
+        &args.scenario.display().to_string(),
+        [&settings],
+        args.allow_large,
+    )?;
     // Every row streams to the file; the response keeps a bounded copy.
     settings.memory_rows = MEMORY_ROWS;
-    let _lock = super::prepare_output(&args.out, args.force)?;
-    let stem = format!("{}-{kind}", scenario.name);
+    let stem = super::run_stem(&scenario.name, kind);
+    let mut plan = OutputPlan::new(&args.out);
+    plan.scenario(&args.scenario, &scenario);
+    let what = format!("{} with {kind}", scenario.name);
+    plan.trace(&stem, &what)?;
+    for figure in mecanum_plot::names::run_figures(&stem) {
+        plan.figure(&figure, &figure)?;
+    }
+    plan.file("metrics.json", "the metrics")?;
+    let _outputs = plan.take(args.force, Existing::Refuse)?;
     let failed = |e: mecanum_sim::writers::WriteError| CliError::Failed(e.to_string());
     let mut trace = RunTrace::start(&args.out, &stem)?;
     match run_scenario_into(&scenario, kind, &settings, trace.sink()) {

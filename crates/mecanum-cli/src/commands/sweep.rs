@@ -10,6 +10,7 @@ use mecanum_sim::sweep::spec::build_scenario;
 use mecanum_sim::sweep::{RunOptions, Shard, Sweep, SweepOutcome, SweepResults, run_sweep};
 
 use crate::error::CliError;
+use crate::outputs::{Existing, OutputPlan};
 
 /// Arguments of `mecanum sweep`.
 #[derive(clap::Args, Debug)]
@@ -54,7 +55,11 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         &RunSettings::from_scenario(&base),
         args.allow_long,
     )?;
-    let _lock = super::lock_output(&args.out)?;
+    let mut plan = OutputPlan::new(&args.out);
+    plan.input(&args.sweep);
+    plan.scenario(&sweep.scenario_file, &base);
+    plan_sweep_results(&mut plan)?;
+    let _outputs = plan.take(args.force, Existing::Resume)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()
@@ -109,6 +114,30 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             Ok(())
         }
     }
+}
+
+/// Names the files of a sweep's directory (`sweep` and `sweep-merge`).
+pub fn plan_sweep_results(plan: &mut OutputPlan) -> Result<(), CliError> {
+    use mecanum_sim::sweep::run::{
+        JOURNAL, MANIFEST, RUNS_CSV, RUNS_JSONL, SUMMARY_JSON, SUMMARY_MD,
+    };
+    for (name, what) in [
+        (MANIFEST, "the sweep's manifest"),
+        (JOURNAL, "the journal of finished runs"),
+        (RUNS_JSONL, "the rows"),
+        (RUNS_CSV, "the rows"),
+        (SUMMARY_JSON, "the summary"),
+        (SUMMARY_MD, "the summary"),
+    ] {
+        plan.file(name, what)?;
+    }
+    for figure in [
+        mecanum_plot::names::SWEEP_ECDF,
+        mecanum_plot::names::SWEEP_PARAMETERS,
+    ] {
+        plan.figure(figure, figure)?;
+    }
+    Ok(())
 }
 
 /// Draws the sweep figures into `out` and prints the summary.

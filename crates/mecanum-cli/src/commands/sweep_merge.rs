@@ -2,9 +2,10 @@
 
 use std::path::PathBuf;
 
-use mecanum_sim::sweep::merge_shards;
+use mecanum_sim::sweep::{read_shards, write_merged};
 
 use crate::error::CliError;
+use crate::outputs::{Existing, OutputPlan};
 
 /// Arguments of `mecanum sweep-merge`.
 #[derive(clap::Args, Debug)]
@@ -20,14 +21,22 @@ pub struct Args {
     pub force: bool,
 }
 
-/// Runs the command.
+/// Runs the command: checks the shards, then takes `--out` (never one of
+/// them) and writes the merged sweep there.
 pub fn execute(args: Args) -> Result<(), CliError> {
-    let _lock = super::lock_output(&args.out)?;
-    let results = merge_shards(&args.shards, &args.out, args.force).map_err(|e| match e {
-        // Shards that do not make one complete sweep, or a used --out: refused.
+    let refused = |e: mecanum_sim::sweep::SweepError| match e {
+        // Shards that do not make one complete sweep: refused.
         mecanum_sim::sweep::SweepError::Directory { .. } => CliError::Input(e.to_string()),
         other => CliError::Failed(other.to_string()),
-    })?;
+    };
+    let (manifest, rows) = read_shards(&args.shards).map_err(refused)?;
+    let mut plan = OutputPlan::new(&args.out);
+    for shard in &args.shards {
+        plan.input_directory(shard);
+    }
+    super::sweep::plan_sweep_results(&mut plan)?;
+    let _outputs = plan.take(args.force, Existing::Refuse)?;
+    let results = write_merged(&args.out, manifest, rows).map_err(refused)?;
     let title = format!(
         "{} (merged, {} samples)",
         results.manifest.sweep_file, results.manifest.samples

@@ -77,6 +77,50 @@ pub fn check_step_count(span: f64, dt: f64, limit: u64) -> Result<(), String> {
     ))
 }
 
+/// The most bytes of trace rows one command writes to its files (or the
+/// Python package keeps in memory) unless the user asks for more
+/// (`--allow-large`, `allow_large=True`): 2 GB.
+pub const MAX_TRACE_BYTES: u64 = 2_000_000_000;
+
+/// Bytes of one row of a trace file, at most: 43 numbers of up to about 18
+/// characters (the rows of the shipped runs' traces average 780).
+pub const TRACE_FILE_ROW_BYTES: u64 = 800;
+
+/// Bytes of one trace row held in memory ([`TraceSample`](crate::TraceSample)).
+pub const TRACE_MEMORY_ROW_BYTES: u64 = std::mem::size_of::<crate::TraceSample>() as u64;
+
+/// A size in words: `780 B`, `2.4 MB`, `7.2 GB`.
+pub fn size_words(bytes: f64) -> String {
+    match bytes {
+        b if b < 1e3 => format!("{b:.0} B"),
+        b if b < 1e6 => format!("{:.1} kB", b / 1e3),
+        b if b < 1e9 => format!("{:.1} MB", b / 1e6),
+        b if b < 1e12 => format!("{:.1} GB", b / 1e9),
+        b => format!("{:.1e} TB", b / 1e12),
+    }
+}
+
+/// Refuses recording `bytes` of trace rows (`rows` rows in all) if that is
+/// more than `limit`, naming the size, how to shrink it and the switch
+/// `allow` that accepts it. `where_` says where the rows go (`written to
+/// trace files`, `kept in memory`).
+pub fn check_trace_size(
+    rows: f64,
+    bytes: f64,
+    where_: &str,
+    limit: u64,
+    allow: &str,
+) -> Result<(), String> {
+    if bytes <= limit as f64 {
+        return Ok(());
+    }
+    Err(format!(
+        "the trace takes {rows:.3e} rows, about {} {where_}; at most {} are recorded without {allow}: raise simulation.record_interval or shorten the run, or pass {allow} if you mean it",
+        size_words(bytes),
+        size_words(limit as f64),
+    ))
+}
+
 /// Step, horizon and recording of one run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunSettings {
@@ -178,6 +222,12 @@ impl RunSettings {
     /// naming the step count and a time estimate.
     pub fn check_step_count(&self, limit: u64) -> Result<(), String> {
         check_step_count(self.t_end, self.dt, limit)
+    }
+
+    /// Trace rows the run records, `floor(steps / stride) + 1` (the first
+    /// row is at `t = 0`).
+    pub fn trace_rows(&self) -> u64 {
+        self.steps() / self.trace_stride() + 1
     }
 
     /// Refuses a detail window of more than [`MAX_DETAIL_STEPS`] steps.

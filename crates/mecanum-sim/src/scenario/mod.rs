@@ -129,6 +129,15 @@ pub struct InitialState {
 }
 
 impl Scenario {
+    /// The files the scenario reads besides its own (its pose table, if
+    /// any), as loaded (a relative path made relative to the scenario's file).
+    pub fn files_read(&self) -> Vec<&std::path::Path> {
+        match &self.reference {
+            PathReference::Table { table, .. } => vec![table.file.as_path()],
+            _ => Vec::new(),
+        }
+    }
+
     /// The robot model (plant and controllers' nominal model).
     pub fn robot_model(&self) -> RobotModel {
         RobotModel::new(self.robot).expect("validated")

@@ -16,6 +16,7 @@ pub mod summary;
 
 pub use row::{RowMetrics, RunStatus, SweepRow};
 pub use run::{
-    Manifest, RunOptions, Shard, SweepError, SweepOutcome, SweepResults, merge_shards, run_sweep,
+    Manifest, RunOptions, Shard, SweepError, SweepOutcome, SweepResults, merge_shards, read_shards,
+    run_sweep, write_merged,
 };
 pub use spec::Sweep;

@@ -343,7 +343,7 @@ fn open_directory(
     let entries: Vec<_> = match std::fs::read_dir(dir) {
         Ok(entries) => entries
             .filter_map(|e| e.ok())
-            .filter(|e| e.file_name() != crate::writers::LOCK_FILE)
+            .filter(|e| !crate::writers::is_bookkeeping(&e.file_name()))
             .collect(),
         Err(_) => Vec::new(),
     };
@@ -587,8 +587,22 @@ fn check_shard_rows(dir: &Path, m: &Manifest, rows: &[SweepRow]) -> Result<(), S
     Ok(())
 }
 
-/// Merges finished shard directories into one complete sweep in `out`.
+/// Merges finished shard directories into one complete sweep in `out`
+/// ([`read_shards`], then [`write_merged`]).
 pub fn merge_shards(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepResults, SweepError> {
+    let (manifest, rows) = read_shards(dirs)?;
+    if out.exists() && crate::writers::has_results(out).unwrap_or(false) && !force {
+        return Err(directory(
+            out,
+            "exists and is not empty; choose another --out or pass --force".into(),
+        ));
+    }
+    write_merged(out, manifest, rows)
+}
+
+/// Reads and checks the finished shard directories of one sweep: every
+/// shard once, each complete. Returns the whole sweep's manifest and rows.
+pub fn read_shards(dirs: &[PathBuf]) -> Result<(Manifest, Vec<SweepRow>), SweepError> {
     let mut first: Option<Manifest> = None;
     let mut seen_shards = BTreeSet::new();
     let mut rows = Vec::new();
@@ -617,7 +631,10 @@ pub fn merge_shards(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepRe
         rows.extend(r);
     }
     let Some(mut manifest) = first else {
-        return Err(directory(out, "no shard directories given".into()));
+        return Err(directory(
+            Path::new("."),
+            "no shard directories given".into(),
+        ));
     };
     let missing: Vec<String> = (1..=manifest.shard.count)
         .filter(|k| !seen_shards.contains(k))
@@ -625,17 +642,20 @@ pub fn merge_shards(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepRe
         .collect();
     if !missing.is_empty() {
         return Err(directory(
-            out,
+            &dirs[0],
             format!("cannot merge: shard(s) {} missing", missing.join(", ")),
         ));
     }
     manifest.shard = Shard::WHOLE;
-    if out.exists() && crate::writers::has_results(out).unwrap_or(false) && !force {
-        return Err(directory(
-            out,
-            "exists and is not empty; choose another --out or pass --force".into(),
-        ));
-    }
+    Ok((manifest, rows))
+}
+
+/// Writes a merged sweep ([`read_shards`]) into `out`.
+pub fn write_merged(
+    out: &Path,
+    manifest: Manifest,
+    mut rows: Vec<SweepRow>,
+) -> Result<SweepResults, SweepError> {
     std::fs::create_dir_all(out).map_err(|e| directory(out, format!("cannot create: {e}")))?;
     sort_rows(&mut rows, &manifest.controllers);
     write_json(&out.join(MANIFEST), &manifest)?;

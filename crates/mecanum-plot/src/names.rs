@@ -1,0 +1,37 @@
+//! The file stem of every figure, made in one place: the figure builders
+//! name their files with these, and the commands list them among their
+//! outputs before anything runs (so two outputs never share a path).
+//! Each stem is written as `<stem>.png` and `<stem>.svg` ([`SUFFIXES`]).
+
+/// The suffixes each figure is written with.
+pub const SUFFIXES: [&str; 2] = ["png", "svg"];
+
+/// The paper's figures of the nominal runs (Figs. 2 to 5).
+pub const PAPER_NOMINAL: [&str; 4] = [
+    "fig2-trajectory",
+    "fig3-states",
+    "fig4-torques",
+    "fig5-errors",
+];
+
+/// The figures of the disturbed runs (Fig. 6 and the observers' estimates).
+pub const PAPER_DISTURBED: [&str; 2] = ["fig6-disturbed", "fig-observers"];
+
+/// The figures of one run (`mecanum run`) whose trace is `<run>.csv`:
+/// `<run>-path`, `<run>-errors`, `<run>-torques`.
+pub fn run_figures(run: &str) -> [String; 3] {
+    ["path", "errors", "torques"].map(|what| format!("{run}-{what}"))
+}
+
+/// The overlay figures of one scenario (`mecanum compare`):
+/// `<scenario>-errors`, `<scenario>-torques`.
+pub fn compare_figures(scenario: &str) -> [String; 2] {
+    ["errors", "torques"].map(|what| format!("{scenario}-{what}"))
+}
+
+/// The sweep's figures: the ECDF, and the parameter scatter when the
+/// sweep varies parameters.
+pub const SWEEP_ECDF: &str = "sweep-ecdf";
+
+/// See [`SWEEP_ECDF`].
+pub const SWEEP_PARAMETERS: &str = "sweep-parameters";
