@@ -45,8 +45,11 @@ pub fn reproduce(
     }
     let args = mecanum_cli::commands::reproduce::Args {
         out: out.clone().into(),
-        dt: positive(dt, "dt")?,
-        t_end: positive(t_end, "t_end")?,
+        changes: mecanum_cli::commands::changes::ScenarioChanges {
+            set: Vec::new(),
+            dt: positive(dt, "dt")?,
+            t_end: positive(t_end, "t_end")?,
+        },
         step_study: mecanum_cli::commands::reproduce::Multipliers(step_study),
         nominal,
         disturbed,

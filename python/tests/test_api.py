@@ -186,3 +186,21 @@ def test_a_serialised_scenario_reads_the_same_from_any_directory(tmp_path, monke
     expected = mecanum.Controller("stsmc", sc).reference(10.0)
     np.testing.assert_array_equal(mecanum.Controller("stsmc", back).reference(10.0), expected)
     assert expected[0, 0] != 5.0
+
+
+def test_a_shorter_horizon_takes_its_windows_along():
+    """Issue 22, item 1: with_overrides follows the CLI's rule for --t-end."""
+    import tomllib
+
+    paper = mecanum.load_scenario(SCENARIOS / "paper-nominal.toml")
+    simulation = tomllib.loads(paper.with_overrides({"simulation.t_end": 20.0}).to_toml())["simulation"]
+    assert simulation["steady_state_from"] == 4.0
+    assert simulation["detail_window"] == [12.0, 12.4]
+    # Windows that still fit stay where they are.
+    simulation = tomllib.loads(paper.with_overrides({"simulation.t_end": 70.0}).to_toml())["simulation"]
+    assert simulation["steady_state_from"] == 20.0 and simulation["detail_window"] == [60.0, 62.0]
+    # Windows the user sets are kept, and one error names every one that does not fit.
+    with pytest.raises(mecanum.ScenarioError, match="steady_state_from = 25 and detail_window = \\[30, 31\\] do not fit"):
+        paper.with_overrides(
+            {"simulation.t_end": 20.0, "simulation.steady_state_from": 25.0, "simulation.detail_window": [30.0, 31.0]}
+        )

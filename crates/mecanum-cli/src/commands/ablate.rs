@@ -4,11 +4,12 @@ use std::path::PathBuf;
 
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use mecanum_sim::ablation::{Ablation, ablations};
+use mecanum_sim::run_scenario_with;
 use mecanum_sim::writers::{write_atomic, write_json};
-use mecanum_sim::{Scenario, run_scenario_with};
 use rayon::prelude::*;
 use serde_json::json;
 
+use super::changes::ScenarioChanges;
 use crate::error::CliError;
 use crate::outputs::{Existing, OutputPlan};
 use crate::report::{AblationRow, ablation_markdown};
@@ -20,6 +21,9 @@ use mecanum_sim::table::Detail;
 pub struct Args {
     /// Scenario file with a `[controllers.fxafc-g]` table, e.g. scenarios/paper-disturbed.toml.
     pub scenario: PathBuf,
+    /// Changes to the scenario.
+    #[command(flatten)]
+    pub changes: ScenarioChanges,
     /// Output directory (ablation.md, ablation.json).
     #[arg(long, default_value = "ablation")]
     pub out: PathBuf,
@@ -33,7 +37,7 @@ pub struct Args {
 
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
-    let scenario = Scenario::load(&args.scenario)?;
+    let scenario = args.changes.load(&args.scenario)?;
     let variants = ablations(&scenario)
         .map_err(|e| CliError::Input(format!("{}: {e}", args.scenario.display())))?;
     super::check_step_count(

@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use mecanum_control::error::Num;
 use mecanum_control::nalgebra::Matrix2;
 use mecanum_control::{FxafcParameters, Fxeso, LinearEso, Observer, StsmcParameters};
 use mecanum_sim::feasibility::{Feasibility, feasibility};
@@ -12,6 +13,7 @@ use mecanum_sim::theory::{
     companion_poles, fixed_time_bound, lyapunov_rates, observer_bound, symmetric_extremes,
 };
 
+use super::changes::ScenarioChanges;
 use crate::error::CliError;
 
 /// Arguments of `mecanum check`.
@@ -19,6 +21,9 @@ use crate::error::CliError;
 pub struct Args {
     /// Scenario file (TOML).
     pub scenario: PathBuf,
+    /// Changes to the scenario, as `run` applies them.
+    #[command(flatten)]
+    pub changes: ScenarioChanges,
     /// `p` of Lemma 1, 0 < p < 1 (not fixed by the paper).
     #[arg(long, default_value_t = 0.5)]
     pub p: f64,
@@ -114,7 +119,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let varpi = positive("varpi", args.varpi)?;
     let q1 = weight("q1", &args.q1)?;
     let q2 = weight("q2", &args.q2)?;
-    let scenario = Scenario::load(&args.scenario)?;
+    let scenario = args.changes.load(&args.scenario)?;
     // What `run` would refuse beyond the file itself.
     let settings = mecanum_sim::RunSettings::from_scenario(&scenario);
     let what = args.scenario.display().to_string();
@@ -123,7 +128,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let trace_bytes =
         settings.trace_rows() as f64 * mecanum_sim::runner::settings::TRACE_FILE_ROW_BYTES as f64;
     let mut out = format!(
-        "# `mecanum check {}`\n\n## The file is valid\n\nEvery value passes the checks that `run` applies. The run takes {} steps and writes a trace of {} rows, about {} per controller. Scenario `{}`: plant `{}`, dt = {} s, t_end = {} s, {}.\n\n## What the theory says about these gains\n\nBounds and conditions from the paper's lemmas. They do not make the file invalid: a condition that does not hold means the paper's proof does not cover these gains, not that the run fails.\n",
+        "# `mecanum check {}`\n\n## The file is valid\n\nEvery value passes the checks that `run` applies. The run takes {} steps and writes a trace of {} rows, about {} per controller. Scenario `{}`: plant `{}`, dt = {} s, t_end = {} s, steady state from {} s, {}, {}.\n\n## What the theory says about these gains\n\nBounds and conditions from the paper's lemmas. They do not make the file invalid: a condition that does not hold means the paper's proof does not cover these gains, not that the run fails.\n",
         args.scenario.display(),
         settings.steps(),
         settings.trace_rows(),
@@ -132,6 +137,11 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         scenario.plant.model.name(),
         scenario.simulation.dt,
         scenario.simulation.t_end,
+        Num(scenario.simulation.steady_state_from),
+        match scenario.simulation.detail_window {
+            Some([a, b]) => format!("every step recorded in [{}, {}] s", Num(a), Num(b)),
+            None => "no detail window".into(),
+        },
         match &scenario.sampling {
             Some(s) => format!("sampled at {} Hz", s.rate),
             None => "continuous mode".into(),

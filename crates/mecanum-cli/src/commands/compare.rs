@@ -6,13 +6,13 @@ use std::path::PathBuf;
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
 use mecanum_sim::claims::RunRecord;
 use mecanum_sim::runner::run_scenario_into;
-use mecanum_sim::scenario::parse_value;
 use mecanum_sim::writers::{write_atomic, write_json};
 use mecanum_sim::{ControllerId, RunSettings, Scenario, SimulationResponse};
 use rayon::prelude::*;
 use serde_json::json;
 
 use super::RunTrace;
+use super::changes::ScenarioChanges;
 use super::run::controller_parser;
 use crate::error::CliError;
 use crate::outputs::{Existing, OutputPlan};
@@ -29,15 +29,9 @@ pub struct Args {
     /// scenario configures).
     #[arg(long, value_delimiter = ',', value_parser = controller_parser())]
     pub controllers: Vec<ControllerId>,
-    /// Override the step of every scenario, s.
-    #[arg(long)]
-    pub dt: Option<f64>,
-    /// Set a scenario value by key path, as a sweep file's overrides do
-    /// (repeatable): `--set plant.model=wheel-space --set robot.mass=9.0`. A
-    /// relative path (`reference.table.file`) is relative to the current
-    /// directory.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub overrides: Vec<String>,
+    /// Changes to every scenario.
+    #[command(flatten)]
+    pub changes: ScenarioChanges,
     /// Output directory (compare.md, compare.json, traces, figures).
     #[arg(long, default_value = "compare")]
     pub out: PathBuf,
@@ -71,27 +65,10 @@ fn load_scenarios(args: &Args) -> Result<Vec<Scenario>, CliError> {
             )));
         }
     }
-    let mut overrides = Vec::new();
-    for text in &args.overrides {
-        let Some((key, value)) = text.split_once('=') else {
-            return Err(CliError::Input(format!(
-                "--set {text:?}: give KEY=VALUE, e.g. --set robot.mass=9.0"
-            )));
-        };
-        let value = parse_value(value.trim())
-            .map_err(|e| CliError::Input(format!("--set {text:?}: {e}")))?;
-        overrides.push((key.trim().to_string(), value));
-    }
-    if let Some(dt) = args.dt {
-        overrides.push(("simulation.dt".into(), toml::Value::Float(dt)));
-    }
     let mut scenarios = Vec::new();
     for path in &args.scenarios {
         let what = path.display().to_string();
-        let loaded = Scenario::load(path)?;
-        let scenario = loaded
-            .with_overrides(overrides.iter().map(|(k, v)| (k.as_str(), v.clone())))
-            .map_err(|e| CliError::Input(format!("{what} with --set/--dt: {e}")))?;
+        let scenario = args.changes.load(path)?;
         super::check_step_count(
             &what,
             &RunSettings::from_scenario(&scenario),

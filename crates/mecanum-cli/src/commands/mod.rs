@@ -2,6 +2,7 @@
 
 pub mod ablate;
 pub mod bench;
+pub mod changes;
 pub mod check;
 pub mod compare;
 pub mod replay;

@@ -10,6 +10,7 @@ use mecanum_sim::runner::run_scenario_into;
 use mecanum_sim::writers::{WriteError, write_atomic, write_json};
 use mecanum_sim::{ControllerId, RunSettings, Scenario, SimulationResponse, run_scenario_with};
 
+use super::changes::ScenarioChanges;
 use super::schedule::longest_first;
 use crate::error::CliError;
 use crate::outputs::{Existing, OutputPlan};
@@ -22,12 +23,10 @@ pub struct Args {
     /// Output directory.
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
-    /// RK4 step, s (default: the scenario files', 1e-4).
-    #[arg(long)]
-    pub dt: Option<f64>,
-    /// Horizon, s (default: the scenario files', 100).
-    #[arg(long)]
-    pub t_end: Option<f64>,
+    /// Changes to both scenarios (default: none; the files give dt = 1e-4 s
+    /// and t_end = 100 s).
+    #[command(flatten)]
+    pub changes: ScenarioChanges,
     /// Step multipliers of a step-size study, e.g. 2,0.5 (the same runs at 2 dt
     /// and dt/2, reported in claims.md); none by default.
     #[arg(long, default_value = "", value_parser = parse_multipliers)]
@@ -72,36 +71,6 @@ struct Job<'a> {
     scenario: &'a Scenario,
     controller: ControllerId,
     settings: RunSettings,
-}
-
-fn settings_for(
-    s: &Scenario,
-    dt: Option<f64>,
-    t_end: Option<f64>,
-) -> Result<RunSettings, CliError> {
-    let mut set = RunSettings::from_scenario(s);
-    if let Some(dt) = dt {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(CliError::Input(format!(
-                "--dt {dt}: must be a finite number > 0"
-            )));
-        }
-        set.dt = dt;
-    }
-    if let Some(t) = t_end {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(CliError::Input(format!(
-                "--t-end {t}: must be a finite number > 0"
-            )));
-        }
-        set.t_end = t;
-    }
-    set.check_steps()
-        .map_err(|e| CliError::Input(format!("--dt / --t-end: {e}")))?;
-    // Keep the record interval a multiple of the step.
-    set.record_interval = set.trace_stride() as f64 * set.dt;
-    set.steady_state_from = set.steady_state_from.min(0.5 * set.t_end);
-    Ok(set)
 }
 
 fn progress(len: usize, what: &str) -> ProgressBar {
@@ -159,7 +128,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let started = Instant::now();
     let (paths, scenarios) = load_scenarios(&args)?;
     check_multipliers(&args.step_study)?;
-    let jobs = paper_jobs(&scenarios, &args)?;
+    let jobs = paper_jobs(&scenarios)?;
     let study_jobs = step_study_jobs(&jobs, &args.step_study)?;
     for j in jobs.iter().chain(&study_jobs) {
         let what = format!(
@@ -260,8 +229,8 @@ fn load_scenarios(args: &Args) -> Result<([PathBuf; 2], [Scenario; 2]), CliError
         .clone()
         .unwrap_or_else(|| super::shipped_scenario("paper-disturbed.toml"));
     let scenarios = [
-        Scenario::load(&nominal_path)?,
-        Scenario::load(&disturbed_path)?,
+        args.changes.load(&nominal_path)?,
+        args.changes.load(&disturbed_path)?,
     ];
     Ok(([nominal_path, disturbed_path], scenarios))
 }
@@ -278,10 +247,10 @@ fn check_multipliers(study: &Multipliers) -> Result<(), CliError> {
 }
 
 /// Every controller of each scenario, in the scenario's order.
-fn paper_jobs<'a>(scenarios: &'a [Scenario; 2], args: &Args) -> Result<Vec<Job<'a>>, CliError> {
+fn paper_jobs(scenarios: &[Scenario; 2]) -> Result<Vec<Job<'_>>, CliError> {
     let mut jobs = Vec::new();
     for s in scenarios {
-        let settings = settings_for(s, args.dt, args.t_end)?;
+        let settings = RunSettings::from_scenario(s);
         if s.controllers.is_empty() {
             return Err(CliError::Input(format!(
                 "scenario {} configures no controller: add a [controllers.<name>] table ({})",

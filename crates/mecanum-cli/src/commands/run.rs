@@ -5,9 +5,10 @@ use std::path::PathBuf;
 use mecanum_sim::claims::{RunRecord, metrics_json};
 use mecanum_sim::runner::run_scenario_into;
 use mecanum_sim::writers::write_json;
-use mecanum_sim::{ControllerId, RunSettings, Scenario};
+use mecanum_sim::{ControllerId, RunSettings};
 
 use super::RunTrace;
+use super::changes::ScenarioChanges;
 use crate::error::CliError;
 use crate::outputs::{Existing, OutputPlan};
 use crate::report::metrics_markdown;
@@ -18,6 +19,9 @@ use mecanum_sim::table::Detail;
 pub struct Args {
     /// Scenario file (TOML), e.g. scenarios/paper-nominal.toml.
     pub scenario: PathBuf,
+    /// Changes to the scenario.
+    #[command(flatten)]
+    pub changes: ScenarioChanges,
     /// Controller to run.
     #[arg(long, default_value = "fxafc-g", value_parser = controller_parser())]
     pub controller: ControllerId,
@@ -50,7 +54,7 @@ pub fn controller_parser() -> impl clap::builder::TypedValueParser<Value = Contr
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
     let kind = args.controller;
-    let scenario = Scenario::load(&args.scenario)?;
+    let scenario = args.changes.load(&args.scenario)?;
     if let Err((key, message)) = scenario.build_controller(kind) {
         return Err(CliError::Input(format!(
             "{}: `{key}`: {message}",

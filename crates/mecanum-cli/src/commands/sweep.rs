@@ -9,6 +9,7 @@ use mecanum_sim::RunSettings;
 use mecanum_sim::sweep::spec::build_scenario;
 use mecanum_sim::sweep::{RunOptions, Shard, Sweep, SweepOutcome, SweepResults, run_sweep};
 
+use super::changes::ScenarioChanges;
 use crate::error::CliError;
 use crate::outputs::{Existing, OutputPlan};
 
@@ -17,6 +18,10 @@ use crate::outputs::{Existing, OutputPlan};
 pub struct Args {
     /// Sweep file (TOML), e.g. scenarios/sweep-disturbed-1khz.toml.
     pub sweep: PathBuf,
+    /// Changes to the base scenario, applied after the sweep file's
+    /// overrides (a resumed or merged shard must be given the same).
+    #[command(flatten)]
+    pub changes: ScenarioChanges,
     /// Output directory; a sweep restarted on it resumes where it stopped.
     #[arg(long, default_value = "sweep")]
     pub out: PathBuf,
@@ -44,7 +49,14 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         None => Shard::WHOLE,
     };
     super::check_threads(args.threads)?;
-    let mut sweep = Sweep::load(&args.sweep)?;
+    let mut sweep = Sweep::load(&args.sweep)?
+        .with_overrides(&args.changes.overrides()?)
+        .map_err(|e| {
+            CliError::Input(format!(
+                "{} with --set/--t-end/--dt: {e}",
+                args.sweep.display()
+            ))
+        })?;
     sweep.max_steps = super::step_limit(args.allow_long);
     let base = build_scenario(&sweep.base).map_err(CliError::Input)?;
     super::check_step_count(

@@ -64,7 +64,8 @@ fn number_out_of_range(text: &str) -> Option<String> {
 
 impl Scenario {
     /// The scenario with each `(key path, value)` set in turn, validated as
-    /// a whole like a file. A pose table that is not overridden keeps the
+    /// a whole like a file. The windows and the record interval follow a
+    /// changed horizon or step unless set too ([`super::horizon`]). A pose table that is not overridden keeps the
     /// path it was read with; an overridden `reference.table.file` is read
     /// relative to the working directory.
     pub fn with_overrides<'a>(
@@ -75,6 +76,8 @@ impl Scenario {
             key: String::new(),
             message: format!("the scenario cannot be written as TOML: {e}"),
         })?;
+        let before = table.clone();
+        let mut keys = Vec::new();
         for (key, value) in overrides {
             let at = |message: String| OverrideError {
                 key: key.to_string(),
@@ -82,7 +85,9 @@ impl Scenario {
             };
             let path = KeyPath::parse(key).map_err(at)?;
             path.set(&mut table, value).map_err(at)?;
+            keys.push(key);
         }
+        super::horizon::follow_horizon(&before, &mut table, &keys);
         let mut scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
             .map_err(|e| OverrideError {
                 key: e.path().to_string(),

@@ -64,10 +64,7 @@ impl Scenario {
                 format!("must be a whole multiple of dt = {} s", s.dt),
             );
         }
-        if !(s.steady_state_from.is_finite()
-            && s.steady_state_from >= 0.0
-            && s.steady_state_from < s.t_end)
-        {
+        if !(s.steady_state_from.is_finite() && s.steady_state_from >= 0.0) {
             return bad(
                 "simulation.steady_state_from",
                 format!("must be in [0, t_end), got {}", Num(s.steady_state_from)),
@@ -80,7 +77,7 @@ impl Scenario {
             );
         }
         if let Some([a, b]) = s.detail_window {
-            if !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b && b <= s.t_end) {
+            if !(a.is_finite() && b.is_finite() && 0.0 <= a && a < b) {
                 return bad(
                     "simulation.detail_window",
                     format!(
@@ -90,11 +87,58 @@ impl Scenario {
                     ),
                 );
             }
+        }
+        self.validate_windows()?;
+        if s.detail_window.is_some() {
             RunSettings::from_scenario(self)
                 .check_detail_window()
                 .map_err(|m| ("simulation.detail_window".to_string(), m))?;
         }
         Ok(())
+    }
+
+    /// The windows that must lie inside the horizon, checked together: one
+    /// error names every one that does not, with values that would fit
+    /// (the fractions of the horizon that the paper's scenarios use).
+    fn validate_windows(&self) -> Result<(), Problem> {
+        let s = &self.simulation;
+        let t = s.t_end;
+        let mut outside = Vec::new();
+        let mut fitting = Vec::new();
+        if s.steady_state_from >= t {
+            outside.push((
+                "simulation.steady_state_from",
+                format!("steady_state_from = {}", Num(s.steady_state_from)),
+            ));
+            fitting.push(format!("steady_state_from = {}", Num(0.2 * t)));
+        }
+        if let Some([a, b]) = s.detail_window {
+            if b > t {
+                outside.push((
+                    "simulation.detail_window",
+                    format!("detail_window = [{}, {}]", Num(a), Num(b)),
+                ));
+                fitting.push(format!(
+                    "detail_window = [{}, {}]",
+                    Num(0.6 * t),
+                    Num(0.62 * t)
+                ));
+            }
+        }
+        let Some((key, _)) = outside.first() else {
+            return Ok(());
+        };
+        let given: Vec<&str> = outside.iter().map(|(_, v)| v.as_str()).collect();
+        bad(
+            key,
+            format!(
+                "{} {} not fit the horizon t_end = {} s (steady_state_from must be below it, the detail window inside it); values that would: {} (a window that only the horizon changed, by `--t-end` or an override, follows it by itself)",
+                given.join(" and "),
+                if given.len() > 1 { "do" } else { "does" },
+                Num(t),
+                fitting.join(", ")
+            ),
+        )
     }
 
     /// The scenario's name goes into output file names: letters, digits,

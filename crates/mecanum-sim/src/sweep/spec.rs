@@ -264,6 +264,61 @@ impl Sweep {
         })
     }
 
+    /// The sweep with more overrides of its base scenario (`sweep --set`,
+    /// `--t-end`, `--dt`), applied after the file's own by the same rule
+    /// ([`crate::scenario::horizon`]); a relative `reference.table.file` is
+    /// relative to the current directory. They join the fingerprint, so
+    /// shards run with other changes do not merge. A key that a parameter
+    /// sweeps is refused (each draw would replace it).
+    pub fn with_overrides(mut self, overrides: &[(String, toml::Value)]) -> Result<Sweep, String> {
+        if overrides.is_empty() {
+            return Ok(self);
+        }
+        let before = self.base.clone();
+        let mut fingerprint = Fnv::default();
+        fingerprint.write(self.fingerprint.as_bytes());
+        for (key, value) in overrides {
+            if let Some(p) = self
+                .parameters
+                .iter()
+                .find(|p| replaced_by_draw(key, &p.key))
+            {
+                return Err(format!(
+                    "`{key}` is swept ({:?}): each draw would replace the change; leave it out",
+                    p.key
+                ));
+            }
+            let path = KeyPath::parse(key).map_err(|m| format!("`{key}`: {m}"))?;
+            let value = match value {
+                toml::Value::String(file) if key == TABLE_FILE && Path::new(file).is_relative() => {
+                    let dir = std::env::current_dir().map_err(|e| format!("`{key}`: {e}"))?;
+                    toml::Value::String(dir.join(file).display().to_string())
+                }
+                other => other.clone(),
+            };
+            fingerprint.write(&[0]);
+            fingerprint.write(format!("{key}={value}").as_bytes());
+            path.set(&mut self.base, value)
+                .map_err(|m| format!("`{key}`: {m}"))?;
+        }
+        let keys: Vec<&str> = overrides.iter().map(|(k, _)| k.as_str()).collect();
+        crate::scenario::horizon::follow_horizon(&before, &mut self.base, &keys);
+        build_scenario(&self.base)?;
+        self.inputs.clear();
+        for (file, bytes) in files_read(&self.base) {
+            fingerprint.write(&[0]);
+            fingerprint.write(&bytes);
+            let mut own = Fnv::default();
+            own.write(&bytes);
+            self.inputs.push(InputFile {
+                path: file,
+                fingerprint: format!("{:016x}", own.0),
+            });
+        }
+        self.fingerprint = format!("{:016x}", fingerprint.0);
+        Ok(self)
+    }
+
     /// The swept keys, in order.
     pub fn keys(&self) -> Vec<String> {
         self.parameters.iter().map(|p| p.key.clone()).collect()
@@ -385,6 +440,7 @@ fn apply_overrides(
     base: &mut toml::Table,
     src: &Source<'_>,
 ) -> Result<(), ScenarioError> {
+    let before = base.clone();
     for (key, value) in &spec.overrides {
         let path = KeyPath::parse(key)
             .map_err(|m| src.locate_override(key, format!("key {key:?}: {m}")))?;
@@ -399,6 +455,8 @@ fn apply_overrides(
         path.set(base, value)
             .map_err(|m| src.locate_override(key, format!("key {key:?}: {m}")))?;
     }
+    let keys: Vec<&str> = spec.overrides.keys().map(String::as_str).collect();
+    crate::scenario::horizon::follow_horizon(&before, base, &keys);
     let Err((scenario_key, message)) = build_scenario_keyed(base) else {
         return Ok(());
     };

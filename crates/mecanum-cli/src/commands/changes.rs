@@ -1,0 +1,97 @@
+//! `--set KEY=VALUE`, `--t-end` and `--dt`: one way to change a run, the
+//! same on every command that runs a scenario (and the same as Python's
+//! `Scenario.with_overrides`): each is an override by key path, applied by
+//! [`mecanum_sim::Scenario::with_overrides`], so the windows that depend on
+//! the horizon follow it by one rule (`mecanum_sim::scenario::horizon`).
+
+use std::path::Path;
+
+use mecanum_sim::Scenario;
+use mecanum_sim::scenario::parse_value;
+
+use crate::error::CliError;
+
+/// The scenario changes of a command's line.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ScenarioChanges {
+    /// Set a scenario value by key path, as a sweep file's overrides do
+    /// (repeatable): `--set robot.mass=9.0 --set plant.model=rigid-body`. A
+    /// relative path (`reference.table.file`) is relative to the current
+    /// directory.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// The horizon, s (`--set simulation.t_end=...`); the windows that no
+    /// longer fit follow it.
+    #[arg(long)]
+    pub t_end: Option<f64>,
+    /// The RK4 step, s (`--set simulation.dt=...`).
+    #[arg(long)]
+    pub dt: Option<f64>,
+}
+
+impl ScenarioChanges {
+    /// No changes.
+    pub fn none() -> ScenarioChanges {
+        ScenarioChanges::default()
+    }
+
+    /// True if nothing is changed.
+    pub fn is_empty(&self) -> bool {
+        self.set.is_empty() && self.t_end.is_none() && self.dt.is_none()
+    }
+
+    /// The changes as `(key path, value)` overrides, in the order given,
+    /// `--t-end` and `--dt` last; a key given twice is refused.
+    pub fn overrides(&self) -> Result<Vec<(String, toml::Value)>, CliError> {
+        let mut overrides: Vec<(String, toml::Value)> = Vec::new();
+        for text in &self.set {
+            let Some((key, value)) = text.split_once('=') else {
+                return Err(CliError::Input(format!(
+                    "--set {text:?}: give KEY=VALUE, e.g. --set robot.mass=9.0"
+                )));
+            };
+            let value = parse_value(value.trim())
+                .map_err(|e| CliError::Input(format!("--set {text:?}: {e}")))?;
+            overrides.push((key.trim().to_string(), value));
+        }
+        for (flag, key, value) in [
+            ("--t-end", "simulation.t_end", self.t_end),
+            ("--dt", "simulation.dt", self.dt),
+        ] {
+            if let Some(v) = value {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(CliError::Input(format!(
+                        "{flag} {v}: must be a finite number > 0"
+                    )));
+                }
+                overrides.push((key.to_string(), toml::Value::Float(v)));
+            }
+        }
+        for (i, (key, _)) in overrides.iter().enumerate() {
+            if overrides[..i].iter().any(|(k, _)| k == key) {
+                return Err(CliError::Input(format!(
+                    "`{key}` is set twice (by --set, --t-end or --dt); set it once"
+                )));
+            }
+        }
+        Ok(overrides)
+    }
+
+    /// `scenario` (read from `path`) with the changes applied and validated.
+    pub fn apply(&self, path: &Path, scenario: Scenario) -> Result<Scenario, CliError> {
+        if self.is_empty() {
+            return Ok(scenario);
+        }
+        let overrides = self.overrides()?;
+        scenario
+            .with_overrides(overrides.iter().map(|(k, v)| (k.as_str(), v.clone())))
+            .map_err(|e| {
+                CliError::Input(format!("{} with --set/--t-end/--dt: {e}", path.display()))
+            })
+    }
+
+    /// Loads the scenario at `path` and applies the changes.
+    pub fn load(&self, path: &Path) -> Result<Scenario, CliError> {
+        self.apply(path, Scenario::load(path)?)
+    }
+}
