@@ -13,7 +13,7 @@ def plot_response(response: Any, path: Optional[str] = None, window: Optional[fl
             matplotlib.use("Agg", force=False)
         import matplotlib.pyplot as plt
     except ImportError as e:  # pragma: no cover - depends on the extra
-        raise ImportError('plotting needs matplotlib: pip install "mecanum[plot]"') from e
+        raise ImportError('plotting needs matplotlib: pip install matplotlib (or install this package with pip install "./python[plot]" from the repository)') from e
     t = response.t
     error = response.error
     eta = response.prescribed_funnel

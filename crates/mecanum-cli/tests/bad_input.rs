@@ -656,3 +656,25 @@ fn check_reports_the_theory() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--p 1.5: must be in (0, 1)"));
 }
+
+/// Issue 22: `compare scenarios/beyond/*.toml` picked up the sweep file in
+/// that folder and said "invalid type: sequence"; a sweep file given as a
+/// scenario says what it is.
+#[test]
+fn a_sweep_file_given_as_a_scenario_says_it_is_a_sweep_file() {
+    let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    for args in [
+        &["run", "scenarios/beyond/sweep-disturbed-1khz.toml"][..],
+        &["check", "scenarios/sweep-disturbed-1khz.toml"][..],
+        &[
+            "compare",
+            "scenarios/beyond/wheel-space-nominal.toml",
+            "scenarios/beyond/sweep-disturbed-1khz.toml",
+            "--out",
+            "/nonexistent/never-written",
+        ][..],
+    ] {
+        let o = mecanum(args, root);
+        common::assert_refused(&o, &["this is a sweep file", "mecanum sweep"]);
+    }
+}

@@ -101,10 +101,10 @@ fn main() {
     for r in [Ok(paper), mine] {
         match r {
             Ok(r) => println!(
-                "| {} | {:.3e} | {:?} | {:.1} |",
+                "| {} | {:.3e} | {} | {:.1} |",
                 r.controller,
                 r.metrics.overall.ss_rmse,
-                r.metrics.overall.settle_time,
+                mecanum_sim::metric_columns::Style::Time.format(r.metrics.overall.settle_time),
                 r.metrics.torque.max_abs_tau_cmd
             ),
             Err(f) => println!("| {} | failed: {} | | |", f.partial.controller, f.error),

@@ -26,13 +26,13 @@ fn main() {
                 Ok(r) => {
                     let m = &r.metrics;
                     println!(
-                        "{:9} {:7} ss_rmse {:.3e} rmse {:.3} settle {:?} margin {:?} max|tau| {:.2} tv {:.1} wall {:.3}s",
+                        "{:9} {:7} ss_rmse {:.3e} rmse {:.3} settle {} s margin {:.4?} max|tau| {:.2} tv {:.1} wall {:.3}s",
                         scenario.name,
                         kind.name(),
                         m.overall.ss_rmse,
                         m.overall.rmse,
-                        m.overall.settle_time,
-                        m.axes.map(|a| (a.bound_margin * 1e4).round() / 1e4),
+                        mecanum_sim::metric_columns::Style::Time.format(m.overall.settle_time),
+                        m.axes.map(|a| a.bound_margin),
                         m.torque.max_abs_tau,
                         m.torque.chattering_tv_rate,
                         m.wall_time_s

@@ -38,7 +38,9 @@ fn main() {
         "  steady-state RMSE  {:.3e} (t >= {} s)",
         m.overall.ss_rmse, settings.steady_state_from
     );
-    println!("  settle time        {:?} s", m.overall.settle_time);
+    // `never` if it does not settle (the tables' style for a time).
+    let settle = mecanum_sim::metric_columns::Style::Time.format(m.overall.settle_time);
+    println!("  settle time        {settle} s");
     println!(
         "  max |tau| applied  {:.2} N m, commanded {:.3e} N m",
         m.torque.max_abs_tau, m.torque.max_abs_tau_cmd

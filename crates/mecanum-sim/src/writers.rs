@@ -339,16 +339,38 @@ pub fn trace_csv(samples: &[TraceSample]) -> String {
     out
 }
 
-/// Appends `values` as one CSV row (shortest round-trip float formatting).
+/// Appends `values` as one CSV row, each number in the fewest digits that
+/// read back to the same f64 ([`push_number`]).
 pub fn push_row(out: &mut String, values: &[f64]) {
-    use std::fmt::Write as _;
     for (i, v) in values.iter().enumerate() {
         if i > 0 {
             out.push(',');
         }
-        let _ = write!(out, "{v}");
+        push_number(out, *v);
     }
     out.push('\n');
+}
+
+/// Appends `v` in the fewest digits that read back to the same f64: plain
+/// (`12`, `0.5`, `-4.949962677172921`) for magnitudes in [1e-4, 1e15), in
+/// scientific notation (`1.1102230246251565e-16`) outside, where plain
+/// notation would spell out the zeros (`0.000000000000000111...`).
+///
+/// ```
+/// let mut s = String::new();
+/// mecanum_sim::writers::push_number(&mut s, 1.1102230246251565e-16);
+/// s.push(' ');
+/// mecanum_sim::writers::push_number(&mut s, 12.0);
+/// assert_eq!(s, "1.1102230246251565e-16 12");
+/// ```
+pub fn push_number(out: &mut String, v: f64) {
+    use std::fmt::Write as _;
+    let a = v.abs();
+    let _ = if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&a) {
+        write!(out, "{v}")
+    } else {
+        write!(out, "{v:e}")
+    };
 }
 
 /// Writes a trace CSV atomically.
@@ -465,10 +487,28 @@ mod tests {
 
     #[test]
     fn floats_round_trip() {
+        let values = [
+            0.1,
+            1.0 / 3.0,
+            -2e-300,
+            1.1102230246251565e-16,
+            -0.0,
+            1e-4,
+            9.999999999999999e-5,
+            1e15,
+            -7919.859666165109,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+        ];
         let mut s = String::new();
-        push_row(&mut s, &[0.1, 1.0 / 3.0, -2e-300]);
+        push_row(&mut s, &values);
         let back: Vec<f64> = s.trim().split(',').map(|v| v.parse().unwrap()).collect();
-        assert_eq!(back, vec![0.1, 1.0 / 3.0, -2e-300]);
+        for (a, b) in values.iter().zip(&back) {
+            assert_eq!(a.to_bits(), b.to_bits(), "{a} read back as {b} from {s}");
+        }
+        // No cell spells out a run of zeros.
+        assert!(!s.contains("00000"), "{s}");
     }
 
     /// Reliability round 3, case 21: a full disk left the `.tmp` behind

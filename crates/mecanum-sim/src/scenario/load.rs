@@ -22,6 +22,13 @@ impl Scenario {
         };
         let deserializer = toml::Deserializer::parse(text)
             .map_err(|e| locate(String::new(), e.message().to_string(), e.span()))?;
+        if is_sweep_file(text) {
+            return Err(locate(
+                "scenario".into(),
+                "this is a sweep file (it names a base `scenario` and its `samples`), not a scenario: run it with `mecanum sweep`, or give its base scenario".into(),
+                key_span(text, "scenario"),
+            ));
+        }
         let mut scenario: Scenario =
             serde_path_to_error::deserialize(deserializer).map_err(|e| {
                 let key = e.path().to_string();
@@ -42,4 +49,14 @@ impl Scenario {
         })?;
         Ok(scenario)
     }
+}
+
+/// True for the text of a sweep file: a top-level `scenario` path and
+/// `samples`, and no `[simulation]` of its own.
+fn is_sweep_file(text: &str) -> bool {
+    toml::from_str::<toml::Table>(text).is_ok_and(|t| {
+        t.get("scenario").is_some_and(toml::Value::is_str)
+            && t.contains_key("samples")
+            && !t.contains_key("simulation")
+    })
 }

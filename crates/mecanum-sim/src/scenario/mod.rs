@@ -200,7 +200,7 @@ impl Scenario {
         let spec = self.controllers.get(id).ok_or_else(|| {
             (
                 section.clone(),
-                format!("the scenario has no [{section}] table, needed for --controller {id}"),
+                format!("the scenario has no [{section}] table, needed to run {id}: add one (the paper scenarios show each controller's)"),
             )
         })?;
         let within = |(key, message): LocatedProblem| {
