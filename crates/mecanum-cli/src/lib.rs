@@ -42,6 +42,8 @@ pub enum Command {
     SweepMerge(commands::sweep_merge::Args),
     /// Validate a scenario without running it and print what the theory says about its gains.
     Check(commands::check::Args),
+    /// Print a scenario as it runs: the files it extends merged, the changes applied.
+    Show(commands::show::Args),
     /// Print the performance figures on this machine (controller step, runs, reproduce, sweep, memory).
     Bench(commands::bench::Args),
 }
@@ -58,5 +60,6 @@ pub fn execute(command: Command) -> Result<(), CliError> {
         Command::SweepMerge(args) => commands::sweep_merge::execute(args),
         Command::Bench(args) => commands::bench::execute(args),
         Command::Check(args) => commands::check::execute(args),
+        Command::Show(args) => commands::show::execute(args),
     }
 }

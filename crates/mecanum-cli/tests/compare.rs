@@ -156,9 +156,13 @@ fn check_prints_the_feasibility_margins_and_warns_where_they_fail() {
     );
     // With a 20 N m limit the condition holds: no warning.
     let dir = common::temp_dir("check");
-    let scenario = std::fs::read_to_string(root().join("scenarios/beyond/rigid-body-nominal.toml"))
-        .unwrap()
-        .replace("torque_limit = 12.0", "torque_limit = 20.0");
+    let scenario = format!(
+        "extends = {:?}\n\n[actuator]\ntorque_limit = 20.0\n",
+        root()
+            .join("scenarios/beyond/rigid-body-nominal.toml")
+            .display()
+            .to_string()
+    );
     std::fs::write(dir.join("strong.toml"), scenario).unwrap();
     let o = mecanum(&["check", "strong.toml"], &dir);
     let text = String::from_utf8_lossy(&o.stdout);

@@ -114,7 +114,7 @@ fn a_drive_lag_too_fast_for_the_step_is_refused_with_its_key() {
 #[test]
 fn a_table_time_too_large_for_the_step_is_refused() {
     let dir = common::temp_dir("table-time");
-    let scenario = common::shipped("custom-path.toml");
+    let scenario = common::shipped_standalone("custom-path.toml");
     for last in ["1e16", "1e20", "1e300"] {
         let csv = format!("{}{last},0,0,0\n", common::shipped("custom-path.csv"));
         std::fs::write(dir.join("custom-path.csv"), csv).unwrap();
@@ -202,7 +202,7 @@ fn a_csv_header_with_a_repeated_column_is_refused() {
     let dir = common::temp_dir("repeated");
     let csv = common::shipped("custom-path.csv").replace("t,x,y,theta", "t,x,y,theta,x");
     std::fs::write(dir.join("custom-path.csv"), csv).unwrap();
-    std::fs::write(dir.join("s.toml"), common::shipped("custom-path.toml")).unwrap();
+    std::fs::write(dir.join("s.toml"), common::shipped_standalone("custom-path.toml")).unwrap();
     assert_refused(&mecanum(&["check", "s.toml"], &dir), &["`x` twice"]);
     let log = "t,tau1,tau2,tau3,tau4,tau1\n0,0,0,0,0,0\n1,0,0,0,0,0\n";
     std::fs::write(dir.join("log.csv"), log).unwrap();

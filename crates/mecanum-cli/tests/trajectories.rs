@@ -7,7 +7,7 @@ use common::{mecanum, stderr};
 
 /// The shipped custom-path scenario at dt = 1e-3.
 fn coarse() -> String {
-    common::shipped("custom-path.toml").replace("dt = 1e-4", "dt = 1e-3")
+    common::shipped_standalone("custom-path.toml").replace("[simulation]\n", "[simulation]\ndt = 1e-3\n")
 }
 
 #[test]
@@ -98,11 +98,11 @@ fn a_bad_table_is_reported_at_its_file_and_row() {
 #[test]
 fn waypoints_in_the_scenario_file_are_checked_at_their_keys() {
     let dir = common::temp_dir("waypoints");
-    let table = "[reference.table]          # a path of one's own: poses from a CSV file\nfile = \"custom-path.csv\"   # relative to this file; columns t,x,y,theta\nboundary = \"rest\"          # rest (zero velocity at both ends) | natural\n";
-    assert!(common::shipped("custom-path.toml").contains(table));
+    let table = "[reference.table]          # a path of one's own: poses from a CSV file (replaces the lemniscate)\nfile = \"custom-path.csv\"   # relative to this file; columns t,x,y,theta\nboundary = \"rest\"          # rest (zero velocity at both ends) | natural\n";
+    assert!(common::shipped_standalone("custom-path.toml").contains(table));
     let with = |waypoints: &str| {
-        common::shipped("custom-path.toml")
-            .replace("dt = 1e-4", "dt = 1e-3")
+        common::shipped_standalone("custom-path.toml")
+            .replace("[simulation]\n", "[simulation]\ndt = 1e-3\n")
             .replace(table, waypoints)
     };
     let good = "[reference.waypoints]\nt = [0.0, 10.0, 20.0, 30.0, 40.0]\nx = [0.0, 1.0, 2.0, 1.0, 0.0]\ny = [0.0, 0.5, 1.0, 0.5, 0.0]\ntheta = [0.0, 0.2, 0.4, 0.2, 0.0]\n";

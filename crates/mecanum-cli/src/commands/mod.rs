@@ -9,6 +9,7 @@ pub mod replay;
 pub mod reproduce;
 pub mod run;
 pub mod schedule;
+pub mod show;
 pub mod sweep;
 pub mod sweep_merge;
 

@@ -14,6 +14,28 @@ pub fn shipped(name: &str) -> String {
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
+/// A shipped scenario that extends another, its `extends` made absolute,
+/// so the text written anywhere reads the same files (a pose table it names
+/// is still read beside wherever it is written).
+pub fn shipped_standalone(name: &str) -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenarios")
+        .join(name);
+    let dir = path.parent().expect("a file in scenarios/");
+    shipped(name)
+        .lines()
+        .map(|line| match line.strip_prefix("extends = \"") {
+            Some(rest) => {
+                let parent = rest.split('"').next().expect("a quoted path");
+                format!("extends = {:?}", dir.join(parent).display().to_string())
+            }
+            None => line.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n"
+}
+
 /// The shipped scenario A.
 pub fn nominal() -> String {
     shipped("paper-nominal.toml")

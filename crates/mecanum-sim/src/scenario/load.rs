@@ -5,6 +5,7 @@ use std::ops::Range;
 use std::path::Path;
 
 use super::Scenario;
+use super::extends::{EXTENDS, Layer, merged, read_chain, writer_of};
 use super::suggest::with_suggestion;
 use crate::input::{ScenarioError, key_span, read_input_file};
 
@@ -29,6 +30,10 @@ impl Scenario {
                 key_span(text, "scenario"),
             ));
         }
+        let extends = toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key(EXTENDS));
+        if extends {
+            return Scenario::from_chain(&read_chain(file, text)?);
+        }
         let mut scenario: Scenario =
             serde_path_to_error::deserialize(deserializer).map_err(|e| {
                 let key = e.path().to_string();
@@ -47,6 +52,29 @@ impl Scenario {
             let span = key_span(text, &key);
             locate(key, message, span)
         })?;
+        Ok(scenario)
+    }
+
+    /// The scenario of a chain of files that extend each other
+    /// ([`super::extends`]); an error is located in the file that wrote
+    /// the offending value.
+    pub fn from_chain(chain: &[Layer]) -> Result<Scenario, ScenarioError> {
+        let locate = |key: String, message: String| {
+            let layer = writer_of(chain, &key);
+            let span = key_span(&layer.text, &key);
+            ScenarioError::at(&layer.file, &layer.text, &key, message, span)
+        };
+        let mut scenario: Scenario =
+            serde_path_to_error::deserialize(toml::Value::Table(merged(chain))).map_err(|e| {
+                let key = e.path().to_string();
+                let key = if key == "." { String::new() } else { key };
+                locate(key, with_suggestion(e.into_inner().message()))
+            })?;
+        // Each file's pose table was made relative to that file already.
+        scenario.reference.load_table(Path::new(""))?;
+        scenario
+            .validate()
+            .map_err(|(key, message)| locate(key, message))?;
         Ok(scenario)
     }
 }

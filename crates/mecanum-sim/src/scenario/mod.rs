@@ -11,6 +11,7 @@
 //! `scenarios/paper-disturbed.toml` write out every parameter.
 
 pub mod controller_set;
+pub mod extends;
 pub mod horizon;
 pub mod load;
 pub mod overrides;

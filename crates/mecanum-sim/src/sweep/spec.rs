@@ -230,15 +230,20 @@ impl Sweep {
             ));
         }
         let (scenario_file, scenario_text) = read_base(path, &spec, &controllers, &src)?;
-        let mut base: toml::Table = toml::from_str(&scenario_text)
-            .map_err(|e| src.locate("scenario", format!("cannot parse the base scenario: {e}")))?;
-        anchor_pose_table(&mut base, &scenario_file);
+        let chain = crate::scenario::extends::read_chain(
+            &scenario_file.display().to_string(),
+            &scenario_text,
+        )?;
+        let mut base = crate::scenario::extends::merged(&chain);
         apply_overrides(&spec, &mut base, &src)?;
         let parameters = check_parameters(&spec, &base, &src)?;
         let mut fingerprint = Fnv::default();
         fingerprint.write(text.as_bytes());
         fingerprint.write(&[0]);
-        fingerprint.write(scenario_text.as_bytes());
+        // The base scenario and every file it extends.
+        for layer in &chain {
+            fingerprint.write(layer.text.as_bytes());
+        }
         let mut inputs = Vec::new();
         for (file, bytes) in files_read(&base) {
             fingerprint.write(&[0]);
@@ -358,23 +363,6 @@ fn files_read(base: &toml::Table) -> Vec<(String, Vec<u8>)> {
             (f.to_string(), bytes)
         })
         .collect()
-}
-
-/// Makes a relative `reference.table.file` of the base scenario relative to
-/// the scenario's file, as loading the scenario on its own reads it.
-fn anchor_pose_table(base: &mut toml::Table, scenario_file: &Path) {
-    let Some(toml::Value::Table(reference)) = base.get_mut("reference") else {
-        return;
-    };
-    let Some(toml::Value::Table(table)) = reference.get_mut("table") else {
-        return;
-    };
-    if let Some(toml::Value::String(file)) = table.get_mut("file") {
-        if Path::new(file.as_str()).is_relative() {
-            let dir = scenario_file.parent().unwrap_or(Path::new(""));
-            *file = dir.join(file.as_str()).display().to_string();
-        }
-    }
 }
 
 /// The controllers, each named once.
