@@ -162,8 +162,7 @@ pub fn run(
     };
     let has_funnel = scenario
         .inner
-        .controllers
-        .get(id)
+        .controller_spec(id)
         .and_then(|s| s.funnel())
         .is_some();
     let settings = settings_of(&scenario.inner);

@@ -117,21 +117,6 @@ fn compare_refuses_bad_input_before_writing_anything() {
         assert!(stderr(&o).contains(expected), "{extra:?}: {}", stderr(&o));
         assert!(!Path::new(out).exists(), "{extra:?} wrote {out}");
     }
-    // A controller the scenario has no table for.
-    let o = mecanum(
-        &[
-            "compare",
-            "scenarios/paper-nominal.toml",
-            "--controllers",
-            "fxafc-gs",
-            "--out",
-            out,
-        ],
-        root(),
-    );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("cannot run fxafc-gs"), "{}", stderr(&o));
-    assert!(!Path::new(out).exists());
 }
 
 #[test]

@@ -192,3 +192,41 @@ fn the_shipped_derived_scenarios_are_short_files_that_extend_the_papers() {
         }
     }
 }
+
+#[test]
+fn a_controller_without_a_table_runs_with_its_defaults() {
+    let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let dir = common::temp_dir("defaults");
+    let out = dir.join("gs");
+    let o = mecanum(
+        &[
+            "run",
+            "scenarios/paper-nominal.toml",
+            "--controller",
+            "fxafc-gs",
+            "--t-end",
+            "1",
+            "--dt",
+            "1e-3",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        root,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("nominal-fxafc-gs.csv").exists());
+    // An empty table takes the defaults too, and the scenario then runs it.
+    std::fs::write(
+        dir.join("with-gs.toml"),
+        format!(
+            "extends = {:?}\n\n[controllers.fxafc-gs]\n",
+            root.join("scenarios/paper-nominal.toml")
+                .display()
+                .to_string()
+        ),
+    )
+    .unwrap();
+    let text = show(&["with-gs.toml"], &dir);
+    assert!(text.contains("[controllers.fxafc-gs.saturation]"), "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

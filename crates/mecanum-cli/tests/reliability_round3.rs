@@ -202,7 +202,11 @@ fn a_csv_header_with_a_repeated_column_is_refused() {
     let dir = common::temp_dir("repeated");
     let csv = common::shipped("custom-path.csv").replace("t,x,y,theta", "t,x,y,theta,x");
     std::fs::write(dir.join("custom-path.csv"), csv).unwrap();
-    std::fs::write(dir.join("s.toml"), common::shipped_standalone("custom-path.toml")).unwrap();
+    std::fs::write(
+        dir.join("s.toml"),
+        common::shipped_standalone("custom-path.toml"),
+    )
+    .unwrap();
     assert_refused(&mecanum(&["check", "s.toml"], &dir), &["`x` twice"]);
     let log = "t,tau1,tau2,tau3,tau4,tau1\n0,0,0,0,0,0\n1,0,0,0,0,0\n";
     std::fs::write(dir.join("log.csv"), log).unwrap();

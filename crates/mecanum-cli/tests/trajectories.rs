@@ -7,7 +7,8 @@ use common::{mecanum, stderr};
 
 /// The shipped custom-path scenario at dt = 1e-3.
 fn coarse() -> String {
-    common::shipped_standalone("custom-path.toml").replace("[simulation]\n", "[simulation]\ndt = 1e-3\n")
+    common::shipped_standalone("custom-path.toml")
+        .replace("[simulation]\n", "[simulation]\ndt = 1e-3\n")
 }
 
 #[test]

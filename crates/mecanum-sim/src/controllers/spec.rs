@@ -101,6 +101,33 @@ macro_rules! define_controller_spec {
 
 mecanum_control::for_each_controller!(define_controller_spec);
 
+/// The defaults of every controller that has them, as a scenario's
+/// `[controllers]` table would write them (`defaults.toml`).
+const DEFAULTS: &str = include_str!("defaults.toml");
+
+impl ControllerSpec {
+    /// The table controller `id` takes when a scenario names it without a
+    /// table of its own, or with an empty one (`defaults.toml`: the paper's
+    /// gains and the project's defaults); `None` for a controller without
+    /// defaults.
+    pub fn default_table(id: ControllerId) -> Option<toml::Table> {
+        let mut all: toml::Table = toml::from_str(DEFAULTS).expect("defaults.toml parses (tested)");
+        match all.remove(id.name())? {
+            toml::Value::Table(table) => Some(table),
+            _ => None,
+        }
+    }
+
+    /// [`ControllerSpec::default_table`] read as a specification.
+    pub fn default_for(id: ControllerId) -> Option<ControllerSpec> {
+        let table = ControllerSpec::default_table(id)?;
+        Some(
+            ControllerSpec::deserialize_table(id, toml::Value::Table(table))
+                .expect("defaults.toml is valid (tested)"),
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use mecanum_control::{

@@ -59,6 +59,34 @@ impl ControllerSet {
     }
 }
 
+/// Replaces every empty controller table of a scenario table
+/// (`[controllers.fxafc-gs]` with nothing under it) by the controller's
+/// defaults ([`ControllerSpec::default_table`]); returns whether any was.
+pub fn fill_empty_tables(scenario: &mut toml::Table) -> bool {
+    let Some(toml::Value::Table(controllers)) = scenario.get_mut(ControllerSet::KEY) else {
+        return false;
+    };
+    let mut filled = false;
+    for (name, table) in controllers.iter_mut() {
+        let empty = matches!(table, toml::Value::Table(t) if t.is_empty());
+        let defaults = name
+            .parse::<ControllerId>()
+            .ok()
+            .and_then(ControllerSpec::default_table);
+        if let (true, Some(defaults)) = (empty, defaults) {
+            *table = toml::Value::Table(defaults);
+            filled = true;
+        }
+    }
+    filled
+}
+
+/// True if the scenario table has an empty controller table that
+/// [`fill_empty_tables`] fills.
+pub fn has_empty_tables(scenario: &toml::Table) -> bool {
+    fill_empty_tables(&mut scenario.clone())
+}
+
 /// Reads the body of one controller's table, given its id (the key).
 struct TableSeed(ControllerId);
 
@@ -155,16 +183,37 @@ mod tests {
         let text = format!("{}{}", &text[..start], &text[end..]);
         let scenario = Scenario::from_toml(&text, "stsmc-only.toml").unwrap();
         assert_eq!(scenario.controller_ids(), [ControllerId::Stsmc]);
-        let (key, message) = scenario.build_controller(ControllerId::FxafcG).unwrap_err();
-        assert_eq!(key, "controllers.fxafc-g");
-        assert!(
-            message.contains("no [controllers.fxafc-g] table"),
-            "{message}"
-        );
-        // Without FXAFC-G's funnel, every controller is scored against the paper's.
+        // A controller without a table runs with its defaults.
+        assert!(scenario.build_controller(ControllerId::FxafcG).is_ok());
+        // Without FXAFC-G's table, every controller is scored against the paper's funnel.
         assert_eq!(
             scenario.scoring_funnel(),
             mecanum_control::PrescribedPerformance::PAPER
         );
+    }
+
+    #[test]
+    fn the_defaults_are_the_shipped_tables_and_fill_a_named_empty_table() {
+        use crate::bench::shipped_path;
+        let paper = Scenario::load(&shipped_path("paper-nominal.toml")).unwrap();
+        let beyond = Scenario::load(&shipped_path("beyond/wheel-space-nominal.toml")).unwrap();
+        for id in ControllerId::ALL {
+            let shipped = paper.controllers.get(id).or(beyond.controllers.get(id));
+            assert_eq!(
+                ControllerSpec::default_for(id).as_ref(),
+                shipped,
+                "{id}: defaults.toml and the shipped scenarios differ"
+            );
+        }
+        let text = format!(
+            "{}\n[controllers.fxafc-gs]\n",
+            shipped_text("paper-nominal.toml")
+        );
+        let scenario = Scenario::from_toml(&text, "with-gs.toml").unwrap();
+        assert_eq!(
+            scenario.controllers.get(ControllerId::FxafcGs),
+            beyond.controllers.get(ControllerId::FxafcGs)
+        );
+        assert_eq!(scenario.controller_ids().len(), 4);
     }
 }

@@ -5,6 +5,7 @@ use std::ops::Range;
 use std::path::Path;
 
 use super::Scenario;
+use super::controller_set::{fill_empty_tables, has_empty_tables};
 use super::extends::{EXTENDS, Layer, merged, read_chain, writer_of};
 use super::suggest::with_suggestion;
 use crate::input::{ScenarioError, key_span, read_input_file};
@@ -30,8 +31,11 @@ impl Scenario {
                 key_span(text, "scenario"),
             ));
         }
-        let extends = toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key(EXTENDS));
-        if extends {
+        // A file that extends another, or names a controller with an empty
+        // table, is read as a table (merged, defaults filled in).
+        let as_table = toml::from_str::<toml::Table>(text)
+            .is_ok_and(|t| t.contains_key(EXTENDS) || has_empty_tables(&t));
+        if as_table {
             return Scenario::from_chain(&read_chain(file, text)?);
         }
         let mut scenario: Scenario =
@@ -64,8 +68,10 @@ impl Scenario {
             let span = key_span(&layer.text, &key);
             ScenarioError::at(&layer.file, &layer.text, &key, message, span)
         };
-        let mut scenario: Scenario =
-            serde_path_to_error::deserialize(toml::Value::Table(merged(chain))).map_err(|e| {
+        let mut table = merged(chain);
+        fill_empty_tables(&mut table);
+        let mut scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
+            .map_err(|e| {
                 let key = e.path().to_string();
                 let key = if key == "." { String::new() } else { key };
                 locate(key, with_suggestion(e.into_inner().message()))

@@ -140,6 +140,16 @@ impl Scenario {
         }
     }
 
+    /// The specification controller `id` runs with: the scenario's table,
+    /// or the controller's defaults if the scenario has none
+    /// ([`ControllerSpec::default_for`]).
+    pub fn controller_spec(&self, id: ControllerId) -> Option<ControllerSpec> {
+        self.controllers
+            .get(id)
+            .cloned()
+            .or_else(|| ControllerSpec::default_for(id))
+    }
+
     /// The robot model (plant and controllers' nominal model).
     pub fn robot_model(&self) -> RobotModel {
         RobotModel::new(self.robot).expect("validated")
@@ -198,12 +208,13 @@ impl Scenario {
     /// (`controllers.fxafc-g.observer.fxeso.k_d`).
     pub fn build_controller(&self, id: ControllerId) -> Result<AnyController, LocatedProblem> {
         let section = format!("{}.{id}", ControllerSet::KEY);
-        let spec = self.controllers.get(id).ok_or_else(|| {
+        let spec = self.controller_spec(id).ok_or_else(|| {
             (
                 section.clone(),
-                format!("the scenario has no [{section}] table, needed to run {id}: add one (the paper scenarios show each controller's)"),
+                format!("the scenario has no [{section}] table, needed to run {id} (it has no defaults): add one"),
             )
         })?;
+        let spec = &spec;
         let within = |(key, message): LocatedProblem| {
             let key = if key.is_empty() {
                 section.clone()
