@@ -69,8 +69,8 @@ def test_controller_names_and_tables_are_checked(nominal_fast):
         mecanum.run(nominal_fast, controller="pid")
     for name in mecanum.CONTROLLERS:
         assert name in str(refused.value)
-    with pytest.raises(mecanum.ScenarioError, match="cannot run fxafc-gs"):
-        mecanum.run(nominal_fast, controller="fxafc-gs")
+    # A controller the scenario has no table for runs with its defaults.
+    assert mecanum.run(nominal_fast, controller="fxafc-gs").controller == "fxafc-gs"
     with pytest.raises(mecanum.ScenarioError, match="give a mecanum.Scenario"):
         mecanum.run(42)
 
@@ -104,8 +104,8 @@ def test_bad_sweep_files_and_controller_tables_raise_scenario_error(tmp_path):
     (tmp_path / "s.toml").write_text('scenario = "nowhere.toml"\ncontrollers = ["fxafc-g"]\nsamples = 1\nseed = 1\n')
     with pytest.raises(mecanum.ScenarioError, match="nowhere.toml"):
         mecanum.sweep(tmp_path / "s.toml")
-    with pytest.raises(mecanum.ScenarioError, match="cannot run fxafc-gs"):
-        mecanum.Controller("fxafc-gs", SCENARIOS / "paper-nominal.toml")
+    # ... and so does a Controller stepped from Python.
+    assert mecanum.Controller("fxafc-gs", SCENARIOS / "paper-nominal.toml") is not None
     with pytest.raises(ValueError, match="a controller name or a callable"):
         mecanum.run(SCENARIOS / "paper-nominal.toml", controller=3)
 
