@@ -60,6 +60,14 @@ fn every_command_shortens_a_run_with_one_flag() {
     ] {
         let o = mecanum(&args, &dir);
         assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        if args[0] == "sweep" {
+            // The terminal summary is short and says what success means.
+            let out = String::from_utf8_lossy(&o.stdout);
+            let header = out.lines().find(|l| l.starts_with("| controller")).unwrap();
+            assert!(header.contains("inside the paper's funnel"), "{out}");
+            assert_eq!(header.matches('|').count(), 10, "{header}");
+            assert!(out.contains("summary.md"), "{out}");
+        }
     }
     // The run is 2 s long; its windows kept their fractions of the horizon.
     let trace = std::fs::read_to_string(dir.join("run/nominal-stsmc.csv")).unwrap();

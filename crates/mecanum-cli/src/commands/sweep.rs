@@ -157,20 +157,22 @@ pub fn print_results(out: &Path, title: &str, results: &SweepResults) -> Result<
     let m = &results.manifest;
     sweep_figures(out, title, &results.rows, &m.controllers, &m.keys)
         .map_err(|e| CliError::Failed(e.to_string()))?;
-    // The summary table and the failures counted by reason; each failed
-    // run is listed in summary.md.
-    let brief = results
-        .summary
-        .split("\n## Failed runs")
-        .next()
-        .unwrap_or(&results.summary);
-    print!("{brief}");
+    // A few columns; summary.md has every figure's quantiles, the
+    // failures by reason and each failed run.
+    let summaries = mecanum_sim::sweep::summary::summarize(&results.rows, &m.controllers);
+    print!(
+        "{title}\n\n{}",
+        mecanum_sim::sweep::summary::brief_markdown(&summaries)
+    );
     let failed = results.rows.iter().filter(|r| !r.succeeded()).count();
-    if failed > 0 {
-        println!(
-            "\n{failed} failed runs are listed one by one in {}",
-            out.join(mecanum_sim::sweep::run::SUMMARY_MD).display()
-        );
-    }
+    println!(
+        "\nEvery figure's quantiles{} are in {}",
+        if failed > 0 {
+            format!(", the {failed} failed runs by reason and one by one,")
+        } else {
+            String::new()
+        },
+        out.join(mecanum_sim::sweep::run::SUMMARY_MD).display()
+    );
     Ok(())
 }

@@ -12,6 +12,7 @@ use crate::controllers::ControllerId;
 use crate::metric_columns::{METRIC_COLUMNS, MetricColumn, MetricId, Style, Summary};
 
 use crate::sweep::row::{RunStatus, SweepRow};
+use crate::table::Table;
 
 /// Quantiles of one figure.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -196,6 +197,50 @@ fn quantile_cell(v: Option<f64>, style: Style) -> String {
         (Some(v), _) => format!("{v:.2e}"),
         (None, _) => "-".into(),
     }
+}
+
+/// The few columns of a sweep's summary that fit a terminal: how each
+/// controller's runs ended and the medians of its steady-state RMSE and
+/// settle time over the successful runs (`summary.md` has every column).
+/// A run of a controller without a funnel of its own (FXAFC, STSMC) counts
+/// as a success when it stayed inside the paper's (FXAFC-G's) funnel, as
+/// the header says.
+pub fn brief_markdown(summaries: &[ControllerSummary]) -> String {
+    let mut table = Table::new([
+        "controller",
+        "runs",
+        "inside the paper's funnel",
+        "widened",
+        "left it",
+        "diverged",
+        "invalid",
+    ])
+    .headers([
+        format!("median {}", MetricId::SsRmse.column().header_with_unit()),
+        format!(
+            "median {}",
+            MetricId::SettleTime.column().header_with_unit()
+        ),
+    ]);
+    for s in summaries {
+        let median = |id: MetricId| {
+            s.quantiles
+                .get(id)
+                .map_or_else(|| "-".into(), |q| quantile_cell(q.p50, id.column().style))
+        };
+        table.row(vec![
+            s.controller.to_string(),
+            s.runs.to_string(),
+            format!("{:.1}%", 100.0 * s.success_rate),
+            s.widened.to_string(),
+            s.funnel_violated.to_string(),
+            s.diverged.to_string(),
+            s.invalid.to_string(),
+            median(MetricId::SsRmse),
+            median(MetricId::SettleTime),
+        ]);
+    }
+    table.markdown()
 }
 
 /// The summary as Markdown.
