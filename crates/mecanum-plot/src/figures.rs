@@ -468,11 +468,22 @@ fn torque_panels(
         detail.first().map(|s| s.t).unwrap_or(steady_state_from),
         detail.last().map(|s| s.t).unwrap_or(t_end),
     );
-    let detail_extent = detail
+    // The zoom is scaled to its data (with room above for the legend), so
+    // its detail shows: torques between 2.5 and 4.5 N m on a +-6 axis
+    // looked flat and alike.
+    let (lo, hi) = detail
         .iter()
-        .flat_map(|s| s.torque.iter())
-        .fold(0.0f64, |m, v| m.max(v.abs()))
-        .max(1e-9);
+        .filter(|s| s.t >= a && s.t <= b)
+        .flat_map(|s| s.torque.iter().copied())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    let zoom = if lo.is_finite() && hi.is_finite() {
+        let span = (hi - lo).max(1e-9 * hi.abs().max(1.0));
+        (lo - 0.1 * span, hi + 0.6 * span)
+    } else {
+        (-1.0, 1.0)
+    };
     let who = label(r.controller);
     vec![
         Panel {
@@ -511,7 +522,7 @@ fn torque_panels(
             y_label: "tau (N m)".into(),
             series: (0..4).map(|w| wheel(w, detail)).collect(),
             x_range: Some((a, b)),
-            y_range: Some((-1.6 * detail_extent, 1.6 * detail_extent)),
+            y_range: Some(zoom),
             ..Default::default()
         },
     ]

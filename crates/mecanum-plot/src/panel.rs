@@ -363,6 +363,46 @@ impl Panel {
     }
 }
 
+/// Splits a line at every vertex where it turns by more than 90 degrees on
+/// the drawing (`pixel` maps a point to its pixel). Joined there, a thick
+/// line's miter would reach far past the vertex: a chattering signal drawn
+/// in one piece shows spikes that are not in the data (plotters draws
+/// miter joins without a limit, plotters-rs/plotters#549). Turns up to 90
+/// degrees keep their joins, so smooth curves stay whole.
+fn split_at_sharp_turns(
+    points: Vec<(f64, f64)>,
+    pixel: impl Fn((f64, f64)) -> (i32, i32),
+) -> Vec<Vec<(f64, f64)>> {
+    let px: Vec<(f64, f64)> = points
+        .iter()
+        .map(|&p| {
+            let (x, y) = pixel(p);
+            (f64::from(x), f64::from(y))
+        })
+        .collect();
+    let mut pieces = Vec::new();
+    let mut current = Vec::new();
+    let mut incoming: Option<(f64, f64)> = None;
+    for (i, &p) in points.iter().enumerate() {
+        current.push(p);
+        let Some(&next) = px.get(i + 1) else { break };
+        let outgoing = (next.0 - px[i].0, next.1 - px[i].1);
+        if outgoing == (0.0, 0.0) {
+            continue;
+        }
+        if let Some(a) = incoming {
+            if a.0 * outgoing.0 + a.1 * outgoing.1 < 0.0 && current.len() > 1 {
+                pieces.push(std::mem::replace(&mut current, vec![p]));
+            }
+        }
+        incoming = Some(outgoing);
+    }
+    if current.len() > 1 || pieces.is_empty() {
+        pieces.push(current);
+    }
+    pieces
+}
+
 /// Draws one series (markers, a line or a dashed line), clipped to the x
 /// range so zoomed panels do not draw outside; on a log axis the line breaks
 /// where a value is <= 0. A labelled series gets a legend entry.
@@ -392,6 +432,17 @@ fn draw_series<'a, DB: DrawingBackend + 'a>(
             runs
         };
         let style = color.stroke_width(s.width);
+        // A thick line is split where it turns back, so no join draws a
+        // miter spike past the data.
+        let pieces: Vec<Vec<(f64, f64)>> = if s.width > 1 {
+            let pixel = |p: (f64, f64)| chart.backend_coord(&p);
+            pieces
+                .into_iter()
+                .flat_map(|piece| split_at_sharp_turns(piece, pixel))
+                .collect()
+        } else {
+            pieces
+        };
         chart
             .draw_series(
                 pieces
@@ -519,6 +570,59 @@ fn encode_png(rgb: &[u8], size: (u32, u32)) -> Result<Vec<u8>, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 22: fig6 (b)-(d) drew STSMC's |e| with spikes up to the 0.01
+    /// funnel line where the data's largest value is 6.7e-4: the miter joins
+    /// of a thick chattering line. A synthetic signal between 1e-8 and 1e-4
+    /// on a log axis is drawn, and no pixel of it may lie past the rows of
+    /// reference lines at exactly its extremes (by more than the line's width).
+    #[test]
+    fn no_drawn_pixel_of_a_thick_line_lies_past_its_data() {
+        register_font();
+        let size = (600u32, 400u32);
+        let (red, blue) = (RGBColor(200, 0, 0), RGBColor(0, 0, 200));
+        let chatter: Vec<(f64, f64)> = (0..2000)
+            .map(|k| (k as f64 / 2000.0, if k % 2 == 0 { 1e-4 } else { 1e-8 }))
+            .collect();
+        let level = |v: f64| Series::line("", blue, 1, vec![(0.0, v), (1.0, v)]);
+        let panel = Panel {
+            title: "chatter".into(),
+            x_label: "t".into(),
+            y_label: "|e|".into(),
+            series: vec![Series::line("", red, 3, chatter), level(1e-4), level(1e-8)],
+            x_range: Some((0.0, 1.0)),
+            y_range: Some((1e-10, 1e-1)),
+            y_log: true,
+            equal_aspect: false,
+            legend: Legend::UpperRight,
+        };
+        let mut rgb = vec![255u8; (size.0 * size.1 * 3) as usize];
+        draw_grid(
+            BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area(),
+            "test",
+            &[panel],
+            1,
+        )
+        .unwrap();
+        let rows = |c: RGBColor| -> Vec<usize> {
+            rgb.chunks(3)
+                .enumerate()
+                .filter(|(_, p)| *p == [c.0, c.1, c.2])
+                .map(|(i, _)| i / size.0 as usize)
+                .collect()
+        };
+        let (drawn, levels) = (rows(red), rows(blue));
+        let (top, bottom) = (*levels.iter().min().unwrap(), *levels.iter().max().unwrap());
+        let (first, last) = (*drawn.iter().min().unwrap(), *drawn.iter().max().unwrap());
+        assert!(
+            first + 2 >= top,
+            "the line reaches row {first}, its maximum is at row {top}"
+        );
+        assert!(
+            last <= bottom + 2,
+            "the line reaches row {last}, its minimum is at row {bottom}"
+        );
+    }
 
     #[test]
     fn a_line_far_outside_the_plot_gives_a_bounded_number_of_dashes() {
