@@ -38,7 +38,7 @@ def main() -> None:
     for col, scenario in enumerate(["nominal", "disturbed"]):
         for r in (r for r in runs if r.scenario == scenario):
             for axis in range(3):
-                axes[axis, col].semilogy(r.t, np.abs(r.error[:, axis]), label=r.controller.upper(), lw=1)
+                axes[axis, col].semilogy(r.t, np.abs(r.error[:, axis]), label=r.controller.upper(), lw=1, color=mecanum.CONTROLLER_COLORS[r.controller])
         first = next(r for r in runs if r.scenario == scenario)
         for axis, name in enumerate(["|e1| (m)", "|e2| (m)", "|e3| (rad)"]):
             ax = axes[axis, col]

@@ -16,6 +16,7 @@ from __future__ import annotations
 from typing import Any, Optional
 
 from ._mecanum import (
+    CONTROLLER_COLORS,
     CONTROLLERS,
     METRICS,
     Controller,
@@ -32,6 +33,7 @@ from ._mecanum import (
 )
 
 __all__ = [
+    "CONTROLLER_COLORS",
     "CONTROLLERS",
     "METRICS",
     "Controller",

@@ -8,6 +8,7 @@ import numpy.typing as npt
 
 __version__: str
 CONTROLLERS: List[str]
+CONTROLLER_COLORS: Dict[str, str]
 METRICS: List[Tuple[str, str, str, str]]
 
 Array = npt.NDArray[np.float64]

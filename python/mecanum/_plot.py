@@ -20,15 +20,20 @@ def plot_response(response: Any, path: Optional[str] = None, window: Optional[fl
     rho = response.funnel
     torque = response.torque
     limit = response.torque_limit
+    from . import CONTROLLER_COLORS
+
+    # The controller's colour of the Rust figures; its own funnel dotted in
+    # dark grey, apart from its error and from the prescribed funnel (dashed).
+    color = CONTROLLER_COLORS.get(response.controller, "C0")
     fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
     names = ["e1 = x - x_d (m)", "e2 = y - y_d (m)", "e3 = theta - theta_d (rad)"]
     for i, ax in enumerate(axes[:3]):
-        ax.plot(t, error[:, i], label="error", color="C0")
+        ax.plot(t, error[:, i], label="error ({})".format(response.controller), color=color)
         ax.plot(t, eta[:, i], "k--", lw=1, label="prescribed funnel eta")
         ax.plot(t, -eta[:, i], "k--", lw=1)
         if rho is not None and (rho[:, i] > eta[:, i]).any():
-            ax.plot(t, rho[:, i], color="C4", ls=":", lw=2, label="enforced funnel rho")
-            ax.plot(t, -rho[:, i], color="C4", ls=":", lw=2)
+            ax.plot(t, rho[:, i], color="0.35", ls=":", lw=2, label="its own funnel rho")
+            ax.plot(t, -rho[:, i], color="0.35", ls=":", lw=2)
         extent = max(float(abs(error[:, i]).max()), 1e-9) * 1.5
         ax.set_ylim(-extent, extent)
         ax.set_ylabel(names[i])

@@ -32,6 +32,12 @@ fn _mecanum(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(reproduce::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(response::metrics_table, m)?)?;
     m.add("CONTROLLERS", mecanum_sim::ControllerId::NAMES.to_vec())?;
+    // Each controller's colour in the Rust figures, for matplotlib.
+    let colors = pyo3::types::PyDict::new(m.py());
+    for id in mecanum_sim::ControllerId::ALL {
+        colors.set_item(id.name(), mecanum_plot::figures::controller_hex(id))?;
+    }
+    m.add("CONTROLLER_COLORS", colors)?;
     m.add("METRICS", response::metric_list())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -204,3 +204,10 @@ def test_a_shorter_horizon_takes_its_windows_along():
         paper.with_overrides(
             {"simulation.t_end": 20.0, "simulation.steady_state_from": 25.0, "simulation.detail_window": [30.0, 31.0]}
         )
+
+
+def test_each_controller_has_the_colour_of_the_rust_figures():
+    """Issue 22, item 3: the Python example coloured FXAFC-G blue, the Rust figures red."""
+    assert set(mecanum.CONTROLLER_COLORS) == set(mecanum.CONTROLLERS)
+    assert mecanum.CONTROLLER_COLORS["fxafc-g"] == "#d62728"
+    assert len(set(mecanum.CONTROLLER_COLORS.values())) == len(mecanum.CONTROLLERS)

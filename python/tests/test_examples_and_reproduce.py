@@ -45,7 +45,7 @@ def test_a_response_plots_with_matplotlib(tmp_path):
     fig = r.plot(path)
     assert path.stat().st_size > 20_000
     labels = [line.get_label() for line in fig.axes[1].get_lines()]
-    assert "enforced funnel rho" in labels, labels
+    assert "its own funnel rho" in labels, labels
     # The module-level function is the same figure, over the whole run.
     whole = mecanum.plot(r, path=tmp_path / "whole.png", window=None)
     assert whole.axes[3].get_xlim()[1] >= 9.9

@@ -37,6 +37,18 @@ pub(crate) fn controller_color(id: ControllerId) -> RGBColor {
     CONTROLLER_COLORS[id.index() % CONTROLLER_COLORS.len()]
 }
 
+/// The colour of controller `id` in every figure, as `#rrggbb` (the
+/// Python package's `CONTROLLER_COLORS`, so its figures match these).
+///
+/// ```
+/// use mecanum_sim::ControllerId;
+/// assert_eq!(mecanum_plot::figures::controller_hex(ControllerId::FxafcG), "#d62728");
+/// ```
+pub fn controller_hex(id: ControllerId) -> String {
+    let RGBColor(r, g, b) = controller_color(id);
+    format!("#{r:02x}{g:02x}{b:02x}")
+}
+
 pub(crate) fn label(id: ControllerId) -> String {
     id.label()
 }
