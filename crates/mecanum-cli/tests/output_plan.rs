@@ -286,19 +286,22 @@ fn force_replaces_exactly_what_an_earlier_command_wrote() {
         ]
     );
     // Another command into the same directory removes compare's files too.
-    let o = mecanum(
-        &[
-            "run",
-            "s.toml",
-            "--controller",
-            "stsmc",
-            "--out",
-            "c",
-            "--force",
-        ],
-        &dir,
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    let run_again = || {
+        let o = mecanum(
+            &[
+                "run",
+                "s.toml",
+                "--controller",
+                "stsmc",
+                "--out",
+                "c",
+                "--force",
+            ],
+            &dir,
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    run_again();
     assert_eq!(
         files(&dir.join("c")),
         [
@@ -320,19 +323,7 @@ fn force_replaces_exactly_what_an_earlier_command_wrote() {
     assert!(text.contains("metrics.json\n"), "{text}");
     text.push_str("../keep.txt\n/etc/hostname\n");
     std::fs::write(&record, text).unwrap();
-    let o = mecanum(
-        &[
-            "run",
-            "s.toml",
-            "--controller",
-            "stsmc",
-            "--out",
-            "c",
-            "--force",
-        ],
-        &dir,
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
+    run_again();
     assert!(dir.join("keep.txt").exists());
     // Every file a command writes is in its record (the plan is complete).
     let recorded = std::fs::read_to_string(&record).unwrap();
