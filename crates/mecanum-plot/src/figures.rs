@@ -377,6 +377,23 @@ fn torque_limit(runs: &[&SimulationResponse]) -> f64 {
         .unwrap_or(12.0)
 }
 
+/// The y range of a zoom window: its data's, with a tenth of the span below
+/// and six tenths above for the legend in the upper corner, so the detail
+/// shows (torques between 2.5 and 4.5 N m on a +-6 axis looked flat and
+/// alike) and the legend stays off the data.
+fn zoom_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if lo > hi {
+        return (-1.0, 1.0);
+    }
+    let span = (hi - lo).max(1e-9 * hi.abs().max(1.0));
+    (lo - 0.1 * span, hi + 0.6 * span)
+}
+
 pub(crate) fn symmetric(half: f64) -> (f64, f64) {
     (-half, half)
 }
@@ -480,22 +497,12 @@ fn torque_panels(
         detail.first().map(|s| s.t).unwrap_or(steady_state_from),
         detail.last().map(|s| s.t).unwrap_or(t_end),
     );
-    // The zoom is scaled to its data (with room above for the legend), so
-    // its detail shows: torques between 2.5 and 4.5 N m on a +-6 axis
-    // looked flat and alike.
-    let (lo, hi) = detail
-        .iter()
-        .filter(|s| s.t >= a && s.t <= b)
-        .flat_map(|s| s.torque.iter().copied())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v), hi.max(v))
-        });
-    let zoom = if lo.is_finite() && hi.is_finite() {
-        let span = (hi - lo).max(1e-9 * hi.abs().max(1.0));
-        (lo - 0.1 * span, hi + 0.6 * span)
-    } else {
-        (-1.0, 1.0)
-    };
+    let zoom = zoom_range(
+        detail
+            .iter()
+            .filter(|s| s.t >= a && s.t <= b)
+            .flat_map(|s| s.torque.iter().copied()),
+    );
     let who = label(r.controller);
     vec![
         Panel {
@@ -632,13 +639,13 @@ fn fig6_disturbed(disturbed: &[&SimulationResponse], steady_state_from: f64, t_e
             .iter()
             .map(|r| series(r, &r.trace, move |t| t.torque[w]))
             .collect();
-        let extent = disturbed
-            .iter()
-            .flat_map(|r| r.trace.iter())
-            .filter(|t| t.t >= window.0 && t.t <= window.1)
-            .map(|t| t.torque[w].abs())
-            .fold(0.0f64, f64::max)
-            .max(1e-9);
+        let zoom = zoom_range(
+            disturbed
+                .iter()
+                .flat_map(|r| r.trace.iter())
+                .filter(|t| t.t >= window.0 && t.t <= window.1)
+                .map(|t| t.torque[w]),
+        );
         panels.push(Panel {
             title: format!(
                 "({}) wheel {} torque, {:.0}-{:.0} s",
@@ -651,7 +658,7 @@ fn fig6_disturbed(disturbed: &[&SimulationResponse], steady_state_from: f64, t_e
             y_label: format!("tau{} (N m)", w + 1),
             series: s,
             x_range: Some(window),
-            y_range: Some(symmetric(1.5 * extent)),
+            y_range: Some(zoom),
             ..Default::default()
         });
     }
