@@ -10,7 +10,7 @@ use mecanum_sim::SimulationResponse;
 
 use crate::figures::{
     Figure, UNITS, WHEELS, controller_color, error_extent, funnel, funnel_bound, label, letter,
-    series, symmetric, torque_limits, write,
+    seconds, series, symmetric, torque_limits, write,
 };
 use plotters::style::RGBColor;
 
@@ -92,11 +92,11 @@ fn errors_figure(scenario: &str, runs: &[&SimulationResponse]) -> Figure {
         let extent = error_extent(runs, axis, window.0, window.1);
         panels.push(Panel {
             title: format!(
-                "({}) e{} transient, {:.0}-{:.0} s",
+                "({}) e{} transient, {}-{} s",
                 letter(2 * axis),
                 axis + 1,
-                window.0,
-                window.1
+                seconds(window.0),
+                seconds(window.1)
             ),
             x_label: "t (s)".into(),
             y_label: format!("e{} ({})", axis + 1, UNITS[axis]),
@@ -147,11 +147,11 @@ fn torques_figure(scenario: &str, runs: &[&SimulationResponse], limit: f64) -> F
             lines.extend(torque_limits(limit, window));
             Panel {
                 title: format!(
-                    "({}) {}: {:.0}-{:.0} s",
+                    "({}) {}: {}-{} s",
                     letter(k),
                     label(r.controller),
-                    window.0,
-                    window.1
+                    seconds(window.0),
+                    seconds(window.1)
                 ),
                 x_label: "t (s)".into(),
                 y_label: "tau (N m)".into(),

@@ -377,6 +377,13 @@ fn torque_limit(runs: &[&SimulationResponse]) -> f64 {
         .unwrap_or(12.0)
 }
 
+/// A time in a title: at most 3 decimals, trailing zeros left out (`12`,
+/// `12.4`), so a short window is not titled `12-12 s`.
+pub(crate) fn seconds(t: f64) -> String {
+    let text = format!("{t:.3}");
+    text.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 /// The y range of a zoom window: its data's, with a tenth of the span below
 /// and six tenths above for the legend in the upper corner, so the detail
 /// shows (torques between 2.5 and 4.5 N m on a +-6 axis looked flat and
@@ -536,7 +543,12 @@ fn torque_panels(
             ..Default::default()
         },
         Panel {
-            title: format!("({}) {who}: {a:.0}-{b:.0} s, every step", letter(first + 2)),
+            title: format!(
+                "({}) {who}: {}-{} s, every step",
+                letter(first + 2),
+                seconds(a),
+                seconds(b)
+            ),
             x_label: "t (s)".into(),
             y_label: "tau (N m)".into(),
             series: (0..4).map(|w| wheel(w, detail)).collect(),
@@ -648,11 +660,11 @@ fn fig6_disturbed(disturbed: &[&SimulationResponse], steady_state_from: f64, t_e
         );
         panels.push(Panel {
             title: format!(
-                "({}) wheel {} torque, {:.0}-{:.0} s",
+                "({}) wheel {} torque, {}-{} s",
                 letter(4 + panel),
                 w + 1,
-                window.0,
-                window.1
+                seconds(window.0),
+                seconds(window.1)
             ),
             x_label: "t (s)".into(),
             y_label: format!("tau{} (N m)", w + 1),
