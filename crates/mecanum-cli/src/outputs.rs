@@ -50,8 +50,6 @@ pub struct OutputPlan {
 #[derive(Debug)]
 pub struct Outputs {
     _lock: DirectoryLock,
-    /// The files `--force` removed.
-    pub removed: Vec<String>,
 }
 
 impl OutputPlan {
@@ -184,10 +182,7 @@ impl OutputPlan {
                 listed(&removed)
             );
         }
-        Ok(Outputs {
-            _lock: lock,
-            removed,
-        })
+        Ok(Outputs { _lock: lock })
     }
 }
 

@@ -30,11 +30,6 @@ pub struct ScenarioChanges {
 }
 
 impl ScenarioChanges {
-    /// No changes.
-    pub fn none() -> ScenarioChanges {
-        ScenarioChanges::default()
-    }
-
     /// True if nothing is changed.
     pub fn is_empty(&self) -> bool {
         self.set.is_empty() && self.t_end.is_none() && self.dt.is_none()

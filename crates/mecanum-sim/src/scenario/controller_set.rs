@@ -82,9 +82,19 @@ pub fn fill_empty_tables(scenario: &mut toml::Table) -> bool {
 }
 
 /// True if the scenario table has an empty controller table that
-/// [`fill_empty_tables`] fills.
+/// [`fill_empty_tables`] fills (without copying the table to find out).
 pub fn has_empty_tables(scenario: &toml::Table) -> bool {
-    fill_empty_tables(&mut scenario.clone())
+    let Some(toml::Value::Table(controllers)) = scenario.get(ControllerSet::KEY) else {
+        return false;
+    };
+    controllers.iter().any(|(name, table)| {
+        matches!(table, toml::Value::Table(t) if t.is_empty())
+            && name
+                .parse::<ControllerId>()
+                .ok()
+                .and_then(ControllerSpec::default_table)
+                .is_some()
+    })
 }
 
 /// Reads the body of one controller's table, given its id (the key).

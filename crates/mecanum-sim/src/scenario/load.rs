@@ -24,7 +24,9 @@ impl Scenario {
         };
         let deserializer = toml::Deserializer::parse(text)
             .map_err(|e| locate(String::new(), e.message().to_string(), e.span()))?;
-        if is_sweep_file(text) {
+        // The text as a table, parsed once for the checks below.
+        let table = toml::from_str::<toml::Table>(text).ok();
+        if table.as_ref().is_some_and(is_sweep_file) {
             return Err(locate(
                 "scenario".into(),
                 "this is a sweep file (it names a base `scenario` and its `samples`), not a scenario: run it with `mecanum sweep`, or give its base scenario".into(),
@@ -33,8 +35,9 @@ impl Scenario {
         }
         // A file that extends another, or names a controller with an empty
         // table, is read as a table (merged, defaults filled in).
-        let as_table = toml::from_str::<toml::Table>(text)
-            .is_ok_and(|t| t.contains_key(EXTENDS) || has_empty_tables(&t));
+        let as_table = table
+            .as_ref()
+            .is_some_and(|t| t.contains_key(EXTENDS) || has_empty_tables(t));
         if as_table {
             return Scenario::from_chain(&read_chain(file, text)?);
         }
@@ -85,12 +88,10 @@ impl Scenario {
     }
 }
 
-/// True for the text of a sweep file: a top-level `scenario` path and
+/// True for a sweep file's table: a top-level `scenario` path and
 /// `samples`, and no `[simulation]` of its own.
-fn is_sweep_file(text: &str) -> bool {
-    toml::from_str::<toml::Table>(text).is_ok_and(|t| {
-        t.get("scenario").is_some_and(toml::Value::is_str)
-            && t.contains_key("samples")
-            && !t.contains_key("simulation")
-    })
+fn is_sweep_file(t: &toml::Table) -> bool {
+    t.get("scenario").is_some_and(toml::Value::is_str)
+        && t.contains_key("samples")
+        && !t.contains_key("simulation")
 }

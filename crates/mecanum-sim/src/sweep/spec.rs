@@ -244,17 +244,7 @@ impl Sweep {
         for layer in &chain {
             fingerprint.write(layer.text.as_bytes());
         }
-        let mut inputs = Vec::new();
-        for (file, bytes) in files_read(&base) {
-            fingerprint.write(&[0]);
-            fingerprint.write(&bytes);
-            let mut own = Fnv::default();
-            own.write(&bytes);
-            inputs.push(InputFile {
-                path: file,
-                fingerprint: format!("{:016x}", own.0),
-            });
-        }
+        let inputs = fingerprint_inputs(&base, &mut fingerprint);
         Ok(Sweep {
             file: path.to_path_buf(),
             scenario_file,
@@ -309,17 +299,7 @@ impl Sweep {
         let keys: Vec<&str> = overrides.iter().map(|(k, _)| k.as_str()).collect();
         crate::scenario::horizon::follow_horizon(&before, &mut self.base, &keys);
         build_scenario(&self.base)?;
-        self.inputs.clear();
-        for (file, bytes) in files_read(&self.base) {
-            fingerprint.write(&[0]);
-            fingerprint.write(&bytes);
-            let mut own = Fnv::default();
-            own.write(&bytes);
-            self.inputs.push(InputFile {
-                path: file,
-                fingerprint: format!("{:016x}", own.0),
-            });
-        }
+        self.inputs = fingerprint_inputs(&self.base, &mut fingerprint);
         self.fingerprint = format!("{:016x}", fingerprint.0);
         Ok(self)
     }
@@ -361,6 +341,24 @@ fn files_read(base: &toml::Table) -> Vec<(String, Vec<u8>)> {
             .map(String::into_bytes)
             .unwrap_or_default();
             (f.to_string(), bytes)
+        })
+        .collect()
+}
+
+/// The files the scenario `base` reads ([`files_read`]), each with the
+/// fingerprint of its bytes; the bytes join `fingerprint` too.
+fn fingerprint_inputs(base: &toml::Table, fingerprint: &mut Fnv) -> Vec<InputFile> {
+    files_read(base)
+        .into_iter()
+        .map(|(file, bytes)| {
+            fingerprint.write(&[0]);
+            fingerprint.write(&bytes);
+            let mut own = Fnv::default();
+            own.write(&bytes);
+            InputFile {
+                path: file,
+                fingerprint: format!("{:016x}", own.0),
+            }
         })
         .collect()
 }
