@@ -4,6 +4,7 @@
 use mecanum_sim::claims::RunRecord;
 use mecanum_sim::metric_columns::METRIC_COLUMNS;
 use mecanum_sim::table::Detail;
+use mecanum_sim::response::TraceColumns;
 use mecanum_sim::{SimulationResponse, TraceSample};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};
@@ -15,8 +16,6 @@ use pyo3::types::PyDict;
 #[pyclass(module = "mecanum", frozen)]
 pub struct Response {
     pub inner: SimulationResponse,
-    /// True if the controller enforces a funnel of its own.
-    pub has_funnel: bool,
     /// The scenario's wheel torque limit, N m.
     pub torque_limit: f64,
 }
@@ -96,7 +95,7 @@ impl Response {
     /// controller without one (FXAFC, STSMC, a Python controller).
     #[getter]
     fn funnel<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
-        self.has_funnel.then(|| self.rows(py, |s| s.funnel))
+        (self.inner.columns == TraceColumns::WithOwnFunnel).then(|| self.rows(py, |s| s.funnel))
     }
     /// Applied wheel torques, N m: (N, 4).
     #[getter]
@@ -143,13 +142,14 @@ impl Response {
         }
         Ok(dict)
     }
-    /// Every trace column by its CSV name (`t`, `x`, ..., `rho3`) as 1-D
-    /// arrays: e.g. `pandas.DataFrame(r.to_dict())`.
+    /// Every trace column by its CSV name (`t`, `x`, ..., `w4`, and
+    /// `rho1`-`rho3` for a controller with a funnel) as 1-D arrays, the
+    /// columns of the CLI's trace CSV: e.g. `pandas.DataFrame(r.to_dict())`.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let trace = &self.inner.trace;
         let rows: Vec<[f64; TraceSample::WIDTH]> = trace.iter().map(|s| s.values()).collect();
         let dict = PyDict::new(py);
-        for (k, name) in TraceSample::COLUMNS.iter().enumerate() {
+        for (k, name) in TraceSample::columns(self.inner.columns).iter().enumerate() {
             let column = Array1::from_iter(rows.iter().map(|r| r[k]));
             dict.set_item(*name, column.into_pyarray(py))?;
         }

@@ -11,6 +11,7 @@ use mecanum_sim::runner::{
     Job, RunSettings, Sampling, TraceSink, run_scenario_into, simulate_into,
 };
 use mecanum_sim::sensor::SensorSettings;
+use mecanum_sim::response::TraceColumns;
 use mecanum_sim::{ControllerId, RunFailure, SimulationResponse, TraceSample};
 use nalgebra::{Vector3, Vector4};
 use numpy::{PyArray2, PyReadonlyArray1};
@@ -103,13 +104,12 @@ fn settings_of(scenario: &mecanum_sim::Scenario) -> RunSettings {
 }
 
 /// `RunFailed` carrying the partial response and the reason.
-fn run_failed(py: Python<'_>, failure: RunFailure, has_funnel: bool, limit: f64) -> PyErr {
+fn run_failed(py: Python<'_>, failure: RunFailure, limit: f64) -> PyErr {
     let reason = failure.error.to_string();
     let err = RunFailed::new_err(reason.clone());
     let value = err.value(py);
     let response = Response {
         inner: failure.partial,
-        has_funnel,
         torque_limit: limit,
     };
     let _ = value.setattr("reason", reason);
@@ -160,11 +160,6 @@ pub fn run(
             .first()
             .ok_or_else(|| ScenarioError::new_err("the scenario configures no controller"))?,
     };
-    let has_funnel = scenario
-        .inner
-        .controller_spec(id)
-        .and_then(|s| s.funnel())
-        .is_some();
     let settings = settings_of(&scenario.inner);
     let inner = &scenario.inner;
     let (outcome, check) = py.detach(|| {
@@ -175,7 +170,7 @@ pub fn run(
     if let Some(e) = check.interrupted {
         return Err(e);
     }
-    response_of(py, outcome, has_funnel, limit)
+    response_of(py, outcome, limit)
 }
 
 /// The deepest that runs may nest: a Python controller that calls
@@ -246,16 +241,14 @@ fn check_size(
 fn response_of(
     py: Python<'_>,
     outcome: Result<SimulationResponse, Box<RunFailure>>,
-    has_funnel: bool,
     limit: f64,
 ) -> PyResult<Response> {
     match outcome {
         Ok(inner) => Ok(Response {
             inner,
-            has_funnel,
             torque_limit: limit,
         }),
-        Err(f) => Err(run_failed(py, *f, has_funnel, limit)),
+        Err(f) => Err(run_failed(py, *f, limit)),
     }
 }
 
@@ -425,5 +418,14 @@ fn run_callable(
     if let Some(e) = controller.error.into_inner() {
         return Err(e);
     }
-    response_of(py, outcome, false, limit)
+    // A Python controller has no funnel of its own.
+    let without_funnel = |mut r: SimulationResponse| {
+        r.columns = TraceColumns::WithoutOwnFunnel;
+        r
+    };
+    let outcome = outcome.map(without_funnel).map_err(|mut f| {
+        f.partial = without_funnel(f.partial);
+        f
+    });
+    response_of(py, outcome, limit)
 }

@@ -60,8 +60,11 @@ def test_a_run_gives_arrays_of_the_documented_shapes(nominal_fast):
     columns = r.to_dict()
     assert list(columns)[:4] == ["t", "x", "y", "theta"] and list(columns)[-1] == "rho3"
     np.testing.assert_array_equal(columns["y"], r.pose[:, 1])
-    # Controllers without a funnel of their own have none.
-    assert mecanum.run(nominal_fast, controller="stsmc").funnel is None
+    # Controllers without a funnel of their own have none, in the arrays
+    # and in the columns (as in the CLI's trace CSV).
+    stsmc = mecanum.run(nominal_fast, controller="stsmc")
+    assert stsmc.funnel is None
+    assert list(stsmc.to_dict())[-1] == "w4" and "rho1" not in stsmc.to_dict()
 
 
 def test_controller_names_and_tables_are_checked(nominal_fast):

@@ -20,7 +20,7 @@ fn compare_runs_every_pair_and_writes_tables_figures_and_traces() {
             "scenarios/beyond/rigid-body-nominal.toml",
             "scenarios/beyond/wheel-space-nominal.toml",
             "--controllers",
-            "fxafc-g,fxafc-gs",
+            "fxafc-g,fxafc-gs,stsmc",
             "--dt",
             "1e-3",
             "--set",
@@ -38,7 +38,7 @@ fn compare_runs_every_pair_and_writes_tables_figures_and_traces() {
     // after writing everything.
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("1 of 4 runs stopped early"),
+        stderr(&o).contains("1 of 6 runs stopped early"),
         "{}",
         stderr(&o)
     );
@@ -64,7 +64,7 @@ fn compare_runs_every_pair_and_writes_tables_figures_and_traces() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
     let runs = json["runs"].as_array().unwrap();
-    assert_eq!(runs.len(), 4);
+    assert_eq!(runs.len(), 6);
     let find = |scenario: &str, controller: &str| {
         runs.iter()
             .find(|r| r["scenario"] == scenario && r["controller"] == controller)
@@ -96,6 +96,12 @@ fn compare_runs_every_pair_and_writes_tables_figures_and_traces() {
     // The trace has the enforced funnel beside the prescribed one.
     let csv = std::fs::read_to_string(out.join("rigid-body-nominal-fxafc-gs.csv")).unwrap();
     assert!(csv.lines().next().unwrap().ends_with(",rho1,rho2,rho3"));
+    // A controller without a funnel has no rho columns (they would repeat eta).
+    let csv = std::fs::read_to_string(out.join("rigid-body-nominal-stsmc.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(header.ends_with(",w1,w2,w3,w4") && !header.contains("rho"), "{header}");
+    let row = csv.lines().nth(1).unwrap();
+    assert_eq!(row.split(',').count(), header.split(',').count(), "{row}");
 }
 
 #[test]

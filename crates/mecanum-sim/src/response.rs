@@ -90,6 +90,12 @@ impl TraceSample {
     /// Number of meaningful columns.
     pub const WIDTH: usize = 43;
 
+    /// The columns a trace of `columns` has, in order: [`TraceSample::COLUMNS`]
+    /// without the last three (`rho1`-`rho3`) for a controller without a funnel.
+    pub fn columns(columns: TraceColumns) -> &'static [&'static str] {
+        &Self::COLUMNS[..columns.len()]
+    }
+
     /// The values, in the order of [`TraceSample::COLUMNS`].
     pub fn values(&self) -> [f64; Self::WIDTH] {
         let mut out = [0.0; Self::WIDTH];
@@ -118,6 +124,42 @@ impl TraceSample {
     }
 }
 
+/// Which columns a run's trace has. The controller's own funnel `rho(t)`
+/// (`rho1`-`rho3`) is written only for a controller that has a funnel
+/// (FXAFC-G, FXAFC-GS); for the others it would only repeat `eta`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub enum TraceColumns {
+    /// Every column of [`TraceSample::COLUMNS`].
+    #[default]
+    WithOwnFunnel,
+    /// Without `rho1`-`rho3`.
+    WithoutOwnFunnel,
+}
+
+impl TraceColumns {
+    /// The columns for a controller that has a funnel (`true`) or not.
+    pub fn for_funnel(has_funnel: bool) -> TraceColumns {
+        if has_funnel {
+            TraceColumns::WithOwnFunnel
+        } else {
+            TraceColumns::WithoutOwnFunnel
+        }
+    }
+
+    /// How many columns a row has.
+    pub fn len(self) -> usize {
+        match self {
+            TraceColumns::WithOwnFunnel => TraceSample::WIDTH,
+            TraceColumns::WithoutOwnFunnel => TraceSample::WIDTH - 3,
+        }
+    }
+
+    /// Never: a trace has at least the time column (for clippy's `len` rule).
+    pub fn is_empty(self) -> bool {
+        false
+    }
+}
+
 /// Everything one closed-loop run produced.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SimulationResponse {
@@ -138,4 +180,9 @@ pub struct SimulationResponse {
     pub detail: Vec<TraceSample>,
     /// Metrics from every integration step.
     pub metrics: Metrics,
+    /// When the run stopped early (left its funnel, diverged, was
+    /// cancelled), s; `None` for a run that reached `t_end`.
+    pub stopped_at: Option<f64>,
+    /// The columns of its trace ([`TraceColumns`]).
+    pub columns: TraceColumns,
 }

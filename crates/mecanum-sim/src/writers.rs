@@ -8,7 +8,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
-use crate::response::TraceSample;
+use crate::response::{TraceColumns, TraceSample};
 
 /// A write failure, naming the file.
 #[derive(Debug, thiserror::Error)]
@@ -274,13 +274,14 @@ impl Drop for StreamFile {
 pub struct TraceWriter {
     file: StreamFile,
     line: String,
+    columns: TraceColumns,
 }
 
 impl TraceWriter {
-    /// Starts `path.tmp` with the header.
-    pub fn create(path: &Path) -> Result<TraceWriter, WriteError> {
+    /// Starts `path.tmp` with the header of `columns`.
+    pub fn create(path: &Path, columns: TraceColumns) -> Result<TraceWriter, WriteError> {
         let mut file = StreamFile::create(path)?;
-        let header = format!("{}\n", TraceSample::COLUMNS.join(","));
+        let header = format!("{}\n", TraceSample::columns(columns).join(","));
         file.write_all(header.as_bytes())
             .map_err(|source| WriteError {
                 path: path.to_path_buf(),
@@ -289,6 +290,7 @@ impl TraceWriter {
         Ok(TraceWriter {
             file,
             line: String::with_capacity(1024),
+            columns,
         })
     }
 
@@ -301,7 +303,7 @@ impl TraceWriter {
 impl crate::runner::TraceSink for TraceWriter {
     fn push(&mut self, sample: &TraceSample) -> std::io::Result<()> {
         self.line.clear();
-        push_row(&mut self.line, &sample.values());
+        push_row(&mut self.line, &sample.values()[..self.columns.len()]);
         self.file.write_all(self.line.as_bytes())
     }
 }
@@ -328,13 +330,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     result.map_err(err)
 }
 
-/// The trace as CSV text, one row per sample, columns [`TraceSample::COLUMNS`].
-pub fn trace_csv(samples: &[TraceSample]) -> String {
+/// The trace as CSV text, one row per sample, the columns of `columns`
+/// ([`TraceSample::columns`]).
+pub fn trace_csv(samples: &[TraceSample], columns: TraceColumns) -> String {
     let mut out = String::with_capacity(samples.len() * 400 + 400);
-    out.push_str(&TraceSample::COLUMNS.join(","));
+    out.push_str(&TraceSample::columns(columns).join(","));
     out.push('\n');
     for s in samples {
-        push_row(&mut out, &s.values());
+        push_row(&mut out, &s.values()[..columns.len()]);
     }
     out
 }
@@ -371,11 +374,6 @@ pub fn push_number(out: &mut String, v: f64) {
     } else {
         write!(out, "{v:e}")
     };
-}
-
-/// Writes a trace CSV atomically.
-pub fn write_trace_csv(path: &Path, samples: &[TraceSample]) -> Result<(), WriteError> {
-    write_atomic(path, trace_csv(samples).as_bytes())
 }
 
 /// Writes pretty JSON atomically.
@@ -436,22 +434,28 @@ mod tests {
             })
             .collect();
         let p = dir.join("s.csv");
-        let mut w = TraceWriter::create(&p).unwrap();
-        assert!(dir.join("s.csv.tmp").exists());
-        for s in &samples {
-            w.push(s).unwrap();
+        for columns in [TraceColumns::WithOwnFunnel, TraceColumns::WithoutOwnFunnel] {
+            let mut w = TraceWriter::create(&p, columns).unwrap();
+            assert!(dir.join("s.csv.tmp").exists());
+            for s in &samples {
+                w.push(s).unwrap();
+            }
+            w.finish(&p).unwrap();
+            let text = std::fs::read_to_string(&p).unwrap();
+            assert_eq!(text, trace_csv(&samples, columns));
+            let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+            assert_eq!(header.len(), columns.len());
+            assert_eq!(header.contains(&"rho1"), columns == TraceColumns::WithOwnFunnel);
         }
-        w.finish(&p).unwrap();
-        assert_eq!(std::fs::read_to_string(&p).unwrap(), trace_csv(&samples));
         assert!(!dir.join("s.csv.tmp").exists());
         // Dropped unfinished (a failed write, an error elsewhere): nothing left.
         let q = dir.join("q.csv");
-        let w = TraceWriter::create(&q).unwrap();
+        let w = TraceWriter::create(&q, TraceColumns::default()).unwrap();
         drop(w);
         assert!(!dir.join("q.csv.tmp").exists() && !q.exists());
         // The interrupt handler removes a stream in progress.
         let r = dir.join("r.csv");
-        let _w = TraceWriter::create(&r).unwrap();
+        let _w = TraceWriter::create(&r, TraceColumns::default()).unwrap();
         drop(hold_outputs_and_discard_streams());
         assert!(!dir.join("r.csv.tmp").exists());
         std::fs::remove_dir_all(&dir).unwrap();

@@ -204,7 +204,7 @@ fn run_one(
     controller: ControllerId,
 ) -> Result<(SimulationResponse, Option<String>), CliError> {
     let stem = super::run_stem(&scenario.name, controller);
-    let mut trace = RunTrace::start(&args.out, &stem)?;
+    let mut trace = RunTrace::start(&args.out, &stem, scenario.trace_columns(controller))?;
     let settings = RunSettings {
         memory_rows: super::run::MEMORY_ROWS,
         ..RunSettings::from_scenario(scenario)

@@ -114,9 +114,15 @@ pub struct RunTrace {
 }
 
 impl RunTrace {
-    /// Starts the trace of `stem` in `dir`.
-    pub fn start(dir: &Path, stem: &str) -> Result<RunTrace, CliError> {
-        let writer = TraceWriter::create(&dir.join(format!("{stem}.csv"))).map_err(failed)?;
+    /// Starts the trace of `stem` in `dir`, with the columns of `columns`
+    /// ([`mecanum_sim::Scenario::trace_columns`]).
+    pub fn start(
+        dir: &Path,
+        stem: &str,
+        columns: mecanum_sim::response::TraceColumns,
+    ) -> Result<RunTrace, CliError> {
+        let writer =
+            TraceWriter::create(&dir.join(format!("{stem}.csv")), columns).map_err(failed)?;
         Ok(RunTrace {
             dir: dir.to_path_buf(),
             stem: stem.to_string(),

@@ -85,7 +85,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     plan.file("metrics.json", "the metrics")?;
     let _outputs = plan.take(args.force, Existing::Refuse)?;
     let failed = |e: mecanum_sim::writers::WriteError| CliError::Failed(e.to_string());
-    let mut trace = RunTrace::start(&args.out, &stem)?;
+    let mut trace = RunTrace::start(&args.out, &stem, scenario.trace_columns(kind))?;
     match run_scenario_into(&scenario, kind, &settings, trace.sink()) {
         Ok(r) => {
             trace.complete()?;

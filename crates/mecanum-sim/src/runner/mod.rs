@@ -79,6 +79,18 @@ pub enum RunError {
     },
 }
 
+impl RunError {
+    /// The time the run stopped, s.
+    pub fn t(&self) -> f64 {
+        match self {
+            RunError::Control { t, .. }
+            | RunError::Output { t, .. }
+            | RunError::Diverged { t, .. }
+            | RunError::Cancelled { t, .. } => *t,
+        }
+    }
+}
+
 /// A run that stopped early, with what it recorded until then.
 #[derive(Clone, Debug)]
 pub struct RunFailure {
@@ -128,7 +140,18 @@ pub fn run_scenario_into(
     let controller = scenario
         .build_controller(id)
         .expect("scenario validated at load");
-    controller.dispatch(Simulation { job: &job, sink })
+    let columns = scenario.trace_columns(id);
+    let with_columns = |mut r: SimulationResponse| {
+        r.columns = columns;
+        r
+    };
+    controller
+        .dispatch(Simulation { job: &job, sink })
+        .map(with_columns)
+        .map_err(|mut failure| {
+            failure.partial = with_columns(failure.partial);
+            failure
+        })
 }
 
 /// [`simulate_into`] as work on the concrete controller.

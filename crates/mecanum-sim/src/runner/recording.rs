@@ -12,7 +12,7 @@ use super::settings::RunSettings;
 use super::{Job, RunError, RunFailure};
 use crate::Plant;
 use crate::metrics::MetricsAccumulator;
-use crate::response::{SimulationResponse, TraceSample};
+use crate::response::{SimulationResponse, TraceColumns, TraceSample};
 
 impl Job<'_> {
     /// A controller failure of this job at `t`.
@@ -101,6 +101,8 @@ impl<'a> Recorder<'a> {
             trace: Vec::with_capacity(expected.min(1 << 20)),
             detail: Vec::new(),
             metrics: metrics.finish(0.0),
+            stopped_at: None,
+            columns: TraceColumns::default(),
         };
         Recorder {
             settings: s,
@@ -196,6 +198,7 @@ impl<'a> Recorder<'a> {
     /// (its own funnel is never narrower).
     pub(crate) fn fail(self, error: RunError) -> Box<RunFailure> {
         let mut partial = self.finish();
+        partial.stopped_at = Some(error.t());
         if let RunError::Control {
             source: ControlError::FunnelViolated { .. },
             ..

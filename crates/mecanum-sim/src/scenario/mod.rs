@@ -150,6 +150,14 @@ impl Scenario {
             .or_else(|| ControllerSpec::default_for(id))
     }
 
+    /// The columns of controller `id`'s trace: `rho` only if it has a funnel.
+    pub fn trace_columns(&self, id: ControllerId) -> crate::response::TraceColumns {
+        let has_funnel = self
+            .controller_spec(id)
+            .is_some_and(|spec| spec.funnel().is_some());
+        crate::response::TraceColumns::for_funnel(has_funnel)
+    }
+
     /// The robot model (plant and controllers' nominal model).
     pub fn robot_model(&self) -> RobotModel {
         RobotModel::new(self.robot).expect("validated")
