@@ -3,8 +3,8 @@
 
 use mecanum_sim::claims::RunRecord;
 use mecanum_sim::metric_columns::METRIC_COLUMNS;
-use mecanum_sim::table::Detail;
 use mecanum_sim::response::TraceColumns;
+use mecanum_sim::table::Detail;
 use mecanum_sim::{SimulationResponse, TraceSample};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};

@@ -7,11 +7,11 @@ use std::time::{Duration, Instant};
 
 use mecanum_control::{ControlError, ControlEvaluation, Controller as CoreController};
 use mecanum_control::{Measurement, ReferenceSample, RobotModel};
+use mecanum_sim::response::TraceColumns;
 use mecanum_sim::runner::{
     Job, RunSettings, Sampling, TraceSink, run_scenario_into, simulate_into,
 };
 use mecanum_sim::sensor::SensorSettings;
-use mecanum_sim::response::TraceColumns;
 use mecanum_sim::{ControllerId, RunFailure, SimulationResponse, TraceSample};
 use nalgebra::{Vector3, Vector4};
 use numpy::{PyArray2, PyReadonlyArray1};

@@ -99,7 +99,10 @@ fn compare_runs_every_pair_and_writes_tables_figures_and_traces() {
     // A controller without a funnel has no rho columns (they would repeat eta).
     let csv = std::fs::read_to_string(out.join("rigid-body-nominal-stsmc.csv")).unwrap();
     let header = csv.lines().next().unwrap();
-    assert!(header.ends_with(",w1,w2,w3,w4") && !header.contains("rho"), "{header}");
+    assert!(
+        header.ends_with(",w1,w2,w3,w4") && !header.contains("rho"),
+        "{header}"
+    );
     let row = csv.lines().nth(1).unwrap();
     assert_eq!(row.split(',').count(), header.split(',').count(), "{row}");
 }

@@ -318,8 +318,12 @@ fn a_full_disk_is_named_with_the_file_being_written_and_leaves_nothing() {
     let settings = RunSettings::from_scenario(&scenario);
     // /dev/full in the place of the trace's temporary file.
     std::os::unix::fs::symlink("/dev/full", dir.join("nominal-stsmc.csv.tmp")).unwrap();
-    let mut trace = RunTrace::start(&dir, "nominal-stsmc", scenario.trace_columns(ControllerId::Stsmc))
-        .unwrap();
+    let mut trace = RunTrace::start(
+        &dir,
+        "nominal-stsmc",
+        scenario.trace_columns(ControllerId::Stsmc),
+    )
+    .unwrap();
     let failure = run_scenario_into(&scenario, ControllerId::Stsmc, &settings, trace.sink())
         .expect_err("the disk is full");
     let Err(CliError::Failed(e)) = trace.partial(&failure) else {

@@ -5,16 +5,15 @@
 
 use std::path::{Path, PathBuf};
 
-use mecanum_control::error::Num;
 use mecanum_sim::SimulationResponse;
 
 use crate::figures::{
-    Figure, UNITS, WHEELS, controller_color, error_extent, funnel, funnel_bound, label, letter,
-    seconds, series, symmetric, torque_limits, write,
+    Figure, UNITS, controller_color, error_extent, funnel, funnel_bound, label, letter, seconds,
+    series, stop_line, stopped_note, symmetric, torque_limits, wheel_caption, wheel_torque, write,
 };
 use plotters::style::RGBColor;
 
-use crate::panel::{Legend, Panel, PlotError, Series};
+use crate::panel::{Panel, PlotError, Series};
 
 /// The transient window of the figures: the first 10 s (or the run).
 fn transient(runs: &[&SimulationResponse]) -> (f64, f64) {
@@ -37,15 +36,22 @@ fn prescribed_style(s: Series) -> Series {
     }
 }
 
+/// `c` mixed half with white.
+fn paler(RGBColor(r, g, b): RGBColor) -> RGBColor {
+    let half = |c: u8| ((u16::from(c) + 255) / 2) as u8;
+    RGBColor(half(r), half(g), half(b))
+}
+
 /// The colour of the prescribed funnel.
 const PRESCRIBED: RGBColor = RGBColor(70, 70, 70);
 
-/// `+-rho` of a run that widened its funnel, dashed in its colour.
+/// `+-rho` of a run that widened its funnel: dashed, thin and in a paler
+/// shade of its colour, so it is not read as the run's error (solid).
 fn widened_funnel(r: &SimulationResponse, axis: usize, both_sides: bool) -> Vec<Series> {
     let upper = Series::line(
         format!("rho, {}'s widened funnel", label(r.controller)),
-        controller_color(r.controller),
-        4,
+        paler(controller_color(r.controller)),
+        2,
         r.trace.iter().map(|s| (s.t, s.funnel[axis])).collect(),
     )
     .dashed();
@@ -103,7 +109,6 @@ fn errors_figure(scenario: &str, runs: &[&SimulationResponse]) -> Figure {
             series: lines,
             x_range: Some(window),
             y_range: Some(symmetric(extent * 1.6)),
-            legend: Legend::LowerRight,
             ..Default::default()
         });
         panels.push(Panel {
@@ -112,7 +117,6 @@ fn errors_figure(scenario: &str, runs: &[&SimulationResponse]) -> Figure {
             y_label: format!("|e{}| ({}), log scale", axis + 1, UNITS[axis]),
             series: abs_lines,
             y_log: true,
-            legend: Legend::UpperRight,
             ..Default::default()
         });
     }
@@ -123,6 +127,7 @@ fn errors_figure(scenario: &str, runs: &[&SimulationResponse]) -> Figure {
         ),
         panels,
         cols: 2,
+        caption: String::new(),
         size: (760, 330),
     }
 }
@@ -134,43 +139,34 @@ fn torques_figure(scenario: &str, runs: &[&SimulationResponse], limit: f64) -> F
         .iter()
         .enumerate()
         .map(|(k, r)| {
-            let mut lines: Vec<Series> = (0..4)
-                .map(|w| {
-                    Series::line(
-                        format!("tau{}", w + 1),
-                        WHEELS[w],
-                        1,
-                        r.trace.iter().map(|s| (s.t, s.torque[w])).collect(),
-                    )
-                })
-                .collect();
+            let room = (-1.2 * limit, 1.2 * limit);
+            let mut lines: Vec<Series> = (0..4).map(|w| wheel_torque(w, &r.trace)).collect();
             lines.extend(torque_limits(limit, window));
+            lines.extend(stop_line(r, room));
             Panel {
                 title: format!(
-                    "({}) {}: {}-{} s",
+                    "({}) {}: {}-{} s{}",
                     letter(k),
                     label(r.controller),
                     seconds(window.0),
-                    seconds(window.1)
+                    seconds(window.1),
+                    stopped_note(r)
                 ),
                 x_label: "t (s)".into(),
                 y_label: "tau (N m)".into(),
                 series: lines,
                 x_range: Some(window),
-                y_range: Some((-1.45 * limit, 1.45 * limit)),
-                legend: Legend::LowerRight,
+                y_range: Some(room),
                 ..Default::default()
             }
         })
         .collect();
     Figure {
         name: crate::names::compare_figures(scenario)[1].clone(),
-        title: format!(
-            "{scenario}: wheel torques, limit ±{} N m dashed",
-            Num(limit)
-        ),
+        title: format!("{scenario}: wheel torques"),
         panels,
         cols: runs.len().clamp(1, 2),
+        caption: wheel_caption(limit),
         size: (700, 320),
     }
 }

@@ -10,7 +10,8 @@ use mecanum_control::error::Num;
 use mecanum_sim::{ControllerId, SimulationResponse, TraceSample};
 use plotters::style::RGBColor;
 
-use crate::panel::{Legend, Panel, PlotError, Series, render};
+pub(crate) use crate::panel::seconds;
+use crate::panel::{Heading, Panel, PlotError, Series, render};
 
 /// Colours per controller and for the reference.
 const REFERENCE: RGBColor = RGBColor(0, 0, 0);
@@ -21,6 +22,48 @@ pub(crate) const WHEELS: [RGBColor; 4] = [
     RGBColor(44, 160, 44),
     RGBColor(214, 39, 40),
 ];
+
+/// The names of [`WHEELS`], for captions.
+const WHEEL_COLOR_NAMES: [&str; 4] = ["blue", "orange", "green", "red"];
+
+/// The caption of a wheel-torque figure: which colour is which wheel (the
+/// panels carry no legend, which would cover the torques), and the limit.
+pub(crate) fn wheel_caption(limit: f64) -> String {
+    let wheels: Vec<String> = WHEEL_COLOR_NAMES
+        .iter()
+        .enumerate()
+        .map(|(w, name)| format!("tau{} {name}", w + 1))
+        .collect();
+    format!(
+        "{}; the ±{} N m limit dashed grey; a black line where a run stopped",
+        wheels.join(", "),
+        Num(limit)
+    )
+}
+
+/// Wheel `w`'s torque over `samples`, without a legend ([`wheel_caption`]).
+pub(crate) fn wheel_torque(w: usize, samples: &[TraceSample]) -> Series {
+    Series::line(
+        "",
+        WHEELS[w],
+        1,
+        samples.iter().map(|s| (s.t, s.torque[w])).collect(),
+    )
+}
+
+/// `", stopped at 4.428 s"` for a title if `r` stopped early, else empty.
+pub(crate) fn stopped_note(r: &SimulationResponse) -> String {
+    r.stopped_at
+        .map(|t| format!(", stopped at {} s", seconds(t)))
+        .unwrap_or_default()
+}
+
+/// A black vertical line at the time `r` stopped, over `(lo, hi)`, if it
+/// stopped early.
+pub(crate) fn stop_line(r: &SimulationResponse, (lo, hi): (f64, f64)) -> Option<Series> {
+    r.stopped_at
+        .map(|t| Series::line("", REFERENCE, 2, vec![(t, lo), (t, hi)]))
+}
 
 /// One colour per controller, in [`ControllerId::ALL`] order (a controller
 /// added later takes the next; the palette repeats after it runs out).
@@ -73,12 +116,26 @@ pub(crate) fn series(
     samples: &[TraceSample],
     f: impl Fn(&TraceSample) -> f64,
 ) -> Series {
-    Series::line(
-        label(r.controller),
-        controller_color(r.controller),
-        2,
-        samples.iter().map(|s| (s.t, f(s))).collect(),
-    )
+    Series {
+        stopped_at: r.stopped_at,
+        ..Series::line(
+            label(r.controller),
+            controller_color(r.controller),
+            2,
+            samples.iter().map(|s| (s.t, f(s))).collect(),
+        )
+    }
+}
+
+/// Lines that may lie on one another (the controllers' torques agree to a
+/// line's width), each drawn wider than the ones drawn after it, so every
+/// one shows at least as a rim.
+pub(crate) fn layered(mut lines: Vec<Series>) -> Vec<Series> {
+    let n = lines.len() as u32;
+    for (k, s) in lines.iter_mut().enumerate() {
+        s.width = 2 + 2 * (n - 1 - k as u32).min(2);
+    }
+    lines
 }
 
 /// `+-eta` of the funnel, dashed grey (the lower one without a legend).
@@ -111,13 +168,7 @@ pub(crate) fn funnel_bound(samples: &[TraceSample], axis: usize) -> Series {
 
 /// `+-limit` as two dashed lines over `[t0, t1]`.
 pub(crate) fn torque_limits(limit: f64, (t0, t1): (f64, f64)) -> [Series; 2] {
-    let upper = Series::line(
-        format!("±{} N m limit", Num(limit)),
-        LIMIT,
-        1,
-        vec![(t0, limit), (t1, limit)],
-    )
-    .dashed();
+    let upper = Series::line("", LIMIT, 1, vec![(t0, limit), (t1, limit)]).dashed();
     let lower = Series {
         label: String::new(),
         points: vec![(t0, -limit), (t1, -limit)],
@@ -188,7 +239,6 @@ fn trajectory(runs: &[&SimulationResponse], title: &str) -> Panel {
         y_label: "y (m)".into(),
         series: lines,
         equal_aspect: true,
-        legend: Legend::UpperLeft,
         ..Default::default()
     }
 }
@@ -215,7 +265,6 @@ fn error_panel(
         series: s,
         x_range,
         y_range,
-        legend: Legend::LowerRight,
         ..Default::default()
     }
 }
@@ -244,7 +293,6 @@ fn abs_error_panel(
         series: s,
         x_range,
         y_log: true,
-        legend: Legend::UpperRight,
         ..Default::default()
     }
 }
@@ -271,6 +319,8 @@ pub(crate) struct Figure {
     pub(crate) panels: Vec<Panel>,
     pub(crate) cols: usize,
     pub(crate) size: (u32, u32),
+    /// One line under the title (empty for none).
+    pub(crate) caption: String,
 }
 
 /// Writes every figure into `dir`; returns the files' stems.
@@ -337,6 +387,7 @@ pub fn run_figures(
             title: format!("{} on {}: path", label(r.controller), r.scenario),
             panels: vec![trajectory(&runs, "XY path")],
             cols: 1,
+            caption: String::new(),
             size: (900, 700),
         },
         Figure {
@@ -344,6 +395,7 @@ pub fn run_figures(
             title: format!("{} on {}: tracking errors", label(r.controller), r.scenario),
             panels: errors,
             cols: 2,
+            caption: String::new(),
             size: (700, 320),
         },
         Figure {
@@ -351,6 +403,7 @@ pub fn run_figures(
             title: format!("{} on {}: wheel torques", label(r.controller), r.scenario),
             panels: torque_panels(r, torque_limit, 0, steady_state_from),
             cols: 3,
+            caption: wheel_caption(torque_limit),
             size: (560, 320),
         },
     ];
@@ -359,12 +412,42 @@ pub fn run_figures(
 
 pub(crate) fn write(figures: Vec<Figure>, dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
     let mut written = Vec::new();
-    for f in figures {
+    for mut f in figures {
+        legend_once(&mut f.panels);
         let stem = dir.join(&f.name);
-        render(&stem, &f.title, &f.panels, f.cols, f.size)?;
+        let heading = Heading {
+            title: &f.title,
+            caption: &f.caption,
+        };
+        render(&stem, heading, &f.panels, f.cols, f.size)?;
         written.push(stem);
     }
     Ok(written)
+}
+
+/// Leaves a legend out of every panel whose labels an earlier panel of the
+/// figure has already explained (the colours are the same in all panels),
+/// so fewer legends crowd the data.
+fn legend_once(panels: &mut [Panel]) {
+    let mut shown: Vec<Vec<String>> = Vec::new();
+    for panel in panels {
+        let labels: Vec<String> = panel
+            .series
+            .iter()
+            .filter(|s| !s.label.is_empty())
+            .map(|s| s.label.clone())
+            .collect();
+        if labels.is_empty() {
+            continue;
+        }
+        if shown.contains(&labels) {
+            for s in &mut panel.series {
+                s.label.clear();
+            }
+        } else {
+            shown.push(labels);
+        }
+    }
 }
 
 /// The torque limit the runs were saturated at (the largest applied torque
@@ -377,17 +460,10 @@ fn torque_limit(runs: &[&SimulationResponse]) -> f64 {
         .unwrap_or(12.0)
 }
 
-/// A time in a title: at most 3 decimals, trailing zeros left out (`12`,
-/// `12.4`), so a short window is not titled `12-12 s`.
-pub(crate) fn seconds(t: f64) -> String {
-    let text = format!("{t:.3}");
-    text.trim_end_matches('0').trim_end_matches('.').to_string()
-}
-
-/// The y range of a zoom window: its data's, with a tenth of the span below
-/// and six tenths above for the legend in the upper corner, so the detail
-/// shows (torques between 2.5 and 4.5 N m on a +-6 axis looked flat and
-/// alike) and the legend stays off the data.
+/// The y range of a zoom window: its data's, with a tenth of the span
+/// either side, so the detail shows (torques between 2.5 and 4.5 N m on a
+/// +-6 axis looked flat and alike); the legend makes its own room
+/// ([`crate::panel::Legend::Auto`]).
 fn zoom_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
@@ -398,7 +474,7 @@ fn zoom_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
         return (-1.0, 1.0);
     }
     let span = (hi - lo).max(1e-9 * hi.abs().max(1.0));
-    (lo - 0.1 * span, hi + 0.6 * span)
+    (lo - 0.1 * span, hi + 0.1 * span)
 }
 
 pub(crate) fn symmetric(half: f64) -> (f64, f64) {
@@ -412,6 +488,7 @@ fn fig2_trajectory(nominal: &[&SimulationResponse]) -> Figure {
         title: "Fig. 2: trajectory tracking, nominal scenario (equal axis scales)".into(),
         panels: vec![trajectory(nominal, "XY path")],
         cols: 1,
+        caption: String::new(),
         size: (900, 760),
     }
 }
@@ -453,11 +530,6 @@ fn fig3_states(nominal: &[&SimulationResponse]) -> Figure {
                 y_label: format!("{} ({})", AXES[axis], UNITS[axis]),
                 series: s,
                 x_range: window,
-                legend: if window.is_some() {
-                    Legend::LowerRight
-                } else {
-                    Legend::LowerLeft
-                },
                 ..Default::default()
             });
         }
@@ -467,6 +539,7 @@ fn fig3_states(nominal: &[&SimulationResponse]) -> Figure {
         title: "Fig. 3: tracking in x, y, theta (nominal)".into(),
         panels,
         cols: 2,
+        caption: String::new(),
         size: (700, 330),
     }
 }
@@ -479,19 +552,12 @@ fn torque_panels(
     first: usize,
     steady_state_from: f64,
 ) -> Vec<Panel> {
-    let wheel = |w: usize, samples: &[TraceSample]| {
-        Series::line(
-            format!("tau{}", w + 1),
-            WHEELS[w],
-            1,
-            samples.iter().map(|s| (s.t, s.torque[w])).collect(),
-        )
-    };
-    let room = (-1.45 * limit, 1.45 * limit);
+    let room = (-1.2 * limit, 1.2 * limit);
     let t_end = r.t_end;
     let with_limits = |samples: &[TraceSample], window: (f64, f64)| {
-        let mut s: Vec<Series> = (0..4).map(|w| wheel(w, samples)).collect();
+        let mut s: Vec<Series> = (0..4).map(|w| wheel_torque(w, samples)).collect();
         s.extend(torque_limits(limit, window));
+        s.extend(stop_line(r, room));
         s
     };
     let start = (0.0, t_end.min(8.0));
@@ -513,12 +579,11 @@ fn torque_panels(
     let who = label(r.controller);
     vec![
         Panel {
-            title: format!("({}) {who}: whole run", letter(first)),
+            title: format!("({}) {who}: whole run{}", letter(first), stopped_note(r)),
             x_label: "t (s)".into(),
             y_label: "tau (N m)".into(),
             series: with_limits(&r.trace, (0.0, t_end)),
             y_range: Some(room),
-            legend: Legend::LowerRight,
             ..Default::default()
         },
         Panel {
@@ -539,7 +604,6 @@ fn torque_panels(
             ),
             x_range: Some(start),
             y_range: Some(room),
-            legend: Legend::LowerRight,
             ..Default::default()
         },
         Panel {
@@ -551,7 +615,7 @@ fn torque_panels(
             ),
             x_label: "t (s)".into(),
             y_label: "tau (N m)".into(),
-            series: (0..4).map(|w| wheel(w, detail)).collect(),
+            series: (0..4).map(|w| wheel_torque(w, detail)).collect(),
             x_range: Some((a, b)),
             y_range: Some(zoom),
             ..Default::default()
@@ -568,12 +632,10 @@ fn fig4_torques(nominal: &[&SimulationResponse], limit: f64) -> Figure {
         .collect();
     Figure {
         name: crate::names::PAPER_NOMINAL[2].into(),
-        title: format!(
-            "Fig. 4: wheel torques (nominal), limit ±{} N m dashed",
-            Num(limit)
-        ),
+        title: "Fig. 4: wheel torques (nominal)".into(),
         panels,
         cols: 3,
+        caption: wheel_caption(limit),
         size: (560, 320),
     }
 }
@@ -617,6 +679,7 @@ fn fig5_errors(nominal: &[&SimulationResponse], steady_state_from: f64, t_end: f
         title: "Fig. 5: tracking errors with the FXAFC-G funnel eta (nominal)".into(),
         panels,
         cols: 3,
+        caption: String::new(),
         size: (620, 330),
     }
 }
@@ -647,10 +710,12 @@ fn fig6_disturbed(disturbed: &[&SimulationResponse], steady_state_from: f64, t_e
     }
     let window = (steady_state_from, (steady_state_from + 5.0).min(t_end));
     for (w, panel) in [0usize, 1].into_iter().enumerate() {
-        let s: Vec<Series> = disturbed
-            .iter()
-            .map(|r| series(r, &r.trace, move |t| t.torque[w]))
-            .collect();
+        let s = layered(
+            disturbed
+                .iter()
+                .map(|r| series(r, &r.trace, move |t| t.torque[w]))
+                .collect(),
+        );
         let zoom = zoom_range(
             disturbed
                 .iter()
@@ -679,6 +744,7 @@ fn fig6_disturbed(disturbed: &[&SimulationResponse], steady_state_from: f64, t_e
         title: "Fig. 6: tracking under d = [sin 5t, sin 4t, cos 5t, cos 4t] N m".into(),
         panels,
         cols: 2,
+        caption: String::new(),
         size: (760, 400),
     }
 }
@@ -718,6 +784,10 @@ fn fig_observers(disturbed: &[&SimulationResponse], steady_state_from: f64) -> F
     Figure {
         name: crate::names::PAPER_DISTURBED[1].into(),
         title: "Observer estimates dhat against qddot - F(theta) qdot - taubar_applied (disturbed)"
+            .into(),
+        caption: "FXAFC-G's and FXAFC's observer estimates what their fuzzy system leaves \
+                  unexplained (qddot - thetahat^T xi - taubar), so it sits off the black line \
+                  by the fuzzy part; STSMC's estimates the black line itself"
             .into(),
         cols: disturbed.len().max(1),
         panels,

@@ -7,7 +7,7 @@ use mecanum_sim::sweep::SweepRow;
 use plotters::style::RGBColor;
 
 use crate::figures::{controller_color, label};
-use crate::panel::{Legend, Panel, PlotError, Series, render};
+use crate::panel::{Heading, Panel, PlotError, Series, render};
 use mecanum_sim::ControllerId;
 use mecanum_sim::metric_columns::MetricId;
 
@@ -28,7 +28,7 @@ pub fn sweep_figures(
     let stem = dir.join(crate::names::SWEEP_ECDF);
     render(
         &stem,
-        title,
+        Heading { title, caption: "" },
         &[ecdf_panel(rows, controllers)],
         1,
         (900, 520),
@@ -41,7 +41,13 @@ pub fn sweep_figures(
             .collect();
         let cols = panels.len().min(2);
         let stem = dir.join(crate::names::SWEEP_PARAMETERS);
-        render(&stem, title, &panels, cols, (620, 380))?;
+        render(
+            &stem,
+            Heading { title, caption: "" },
+            &panels,
+            cols,
+            (620, 380),
+        )?;
         written.push(stem);
     }
     Ok(written)
@@ -79,6 +85,7 @@ fn ecdf_panel(rows: &[SweepRow], controllers: &[ControllerId]) -> Panel {
                 points,
                 markers: false,
                 dashed: false,
+                stopped_at: None,
             }
         })
         .collect();
@@ -114,6 +121,7 @@ fn parameter_panel(rows: &[SweepRow], controllers: &[ControllerId], k: &str) -> 
                 .collect(),
             markers: true,
             dashed: false,
+            stopped_at: None,
         })
         .collect();
     series.push(Series {
@@ -127,6 +135,7 @@ fn parameter_panel(rows: &[SweepRow], controllers: &[ControllerId], k: &str) -> 
             .collect(),
         markers: true,
         dashed: false,
+        stopped_at: None,
     });
     // Room below the data for the legend, so it covers neither the
     // runs nor the failed-run row on top.
@@ -146,7 +155,6 @@ fn parameter_panel(rows: &[SweepRow], controllers: &[ControllerId], k: &str) -> 
         y_label: log_ss_rmse_label(),
         series,
         y_range: Some((bottom - 0.55 * span, top + 0.1 * span)),
-        legend: Legend::LowerRight,
         ..Panel::default()
     }
 }

@@ -445,7 +445,10 @@ mod tests {
             assert_eq!(text, trace_csv(&samples, columns));
             let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
             assert_eq!(header.len(), columns.len());
-            assert_eq!(header.contains(&"rho1"), columns == TraceColumns::WithOwnFunnel);
+            assert_eq!(
+                header.contains(&"rho1"),
+                columns == TraceColumns::WithOwnFunnel
+            );
         }
         assert!(!dir.join("s.csv.tmp").exists());
         // Dropped unfinished (a failed write, an error elsewhere): nothing left.
