@@ -113,6 +113,53 @@ fn waypoints_in_the_scenario_file_are_checked_at_their_keys() {
         &dir,
     );
     assert!(o.status.success(), "{}", stderr(&o));
+    // Shape-preserving interpolation: through y = 0, 0, 1, 1, 0 the cubic
+    // spline leaves [0, 1] (the waypoints' range), pchip never does.
+    let steps = good.replace(
+        "y = [0.0, 0.5, 1.0, 0.5, 0.0]",
+        "y = [0.0, 0.0, 1.0, 1.0, 0.0]",
+    );
+    let y_range = |interpolation: &str| {
+        let text = steps.replace(
+            "theta =",
+            &format!("interpolation = \"{interpolation}\"\ntheta ="),
+        );
+        std::fs::write(dir.join("s.toml"), with(&text)).unwrap();
+        let o = mecanum(
+            &[
+                "run",
+                "s.toml",
+                "--controller",
+                "stsmc",
+                "--out",
+                interpolation,
+            ],
+            &dir,
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(
+            dir.join(interpolation)
+                .join("custom-path-stsmc-path.png")
+                .exists()
+        );
+        let csv =
+            std::fs::read_to_string(dir.join(interpolation).join("custom-path-stsmc.csv")).unwrap();
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let y_ref = header.iter().position(|c| *c == "y_ref").unwrap();
+        csv.lines()
+            .skip(1)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), row| {
+                let y: f64 = row.split(',').nth(y_ref).unwrap().parse().unwrap();
+                (lo.min(y), hi.max(y))
+            })
+    };
+    let (lo, hi) = y_range("cubic");
+    assert!(
+        lo < -1e-3 || hi > 1.0 + 1e-3,
+        "the cubic spline stays in [{lo}, {hi}]"
+    );
+    let (lo, hi) = y_range("pchip");
+    assert!(lo >= 0.0 && hi <= 1.0, "pchip leaves [0, 1]: [{lo}, {hi}]");
     for (bad, key, word) in [
         (
             good.replace("x = [0.0, 1.0, 2.0, 1.0, 0.0]", "x = [0.0, 1.0]"),

@@ -101,6 +101,8 @@ pub(crate) const UNITS: [&str; 3] = ["m", "m", "rad"];
 const LIMIT: RGBColor = RGBColor(120, 120, 120);
 /// The reference's heading ticks: apart from the reference's black.
 const HEADING: RGBColor = RGBColor(148, 103, 189);
+/// The colour of a path's waypoints in the path figure.
+const WAYPOINT: RGBColor = RGBColor(140, 86, 75);
 
 /// The responses of one scenario, in controller order.
 pub struct FigureSet<'a> {
@@ -179,7 +181,7 @@ pub(crate) fn torque_limits(limit: f64, (t0, t1): (f64, f64)) -> [Series; 2] {
 
 /// The XY paths, the reference dashed on top, the starts marked, and the
 /// reference's heading every 10 s.
-fn trajectory(runs: &[&SimulationResponse], title: &str) -> Panel {
+fn trajectory(runs: &[&SimulationResponse], title: &str, waypoints: &[[f64; 3]]) -> Panel {
     let mut lines = vec![];
     if let Some(r) = runs.first() {
         // Heading arrows: a short segment along theta_d every 10 s.
@@ -232,6 +234,17 @@ fn trajectory(runs: &[&SimulationResponse], title: &str) -> Panel {
                 )
             });
         }
+    }
+    if !waypoints.is_empty() {
+        lines.push(Series {
+            markers: true,
+            ..Series::line(
+                "the path's poses (waypoints)",
+                WAYPOINT,
+                4,
+                waypoints.iter().map(|p| (p[0], p[1])).collect(),
+            )
+        });
     }
     Panel {
         title: title.into(),
@@ -346,13 +359,15 @@ pub fn paper_figures(
     write(figures, dir)
 }
 
-/// The figures of one run (`mecanum run`): the path, the errors with the
-/// funnel and the torques with the limit.
+/// The figures of one run (`mecanum run`): the path (with the reference's
+/// `waypoints`, the poses it was interpolated through, if any), the errors
+/// with the funnel and the torques with the limit.
 pub fn run_figures(
     r: &SimulationResponse,
     dir: &Path,
     steady_state_from: f64,
     torque_limit: f64,
+    waypoints: &[[f64; 3]],
 ) -> Result<Vec<PathBuf>, PlotError> {
     let runs = [r];
     let [path_name, errors_name, torques_name] =
@@ -385,7 +400,7 @@ pub fn run_figures(
         Figure {
             name: path_name,
             title: format!("{} on {}: path", label(r.controller), r.scenario),
-            panels: vec![trajectory(&runs, "XY path")],
+            panels: vec![trajectory(&runs, "XY path", waypoints)],
             cols: 1,
             caption: String::new(),
             size: (900, 700),
@@ -486,7 +501,7 @@ fn fig2_trajectory(nominal: &[&SimulationResponse]) -> Figure {
     Figure {
         name: crate::names::PAPER_NOMINAL[0].into(),
         title: "Fig. 2: trajectory tracking, nominal scenario (equal axis scales)".into(),
-        panels: vec![trajectory(nominal, "XY path")],
+        panels: vec![trajectory(nominal, "XY path", &[])],
         cols: 1,
         caption: String::new(),
         size: (900, 760),
@@ -691,6 +706,7 @@ fn fig6_disturbed(disturbed: &[&SimulationResponse], steady_state_from: f64, t_e
     let mut path = trajectory(
         disturbed,
         "(a) XY path under disturbance (lines as in Fig. 2)",
+        &[],
     );
     for s in &mut path.series {
         s.label.clear();

@@ -1194,7 +1194,9 @@ mod tests {
                 "a line",
                 RGBColor(0, 0, 0),
                 1,
-                (0..=100).map(|k| (k as f64 / 100.0, (k % 2) as f64)).collect(),
+                (0..=100)
+                    .map(|k| (k as f64 / 100.0, (k % 2) as f64))
+                    .collect(),
             )],
             ..step(0.0, 0.0)
         };

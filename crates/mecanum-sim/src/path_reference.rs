@@ -7,6 +7,7 @@
 //! [reference.table]
 //! file = "my-path.csv"      # relative to the scenario file; columns t,x,y,theta
 //! boundary = "rest"         # rest (default: zero velocity at the ends) | natural
+//! interpolation = "cubic"   # cubic (default) | pchip (no overshoot between poses)
 //!
 //! [reference.waypoints]     # or the poses in the file itself
 //! t = [0.0, 5.0, 10.0, 15.0]
@@ -27,7 +28,7 @@ use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::input::{MAX_FILE_BYTES, ScenarioError, quoted, read_limited};
-use crate::spline::{Boundary, Knot, SplinePath};
+use crate::spline::{Boundary, Interpolation, Knot, SplinePath};
 
 /// `[reference.table]`: poses from a CSV file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -39,6 +40,10 @@ pub struct PoseTable {
     /// End conditions of the spline (default `rest`).
     #[serde(default)]
     pub boundary: Boundary,
+    /// How the path runs between the poses (default `cubic`; `pchip`
+    /// does not overshoot them).
+    #[serde(default)]
+    pub interpolation: Interpolation,
 }
 
 /// `[reference.waypoints]`: poses written in the scenario.
@@ -56,6 +61,10 @@ pub struct Waypoints {
     /// End conditions of the spline (default `rest`).
     #[serde(default)]
     pub boundary: Boundary,
+    /// How the path runs between the poses (default `cubic`; `pchip`
+    /// does not overshoot them).
+    #[serde(default)]
+    pub interpolation: Interpolation,
 }
 
 /// The reference a scenario tracks.
@@ -127,7 +136,7 @@ impl Waypoints {
     /// The spline, or `(key, message)`.
     pub fn path(&self) -> Result<SplinePath, (String, String)> {
         let knots = self.knots()?;
-        SplinePath::new(&knots, self.boundary).map_err(|e| match e.knot {
+        SplinePath::new(&knots, self.boundary, self.interpolation).map_err(|e| match e.knot {
             Some(k) => (
                 format!("{}[{k}]", e.column.unwrap_or("t")),
                 format!("waypoint {k}: {e}"),
@@ -151,12 +160,28 @@ impl PathReference {
             base.join(&table.file)
         };
         let text = read_limited(&file, MAX_FILE_BYTES, "pose tables")?;
-        *path = Some(Arc::new(parse_pose_table(&text, &file, table.boundary)?));
+        *path = Some(Arc::new(parse_pose_table(
+            &text,
+            &file,
+            table.boundary,
+            table.interpolation,
+        )?));
         // The table keeps the file it was read from, absolute: a scenario
         // written back (Python's `to_toml`, overrides) is self-contained,
         // read the same from any directory.
         table.file = std::path::absolute(&file).unwrap_or(file);
         Ok(())
+    }
+
+    /// The poses a path passes through (its waypoints or table rows); none
+    /// for an analytic reference.
+    pub fn waypoints(&self) -> Vec<[f64; 3]> {
+        match self {
+            PathReference::Analytic(_) => Vec::new(),
+            PathReference::Table { path, .. } | PathReference::Waypoints { path, .. } => {
+                path.as_ref().map(|p| p.knot_poses()).unwrap_or_default()
+            }
+        }
     }
 
     /// The time span the reference is defined on, if it is a path.
@@ -175,6 +200,7 @@ fn parse_pose_table(
     text: &str,
     file: &Path,
     boundary: Boundary,
+    interpolation: Interpolation,
 ) -> Result<SplinePath, ScenarioError> {
     let name = file.display().to_string();
     let at = |message: String, span: Option<std::ops::Range<usize>>| {
@@ -222,7 +248,7 @@ fn parse_pose_table(
         knots.push((v[0], [v[1], v[2], v[3]]));
         spans.push(start..end.max(start + 1));
     }
-    SplinePath::new(&knots, boundary).map_err(|e| match e.knot {
+    SplinePath::new(&knots, boundary, interpolation).map_err(|e| match e.knot {
         Some(k) => at(format!("row {}: {e}", k + 1), spans.get(k).cloned()),
         None => at(e.to_string(), None),
     })

@@ -16,6 +16,27 @@
 //! ends, the default: the robot starts and stops) or *natural* (`p'' = 0`).
 //! Before the first knot and after the last, the reference holds the end pose
 //! still (a scenario's horizon must lie within the knots).
+//!
+//! A cubic spline can overshoot between knots: through `y = 0, 0, 1, 1` it
+//! dips below 0 and rises above 1. `interpolation = "pchip"` chooses the
+//! shape-preserving piecewise cubic Hermite interpolant instead (Fritsch and
+//! Carlson, *Monotone piecewise cubic interpolation*, SIAM J. Numer. Anal.
+//! 17 (1980); the slopes of SciPy's `PchipInterpolator`): on each interval
+//!
+//! ```text
+//! p(t) = h00(s) y_k + h10(s) h_k d_k + h01(s) y_k+1 + h11(s) h_k d_k+1,  s = (t - t_k) / h_k
+//! ```
+//!
+//! with the Hermite basis `h00 = 2s^3 - 3s^2 + 1`, `h10 = s^3 - 2s^2 + s`,
+//! `h01 = -2s^3 + 3s^2`, `h11 = s^3 - s^2` and slopes `d_k` that are 0 where
+//! the data turn (`delta_k-1 delta_k <= 0`, `delta_k = (y_k+1 - y_k) / h_k`)
+//! and otherwise the weighted harmonic mean
+//! `(w1 + w2) / (w1 / delta_k-1 + w2 / delta_k)`, `w1 = 2 h_k + h_k-1`,
+//! `w2 = h_k + 2 h_k-1`. It never leaves the range of two neighbouring
+//! knots, so flat stretches stay flat; the price is that `qddot_d` is only
+//! piecewise continuous (it jumps at the knots), which STSMC's feedforward
+//! of `qddot_d` sees as steps. At rest its end slopes are 0; `natural`
+//! takes SciPy's three-point end slopes.
 
 use mecanum_control::{Reference, ReferenceSample};
 use nalgebra::Vector3;
@@ -32,17 +53,38 @@ pub enum Boundary {
     Natural,
 }
 
+/// How a path is drawn between its knots.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Interpolation {
+    /// A cubic spline: `q_d`, `qdot_d`, `qddot_d` continuous; may overshoot.
+    #[default]
+    Cubic,
+    /// Shape-preserving piecewise cubic Hermite: no overshoot, `qddot_d`
+    /// jumps at the knots.
+    Pchip,
+}
+
 /// One pose of a path: `(t, [x, y, theta])` (s, m, m, rad).
 pub type Knot = (f64, [f64; 3]);
 
 /// The fewest knots a path may have.
 pub const MIN_KNOTS: usize = 4;
 
-/// One axis: knot values and second derivatives.
+/// One axis: knot values and what shapes the curve between them.
 #[derive(Clone, Debug, PartialEq)]
 struct Axis {
     y: Vec<f64>,
-    m: Vec<f64>,
+    curve: Curve,
+}
+
+/// The curve of one axis between its knots.
+#[derive(Clone, Debug, PartialEq)]
+enum Curve {
+    /// A cubic spline by its second derivatives at the knots.
+    Cubic { m: Vec<f64> },
+    /// A Hermite cubic by its first derivatives at the knots.
+    Hermite { d: Vec<f64> },
 }
 
 /// A pose path through knots `(t_k, x_k, y_k, theta_k)`.
@@ -67,7 +109,11 @@ pub struct KnotError {
 impl SplinePath {
     /// The path through `knots` = `(t, [x, y, theta])`: at least
     /// [`MIN_KNOTS`], finite, times strictly increasing.
-    pub fn new(knots: &[Knot], boundary: Boundary) -> Result<SplinePath, KnotError> {
+    pub fn new(
+        knots: &[Knot],
+        boundary: Boundary,
+        interpolation: Interpolation,
+    ) -> Result<SplinePath, KnotError> {
         if knots.len() < MIN_KNOTS {
             return Err(KnotError {
                 knot: None,
@@ -105,8 +151,15 @@ impl SplinePath {
         let t: Vec<f64> = knots.iter().map(|k| k.0).collect();
         let axes = std::array::from_fn(|i| {
             let y: Vec<f64> = knots.iter().map(|k| k.1[i]).collect();
-            let m = second_derivatives(&t, &y, boundary);
-            Axis { y, m }
+            let curve = match interpolation {
+                Interpolation::Cubic => Curve::Cubic {
+                    m: second_derivatives(&t, &y, boundary),
+                },
+                Interpolation::Pchip => Curve::Hermite {
+                    d: pchip_slopes(&t, &y, boundary),
+                },
+            };
+            Axis { y, curve }
         });
         Ok(SplinePath { t, axes })
     }
@@ -119,6 +172,48 @@ impl SplinePath {
     /// Number of knots.
     pub fn knots(&self) -> usize {
         self.t.len()
+    }
+
+    /// The poses `[x, y, theta]` the path passes through, in time order.
+    pub fn knot_poses(&self) -> Vec<[f64; 3]> {
+        (0..self.t.len())
+            .map(|k| std::array::from_fn(|i| self.axes[i].y[k]))
+            .collect()
+    }
+}
+
+/// The shape-preserving slopes `d` of one axis at its knots (Fritsch and
+/// Carlson; the module's documentation has the formulas).
+fn pchip_slopes(t: &[f64], y: &[f64], boundary: Boundary) -> Vec<f64> {
+    let n = t.len();
+    let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let delta: Vec<f64> = (0..n - 1).map(|k| (y[k + 1] - y[k]) / h[k]).collect();
+    let mut d = vec![0.0; n];
+    for k in 1..n - 1 {
+        let (a, b) = (delta[k - 1], delta[k]);
+        if a * b > 0.0 {
+            let (w1, w2) = (2.0 * h[k] + h[k - 1], h[k] + 2.0 * h[k - 1]);
+            d[k] = (w1 + w2) / (w1 / a + w2 / b);
+        }
+    }
+    if boundary == Boundary::Natural {
+        d[0] = pchip_end(h[0], h[1], delta[0], delta[1]);
+        d[n - 1] = pchip_end(h[n - 2], h[n - 3], delta[n - 2], delta[n - 3]);
+    }
+    d
+}
+
+/// The three-point end slope of a PCHIP, kept shape-preserving: 0 if its
+/// sign differs from the end interval's, at most 3 times that interval's
+/// slope where the data turn next to the end.
+fn pchip_end(h0: f64, h1: f64, delta0: f64, delta1: f64) -> f64 {
+    let d = ((2.0 * h0 + h1) * delta0 - h0 * delta1) / (h0 + h1);
+    if d.signum() != delta0.signum() || delta0 == 0.0 {
+        0.0
+    } else if delta0.signum() != delta1.signum() && d.abs() > 3.0 * delta0.abs() {
+        3.0 * delta0
+    } else {
+        d
     }
 }
 
@@ -204,9 +299,15 @@ impl Axis {
     /// Value, first and second derivative at `t` on interval `k`.
     fn eval(&self, knots: &[f64], k: usize, t: f64) -> (f64, f64, f64) {
         let h = knots[k + 1] - knots[k];
-        let (u, w) = ((knots[k + 1] - t) / h, (t - knots[k]) / h);
-        let (m0, m1) = (self.m[k], self.m[k + 1]);
         let (y0, y1) = (self.y[k], self.y[k + 1]);
+        let m = match &self.curve {
+            Curve::Cubic { m } => m,
+            Curve::Hermite { d } => {
+                return hermite(h, (t - knots[k]) / h, (y0, y1), (d[k], d[k + 1]));
+            }
+        };
+        let (u, w) = ((knots[k + 1] - t) / h, (t - knots[k]) / h);
+        let (m0, m1) = (m[k], m[k + 1]);
         let p = m0 * u * u * u * h * h / 6.0
             + m1 * w * w * w * h * h / 6.0
             + (y0 - m0 * h * h / 6.0) * u
@@ -215,6 +316,25 @@ impl Axis {
         let a = m0 * u + m1 * w;
         (p, v, a)
     }
+}
+
+/// Value, first and second derivative of the cubic Hermite of an interval
+/// of length `h` at `s` in `[0, 1]`, with end values `y` and slopes `d`.
+fn hermite(h: f64, s: f64, (y0, y1): (f64, f64), (d0, d1): (f64, f64)) -> (f64, f64, f64) {
+    let (s2, s3) = (s * s, s * s * s);
+    let p = (2.0 * s3 - 3.0 * s2 + 1.0) * y0
+        + (s3 - 2.0 * s2 + s) * h * d0
+        + (-2.0 * s3 + 3.0 * s2) * y1
+        + (s3 - s2) * h * d1;
+    let v = (6.0 * s2 - 6.0 * s) / h * y0
+        + (3.0 * s2 - 4.0 * s + 1.0) * d0
+        + (-6.0 * s2 + 6.0 * s) / h * y1
+        + (3.0 * s2 - 2.0 * s) * d1;
+    let a = (12.0 * s - 6.0) / (h * h) * y0
+        + (6.0 * s - 4.0) / h * d0
+        + (-12.0 * s + 6.0) / (h * h) * y1
+        + (6.0 * s - 2.0) / h * d1;
+    (p, v, a)
 }
 
 #[cfg(test)]
@@ -238,7 +358,7 @@ mod tests {
             let knots: Vec<(f64, [f64; 3])> = (0..=((10.0 / h) as usize))
                 .map(|k| (k as f64 * h, analytic(k as f64 * h).0))
                 .collect();
-            let path = SplinePath::new(&knots, Boundary::Natural).unwrap();
+            let path = SplinePath::new(&knots, Boundary::Natural, Interpolation::Cubic).unwrap();
             let mut worst = [0.0f64; 3];
             for j in 0..400 {
                 let t = 3.0 + j as f64 * 0.01; // inside, away from the ends
@@ -281,7 +401,7 @@ mod tests {
             (5.0, [3.5, 1.0, 0.0]),
         ];
         for boundary in [Boundary::Rest, Boundary::Natural] {
-            let path = SplinePath::new(&knots, boundary).unwrap();
+            let path = SplinePath::new(&knots, boundary, Interpolation::Cubic).unwrap();
             for (t, pose) in knots {
                 let s = path.sample(t);
                 for i in 0..3 {
@@ -297,7 +417,7 @@ mod tests {
             }
         }
         // At rest: zero velocity at both ends.
-        let path = SplinePath::new(&knots, Boundary::Rest).unwrap();
+        let path = SplinePath::new(&knots, Boundary::Rest, Interpolation::Cubic).unwrap();
         for t in [1e-12, 5.0 - 1e-12] {
             assert!(path.sample(t).velocity.norm() < 1e-9, "{t}");
         }
@@ -306,10 +426,18 @@ mod tests {
     #[test]
     fn bad_knots_are_refused_naming_the_knot() {
         let ok = (0.0, [0.0; 3]);
-        assert!(SplinePath::new(&[ok, (1.0, [0.0; 3]), (2.0, [0.0; 3])], Boundary::Rest).is_err());
+        assert!(
+            SplinePath::new(
+                &[ok, (1.0, [0.0; 3]), (2.0, [0.0; 3])],
+                Boundary::Rest,
+                Interpolation::Cubic
+            )
+            .is_err()
+        );
         let e = SplinePath::new(
             &[ok, (1.0, [0.0; 3]), (1.0, [0.0; 3]), (2.0, [0.0; 3])],
             Boundary::Rest,
+            Interpolation::Cubic,
         )
         .unwrap_err();
         assert_eq!(e.knot, Some(2));
@@ -321,8 +449,81 @@ mod tests {
                 (3.0, [0.0; 3]),
             ],
             Boundary::Rest,
+            Interpolation::Cubic,
         )
         .unwrap_err();
         assert_eq!(e.knot, Some(1));
+    }
+
+    /// Issue 22: a waypoint path at y = 0, 0, 1, 1, 0, 0 dipped to y < 0
+    /// between two points at y = 0 with the cubic spline.
+    fn step_knots() -> Vec<Knot> {
+        [0.0, 0.0, 1.0, 1.0, 0.0, 0.0]
+            .iter()
+            .enumerate()
+            .map(|(k, &y)| (2.0 * k as f64, [k as f64, y, 0.5 * k as f64]))
+            .collect()
+    }
+
+    #[test]
+    fn pchip_never_leaves_the_range_of_neighbouring_knots_where_the_cubic_overshoots() {
+        let knots = step_knots();
+        for boundary in [Boundary::Rest, Boundary::Natural] {
+            let cubic = SplinePath::new(&knots, boundary, Interpolation::Cubic).unwrap();
+            let pchip = SplinePath::new(&knots, boundary, Interpolation::Pchip).unwrap();
+            let mut cubic_overshoot = 0.0f64;
+            for j in 0..=1000 {
+                let t = 10.0 * j as f64 / 1000.0;
+                let k = ((t / 2.0).floor() as usize).min(knots.len() - 2);
+                let (lo, hi) = (
+                    knots[k].1[1].min(knots[k + 1].1[1]),
+                    knots[k].1[1].max(knots[k + 1].1[1]),
+                );
+                let y = pchip.sample(t).pose[1];
+                assert!(
+                    y >= lo - 1e-15 && y <= hi + 1e-15,
+                    "{boundary:?}: y({t}) = {y} outside [{lo}, {hi}]"
+                );
+                let c = cubic.sample(t).pose[1];
+                cubic_overshoot = cubic_overshoot.max(lo - c).max(c - hi);
+            }
+            // The cubic spline does overshoot (so the test means something).
+            assert!(cubic_overshoot > 0.01, "{boundary:?}: {cubic_overshoot}");
+        }
+    }
+
+    #[test]
+    fn pchip_passes_through_its_knots_with_continuous_slope_and_consistent_derivatives() {
+        let knots = step_knots();
+        let path = SplinePath::new(&knots, Boundary::Natural, Interpolation::Pchip).unwrap();
+        for (t, pose) in &knots {
+            let s = path.sample(*t + 1e-12);
+            for i in 0..3 {
+                assert!((s.pose[i] - pose[i]).abs() < 1e-9, "knot {t} axis {i}");
+            }
+        }
+        let eps = 1e-6;
+        for j in 1..200 {
+            let t = 10.0 * j as f64 / 200.0 + 1e-3;
+            let (a, b, c) = (path.sample(t - eps), path.sample(t), path.sample(t + eps));
+            for i in 0..3 {
+                let v = (c.pose[i] - a.pose[i]) / (2.0 * eps);
+                assert!(
+                    (v - b.velocity[i]).abs() < 1e-5,
+                    "t {t} axis {i}: {v} vs {}",
+                    b.velocity[i]
+                );
+                let acc = (c.velocity[i] - a.velocity[i]) / (2.0 * eps);
+                assert!((acc - b.acceleration[i]).abs() < 1e-4, "t {t} axis {i}");
+            }
+        }
+        // The slope is continuous across a knot (the acceleration may jump).
+        for (t, _) in &knots[1..knots.len() - 1] {
+            let (before, after) = (path.sample(t - 1e-9), path.sample(t + 1e-9));
+            assert!((before.velocity - after.velocity).norm() < 1e-6, "at {t}");
+        }
+        // At rest, the ends do not move.
+        let rest = SplinePath::new(&knots, Boundary::Rest, Interpolation::Pchip).unwrap();
+        assert!(rest.sample(1e-9).velocity.norm() < 1e-6);
     }
 }

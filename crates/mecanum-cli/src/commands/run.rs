@@ -94,6 +94,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 &args.out,
                 settings.steady_state_from,
                 settings.actuator.torque_limit,
+                &scenario.reference.waypoints(),
             )
             .map_err(|e| CliError::Failed(e.to_string()))?;
             let record = RunRecord::of(&r);
