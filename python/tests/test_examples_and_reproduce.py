@@ -1,4 +1,4 @@
-"""The example, the README's Python block, `Response.plot` and `reproduce`."""
+"""The example, the Python blocks of the README and the guide, `Response.plot` and `reproduce`."""
 
 from __future__ import annotations
 
@@ -25,15 +25,23 @@ def test_the_example_prints_the_table_and_saves_its_figure(tmp_path):
     assert figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_the_readme_python_example_runs_as_written(tmp_path, monkeypatch):
-    readme = (ROOT / "README.md").read_text()
-    section = readme[readme.index("## Python") :]
-    block = re.search(r"```python\n(.*?)```", section, re.S).group(1)
-    assert len(block.strip().splitlines()) <= 12
-    monkeypatch.chdir(ROOT)
-    namespace: dict = {}
-    exec(compile(block, "README.md", "exec"), namespace)
-    assert isinstance(namespace["r"], mecanum.Response)
+def test_every_python_block_of_the_readme_and_the_guide_runs_as_written(tmp_path, monkeypatch):
+    # From a scratch directory where `scenarios/` is the repository's, so
+    # whatever a block writes stays out of the repository.
+    (tmp_path / "scenarios").symlink_to(ROOT / "scenarios")
+    monkeypatch.chdir(tmp_path)
+    ran = []
+    for document in ["README.md", "docs/guide.md"]:
+        text = (ROOT / document).read_text()
+        for block in re.findall(r"```python\n(.*?)```", text, re.S):
+            assert len(block.strip().splitlines()) <= 14, f"{document}: a quickstart block stays short"
+            namespace: dict = {}
+            exec(compile(block, document, "exec"), namespace)
+            ran.append((document, namespace))
+    assert [d for d, _ in ran] == ["README.md", "docs/guide.md"], [d for d, _ in ran]
+    readme, guide = ran[0][1], ran[1][1]
+    assert isinstance(readme["fxafc_g"], mecanum.Response) and (tmp_path / "fxafc-g.png").stat().st_size > 10_000
+    assert isinstance(guide["r"], mecanum.Response)
 
 
 def test_a_response_plots_with_matplotlib(tmp_path):

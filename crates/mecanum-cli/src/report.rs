@@ -185,7 +185,7 @@ pub fn compare_markdown(rows: &[CompareRow], detail: Detail) -> String {
         "controller",
         "dt (s)",
         "outcome",
-        "prescribed funnel kept",
+        "inside the paper's funnel",
         "back to eta at (s)",
     ])
     .metric_headers(&columns);

@@ -89,10 +89,10 @@ pub mod stsmc;
 mod test_seed;
 mod wide_loops;
 
-/// The README's Rust block, compiled and run by `cargo test` (doctests).
+/// The user guide's Rust block, compiled and run by `cargo test` (doctests).
 #[cfg(doctest)]
-#[doc = include_str!("../../../README.md")]
-struct ReadmeDoctests;
+#[doc = include_str!("../../../docs/guide.md")]
+struct GuideDoctests;
 
 pub use controller::{
     Configurable, ControlEvaluation, Controller, FunnelSample, Measurement, StateEntry, StateIndex,

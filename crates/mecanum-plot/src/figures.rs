@@ -443,7 +443,7 @@ pub(crate) fn write(figures: Vec<Figure>, dir: &Path) -> Result<Vec<PathBuf>, Pl
 /// Leaves a legend out of every panel whose labels an earlier panel of the
 /// figure has already explained (the colours are the same in all panels),
 /// so fewer legends crowd the data.
-fn legend_once(panels: &mut [Panel]) {
+pub(crate) fn legend_once(panels: &mut [Panel]) {
     let mut shown: Vec<Vec<String>> = Vec::new();
     for panel in panels {
         let labels: Vec<String> = panel

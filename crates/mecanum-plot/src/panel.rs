@@ -473,10 +473,18 @@ impl Panel {
             text_h += f64::from(h).max(LEGEND_FONT as f64) * 1.25;
         }
         // plotters' legend: 30 px for the glyph, a 10 px margin around, 5 px
-        // from the plot's edge; and a few pixels of air.
+        // from the plot's edge; and air: a few pixels, and a dot's radius
+        // (a dot is drawn around its point).
+        let dot = self
+            .series
+            .iter()
+            .filter(|s| s.markers)
+            .map(|s| f64::from(s.width.max(2)))
+            .fold(0.0, f64::max);
+        let air = 6.0 + dot;
         let (fw, fh) = (
-            (text_w + 30.0 + 20.0 + 5.0 + 6.0) / pw,
-            (text_h + 20.0 + 5.0 + 6.0) / ph,
+            (text_w + 30.0 + 20.0 + 5.0 + air) / pw,
+            (text_h + 20.0 + 5.0 + air) / ph,
         );
         if fw >= 0.95 || fh >= 0.6 {
             return (Legend::UpperRight, y);

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use mecanum_sim::sweep::SweepRow;
 use plotters::style::RGBColor;
 
-use crate::figures::{controller_color, label};
+use crate::figures::{controller_color, label, legend_once};
 use crate::panel::{Heading, Panel, PlotError, Series, render};
 use mecanum_sim::ControllerId;
 use mecanum_sim::metric_columns::MetricId;
@@ -35,10 +35,11 @@ pub fn sweep_figures(
     )?;
     written.push(stem);
     if !keys.is_empty() {
-        let panels: Vec<Panel> = keys
+        let mut panels: Vec<Panel> = keys
             .iter()
             .map(|k| parameter_panel(rows, controllers, k))
             .collect();
+        legend_once(&mut panels);
         let cols = panels.len().min(2);
         let stem = dir.join(crate::names::SWEEP_PARAMETERS);
         render(
@@ -75,7 +76,7 @@ fn ecdf_panel(rows: &[SweepRow], controllers: &[ControllerId]) -> Panel {
             }
             Series {
                 label: format!(
-                    "{} ({} of {} succeeded)",
+                    "{} ({} of {} inside the paper's funnel)",
                     label(*c),
                     values.len(),
                     mine.len()
@@ -90,7 +91,7 @@ fn ecdf_panel(rows: &[SweepRow], controllers: &[ControllerId]) -> Panel {
         })
         .collect();
     Panel {
-        title: "ECDF of the steady-state RMSE (successful runs)".into(),
+        title: "ECDF of the steady-state RMSE (runs inside the paper's funnel)".into(),
         x_label: log_ss_rmse_label(),
         y_label: "fraction of runs".into(),
         series: ecdf_series,
@@ -125,7 +126,7 @@ fn parameter_panel(rows: &[SweepRow], controllers: &[ControllerId], k: &str) -> 
         })
         .collect();
     series.push(Series {
-        label: "failed run (any controller)".into(),
+        label: "left the funnel or diverged (any controller)".into(),
         color: RGBColor(120, 120, 120),
         width: 2,
         points: rows
@@ -137,8 +138,6 @@ fn parameter_panel(rows: &[SweepRow], controllers: &[ControllerId], k: &str) -> 
         dashed: false,
         stopped_at: None,
     });
-    // Room below the data for the legend, so it covers neither the
-    // runs nor the failed-run row on top.
     let bottom = rows
         .iter()
         .filter_map(log_ss_rmse)
@@ -154,7 +153,7 @@ fn parameter_panel(rows: &[SweepRow], controllers: &[ControllerId], k: &str) -> 
         x_label: format!("{k} (as in the scenario file)"),
         y_label: log_ss_rmse_label(),
         series,
-        y_range: Some((bottom - 0.55 * span, top + 0.1 * span)),
+        y_range: Some((bottom - 0.1 * span, top + 0.1 * span)),
         ..Panel::default()
     }
 }

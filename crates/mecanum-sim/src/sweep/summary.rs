@@ -250,13 +250,13 @@ pub fn summary_markdown(
     failures: &[&SweepRow],
 ) -> String {
     let mut out = format!("# {title}\n\n");
-    out.push_str("Success = reached the horizon with the error inside the prescribed (FXAFC-G) funnel throughout. Widened = reached the horizon inside the controller's own funnel only by widening it (FXAFC-GS), so the prescribed funnel was left. Within eta_inf = finished (successful or widened) with the steady-state max |e| <= eta_inf on every axis, as a share of all runs, and of the trackable runs: those whose reference the drives can follow at all over the steady-state window (a positive reference torque margin; `mecanum check` explains it). Quantiles of ss_rmse, settle time, torque and TV rate over the successful runs, of the widening over the finished runs (p05 / p50 / p95 / max).\n\n");
+    out.push_str("Inside the paper's funnel (success) = reached the horizon with the error inside the paper's prescribed funnel eta (FXAFC-G's) throughout. FXAFC and STSMC have no funnel of their own: for them this is the paper's yardstick, not a promise of theirs. Widened = reached the horizon inside the controller's own funnel only by widening it (FXAFC-GS), so the prescribed funnel was left. Within eta_inf = finished (successful or widened) with the steady-state max |e| <= eta_inf on every axis, as a share of all runs, and of the trackable runs: those whose reference the drives can follow at all over the steady-state window (a positive reference torque margin; `mecanum check` explains it). Quantiles of ss_rmse, settle time, torque and TV rate over the successful runs, of the widening over the finished runs (p05 / p50 / p95 / max).\n\n");
     let summarised: Vec<&MetricColumn> = METRIC_COLUMNS
         .iter()
         .filter(|c| c.summary != Summary::None)
         .collect();
     let mut header = String::from(
-        "| controller | runs | success | widened | funnel violated | diverged | invalid | within eta_inf | trackable | within eta_inf, trackable |",
+        "| controller | runs | inside the paper's funnel | widened | funnel violated | diverged | invalid | within eta_inf | trackable | within eta_inf, trackable |",
     );
     for c in &summarised {
         header.push_str(&format!(" {} |", c.header_with_unit()));
