@@ -90,6 +90,13 @@ pub trait ControlEvaluation: Copy {
     fn funnel(&self) -> Option<FunnelSample> {
         None
     }
+    /// The command split into the terms of the control law, which add up
+    /// to [`ControlEvaluation::command`]: for analyses of where a signal
+    /// goes (the noise gains of `mecanum check`). The default is the whole
+    /// command as one term.
+    fn terms(&self) -> crate::CommandTerms {
+        crate::CommandTerms::whole(self.command())
+    }
 }
 
 /// The prescribed funnel `eta_i(t)` and the funnel `rho_i(t) >= eta_i(t)` a

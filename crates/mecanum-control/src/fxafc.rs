@@ -193,6 +193,11 @@ pub struct FxafcEvaluation {
     pub filter_rate: Vector3<f64>,
     /// `thetahat_j^T xi`, the fuzzy estimate of `f_j`.
     pub fuzzy_estimate: Vector3<f64>,
+    /// `v_i sigma_i` of (31): the transformed error (20) times its
+    /// sensitivity (21) for FXAFC-G, `e_i` for FXAFC.
+    pub transform_term: Vector3<f64>,
+    /// `a_j e_j + b_j e_j^(2q-1)` of (31), the velocity loop.
+    pub velocity_loop: Vector3<f64>,
     /// `xi` in factored form.
     pub basis: BasisValues,
 }
@@ -203,6 +208,17 @@ impl ControlEvaluation for FxafcEvaluation {
     }
     fn disturbance_estimate(&self) -> Vector3<f64> {
         self.disturbance_estimate
+    }
+    /// The five terms of (31): `taubar = -v sigma - thetahat^T xi - dhat +
+    /// alphabar' - (a_j e_j + b_j e_j^(2q-1))`.
+    fn terms(&self) -> crate::CommandTerms {
+        crate::CommandTerms::new(&[
+            ("funnel transform -v sigma (20)-(21)", -self.transform_term),
+            ("command filter alphabar' (30)", self.filter_rate),
+            ("velocity loop -a e_j - b e_j^(2q-1)", -self.velocity_loop),
+            ("fuzzy estimate -thetahat^T xi", -self.fuzzy_estimate),
+            ("observer -dhat (33)", -self.disturbance_estimate),
+        ])
     }
 }
 
@@ -376,15 +392,17 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
         let mut filter_rate = Vector3::zeros();
         let mut fuzzy_estimate = Vector3::zeros();
         let mut dhat = Vector3::zeros();
+        let mut velocity_loop = Vector3::zeros();
         for i in 0..3 {
             filter_rate[i] = (alpha[i] - state[FILTER + i]) / g.psi; // (30)
             let ej = v[i] - alpha[i];
             velocity_error[i] = ej - compensation[i];
             fuzzy_estimate[i] = dots[i];
             dhat[i] = state[DHAT + i];
-            command[i] = -v_sigma[i] - fuzzy_estimate[i] - dhat[i] + filter_rate[i]
-                - g.a_velocity[i] * ej
-                - g.b_velocity[i] * g.power.apply(ej); // (31)
+            let (linear, power) = (g.a_velocity[i] * ej, g.b_velocity[i] * g.power.apply(ej));
+            command[i] =
+                -v_sigma[i] - fuzzy_estimate[i] - dhat[i] + filter_rate[i] - linear - power; // (31)
+            velocity_loop[i] = linear + power;
         }
         if !command.iter().all(|c| c.is_finite()) {
             return Err(ControlError::NonFinite {
@@ -399,6 +417,8 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
             virtual_control: alpha,
             filter_rate,
             fuzzy_estimate,
+            transform_term: v_sigma,
+            velocity_loop,
             basis,
         })
     }

@@ -185,6 +185,9 @@ impl ControlEvaluation for FxafcGsEvaluation {
     fn funnel(&self) -> Option<FunnelSample> {
         Some(self.funnel)
     }
+    fn terms(&self) -> crate::CommandTerms {
+        self.inner.terms()
+    }
 }
 
 impl FxafcGs<Observer> {

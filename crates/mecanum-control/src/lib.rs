@@ -68,6 +68,7 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod command_terms;
 pub mod controller;
 pub mod dynamics;
 pub mod error;
@@ -94,6 +95,7 @@ mod wide_loops;
 #[doc = include_str!("../../../docs/guide.md")]
 struct GuideDoctests;
 
+pub use command_terms::CommandTerms;
 pub use controller::{
     Configurable, ControlEvaluation, Controller, FunnelSample, Measurement, StateEntry, StateIndex,
 };

@@ -40,6 +40,7 @@ pub mod feasibility;
 pub mod input;
 pub mod metric_columns;
 pub mod metrics;
+pub mod noise_gain;
 pub mod path_reference;
 pub mod response;
 pub mod runner;

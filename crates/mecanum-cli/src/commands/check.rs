@@ -171,6 +171,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         }
     }
     out.push_str(&feasibility_report(&scenario));
+    out.push_str(&super::noise_report::noise_report(&scenario));
     out.push_str("\nQuantities the paper leaves open and what `check` assumes: p and phi of Lemma 1 (default 1/2), sigma_i (its lower bound 1/eta0), varpi of Lemma 5 (lambda_min(Omega2)), Q1 = Q2 = I, and the first Lyapunov equation read in the standard form.\n");
     print!("{}", readable_numbers(&out));
     Ok(())

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod changes;
 pub mod check;
 pub mod compare;
+pub mod noise_report;
 pub mod replay;
 pub mod reproduce;
 pub mod run;
