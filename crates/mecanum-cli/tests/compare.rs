@@ -171,7 +171,9 @@ fn check_says_where_measurement_noise_goes_for_each_controller() {
     let o = mecanum(&["check", "scenarios/paper-disturbed-1khz.toml"], root());
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8_lossy(&o.stdout);
-    let section = &text[text.find("## Where measurement noise goes").expect("the section")..];
+    let section = &text[text
+        .find("## Where measurement noise goes")
+        .expect("the section")..];
     // One table per controller, six channels each, the step taken at the
     // sensor's sigma (1 mm on x).
     for controller in ["### FXAFC-G\n", "### FXAFC\n", "### STSMC\n"] {
@@ -179,10 +181,19 @@ fn check_says_where_measurement_noise_goes_for_each_controller() {
     }
     let direct_x = |controller: &str| -> f64 {
         let table = &section[section.find(controller).unwrap()..];
-        let row = table.lines().find(|l| l.starts_with("| x (m) | 0.001 |")).unwrap();
+        let row = table
+            .lines()
+            .find(|l| l.starts_with("| x (m) | 0.001 |"))
+            .unwrap();
         row.split('|').nth(3).unwrap().trim().parse().unwrap()
     };
     // FXAFC-G amplifies pose noise hundreds of times more than STSMC.
-    assert!(direct_x("### FXAFC-G") > 100.0 * direct_x("### STSMC"), "{section}");
-    assert!(section.contains("By term, channel x: funnel transform"), "{section}");
+    assert!(
+        direct_x("### FXAFC-G") > 100.0 * direct_x("### STSMC"),
+        "{section}"
+    );
+    assert!(
+        section.contains("By term, channel x: funnel transform"),
+        "{section}"
+    );
 }

@@ -120,6 +120,14 @@ pub struct FxafcParameters {
     /// The fuzzy sets (default 3 per input at {-1, 0, 1}, spread 1: 81 rules).
     #[cfg_attr(feature = "serde", serde(default))]
     pub fuzzy: Option<FuzzyBasis>,
+    /// A complementary pose filter in place of the measured pose
+    /// ([`crate::PoseFilter`]; default none: the measured pose, as in the
+    /// paper).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub pose_filter: Option<crate::PoseFilter>,
     /// FXAFC-GS only: its saturation awareness (default
     /// [`crate::SaturationAwareness::DEFAULT`]); refused by FXAFC-G and FXAFC.
     #[cfg_attr(
@@ -150,7 +158,8 @@ impl Configurable for Fxafc {
             p.fuzzy.unwrap_or_default(),
             p.observer,
             p.observer_input,
-        )
+        )?
+        .with_pose_filter(p.pose_filter)
     }
 
     fn prescribed_funnel(p: &FxafcParameters) -> Option<PrescribedPerformance> {
@@ -167,6 +176,7 @@ pub struct Fxafc<O: ExtendedStateObserver = Observer> {
     observer: O,
     observer_input: ObserverInput,
     rules: usize,
+    pose_filter: Option<crate::PoseFilter>,
 }
 
 /// Offsets into the FXAFC state vector.
@@ -249,6 +259,37 @@ impl Fxafc<Observer> {
 }
 
 impl<O: ExtendedStateObserver> Fxafc<O> {
+    /// The same controller with a complementary pose filter in place of the
+    /// measured pose (`None`: the measured pose). Its three states follow
+    /// the fuzzy weights; the rest of the layout is unchanged.
+    pub fn with_pose_filter(
+        self,
+        pose_filter: Option<crate::PoseFilter>,
+    ) -> Result<Self, LocatedParameterError> {
+        if let Some(f) = &pose_filter {
+            f.validate()?;
+        }
+        Ok(Fxafc {
+            pose_filter,
+            ..self
+        })
+    }
+
+    /// The offset of the pose filter's states.
+    fn pose_offset(&self) -> usize {
+        WEIGHTS + 3 * self.rules
+    }
+
+    /// The measurement the law sees: the measured one, or with the pose
+    /// filter's pose in place of the measured pose.
+    #[inline]
+    pub(crate) fn seen(&self, state: &[f64], measurement: &Measurement) -> Measurement {
+        match self.pose_filter {
+            None => *measurement,
+            Some(_) => crate::PoseFilter::measurement(&state[self.pose_offset()..], measurement),
+        }
+    }
+
     /// Builds the controller; `funnel = None` gives FXAFC. Checks every
     /// parameter (the checks of docs/model.md §5) and returns the first
     /// problem with the part of the table it is in (`gains`, `funnel`,
@@ -276,6 +317,7 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
             observer,
             observer_input,
             rules: basis.rule_count(),
+            pose_filter: None,
         })
     }
 
@@ -379,6 +421,7 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
         compensation: &Vector3<f64>,
     ) -> Result<FxafcEvaluation, ControlError> {
         measurement.check_finite()?;
+        let measurement = &self.seen(state, measurement);
         let g = &self.gains;
         let e = measurement.pose - reference.pose;
         let (alpha, v_sigma) = self.virtual_control(&e, reference, bounds)?;
@@ -431,7 +474,7 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
     type Evaluation = FxafcEvaluation;
 
     fn state_dimension(&self) -> usize {
-        WEIGHTS + 3 * self.rules
+        WEIGHTS + 3 * self.rules + if self.pose_filter.is_some() { 3 } else { 0 }
     }
 
     fn state_entry(&self, index: usize) -> StateEntry {
@@ -443,6 +486,9 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
             i if i < XHAT => axis("alphabar (command filter, axis)", i - FILTER),
             i if i < DHAT => axis("xhat (observer velocity, axis)", i - XHAT),
             i if i < WEIGHTS => axis("dhat (observer disturbance, axis)", i - DHAT),
+            i if i >= self.pose_offset() => {
+                axis("qhat (pose filter, axis)", i - self.pose_offset())
+            }
             i => StateEntry {
                 name: match (i - WEIGHTS) / self.rules {
                     0 => "thetahat_4 (x fuzzy weight, rule)",
@@ -481,6 +527,9 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
             state[FILTER + i] = alpha[i]; // alphabar(0) = alpha(0)
             state[XHAT + i] = measurement.velocity[i]; // xhat(0) = measured velocity
         }
+        if self.pose_filter.is_some() {
+            crate::PoseFilter::initialize(measurement, &mut state[self.pose_offset()..]);
+        }
         Ok(())
     }
 
@@ -513,6 +562,10 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
         dstate: &mut [f64],
     ) {
         let g = &self.gains;
+        if let Some(f) = &self.pose_filter {
+            let at = self.pose_offset();
+            f.derivative(&state[at..], measurement, &mut dstate[at..]);
+        }
         let input = match self.observer_input {
             ObserverInput::Applied => *applied_input,
             ObserverInput::Command => ev.command,

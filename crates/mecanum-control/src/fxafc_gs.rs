@@ -222,14 +222,18 @@ impl Configurable for FxafcGs {
             }
             .into());
         };
-        FxafcGs::new(
+        let gs = FxafcGs::new(
             p.gains,
             [funnel; 3],
             p.fuzzy.unwrap_or_default(),
             p.observer,
             p.observer_input,
             p.saturation.unwrap_or_default(),
-        )
+        )?;
+        Ok(FxafcGs {
+            inner: gs.inner.with_pose_filter(p.pose_filter)?,
+            ..gs
+        })
     }
 
     fn prescribed_funnel(p: &FxafcParameters) -> Option<PrescribedPerformance> {
@@ -334,7 +338,8 @@ impl<O: ExtendedStateObserver> Controller for FxafcGs<O> {
             .expect("FxafcGs::new gives the inner controller a funnel");
         let (zo, wo) = (self.zeta_offset(), self.widening_offset());
         let holding = state[self.memory_offset()] > 0.5;
-        let e = measurement.pose - reference.pose;
+        // The error the law sees (the pose filter's, if it has one).
+        let e = self.inner.seen(&state[..zo], measurement).pose - reference.pose;
         let mut bounds: FunnelBounds = [(0.0, 0.0); 3];
         let mut funnel = FunnelSample {
             prescribed: Vector3::zeros(),

@@ -84,6 +84,7 @@ pub mod math;
 pub mod observer;
 pub mod params;
 pub mod performance;
+pub mod pose_filter;
 pub mod reference;
 pub mod stsmc;
 #[cfg(test)]
@@ -108,6 +109,7 @@ pub use kinematics::MecanumKinematics;
 pub use observer::{ExtendedStateObserver, Fxeso, LinearEso, Observer, ObserverInput};
 pub use params::RobotParameters;
 pub use performance::PrescribedPerformance;
+pub use pose_filter::PoseFilter;
 pub use reference::{AnyReference, Circle, ConstantPose, Lemniscate, Reference, ReferenceSample};
 pub use stsmc::{Stsmc, StsmcEvaluation, StsmcGains, StsmcParameters};
 

@@ -20,7 +20,9 @@
 //!
 //! Every variant is a complete scenario, validated like one read from a file.
 
-use mecanum_control::{FxafcParameters, LinearEso, Observer, ObserverInput, StsmcParameters};
+use mecanum_control::{
+    FxafcParameters, LinearEso, Observer, ObserverInput, PoseFilter, StsmcParameters,
+};
 
 use crate::actuator::SaturationMode;
 use crate::controllers::{ControllerId, ControllerSpec};
@@ -93,6 +95,11 @@ fn variant(
     }
 }
 
+/// The bandwidth of the pose filter the ablation switches on, rad/s
+/// ([`PoseFilter`]): well below a 1 kHz sampling rate, above the funnel's
+/// decay rate.
+pub const POSE_FILTER_BANDWIDTH: f64 = 20.0;
+
 /// The baseline and FXAFC-G with one part changed at a time.
 fn fxafc_g_variants(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
     let g = fxafc_spec(base, ControllerId::FxafcG).ok_or(AblationError::NoFxafcG)?;
@@ -141,6 +148,25 @@ fn fxafc_g_variants(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
             "observer fed the unsaturated command".into(),
             &|s| fxafc_g(s).observer_input = ObserverInput::Command,
         ),
+        match g.pose_filter {
+            None => of_g(
+                "pose-filter",
+                format!("complementary pose filter, bandwidth = {POSE_FILTER_BANDWIDTH} rad/s"),
+                &|s| {
+                    fxafc_g(s).pose_filter = Some(PoseFilter {
+                        bandwidth: POSE_FILTER_BANDWIDTH,
+                    })
+                },
+            ),
+            Some(f) => of_g(
+                "no-pose-filter",
+                format!(
+                    "the measured pose (was a pose filter of {} rad/s)",
+                    f.bandwidth
+                ),
+                &|s| fxafc_g(s).pose_filter = None,
+            ),
+        },
         of_g(
             "direction-preserving",
             "torque vector scaled as a whole at the limit".into(),
@@ -210,6 +236,7 @@ mod tests {
                 "linear-eso",
                 "no-transform",
                 "observer-command",
+                "pose-filter",
                 "direction-preserving"
             ]
         );
@@ -225,6 +252,10 @@ mod tests {
         let g = |i: usize| fxafc_spec(&all[i].scenario, ControllerId::FxafcG).unwrap();
         assert_eq!(g(1).gains.lambda_f, 0.0);
         assert!(g(3).funnel.is_none());
+        assert_eq!(
+            g(5).pose_filter.map(|f| f.bandwidth),
+            Some(POSE_FILTER_BANDWIDTH)
+        );
     }
 
     #[test]
@@ -235,7 +266,7 @@ mod tests {
         );
         let base = Scenario::load(std::path::Path::new(path)).unwrap();
         let all = ablations(&base).unwrap();
-        let tail: Vec<_> = all[6..].iter().map(|a| (a.name, a.controller)).collect();
+        let tail: Vec<_> = all[7..].iter().map(|a| (a.name, a.controller)).collect();
         assert_eq!(
             tail,
             [
@@ -244,7 +275,7 @@ mod tests {
             ]
         );
         assert!(
-            all[..6]
+            all[..7]
                 .iter()
                 .all(|a| a.controller == ControllerId::FxafcG)
         );

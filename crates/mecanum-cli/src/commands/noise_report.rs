@@ -26,6 +26,7 @@ pub fn noise_report(scenario: &Scenario) -> String {
         out.push_str("| channel | step | direct (N m per unit) | after one sample | torque moved by one step (N m) | largest term |\n|---|---|---|---|---|---|\n");
         for g in &gains {
             let largest = match g.largest_term() {
+                Some((_, 0.0)) => "none: no direct path".into(),
                 Some((name, gain)) if g.terms.len() > 1 => {
                     format!("{name}: {}", gain_cell(gain))
                 }

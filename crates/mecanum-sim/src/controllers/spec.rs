@@ -143,6 +143,7 @@ mod tests {
             observer: Observer::FixedTime(Fxeso::default()),
             observer_input: ObserverInput::Applied,
             fuzzy: None,
+            pose_filter: None,
             saturation: None,
         }
     }

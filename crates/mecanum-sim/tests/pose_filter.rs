@@ -1,0 +1,107 @@
+//! The complementary pose filter of the FXAFC family
+//! (`[controllers.fxafc-g.pose_filter]`): off, nothing changes (the paper's
+//! runs are tested bit for bit elsewhere); on, pose noise no longer reaches
+//! the torques at once, the torques chatter far less under 10 micrometres of
+//! noise, and the noise-free run still keeps the funnel and settles.
+
+use mecanum_control::{FxafcParameters, PoseFilter};
+use mecanum_sim::bench::shipped;
+use mecanum_sim::noise_gain::noise_gains;
+use mecanum_sim::runner::run_scenario;
+use mecanum_sim::{ControllerId, ControllerSpec, Scenario};
+
+/// `scenario` with FXAFC-G's pose filter set to `filter`.
+fn with_filter(mut scenario: Scenario, filter: Option<PoseFilter>) -> Scenario {
+    let g: &mut FxafcParameters = scenario
+        .controllers
+        .get_mut(ControllerId::FxafcG)
+        .and_then(ControllerSpec::parameters_mut)
+        .unwrap();
+    g.pose_filter = filter;
+    scenario
+}
+
+const FILTER: Option<PoseFilter> = Some(PoseFilter { bandwidth: 20.0 });
+
+/// The 1 kHz disturbed scenario over 30 s with pose noise 1e-5 and an exact velocity.
+fn low_noise() -> Scenario {
+    let mut s = shipped("paper-disturbed-1khz.toml")
+        .with_overrides([
+            ("simulation.t_end", toml::Value::Float(30.0)),
+            (
+                "simulation.detail_window",
+                toml::Value::Array(vec![toml::Value::Float(20.0), toml::Value::Float(20.5)]),
+            ),
+        ])
+        .unwrap();
+    let sensor = s.sensor.as_mut().unwrap();
+    sensor.pose_noise = [1e-5; 3];
+    sensor.velocity_noise = [0.0; 3];
+    s
+}
+
+#[test]
+fn the_filter_takes_pose_noise_out_of_the_direct_path() {
+    let gains = |s: &Scenario| noise_gains(s, ControllerId::FxafcG).unwrap();
+    let (raw, filtered) = (
+        gains(&low_noise()),
+        gains(&with_filter(low_noise(), FILTER)),
+    );
+    for axis in 0..3 {
+        assert_eq!(filtered[axis].direct, 0.0, "{:?}", filtered[axis]);
+        // What one noise sample does within a sample, at most: now only
+        // through the filter's L T share of it.
+        let before = raw[axis].direct.max(raw[axis].after_one_sample);
+        assert!(
+            filtered[axis].after_one_sample < before / 20.0,
+            "{:?} against {:?}",
+            filtered[axis],
+            raw[axis]
+        );
+    }
+    // The velocity channels are untouched.
+    assert_eq!(filtered[3].direct, raw[3].direct);
+}
+
+#[test]
+fn under_low_pose_noise_the_torques_chatter_far_less() {
+    let tv = |s: &Scenario| {
+        run_scenario(s, ControllerId::FxafcG)
+            .unwrap()
+            .metrics
+            .torque
+            .chattering_tv_rate
+    };
+    let (raw, filtered) = (tv(&low_noise()), tv(&with_filter(low_noise(), FILTER)));
+    assert!(
+        filtered < raw / 20.0,
+        "TV rate {filtered} N m/s with the filter, {raw} without"
+    );
+}
+
+#[test]
+fn without_noise_the_filtered_controller_keeps_the_funnel_and_settles() {
+    let s = shipped("paper-nominal.toml")
+        .with_overrides([("simulation.dt", toml::Value::Float(1e-3))])
+        .unwrap();
+    let r = run_scenario(&with_filter(s, FILTER), ControllerId::FxafcG).unwrap();
+    let m = &r.metrics.overall;
+    assert!(m.prescribed_funnel_kept);
+    assert!(m.settle_time.unwrap() < 7.8, "{:?}", m.settle_time);
+    assert!(m.ss_rmse < 1e-4, "{}", m.ss_rmse);
+}
+
+#[test]
+fn a_bad_bandwidth_is_refused_at_its_key() {
+    let text = mecanum_sim::bench::shipped_text("paper-nominal.toml").replace(
+        "[controllers.fxafc-g.gains]",
+        "[controllers.fxafc-g.pose_filter]\nbandwidth = 0.0\n\n[controllers.fxafc-g.gains]",
+    );
+    let e = Scenario::from_toml(&text, "s.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("controllers.fxafc-g.pose_filter.bandwidth"),
+        "{e}"
+    );
+}
