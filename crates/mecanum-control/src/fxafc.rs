@@ -128,6 +128,13 @@ pub struct FxafcParameters {
         serde(default, skip_serializing_if = "Option::is_none")
     )]
     pub pose_filter: Option<crate::PoseFilter>,
+    /// Which velocity the law (31) reads: the measured one (default, the
+    /// paper's) or the observer's estimate `xhat`.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "crate::LawVelocity::is_measured")
+    )]
+    pub law_velocity: crate::LawVelocity,
     /// FXAFC-GS only: its saturation awareness (default
     /// [`crate::SaturationAwareness::DEFAULT`]); refused by FXAFC-G and FXAFC.
     #[cfg_attr(
@@ -160,6 +167,7 @@ impl Configurable for Fxafc {
             p.observer_input,
         )?
         .with_pose_filter(p.pose_filter)
+        .map(|c| c.with_law_velocity(p.law_velocity))
     }
 
     fn prescribed_funnel(p: &FxafcParameters) -> Option<PrescribedPerformance> {
@@ -177,6 +185,7 @@ pub struct Fxafc<O: ExtendedStateObserver = Observer> {
     observer_input: ObserverInput,
     rules: usize,
     pose_filter: Option<crate::PoseFilter>,
+    law_velocity: crate::LawVelocity,
 }
 
 /// Offsets into the FXAFC state vector.
@@ -275,19 +284,32 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
         })
     }
 
+    /// The same controller with the law reading `law_velocity`.
+    pub fn with_law_velocity(self, law_velocity: crate::LawVelocity) -> Self {
+        Fxafc {
+            law_velocity,
+            ..self
+        }
+    }
+
     /// The offset of the pose filter's states.
     fn pose_offset(&self) -> usize {
         WEIGHTS + 3 * self.rules
     }
 
     /// The measurement the law sees: the measured one, or with the pose
-    /// filter's pose in place of the measured pose.
+    /// filter's pose in place of the measured pose, and the observer's
+    /// velocity in place of the measured one (`law_velocity`).
     #[inline]
     pub(crate) fn seen(&self, state: &[f64], measurement: &Measurement) -> Measurement {
-        match self.pose_filter {
+        let mut seen = match self.pose_filter {
             None => *measurement,
             Some(_) => crate::PoseFilter::measurement(&state[self.pose_offset()..], measurement),
+        };
+        if self.law_velocity == crate::LawVelocity::Observer {
+            seen.velocity = Vector3::new(state[XHAT], state[XHAT + 1], state[XHAT + 2]);
         }
+        seen
     }
 
     /// Builds the controller; `funnel = None` gives FXAFC. Checks every
@@ -318,6 +340,7 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
             observer_input,
             rules: basis.rule_count(),
             pose_filter: None,
+            law_velocity: crate::LawVelocity::Measured,
         })
     }
 

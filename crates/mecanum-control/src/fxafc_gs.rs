@@ -231,7 +231,10 @@ impl Configurable for FxafcGs {
             p.saturation.unwrap_or_default(),
         )?;
         Ok(FxafcGs {
-            inner: gs.inner.with_pose_filter(p.pose_filter)?,
+            inner: gs
+                .inner
+                .with_pose_filter(p.pose_filter)?
+                .with_law_velocity(p.law_velocity),
             ..gs
         })
     }

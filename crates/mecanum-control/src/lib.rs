@@ -106,7 +106,7 @@ pub use fuzzy::{FuzzyBasis, MembershipSets};
 pub use fxafc::{FunnelBounds, Fxafc, FxafcEvaluation, FxafcGains, FxafcParameters};
 pub use fxafc_gs::{FxafcGs, FxafcGsEvaluation, SaturationAwareness};
 pub use kinematics::MecanumKinematics;
-pub use observer::{ExtendedStateObserver, Fxeso, LinearEso, Observer, ObserverInput};
+pub use observer::{ExtendedStateObserver, Fxeso, LawVelocity, LinearEso, Observer, ObserverInput};
 pub use params::RobotParameters;
 pub use performance::PrescribedPerformance;
 pub use pose_filter::PoseFilter;

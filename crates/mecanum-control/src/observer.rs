@@ -371,6 +371,30 @@ pub enum ObserverInput {
     Command,
 }
 
+/// Which velocity the control law (31) reads (`law_velocity`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields, rename_all = "snake_case")
+)]
+pub enum LawVelocity {
+    /// The measured velocity, as in the paper (default).
+    #[default]
+    Measured,
+    /// The observer's estimate `xhat` (33): the measured velocity filtered
+    /// through the model and the observer's gains, so velocity noise does
+    /// not reach the law at once (docs/model.md §13).
+    Observer,
+}
+
+impl LawVelocity {
+    /// True for the default, the measured velocity (a table leaves it out).
+    pub fn is_measured(&self) -> bool {
+        *self == LawVelocity::Measured
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -21,7 +21,7 @@
 //! Every variant is a complete scenario, validated like one read from a file.
 
 use mecanum_control::{
-    FxafcParameters, LinearEso, Observer, ObserverInput, PoseFilter, StsmcParameters,
+    FxafcParameters, LawVelocity, LinearEso, Observer, ObserverInput, PoseFilter, StsmcParameters,
 };
 
 use crate::actuator::SaturationMode;
@@ -167,6 +167,18 @@ fn fxafc_g_variants(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
                 &|s| fxafc_g(s).pose_filter = None,
             ),
         },
+        match g.law_velocity {
+            LawVelocity::Measured => of_g(
+                "observer-velocity",
+                "the law reads the observer's velocity xhat".into(),
+                &|s| fxafc_g(s).law_velocity = LawVelocity::Observer,
+            ),
+            LawVelocity::Observer => of_g(
+                "measured-velocity",
+                "the law reads the measured velocity (was the observer's)".into(),
+                &|s| fxafc_g(s).law_velocity = LawVelocity::Measured,
+            ),
+        },
         of_g(
             "direction-preserving",
             "torque vector scaled as a whole at the limit".into(),
@@ -237,6 +249,7 @@ mod tests {
                 "no-transform",
                 "observer-command",
                 "pose-filter",
+                "observer-velocity",
                 "direction-preserving"
             ]
         );
@@ -256,6 +269,7 @@ mod tests {
             g(5).pose_filter.map(|f| f.bandwidth),
             Some(POSE_FILTER_BANDWIDTH)
         );
+        assert_eq!(g(6).law_velocity, LawVelocity::Observer);
     }
 
     #[test]
@@ -266,7 +280,7 @@ mod tests {
         );
         let base = Scenario::load(std::path::Path::new(path)).unwrap();
         let all = ablations(&base).unwrap();
-        let tail: Vec<_> = all[7..].iter().map(|a| (a.name, a.controller)).collect();
+        let tail: Vec<_> = all[8..].iter().map(|a| (a.name, a.controller)).collect();
         assert_eq!(
             tail,
             [
@@ -275,7 +289,7 @@ mod tests {
             ]
         );
         assert!(
-            all[..7]
+            all[..8]
                 .iter()
                 .all(|a| a.controller == ControllerId::FxafcG)
         );

@@ -144,6 +144,7 @@ mod tests {
             observer_input: ObserverInput::Applied,
             fuzzy: None,
             pose_filter: None,
+            law_velocity: Default::default(),
             saturation: None,
         }
     }

@@ -1,10 +1,12 @@
-//! The complementary pose filter of the FXAFC family
-//! (`[controllers.fxafc-g.pose_filter]`): off, nothing changes (the paper's
-//! runs are tested bit for bit elsewhere); on, pose noise no longer reaches
-//! the torques at once, the torques chatter far less under 10 micrometres of
-//! noise, and the noise-free run still keeps the funnel and settles.
+//! What the FXAFC family's law reads in place of the raw measurements: the
+//! complementary pose filter (`[controllers.fxafc-g.pose_filter]`) and the
+//! observer's velocity (`law_velocity = "observer"`). Off, nothing changes
+//! (the paper's runs are tested bit for bit elsewhere); on, the noise of
+//! the channel no longer reaches the torques at once, the torques chatter
+//! far less under 10 micrometres of pose noise, and the noise-free run still
+//! keeps the funnel and settles.
 
-use mecanum_control::{FxafcParameters, PoseFilter};
+use mecanum_control::{FxafcParameters, LawVelocity, PoseFilter};
 use mecanum_sim::bench::shipped;
 use mecanum_sim::noise_gain::noise_gains;
 use mecanum_sim::runner::run_scenario;
@@ -103,5 +105,43 @@ fn a_bad_bandwidth_is_refused_at_its_key() {
     assert!(
         e.contains("controllers.fxafc-g.pose_filter.bandwidth"),
         "{e}"
+    );
+}
+
+#[test]
+fn with_the_observers_velocity_velocity_noise_no_longer_reaches_the_torques_at_once() {
+    let mut s = low_noise();
+    let raw = noise_gains(&s, ControllerId::FxafcG).unwrap();
+    let g: &mut FxafcParameters = s
+        .controllers
+        .get_mut(ControllerId::FxafcG)
+        .and_then(ControllerSpec::parameters_mut)
+        .unwrap();
+    g.law_velocity = LawVelocity::Observer;
+    let observed = noise_gains(&s, ControllerId::FxafcG).unwrap();
+    for axis in 3..6 {
+        assert!(raw[axis].direct > 0.0);
+        assert_eq!(observed[axis].direct, 0.0, "{:?}", observed[axis]);
+    }
+    // The pose channels are untouched at once.
+    assert_eq!(observed[0].direct, raw[0].direct);
+    // And without noise the run keeps the funnel and settles.
+    let nominal = shipped("paper-nominal.toml")
+        .with_overrides([("simulation.dt", toml::Value::Float(1e-3))])
+        .unwrap();
+    let mut nominal = with_filter(nominal, None);
+    let g: &mut FxafcParameters = nominal
+        .controllers
+        .get_mut(ControllerId::FxafcG)
+        .and_then(ControllerSpec::parameters_mut)
+        .unwrap();
+    g.law_velocity = LawVelocity::Observer;
+    let m = run_scenario(&nominal, ControllerId::FxafcG)
+        .unwrap()
+        .metrics
+        .overall;
+    assert!(
+        m.prescribed_funnel_kept && m.settle_time.unwrap() < 7.8,
+        "{m:?}"
     );
 }
