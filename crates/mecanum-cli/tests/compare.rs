@@ -196,4 +196,25 @@ fn check_says_where_measurement_noise_goes_for_each_controller() {
         section.contains("By term, channel x: funnel transform"),
         "{section}"
     );
+    // With --out, the figure too; a second time only with --force.
+    let dir = common::temp_dir("noise-figure");
+    let scenario = root().join("scenarios/paper-disturbed-1khz.toml");
+    let run = |force: bool| {
+        let scenario = scenario.to_str().unwrap();
+        let mut a = vec!["check", scenario, "--out", "figs"];
+        if force {
+            a.push("--force");
+        }
+        mecanum(&a, &dir)
+    };
+    assert!(run(false).status.success());
+    let png = dir.join("figs/disturbed-1khz-noise-gain.png");
+    assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
+    assert_eq!(
+        run(false).status.code(),
+        Some(2),
+        "a second --out into the same directory"
+    );
+    assert!(run(true).status.success());
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -8,10 +8,12 @@
 pub mod compare_figures;
 pub mod figures;
 pub mod names;
+pub mod noise_figures;
 pub mod panel;
 pub mod sweep_figures;
 
 pub use compare_figures::compare_figures;
 pub use figures::{FigureSet, paper_figures, run_figures};
+pub use noise_figures::noise_figure;
 pub use panel::{Panel, PlotError, Series};
 pub use sweep_figures::sweep_figures;

@@ -29,6 +29,12 @@ pub fn compare_figures(scenario: &str) -> [String; 2] {
     ["errors", "torques"].map(|what| format!("{scenario}-{what}"))
 }
 
+/// The noise figure of `mecanum check --out` for one scenario:
+/// `<scenario>-noise-gain`.
+pub fn noise_figure(scenario: &str) -> String {
+    format!("{scenario}-noise-gain")
+}
+
 /// The sweep's figures: the ECDF, and the parameter scatter when the
 /// sweep varies parameters.
 pub const SWEEP_ECDF: &str = "sweep-ecdf";

@@ -849,7 +849,15 @@ fn y_tick(v: f64, log: bool) -> String {
     }
     let x = 10f64.powf(v);
     if (1e-3..1e4).contains(&x) {
-        format_tick(x)
+        // Three significant digits at most: a tick between decades is
+        // 31.6, not 31.623.
+        let digits = (2 - x.log10().floor() as i32).max(0) as usize;
+        let s = format!("{x:.digits$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
     } else {
         format!("{x:.0e}")
     }

@@ -11,6 +11,7 @@
 //! ```text
 //! direct gain        G_c = max_w | tau_w(s, y + h u_c) - tau_w(s, y) | / h
 //! after one sample   S_c = max_w | tau_w(s'_c, y') - tau_w(s', y') | / h
+//! after k samples    the same with the states k samples on ([`impulse`])
 //! ```
 //!
 //! where `tau = M J+ R^T taubar` is the input map (17), `s` the controller's
@@ -136,6 +137,48 @@ pub fn noise_gains(
     scenario: &Scenario,
     id: ControllerId,
 ) -> Result<Vec<ChannelGain>, NoiseGainError> {
+    Channel::ALL
+        .iter()
+        .map(|&channel| {
+            let response = impulse(scenario, id, channel, 2)?;
+            Ok(ChannelGain {
+                channel,
+                step: response.step,
+                direct: response.gains[0].1,
+                after_one_sample: response.gains[1].1,
+                terms: response.terms,
+            })
+        })
+        .collect()
+}
+
+/// The torque's response to one noise sample: the measurement of
+/// `channel` off by `step` at `t0` only, the gain per unit at each sample
+/// after it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImpulseResponse {
+    /// The channel.
+    pub channel: Channel,
+    /// The step `h`.
+    pub step: f64,
+    /// `(t - t0, max_w |tau_w - tau_w,unperturbed| / h)` at each sample,
+    /// from the one with the perturbed measurement (`t - t0 = 0`).
+    pub gains: Vec<(f64, f64)>,
+    /// The direct gain of each term of the law at `t0`.
+    pub terms: Vec<(&'static str, f64)>,
+}
+
+/// The torque's response to one noise sample of `channel` over `samples`
+/// samples (at least 1): the controller runs on the exact measurement of
+/// the reference, once with the sample perturbed and once without, its
+/// states advanced by forward Euler at the sampling period (the plant is
+/// not simulated: the robot stays on the reference).
+pub fn impulse(
+    scenario: &Scenario,
+    id: ControllerId,
+    channel: Channel,
+    samples: usize,
+) -> Result<ImpulseResponse, NoiseGainError> {
     let failed = |message: String| NoiseGainError {
         controller: id,
         message,
@@ -143,16 +186,24 @@ pub fn noise_gains(
     let controller = scenario
         .build_controller(id)
         .map_err(|(key, message)| failed(format!("{key}: {message}")))?;
-    controller.dispatch(Gains { scenario }).map_err(failed)
+    controller
+        .dispatch(Impulse {
+            scenario,
+            channel,
+            samples: samples.max(1),
+        })
+        .map_err(failed)
 }
 
-/// [`noise_gains`] as work on the concrete controller.
-struct Gains<'a> {
+/// [`impulse`] as work on the concrete controller.
+struct Impulse<'a> {
     scenario: &'a Scenario,
+    channel: Channel,
+    samples: usize,
 }
 
-impl WithController for Gains<'_> {
-    type Output = Result<Vec<ChannelGain>, String>;
+impl WithController for Impulse<'_> {
+    type Output = Result<ImpulseResponse, String>;
     fn call<C: Controller>(self, controller: &C) -> Self::Output {
         let s = self.scenario;
         let model = s.robot_model();
@@ -163,69 +214,60 @@ impl WithController for Gains<'_> {
             .map_or(s.simulation.dt, |sampling| sampling.period());
         let on_reference = |t: f64| {
             let r = s.reference.sample(t);
-            (
-                r,
-                Measurement {
-                    pose: r.pose,
-                    velocity: r.velocity,
-                },
-            )
+            let y = Measurement {
+                pose: r.pose,
+                velocity: r.velocity,
+            };
+            (r, y)
         };
         let (r0, y0) = on_reference(t0);
-        let (r1, y1) = on_reference(t0 + period);
         let mut state = vec![0.0; controller.state_dimension()];
         controller
             .initialize(t0, &r0, &y0, &mut state)
             .map_err(|e| e.to_string())?;
-        let evaluate = |t: f64, state: &[f64], r, y: &Measurement| {
-            controller
-                .evaluate(t, state, r, y)
-                .map_err(|e| format!("at t = {t} s: {e}"))
-        };
-        // The torque of a command, and the largest wheel's change per unit.
+        let h = self.channel.sigma(s).unwrap_or(DEFAULT_STEP);
         let torque = |theta: f64, taubar: &Vector3<f64>| model.wheel_torques(theta, taubar);
-        let per_unit = |a: &Vector3<f64>, b: &Vector3<f64>, theta: f64, h: f64| {
-            (torque(theta, a) - torque(theta, b)).amax() / h
-        };
-        let step = |state: &[f64], ev: &C::Evaluation, y: &Measurement| {
-            let mut rates = vec![0.0; state.len()];
-            controller.state_derivative(t0, state, ev, y, &ev.command(), &mut rates);
-            state
-                .iter()
-                .zip(&rates)
-                .map(|(x, d)| x + period * d)
-                .collect::<Vec<f64>>()
-        };
-        let base = evaluate(t0, &state, &r0, &y0)?;
-        let base_next = evaluate(t0 + period, &step(&state, &base, &y0), &r1, &y1)?;
-        let theta0 = y0.pose.z;
-        Channel::ALL
-            .iter()
-            .map(|&channel| {
-                let h = channel.sigma(s).unwrap_or(DEFAULT_STEP);
-                let y = channel.perturbed(&y0, h);
-                let moved = evaluate(t0, &state, &r0, &y)?;
-                let theta = y.pose.z;
-                let direct =
-                    (torque(theta, &moved.command()) - torque(theta0, &base.command())).amax() / h;
-                let next = evaluate(t0 + period, &step(&state, &moved, &y), &r1, &y1)?;
-                let after_one_sample =
-                    per_unit(&next.command(), &base_next.command(), y1.pose.z, h);
-                let terms = moved
+        let (mut base, mut moved) = (state.clone(), state);
+        let mut rates = vec![0.0; base.len()];
+        let mut gains = Vec::with_capacity(self.samples);
+        let mut terms = Vec::new();
+        for k in 0..self.samples {
+            let t = t0 + k as f64 * period;
+            let (r, y) = on_reference(t);
+            let y_moved = if k == 0 {
+                self.channel.perturbed(&y, h)
+            } else {
+                y
+            };
+            let evaluate = |state: &[f64], y: &Measurement| {
+                controller
+                    .evaluate(t, state, &r, y)
+                    .map_err(|e| format!("at t = {t} s: {e}"))
+            };
+            let (a, b) = (evaluate(&moved, &y_moved)?, evaluate(&base, &y)?);
+            let change = torque(y_moved.pose.z, &a.command()) - torque(y.pose.z, &b.command());
+            gains.push((t - t0, change.amax() / h));
+            if k == 0 {
+                terms = a
                     .terms()
                     .iter()
-                    .zip(base.terms().iter())
-                    .map(|((name, a), (_, b))| (name, per_unit(&a, &b, theta0, h)))
+                    .zip(b.terms().iter())
+                    .map(|((name, x), (_, z))| (name, (torque(y.pose.z, &(x - z))).amax() / h))
                     .collect();
-                Ok(ChannelGain {
-                    channel,
-                    step: h,
-                    direct,
-                    after_one_sample,
-                    terms,
-                })
-            })
-            .collect()
+            }
+            for (state, ev, y) in [(&mut moved, &a, &y_moved), (&mut base, &b, &y)] {
+                controller.state_derivative(t, state, ev, y, &ev.command(), &mut rates);
+                for (x, d) in state.iter_mut().zip(&rates) {
+                    *x += period * d;
+                }
+            }
+        }
+        Ok(ImpulseResponse {
+            channel: self.channel,
+            step: h,
+            gains,
+            terms,
+        })
     }
 }
 

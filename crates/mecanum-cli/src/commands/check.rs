@@ -51,6 +51,14 @@ pub struct Args {
     /// Accept a trace file of more than 2 GB, as `run --allow-large` does.
     #[arg(long)]
     pub allow_large: bool,
+    /// Also draw the noise figure (`<scenario>-noise-gain`, PNG and SVG)
+    /// into this directory: how one noise sample moves each controller's
+    /// torques over the next samples.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// With `--out`: replace what an earlier command wrote there.
+    #[arg(long)]
+    pub force: bool,
 }
 
 fn open_unit(name: &str, v: f64) -> Result<f64, CliError> {
@@ -172,6 +180,13 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     }
     out.push_str(&feasibility_report(&scenario));
     out.push_str(&super::noise_report::noise_report(&scenario));
+    if let Some(dir) = &args.out {
+        let figure = super::noise_report::noise_figure(&args.scenario, &scenario, dir, args.force)?;
+        out.push_str(&format!(
+            "\nThe noise figure: {}.png and .svg.\n",
+            figure.display()
+        ));
+    }
     out.push_str("\nQuantities the paper leaves open and what `check` assumes: p and phi of Lemma 1 (default 1/2), sigma_i (its lower bound 1/eta0), varpi of Lemma 5 (lambda_min(Omega2)), Q1 = Q2 = I, and the first Lyapunov equation read in the standard form.\n");
     print!("{}", readable_numbers(&out));
     Ok(())

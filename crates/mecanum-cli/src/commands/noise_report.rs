@@ -2,8 +2,14 @@
 //! small-signal gain from each measurement channel to the wheel torques
 //! ([`mecanum_sim::noise_gain`]), and the term of its law that carries it.
 
+use std::path::{Path, PathBuf};
+
 use mecanum_control::error::Num;
 use mecanum_sim::Scenario;
+use mecanum_sim::noise_gain::{Channel, impulse};
+
+use crate::error::CliError;
+use crate::outputs::{Existing, OutputPlan};
 use mecanum_sim::metric_columns::Style;
 use mecanum_sim::noise_gain::{DEFAULT_STEP, noise_gains};
 
@@ -64,4 +70,35 @@ By term, channel {}: {}.
 /// A gain in three significant digits: `2.80e5`.
 fn gain_cell(v: f64) -> String {
     Style::Scientific(2).format(Some(v))
+}
+
+/// How many samples after a noise sample the figure shows.
+const FIGURE_SAMPLES: usize = 200;
+
+/// Draws `<scenario>-noise-gain` into `dir` (its output plan taken first,
+/// with `force` as the commands' `--force`): the impulse response of the
+/// torques to one noise sample on `x` and on `xdot`, every controller of
+/// the scenario. Returns the figure's stem.
+pub fn noise_figure(
+    file: &Path,
+    scenario: &Scenario,
+    dir: &Path,
+    force: bool,
+) -> Result<PathBuf, CliError> {
+    let name = mecanum_plot::names::noise_figure(&scenario.name);
+    let mut plan = OutputPlan::new(dir);
+    plan.scenario(file, scenario);
+    plan.figure(&name, "the noise figure")?;
+    let _outputs = plan.take(force, Existing::Refuse)?;
+    let mut responses = Vec::new();
+    for channel in [Channel::Pose(0), Channel::Velocity(0)] {
+        for id in scenario.controller_ids() {
+            let r = impulse(scenario, id, channel, FIGURE_SAMPLES)
+                .map_err(|e| CliError::Failed(e.to_string()))?;
+            responses.push((id, r));
+        }
+    }
+    mecanum_plot::noise_figure(&scenario.name, &responses, dir)
+        .map_err(|e| CliError::Failed(e.to_string()))?;
+    Ok(dir.join(name))
 }
