@@ -76,6 +76,20 @@ pub struct StsmcParameters {
     /// Which input the observer is fed (default `applied`).
     #[cfg_attr(feature = "serde", serde(default))]
     pub observer_input: ObserverInput,
+    /// A complementary pose filter in place of the measured pose
+    /// ([`crate::PoseFilter`]; default none).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub pose_filter: Option<crate::PoseFilter>,
+    /// Which velocity the law reads: the measured one (default) or the
+    /// observer's estimate `xhat`.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "crate::LawVelocity::is_measured")
+    )]
+    pub law_velocity: crate::LawVelocity,
 }
 
 impl Configurable for Stsmc {
@@ -85,13 +99,21 @@ impl Configurable for Stsmc {
         p: &StsmcParameters,
         model: &RobotModel,
     ) -> Result<Self, LocatedParameterError> {
-        Stsmc::new(
+        let stsmc = Stsmc::new(
             p.gains,
             p.observer,
             p.observer_input,
             *model,
             Vector4::from(p.nominal_friction),
-        )
+        )?;
+        if let Some(f) = &p.pose_filter {
+            f.validate()?;
+        }
+        Ok(Stsmc {
+            pose_filter: p.pose_filter,
+            law_velocity: p.law_velocity,
+            ..stsmc
+        })
     }
 }
 
@@ -103,6 +125,8 @@ pub struct Stsmc<O: ExtendedStateObserver = Observer> {
     observer_input: ObserverInput,
     model: RobotModel,
     nominal_friction: Vector4<f64>,
+    pose_filter: Option<crate::PoseFilter>,
+    law_velocity: crate::LawVelocity,
 }
 
 /// The paper's nominal friction for STSMC, `D0 = diag(0.3, 0.4, 0.35, 0.45)`
@@ -120,6 +144,12 @@ pub struct StsmcEvaluation {
     pub sliding: Vector3<f64>,
     /// The nominal drift `F0(theta) qdot`.
     pub nominal_drift: Vector3<f64>,
+    /// `xddot_id - lambda edot_i`, the feedforward and the surface's slope.
+    pub feedforward: Vector3<f64>,
+    /// `K1 sig^(1/2)(s_i)`, the super-twisting's proportional part.
+    pub twisting: Vector3<f64>,
+    /// `nu_i`, its integral.
+    pub integral: Vector3<f64>,
 }
 
 impl ControlEvaluation for StsmcEvaluation {
@@ -128,6 +158,17 @@ impl ControlEvaluation for StsmcEvaluation {
     }
     fn disturbance_estimate(&self) -> Vector3<f64> {
         self.disturbance_estimate
+    }
+    /// The five terms of the law: `taubar = (xddot_d - lambda edot) -
+    /// F0 qdot - dhat - K1 sig^(1/2)(s) + nu`.
+    fn terms(&self) -> crate::CommandTerms {
+        crate::CommandTerms::new(&[
+            ("feedforward xddot_d - lambda edot", self.feedforward),
+            ("nominal drift -F0 qdot", -self.nominal_drift),
+            ("observer -dhat", -self.disturbance_estimate),
+            ("super-twisting -K1 sig^(1/2)(s)", -self.twisting),
+            ("integral nu", self.integral),
+        ])
     }
 }
 
@@ -171,7 +212,26 @@ impl<O: ExtendedStateObserver> Stsmc<O> {
             observer_input,
             model,
             nominal_friction,
+            pose_filter: None,
+            law_velocity: crate::LawVelocity::Measured,
         })
+    }
+
+    /// The offset of the pose filter's states (after `[nu | xhat | dhat]`).
+    const POSE: usize = 9;
+
+    /// The measurement the law sees (the pose filter's pose and the
+    /// observer's velocity where chosen).
+    #[inline]
+    fn seen(&self, state: &[f64], measurement: &Measurement) -> Measurement {
+        let mut seen = match self.pose_filter {
+            None => *measurement,
+            Some(_) => crate::PoseFilter::measurement(&state[Self::POSE..], measurement),
+        };
+        if self.law_velocity == crate::LawVelocity::Observer {
+            seen.velocity = Vector3::new(state[XHAT], state[XHAT + 1], state[XHAT + 2]);
+        }
+        seen
     }
 
     /// The gains.
@@ -184,14 +244,15 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
     type Evaluation = StsmcEvaluation;
 
     fn state_dimension(&self) -> usize {
-        9
+        if self.pose_filter.is_some() { 12 } else { 9 }
     }
 
     fn state_entry(&self, index: usize) -> StateEntry {
         let (name, axis) = match index {
             i if i < XHAT => ("nu (super-twisting integral, axis)", i - NU),
             i if i < DHAT => ("xhat (observer velocity, axis)", i - XHAT),
-            i => ("dhat (observer disturbance, axis)", i - DHAT),
+            i if i < Self::POSE => ("dhat (observer disturbance, axis)", i - DHAT),
+            i => ("qhat (pose filter, axis)", i - Self::POSE),
         };
         StateEntry {
             name,
@@ -211,6 +272,9 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
         for i in 0..3 {
             state[XHAT + i] = measurement.velocity[i];
         }
+        if self.pose_filter.is_some() {
+            crate::PoseFilter::initialize(measurement, &mut state[Self::POSE..]);
+        }
         Ok(())
     }
 
@@ -223,6 +287,7 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
         measurement: &Measurement,
     ) -> Result<StsmcEvaluation, ControlError> {
         measurement.check_finite()?;
+        let measurement = &self.seen(state, measurement);
         let g = &self.gains;
         let e = measurement.pose - reference.pose;
         let edot = measurement.velocity - reference.velocity;
@@ -234,16 +299,16 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
         let mut command = Vector3::zeros();
         let mut sliding = Vector3::zeros();
         let mut dhat = Vector3::zeros();
+        let (mut feedforward, mut twisting, mut integral) =
+            (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
         for i in 0..3 {
             let s = edot[i] + g.lambda * e[i];
             sliding[i] = s;
             dhat[i] = state[DHAT + i];
-            command[i] = reference.acceleration[i]
-                - g.lambda * edot[i]
-                - drift[i]
-                - dhat[i]
-                - g.k1 * sign(s) * libm::sqrt(libm::fabs(s))
-                + state[NU + i];
+            feedforward[i] = reference.acceleration[i] - g.lambda * edot[i];
+            twisting[i] = g.k1 * sign(s) * libm::sqrt(libm::fabs(s));
+            integral[i] = state[NU + i];
+            command[i] = feedforward[i] - drift[i] - dhat[i] - twisting[i] + integral[i];
         }
         if !command.iter().all(|c| c.is_finite()) {
             return Err(ControlError::NonFinite {
@@ -255,6 +320,9 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
             disturbance_estimate: dhat,
             sliding,
             nominal_drift: drift,
+            feedforward,
+            twisting,
+            integral,
         })
     }
 
@@ -281,6 +349,9 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
         for i in 0..3 {
             dstate[NU + i] = -self.gains.k2 * sign(ev.sliding[i]);
             (dstate[XHAT + i], dstate[DHAT + i]) = observed[i];
+        }
+        if let Some(f) = &self.pose_filter {
+            f.derivative(&state[Self::POSE..], measurement, &mut dstate[Self::POSE..]);
         }
     }
 }

@@ -299,6 +299,6 @@ mod tests {
         let sum: f64 = g[0].terms.iter().map(|t| t.1).sum();
         assert!(sum >= 0.999 * g[0].direct, "{sum} < {}", g[0].direct);
         assert_eq!(g[0].terms.len(), 5);
-        assert_eq!(s[0].terms.len(), 1);
+        assert_eq!(s[0].terms.len(), 5);
     }
 }

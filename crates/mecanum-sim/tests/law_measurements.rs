@@ -6,9 +6,9 @@
 //! far less under 10 micrometres of pose noise, and the noise-free run still
 //! keeps the funnel and settles.
 
-use mecanum_control::{FxafcParameters, LawVelocity, PoseFilter};
+use mecanum_control::{FxafcParameters, LawVelocity, PoseFilter, StsmcParameters};
 use mecanum_sim::bench::shipped;
-use mecanum_sim::noise_gain::noise_gains;
+use mecanum_sim::noise_gain::{Channel, noise_gains};
 use mecanum_sim::runner::run_scenario;
 use mecanum_sim::{ControllerId, ControllerSpec, Scenario};
 
@@ -144,4 +144,43 @@ fn with_the_observers_velocity_velocity_noise_no_longer_reaches_the_torques_at_o
         m.prescribed_funnel_kept && m.settle_time.unwrap() < 7.8,
         "{m:?}"
     );
+}
+
+#[test]
+fn stsmc_reading_filtered_measurements_chatters_far_less_under_the_shipped_sensor() {
+    let shipped_sensor = shipped("paper-disturbed-1khz.toml")
+        .with_overrides([
+            ("simulation.t_end", toml::Value::Float(30.0)),
+            (
+                "simulation.detail_window",
+                toml::Value::Array(vec![toml::Value::Float(20.0), toml::Value::Float(20.5)]),
+            ),
+        ])
+        .unwrap();
+    let mut observed = shipped_sensor.clone();
+    let p: &mut StsmcParameters = observed
+        .controllers
+        .get_mut(ControllerId::Stsmc)
+        .and_then(ControllerSpec::parameters_mut)
+        .unwrap();
+    p.law_velocity = LawVelocity::Observer;
+    p.pose_filter = FILTER;
+    let gains = noise_gains(&observed, ControllerId::Stsmc).unwrap();
+    // Every channel but the heading leaves the law at once; the heading
+    // still reaches the torques through the input map (17), which the
+    // closed loop evaluates at the measured heading.
+    for g in gains.iter().filter(|g| g.channel != Channel::Pose(2)) {
+        assert_eq!(g.direct, 0.0, "{g:?}");
+    }
+    let run = |s: &Scenario| run_scenario(s, ControllerId::Stsmc).unwrap().metrics;
+    let (raw, better) = (run(&shipped_sensor), run(&observed));
+    let (a, b) = (
+        raw.torque.chattering_tv_rate,
+        better.torque.chattering_tv_rate,
+    );
+    assert!(
+        b < a / 10.0,
+        "TV rate {b} N m/s reading the filters, {a} reading the sensor"
+    );
+    assert!(better.overall.prescribed_funnel_kept);
 }
