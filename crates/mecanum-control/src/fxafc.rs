@@ -165,9 +165,8 @@ impl Configurable for Fxafc {
             p.fuzzy.unwrap_or_default(),
             p.observer,
             p.observer_input,
-        )?
-        .with_pose_filter(p.pose_filter)
-        .map(|c| c.with_law_velocity(p.law_velocity))
+        )
+        .and_then(|c| Ok(c.with_law_inputs(crate::LawInputs::new(p.pose_filter, p.law_velocity)?)))
     }
 
     fn prescribed_funnel(p: &FxafcParameters) -> Option<PrescribedPerformance> {
@@ -184,8 +183,7 @@ pub struct Fxafc<O: ExtendedStateObserver = Observer> {
     observer: O,
     observer_input: ObserverInput,
     rules: usize,
-    pose_filter: Option<crate::PoseFilter>,
-    law_velocity: crate::LawVelocity,
+    inputs: crate::LawInputs,
 }
 
 /// Offsets into the FXAFC state vector.
@@ -268,48 +266,26 @@ impl Fxafc<Observer> {
 }
 
 impl<O: ExtendedStateObserver> Fxafc<O> {
-    /// The same controller with a complementary pose filter in place of the
-    /// measured pose (`None`: the measured pose). Its three states follow
-    /// the fuzzy weights; the rest of the layout is unchanged.
-    pub fn with_pose_filter(
-        self,
-        pose_filter: Option<crate::PoseFilter>,
-    ) -> Result<Self, LocatedParameterError> {
-        if let Some(f) = &pose_filter {
-            f.validate()?;
-        }
-        Ok(Fxafc {
-            pose_filter,
-            ..self
-        })
+    /// The same controller reading `inputs` in place of the raw
+    /// measurements. The pose filter's three states follow the fuzzy
+    /// weights; the rest of the layout is unchanged.
+    pub fn with_law_inputs(self, inputs: crate::LawInputs) -> Self {
+        Fxafc { inputs, ..self }
     }
 
-    /// The same controller with the law reading `law_velocity`.
-    pub fn with_law_velocity(self, law_velocity: crate::LawVelocity) -> Self {
-        Fxafc {
-            law_velocity,
-            ..self
-        }
-    }
-
-    /// The offset of the pose filter's states.
-    fn pose_offset(&self) -> usize {
+    /// The offset of the law inputs' states.
+    fn inputs_offset(&self) -> usize {
         WEIGHTS + 3 * self.rules
     }
 
-    /// The measurement the law sees: the measured one, or with the pose
-    /// filter's pose in place of the measured pose, and the observer's
-    /// velocity in place of the measured one (`law_velocity`).
+    /// The measurement the law sees ([`crate::LawInputs::seen`]).
     #[inline]
     pub(crate) fn seen(&self, state: &[f64], measurement: &Measurement) -> Measurement {
-        let mut seen = match self.pose_filter {
-            None => *measurement,
-            Some(_) => crate::PoseFilter::measurement(&state[self.pose_offset()..], measurement),
-        };
-        if self.law_velocity == crate::LawVelocity::Observer {
-            seen.velocity = Vector3::new(state[XHAT], state[XHAT + 1], state[XHAT + 2]);
-        }
-        seen
+        self.inputs.seen(
+            &state[self.inputs_offset()..],
+            &state[XHAT..XHAT + 3],
+            measurement,
+        )
     }
 
     /// Builds the controller; `funnel = None` gives FXAFC. Checks every
@@ -339,8 +315,7 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
             observer,
             observer_input,
             rules: basis.rule_count(),
-            pose_filter: None,
-            law_velocity: crate::LawVelocity::Measured,
+            inputs: crate::LawInputs::RAW,
         })
     }
 
@@ -497,7 +472,7 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
     type Evaluation = FxafcEvaluation;
 
     fn state_dimension(&self) -> usize {
-        WEIGHTS + 3 * self.rules + if self.pose_filter.is_some() { 3 } else { 0 }
+        WEIGHTS + 3 * self.rules + self.inputs.states()
     }
 
     fn state_entry(&self, index: usize) -> StateEntry {
@@ -509,8 +484,8 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
             i if i < XHAT => axis("alphabar (command filter, axis)", i - FILTER),
             i if i < DHAT => axis("xhat (observer velocity, axis)", i - XHAT),
             i if i < WEIGHTS => axis("dhat (observer disturbance, axis)", i - DHAT),
-            i if i >= self.pose_offset() => {
-                axis("qhat (pose filter, axis)", i - self.pose_offset())
+            i if i >= self.inputs_offset() => {
+                axis(self.inputs.state_name(), i - self.inputs_offset())
             }
             i => StateEntry {
                 name: match (i - WEIGHTS) / self.rules {
@@ -550,9 +525,8 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
             state[FILTER + i] = alpha[i]; // alphabar(0) = alpha(0)
             state[XHAT + i] = measurement.velocity[i]; // xhat(0) = measured velocity
         }
-        if self.pose_filter.is_some() {
-            crate::PoseFilter::initialize(measurement, &mut state[self.pose_offset()..]);
-        }
+        let at = self.inputs_offset();
+        self.inputs.initialize(measurement, &mut state[at..]);
         Ok(())
     }
 
@@ -585,10 +559,9 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
         dstate: &mut [f64],
     ) {
         let g = &self.gains;
-        if let Some(f) = &self.pose_filter {
-            let at = self.pose_offset();
-            f.derivative(&state[at..], measurement, &mut dstate[at..]);
-        }
+        let at = self.inputs_offset();
+        self.inputs
+            .derivative(&state[at..], measurement, &mut dstate[at..]);
         let input = match self.observer_input {
             ObserverInput::Applied => *applied_input,
             ObserverInput::Command => ev.command,

@@ -233,8 +233,7 @@ impl Configurable for FxafcGs {
         Ok(FxafcGs {
             inner: gs
                 .inner
-                .with_pose_filter(p.pose_filter)?
-                .with_law_velocity(p.law_velocity),
+                .with_law_inputs(crate::LawInputs::new(p.pose_filter, p.law_velocity)?),
             ..gs
         })
     }

@@ -106,12 +106,8 @@ impl Configurable for Stsmc {
             *model,
             Vector4::from(p.nominal_friction),
         )?;
-        if let Some(f) = &p.pose_filter {
-            f.validate()?;
-        }
         Ok(Stsmc {
-            pose_filter: p.pose_filter,
-            law_velocity: p.law_velocity,
+            inputs: crate::LawInputs::new(p.pose_filter, p.law_velocity)?,
             ..stsmc
         })
     }
@@ -125,8 +121,7 @@ pub struct Stsmc<O: ExtendedStateObserver = Observer> {
     observer_input: ObserverInput,
     model: RobotModel,
     nominal_friction: Vector4<f64>,
-    pose_filter: Option<crate::PoseFilter>,
-    law_velocity: crate::LawVelocity,
+    inputs: crate::LawInputs,
 }
 
 /// The paper's nominal friction for STSMC, `D0 = diag(0.3, 0.4, 0.35, 0.45)`
@@ -212,26 +207,18 @@ impl<O: ExtendedStateObserver> Stsmc<O> {
             observer_input,
             model,
             nominal_friction,
-            pose_filter: None,
-            law_velocity: crate::LawVelocity::Measured,
+            inputs: crate::LawInputs::RAW,
         })
     }
 
-    /// The offset of the pose filter's states (after `[nu | xhat | dhat]`).
-    const POSE: usize = 9;
+    /// The offset of the law inputs' states (after `[nu | xhat | dhat]`).
+    const INPUTS: usize = 9;
 
-    /// The measurement the law sees (the pose filter's pose and the
-    /// observer's velocity where chosen).
+    /// The measurement the law sees ([`crate::LawInputs::seen`]).
     #[inline]
     fn seen(&self, state: &[f64], measurement: &Measurement) -> Measurement {
-        let mut seen = match self.pose_filter {
-            None => *measurement,
-            Some(_) => crate::PoseFilter::measurement(&state[Self::POSE..], measurement),
-        };
-        if self.law_velocity == crate::LawVelocity::Observer {
-            seen.velocity = Vector3::new(state[XHAT], state[XHAT + 1], state[XHAT + 2]);
-        }
-        seen
+        self.inputs
+            .seen(&state[Self::INPUTS..], &state[XHAT..XHAT + 3], measurement)
     }
 
     /// The gains.
@@ -244,15 +231,15 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
     type Evaluation = StsmcEvaluation;
 
     fn state_dimension(&self) -> usize {
-        if self.pose_filter.is_some() { 12 } else { 9 }
+        Self::INPUTS + self.inputs.states()
     }
 
     fn state_entry(&self, index: usize) -> StateEntry {
         let (name, axis) = match index {
             i if i < XHAT => ("nu (super-twisting integral, axis)", i - NU),
             i if i < DHAT => ("xhat (observer velocity, axis)", i - XHAT),
-            i if i < Self::POSE => ("dhat (observer disturbance, axis)", i - DHAT),
-            i => ("qhat (pose filter, axis)", i - Self::POSE),
+            i if i < Self::INPUTS => ("dhat (observer disturbance, axis)", i - DHAT),
+            i => (self.inputs.state_name(), i - Self::INPUTS),
         };
         StateEntry {
             name,
@@ -272,9 +259,8 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
         for i in 0..3 {
             state[XHAT + i] = measurement.velocity[i];
         }
-        if self.pose_filter.is_some() {
-            crate::PoseFilter::initialize(measurement, &mut state[Self::POSE..]);
-        }
+        self.inputs
+            .initialize(measurement, &mut state[Self::INPUTS..]);
         Ok(())
     }
 
@@ -350,9 +336,11 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
             dstate[NU + i] = -self.gains.k2 * sign(ev.sliding[i]);
             (dstate[XHAT + i], dstate[DHAT + i]) = observed[i];
         }
-        if let Some(f) = &self.pose_filter {
-            f.derivative(&state[Self::POSE..], measurement, &mut dstate[Self::POSE..]);
-        }
+        self.inputs.derivative(
+            &state[Self::INPUTS..],
+            measurement,
+            &mut dstate[Self::INPUTS..],
+        );
     }
 }
 
