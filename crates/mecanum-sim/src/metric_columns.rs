@@ -301,6 +301,10 @@ metric_columns! {
     SatFraction = "sat_fraction", "saturated", Unit::Share, Style::Percent(2),
         headline: true, steady: false, summary: Summary::None,
         |s| finite(s.metrics.torque.sat_fraction);
+    /// Share of the steady-state window's steps with any wheel at the limit.
+    SsSatFraction = "ss_sat_fraction", "ss saturated", Unit::Share, Style::Percent(2),
+        headline: false, steady: true, summary: Summary::Succeeded { absent: f64::NAN },
+        |s| finite(s.metrics.torque.ss_sat_fraction);
     /// Torque variation rate over the steady-state window: `sum_wheels
     /// sum_k |tau(t_{k+1}) - tau(t_k)|` divided by the window's length.
     ChatteringTvRate = "chattering_tv_rate", "TV rate", Unit::TorqueRate, Style::Fixed(3),

@@ -75,6 +75,10 @@ pub struct TorqueMetrics {
     pub max_abs_tau_cmd: f64,
     /// Share of steps with any wheel saturated.
     pub sat_fraction: f64,
+    /// The same share over the steady-state window `t_k >= steady_state_from`
+    /// (0 in a run that never reached it).
+    #[serde(default)]
+    pub ss_sat_fraction: f64,
     /// `sum_wheels sum_{t_k >= t_ss} |tau(t_{k+1}) - tau(t_k)|` / window length, N m/s.
     pub chattering_tv_rate: f64,
     /// `sum_wheels sum_k tau^2 dt`, N^2 m^2 s.
@@ -155,6 +159,7 @@ pub struct MetricsAccumulator {
     max_tau: f64,
     max_tau_cmd: f64,
     saturated: u64,
+    ss_saturated: u64,
     tv: f64,
     previous_torque: Option<[f64; 4]>,
     energy: f64,
@@ -186,6 +191,7 @@ impl MetricsAccumulator {
             max_tau: 0.0,
             max_tau_cmd: 0.0,
             saturated: 0,
+            ss_saturated: 0,
             tv: 0.0,
             previous_torque: None,
             energy: 0.0,
@@ -268,6 +274,9 @@ impl MetricsAccumulator {
         }
         if any_saturated {
             self.saturated += 1;
+            if in_ss {
+                self.ss_saturated += 1;
+            }
         }
         if let Some(prev) = self.previous_torque {
             if self.last_t >= self.steady_state_from {
@@ -322,6 +331,11 @@ impl MetricsAccumulator {
                 max_abs_tau: self.max_tau,
                 max_abs_tau_cmd: self.max_tau_cmd,
                 sat_fraction: self.saturated as f64 / n,
+                ss_sat_fraction: if self.ss_samples > 0 {
+                    self.ss_saturated as f64 / self.ss_samples as f64
+                } else {
+                    0.0
+                },
                 chattering_tv_rate: self.tv / window,
                 energy: self.energy,
             },
@@ -368,6 +382,7 @@ mod tests {
         // Steps from t = 3.0 .. 4.5 onwards each change by 2: 4 changes over a 2 s window.
         assert!((m.torque.chattering_tv_rate - 8.0 / 2.0).abs() < 1e-12);
         assert_eq!(m.torque.sat_fraction, 1.0);
+        assert_eq!(m.torque.ss_sat_fraction, 1.0);
         assert!((m.torque.energy - 10.0 * dt).abs() < 1e-12);
         assert_eq!(m.steps, 10);
     }

@@ -194,6 +194,7 @@ fn quantile_cell(v: Option<f64>, style: Style) -> String {
     match (v, style) {
         (Some(v), Style::Time) => format!("{v:.2}"),
         (None, Style::Time) => "never".into(),
+        (Some(v), Style::Percent(d)) => format!("{:.d$}%", 100.0 * v),
         (Some(v), _) => format!("{v:.2e}"),
         (None, _) => "-".into(),
     }
