@@ -9,7 +9,7 @@ use mecanum_control::{ControlError, ControlEvaluation, Controller as CoreControl
 use mecanum_control::{Measurement, ReferenceSample, RobotModel};
 use mecanum_sim::response::TraceColumns;
 use mecanum_sim::runner::{
-    Job, RunSettings, Sampling, TraceSink, run_scenario_into, simulate_into,
+    Job, RunSettings, Sampling, TraceSink, run_scenario_into, simulate_into, with_columns,
 };
 use mecanum_sim::sensor::SensorSettings;
 use mecanum_sim::{ControllerId, RunFailure, SimulationResponse, TraceSample};
@@ -419,13 +419,6 @@ fn run_callable(
         return Err(e);
     }
     // A Python controller has no funnel of its own.
-    let without_funnel = |mut r: SimulationResponse| {
-        r.columns = TraceColumns::WithoutOwnFunnel;
-        r
-    };
-    let outcome = outcome.map(without_funnel).map_err(|mut f| {
-        f.partial = without_funnel(f.partial);
-        f
-    });
+    let outcome = with_columns(outcome, TraceColumns::WithoutOwnFunnel);
     response_of(py, outcome, limit)
 }

@@ -141,17 +141,25 @@ pub fn run_scenario_into(
         .build_controller(id)
         .expect("scenario validated at load");
     let columns = scenario.trace_columns(id);
-    let with_columns = |mut r: SimulationResponse| {
-        r.columns = columns;
-        r
-    };
-    controller
-        .dispatch(Simulation { job: &job, sink })
-        .map(with_columns)
-        .map_err(|mut failure| {
-            failure.partial = with_columns(failure.partial);
-            failure
-        })
+    with_columns(controller.dispatch(Simulation { job: &job, sink }), columns)
+}
+
+/// `outcome` with its response, finished or partial, naming its trace
+/// `columns` ([`crate::response::TraceColumns`]).
+pub fn with_columns(
+    outcome: Result<SimulationResponse, Box<RunFailure>>,
+    columns: crate::response::TraceColumns,
+) -> Result<SimulationResponse, Box<RunFailure>> {
+    match outcome {
+        Ok(mut r) => {
+            r.columns = columns;
+            Ok(r)
+        }
+        Err(mut failure) => {
+            failure.partial.columns = columns;
+            Err(failure)
+        }
+    }
 }
 
 /// [`simulate_into`] as work on the concrete controller.

@@ -113,27 +113,24 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> Sweep
             let (status, reason) = RunStatus::of_finished(&metrics);
             row(status, reason, Some(metrics))
         }
-        Err(f) => {
-            let (status, t) = stopped_status(&f.error);
-            row(
-                status,
-                Some(f.error.to_string()),
-                Some(figures(&f.partial.metrics, Some(t))),
-            )
-        }
+        Err(f) => row(
+            stopped_status(&f.error),
+            Some(f.error.to_string()),
+            Some(figures(&f.partial.metrics, f.partial.stopped_at)),
+        ),
     }
 }
 
-/// How a run that stopped early ended, and when.
-fn stopped_status(error: &RunError) -> (RunStatus, f64) {
+/// How a run that stopped early ended (when: its partial response's
+/// `stopped_at`).
+fn stopped_status(error: &RunError) -> RunStatus {
     match error {
         RunError::Control {
             source: ControlError::FunnelViolated { .. },
-            t,
             ..
-        } => (RunStatus::FunnelViolated, *t),
-        RunError::Control { t, .. } | RunError::Diverged { t, .. } => (RunStatus::Diverged, *t),
+        } => RunStatus::FunnelViolated,
+        RunError::Control { .. } | RunError::Diverged { .. } => RunStatus::Diverged,
         // Sweeps keep no trace, so nothing is written during a run.
-        RunError::Output { t, .. } | RunError::Cancelled { t, .. } => (RunStatus::Diverged, *t),
+        RunError::Output { .. } | RunError::Cancelled { .. } => RunStatus::Diverged,
     }
 }
