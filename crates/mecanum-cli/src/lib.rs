@@ -40,6 +40,8 @@ pub enum Command {
     Sweep(commands::sweep::Args),
     /// Merge the shard directories of one sweep.
     SweepMerge(commands::sweep_merge::Args),
+    /// Tune a controller's gains over a sweep's samples with CMA-ES (resumable, bounded).
+    Tune(commands::tune::Args),
     /// Validate a scenario without running it and print what the theory says about its gains.
     Check(commands::check::Args),
     /// Print a scenario as it runs: the files it extends merged, the changes applied.
@@ -58,6 +60,7 @@ pub fn execute(command: Command) -> Result<(), CliError> {
         Command::Ablate(args) => commands::ablate::execute(args),
         Command::Sweep(args) => commands::sweep::execute(args),
         Command::SweepMerge(args) => commands::sweep_merge::execute(args),
+        Command::Tune(args) => commands::tune::execute(args),
         Command::Bench(args) => commands::bench::execute(args),
         Command::Check(args) => commands::check::execute(args),
         Command::Show(args) => commands::show::execute(args),

@@ -560,8 +560,12 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
     ) {
         let g = &self.gains;
         let at = self.inputs_offset();
-        self.inputs
-            .derivative(&state[at..], measurement, &mut dstate[at..]);
+        self.inputs.derivative(
+            &state[at..],
+            &state[XHAT..XHAT + 3],
+            measurement,
+            &mut dstate[at..],
+        );
         let input = match self.observer_input {
             ObserverInput::Applied => *applied_input,
             ObserverInput::Command => ev.command,

@@ -76,11 +76,18 @@ impl LawInputs {
         }
     }
 
-    /// Their state derivative into `rates` (nothing without a filter).
+    /// Their state derivative into `rates` (nothing without a filter);
+    /// `observer_velocity` is the observer's `xhat`.
     #[inline]
-    pub fn derivative(&self, filter: &[f64], measured: &Measurement, rates: &mut [f64]) {
+    pub fn derivative(
+        &self,
+        filter: &[f64],
+        observer_velocity: &[f64],
+        measured: &Measurement,
+        rates: &mut [f64],
+    ) {
         if let Some(f) = &self.pose_filter {
-            f.derivative(filter, measured, rates);
+            f.derivative(filter, observer_velocity, measured, rates);
         }
     }
 

@@ -9,6 +9,10 @@
 //! qhat' = v_m + L (q_m - qhat),    qhat(0) = q_m(0)
 //! ```
 //!
+//! With `velocity = "observer"` the filter integrates the observer's
+//! estimate `xhat` (33) in place of `v_m`: velocity noise then reaches the
+//! pose through the observer's filtering as well, not sample by sample.
+//!
 //! so `qhat = L/(s + L) q_m + 1/(s + L) v_m`: pose noise is low-passed at
 //! `L`, velocity noise integrated with a gain of at most `1/L`. With exact
 //! measurements (`v_m = q'`) the error `q - qhat` obeys `eps' = -L eps`
@@ -27,6 +31,7 @@
 
 use nalgebra::Vector3;
 
+use crate::LawVelocity;
 use crate::controller::Measurement;
 use crate::error::{LocatedParameterError, require_positive};
 
@@ -41,6 +46,13 @@ pub struct PoseFilter {
     /// `L`, rad/s: the pose's correction rate (the filter's bandwidth).
     /// Below the sampling rate by a wide margin (`L T << 1`).
     pub bandwidth: f64,
+    /// Which velocity the filter integrates: the measured one (default) or
+    /// the observer's estimate `xhat`.
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "LawVelocity::is_measured")
+    )]
+    pub velocity: LawVelocity,
 }
 
 impl PoseFilter {
@@ -59,11 +71,22 @@ impl PoseFilter {
         }
     }
 
-    /// `qhat'` into `rates` (three entries) from `qhat` (`state`).
+    /// `qhat'` into `rates` (three entries) from `qhat` (`state`);
+    /// `observer_velocity` is the observer's `xhat`.
     #[inline]
-    pub fn derivative(&self, state: &[f64], measured: &Measurement, rates: &mut [f64]) {
+    pub fn derivative(
+        &self,
+        state: &[f64],
+        observer_velocity: &[f64],
+        measured: &Measurement,
+        rates: &mut [f64],
+    ) {
         for i in 0..3 {
-            rates[i] = measured.velocity[i] + self.bandwidth * (measured.pose[i] - state[i]);
+            let velocity = match self.velocity {
+                LawVelocity::Measured => measured.velocity[i],
+                LawVelocity::Observer => observer_velocity[i],
+            };
+            rates[i] = velocity + self.bandwidth * (measured.pose[i] - state[i]);
         }
     }
 

@@ -338,6 +338,7 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
         }
         self.inputs.derivative(
             &state[Self::INPUTS..],
+            &state[XHAT..XHAT + 3],
             measurement,
             &mut dstate[Self::INPUTS..],
         );

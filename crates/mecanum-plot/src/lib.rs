@@ -11,9 +11,11 @@ pub mod names;
 pub mod noise_figures;
 pub mod panel;
 pub mod sweep_figures;
+pub mod tune_figures;
 
 pub use compare_figures::compare_figures;
 pub use figures::{FigureSet, paper_figures, run_figures};
 pub use noise_figures::noise_figure;
 pub use panel::{Panel, PlotError, Series};
 pub use sweep_figures::sweep_figures;
+pub use tune_figures::tune_figure;

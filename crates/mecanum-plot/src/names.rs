@@ -41,3 +41,6 @@ pub const SWEEP_ECDF: &str = "sweep-ecdf";
 
 /// See [`SWEEP_ECDF`].
 pub const SWEEP_PARAMETERS: &str = "sweep-parameters";
+
+/// The figure of `mecanum tune`: the search's convergence.
+pub const TUNE_CONVERGENCE: &str = "tune-convergence";

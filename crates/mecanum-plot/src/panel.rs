@@ -31,6 +31,14 @@ pub struct Series {
 }
 
 impl Series {
+    /// Points drawn as dots, not joined.
+    pub fn dots(label: impl Into<String>, color: RGBColor, points: Vec<(f64, f64)>) -> Self {
+        Series {
+            markers: true,
+            ..Series::line(label, color, 2, points)
+        }
+    }
+
     /// A solid line.
     pub fn line(
         label: impl Into<String>,

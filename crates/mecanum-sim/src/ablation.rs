@@ -8,6 +8,9 @@
 //! | `linear-eso` | FXESO (33) replaced by the linear ESO of `[controllers.stsmc]` (the paper's `beta = 20, 100` if absent) |
 //! | `no-transform` | no funnel: the error transform (20)-(21) off, with `[controllers.fxafc]`'s gains if present (FXAFC) |
 //! | `observer-command` | the observer is fed the unsaturated command instead of the applied torque |
+//! | `pose-filter` | the law reads a complementary-filtered pose ([`POSE_FILTER_BANDWIDTH`]; `no-pose-filter` if the scenario has one) |
+//! | `observer-velocity` | the law reads the observer's velocity `xhat` (`measured-velocity` if the scenario's does) |
+//! | `filtered-inputs` | both, the filter at [`FILTERED_INPUTS_BANDWIDTH`] integrating `xhat`: the deploy configurations' inputs |
 //! | `direction-preserving` | the torque vector is scaled as a whole instead of saturated per wheel |
 //!
 //! A scenario with a `[controllers.fxafc-gs]` table gets two rows more, run
@@ -100,6 +103,10 @@ fn variant(
 /// decay rate.
 pub const POSE_FILTER_BANDWIDTH: f64 = 20.0;
 
+/// The bandwidth of the `filtered-inputs` row's pose filter, rad/s: the
+/// deploy configurations' filter, which integrates the observer's velocity.
+pub const FILTERED_INPUTS_BANDWIDTH: f64 = 2.0;
+
 /// The baseline and FXAFC-G with one part changed at a time.
 fn fxafc_g_variants(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
     let g = fxafc_spec(base, ControllerId::FxafcG).ok_or(AblationError::NoFxafcG)?;
@@ -154,6 +161,7 @@ fn fxafc_g_variants(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
                 format!("complementary pose filter, bandwidth = {POSE_FILTER_BANDWIDTH} rad/s"),
                 &|s| {
                     fxafc_g(s).pose_filter = Some(PoseFilter {
+                        velocity: Default::default(),
                         bandwidth: POSE_FILTER_BANDWIDTH,
                     })
                 },
@@ -179,6 +187,20 @@ fn fxafc_g_variants(base: &Scenario) -> Result<Vec<Ablation>, AblationError> {
                 &|s| fxafc_g(s).law_velocity = LawVelocity::Measured,
             ),
         },
+        of_g(
+            "filtered-inputs",
+            format!(
+                "pose filter of {FILTERED_INPUTS_BANDWIDTH} rad/s integrating xhat, the law reading xhat"
+            ),
+            &|s| {
+                let g = fxafc_g(s);
+                g.pose_filter = Some(PoseFilter {
+                    bandwidth: FILTERED_INPUTS_BANDWIDTH,
+                    velocity: LawVelocity::Observer,
+                });
+                g.law_velocity = LawVelocity::Observer;
+            },
+        ),
         of_g(
             "direction-preserving",
             "torque vector scaled as a whole at the limit".into(),
@@ -250,6 +272,7 @@ mod tests {
                 "observer-command",
                 "pose-filter",
                 "observer-velocity",
+                "filtered-inputs",
                 "direction-preserving"
             ]
         );
@@ -280,7 +303,7 @@ mod tests {
         );
         let base = Scenario::load(std::path::Path::new(path)).unwrap();
         let all = ablations(&base).unwrap();
-        let tail: Vec<_> = all[8..].iter().map(|a| (a.name, a.controller)).collect();
+        let tail: Vec<_> = all[9..].iter().map(|a| (a.name, a.controller)).collect();
         assert_eq!(
             tail,
             [
@@ -289,7 +312,7 @@ mod tests {
             ]
         );
         assert!(
-            all[..8]
+            all[..9]
                 .iter()
                 .all(|a| a.controller == ControllerId::FxafcG)
         );
@@ -298,7 +321,7 @@ mod tests {
         assert!(gs.saturation.is_some());
         gs.saturation = None;
         assert_eq!(
-            fxafc_spec(&all[7].scenario, ControllerId::FxafcG),
+            fxafc_spec(&all[8].scenario, ControllerId::FxafcG),
             Some(&gs)
         );
     }

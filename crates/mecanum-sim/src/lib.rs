@@ -59,4 +59,5 @@ pub mod sweep;
 pub mod table;
 pub mod theory;
 pub mod time_cache;
+pub mod tune;
 pub mod writers;

@@ -325,6 +325,11 @@ metric_columns! {
 }
 
 impl MetricId {
+    /// The column named `name` (`ss_rmse`), if any.
+    pub fn from_name(name: &str) -> Option<MetricId> {
+        METRIC_COLUMNS.iter().find(|c| c.name == name).map(|c| c.id)
+    }
+
     /// Its column.
     pub fn column(self) -> &'static MetricColumn {
         &METRIC_COLUMNS[self as usize]

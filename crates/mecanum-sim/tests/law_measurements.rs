@@ -12,22 +12,30 @@ use mecanum_sim::noise_gain::{Channel, noise_gains};
 use mecanum_sim::runner::run_scenario;
 use mecanum_sim::{ControllerId, ControllerSpec, Scenario};
 
-/// `scenario` with FXAFC-G's pose filter set to `filter`.
-fn with_filter(mut scenario: Scenario, filter: Option<PoseFilter>) -> Scenario {
-    let g: &mut FxafcParameters = scenario
+/// FXAFC-G's table of `scenario`.
+fn fxafc_g(scenario: &mut Scenario) -> &mut FxafcParameters {
+    scenario
         .controllers
         .get_mut(ControllerId::FxafcG)
         .and_then(ControllerSpec::parameters_mut)
-        .unwrap();
+        .unwrap()
+}
+
+/// `scenario` with FXAFC-G's pose filter set to `filter`.
+fn with_filter(mut scenario: Scenario, filter: Option<PoseFilter>) -> Scenario {
+    let g = fxafc_g(&mut scenario);
     g.pose_filter = filter;
     scenario
 }
 
-const FILTER: Option<PoseFilter> = Some(PoseFilter { bandwidth: 20.0 });
+const FILTER: Option<PoseFilter> = Some(PoseFilter {
+    bandwidth: 20.0,
+    velocity: LawVelocity::Measured,
+});
 
-/// The 1 kHz disturbed scenario over 30 s with pose noise 1e-5 and an exact velocity.
-fn low_noise() -> Scenario {
-    let mut s = shipped("paper-disturbed-1khz.toml")
+/// The shipped 1 kHz disturbed scenario over 30 s, the torque window after 20 s.
+fn thirty_seconds() -> Scenario {
+    shipped("paper-disturbed-1khz.toml")
         .with_overrides([
             ("simulation.t_end", toml::Value::Float(30.0)),
             (
@@ -35,7 +43,12 @@ fn low_noise() -> Scenario {
                 toml::Value::Array(vec![toml::Value::Float(20.0), toml::Value::Float(20.5)]),
             ),
         ])
-        .unwrap();
+        .unwrap()
+}
+
+/// The 1 kHz disturbed scenario over 30 s with pose noise 1e-5 and an exact velocity.
+fn low_noise() -> Scenario {
+    let mut s = thirty_seconds();
     let sensor = s.sensor.as_mut().unwrap();
     sensor.pose_noise = [1e-5; 3];
     sensor.velocity_noise = [0.0; 3];
@@ -112,11 +125,7 @@ fn a_bad_bandwidth_is_refused_at_its_key() {
 fn with_the_observers_velocity_velocity_noise_no_longer_reaches_the_torques_at_once() {
     let mut s = low_noise();
     let raw = noise_gains(&s, ControllerId::FxafcG).unwrap();
-    let g: &mut FxafcParameters = s
-        .controllers
-        .get_mut(ControllerId::FxafcG)
-        .and_then(ControllerSpec::parameters_mut)
-        .unwrap();
+    let g = fxafc_g(&mut s);
     g.law_velocity = LawVelocity::Observer;
     let observed = noise_gains(&s, ControllerId::FxafcG).unwrap();
     for axis in 3..6 {
@@ -130,11 +139,7 @@ fn with_the_observers_velocity_velocity_noise_no_longer_reaches_the_torques_at_o
         .with_overrides([("simulation.dt", toml::Value::Float(1e-3))])
         .unwrap();
     let mut nominal = with_filter(nominal, None);
-    let g: &mut FxafcParameters = nominal
-        .controllers
-        .get_mut(ControllerId::FxafcG)
-        .and_then(ControllerSpec::parameters_mut)
-        .unwrap();
+    let g = fxafc_g(&mut nominal);
     g.law_velocity = LawVelocity::Observer;
     let m = run_scenario(&nominal, ControllerId::FxafcG)
         .unwrap()
@@ -148,15 +153,7 @@ fn with_the_observers_velocity_velocity_noise_no_longer_reaches_the_torques_at_o
 
 #[test]
 fn stsmc_reading_filtered_measurements_chatters_far_less_under_the_shipped_sensor() {
-    let shipped_sensor = shipped("paper-disturbed-1khz.toml")
-        .with_overrides([
-            ("simulation.t_end", toml::Value::Float(30.0)),
-            (
-                "simulation.detail_window",
-                toml::Value::Array(vec![toml::Value::Float(20.0), toml::Value::Float(20.5)]),
-            ),
-        ])
-        .unwrap();
+    let shipped_sensor = thirty_seconds();
     let mut observed = shipped_sensor.clone();
     let p: &mut StsmcParameters = observed
         .controllers
@@ -183,4 +180,48 @@ fn stsmc_reading_filtered_measurements_chatters_far_less_under_the_shipped_senso
         "TV rate {b} N m/s reading the filters, {a} reading the sensor"
     );
     assert!(better.overall.prescribed_funnel_kept);
+}
+
+/// The shipped 1 kHz sensor (pose 1 mm, velocity 1 cm/s) over 30 s, FXAFC-G
+/// reading the observer's velocity and a pose filter at 2 rad/s that
+/// integrates `velocity`.
+fn shipped_sensor_with_filter_on(velocity: LawVelocity) -> Scenario {
+    let mut s = thirty_seconds();
+    let g = fxafc_g(&mut s);
+    g.law_velocity = LawVelocity::Observer;
+    g.pose_filter = Some(PoseFilter {
+        bandwidth: 2.0,
+        velocity,
+    });
+    s
+}
+
+#[test]
+fn a_filter_integrating_the_observers_velocity_passes_on_less_velocity_noise() {
+    let measured = shipped_sensor_with_filter_on(LawVelocity::Measured);
+    let observed = shipped_sensor_with_filter_on(LawVelocity::Observer);
+    let (a, b) = (
+        noise_gains(&measured, ControllerId::FxafcG).unwrap(),
+        noise_gains(&observed, ControllerId::FxafcG).unwrap(),
+    );
+    // One velocity noise sample moves the filter's pose by T v at once when
+    // it integrates the measurement; through the observer, a share of it.
+    for axis in 3..6 {
+        assert!(
+            b[axis].after_one_sample < a[axis].after_one_sample / 5.0,
+            "{:?} against {:?}",
+            b[axis],
+            a[axis]
+        );
+    }
+    let run = |s: &Scenario| run_scenario(s, ControllerId::FxafcG).unwrap().metrics;
+    let (before, after) = (run(&measured), run(&observed));
+    assert!(
+        after.torque.chattering_tv_rate < before.torque.chattering_tv_rate / 2.0,
+        "TV rate {} N m/s integrating the observer's velocity, {} the sensor's",
+        after.torque.chattering_tv_rate,
+        before.torque.chattering_tv_rate
+    );
+    assert!(after.overall.prescribed_funnel_kept);
+    assert!(after.torque.ss_sat_fraction < before.torque.ss_sat_fraction);
 }

@@ -13,6 +13,7 @@ pub mod schedule;
 pub mod show;
 pub mod sweep;
 pub mod sweep_merge;
+pub mod tune;
 
 use std::path::{Path, PathBuf};
 

@@ -104,6 +104,54 @@ impl KeyPath {
     }
 }
 
+/// Sets a number at the path, or every entry of an array of numbers there
+/// (a per-axis gain `a_velocity = [100.0, 100.0, 100.0]` tuned as one value),
+/// each by [`set_number`]'s rule.
+pub fn set_number_in_each(
+    path: &KeyPath,
+    table: &mut toml::Table,
+    value: f64,
+) -> Result<(), String> {
+    let slot = path.slot(table)?;
+    if let Value::Array(entries) = slot {
+        if entries.is_empty() || !entries.iter().all(is_number) {
+            return Err("the scenario holds an array there that is not all numbers".into());
+        }
+        for entry in entries.iter_mut() {
+            *entry = number_like(entry, value);
+        }
+        return Ok(());
+    }
+    set_number(path, table, value)
+}
+
+/// The number at the path, or the first entry of an array of numbers there.
+pub fn number_at(path: &KeyPath, table: &toml::Table) -> Option<f64> {
+    let mut probe = table.clone();
+    let slot = path.slot(&mut probe).ok()?;
+    let first = match slot {
+        Value::Array(entries) => entries.first()?,
+        other => other,
+    };
+    match first {
+        Value::Integer(i) => Some(*i as f64),
+        Value::Float(f) => Some(*f),
+        _ => None,
+    }
+}
+
+fn is_number(value: &Value) -> bool {
+    matches!(value, Value::Integer(_) | Value::Float(_))
+}
+
+/// `value` as an integer where `like` is one (rounded), a float otherwise.
+fn number_like(like: &Value, value: f64) -> Value {
+    match like {
+        Value::Integer(_) => Value::Integer(value.round() as i64),
+        _ => Value::Float(value),
+    }
+}
+
 /// Sets a number at the path: an integer if the scenario holds an integer
 /// there (rounded), a float otherwise; refuses to replace a table or array.
 pub fn set_number(path: &KeyPath, table: &mut toml::Table, value: f64) -> Result<(), String> {

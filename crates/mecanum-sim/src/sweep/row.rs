@@ -73,7 +73,7 @@ impl RunStatus {
 /// finite or not defined). In JSON a table keyed by the columns' names, in
 /// their order; a name missing from an older journal reads as None, so a
 /// figure added to the columns needs no migration.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct RowMetrics([Option<f64>; METRIC_COLUMNS.len()]);
 
 impl RowMetrics {

@@ -176,14 +176,29 @@ pub struct Sweep {
 }
 
 /// The sweep file's text, for locating its problems.
-struct Source<'a> {
-    file: String,
-    text: &'a str,
+pub(crate) struct Source<'a> {
+    pub(crate) file: String,
+    pub(crate) text: &'a str,
 }
 
 impl Source<'_> {
+    /// The file's text as `T`; a problem is located at its key, with a
+    /// did-you-mean for a misspelt one.
+    pub(crate) fn parse<T: serde::de::DeserializeOwned>(&self) -> Result<T, ScenarioError> {
+        let (file, text) = (&self.file, self.text);
+        let deserializer = toml::Deserializer::parse(text)
+            .map_err(|e| ScenarioError::at(file, text, "", e.message().to_string(), e.span()))?;
+        serde_path_to_error::deserialize(deserializer).map_err(|e| {
+            let key = e.path().to_string();
+            let inner = e.into_inner();
+            let span = inner.span().or_else(|| key_span(text, &key));
+            let key = if key == "." { String::new() } else { key };
+            ScenarioError::at(file, text, &key, with_suggestion(inner.message()), span)
+        })
+    }
+
     /// A problem at a dotted key of the sweep file.
-    fn locate(&self, key: &str, message: String) -> ScenarioError {
+    pub(crate) fn locate(&self, key: &str, message: String) -> ScenarioError {
         let span = key_span(self.text, key);
         ScenarioError::at(&self.file, self.text, key, message, span)
     }
@@ -210,15 +225,7 @@ impl Sweep {
             file: file.clone(),
             text: &text,
         };
-        let deserializer = toml::Deserializer::parse(&text)
-            .map_err(|e| ScenarioError::at(&file, &text, "", e.message().to_string(), e.span()))?;
-        let spec: SweepFile = serde_path_to_error::deserialize(deserializer).map_err(|e| {
-            let key = e.path().to_string();
-            let inner = e.into_inner();
-            let span = inner.span().or_else(|| key_span(&text, &key));
-            let key = if key == "." { String::new() } else { key };
-            ScenarioError::at(&file, &text, &key, with_suggestion(inner.message()), span)
-        })?;
+        let spec: SweepFile = src.parse()?;
         let controllers = check_controllers(&spec, &src)?;
         if !(1..=MAX_SAMPLES).contains(&spec.samples) {
             return Err(src.locate(

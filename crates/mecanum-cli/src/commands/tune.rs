@@ -1,0 +1,113 @@
+//! `mecanum tune`: gain tuning over a sweep's samples with CMA-ES,
+//! resumable, bounded by evaluations and wall time.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use mecanum_sim::tune::report::{BEST_TOML, TUNE_JSON, TUNE_MD, write_results};
+use mecanum_sim::tune::search::{JOURNAL, MANIFEST};
+use mecanum_sim::tune::{TuneError, TuneOptions, TuneOutcome, Tuning, run_tuning};
+
+use super::changes::ScenarioChanges;
+use crate::error::CliError;
+use crate::outputs::{Existing, OutputPlan};
+
+/// Arguments of `mecanum tune`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Tuning file (TOML), e.g. scenarios/deploy/tune-stsmc.toml.
+    pub tuning: PathBuf,
+    /// Changes to the sweep's base scenario, applied after the sweep file's
+    /// overrides (a resumed tuning must be given the same).
+    #[command(flatten)]
+    pub changes: ScenarioChanges,
+    /// Output directory; a tuning restarted on it resumes where it stopped.
+    #[arg(long, default_value = "tune")]
+    pub out: PathBuf,
+    /// Evaluate at most this many candidates (in place of the file's
+    /// `max_evaluations`); a search resumed with a larger budget goes on.
+    #[arg(long)]
+    pub max_evaluations: Option<u64>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Start over in a directory that holds another tuning or other files.
+    #[arg(long)]
+    pub force: bool,
+    /// Stop after this many generations (to test resuming); run again to finish.
+    #[arg(long, hide = true)]
+    pub stop_after_generations: Option<u64>,
+}
+
+/// Runs the command.
+pub fn execute(args: Args) -> Result<(), CliError> {
+    super::check_threads(args.threads)?;
+    let mut tuning = Tuning::load(&args.tuning, &args.changes.overrides()?)?;
+    match args.max_evaluations {
+        Some(0) => {
+            return Err(CliError::Input(
+                "--max-evaluations must be at least 1".into(),
+            ));
+        }
+        Some(n) => tuning.max_evaluations = n,
+        None => {}
+    }
+    let mut plan = OutputPlan::new(&args.out);
+    plan.input(&args.tuning);
+    plan.input(&tuning.sweep.file);
+    plan.input(&tuning.sweep.scenario_file);
+    for (name, what) in [
+        (MANIFEST, "the tuning's manifest"),
+        (JOURNAL, "the journal of evaluated candidates"),
+        (BEST_TOML, "the best candidate's scenario"),
+        (TUNE_JSON, "every candidate"),
+        (TUNE_MD, "the summary"),
+    ] {
+        plan.file(name, what)?;
+    }
+    plan.figure(mecanum_plot::names::TUNE_CONVERGENCE, "of the search")?;
+    let _outputs = plan.take(args.force, Existing::Resume)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::Failed(format!("cannot start worker threads: {e}")))?;
+    let bar = ProgressBar::new(tuning.max_evaluations).with_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} candidates, {per_sec}, eta {eta}")
+            .expect("static template"),
+    );
+    let progress = |done: u64, _total: u64| bar.set_position(done);
+    let options = TuneOptions {
+        force: args.force,
+        stop_after_generations: args.stop_after_generations,
+        progress: Some(&progress),
+    };
+    let started = Instant::now();
+    let outcome = pool
+        .install(|| run_tuning(&tuning, &args.out, &options))
+        .map_err(|e| match e {
+            TuneError::Directory { .. } | TuneError::Optimiser(_) => CliError::Input(e.to_string()),
+            other => CliError::Failed(other.to_string()),
+        })?;
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    match outcome {
+        TuneOutcome::Stopped { evaluations } => Err(CliError::Failed(format!(
+            "tuning stopped after {evaluations} candidates; run the same command again to resume"
+        ))),
+        TuneOutcome::Complete { results, simulated } => {
+            let summary = write_results(&args.out, &tuning, &results)
+                .map_err(|e| CliError::Failed(e.to_string()))?;
+            mecanum_plot::tune_figure(&args.out, &tuning, &results)
+                .map_err(|e| CliError::Failed(e.to_string()))?;
+            print!("{summary}");
+            println!(
+                "\n{simulated} candidates simulated in {wall:.1} s on {} threads ({} more answered from the journal or repeated); the best scenario is {}",
+                pool.current_num_threads(),
+                results.evaluations.len() as u64 - simulated.min(results.evaluations.len() as u64),
+                args.out.join(BEST_TOML).display()
+            );
+            Ok(())
+        }
+    }
+}

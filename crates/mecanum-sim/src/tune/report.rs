@@ -1,0 +1,197 @@
+//! A finished tuning's files: `best.toml` (a complete scenario that `run`,
+//! `compare` and a sweep take as it is), `tune.json` (every candidate and
+//! its score) and `tune.md` (the best against the start, and the
+//! convergence by generation).
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::tune::TuneError;
+use crate::tune::search::{Evaluation, TuneResults};
+use crate::tune::spec::{Scale, Tuning};
+use crate::writers::{write_atomic, write_json};
+
+/// The best candidate's scenario.
+pub const BEST_TOML: &str = "best.toml";
+/// Every candidate.
+pub const TUNE_JSON: &str = "tune.json";
+/// The summary.
+pub const TUNE_MD: &str = "tune.md";
+
+/// One tuned parameter in `tune.json`.
+#[derive(Serialize)]
+struct ParameterRecord<'a> {
+    key: &'a str,
+    low: f64,
+    high: f64,
+    scale: Scale,
+    start: f64,
+    best: f64,
+}
+
+/// `tune.json`.
+#[derive(Serialize)]
+struct TuneRecord<'a> {
+    tuning: String,
+    description: &'a str,
+    sweep: String,
+    controller: String,
+    samples: u64,
+    seed: u64,
+    fingerprint: &'a str,
+    stopped_by: String,
+    parameters: Vec<ParameterRecord<'a>>,
+    start: &'a Evaluation,
+    best: &'a Evaluation,
+    evaluations: &'a [Evaluation],
+}
+
+/// The scenario of the best candidate, as TOML text with a header saying
+/// where it came from.
+pub fn best_scenario(tuning: &Tuning, results: &TuneResults) -> Result<String, String> {
+    let best = results.best();
+    let table = tuning.candidate_table(&best.values)?;
+    let body = toml::to_string(&table).map_err(|e| e.to_string())?;
+    let mut header = format!(
+        "# Tuned by `mecanum tune {}`: {} on samples 0..{} of {} (seed {}).\n# Objective {:.6e} (start {:.6e}); {} of {} samples ok; feasible: {}.\n",
+        tuning.file.display(),
+        tuning.controller,
+        tuning.samples,
+        tuning.sweep.file.display(),
+        tuning.seed,
+        best.score.objective,
+        results.start().score.objective,
+        (best.score.ok_share * tuning.samples as f64).round(),
+        tuning.samples,
+        best.score.feasible
+    );
+    for (p, v) in tuning.parameters.iter().zip(&best.values) {
+        let _ = writeln!(header, "#   {} = {v} (start {})", p.key, p.start);
+    }
+    Ok(format!("{header}\n{body}"))
+}
+
+/// Writes `best.toml`, `tune.json` and `tune.md`; returns `tune.md`'s text.
+pub fn write_results(
+    dir: &Path,
+    tuning: &Tuning,
+    results: &TuneResults,
+) -> Result<String, TuneError> {
+    let best = results.best();
+    let scenario = best_scenario(tuning, results).map_err(|message| TuneError::Directory {
+        dir: dir.to_path_buf(),
+        message: format!("cannot write {BEST_TOML}: {message}"),
+    })?;
+    write_atomic(&dir.join(BEST_TOML), scenario.as_bytes())?;
+    let record = TuneRecord {
+        tuning: tuning.file.display().to_string(),
+        description: &tuning.description,
+        sweep: tuning.sweep.file.display().to_string(),
+        controller: tuning.controller.to_string(),
+        samples: tuning.samples,
+        seed: tuning.seed,
+        fingerprint: &tuning.fingerprint,
+        stopped_by: results.stopped_by.to_string(),
+        parameters: tuning
+            .parameters
+            .iter()
+            .zip(&best.values)
+            .map(|(p, v)| ParameterRecord {
+                key: &p.key,
+                low: p.low,
+                high: p.high,
+                scale: p.scale,
+                start: p.start,
+                best: *v,
+            })
+            .collect(),
+        start: results.start(),
+        best,
+        evaluations: &results.evaluations,
+    };
+    write_json(&dir.join(TUNE_JSON), &record)?;
+    let markdown = summary_markdown(tuning, results);
+    write_atomic(&dir.join(TUNE_MD), markdown.as_bytes())?;
+    Ok(markdown)
+}
+
+fn number(v: Option<f64>) -> String {
+    v.map_or("-".into(), |v| format!("{v:.4e}"))
+}
+
+/// `tune.md`.
+pub fn summary_markdown(tuning: &Tuning, results: &TuneResults) -> String {
+    let (start, best) = (results.start(), results.best());
+    let mut md = format!(
+        "# Tuning {} on {}\n\n{} candidates ({} generations), stopped by {}. Each candidate ran on samples 0..{} of {} (the same draws for every candidate).\n\n",
+        tuning.controller,
+        tuning.file.display(),
+        results.evaluations.len(),
+        results.evaluations.last().map_or(0, |e| e.generation),
+        results.stopped_by,
+        tuning.samples,
+        tuning.sweep.file.display()
+    );
+    md.push_str("| parameter | start | best | range |\n|---|---|---|---|\n");
+    for (p, v) in tuning.parameters.iter().zip(&best.values) {
+        let scale = match p.scale {
+            Scale::Linear => "linear",
+            Scale::Log => "log",
+        };
+        let _ = writeln!(
+            md,
+            "| `{}` | {} | {v:.6} | [{}, {}] {scale} |",
+            p.key, p.start, p.low, p.high
+        );
+    }
+    md.push_str("\n| figure | start | best |\n|---|---|---|\n");
+    let _ = writeln!(
+        md,
+        "| objective | {:.4e} | {:.4e} |",
+        start.score.objective, best.score.objective
+    );
+    let _ = writeln!(
+        md,
+        "| samples ok | {:.1}% | {:.1}% |",
+        100.0 * start.score.ok_share,
+        100.0 * best.score.ok_share
+    );
+    let _ = writeln!(
+        md,
+        "| feasible | {} | {} |",
+        start.score.feasible, best.score.feasible
+    );
+    for (s, b) in start.score.figures.iter().zip(&best.score.figures) {
+        let bound = s.max.map_or(String::new(), |m| format!(" (at most {m})"));
+        let _ = writeln!(
+            md,
+            "| {} {}{bound} | {} | {} |",
+            s.statistic,
+            s.metric,
+            number(s.value),
+            number(b.value)
+        );
+    }
+    md.push_str("\n## Convergence\n\n| generation | candidates so far | best objective so far | feasible so far |\n|---|---|---|---|\n");
+    let mut so_far = f64::INFINITY;
+    let mut feasible = 0;
+    for (i, e) in results.evaluations.iter().enumerate() {
+        so_far = so_far.min(e.score.objective);
+        feasible += e.score.feasible as usize;
+        let last_of_generation = results
+            .evaluations
+            .get(i + 1)
+            .is_none_or(|n| n.generation != e.generation);
+        if last_of_generation {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {so_far:.4e} | {feasible} |",
+                e.generation,
+                i + 1
+            );
+        }
+    }
+    md
+}
