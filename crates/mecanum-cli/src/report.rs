@@ -226,6 +226,7 @@ mod tests {
             t_end: 1.0,
             metrics: Metrics::default(),
             eta_inf: 0.01,
+            stopped_at: None,
         }
     }
 

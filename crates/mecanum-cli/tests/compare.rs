@@ -218,3 +218,39 @@ fn check_says_where_measurement_noise_goes_for_each_controller() {
     assert!(run(true).status.success());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_stopped_run_has_its_stop_time_in_the_table() {
+    let dir = common::temp_dir("stopped-at");
+    std::fs::write(dir.join("fail.toml"), common::failing_scenario()).unwrap();
+    let o = mecanum(
+        &[
+            "compare",
+            "fail.toml",
+            "--controllers",
+            "fxafc-g,stsmc",
+            "--out",
+            "out",
+        ],
+        &dir,
+    );
+    let said = stderr(&o);
+    let table = std::fs::read_to_string(dir.join("out/compare.md"))
+        .unwrap_or_else(|e| panic!("{e}: {said}"));
+    let rows: Vec<Vec<&str>> = table
+        .lines()
+        .filter(|l| l.starts_with('|'))
+        .map(|l| l.split('|').map(str::trim).collect())
+        .collect();
+    // The last column (a reason's escaped `\|` splits the cells before it).
+    let last = |r: &Vec<&str>| r[r.len() - 2].to_string();
+    assert!(last(&rows[0]).starts_with("stopped at"), "{table}");
+    let cell = |controller: &str| last(rows.iter().find(|r| r.contains(&controller)).unwrap());
+    let t: f64 = cell("fxafc-g")
+        .parse()
+        .unwrap_or_else(|_| panic!("{table}"));
+    assert!((3.0..5.0).contains(&t), "{t}");
+    // The run that reached the horizon has none.
+    assert_eq!(cell("stsmc"), "-");
+    let _ = std::fs::remove_dir_all(&dir);
+}

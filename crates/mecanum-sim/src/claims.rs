@@ -27,6 +27,9 @@ pub struct RunRecord {
     /// relative to it undefined).
     #[serde(skip)]
     pub eta_inf: f64,
+    /// When the run stopped early, s (not in `metrics.json`, like `eta_inf`).
+    #[serde(skip)]
+    pub stopped_at: Option<f64>,
 }
 
 impl RunRecord {
@@ -39,6 +42,7 @@ impl RunRecord {
             t_end: r.t_end,
             metrics: r.metrics,
             eta_inf: r.eta_inf,
+            stopped_at: r.stopped_at,
         }
     }
 
@@ -46,7 +50,7 @@ impl RunRecord {
     pub fn score(&self) -> crate::metric_columns::RunScore<'_> {
         crate::metric_columns::RunScore {
             metrics: &self.metrics,
-            stopped_at: None,
+            stopped_at: self.stopped_at,
             eta_inf: self.eta_inf,
             reference_torque_margin: None,
         }

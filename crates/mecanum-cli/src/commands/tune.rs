@@ -56,7 +56,9 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let mut plan = OutputPlan::new(&args.out);
     plan.input(&args.tuning);
     plan.input(&tuning.sweep.file);
-    plan.input(&tuning.sweep.scenario_file);
+    let base =
+        mecanum_sim::sweep::spec::build_scenario(&tuning.sweep.base).map_err(CliError::Input)?;
+    plan.scenario(&tuning.sweep.scenario_file, &base);
     for (name, what) in [
         (MANIFEST, "the tuning's manifest"),
         (JOURNAL, "the journal of evaluated candidates"),
