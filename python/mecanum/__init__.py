@@ -30,6 +30,7 @@ from ._mecanum import (
     reproduce,
     run,
     sweep,
+    tune,
 )
 
 __all__ = [
@@ -48,6 +49,7 @@ __all__ = [
     "reproduce",
     "run",
     "sweep",
+    "tune",
 ]
 
 

@@ -14,6 +14,7 @@ from ._mecanum import (
     reproduce as reproduce,
     run as run,
     sweep as sweep,
+    tune as tune,
 )
 
 def plot(response: Response, path: Optional[str] = None, window: Optional[float] = 10.0) -> Any: ...

@@ -121,6 +121,15 @@ def run(
     allow_large: bool = False,
 ) -> Response: ...
 def sweep(path: Union[str, PathLike[str]], threads: Optional[int] = None) -> Dict[str, List[Dict[str, Any]]]: ...
+def tune(
+    path: Union[str, PathLike[str]],
+    out: str = "tune",
+    max_evaluations: Optional[int] = None,
+    t_end: Optional[float] = None,
+    dt: Optional[float] = None,
+    threads: Optional[int] = None,
+    force: bool = False,
+) -> Dict[str, Any]: ...
 def reproduce(
     out: str = "results",
     dt: Optional[float] = None,

@@ -1,6 +1,6 @@
 //! The Python package `mecanum` (module `mecanum._mecanum`): the scenario
 //! files, the runner, the controllers and the sweeps of `mecanum-sim`, and
-//! the CLI's `reproduce`, with numpy arrays in and out. The Python layer
+//! the CLI's `reproduce` and `tune`, with numpy arrays in and out. The Python layer
 //! (`python/mecanum/__init__.py`) adds plotting and documentation.
 //!
 //! Runs and sweeps release the GIL; Ctrl-C is checked about every 0.1 s of
@@ -14,6 +14,7 @@ mod response;
 mod run;
 mod scenario;
 mod sweep;
+mod tune;
 
 use pyo3::prelude::*;
 
@@ -30,6 +31,7 @@ fn _mecanum(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce::reproduce, m)?)?;
+    m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
     m.add_function(wrap_pyfunction!(response::metrics_table, m)?)?;
     m.add("CONTROLLERS", mecanum_sim::ControllerId::NAMES.to_vec())?;
     // Each controller's colour in the Rust figures, for matplotlib.

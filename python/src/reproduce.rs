@@ -57,10 +57,16 @@ pub fn reproduce(
         allow_long,
         allow_large,
     };
-    let command = mecanum_cli::Command::Reproduce(args);
-    // The command runs on a thread of its own; this one checks for Ctrl-C
-    // every 0.1 s and, on it, cancels the runs (they stop at their next
-    // trace row, their traces named .partial, no summary written).
+    execute(py, mecanum_cli::Command::Reproduce(args), "reproduce")?;
+    Ok(out)
+}
+
+/// Runs a CLI command on a thread of its own while this one checks for
+/// Ctrl-C every 0.1 s; on it, the runs are cancelled (they stop at their
+/// next trace row: `reproduce`'s traces are named .partial and no summary
+/// is written, `tune` journals no candidate after it) and the interrupt is
+/// raised. `what` names the command if it panicked.
+pub fn execute(py: Python<'_>, command: mecanum_cli::Command, what: &str) -> PyResult<()> {
     let (outcome, interrupted) = py.detach(|| {
         let worker = std::thread::spawn(move || mecanum_cli::execute(command));
         let mut interrupted = None;
@@ -81,12 +87,9 @@ pub fn reproduce(
         return Err(e);
     }
     match outcome {
-        Ok(result) => result.map_err(cli_error)?,
-        Err(_) => {
-            return Err(pyo3::exceptions::PyRuntimeError::new_err(
-                "reproduce panicked",
-            ));
-        }
+        Ok(result) => result.map_err(cli_error),
+        Err(_) => Err(pyo3::exceptions::PyRuntimeError::new_err(format!(
+            "{what} panicked"
+        ))),
     }
-    Ok(out)
 }

@@ -72,3 +72,37 @@ high = 2.0
     summary = json.loads((out / "summary.json").read_text())
     assert result["summary"] == summary["controllers"]
     assert {row["status"] for row in result["rows"]} <= {"ok", "widened", "funnel-violated", "diverged", "invalid"}
+
+
+def test_tune_equals_the_cli_and_resumes_after_ctrl_c(tmp_path, cli):
+    import _thread
+    import threading
+
+    import pytest
+
+    tuning = SCENARIOS / "deploy" / "tune-stsmc.toml"
+    args = ["--max-evaluations", "21", "--t-end", "4"]
+    done = subprocess.run(
+        [str(cli), "tune", str(tuning), *args, "--out", str(tmp_path / "cli")],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    expected = json.loads((tmp_path / "cli" / "tune.json").read_text())
+    got = mecanum.tune(tuning, out=str(tmp_path / "py"), max_evaluations=21, t_end=4.0)
+    # The same candidates, scores and best (the file names the paths it was given).
+    assert got["evaluations"] == expected["evaluations"]
+    assert got["best"] == expected["best"]
+    # Ctrl-C stops a longer search; run again, it resumes from the journal
+    # and ends where an uninterrupted one does.
+    out = tmp_path / "interrupted"
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        mecanum.tune(tuning, out=str(out), max_evaluations=100, t_end=4.0)
+    assert not (out / "tune.json").exists()
+    resumed = mecanum.tune(tuning, out=str(out), max_evaluations=100, t_end=4.0)
+    whole = mecanum.tune(tuning, out=str(tmp_path / "whole"), max_evaluations=100, t_end=4.0)
+    assert resumed["evaluations"] == whole["evaluations"]
+    with pytest.raises(ValueError, match="max_evaluations"):
+        mecanum.tune(tuning, out=str(tmp_path / "bad"), max_evaluations=0)

@@ -15,6 +15,10 @@
 //! count, until the evaluation budget; a wall-time budget stops earlier on a
 //! slower machine.
 //!
+//! Cancellation ([`crate::runner::cancel`], which the Python package
+//! requests on Ctrl-C): no candidate evaluated while it is requested is
+//! journaled, and the search ends with [`TuneError::Cancelled`].
+//!
 //! Resume: every candidate simulated is appended to `tune-journal.jsonl`
 //! (its values' bit patterns and its score) and flushed. Restarted on the
 //! same directory, the search runs again from the seed, and each candidate
@@ -68,6 +72,10 @@ pub enum TuneError {
     /// The optimiser refused its options.
     #[error("the optimiser refused its options: {0}")]
     Optimiser(String),
+    /// Cancelled by the host ([`crate::runner::cancel`]); the candidates
+    /// journaled so far resume.
+    #[error("the tuning was cancelled; run it again on the same directory to resume")]
+    Cancelled,
 }
 
 /// What identifies a tuning's directory.
@@ -237,6 +245,9 @@ pub fn run_tuning(
     };
     let start: Vec<f64> = tuning.parameters.iter().map(|p| p.start).collect();
     search.candidate(&start);
+    if crate::runner::cancel::requested() {
+        return Err(TuneError::Cancelled);
+    }
     let objective = |u: &DVector<f64>| search.objective(u.as_slice());
     let initial: Vec<f64> = tuning.parameters.iter().map(|p| p.unit(p.start)).collect();
     let mut cma = CMAESOptions::new(initial, tuning.initial_step).seed(tuning.seed);
@@ -266,7 +277,11 @@ pub fn run_tuning(
         }
         generations += 1;
         search.generation.store(generations, Ordering::SeqCst);
-        if let Some(end) = cma.next_parallel() {
+        let end = cma.next_parallel();
+        if crate::runner::cancel::requested() {
+            return Err(TuneError::Cancelled);
+        }
+        if let Some(end) = end {
             search.check_journal(&journal_path)?;
             let reasons: Vec<String> = end.reasons.iter().map(|r| format!("{r:?}")).collect();
             break StopReason::Converged(reasons.join(", "));
@@ -344,6 +359,10 @@ impl Search<'_> {
             Some(score) => score,
             None => {
                 let score = evaluate(self.tuning, values);
+                if crate::runner::cancel::requested() {
+                    // Its runs may have stopped early: neither journaled nor counted.
+                    return score;
+                }
                 self.simulated.fetch_add(1, Ordering::SeqCst);
                 self.append(&key, &score);
                 self.known
