@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use crate::errors::cli_error;
 
 /// A float argument that must be finite and > 0.
-fn positive(value: Option<f64>, name: &str) -> PyResult<Option<f64>> {
+pub fn positive(value: Option<f64>, name: &str) -> PyResult<Option<f64>> {
     match value {
         Some(v) if !(v.is_finite() && v > 0.0) => Err(PyValueError::new_err(format!(
             "{name} must be a finite number > 0, got {v}"

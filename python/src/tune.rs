@@ -3,7 +3,7 @@
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use crate::reproduce::execute;
+use crate::reproduce::{execute, positive};
 
 /// Runs `mecanum tune` on the tuning file at `path` into `out` (with the
 /// CLI's options: `max_evaluations`, `t_end`, `dt`, `threads`, `force`) and
@@ -23,12 +23,6 @@ pub fn tune(
     threads: Option<usize>,
     force: bool,
 ) -> PyResult<Py<PyAny>> {
-    let positive = |value: Option<f64>, name: &str| match value {
-        Some(v) if !(v.is_finite() && v > 0.0) => Err(PyValueError::new_err(format!(
-            "{name} must be a finite number > 0, got {v}"
-        ))),
-        other => Ok(other),
-    };
     if max_evaluations == Some(0) {
         return Err(PyValueError::new_err("max_evaluations must be at least 1"));
     }

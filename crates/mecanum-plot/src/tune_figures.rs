@@ -39,24 +39,12 @@ pub fn tune_figure(
             .map(|(i, e)| (i as f64, e.score.objective))
             .collect()
     };
-    let mut best_so_far = Vec::with_capacity(evaluations.len());
-    let mut best_index = Vec::with_capacity(evaluations.len());
-    for (i, e) in evaluations.iter().enumerate() {
-        let improved = best_index
-            .last()
-            .is_none_or(|&b: &usize| e.score.objective < evaluations[b].score.objective);
-        best_index.push(if improved {
-            i
-        } else {
-            *best_index.last().expect("not empty")
-        });
-        best_so_far.push((
-            i as f64,
-            evaluations[*best_index.last().expect("not empty")]
-                .score
-                .objective,
-        ));
-    }
+    let best_index = results.best_so_far();
+    let best_so_far = best_index
+        .iter()
+        .enumerate()
+        .map(|(i, &b)| (i as f64, evaluations[b].score.objective))
+        .collect();
     let mut objective = vec![
         Series::dots(
             "infeasible candidates",

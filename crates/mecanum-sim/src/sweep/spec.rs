@@ -529,7 +529,7 @@ fn nested(outer: &str, inner: &str) -> bool {
 /// True if every draw of the swept key `swept` replaces the override at
 /// `overridden` whole: the same key, or one inside it. (An override of a
 /// whole array with one element swept is kept for the other elements.)
-fn replaced_by_draw(overridden: &str, swept: &str) -> bool {
+pub(crate) fn replaced_by_draw(overridden: &str, swept: &str) -> bool {
     overridden == swept || nested(swept, overridden)
 }
 

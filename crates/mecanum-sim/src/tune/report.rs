@@ -175,10 +175,10 @@ pub fn summary_markdown(tuning: &Tuning, results: &TuneResults) -> String {
         );
     }
     md.push_str("\n## Convergence\n\n| generation | candidates so far | best objective so far | feasible so far |\n|---|---|---|---|\n");
-    let mut so_far = f64::INFINITY;
+    let best_so_far = results.best_so_far();
     let mut feasible = 0;
     for (i, e) in results.evaluations.iter().enumerate() {
-        so_far = so_far.min(e.score.objective);
+        let so_far = results.evaluations[best_so_far[i]].score.objective;
         feasible += e.score.feasible as usize;
         let last_of_generation = results
             .evaluations

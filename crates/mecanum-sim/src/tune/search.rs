@@ -141,6 +141,20 @@ impl TuneResults {
     pub fn start(&self) -> &Evaluation {
         &self.evaluations[0]
     }
+
+    /// For each candidate in order, the index of the best candidate up to
+    /// it (the earliest on a tie).
+    pub fn best_so_far(&self) -> Vec<usize> {
+        let mut best = Vec::with_capacity(self.evaluations.len());
+        for (i, e) in self.evaluations.iter().enumerate() {
+            let kept = best
+                .last()
+                .copied()
+                .filter(|&b: &usize| self.evaluations[b].score.objective <= e.score.objective);
+            best.push(kept.unwrap_or(i));
+        }
+        best
+    }
 }
 
 /// How an invocation ended.
@@ -297,15 +311,19 @@ pub fn run_tuning(
         a.generation
             .cmp(&b.generation)
             .then(a.score.objective.total_cmp(&b.score.objective))
-            .then_with(|| bits(&a.values).cmp(&bits(&b.values)))
+            .then_with(|| {
+                let bits =
+                    |e: &Evaluation| e.values.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                bits(a).cmp(&bits(b))
+            })
     });
+    // `min_by` keeps the first of equal minima: the earliest on a tie.
     let best = (0..evaluations.len())
         .min_by(|&a, &b| {
             evaluations[a]
                 .score
                 .objective
                 .total_cmp(&evaluations[b].score.objective)
-                .then(a.cmp(&b))
         })
         .expect("the start is evaluated");
     Ok(TuneOutcome::Complete {
@@ -502,4 +520,33 @@ fn read_journal(dir: &Path, fingerprint: &str) -> Result<HashMap<Vec<String>, Sc
         write_atomic(&path, whole.as_bytes())?;
     }
     Ok(known)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn evaluation(objective: f64) -> Evaluation {
+        Evaluation {
+            generation: 0,
+            values: vec![objective],
+            score: Score {
+                objective,
+                ok_share: 1.0,
+                feasible: true,
+                figures: Vec::new(),
+                statuses: Default::default(),
+            },
+        }
+    }
+
+    #[test]
+    fn the_best_so_far_keeps_the_earliest_of_equal_objectives() {
+        let results = TuneResults {
+            evaluations: [3.0, 4.0, 2.0, 2.0, 5.0, 1.0].map(evaluation).to_vec(),
+            best: 5,
+            stopped_by: StopReason::EvaluationBudget,
+        };
+        assert_eq!(results.best_so_far(), [0, 0, 2, 2, 2, 5]);
+    }
 }

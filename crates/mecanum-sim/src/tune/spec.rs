@@ -41,7 +41,7 @@ use crate::controllers::ControllerId;
 use crate::metric_columns::{METRIC_NAMES, MetricId};
 use crate::scenario::{ScenarioError, read_input_file};
 use crate::sweep::path::{KeyPath, number_at, set_number_in_each};
-use crate::sweep::spec::{Fnv, Source, Sweep, build_scenario};
+use crate::sweep::spec::{Fnv, Source, Sweep, build_scenario, replaced_by_draw};
 
 /// The tuning file as written.
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
@@ -419,7 +419,7 @@ fn check_parameters(
         if let Some(s) = sweep
             .parameters
             .iter()
-            .find(|s| s.key == p.key || s.key.starts_with(&format!("{}[", p.key)))
+            .find(|s| replaced_by_draw(&p.key, &s.key))
         {
             return Err(src.locate(
                 &at("key"),
