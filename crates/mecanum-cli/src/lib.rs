@@ -48,6 +48,8 @@ pub enum Command {
     Show(commands::show::Args),
     /// Print the performance figures on this machine (controller step, runs, reproduce, sweep, memory).
     Bench(commands::bench::Args),
+    /// Serve the browser page (built by scripts/web) on 127.0.0.1.
+    Web(commands::web::Args),
 }
 
 /// Runs one subcommand.
@@ -64,5 +66,6 @@ pub fn execute(command: Command) -> Result<(), CliError> {
         Command::Bench(args) => commands::bench::execute(args),
         Command::Check(args) => commands::check::execute(args),
         Command::Show(args) => commands::show::execute(args),
+        Command::Web(args) => commands::web::execute(args),
     }
 }

@@ -4,7 +4,7 @@
 //! that reads files, so none of them imports another for these.
 
 use std::ops::Range;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The largest scenario or sweep file read (the parser holds it in memory).
 pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
@@ -105,6 +105,15 @@ pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<String, Scena
     let file = path.display().to_string();
     let cannot =
         |e: std::io::Error| ScenarioError::whole_file(&file, format!("cannot read the file: {e}"));
+    if let Some(text) = in_memory(path) {
+        return match text.len() as u64 > limit {
+            true => Err(ScenarioError::whole_file(
+                &file,
+                format!("the file has more than {limit} bytes; {what} are at most {limit} bytes"),
+            )),
+            false => Ok(text),
+        };
+    }
     if path.is_dir() {
         return Err(ScenarioError::whole_file(
             &file,
@@ -132,6 +141,71 @@ pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<String, Scena
             ),
         )
     })
+}
+
+std::thread_local! {
+    static IN_MEMORY: std::cell::RefCell<Vec<(PathBuf, String)>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Runs `f` with `files` (path, text) read in place of the file system's:
+/// [`read_limited`] (so scenario files, the files they extend and pose
+/// tables) finds a file of this list by its path, `.` and `..` resolved,
+/// before it looks on disk. This is how a page in a browser, which has no
+/// files, reads the shipped scenarios; the list is this thread's and is
+/// dropped when `f` returns.
+///
+/// ```
+/// use mecanum_sim::input::{read_input_file, with_files_in_memory};
+/// let files = [("scenarios/a.toml".to_string(), "x = 1".to_string())];
+/// let text = with_files_in_memory(&files, || read_input_file("scenarios/deploy/../a.toml".as_ref()));
+/// assert_eq!(text.unwrap(), "x = 1");
+/// assert!(read_input_file("scenarios/a.toml".as_ref()).is_err());
+/// ```
+pub fn with_files_in_memory<R>(files: &[(String, String)], f: impl FnOnce() -> R) -> R {
+    let list = files
+        .iter()
+        .map(|(path, text)| (resolve_dots(Path::new(path)), text.clone()))
+        .collect();
+    let before = IN_MEMORY.with(|m| std::mem::replace(&mut *m.borrow_mut(), list));
+    let out = f();
+    IN_MEMORY.with(|m| *m.borrow_mut() = before);
+    out
+}
+
+/// The text of `path` if it is one of [`with_files_in_memory`]'s files.
+fn in_memory(path: &Path) -> Option<String> {
+    let path = resolve_dots(path);
+    IN_MEMORY.with(|m| {
+        m.borrow()
+            .iter()
+            .find(|(p, _)| *p == path)
+            .map(|(_, text)| text.clone())
+    })
+}
+
+/// The path of an in-memory file as [`with_files_in_memory`] keys it (for a
+/// cycle check where `canonicalize` has no file system to ask).
+pub fn in_memory_path(path: &Path) -> Option<PathBuf> {
+    in_memory(path).map(|_| resolve_dots(path))
+}
+
+/// `path` with `.` dropped and `dir/..` taken out, without the file system.
+fn resolve_dots(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for part in path.components() {
+        match part {
+            Component::CurDir => {}
+            Component::ParentDir
+                if matches!(out.components().next_back(), Some(Component::Normal(_))) =>
+            {
+                out.pop();
+            }
+            other => out.push(other),
+        }
+    }
+    out
 }
 
 /// 1-based line and column of a byte offset.

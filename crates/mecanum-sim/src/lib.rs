@@ -59,5 +59,6 @@ pub mod sweep;
 pub mod table;
 pub mod theory;
 pub mod time_cache;
+#[cfg(feature = "tune")]
 pub mod tune;
 pub mod writers;

@@ -126,13 +126,29 @@ pub fn lock_output_directory(dir: &Path) -> Result<DirectoryLock, DirectoryError
         .write(true)
         .open(dir.join(LOCK_FILE))
         .map_err(io)?;
-    match fs4::FileExt::try_lock(&file) {
-        Ok(()) => Ok(DirectoryLock { _file: file }),
-        Err(fs4::TryLockError::WouldBlock) => Err(DirectoryError::InUse {
+    match try_lock(&file) {
+        Ok(true) => Ok(DirectoryLock { _file: file }),
+        Ok(false) => Err(DirectoryError::InUse {
             dir: dir.to_path_buf(),
         }),
-        Err(fs4::TryLockError::Error(e)) => Err(io(e)),
+        Err(e) => Err(io(e)),
     }
+}
+
+/// Takes the lock of `file` without waiting: false if another process holds it.
+#[cfg(not(target_arch = "wasm32"))]
+fn try_lock(file: &std::fs::File) -> std::io::Result<bool> {
+    match fs4::FileExt::try_lock(file) {
+        Ok(()) => Ok(true),
+        Err(fs4::TryLockError::WouldBlock) => Ok(false),
+        Err(fs4::TryLockError::Error(e)) => Err(e),
+    }
+}
+
+/// A browser build has no files to lock (nor to write).
+#[cfg(target_arch = "wasm32")]
+fn try_lock(_: &std::fs::File) -> std::io::Result<bool> {
+    Err(std::io::ErrorKind::Unsupported.into())
 }
 
 /// The record of the files the last command in an output directory may

@@ -14,6 +14,7 @@ pub mod show;
 pub mod sweep;
 pub mod sweep_merge;
 pub mod tune;
+pub mod web;
 
 use std::path::{Path, PathBuf};
 

@@ -3,7 +3,7 @@
 //! a bounded copy in the response), and what a stopped run hands back (with
 //! the diverged state entry named).
 
-use std::time::Instant;
+use web_time::Instant;
 
 use mecanum_control::{ControlError, Controller, PrescribedPerformance};
 

@@ -47,7 +47,10 @@ pub fn read_chain(file: &str, text: &str) -> Result<Vec<Layer>, ScenarioError> {
         let at_extends = |message: String| {
             ScenarioError::at(&file, &text, EXTENDS, message, key_span(&text, EXTENDS))
         };
-        if let Ok(resolved) = std::fs::canonicalize(&file) {
+        if let Some(resolved) = std::fs::canonicalize(&file)
+            .ok()
+            .or_else(|| crate::input::in_memory_path(Path::new(&file)))
+        {
             // The first file is in `seen` before its parent is read, so a
             // file seen again has a child in the chain: the one that names it.
             if let (true, Some(child)) = (seen.contains(&resolved), chain.last()) {
