@@ -303,6 +303,7 @@ function show(runs) {
     getTime: () => state.t,
   });
   needsDraw = true;
+  plotTime = null;
 }
 
 function metricsTable(runs) {
@@ -386,6 +387,7 @@ function setTime(t) {
 let needsDraw = true;
 let lastFrame = null;
 let lastPlotRedraw = 0;
+let plotTime = null;
 function tick(now) {
   if (state.playing && lastFrame !== null) {
     state.t += ((now - lastFrame) / 1000) * state.speed;
@@ -410,11 +412,13 @@ function tick(now) {
     if (f.durations.length < 10000) f.durations.push(ms);
     $("scrub").value = state.t;
     $("time").textContent = `t = ${state.t.toFixed(2)} s`;
-    if (now - lastPlotRedraw > 100) {
-      state.plots.redraw();
-      lastPlotRedraw = now;
-    }
     needsDraw = false;
+  }
+  // The plots' time line follows at most ten times a second.
+  if (plotTime !== state.t && now - lastPlotRedraw > 100) {
+    state.plots.redraw();
+    plotTime = state.t;
+    lastPlotRedraw = now;
   }
   requestAnimationFrame(tick);
 }
@@ -480,6 +484,9 @@ function showError(e) {
     const lines = editor.value.split("\n");
     const start = lines.slice(0, e.line - 1).join("\n").length + (e.line > 1 ? 1 : 0);
     editor.setSelectionRange(start, start + (lines[e.line - 1] ?? "").length);
+    const style = getComputedStyle(editor);
+    const lineHeight = parseFloat(style.lineHeight) || 1.2 * parseFloat(style.fontSize);
+    editor.scrollTop = Math.max(0, (e.line - 4) * lineHeight);
   }
 }
 

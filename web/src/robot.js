@@ -116,7 +116,8 @@ export function drawFrame(ctx, width, height, traces, t, geometry, torqueLimit, 
     lx += 28 + ctx.measureText(label).width;
   }
   ctx.fillStyle = "#000";
-  ctx.fillText("- - reference  o target", lx, 20);
+  ctx.font = "12px sans-serif";
+  ctx.fillText("- - reference   o target (heading)", 12, height - 6);
   ctx.restore();
 }
 

@@ -133,6 +133,7 @@ try {
   check(seen.share > 0.02, `the canvas is drawn (${(100 * seen.share).toFixed(1)} % of its pixels inked)`);
   check(seen.tinted > 20, `at t = 12 s FXAFC-G's chassis (red) is at the trace's pose (${x.toFixed(3)}, ${y.toFixed(3)}) m: ${seen.tinted} red-tinted pixels of 169 around pixel (${seen.px.toFixed(0)}, ${seen.py.toFixed(0)})`);
   await page.screenshot({ path: join(out, "page-run.png"), fullPage: true });
+  await page.screenshot({ path: join(out, "page.png"), clip: { x: 0, y: 0, width: 1400, height: 1000 } });
   await (await page.$("#robot")).screenshot({ path: join(out, "robot.png") });
 
   // Frame time during playback, measured in the page with performance.now().

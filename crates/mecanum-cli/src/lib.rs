@@ -48,6 +48,8 @@ pub enum Command {
     Show(commands::show::Args),
     /// Print the performance figures on this machine (controller step, runs, reproduce, sweep, memory).
     Bench(commands::bench::Args),
+    /// Draw trace CSVs as an animated GIF of the robot seen from above.
+    Animate(commands::animate::Args),
     /// Serve the browser page (built by scripts/web) on 127.0.0.1.
     Web(commands::web::Args),
 }
@@ -66,6 +68,7 @@ pub fn execute(command: Command) -> Result<(), CliError> {
         Command::Bench(args) => commands::bench::execute(args),
         Command::Check(args) => commands::check::execute(args),
         Command::Show(args) => commands::show::execute(args),
+        Command::Animate(args) => commands::animate::execute(args),
         Command::Web(args) => commands::web::execute(args),
     }
 }

@@ -76,7 +76,8 @@ const CONTROLLER_COLORS: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
 ];
 
-pub(crate) fn controller_color(id: ControllerId) -> RGBColor {
+/// The colour of controller `id` in every figure (and the animation).
+pub fn controller_color(id: ControllerId) -> RGBColor {
     CONTROLLER_COLORS[id.index() % CONTROLLER_COLORS.len()]
 }
 

@@ -5,6 +5,7 @@
 //! comparison of controllers, and the figures of a Monte Carlo sweep.
 #![deny(missing_docs)]
 
+pub mod animation;
 pub mod compare_figures;
 pub mod figures;
 pub mod names;

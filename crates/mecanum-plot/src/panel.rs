@@ -129,7 +129,7 @@ pub struct PlotError {
 static FONT: Once = Once::new();
 
 /// Registers DejaVu Sans as "sans-serif", so text renders without system fonts.
-fn register_font() {
+pub(crate) fn register_font() {
     FONT.call_once(|| {
         let _ = plotters::style::register_font(
             "sans-serif",

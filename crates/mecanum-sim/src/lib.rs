@@ -59,6 +59,7 @@ pub mod sweep;
 pub mod table;
 pub mod theory;
 pub mod time_cache;
+pub mod trace_file;
 #[cfg(feature = "tune")]
 pub mod tune;
 pub mod writers;

@@ -1,6 +1,7 @@
 //! One file per subcommand.
 
 pub mod ablate;
+pub mod animate;
 pub mod bench;
 pub mod changes;
 pub mod check;

@@ -100,6 +100,25 @@ impl<'de> Deserialize<'de> for ControllerId {
     }
 }
 
+impl ControllerId {
+    /// The controller a trace file's stem names, `<scenario>-<controller>`
+    /// (`nominal-fxafc-g`), the longest name that fits (`fxafc-gs` before
+    /// `fxafc-g`).
+    ///
+    /// ```
+    /// use mecanum_sim::ControllerId;
+    /// assert_eq!(ControllerId::of_trace_stem("nominal-fxafc-gs"), Some(ControllerId::FxafcGs));
+    /// assert_eq!(ControllerId::of_trace_stem("nominal-fxafc"), Some(ControllerId::Fxafc));
+    /// assert_eq!(ControllerId::of_trace_stem("robot-log"), None);
+    /// ```
+    pub fn of_trace_stem(stem: &str) -> Option<ControllerId> {
+        Self::ALL
+            .into_iter()
+            .filter(|c| stem == c.name() || stem.ends_with(&format!("-{}", c.name())))
+            .max_by_key(|c| c.name().len())
+    }
+}
+
 /// An unknown controller name.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("unknown controller {given:?}; choose {}", ControllerId::choices())]

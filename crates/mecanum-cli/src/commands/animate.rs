@@ -1,0 +1,155 @@
+//! `mecanum animate`: trace CSVs as an animated GIF of the robot seen from
+//! above, the drawing of the browser page (`mecanum_plot::animation`), for
+//! a slide or a README.
+
+use std::path::PathBuf;
+
+use mecanum_plot::animation::{AnimatedRun, AnimationSettings, MAX_FRAMES, animation_gif, frame_times};
+use mecanum_sim::trace_file::{DRAWN_COLUMNS, TraceTable};
+use mecanum_sim::writers::write_atomic;
+use mecanum_sim::{ControllerId, Scenario};
+use plotters::style::RGBColor;
+
+use crate::error::CliError;
+
+/// Arguments of `mecanum animate`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Trace CSVs (of `run`, `compare`, the Python package or the page),
+    /// drawn together; a file named `<scenario>-<controller>.csv` takes the
+    /// controller's colour.
+    #[arg(required = true)]
+    pub traces: Vec<PathBuf>,
+    /// The GIF to write.
+    #[arg(long, default_value = "robot.gif")]
+    pub out: PathBuf,
+    /// The scenario the traces ran, for the chassis, the wheels and the
+    /// torque limit (default: the paper's scenario A).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Frames per second.
+    #[arg(long, default_value_t = 12.0)]
+    pub fps: f64,
+    /// Simulated seconds per second of the GIF.
+    #[arg(long, default_value_t = 2.0)]
+    pub speed: f64,
+    /// Start of the span drawn, s.
+    #[arg(long, default_value_t = 0.0)]
+    pub from: f64,
+    /// End of the span drawn, s (default: the traces' end).
+    #[arg(long)]
+    pub to: Option<f64>,
+    /// Frame width, pixels.
+    #[arg(long, default_value_t = 720)]
+    pub width: u32,
+    /// Frame height, pixels.
+    #[arg(long, default_value_t = 440)]
+    pub height: u32,
+    /// Overwrite the GIF if it exists.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Colours of traces whose file names name no controller.
+const OTHER_COLORS: [RGBColor; 3] = [RGBColor(0, 0, 0), RGBColor(140, 86, 75), RGBColor(227, 119, 194)];
+
+/// Runs the command.
+pub fn execute(args: Args) -> Result<(), CliError> {
+    let bad = |m: String| Err(CliError::Input(m));
+    if !args.out.extension().is_some_and(|e| e.eq_ignore_ascii_case("gif")) {
+        return bad(format!("--out {}: the animation is a GIF; name a .gif file", args.out.display()));
+    }
+    if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 50.0) {
+        return bad(format!("--fps {}: give frames per second in (0, 50]", args.fps));
+    }
+    if !(args.speed.is_finite() && args.speed > 0.0) {
+        return bad(format!("--speed {}: must be a finite number > 0", args.speed));
+    }
+    for (flag, v) in [("--width", args.width), ("--height", args.height)] {
+        if !(200..=2000).contains(&v) {
+            return bad(format!("{flag} {v}: give 200 to 2000 pixels"));
+        }
+    }
+    if args.out.exists() && !args.force {
+        return bad(format!("{} exists; give --force to overwrite it", args.out.display()));
+    }
+    let scenario_path = args
+        .scenario
+        .clone()
+        .unwrap_or_else(|| super::shipped_scenario("paper-nominal.toml"));
+    let scenario = Scenario::load(&scenario_path)?;
+    let mut tables = Vec::with_capacity(args.traces.len());
+    for path in &args.traces {
+        if same_file(path, &args.out) {
+            return bad(format!("{}: the output would overwrite an input", path.display()));
+        }
+        tables.push(TraceTable::read(path, &DRAWN_COLUMNS)?);
+    }
+    let mut others = OTHER_COLORS.iter().cycle();
+    let runs: Vec<AnimatedRun<'_>> = args
+        .traces
+        .iter()
+        .zip(&tables)
+        .map(|(path, trace)| {
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().trim_end_matches(".partial").to_string())
+                .unwrap_or_default();
+            let color = ControllerId::of_trace_stem(&stem)
+                .map(mecanum_plot::figures::controller_color)
+                .unwrap_or_else(|| *others.next().expect("cycles"));
+            AnimatedRun { label: stem, color, trace }
+        })
+        .collect();
+    let end = tables
+        .iter()
+        .filter_map(|t| t.column("t").and_then(|c| c.last().copied()))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let to = args.to.unwrap_or(end);
+    if !(args.from.is_finite() && to.is_finite() && args.from < to) {
+        return bad(format!("--from {} --to {to}: give a span with from < to", args.from));
+    }
+    let robot = scenario.robot;
+    let settings = AnimationSettings {
+        width: args.width,
+        height: args.height,
+        fps: args.fps,
+        speed: args.speed,
+        from: args.from,
+        to,
+        geometry: [robot.half_length, robot.half_width, robot.wheel_radius],
+        torque_limit: scenario.actuator.torque_limit,
+    };
+    let wanted = ((to.min(end) - args.from) * args.fps / args.speed).floor() as usize + 1;
+    if wanted > MAX_FRAMES {
+        return bad(format!(
+            "{wanted} frames ({:.0} s at {}x, {} frames/s); an animation takes at most {MAX_FRAMES}: raise --speed or shorten --from/--to",
+            to.min(end) - args.from,
+            args.speed,
+            args.fps
+        ));
+    }
+    let frames = frame_times(&settings, end).len();
+    let bytes = animation_gif(&runs, &settings, &args.out).map_err(|e| CliError::Failed(e.to_string()))?;
+    if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| CliError::Failed(format!("cannot create {}: {e}", parent.display())))?;
+    }
+    write_atomic(&args.out, &bytes).map_err(|e| CliError::Failed(e.to_string()))?;
+    println!(
+        "wrote {} ({frames} frames, {:.1} s at {} frames/s, {} kB)",
+        args.out.display(),
+        frames as f64 / args.fps,
+        args.fps,
+        bytes.len() / 1000
+    );
+    Ok(())
+}
+
+/// True if `a` and `b` are the same existing file.
+fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}
