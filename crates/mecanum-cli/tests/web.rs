@@ -12,14 +12,22 @@ use common::{assert_refused, command, mecanum, temp_dir};
 /// `GET path` on `address`: the status line, the headers and the body.
 fn get(address: &str, path: &str) -> (String, String, Vec<u8>) {
     let mut stream = TcpStream::connect(address).unwrap();
-    write!(stream, "GET {path} HTTP/1.1\r\nHost: {address}\r\nConnection: keep-alive\r\n\r\n").unwrap();
+    write!(
+        stream,
+        "GET {path} HTTP/1.1\r\nHost: {address}\r\nConnection: keep-alive\r\n\r\n"
+    )
+    .unwrap();
     let mut bytes = Vec::new();
     // The server closes the connection after its answer.
     stream.read_to_end(&mut bytes).unwrap();
     let split = bytes.windows(4).position(|w| w == b"\r\n\r\n").unwrap();
     let head = String::from_utf8_lossy(&bytes[..split]).to_string();
     let (status, headers) = head.split_once("\r\n").unwrap();
-    (status.to_string(), headers.to_string(), bytes[split + 4..].to_vec())
+    (
+        status.to_string(),
+        headers.to_string(),
+        bytes[split + 4..].to_vec(),
+    )
 }
 
 #[test]
@@ -37,7 +45,9 @@ fn the_page_is_served_on_localhost_and_nothing_outside_it() {
         .spawn()
         .unwrap();
     let mut line = String::new();
-    BufReader::new(server.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    BufReader::new(server.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
     let address = line
         .split("http://")
         .nth(1)
@@ -52,9 +62,16 @@ fn the_page_is_served_on_localhost_and_nothing_outside_it() {
     assert_eq!(body, b"<!doctype html><title>t</title>");
     let (status, headers, body) = get(&address, "/assets/m.wasm");
     assert_eq!(status, "HTTP/1.1 200 OK");
-    assert!(headers.contains("Content-Type: application/wasm"), "{headers}");
+    assert!(
+        headers.contains("Content-Type: application/wasm"),
+        "{headers}"
+    );
     assert_eq!(body, b"\0asm");
-    for outside in ["/../secret.txt", "/assets/%2e%2e/%2e%2e/secret.txt", "/missing.js"] {
+    for outside in [
+        "/../secret.txt",
+        "/assets/%2e%2e/%2e%2e/secret.txt",
+        "/missing.js",
+    ] {
         let (status, _, _) = get(&address, outside);
         assert_eq!(status, "HTTP/1.1 404 Not Found", "{outside}");
     }

@@ -122,14 +122,20 @@ pub fn frame_rgb(
     let mut rgb = vec![255u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        draw_frame(&root, runs, t, settings, &View::new(runs, settings)).map_err(|e| e.to_string())?;
+        draw_frame(&root, runs, t, settings, &View::new(runs, settings))
+            .map_err(|e| e.to_string())?;
         root.present().map_err(|e| e.to_string())?;
     }
     Ok(rgb)
 }
 
 /// The pixel of world point `(x, y)` in the frames of `runs`.
-pub fn pixel_of(runs: &[AnimatedRun<'_>], settings: &AnimationSettings, x: f64, y: f64) -> (i32, i32) {
+pub fn pixel_of(
+    runs: &[AnimatedRun<'_>],
+    settings: &AnimationSettings,
+    x: f64,
+    y: f64,
+) -> (i32, i32) {
     View::new(runs, settings).px(x, y)
 }
 
@@ -145,7 +151,12 @@ struct View {
 
 impl View {
     fn new(runs: &[AnimatedRun<'_>], s: &AnimationSettings) -> View {
-        let mut b = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+        let mut b = [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
         for r in runs {
             for (cx, cy) in [("x", "y"), ("x_ref", "y_ref")] {
                 let (Some(xs), Some(ys)) = (r.trace.column(cx), r.trace.column(cy)) else {
@@ -212,20 +223,34 @@ fn draw_frame<'a>(
     let b = view.box_;
     for x in (b[0].ceil() as i64)..=(b[1].floor() as i64) {
         let x = x as f64;
-        root.draw(&PathElement::new(vec![view.px(x, b[2]), view.px(x, b[3])], grid))?;
+        root.draw(&PathElement::new(
+            vec![view.px(x, b[2]), view.px(x, b[3])],
+            grid,
+        ))?;
         let (px, py) = view.px(x, b[2]);
-        root.draw(&Text::new(format!("{x} m"), (px + 2, py - 14), font(11.0).color(&RGBColor(136, 136, 136))))?;
+        root.draw(&Text::new(
+            format!("{x} m"),
+            (px + 2, py - 14),
+            font(11.0).color(&RGBColor(136, 136, 136)),
+        ))?;
     }
     for y in (b[2].ceil() as i64)..=(b[3].floor() as i64) {
         let y = y as f64;
-        root.draw(&PathElement::new(vec![view.px(b[0], y), view.px(b[1], y)], grid))?;
+        root.draw(&PathElement::new(
+            vec![view.px(b[0], y), view.px(b[1], y)],
+            grid,
+        ))?;
     }
     let Some(first) = runs.first() else {
         return Ok(());
     };
     // The reference path, dashed, and the target at t with its heading.
     let column = |r: &AnimatedRun<'_>, name: &str| r.trace.column(name).unwrap_or(&[]).to_vec();
-    let (xr, yr, thr) = (column(first, "x_ref"), column(first, "y_ref"), column(first, "theta_ref"));
+    let (xr, yr, thr) = (
+        column(first, "x_ref"),
+        column(first, "y_ref"),
+        column(first, "theta_ref"),
+    );
     let path: Vec<(i32, i32)> = xr.iter().zip(&yr).map(|(&x, &y)| view.px(x, y)).collect();
     root.draw(&DashedPathElement::new(path, 6, 4, BLACK.stroke_width(1)))?;
     let k = first.trace.row_at(t);
@@ -268,12 +293,23 @@ fn draw_frame<'a>(
         let hw = 0.4 * r;
         for (wheel, (corner, roller)) in WHEEL_LAYOUT.iter().enumerate() {
             let (cx, cy) = (corner[0] * l1, corner[1] * l2);
-            let tyre = polygon(&[(cx - hw, cy - r), (cx + hw, cy - r), (cx + hw, cy + r), (cx - hw, cy + r)]);
+            let tyre = polygon(&[
+                (cx - hw, cy - r),
+                (cx + hw, cy - r),
+                (cx + hw, cy + r),
+                (cx - hw, cy + r),
+            ]);
             root.draw(&Polygon::new(tyre, RGBColor(68, 68, 68).filled()))?;
             for off in [-0.6, 0.0, 0.6] {
                 let ends = polygon(&[
-                    (cx - roller[0] * hw * 0.9, cy + off * r - roller[1] * hw * 0.9),
-                    (cx + roller[0] * hw * 0.9, cy + off * r + roller[1] * hw * 0.9),
+                    (
+                        cx - roller[0] * hw * 0.9,
+                        cy + off * r - roller[1] * hw * 0.9,
+                    ),
+                    (
+                        cx + roller[0] * hw * 0.9,
+                        cy + off * r + roller[1] * hw * 0.9,
+                    ),
                 ]);
                 root.draw(&PathElement::new(ends, WHEELS[wheel].stroke_width(1)))?;
             }
@@ -285,12 +321,19 @@ fn draw_frame<'a>(
     root.draw(&Text::new(format!("t = {t:.2} s"), (12, 6), font(15.0)))?;
     let mut lx = 110;
     for run in runs {
-        root.draw(&Rectangle::new([(lx, 9), (lx + 14, 23)], run.color.filled()))?;
+        root.draw(&Rectangle::new(
+            [(lx, 9), (lx + 14, 23)],
+            run.color.filled(),
+        ))?;
         root.draw(&Text::new(run.label.clone(), (lx + 18, 8), font(13.0)))?;
         lx += 28 + (run.label.len() as i32) * 7;
     }
     let bottom = s.height as i32 - 18;
-    root.draw(&Text::new("- - reference   o target (heading)", (12, bottom), font(12.0)))?;
+    root.draw(&Text::new(
+        "- - reference   o target (heading)",
+        (12, bottom),
+        font(12.0),
+    ))?;
     Ok(())
 }
 
@@ -303,7 +346,10 @@ fn arrow<'a>(root: &Area<'a>, from: (i32, i32), to: (i32, i32), color: RGBColor)
             to.1 - (8.0 * (a + da).sin()).round() as i32,
         )
     };
-    root.draw(&Polygon::new(vec![to, head(-0.4), head(0.4)], color.filled()))?;
+    root.draw(&Polygon::new(
+        vec![to, head(-0.4), head(0.4)],
+        color.filled(),
+    ))?;
     Ok(())
 }
 
@@ -322,28 +368,57 @@ fn bars<'a>(
     root.draw(&Text::new("wheel torques", (x0 + 4, y0 - 20), font.clone()))?;
     let grey = RGBColor(153, 153, 153);
     for yy in [mid - half as i32, mid + half as i32] {
-        root.draw(&DashedPathElement::new(vec![(x0 + 30, yy), (x0 + width as i32, yy)], 4, 3, grey))?;
+        root.draw(&DashedPathElement::new(
+            vec![(x0 + 30, yy), (x0 + width as i32, yy)],
+            4,
+            3,
+            grey,
+        ))?;
     }
     let limit = s.torque_limit;
-    root.draw(&Text::new(format!("+{limit}"), (x0, mid - half as i32 - 8), font.clone()))?;
-    root.draw(&Text::new(format!("-{limit}"), (x0, mid + half as i32 - 8), font.clone()))?;
+    root.draw(&Text::new(
+        format!("+{limit}"),
+        (x0, mid - half as i32 - 8),
+        font.clone(),
+    ))?;
+    root.draw(&Text::new(
+        format!("-{limit}"),
+        (x0, mid + half as i32 - 8),
+        font.clone(),
+    ))?;
     root.draw(&Text::new("0", (x0 + 14, mid - 8), font))?;
     for (j, run) in runs.iter().enumerate() {
         let i = run.trace.row_at(t);
         let bx = x0 + 36 + 64 * j as i32;
         for wheel in 0..4 {
-            let tau = run.trace.column(&format!("tau{}", wheel + 1)).map_or(0.0, |c| c[i]);
+            let tau = run
+                .trace
+                .column(&format!("tau{}", wheel + 1))
+                .map_or(0.0, |c| c[i]);
             let v = (tau / limit).clamp(-1.0, 1.0);
             let v = if v.is_nan() { 0.0 } else { v };
-            let top = if v >= 0.0 { mid - (v * half) as i32 } else { mid };
+            let top = if v >= 0.0 {
+                mid - (v * half) as i32
+            } else {
+                mid
+            };
             let height = ((v.abs() * half) as i32).max(1);
             let left = bx + 13 * wheel as i32;
-            root.draw(&Rectangle::new([(left, top), (left + 10, top + height)], WHEELS[wheel].filled()))?;
+            root.draw(&Rectangle::new(
+                [(left, top), (left + 10, top + height)],
+                WHEELS[wheel].filled(),
+            ))?;
         }
         let strip = mid + half as i32 + 8;
-        root.draw(&Rectangle::new([(bx, strip), (bx + 49, strip + 4)], run.color.filled()))?;
+        root.draw(&Rectangle::new(
+            [(bx, strip), (bx + 49, strip + 4)],
+            run.color.filled(),
+        ))?;
     }
-    root.draw(&PathElement::new(vec![(x0 + 30, mid), (x0 + width as i32, mid)], BLACK))?;
+    root.draw(&PathElement::new(
+        vec![(x0 + 30, mid), (x0 + width as i32, mid)],
+        BLACK,
+    ))?;
     Ok(())
 }
 
@@ -374,7 +449,11 @@ mod tests {
     fn the_robot_is_drawn_where_the_trace_puts_it() {
         let trace = straight_run();
         let red = RGBColor(214, 39, 40);
-        let runs = [AnimatedRun { label: "test-fxafc-g".into(), color: red, trace: &trace }];
+        let runs = [AnimatedRun {
+            label: "test-fxafc-g".into(),
+            color: red,
+            trace: &trace,
+        }];
         let settings = AnimationSettings {
             width: 400,
             height: 300,

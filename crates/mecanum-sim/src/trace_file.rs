@@ -9,7 +9,17 @@ use crate::input::{ScenarioError, quoted, repeated_column};
 
 /// The columns a trace needs to be drawn: time, pose, reference, wheel torques.
 pub const DRAWN_COLUMNS: [&str; 11] = [
-    "t", "x", "y", "theta", "x_ref", "y_ref", "theta_ref", "tau1", "tau2", "tau3", "tau4",
+    "t",
+    "x",
+    "y",
+    "theta",
+    "x_ref",
+    "y_ref",
+    "theta_ref",
+    "tau1",
+    "tau2",
+    "tau3",
+    "tau4",
 ];
 
 /// The largest trace file read: 2 GB, the largest a run writes unasked
@@ -72,7 +82,11 @@ impl TraceTable {
             let record = record.map_err(|e| at(format!("{e}")))?;
             for (j, cell) in record.iter().enumerate() {
                 let value: f64 = cell.trim().parse().map_err(|_| {
-                    at(format!("column {}: {} is not a number", names[j], quoted(cell)))
+                    at(format!(
+                        "column {}: {} is not a number",
+                        names[j],
+                        quoted(cell)
+                    ))
                 })?;
                 columns[j].push(value);
             }
@@ -125,7 +139,10 @@ mod tests {
         let path = write("bad.csv", "t,x\n0,1\n0.5,oops\n");
         let e = TraceTable::read(&path, &["t"]).unwrap_err();
         assert_eq!(e.line, 3);
-        assert!(e.to_string().contains("column x: \"oops\" is not a number"), "{e}");
+        assert!(
+            e.to_string().contains("column x: \"oops\" is not a number"),
+            "{e}"
+        );
 
         let path = write("missing.csv", "t,x\n0,1\n");
         let e = TraceTable::read(&path, &DRAWN_COLUMNS).unwrap_err();

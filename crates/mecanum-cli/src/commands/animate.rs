@@ -4,7 +4,9 @@
 
 use std::path::PathBuf;
 
-use mecanum_plot::animation::{AnimatedRun, AnimationSettings, MAX_FRAMES, animation_gif, frame_times};
+use mecanum_plot::animation::{
+    AnimatedRun, AnimationSettings, MAX_FRAMES, animation_gif, frame_times,
+};
 use mecanum_sim::trace_file::{DRAWN_COLUMNS, TraceTable};
 use mecanum_sim::writers::write_atomic;
 use mecanum_sim::{ControllerId, Scenario};
@@ -51,19 +53,36 @@ pub struct Args {
 }
 
 /// Colours of traces whose file names name no controller.
-const OTHER_COLORS: [RGBColor; 3] = [RGBColor(0, 0, 0), RGBColor(140, 86, 75), RGBColor(227, 119, 194)];
+const OTHER_COLORS: [RGBColor; 3] = [
+    RGBColor(0, 0, 0),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+];
 
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
     let bad = |m: String| Err(CliError::Input(m));
-    if !args.out.extension().is_some_and(|e| e.eq_ignore_ascii_case("gif")) {
-        return bad(format!("--out {}: the animation is a GIF; name a .gif file", args.out.display()));
+    if !args
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gif"))
+    {
+        return bad(format!(
+            "--out {}: the animation is a GIF; name a .gif file",
+            args.out.display()
+        ));
     }
     if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 50.0) {
-        return bad(format!("--fps {}: give frames per second in (0, 50]", args.fps));
+        return bad(format!(
+            "--fps {}: give frames per second in (0, 50]",
+            args.fps
+        ));
     }
     if !(args.speed.is_finite() && args.speed > 0.0) {
-        return bad(format!("--speed {}: must be a finite number > 0", args.speed));
+        return bad(format!(
+            "--speed {}: must be a finite number > 0",
+            args.speed
+        ));
     }
     for (flag, v) in [("--width", args.width), ("--height", args.height)] {
         if !(200..=2000).contains(&v) {
@@ -71,7 +90,10 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         }
     }
     if args.out.exists() && !args.force {
-        return bad(format!("{} exists; give --force to overwrite it", args.out.display()));
+        return bad(format!(
+            "{} exists; give --force to overwrite it",
+            args.out.display()
+        ));
     }
     let scenario_path = args
         .scenario
@@ -81,7 +103,10 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let mut tables = Vec::with_capacity(args.traces.len());
     for path in &args.traces {
         if same_file(path, &args.out) {
-            return bad(format!("{}: the output would overwrite an input", path.display()));
+            return bad(format!(
+                "{}: the output would overwrite an input",
+                path.display()
+            ));
         }
         tables.push(TraceTable::read(path, &DRAWN_COLUMNS)?);
     }
@@ -98,7 +123,11 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             let color = ControllerId::of_trace_stem(&stem)
                 .map(mecanum_plot::figures::controller_color)
                 .unwrap_or_else(|| *others.next().expect("cycles"));
-            AnimatedRun { label: stem, color, trace }
+            AnimatedRun {
+                label: stem,
+                color,
+                trace,
+            }
         })
         .collect();
     let end = tables
@@ -107,7 +136,10 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         .fold(f64::NEG_INFINITY, f64::max);
     let to = args.to.unwrap_or(end);
     if !(args.from.is_finite() && to.is_finite() && args.from < to) {
-        return bad(format!("--from {} --to {to}: give a span with from < to", args.from));
+        return bad(format!(
+            "--from {} --to {to}: give a span with from < to",
+            args.from
+        ));
     }
     let robot = scenario.robot;
     let settings = AnimationSettings {
@@ -130,7 +162,8 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         ));
     }
     let frames = frame_times(&settings, end).len();
-    let bytes = animation_gif(&runs, &settings, &args.out).map_err(|e| CliError::Failed(e.to_string()))?;
+    let bytes =
+        animation_gif(&runs, &settings, &args.out).map_err(|e| CliError::Failed(e.to_string()))?;
     if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent)
             .map_err(|e| CliError::Failed(format!("cannot create {}: {e}", parent.display())))?;
