@@ -38,6 +38,7 @@ window.mecanum = {
   ready: false,
   state,
   results: {},
+  timings: {}, // controller -> the run times in ms, one per run
   frames: state.frames,
   /** The canvas pixel of world point (x, y) in the current view. */
   toPixel: (x, y) => {
@@ -273,7 +274,10 @@ function finished(results) {
       ms: r.ms,
     };
   });
-  for (const r of state.runs) window.mecanum.results[r.controller] = { metricsJson: r.metricsJson, ms: r.ms, stopped: r.stopped, csv: r.csv };
+  for (const r of state.runs) {
+    window.mecanum.results[r.controller] = { metricsJson: r.metricsJson, ms: r.ms, stopped: r.stopped, csv: r.csv };
+    (window.mecanum.timings[r.controller] ??= []).push(r.ms);
+  }
   status(
     results.map((r) => `${r.controller} ${r.ms.toFixed(0)} ms`).join(", ") +
       (stopped.length ? `; stopped early: ${stopped.map((r) => `${r.controller}: ${r.stopped}`).join("; ")}` : ""),

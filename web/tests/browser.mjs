@@ -42,10 +42,16 @@ const scenario = "scenarios/paper-nominal.toml";
 const cli = {};
 for (const controller of ["fxafc-g", "stsmc"]) {
   const dir = join(out, `cli-${controller}`);
-  const r = spawnSync(bin, ["run", scenario, "--controller", controller, "--t-end", "30", "--dt", "1e-3", "--out", dir], { cwd: root, encoding: "utf8" });
-  if (r.status !== 0) throw new Error(`mecanum run failed: ${r.stderr}`);
-  const metricsJson = readFileSync(join(dir, "metrics.json"), "utf8");
-  cli[controller] = { dir, metricsJson, wall: JSON.parse(metricsJson).runs[0].wall_time_s, csv: join(dir, `nominal-${controller}.csv`) };
+  // Three runs, for the native run time's minimum.
+  let wall = Infinity;
+  let metricsJson = "";
+  for (let n = 0; n < 3; n++) {
+    const r = spawnSync(bin, ["run", scenario, "--controller", controller, "--t-end", "30", "--dt", "1e-3", "--out", dir, "--force"], { cwd: root, encoding: "utf8" });
+    if (r.status !== 0) throw new Error(`mecanum run failed: ${r.stderr}`);
+    metricsJson = readFileSync(join(dir, "metrics.json"), "utf8");
+    wall = Math.min(wall, JSON.parse(metricsJson).runs[0].wall_time_s);
+  }
+  cli[controller] = { dir, metricsJson, wall, csv: join(dir, `nominal-${controller}.csv`) };
 }
 
 // `mecanum web` on a free port.
@@ -93,14 +99,21 @@ try {
   check(JSON.stringify(selected) === JSON.stringify(["fxafc-g", "stsmc"]), `FXAFC-G and STSMC are chosen (${selected})`);
   await page.click("#run");
   await page.waitForFunction(() => window.mecanum.runFinished === true && window.mecanum.runs >= 1, null, { timeout: 60000 });
+  // Twice more, for the run time's minimum over three runs.
+  for (let n = 2; n <= 3; n++) {
+    await page.click("#run");
+    await page.waitForFunction((n) => window.mecanum.runFinished === true && window.mecanum.runs >= n, n, { timeout: 60000 });
+  }
   const results = await page.evaluate(() => window.mecanum.results);
+  const timings = await page.evaluate(() => window.mecanum.timings);
   for (const c of ["fxafc-g", "stsmc"]) {
     const same = untimed(results[c].metricsJson) === untimed(cli[c].metricsJson);
     check(same, `${c}: the page's metrics.json equals the CLI's to the last bit (wall time aside)`);
     if (!same) writeFileSync(join(out, `page-${c}-metrics.json`), results[c].metricsJson);
     const csvSame = results[c].csv === readFileSync(cli[c].csv, "utf8");
     check(csvSame, `${c}: the page's trace CSV equals the CLI's byte for byte`);
-    console.log(`target: ${c} 30 s at dt = 1e-3 in the page ${results[c].ms.toFixed(0)} ms (<= ${c === "stsmc" ? 300 : 1500} ms); native ${(cli[c].wall * 1000).toFixed(0)} ms; ratio ${(results[c].ms / (cli[c].wall * 1000)).toFixed(2)}`);
+    const best = Math.min(...timings[c]);
+    console.log(`target: ${c} 30 s at dt = 1e-3 in the page ${best.toFixed(0)} ms, the fastest of ${timings[c].map((t) => t.toFixed(0)).join(", ")} (<= ${c === "stsmc" ? 300 : 1500} ms); native ${(cli[c].wall * 1000).toFixed(0)} ms; ratio ${(best / (cli[c].wall * 1000)).toFixed(2)}`);
   }
 
   // The canvas: the robot where the trace says at t = 12 s.
@@ -166,8 +179,8 @@ try {
   await page.waitForFunction((n) => window.mecanum.runs > n && window.mecanum.runFinished, runs, { timeout: 60000 });
   const after = await page.evaluate(() => window.mecanum.results.stsmc.metricsJson);
   const command = await page.textContent("#cli-command");
-  check(after !== before, `moving the k1 slider reran STSMC and changed its metrics (${command})`);
   const k1 = command.match(/controllers\.stsmc\.gains\.k1=([^']+)'/)?.[1];
+  check(after !== before, `moving the k1 slider (2 -> ${k1}) reran STSMC and changed its metrics`);
   const rerun = spawnSync(bin, ["run", scenario, "--controller", "stsmc", "--set", `controllers.stsmc.gains.k1=${k1}`, "--t-end", "30", "--dt", "1e-3", "--out", join(out, "cli-slider"), "--force"], { cwd: root, encoding: "utf8" });
   check(rerun.status === 0 && untimed(after) === untimed(readFileSync(join(out, "cli-slider/metrics.json"), "utf8")), `the page's command line (--set controllers.stsmc.gains.k1=${k1}) gives the CLI the same metrics`);
 
