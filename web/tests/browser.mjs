@@ -116,6 +116,38 @@ try {
     console.log(`target: ${c} 30 s at dt = 1e-3 in the page ${best.toFixed(0)} ms, the fastest of ${timings[c].map((t) => t.toFixed(0)).join(", ")} (<= ${c === "stsmc" ? 300 : 1500} ms); native ${(cli[c].wall * 1000).toFixed(0)} ms; ratio ${(best / (cli[c].wall * 1000)).toFixed(2)}`);
   }
 
+  // Scenario B (the disturbance d(t)) and the deploy configuration under the
+  // noisy 1 kHz sensor: the page's numbers are the CLI's there too.
+  for (const file of ["scenarios/paper-disturbed.toml", "scenarios/deploy/disturbed-1khz.toml"]) {
+    const before = await page.evaluate(() => window.mecanum.runs);
+    await page.selectOption("#scenario-select", file);
+    await page.fill("#t-end", "30");
+    await page.dispatchEvent("#t-end", "change");
+    await page.fill("#dt", "1e-3");
+    await page.dispatchEvent("#dt", "change");
+    await page.click("#run");
+    await page.waitForFunction((n) => window.mecanum.runs > n && window.mecanum.runFinished, before, { timeout: 60000 });
+    const page_ = await page.evaluate(() => window.mecanum.results);
+    for (const c of ["fxafc-g", "stsmc"]) {
+      const dir = join(out, `cli-${c}-${file.split("/").pop().replace(".toml", "")}`);
+      const r = spawnSync(bin, ["run", file, "--controller", c, "--t-end", "30", "--dt", "1e-3", "--out", dir], { cwd: root, encoding: "utf8" });
+      const metricsJson = readFileSync(join(dir, "metrics.json"), "utf8");
+      const stem = `${JSON.parse(metricsJson).runs[0].scenario}-${c}`;
+      const same = r.status === 0 && untimed(metricsJson) === untimed(page_[c].metricsJson) && readFileSync(join(dir, `${stem}.csv`), "utf8") === page_[c].csv;
+      check(same, `${file} ${c}: the page's metrics.json and trace CSV equal the CLI's`);
+    }
+  }
+  await page.selectOption("#scenario-select", scenario);
+  await page.fill("#t-end", "30");
+  await page.dispatchEvent("#t-end", "change");
+  await page.fill("#dt", "1e-3");
+  await page.dispatchEvent("#dt", "change");
+  {
+    const before = await page.evaluate(() => window.mecanum.runs);
+    await page.click("#run");
+    await page.waitForFunction((n) => window.mecanum.runs > n && window.mecanum.runFinished, before, { timeout: 60000 });
+  }
+
   // The canvas: the robot where the trace says at t = 12 s.
   await page.click("#play"); // pause the playback the run started
   await page.evaluate(() => {
