@@ -34,19 +34,6 @@ pub struct Simulator {
     files: Vec<(String, String)>,
 }
 
-/// A run's results ([`page::RunOutput`]) as JavaScript sees them.
-#[wasm_bindgen(getter_with_clone)]
-pub struct RunOutput {
-    /// `metrics.json`, the CLI's but for the wall time.
-    pub metrics_json: String,
-    /// The trace CSV, the CLI's byte for byte.
-    pub trace_csv: String,
-    /// The complete scenario as run, TOML.
-    pub scenario_toml: String,
-    /// Why the run stopped early, or undefined.
-    pub stopped: Option<String>,
-}
-
 #[wasm_bindgen]
 impl Simulator {
     /// A simulator with no files.
@@ -79,18 +66,12 @@ impl Simulator {
         changes: &str,
         controller: &str,
         progress: &js_sys::Function,
-    ) -> Result<RunOutput, JsValue> {
+    ) -> Result<page::RunOutput, JsValue> {
         let scenario = self.load(file, text, changes)?;
         let mut report = |share: f64| {
             let _ = progress.call1(&JsValue::NULL, &JsValue::from_f64(share));
         };
-        let out = page::run(&scenario, controller, &mut report).map_err(|e| thrown(&e))?;
-        Ok(RunOutput {
-            metrics_json: out.metrics_json,
-            trace_csv: out.trace_csv,
-            scenario_toml: out.scenario_toml,
-            stopped: out.stopped,
-        })
+        page::run(&scenario, controller, &mut report).map_err(|e| thrown(&e))
     }
 }
 

@@ -130,7 +130,9 @@ pub fn describe(scenario: &Scenario) -> Description<'_> {
     }
 }
 
-/// A run's results, as the CLI's `mecanum run` writes them.
+/// A run's results, as the CLI's `mecanum run` writes them (JavaScript
+/// reads the fields as properties).
+#[wasm_bindgen::prelude::wasm_bindgen(getter_with_clone)]
 #[derive(Clone, Debug)]
 pub struct RunOutput {
     /// `metrics.json`, byte for byte the CLI's but for the wall time.
