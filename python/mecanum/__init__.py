@@ -13,7 +13,7 @@ numbers as the CLI, bit for bit. Runs and sweeps release the GIL.
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any, Dict, List, Optional
 
 from ._mecanum import (
     CONTROLLER_COLORS,
@@ -29,9 +29,9 @@ from ._mecanum import (
     metrics_table,
     reproduce,
     run,
-    sweep,
     tune,
 )
+from ._mecanum import sweep as _sweep_here
 
 __all__ = [
     "CONTROLLER_COLORS",
@@ -51,6 +51,46 @@ __all__ = [
     "sweep",
     "tune",
 ]
+
+
+def sweep(
+    path: Any,
+    threads: Optional[int] = None,
+    client: Any = None,
+    out: Any = None,
+    chunk_size: Optional[int] = None,
+    force: bool = False,
+    progress: bool = True,
+) -> Dict[str, List[Dict[str, Any]]]:
+    """Runs the Monte Carlo sweep file at ``path`` and returns
+    ``{"rows": [...], "summary": [...]}``: one dict per (sample, controller),
+    as a line of the CLI's ``runs.jsonl``, and one per controller, as
+    ``summary.json``'s. The rows equal ``mecanum sweep``'s bit for bit.
+
+    Without ``client``, it runs here on ``threads`` threads (default: one per
+    core) and writes nothing. With a ``dask.distributed.Client``, the runs go
+    to its workers in tasks of ``chunk_size`` runs (default: about eight
+    tasks per worker thread, at most 16 runs each) and the results to the
+    directory ``out`` (default ``sweep``), the CLI's files: each row is
+    journaled as it arrives, so a call interrupted or killed resumes on the
+    same ``out`` (and the CLI's ``mecanum sweep FILE --out OUT`` resumes it
+    too); a task whose worker dies is run again elsewhere and written once.
+    ``force`` starts over in a directory that holds another sweep. Every
+    worker must read ``path`` (and its base scenario) at the same absolute
+    path: on a cluster, a shared file system.
+    """
+    if client is None:
+        if out is not None or chunk_size is not None or force:
+            raise ValueError(
+                "out, chunk_size and force go with client=...: without a Dask client the sweep runs "
+                "in memory here (`mecanum sweep FILE --out DIR` writes a directory)"
+            )
+        return _sweep_here(path, threads)
+    if threads is not None:
+        raise ValueError("threads is for a sweep here; on a Dask cluster the workers' threads run it")
+    from ._distributed import sweep_on
+
+    return sweep_on(client, path, out="sweep" if out is None else out, chunk_size=chunk_size, force=force, progress=progress)
 
 
 def plot(response: Response, path: Optional[str] = None, window: Optional[float] = 10.0) -> Any:

@@ -1,4 +1,5 @@
-from typing import Any, Optional
+from os import PathLike
+from typing import Any, Dict, List, Optional, Union
 
 from ._mecanum import (
     CONTROLLERS as CONTROLLERS,
@@ -13,8 +14,16 @@ from ._mecanum import (
     metrics_table as metrics_table,
     reproduce as reproduce,
     run as run,
-    sweep as sweep,
     tune as tune,
 )
 
+def sweep(
+    path: Union[str, PathLike[str]],
+    threads: Optional[int] = None,
+    client: Any = None,
+    out: Union[str, PathLike[str], None] = None,
+    chunk_size: Optional[int] = None,
+    force: bool = False,
+    progress: bool = True,
+) -> Dict[str, List[Dict[str, Any]]]: ...
 def plot(response: Response, path: Optional[str] = None, window: Optional[float] = 10.0) -> Any: ...

@@ -7,6 +7,7 @@
 //! wall time and stops a run without writing anything.
 
 mod controller;
+mod distributed;
 mod errors;
 mod json;
 mod reproduce;
@@ -30,6 +31,9 @@ fn _mecanum(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenario::load_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
+    m.add_class::<distributed::SweepJournal>()?;
+    m.add_function(wrap_pyfunction!(distributed::sweep_chunk, m)?)?;
+    m.add_function(wrap_pyfunction!(distributed::sweep_finish, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
     m.add_function(wrap_pyfunction!(response::metrics_table, m)?)?;

@@ -38,10 +38,12 @@ def test_every_python_block_of_the_readme_and_the_guide_runs_as_written(tmp_path
             namespace: dict = {}
             exec(compile(block, document, "exec"), namespace)
             ran.append((document, namespace))
-    assert [d for d, _ in ran] == ["README.md", "docs/guide.md"], [d for d, _ in ran]
-    readme, guide = ran[0][1], ran[1][1]
+    assert [d for d, _ in ran] == ["README.md", "docs/guide.md", "docs/guide.md"], [d for d, _ in ran]
+    readme, dask_sweep, guide = ran[0][1], ran[1][1], ran[2][1]
     assert isinstance(readme["fxafc_g"], mecanum.Response) and (tmp_path / "fxafc-g.png").stat().st_size > 10_000
     assert isinstance(guide["r"], mecanum.Response)
+    # The shipped sweep on a LocalCluster: 200 samples x 3 controllers, the CLI's files.
+    assert len(dask_sweep["result"]["rows"]) == 600 and (tmp_path / "dask-sweep" / "sweep-ecdf.png").exists()
 
 
 def test_a_response_plots_with_matplotlib(tmp_path):

@@ -368,3 +368,47 @@ fn an_edited_journal_row_is_refused_on_resume() {
     }
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn rows_recorded_from_elsewhere_make_the_same_files_and_each_is_written_once() {
+    use mecanum_sim::sweep::run::SweepJournal;
+    use mecanum_sim::sweep::sample::{draw, run_sample};
+    let dir = workdir("journal");
+    let sweep = small_sweep(&dir);
+
+    // Shard 1/2's journal, its rows recorded in reverse order, some twice,
+    // with rows of the other shard offered too.
+    let shard = Shard::parse("1/2").unwrap();
+    let out = dir.join("elsewhere");
+    let mut journal = SweepJournal::open(&sweep, shard, &out, false).unwrap();
+    let pending = journal.pending(&sweep);
+    assert_eq!(pending.len() as u64, journal.total());
+    assert_eq!(pending.len(), 4 * 3, "samples 0..4 of 9, three controllers");
+    let row = |(i, c): (u64, usize)| run_sample(&sweep, &draw(&sweep, i), sweep.controllers[c]);
+    for &job in pending.iter().rev() {
+        assert!(journal.record(row(job)).unwrap());
+    }
+    assert!(
+        !journal.record(row(pending[0])).unwrap(),
+        "a row that arrives twice"
+    );
+    assert!(
+        !journal.record(row((8, 0))).unwrap(),
+        "a row of another shard"
+    );
+    assert_eq!(journal.done(), 12);
+    assert!(journal.pending(&sweep).is_empty());
+    drop(journal);
+    // The CLI's run on the directory finds every run journaled and writes
+    // the files one run of the shard writes.
+    let SweepOutcome::Complete { ran, .. } =
+        run_sweep(&sweep, shard, &out, &RunOptions::default()).unwrap()
+    else {
+        panic!("not complete");
+    };
+    assert_eq!(ran, 0);
+    complete(&sweep, shard, &dir.join("shard"), &RunOptions::default());
+    assert_eq!(files(&out), files(&dir.join("shard")));
+    let lines = std::fs::read_to_string(out.join("journal.jsonl")).unwrap();
+    assert_eq!(lines.lines().count(), 12);
+}

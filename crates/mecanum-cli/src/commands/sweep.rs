@@ -40,6 +40,10 @@ pub struct Args {
     /// Run samples even if one takes more than 1e8 steps.
     #[arg(long)]
     pub allow_long: bool,
+    /// Write the result files and figures without printing the summary
+    /// (the Python package's distributed sweep finishes its directory so).
+    #[arg(long, hide = true)]
+    pub quiet: bool,
 }
 
 /// Runs the command.
@@ -108,6 +112,9 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 sweep.file.display(),
                 shard.range(sweep.samples).count()
             );
+            if args.quiet {
+                return draw_figures(&args.out, &title, &results);
+            }
             print_results(&args.out, &title, &results)?;
             if ran == 0 {
                 println!(
@@ -152,11 +159,18 @@ pub fn plan_sweep_results(plan: &mut OutputPlan) -> Result<(), CliError> {
     Ok(())
 }
 
+/// Draws the sweep figures into `out`.
+fn draw_figures(out: &Path, title: &str, results: &SweepResults) -> Result<(), CliError> {
+    let m = &results.manifest;
+    sweep_figures(out, title, &results.rows, &m.controllers, &m.keys)
+        .map(|_| ())
+        .map_err(|e| CliError::Failed(e.to_string()))
+}
+
 /// Draws the sweep figures into `out` and prints the summary.
 pub fn print_results(out: &Path, title: &str, results: &SweepResults) -> Result<(), CliError> {
     let m = &results.manifest;
-    sweep_figures(out, title, &results.rows, &m.controllers, &m.keys)
-        .map_err(|e| CliError::Failed(e.to_string()))?;
+    draw_figures(out, title, results)?;
     // A few columns; summary.md has every figure's quantiles, the
     // failures by reason and each failed run.
     let summaries = mecanum_sim::sweep::summary::summarize(&results.rows, &m.controllers);

@@ -217,6 +217,93 @@ pub enum SweepOutcome {
     },
 }
 
+/// A sweep directory opened for its runs: the manifest written (or checked
+/// against the directory's), the rows its journal holds, and the journal
+/// open for appending. [`run_sweep`] runs the pending runs on this
+/// machine's threads; a distributed driver (the Python package's
+/// `mecanum.sweep(..., client=...)`) hands them to other machines and
+/// [`SweepJournal::record`]s each row as it comes back. Either way the
+/// journal is the CLI's, so either resumes the other's directory.
+pub struct SweepJournal {
+    dir: PathBuf,
+    manifest: Manifest,
+    done: Vec<SweepRow>,
+    seen: BTreeSet<(u64, ControllerId)>,
+    file: std::fs::File,
+}
+
+impl SweepJournal {
+    /// Opens (or, with `force`, starts over in) `dir` for one shard of `sweep`.
+    pub fn open(sweep: &Sweep, shard: Shard, dir: &Path, force: bool) -> Result<Self, SweepError> {
+        let manifest = Manifest::new(sweep, shard);
+        let done = open_directory(dir, &manifest, force)?;
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .create(true)
+            .open(dir.join(JOURNAL))
+            .map_err(|source| SweepError::Journal {
+                path: dir.join(JOURNAL),
+                source,
+            })?;
+        let seen = done.iter().map(|r| (r.sample, r.controller)).collect();
+        Ok(SweepJournal {
+            dir: dir.to_path_buf(),
+            manifest,
+            done,
+            seen,
+            file,
+        })
+    }
+
+    /// The runs of the shard the journal does not hold, in (sample,
+    /// controller) order, each as (sample, index into `sweep.controllers`).
+    pub fn pending(&self, sweep: &Sweep) -> Vec<(u64, usize)> {
+        self.manifest
+            .shard
+            .range(sweep.samples)
+            .flat_map(|i| (0..sweep.controllers.len()).map(move |c| (i, c)))
+            .filter(|(i, c)| !self.seen.contains(&(*i, sweep.controllers[*c])))
+            .collect()
+    }
+
+    /// The runs of the shard.
+    pub fn total(&self) -> u64 {
+        self.manifest.shard.range(self.manifest.samples).count() as u64
+            * self.manifest.controllers.len() as u64
+    }
+
+    /// The rows journaled so far.
+    pub fn done(&self) -> u64 {
+        self.done.len() as u64
+    }
+
+    /// Appends `row` to the journal (flushed) unless the journal holds its
+    /// (sample, controller) already, or it is not a run of this shard;
+    /// returns whether it was written. A row that arrives twice (a task run
+    /// again after its worker died) is written once.
+    pub fn record(&mut self, row: SweepRow) -> Result<bool, SweepError> {
+        let of_shard = self
+            .manifest
+            .shard
+            .range(self.manifest.samples)
+            .contains(&row.sample)
+            && self.manifest.controllers.contains(&row.controller);
+        if !of_shard || !self.seen.insert((row.sample, row.controller)) {
+            return Ok(false);
+        }
+        let line = journal_line(&row, &self.manifest.fingerprint);
+        self.file
+            .write_all(line.as_bytes())
+            .and_then(|()| self.file.flush())
+            .map_err(|source| SweepError::Journal {
+                path: self.dir.join(JOURNAL),
+                source,
+            })?;
+        self.done.push(row);
+        Ok(true)
+    }
+}
+
 /// Runs (or resumes) one shard of a sweep in `dir`.
 pub fn run_sweep(
     sweep: &Sweep,
@@ -224,27 +311,15 @@ pub fn run_sweep(
     dir: &Path,
     options: &RunOptions<'_>,
 ) -> Result<SweepOutcome, SweepError> {
-    let manifest = Manifest::new(sweep, shard);
-    let mut done = open_directory(dir, &manifest, options.force)?;
-    let wanted: Vec<(u64, usize)> = shard
-        .range(sweep.samples)
-        .flat_map(|i| (0..sweep.controllers.len()).map(move |c| (i, c)))
-        .collect();
-    let total = wanted.len() as u64;
-    let finished: BTreeSet<(u64, ControllerId)> =
-        done.iter().map(|r| (r.sample, r.controller)).collect();
-    let pending: Vec<(u64, usize)> = wanted
-        .into_iter()
-        .filter(|(i, c)| !finished.contains(&(*i, sweep.controllers[*c])))
-        .collect();
-    let journal = std::fs::OpenOptions::new()
-        .append(true)
-        .create(true)
-        .open(dir.join(JOURNAL))
-        .map_err(|source| SweepError::Journal {
-            path: dir.join(JOURNAL),
-            source,
-        })?;
+    let opened = SweepJournal::open(sweep, shard, dir, options.force)?;
+    let pending = opened.pending(sweep);
+    let total = opened.total();
+    let SweepJournal {
+        manifest,
+        mut done,
+        file: journal,
+        ..
+    } = opened;
     let counter = AtomicU64::new(done.len() as u64);
     let fingerprint = manifest.fingerprint.clone();
     let new_rows = run_pending(

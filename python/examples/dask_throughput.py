@@ -1,0 +1,65 @@
+"""How fast a sweep runs on a Dask LocalCluster against the CLI on the same
+cores: the shipped 1 kHz sweep (30 s runs at dt = 1e-3, three controllers)
+with fewer samples, ``mecanum sweep --threads N`` against
+``mecanum.sweep(..., client=...)`` on N single-threaded worker processes, for
+several chunk sizes (runs per task). Prints runs per minute and the ratio.
+
+    python python/examples/dask_throughput.py --samples 40 --workers 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import subprocess
+import tempfile
+import time
+
+import distributed
+
+import mecanum
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--samples", type=int, default=40)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--chunks", default="1,4,default,16", help="chunk sizes to measure, comma-separated")
+    p.add_argument("--cli", default=os.environ.get("MECANUM_BIN", str(ROOT / "target" / "release" / "mecanum")))
+    args = p.parse_args()
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix="mecanum-dask-"))
+    text = (ROOT / "scenarios" / "sweep-disturbed-1khz.toml").read_text()
+    base = ROOT / "scenarios" / "paper-disturbed-1khz.toml"
+    text = text.replace('scenario = "paper-disturbed-1khz.toml"', f"scenario = {json.dumps(str(base))}")
+    text = text.replace("samples = 200", f"samples = {args.samples}")
+    sweep = tmp / "sweep.toml"
+    sweep.write_text(text)
+    runs = args.samples * 3
+
+    started = time.perf_counter()
+    subprocess.run([args.cli, "sweep", str(sweep), "--threads", str(args.workers), "--out", str(tmp / "cli")], check=True, capture_output=True)
+    cli_rate = runs / (time.perf_counter() - started) * 60
+    print(f"CLI, {args.workers} threads: {cli_rate:.0f} runs/min ({runs} runs; the time includes the figures)")
+
+    cluster = distributed.LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None)
+    with distributed.Client(cluster) as client:
+        # Each worker imports the package once before the timing.
+        client.run(lambda: __import__("mecanum"))
+        for chunk in args.chunks.split(","):
+            size = None if chunk == "default" else int(chunk)
+            out = tmp / f"dask-{chunk}"
+            started = time.perf_counter()
+            mecanum.sweep(sweep, client=client, out=out, chunk_size=size, progress=False)
+            rate = runs / (time.perf_counter() - started) * 60
+            same = (out / "runs.jsonl").read_bytes() == (tmp / "cli" / "runs.jsonl").read_bytes()
+            shown = chunk if size else f"default ({mecanum._distributed.default_chunk_size(runs, args.workers)})"
+            print(f"Dask, {args.workers} workers, chunk {shown}: {rate:.0f} runs/min, {rate / cli_rate:.2f}x the CLI; rows equal the CLI's: {same}")
+    cluster.close()
+
+
+if __name__ == "__main__":
+    main()
