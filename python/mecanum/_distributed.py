@@ -85,3 +85,23 @@ def read_results(out: "os.PathLike[str] | str") -> Dict[str, List[Dict[str, Any]
     with open(os.path.join(out, "summary.json"), encoding="utf-8") as f:
         summary = json.load(f)["controllers"]
     return {"rows": rows, "summary": summary}
+
+
+def tune_rows(
+    client: Any,
+    path: "os.PathLike[str] | str",
+    values: List[float],
+    samples: int,
+    t_end: Optional[float],
+    dt: Optional[float],
+    chunk_size: Optional[int],
+) -> List[str]:
+    """One candidate's rows of ``mecanum.tune(..., client=...)``: its samples
+    in tasks of ``chunk_size`` (default 2) on the client's workers, gathered
+    in sample order."""
+    size = chunk_size or 2
+    futures = [
+        client.submit(_mecanum.tune_chunk, os.fspath(path), values, list(range(a, min(a + size, samples))), t_end, dt, pure=False)
+        for a in range(0, samples, size)
+    ]
+    return [line for part in client.gather(futures) for line in part]

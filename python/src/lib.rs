@@ -36,6 +36,7 @@ fn _mecanum(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(distributed::sweep_finish, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
+    m.add_function(wrap_pyfunction!(tune::tune_chunk, m)?)?;
     m.add_function(wrap_pyfunction!(response::metrics_table, m)?)?;
     m.add("CONTROLLERS", mecanum_sim::ControllerId::NAMES.to_vec())?;
     // Each controller's colour in the Rust figures, for matplotlib.

@@ -10,8 +10,13 @@ use crate::reproduce::{execute, positive};
 /// returns `tune.json` as a dict: every candidate, the start and the best.
 /// A tuning restarted on the same `out` resumes from its journal. Ctrl-C
 /// stops it; the candidates journaled so far resume.
+///
+/// With a Dask `client`, each candidate's samples run on its workers
+/// (`chunk_size` samples a task, default 2) and up to `threads` candidates
+/// (default 64) at a time; the search, its journal, its resume and its
+/// results are the local ones, bit for bit.
 #[pyfunction]
-#[pyo3(signature = (path, out = "tune".to_string(), max_evaluations = None, t_end = None, dt = None, threads = None, force = false))]
+#[pyo3(signature = (path, out = "tune".to_string(), max_evaluations = None, t_end = None, dt = None, threads = None, force = false, client = None, chunk_size = None))]
 #[allow(clippy::too_many_arguments)] // Python keyword arguments, one per CLI option
 pub fn tune(
     py: Python<'_>,
@@ -22,24 +27,50 @@ pub fn tune(
     dt: Option<f64>,
     threads: Option<usize>,
     force: bool,
+    client: Option<Py<PyAny>>,
+    chunk_size: Option<usize>,
 ) -> PyResult<Py<PyAny>> {
     if max_evaluations == Some(0) {
         return Err(PyValueError::new_err("max_evaluations must be at least 1"));
     }
+    if chunk_size == Some(0) {
+        return Err(PyValueError::new_err("chunk_size must be at least 1"));
+    }
+    let changes = mecanum_cli::commands::changes::ScenarioChanges {
+        set: Vec::new(),
+        t_end: positive(t_end, "t_end")?,
+        dt: positive(dt, "dt")?,
+    };
+    let failure = std::sync::Arc::new(std::sync::Mutex::new(None::<PyErr>));
+    let remote = match client {
+        None => None,
+        Some(client) => Some(remote_rows(
+            &path,
+            &changes,
+            client,
+            chunk_size,
+            failure.clone(),
+        )?),
+    };
+    let threads = match (&remote, threads) {
+        (Some(_), None) => Some(64),
+        (_, threads) => threads,
+    };
     let args = mecanum_cli::commands::tune::Args {
         tuning: path,
-        changes: mecanum_cli::commands::changes::ScenarioChanges {
-            set: Vec::new(),
-            t_end: positive(t_end, "t_end")?,
-            dt: positive(dt, "dt")?,
-        },
+        changes,
         out: out.clone().into(),
         max_evaluations,
         threads,
         force,
         stop_after_generations: None,
+        remote,
     };
-    execute(py, mecanum_cli::Command::Tune(args), "tune")?;
+    let outcome = execute(py, mecanum_cli::Command::Tune(args), "tune");
+    if let Some(e) = failure.lock().unwrap_or_else(|p| p.into_inner()).take() {
+        return Err(e);
+    }
+    outcome?;
     let record = std::fs::read_to_string(
         std::path::Path::new(&out).join(mecanum_sim::tune::report::TUNE_JSON),
     )
@@ -47,4 +78,113 @@ pub fn tune(
     let value: serde_json::Value = serde_json::from_str(&record)
         .map_err(|e| PyValueError::new_err(format!("{out}/tune.json: {e}")))?;
     crate::json::to_python(py, &value)
+}
+
+/// The candidates' rows computed by the Dask `client`'s workers
+/// (`mecanum._distributed.tune_rows`, which runs [`tune_chunk`] tasks). A
+/// Python error stops the search (as Ctrl-C does) and is kept in `failure`.
+fn remote_rows(
+    path: &std::path::Path,
+    changes: &mecanum_cli::commands::changes::ScenarioChanges,
+    client: Py<PyAny>,
+    chunk_size: Option<usize>,
+    failure: std::sync::Arc<std::sync::Mutex<Option<PyErr>>>,
+) -> PyResult<mecanum_cli::commands::tune::RemoteRows> {
+    let overrides = changes.overrides().map_err(crate::errors::cli_error)?;
+    let tuning = mecanum_sim::tune::Tuning::load(path, &overrides)
+        .map_err(|e| crate::errors::scenario_error(&e))?;
+    let samples = tuning.samples;
+    let path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let (t_end, dt) = (changes.t_end, changes.dt);
+    let rows = move |values: &[f64]| -> Vec<mecanum_sim::sweep::SweepRow> {
+        let got: PyResult<Vec<mecanum_sim::sweep::SweepRow>> = Python::attach(|py| {
+            let lines: Vec<String> = py
+                .import("mecanum._distributed")?
+                .call_method1(
+                    "tune_rows",
+                    (
+                        client.bind(py),
+                        &path,
+                        values.to_vec(),
+                        samples,
+                        t_end,
+                        dt,
+                        chunk_size,
+                    ),
+                )?
+                .extract()?;
+            lines
+                .iter()
+                .map(|l| {
+                    serde_json::from_str(l)
+                        .map_err(|e| PyValueError::new_err(format!("not a row: {e}")))
+                })
+                .collect()
+        });
+        match got {
+            Ok(rows) if rows.len() as u64 == samples => rows,
+            Ok(rows) => {
+                let e = PyValueError::new_err(format!(
+                    "the client gave {} rows for {samples} samples",
+                    rows.len()
+                ));
+                failure
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .get_or_insert(e);
+                mecanum_sim::runner::cancel::request();
+                rows
+            }
+            Err(e) => {
+                failure
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .get_or_insert(e);
+                mecanum_sim::runner::cancel::request();
+                Vec::new()
+            }
+        }
+    };
+    Ok(mecanum_cli::commands::tune::RemoteRows(
+        std::sync::Arc::new(rows),
+    ))
+}
+
+/// Runs samples `samples` of the tuning file at `path` (with the horizon
+/// and step `t_end`, `dt` if given) for the candidate `values` and returns
+/// their rows as JSON lines: the task a Dask worker runs for
+/// `mecanum.tune(..., client=...)`.
+#[pyfunction]
+#[pyo3(signature = (path, values, samples, t_end = None, dt = None))]
+pub fn tune_chunk(
+    py: Python<'_>,
+    path: std::path::PathBuf,
+    values: Vec<f64>,
+    samples: Vec<u64>,
+    t_end: Option<f64>,
+    dt: Option<f64>,
+) -> PyResult<Vec<String>> {
+    let changes = mecanum_cli::commands::changes::ScenarioChanges {
+        set: Vec::new(),
+        t_end,
+        dt,
+    };
+    let overrides = changes.overrides().map_err(crate::errors::cli_error)?;
+    let tuning = mecanum_sim::tune::Tuning::load(&path, &overrides)
+        .map_err(|e| crate::errors::scenario_error(&e))?;
+    if values.len() != tuning.parameters.len() {
+        return Err(PyValueError::new_err(format!(
+            "{} values for {} parameters",
+            values.len(),
+            tuning.parameters.len()
+        )));
+    }
+    let sweep = mecanum_sim::tune::search::candidate_sweep(&tuning, &values)
+        .map_err(PyValueError::new_err)?;
+    Ok(py.detach(|| {
+        samples
+            .iter()
+            .map(|&i| mecanum_sim::tune::search::candidate_row(&tuning, &sweep, i).to_json_line())
+            .collect()
+    }))
 }

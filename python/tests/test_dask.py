@@ -162,3 +162,25 @@ def test_a_bad_sweep_file_raises_before_any_task(tmp_path):
         mecanum.sweep(small_sweep(tmp_path, samples=3), client=NoTasks(), out=tmp_path / "o2", chunk_size=0)
     with pytest.raises(ValueError, match="client"):
         mecanum.sweep(path, out=tmp_path / "o3")
+
+
+def test_a_tuning_on_the_cluster_equals_the_local_one_and_resumes(client, tmp_path):
+    tuning = SCENARIOS / "deploy" / "tune-stsmc.toml"
+    local = mecanum.tune(tuning, out=str(tmp_path / "local"), max_evaluations=15, t_end=3.0)
+    remote = mecanum.tune(tuning, out=str(tmp_path / "dask"), max_evaluations=15, t_end=3.0, client=client)
+    assert remote["evaluations"] == local["evaluations"]
+    assert remote["best"] == local["best"]
+    for name in ["best.toml", "tune.md"]:
+        assert (tmp_path / "local" / name).read_text() == (tmp_path / "dask" / name).read_text(), name
+    # A larger budget on the same directory goes on from its journal, as the local one does.
+    more = mecanum.tune(tuning, out=str(tmp_path / "dask"), max_evaluations=25, t_end=3.0, client=client)
+    whole = mecanum.tune(tuning, out=str(tmp_path / "whole"), max_evaluations=25, t_end=3.0)
+    assert more["evaluations"] == whole["evaluations"]
+    # A client that fails raises its error, and journals nothing for it.
+    class Failing(NoTasks):
+        def submit(self, *args, **kwargs):
+            raise RuntimeError("the cluster is gone")
+
+    with pytest.raises(RuntimeError, match="the cluster is gone"):
+        mecanum.tune(tuning, out=str(tmp_path / "failing"), max_evaluations=5, t_end=3.0, client=Failing())
+    assert (tmp_path / "failing" / "tune-journal.jsonl").read_text() == ""

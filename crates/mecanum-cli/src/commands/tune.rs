@@ -38,6 +38,20 @@ pub struct Args {
     /// Stop after this many generations (to test resuming); run again to finish.
     #[arg(long, hide = true)]
     pub stop_after_generations: Option<u64>,
+    /// Where the candidates' samples run, if not on this machine's threads
+    /// (the Python package's Dask client; not a command-line option).
+    #[arg(skip)]
+    pub remote: Option<RemoteRows>,
+}
+
+/// A candidate's rows computed elsewhere ([`mecanum_sim::tune::search::CandidateRows`]).
+#[derive(Clone)]
+pub struct RemoteRows(pub std::sync::Arc<mecanum_sim::tune::search::CandidateRows>);
+
+impl std::fmt::Debug for RemoteRows {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("RemoteRows")
+    }
 }
 
 /// Runs the command.
@@ -83,6 +97,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         force: args.force,
         stop_after_generations: args.stop_after_generations,
         progress: Some(&progress),
+        rows: args.remote.as_ref().map(|r| &*r.0),
     };
     let started = Instant::now();
     let outcome = pool

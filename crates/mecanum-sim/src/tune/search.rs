@@ -183,6 +183,27 @@ pub struct TuneOptions<'a> {
     pub stop_after_generations: Option<u64>,
     /// Called with (candidates evaluated, the budget) after each candidate.
     pub progress: Option<&'a (dyn Fn(u64, u64) + Sync)>,
+    /// Runs a candidate's samples elsewhere (the Python package's Dask
+    /// client) instead of on this machine's threads: the candidate's values
+    /// to its rows, one per sample in sample order, as [`candidate_row`]
+    /// gives them. The search, its journal and its results are the same.
+    pub rows: Option<&'a CandidateRows>,
+}
+
+/// A candidate's values to its rows, computed elsewhere ([`TuneOptions::rows`]).
+pub type CandidateRows = dyn Fn(&[f64]) -> Vec<SweepRow> + Send + Sync;
+
+/// The sweep a candidate runs: the tuning's, its base scenario with the
+/// candidate's values set; the reason if they make it invalid.
+pub fn candidate_sweep(tuning: &Tuning, values: &[f64]) -> Result<crate::sweep::Sweep, String> {
+    let mut sweep = tuning.sweep.clone();
+    sweep.base = tuning.candidate_table(values)?;
+    Ok(sweep)
+}
+
+/// Sample `i`'s row of a candidate whose sweep is `candidate` ([`candidate_sweep`]).
+pub fn candidate_row(tuning: &Tuning, candidate: &crate::sweep::Sweep, i: u64) -> SweepRow {
+    run_sample(candidate, &draw(&tuning.sweep, i), tuning.controller)
 }
 
 /// One journal line.
@@ -203,18 +224,16 @@ fn bits(values: &[f64]) -> Vec<String> {
         .collect()
 }
 
-/// Runs the tuned controller with `values` on the tuning's samples.
-pub fn evaluate(tuning: &Tuning, values: &[f64]) -> Score {
-    let rows: Vec<SweepRow> = match tuning.candidate_table(values) {
-        Ok(table) => {
-            let mut sweep = tuning.sweep.clone();
-            sweep.base = table;
-            (0..tuning.samples)
-                .into_par_iter()
-                .map(|i| run_sample(&sweep, &draw(&tuning.sweep, i), tuning.controller))
-                .collect()
-        }
-        Err(message) => (0..tuning.samples)
+/// Runs the tuned controller with `values` on the tuning's samples, here
+/// or through `rows`.
+pub fn evaluate(tuning: &Tuning, values: &[f64], rows: Option<&CandidateRows>) -> Score {
+    let rows: Vec<SweepRow> = match (candidate_sweep(tuning, values), rows) {
+        (Ok(_), Some(remote)) => remote(values),
+        (Ok(sweep), None) => (0..tuning.samples)
+            .into_par_iter()
+            .map(|i| candidate_row(tuning, &sweep, i))
+            .collect(),
+        (Err(message), _) => (0..tuning.samples)
             .map(|i| SweepRow {
                 sample: i,
                 controller: tuning.controller,
@@ -256,6 +275,7 @@ pub fn run_tuning(
         generation: AtomicU64::new(0),
         simulated: AtomicU64::new(0),
         progress: options.progress,
+        rows: options.rows,
     };
     let start: Vec<f64> = tuning.parameters.iter().map(|p| p.start).collect();
     search.candidate(&start);
@@ -348,6 +368,7 @@ struct Search<'a> {
     generation: AtomicU64,
     simulated: AtomicU64,
     progress: Option<&'a (dyn Fn(u64, u64) + Sync)>,
+    rows: Option<&'a CandidateRows>,
 }
 
 impl Search<'_> {
@@ -376,7 +397,7 @@ impl Search<'_> {
         let score = match cached {
             Some(score) => score,
             None => {
-                let score = evaluate(self.tuning, values);
+                let score = evaluate(self.tuning, values, self.rows);
                 if crate::runner::cancel::requested() {
                     // Its runs may have stopped early: neither journaled nor counted.
                     return score;
