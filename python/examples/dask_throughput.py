@@ -2,9 +2,11 @@
 cores: the shipped 1 kHz sweep (30 s runs at dt = 1e-3, three controllers)
 with fewer samples, ``mecanum sweep --threads N`` against
 ``mecanum.sweep(..., client=...)`` on N single-threaded worker processes, for
-several chunk sizes (runs per task). Prints runs per minute and the ratio.
+several chunk sizes (runs per task). Each is timed ``--repeat`` times,
+alternating, and the fastest counts (a shared machine's runs vary by 20 %).
+Prints runs per minute and the ratio.
 
-    python python/examples/dask_throughput.py --samples 40 --workers 2
+    python python/examples/dask_throughput.py --samples 100 --workers 2 --repeat 3
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ def main() -> None:
     p.add_argument("--samples", type=int, default=40)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--chunks", default="1,4,default,16", help="chunk sizes to measure, comma-separated")
+    p.add_argument("--repeat", type=int, default=3, help="timings of each, the fastest counts")
     p.add_argument("--cli", default=os.environ.get("MECANUM_BIN", str(ROOT / "target" / "release" / "mecanum")))
     args = p.parse_args()
     tmp = pathlib.Path(tempfile.mkdtemp(prefix="mecanum-dask-"))
@@ -40,25 +43,30 @@ def main() -> None:
     sweep.write_text(text)
     runs = args.samples * 3
 
-    started = time.perf_counter()
-    subprocess.run([args.cli, "sweep", str(sweep), "--threads", str(args.workers), "--out", str(tmp / "cli")], check=True, capture_output=True)
-    cli_rate = runs / (time.perf_counter() - started) * 60
-    print(f"CLI, {args.workers} threads: {cli_rate:.0f} runs/min ({runs} runs; the time includes the figures)")
-
+    chunks = args.chunks.split(",")
+    best = {name: 0.0 for name in ["cli", *chunks]}
     cluster = distributed.LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None)
     with distributed.Client(cluster) as client:
         # Each worker imports the package once before the timing.
         client.run(lambda: __import__("mecanum"))
-        for chunk in args.chunks.split(","):
-            size = None if chunk == "default" else int(chunk)
-            out = tmp / f"dask-{chunk}"
+        for n in range(args.repeat):
+            out = tmp / f"cli-{n}"
             started = time.perf_counter()
-            mecanum.sweep(sweep, client=client, out=out, chunk_size=size, progress=False)
-            rate = runs / (time.perf_counter() - started) * 60
-            same = (out / "runs.jsonl").read_bytes() == (tmp / "cli" / "runs.jsonl").read_bytes()
-            shown = chunk if size else f"default ({mecanum._distributed.default_chunk_size(runs, args.workers)})"
-            print(f"Dask, {args.workers} workers, chunk {shown}: {rate:.0f} runs/min, {rate / cli_rate:.2f}x the CLI; rows equal the CLI's: {same}")
+            subprocess.run([args.cli, "sweep", str(sweep), "--threads", str(args.workers), "--out", str(out)], check=True, capture_output=True)
+            best["cli"] = max(best["cli"], runs / (time.perf_counter() - started) * 60)
+            for chunk in chunks:
+                size = None if chunk == "default" else int(chunk)
+                out = tmp / f"dask-{chunk}-{n}"
+                started = time.perf_counter()
+                mecanum.sweep(sweep, client=client, out=out, chunk_size=size, progress=False)
+                best[chunk] = max(best[chunk], runs / (time.perf_counter() - started) * 60)
+                same = (out / "runs.jsonl").read_bytes() == (tmp / "cli-0" / "runs.jsonl").read_bytes()
+                assert same, f"chunk {chunk}: rows differ from the CLI's"
     cluster.close()
+    print(f"CLI, {args.workers} threads: {best['cli']:.0f} runs/min ({runs} runs; the fastest of {args.repeat}; the time includes the figures)")
+    for chunk in chunks:
+        shown = chunk if chunk != "default" else f"default ({mecanum._distributed.default_chunk_size(runs, args.workers)})"
+        print(f"Dask, {args.workers} workers, chunk {shown}: {best[chunk]:.0f} runs/min, {best[chunk] / best['cli']:.2f}x the CLI; rows equal the CLI's")
 
 
 if __name__ == "__main__":
