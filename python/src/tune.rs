@@ -90,13 +90,12 @@ fn remote_rows(
     chunk_size: Option<usize>,
     failure: std::sync::Arc<std::sync::Mutex<Option<PyErr>>>,
 ) -> PyResult<mecanum_cli::commands::tune::RemoteRows> {
-    let overrides = changes.overrides().map_err(crate::errors::cli_error)?;
-    let tuning = mecanum_sim::tune::Tuning::load(path, &overrides)
-        .map_err(|e| crate::errors::scenario_error(&e))?;
-    let samples = tuning.samples;
     let path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     let (t_end, dt) = (changes.t_end, changes.dt);
-    let rows = move |values: &[f64]| -> Vec<mecanum_sim::sweep::SweepRow> {
+    let rows = move |tuning: &mecanum_sim::tune::Tuning,
+                     values: &[f64]|
+          -> Vec<mecanum_sim::sweep::SweepRow> {
+        let samples = tuning.samples;
         let got: PyResult<Vec<mecanum_sim::sweep::SweepRow>> = Python::attach(|py| {
             let lines: Vec<String> = py
                 .import("mecanum._distributed")?

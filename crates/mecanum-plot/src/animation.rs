@@ -61,10 +61,23 @@ const WHEEL_LAYOUT: [([f64; 2], [f64; 2]); 4] = [
 
 /// The frame times of `settings` over traces that end at `end`.
 pub fn frame_times(settings: &AnimationSettings, end: f64) -> Vec<f64> {
-    let to = settings.to.min(end);
     let step = settings.speed / settings.fps;
-    let n = (((to - settings.from) / step).floor() as usize + 1).min(MAX_FRAMES);
+    let n = frame_count(settings, end).min(MAX_FRAMES);
     (0..n).map(|k| settings.from + k as f64 * step).collect()
+}
+
+/// The frames `settings` asks of traces that end at `end`, before the
+/// [`MAX_FRAMES`] cap.
+pub fn frame_count(settings: &AnimationSettings, end: f64) -> usize {
+    let step = settings.speed / settings.fps;
+    ((settings.to.min(end) - settings.from) / step).floor() as usize + 1
+}
+
+/// The time the longest of the traces of `runs` ends at, s.
+pub fn traces_end(runs: &[AnimatedRun<'_>]) -> f64 {
+    runs.iter()
+        .filter_map(|r| r.trace.column("t").and_then(|t| t.last().copied()))
+        .fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// Draws the animation of `runs` and encodes it as a GIF (looping); the
@@ -80,11 +93,7 @@ pub fn animation_gif(
     };
     register_font();
     let (w, h) = (settings.width, settings.height);
-    let end = runs
-        .iter()
-        .filter_map(|r| r.trace.column("t").and_then(|t| t.last().copied()))
-        .fold(f64::NEG_INFINITY, f64::max);
-    let times = frame_times(settings, end);
+    let times = frame_times(settings, traces_end(runs));
     let view = View::new(runs, settings);
     let mut bytes = Vec::new();
     {

@@ -105,27 +105,24 @@ pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<String, Scena
     let file = path.display().to_string();
     let cannot =
         |e: std::io::Error| ScenarioError::whole_file(&file, format!("cannot read the file: {e}"));
-    if let Some(text) = in_memory(path) {
-        return match text.len() as u64 > limit {
-            true => Err(ScenarioError::whole_file(
-                &file,
-                format!("the file has more than {limit} bytes; {what} are at most {limit} bytes"),
-            )),
-            false => Ok(text),
-        };
-    }
-    if path.is_dir() {
-        return Err(ScenarioError::whole_file(
-            &file,
-            "is a directory, not a file".into(),
-        ));
-    }
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .map_err(cannot)?
-        .take(limit + 1)
-        .read_to_end(&mut bytes)
-        .map_err(cannot)?;
+    let bytes = match in_memory(path) {
+        Some(text) => text.into_bytes(),
+        None => {
+            if path.is_dir() {
+                return Err(ScenarioError::whole_file(
+                    &file,
+                    "is a directory, not a file".into(),
+                ));
+            }
+            let mut bytes = Vec::new();
+            std::fs::File::open(path)
+                .map_err(cannot)?
+                .take(limit + 1)
+                .read_to_end(&mut bytes)
+                .map_err(cannot)?;
+            bytes
+        }
+    };
     if bytes.len() as u64 > limit {
         return Err(ScenarioError::whole_file(
             &file,

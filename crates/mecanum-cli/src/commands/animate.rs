@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use mecanum_plot::animation::{
-    AnimatedRun, AnimationSettings, MAX_FRAMES, animation_gif, frame_times,
+    AnimatedRun, AnimationSettings, MAX_FRAMES, animation_gif, frame_count, traces_end,
 };
 use mecanum_sim::trace_file::{DRAWN_COLUMNS, TraceTable};
 use mecanum_sim::writers::write_atomic;
@@ -130,10 +130,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             }
         })
         .collect();
-    let end = tables
-        .iter()
-        .filter_map(|t| t.column("t").and_then(|c| c.last().copied()))
-        .fold(f64::NEG_INFINITY, f64::max);
+    let end = traces_end(&runs);
     let to = args.to.unwrap_or(end);
     if !(args.from.is_finite() && to.is_finite() && args.from < to) {
         return bad(format!(
@@ -152,16 +149,15 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         geometry: [robot.half_length, robot.half_width, robot.wheel_radius],
         torque_limit: scenario.actuator.torque_limit,
     };
-    let wanted = ((to.min(end) - args.from) * args.fps / args.speed).floor() as usize + 1;
-    if wanted > MAX_FRAMES {
+    let frames = frame_count(&settings, end);
+    if frames > MAX_FRAMES {
         return bad(format!(
-            "{wanted} frames ({:.0} s at {}x, {} frames/s); an animation takes at most {MAX_FRAMES}: raise --speed or shorten --from/--to",
+            "{frames} frames ({:.0} s at {}x, {} frames/s); an animation takes at most {MAX_FRAMES}: raise --speed or shorten --from/--to",
             to.min(end) - args.from,
             args.speed,
             args.fps
         ));
     }
-    let frames = frame_times(&settings, end).len();
     let bytes =
         animation_gif(&runs, &settings, &args.out).map_err(|e| CliError::Failed(e.to_string()))?;
     if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {

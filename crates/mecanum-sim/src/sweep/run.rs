@@ -98,6 +98,18 @@ pub struct Manifest {
 }
 
 impl Manifest {
+    /// True if `row` is a run of this shard: a sample of its slice, a
+    /// controller of the sweep.
+    pub fn covers(&self, row: &SweepRow) -> bool {
+        self.shard.range(self.samples).contains(&row.sample)
+            && self.controllers.contains(&row.controller)
+    }
+
+    /// The runs of this shard: its samples times the controllers.
+    pub fn runs(&self) -> u64 {
+        self.shard.range(self.samples).count() as u64 * self.controllers.len() as u64
+    }
+
     /// True if `other` is the same shard of the same sweep: all but the
     /// paths of the sweep file and its inputs as spelled, which differ when
     /// the sweep is resumed from another directory or by an absolute path
@@ -268,8 +280,7 @@ impl SweepJournal {
 
     /// The runs of the shard.
     pub fn total(&self) -> u64 {
-        self.manifest.shard.range(self.manifest.samples).count() as u64
-            * self.manifest.controllers.len() as u64
+        self.manifest.runs()
     }
 
     /// The rows journaled so far.
@@ -282,13 +293,7 @@ impl SweepJournal {
     /// returns whether it was written. A row that arrives twice (a task run
     /// again after its worker died) is written once.
     pub fn record(&mut self, row: SweepRow) -> Result<bool, SweepError> {
-        let of_shard = self
-            .manifest
-            .shard
-            .range(self.manifest.samples)
-            .contains(&row.sample)
-            && self.manifest.controllers.contains(&row.controller);
-        if !of_shard || !self.seen.insert((row.sample, row.controller)) {
+        if !self.manifest.covers(&row) || !self.seen.insert((row.sample, row.controller)) {
             return Ok(false);
         }
         let line = journal_line(&row, &self.manifest.fingerprint);
@@ -472,7 +477,6 @@ fn read_journal(dir: &Path, manifest: &Manifest) -> Result<Vec<SweepRow>, SweepE
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
         Err(e) => return Err(directory(dir, format!("cannot read {JOURNAL}: {e}"))),
     };
-    let range = manifest.shard.range(manifest.samples);
     let mut seen = BTreeSet::new();
     let mut rows = Vec::new();
     let mut torn = false;
@@ -495,10 +499,7 @@ fn read_journal(dir: &Path, manifest: &Manifest) -> Result<Vec<SweepRow>, SweepE
                 ));
             }
         };
-        if range.contains(&row.sample)
-            && manifest.controllers.contains(&row.controller)
-            && seen.insert((row.sample, row.controller))
-        {
+        if manifest.covers(&row) && seen.insert((row.sample, row.controller)) {
             rows.push(row);
         }
     }
@@ -612,10 +613,9 @@ pub fn read_results(dir: &Path) -> Result<(Manifest, Vec<SweepRow>), SweepError>
 /// Checks that a finished shard's rows are exactly the runs its manifest
 /// asks for: every (sample of its slice, controller) once, nothing else.
 fn check_shard_rows(dir: &Path, m: &Manifest, rows: &[SweepRow]) -> Result<(), SweepError> {
-    let range = m.shard.range(m.samples);
     let mut seen = BTreeSet::new();
     for row in rows {
-        if !range.contains(&row.sample) || !m.controllers.contains(&row.controller) {
+        if !m.covers(row) {
             return Err(directory(
                 dir,
                 format!(
@@ -634,7 +634,7 @@ fn check_shard_rows(dir: &Path, m: &Manifest, rows: &[SweepRow]) -> Result<(), S
             ));
         }
     }
-    let expected = range.count() * m.controllers.len();
+    let expected = m.runs() as usize;
     if seen.len() != expected {
         let missing: Vec<String> = m
             .shard

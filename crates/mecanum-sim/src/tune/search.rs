@@ -191,7 +191,7 @@ pub struct TuneOptions<'a> {
 }
 
 /// A candidate's values to its rows, computed elsewhere ([`TuneOptions::rows`]).
-pub type CandidateRows = dyn Fn(&[f64]) -> Vec<SweepRow> + Send + Sync;
+pub type CandidateRows = dyn Fn(&Tuning, &[f64]) -> Vec<SweepRow> + Send + Sync;
 
 /// The sweep a candidate runs: the tuning's, its base scenario with the
 /// candidate's values set; the reason if they make it invalid.
@@ -228,7 +228,7 @@ fn bits(values: &[f64]) -> Vec<String> {
 /// or through `rows`.
 pub fn evaluate(tuning: &Tuning, values: &[f64], rows: Option<&CandidateRows>) -> Score {
     let rows: Vec<SweepRow> = match (candidate_sweep(tuning, values), rows) {
-        (Ok(_), Some(remote)) => remote(values),
+        (Ok(_), Some(remote)) => remote(tuning, values),
         (Ok(sweep), None) => (0..tuning.samples)
             .into_par_iter()
             .map(|i| candidate_row(tuning, &sweep, i))
