@@ -183,3 +183,39 @@ pub trait Configurable: Controller + Sized {
         None
     }
 }
+
+/// The controller's state equation at one sample, with the measurement and
+/// the evaluation held: what forward Euler advances over `Ts` in a
+/// sampled-data loop (the simulator's, and the C ABI's step).
+pub struct HeldController<'a, C: Controller> {
+    /// The controller.
+    pub controller: &'a C,
+    /// Its evaluation at the sample.
+    pub evaluation: &'a C::Evaluation,
+    /// The measurement it evaluated.
+    pub measurement: &'a Measurement,
+    /// `taubar_applied` of the command sent at the sample.
+    pub applied_input: &'a Vector3<f64>,
+}
+
+impl<C: Controller> crate::integrate::OdeSystem for HeldController<'_, C> {
+    type Error = core::convert::Infallible;
+
+    #[inline]
+    fn derivative(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        dx: &mut [f64],
+    ) -> Result<(), core::convert::Infallible> {
+        self.controller.state_derivative(
+            t,
+            x,
+            self.evaluation,
+            self.measurement,
+            self.applied_input,
+            dx,
+        );
+        Ok(())
+    }
+}

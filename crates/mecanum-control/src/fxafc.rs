@@ -38,6 +38,8 @@ use crate::{ControlError, ParameterError, PrescribedPerformance, ReferenceSample
     derive(serde::Serialize, serde::Deserialize),
     serde(deny_unknown_fields)
 )]
+// `repr(C)`: the C ABI (`mecanum-ffi`) passes this type as it is.
+#[repr(C)]
 pub struct FxafcGains {
     /// `a_1..a_3`: linear gain of the virtual control (24), 1/s (2; 10 for FXAFC).
     pub a_position: [f64; 3],

@@ -68,6 +68,7 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod actuator;
 pub mod command_terms;
 pub mod controller;
 pub mod dynamics;
@@ -97,6 +98,7 @@ mod wide_loops;
 #[doc = include_str!("../../../docs/guide.md")]
 struct GuideDoctests;
 
+pub use actuator::{Actuator, DriveCommand, SaturationMode, drive_command};
 pub use command_terms::CommandTerms;
 pub use controller::{
     Configurable, ControlEvaluation, Controller, FunnelSample, Measurement, StateEntry, StateIndex,

@@ -60,6 +60,8 @@ pub fn sig(s: f64, p: f64) -> f64 {
     derive(serde::Serialize, serde::Deserialize),
     serde(from = "[u32; 2]", into = "[u32; 2]")
 )]
+// `repr(C)`: the C ABI (`mecanum-ffi`) passes this type as it is.
+#[repr(C)]
 pub struct OddPower {
     /// Numerator `q1` (odd, > denominator).
     pub numerator: u32,

@@ -18,6 +18,8 @@ use crate::error::{ParameterError, require_positive};
     derive(serde::Serialize, serde::Deserialize),
     serde(deny_unknown_fields)
 )]
+// `repr(C)`: the C ABI (`mecanum-ffi`) passes this type as it is.
+#[repr(C)]
 pub struct RobotParameters {
     /// `L1`: distance from the centre to a wheel centre along `x_r`, m (0.35).
     pub half_length: f64,

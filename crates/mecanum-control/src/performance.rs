@@ -23,6 +23,8 @@ use crate::error::{ControlError, ParameterError, require_positive};
     derive(serde::Serialize, serde::Deserialize),
     serde(deny_unknown_fields)
 )]
+// `repr(C)`: the C ABI (`mecanum-ffi`) passes this type as it is.
+#[repr(C)]
 pub struct PrescribedPerformance {
     /// `eta0`: initial bound (m or rad), 100 in the paper.
     pub eta0: f64,

@@ -32,6 +32,8 @@ use crate::{ControlError, ParameterError, ReferenceSample, RobotModel};
     derive(serde::Serialize, serde::Deserialize),
     serde(deny_unknown_fields)
 )]
+// `repr(C)`: the C ABI (`mecanum-ffi`) passes this type as it is.
+#[repr(C)]
 pub struct StsmcGains {
     /// `K1`: gain of `sig^(1/2)(s)` (2).
     pub k1: f64,

@@ -16,6 +16,8 @@ use mecanum_control::{
 };
 use nalgebra::{Vector3, Vector4};
 
+pub use mecanum_control::actuator::{DriveCommand, drive_command};
+
 use crate::actuator::Actuator;
 use crate::path_reference::PathReference;
 use crate::time_cache::TimeCache;
@@ -82,40 +84,6 @@ impl<E> StageSample<E> {
             applied_input: command.applied_input,
         }
     }
-}
-
-/// The controller's command on its way to the wheels, before any lag.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DriveCommand {
-    /// `tau = M J+ R^T taubar`, before saturation (17).
-    pub torque_command: Vector4<f64>,
-    /// `sat(tau)`, what the drives are asked for.
-    pub saturated: Vector4<f64>,
-    /// `taubar_applied = R J M^-1 sat(tau)`, what the observer is fed.
-    pub applied_input: Vector3<f64>,
-}
-
-/// Maps a command through the controller's model (17) at `heading` and the
-/// drives' saturation, and back to the design model for the observer: the
-/// one place where both strategies of the runner turn a command into torque.
-/// Fails if the command is not finite.
-// Always inlined: it runs at every RK4 stage, and a call returning the
-// struct costs a copy (measured with callgrind: +1.4 % instructions per run).
-#[inline(always)]
-pub fn drive_command(
-    input_model: &RobotModel,
-    heading: &Heading,
-    command: &Vector3<f64>,
-    actuator: &Actuator,
-) -> Result<DriveCommand, ControlError> {
-    let torque_command = input_model.wheel_torques_at(heading, command); // (17)
-    let saturated = actuator.saturate_command(&torque_command)?;
-    let applied_input = input_model.applied_input_at(heading, &saturated);
-    Ok(DriveCommand {
-        torque_command,
-        saturated,
-        applied_input,
-    })
 }
 
 impl<'a, C: Controller> ClosedLoop<'a, C> {

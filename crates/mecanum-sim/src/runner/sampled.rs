@@ -17,72 +17,17 @@
 //! modes are scored alike. The controllers are the same objects as in
 //! continuous mode: only who integrates their state changes.
 
-use std::convert::Infallible;
-
+use mecanum_control::controller::HeldController;
 use mecanum_control::integrate::{Euler, OdeSystem, Rk4};
 use mecanum_control::kinematics::Heading;
-use mecanum_control::{ControlEvaluation, Controller, Measurement, Reference};
-use nalgebra::{Vector3, Vector4};
+use mecanum_control::{ControlEvaluation, Controller, Reference};
 
 use super::recording::Recorder;
 use super::{Job, RunError, RunFailure, Sampling, StepSample};
-use crate::actuator::Actuator;
 use crate::closed_loop::{DriveCommand, StageSample, drive_command};
+use crate::driven_plant::DrivenPlant;
 use crate::response::SimulationResponse;
 use crate::sensor::Sensor;
-use crate::time_cache::TimeCache;
-use crate::{Plant, PlantSignals};
-
-/// The plant and its drive with the torque command held.
-struct HeldInput<'a> {
-    plant: &'a Plant,
-    actuator: Actuator,
-    saturated: Vector4<f64>,
-    signals: TimeCache<PlantSignals>,
-}
-
-impl OdeSystem for HeldInput<'_> {
-    type Error = Infallible;
-
-    #[inline]
-    fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Infallible> {
-        let n = self.plant.dimension();
-        let (xp, lag) = x.split_at(n);
-        let (dxp, dlag) = dx.split_at_mut(n);
-        let torque = self.actuator.wheel_torque(lag, &self.saturated);
-        let plant = self.plant;
-        let signals = self.signals.get(t, |t| plant.signals(t));
-        plant.derivative_with(&signals, &Heading::new(xp[2]), xp, &torque, dxp);
-        self.actuator.lag_derivative(lag, &self.saturated, dlag);
-        Ok(())
-    }
-}
-
-/// The controller's state equation at one sample, with the measurement and
-/// the evaluation held: what forward Euler advances over `Ts`.
-struct HeldController<'a, C: Controller> {
-    controller: &'a C,
-    evaluation: &'a C::Evaluation,
-    measurement: &'a Measurement,
-    applied_input: &'a Vector3<f64>,
-}
-
-impl<C: Controller> OdeSystem for HeldController<'_, C> {
-    type Error = Infallible;
-
-    #[inline]
-    fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Infallible> {
-        self.controller.state_derivative(
-            t,
-            x,
-            self.evaluation,
-            self.measurement,
-            self.applied_input,
-            dx,
-        );
-        Ok(())
-    }
-}
 
 /// The controller's side of a sampled-data loop: its state, the sensor it
 /// reads, and forward Euler over the sampling period.
@@ -163,12 +108,7 @@ pub(crate) fn simulate_sampled<C: Controller>(
     let mut xp = vec![0.0; np];
     plant.initial_state(&job.pose, &job.velocity, &mut xp[..plant.dimension()]);
     let mut rk4 = Rk4::new(std::array::from_fn(|_| vec![0.0; np]));
-    let mut drive = HeldInput {
-        plant,
-        actuator: s.actuator,
-        saturated: Vector4::zeros(),
-        signals: TimeCache::default(),
-    };
+    let mut drive = DrivenPlant::new(plant, s.actuator);
     let steps = s.steps();
     let substeps = sampling.substeps(s.dt);
     let mut sampled = SampledController {
@@ -187,12 +127,12 @@ pub(crate) fn simulate_sampled<C: Controller>(
                 Ok(sample) => sample,
                 Err(e) => return Err(recorder.fail(e)),
             };
-            drive.saturated = command.saturated;
+            drive.hold(command.saturated);
             held = Some((evaluation, command));
         }
         let (evaluation, command): (C::Evaluation, DriveCommand) = held.expect("sampled at k = 0");
         let lag = &xp[plant.dimension()..];
-        let torque = s.actuator.wheel_torque(lag, &drive.saturated);
+        let torque = s.actuator.wheel_torque(lag, drive.held());
         let measurement = plant.measure(&xp);
         let reference = job.reference.sample(t);
         let stage = StageSample::new(t, measurement, reference, evaluation, &command, torque);

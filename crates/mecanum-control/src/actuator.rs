@@ -13,15 +13,27 @@
 //! `tau_w = sat(tau_cmd)`. The controller's observer is always fed the
 //! saturated command (what the controller knows it asked for), never the
 //! lagged torque it cannot measure.
+//!
+//! [`drive_command`] is the command's one way to the wheels: the input map
+//! (17) at a heading, the saturation, and back to the design model for the
+//! observer. The simulator's two stepping strategies and the C ABI
+//! (`mecanum-ffi`) all go through it.
 
-use mecanum_control::ControlError;
-use mecanum_control::math::saturate;
-use nalgebra::Vector4;
-use serde::{Deserialize, Serialize};
+use nalgebra::{Vector3, Vector4};
+
+use crate::ControlError;
+use crate::RobotModel;
+use crate::kinematics::Heading;
+use crate::math::saturate;
 
 /// How the wheel torque limit is applied.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
+#[repr(C)]
 pub enum SaturationMode {
     /// `sat(tau_i) = sign(tau_i) min(|tau_i|, tau_max)`, each wheel on its own (the paper).
     #[default]
@@ -43,16 +55,20 @@ impl SaturationMode {
 
 /// Torque limit, saturation mode and lag of the four wheel drives: the
 /// `[actuator]` table of a scenario.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct Actuator {
     /// Per-wheel torque limit `tau_max`, N m (12 in the paper).
     pub torque_limit: f64,
     /// How the limit is applied: `per-wheel` (default, the paper) or `direction-preserving`.
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub saturation: SaturationMode,
     /// Time constant `T` of the first-order lag, s (default 0 = no lag, the paper).
-    #[serde(default)]
+    #[cfg_attr(feature = "serde", serde(default))]
     pub time_constant: f64,
 }
 
@@ -125,6 +141,41 @@ impl Actuator {
             }
         }
     }
+}
+
+/// The controller's command on its way to the wheels, before any lag.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriveCommand {
+    /// `tau = M J+ R^T taubar`, before saturation (17).
+    pub torque_command: Vector4<f64>,
+    /// `sat(tau)`, what the drives are asked for.
+    pub saturated: Vector4<f64>,
+    /// `taubar_applied = R J M^-1 sat(tau)`, what the observer is fed.
+    pub applied_input: Vector3<f64>,
+}
+
+/// Maps a command through the controller's model (17) at `heading` and the
+/// drives' saturation, and back to the design model for the observer: the
+/// one place where a command turns into torque (both strategies of the
+/// simulator's runner, and the C ABI's step). Fails if the command is not
+/// finite.
+// Always inlined: it runs at every RK4 stage, and a call returning the
+// struct costs a copy (measured with callgrind: +1.4 % instructions per run).
+#[inline(always)]
+pub fn drive_command(
+    input_model: &RobotModel,
+    heading: &Heading,
+    command: &Vector3<f64>,
+    actuator: &Actuator,
+) -> Result<DriveCommand, ControlError> {
+    let torque_command = input_model.wheel_torques_at(heading, command); // (17)
+    let saturated = actuator.saturate_command(&torque_command)?;
+    let applied_input = input_model.applied_input_at(heading, &saturated);
+    Ok(DriveCommand {
+        torque_command,
+        saturated,
+        applied_input,
+    })
 }
 
 #[cfg(test)]

@@ -1,0 +1,758 @@
+//! [`MecanumController`]: a controller handle, built from
+//! [`MecanumParameters`] (both builds) or a scenario file (std), stepped
+//! once per sample.
+
+use core::ffi::c_char;
+use core::mem::{align_of, size_of};
+
+use mecanum_control::{
+    Configurable, ControlError, Controller, Fxafc, FxafcGs, Measurement, ReferenceSample,
+    RobotModel, Stsmc,
+};
+use nalgebra::{Vector3, Vector4};
+
+use crate::MecanumStatus;
+use crate::deployed::Deployed;
+use crate::guard::guarded;
+use crate::parameters::{MecanumParameters, Table};
+use crate::status::write_message;
+
+/// A reference sample: the pose to track and its first two derivatives,
+/// world frame (m, m, rad; per s; per s^2).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MecanumReference {
+    /// `q_d = (x, y, theta)`.
+    pub pose: [f64; 3],
+    /// `qdot_d`.
+    pub velocity: [f64; 3],
+    /// `qddot_d`.
+    pub acceleration: [f64; 3],
+}
+
+impl MecanumReference {
+    pub(crate) fn sample(&self) -> ReferenceSample {
+        ReferenceSample {
+            pose: self.pose.into(),
+            velocity: self.velocity.into(),
+            acceleration: self.acceleration.into(),
+        }
+    }
+
+    pub(crate) fn of(sample: &ReferenceSample) -> Self {
+        MecanumReference {
+            pose: sample.pose.into(),
+            velocity: sample.velocity.into(),
+            acceleration: sample.acceleration.into(),
+        }
+    }
+}
+
+/// What the last step computed: the command on its way to the wheels, the
+/// observer's estimate and the funnel.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MecanumOutput {
+    /// The step's time `t_j`, s.
+    pub time: f64,
+    /// `taubar`, the command of the design model (18), m/s^2, m/s^2, rad/s^2.
+    pub command: [f64; 3],
+    /// `tau = M J+ R^T taubar` (17), before saturation, N m per wheel.
+    pub torque_command: [f64; 4],
+    /// `sat(tau)`: what the step returned, N m per wheel.
+    pub torque: [f64; 4],
+    /// `taubar_applied = R J M^-1 sat(tau)`, what the observer is fed.
+    pub applied_input: [f64; 3],
+    /// The observer's disturbance estimate `dhat` (33).
+    pub disturbance_estimate: [f64; 3],
+    /// The measured tracking error `e = q - q_d`.
+    pub error: [f64; 3],
+    /// True for a controller with a funnel (FXAFC-G, FXAFC-GS).
+    pub has_funnel: bool,
+    /// The prescribed funnel `eta_i(t)` (8) per axis (0 without a funnel).
+    pub funnel_prescribed: [f64; 3],
+    /// The funnel enforced `rho_i(t) >= eta_i(t)` (FXAFC-GS widens it under
+    /// saturation; the prescribed one for FXAFC-G).
+    pub funnel_actual: [f64; 3],
+}
+
+macro_rules! define_loaded {
+    ($($(#[$doc:meta])* $variant:ident = $name:literal: $ty:ty,)*) => {
+        /// A deployed controller of any kind: one variant per registry entry.
+        #[allow(clippy::large_enum_variant)]
+        pub(crate) enum Loaded {
+            $($(#[$doc])* $variant(Deployed<$ty>),)*
+        }
+
+        /// Calls `$body` with the `Deployed` inside `$loaded` bound to `$d`.
+        macro_rules! with_deployed {
+            ($loaded:expr, $d:ident => $body:expr) => {
+                match $loaded {
+                    $(Loaded::$variant($d) => $body,)*
+                }
+            };
+        }
+
+        #[cfg(feature = "std")]
+        impl Loaded {
+            /// The scenario's controller, unboxed, with its state in `memory`.
+            pub(crate) fn of_any(
+                any: mecanum_sim::controllers::AnyController,
+                model: RobotModel,
+                actuator: mecanum_control::Actuator,
+                funnel: Option<mecanum_control::PrescribedPerformance>,
+                memory: Memory,
+            ) -> Loaded {
+                use mecanum_sim::controllers::AnyController;
+                match any {
+                    $(AnyController::$variant(c) => {
+                        Loaded::$variant(memory.deployed(*c, model, actuator, funnel))
+                    })*
+                }
+            }
+
+            /// The state dimension of `any`.
+            pub(crate) fn dimension_of(any: &mecanum_sim::controllers::AnyController) -> usize {
+                any.state_dimension()
+            }
+        }
+    };
+}
+mecanum_control::for_each_controller!(define_loaded);
+
+/// The state storage handed to a [`Deployed`]: two runs of `dimension`
+/// `f64`s (the state and Euler's scratch derivative).
+pub(crate) struct Memory {
+    state: &'static mut [f64],
+    derivative: &'static mut [f64],
+}
+
+impl Memory {
+    fn deployed<C: Controller>(
+        self,
+        controller: C,
+        model: RobotModel,
+        actuator: mecanum_control::Actuator,
+        funnel: Option<mecanum_control::PrescribedPerformance>,
+    ) -> Deployed<C> {
+        Deployed {
+            controller,
+            model,
+            actuator,
+            funnel,
+            state: self.state,
+            euler: mecanum_control::integrate::Euler::new(self.derivative),
+            last: None,
+        }
+    }
+}
+
+/// Where a handle's memory came from, for `destroy`.
+enum Owner {
+    /// The caller's (`mecanum_controller_init`): nothing to free.
+    Caller,
+    /// The heap (std): `words` 8-byte words at the handle's address.
+    #[cfg(feature = "std")]
+    Heap { words: usize },
+}
+
+/// A controller ready to step. Opaque: create it with
+/// `mecanum_controller_new`, `mecanum_controller_from_scenario` (std) or
+/// `mecanum_controller_init` (caller's memory), destroy it with
+/// `mecanum_controller_destroy`.
+pub struct MecanumController {
+    loaded: Loaded,
+    /// The scenario's reference (std), used when a step is given none.
+    #[cfg(feature = "std")]
+    reference: Option<mecanum_sim::path_reference::PathReference>,
+    period: f64,
+    last_error: Option<ControlError>,
+    owner: Owner,
+}
+
+/// The layout of a handle's memory: the handle, then the state and the
+/// scratch derivative, each `dimension` `f64`s.
+const HEADER_WORDS: usize = size_of::<MecanumController>().div_ceil(8);
+const _: () = assert!(align_of::<MecanumController>() <= 8);
+
+/// The bytes a controller of state dimension `dimension` needs.
+fn memory_bytes(dimension: usize) -> usize {
+    8 * (HEADER_WORDS + 2 * dimension)
+}
+
+/// The memory at `base` (8-byte aligned, [`memory_bytes`] long) split into
+/// the handle's place and its state storage.
+///
+/// # Safety
+///
+/// `base` is valid for writes of `memory_bytes(dimension)` bytes, aligned
+/// to 8, and used for nothing else until the handle is destroyed.
+unsafe fn split_memory(base: *mut u8, dimension: usize) -> (*mut MecanumController, Memory) {
+    let words = base.cast::<f64>();
+    // SAFETY: the caller promises the memory; the runs do not overlap the
+    // handle (HEADER_WORDS covers it) or each other.
+    unsafe {
+        let state = core::slice::from_raw_parts_mut(words.add(HEADER_WORDS), dimension);
+        state.fill(0.0);
+        let derivative =
+            core::slice::from_raw_parts_mut(words.add(HEADER_WORDS + dimension), dimension);
+        derivative.fill(0.0);
+        (base.cast(), Memory { state, derivative })
+    }
+}
+
+/// The core controller [`MecanumParameters`] describe, checked.
+enum Built {
+    Fxafc(Fxafc, Option<mecanum_control::PrescribedPerformance>),
+    FxafcGs(FxafcGs, Option<mecanum_control::PrescribedPerformance>),
+    Stsmc(Stsmc),
+}
+
+impl Built {
+    fn dimension(&self) -> usize {
+        match self {
+            Built::Fxafc(c, _) => c.state_dimension(),
+            Built::FxafcGs(c, _) => c.state_dimension(),
+            Built::Stsmc(c) => c.state_dimension(),
+        }
+    }
+}
+
+/// Builds the controller of `p`, or the status and a message.
+fn build(
+    p: &MecanumParameters,
+) -> Result<(Built, mecanum_control::Actuator, RobotModel), (MecanumStatus, BuildProblem)> {
+    let invalid = |m| (MecanumStatus::InvalidArgument, BuildProblem::Argument(m));
+    let actuator = p.actuator().map_err(invalid)?;
+    let table = p
+        .table()
+        .ok_or(invalid("controller: not a MECANUM_CONTROLLER_* code"))?;
+    let model = RobotModel::new(p.robot)
+        .map_err(|e| (MecanumStatus::ParameterError, BuildProblem::Robot(e)))?;
+    let parameter = |e| (MecanumStatus::ParameterError, BuildProblem::Parameter(e));
+    let built = match table {
+        Table::Fxafc(t) if p.controller == crate::MECANUM_CONTROLLER_FXAFC_GS => Built::FxafcGs(
+            FxafcGs::from_parameters(&t, &model).map_err(parameter)?,
+            t.funnel,
+        ),
+        Table::Fxafc(t) => Built::Fxafc(
+            Fxafc::from_parameters(&t, &model).map_err(parameter)?,
+            t.funnel,
+        ),
+        Table::Stsmc(t) => Built::Stsmc(Stsmc::from_parameters(&t, &model).map_err(parameter)?),
+    };
+    Ok((built, actuator, model))
+}
+
+/// Why [`build`] failed, for the message.
+enum BuildProblem {
+    Argument(&'static str),
+    Robot(mecanum_control::ParameterError),
+    Parameter(mecanum_control::LocatedParameterError),
+}
+
+impl core::fmt::Display for BuildProblem {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            BuildProblem::Argument(m) => f.write_str(m),
+            BuildProblem::Robot(e) => write!(f, "robot: {e}"),
+            BuildProblem::Parameter(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+/// Places the controller `built` in `base` and returns the handle.
+///
+/// # Safety
+///
+/// As [`split_memory`].
+unsafe fn place(
+    base: *mut u8,
+    built: Built,
+    actuator: mecanum_control::Actuator,
+    model: RobotModel,
+    period: f64,
+    owner: Owner,
+) -> *mut MecanumController {
+    // SAFETY: forwarded from the caller.
+    let (handle, memory) = unsafe { split_memory(base, built.dimension()) };
+    let loaded = match built {
+        Built::Fxafc(c, funnel) if funnel.is_some() => {
+            Loaded::FxafcG(memory.deployed(c, model, actuator, funnel))
+        }
+        Built::Fxafc(c, _) => Loaded::Fxafc(memory.deployed(c, model, actuator, None)),
+        Built::FxafcGs(c, funnel) => Loaded::FxafcGs(memory.deployed(c, model, actuator, funnel)),
+        Built::Stsmc(c) => Loaded::Stsmc(memory.deployed(c, model, actuator, None)),
+    };
+    let controller = MecanumController {
+        loaded,
+        #[cfg(feature = "std")]
+        reference: None,
+        period,
+        last_error: None,
+        owner,
+    };
+    // SAFETY: `handle` is aligned and large enough (HEADER_WORDS).
+    unsafe { handle.write(controller) };
+    handle
+}
+
+/// The number of bytes [`mecanum_controller_init`] needs for the
+/// controller `parameters` describe, in `*bytes` (about 2.2 kB plus
+/// 16 bytes per state entry: 5.6 kB for the paper's FXAFC-G).
+///
+/// Returns the status of checking `parameters` (as `init` would, with the
+/// message in `message`).
+///
+/// # Safety
+///
+/// `parameters` and `bytes` are NULL or valid; `message` is NULL or holds
+/// `capacity` writable bytes.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mecanum_controller_memory_size(
+    parameters: *const MecanumParameters,
+    bytes: *mut usize,
+    message: *mut c_char,
+    capacity: usize,
+) -> MecanumStatus {
+    guarded(|| {
+        // SAFETY: NULL or valid, as the caller promises.
+        let (Some(p), false) = (unsafe { parameters.as_ref() }, bytes.is_null()) else {
+            return MecanumStatus::NullArgument;
+        };
+        match build(p) {
+            Ok((built, ..)) => {
+                // SAFETY: checked non-NULL.
+                unsafe { bytes.write(memory_bytes(built.dimension())) };
+                MecanumStatus::Ok
+            }
+            Err((status, problem)) => {
+                write_message(message, capacity, format_args!("{problem}"));
+                status
+            }
+        }
+    })
+}
+
+/// Builds the controller `parameters` describe in the caller's `memory`
+/// (`bytes` long, aligned to 8: at least what
+/// [`mecanum_controller_memory_size`] gives) and writes its handle to
+/// `*controller`. Allocates nothing: the firmware way.
+///
+/// The memory belongs to the controller until `mecanum_controller_destroy`.
+///
+/// # Safety
+///
+/// `parameters` and `controller` are NULL or valid; `memory` is NULL or
+/// holds `bytes` writable bytes used for nothing else while the
+/// controller lives; `message` is NULL or holds `capacity` writable bytes.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mecanum_controller_init(
+    parameters: *const MecanumParameters,
+    memory: *mut core::ffi::c_void,
+    bytes: usize,
+    controller: *mut *mut MecanumController,
+    message: *mut c_char,
+    capacity: usize,
+) -> MecanumStatus {
+    guarded(|| {
+        // SAFETY: NULL or valid, as the caller promises.
+        let Some(p) = (unsafe { parameters.as_ref() }) else {
+            return MecanumStatus::NullArgument;
+        };
+        if memory.is_null() || controller.is_null() {
+            return MecanumStatus::NullArgument;
+        }
+        let (built, actuator, model) = match build(p) {
+            Ok(b) => b,
+            Err((status, problem)) => {
+                write_message(message, capacity, format_args!("{problem}"));
+                return status;
+            }
+        };
+        let needed = memory_bytes(built.dimension());
+        if bytes < needed || memory.align_offset(8) != 0 {
+            write_message(
+                message,
+                capacity,
+                format_args!(
+                    "memory: {bytes} bytes at an address aligned to {}, the controller needs {needed} aligned to 8",
+                    1usize << (memory as usize).trailing_zeros().min(12)
+                ),
+            );
+            return MecanumStatus::InvalidArgument;
+        }
+        // SAFETY: checked large enough and aligned; the caller gives it to us.
+        let handle = unsafe {
+            place(
+                memory.cast(),
+                built,
+                actuator,
+                model,
+                p.sample_period,
+                Owner::Caller,
+            )
+        };
+        // SAFETY: checked non-NULL.
+        unsafe { controller.write(handle) };
+        MecanumStatus::Ok
+    })
+}
+
+/// Heap memory for a handle of state dimension `dimension` (std).
+#[cfg(feature = "std")]
+pub(crate) fn heap_memory(dimension: usize) -> (*mut u8, usize) {
+    let words = memory_bytes(dimension) / 8;
+    let block: Box<[u64]> = vec![0u64; words].into_boxed_slice();
+    (Box::into_raw(block).cast::<u8>(), words)
+}
+
+/// Builds the controller `parameters` describe on the heap and writes its
+/// handle to `*controller` (std builds).
+///
+/// # Safety
+///
+/// `parameters` and `controller` are NULL or valid; `message` is NULL or
+/// holds `capacity` writable bytes.
+#[cfg(feature = "std")]
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mecanum_controller_new(
+    parameters: *const MecanumParameters,
+    controller: *mut *mut MecanumController,
+    message: *mut c_char,
+    capacity: usize,
+) -> MecanumStatus {
+    guarded(|| {
+        // SAFETY: NULL or valid, as the caller promises.
+        let Some(p) = (unsafe { parameters.as_ref() }) else {
+            return MecanumStatus::NullArgument;
+        };
+        if controller.is_null() {
+            return MecanumStatus::NullArgument;
+        }
+        let (built, actuator, model) = match build(p) {
+            Ok(b) => b,
+            Err((status, problem)) => {
+                write_message(message, capacity, format_args!("{problem}"));
+                return status;
+            }
+        };
+        let (base, words) = heap_memory(built.dimension());
+        // SAFETY: a fresh block of the size the layout needs, 8-aligned (u64).
+        let handle = unsafe {
+            place(
+                base,
+                built,
+                actuator,
+                model,
+                p.sample_period,
+                Owner::Heap { words },
+            )
+        };
+        // SAFETY: checked non-NULL.
+        unsafe { controller.write(handle) };
+        MecanumStatus::Ok
+    })
+}
+
+/// Places a scenario's controller on the heap (std).
+#[cfg(feature = "std")]
+pub(crate) fn from_any(
+    any: mecanum_sim::controllers::AnyController,
+    model: RobotModel,
+    actuator: mecanum_control::Actuator,
+    funnel: Option<mecanum_control::PrescribedPerformance>,
+    reference: mecanum_sim::path_reference::PathReference,
+    period: f64,
+) -> *mut MecanumController {
+    let dimension = Loaded::dimension_of(&any);
+    let (base, words) = heap_memory(dimension);
+    // SAFETY: a fresh block of the size the layout needs, 8-aligned (u64).
+    let (handle, memory) = unsafe { split_memory(base, dimension) };
+    let controller = MecanumController {
+        loaded: Loaded::of_any(any, model, actuator, funnel, memory),
+        reference: Some(reference),
+        period,
+        last_error: None,
+        owner: Owner::Heap { words },
+    };
+    // SAFETY: aligned and large enough.
+    unsafe { handle.write(controller) };
+    handle
+}
+
+/// Destroys a controller (NULL is ignored): frees its memory if the library
+/// allocated it; memory given to `mecanum_controller_init` is the caller's again.
+///
+/// # Safety
+///
+/// `controller` is NULL or a live handle, not used again afterwards.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mecanum_controller_destroy(controller: *mut MecanumController) {
+    let _ = guarded(|| {
+        if controller.is_null() {
+            return MecanumStatus::Ok;
+        }
+        // SAFETY: a live handle, as the caller promises; read out and dropped once.
+        let handle = unsafe { controller.read() };
+        let owner = match handle.owner {
+            Owner::Caller => Owner::Caller,
+            #[cfg(feature = "std")]
+            Owner::Heap { words } => Owner::Heap { words },
+        };
+        drop(handle);
+        #[cfg(feature = "std")]
+        if let Owner::Heap { words } = owner {
+            // SAFETY: the block `heap_memory` leaked, of `words` words.
+            drop(unsafe {
+                Box::from_raw(core::ptr::slice_from_raw_parts_mut(
+                    controller.cast::<u64>(),
+                    words,
+                ))
+            });
+        }
+        #[cfg(not(feature = "std"))]
+        let _ = owner;
+        MecanumStatus::Ok
+    });
+}
+
+/// Forgets the controller's past: the next step initialises its state
+/// (observer at the measurement, zero fuzzy weights), as at creation.
+///
+/// # Safety
+///
+/// `controller` is NULL or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mecanum_controller_reset(
+    controller: *mut MecanumController,
+) -> MecanumStatus {
+    guarded(|| {
+        // SAFETY: NULL or live, as the caller promises.
+        let Some(c) = (unsafe { controller.as_mut() }) else {
+            return MecanumStatus::NullArgument;
+        };
+        with_deployed!(&mut c.loaded, d => d.reset());
+        c.last_error = None;
+        MecanumStatus::Ok
+    })
+}
+
+fn vector3(v: *const f64) -> Option<Vector3<f64>> {
+    // SAFETY: the caller of the entry point promises 3 readable doubles.
+    (!v.is_null()).then(|| Vector3::from_column_slice(unsafe { core::slice::from_raw_parts(v, 3) }))
+}
+
+/// One control step at time `t` (s): the crate's sampled-data step.
+///
+/// * `period`: the time since the last step, s, over which the
+///   controller's state is advanced (ignored at the first step);
+/// * `pose`, `velocity`: the measured `q = (x, y, theta)` and
+///   `qdot`, world frame (3 doubles each);
+/// * `applied_torque`: the torque each wheel received since the last step,
+///   N m (4 doubles), or NULL for the torque the last step returned;
+/// * `reference`: the reference at `t`, or NULL for the scenario's
+///   (controllers from a scenario only);
+/// * `torque`: receives the four wheel torques to send, N m, saturated at
+///   the limit (wheel order 1..4 as in `docs/model.md` §2).
+///
+/// Returns `ControlError` when a measurement, the command or the state is
+/// not finite (see [`mecanum_controller_last_error`]); `torque` is then
+/// left unchanged. Allocates nothing.
+///
+/// # Safety
+///
+/// `controller` is NULL or a live handle; the arrays are NULL or hold the
+/// stated number of doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mecanum_controller_step(
+    controller: *mut MecanumController,
+    t: f64,
+    period: f64,
+    pose: *const f64,
+    velocity: *const f64,
+    applied_torque: *const f64,
+    reference: *const MecanumReference,
+    torque: *mut f64,
+) -> MecanumStatus {
+    guarded(|| {
+        // SAFETY: NULL or live, as the caller promises.
+        let Some(c) = (unsafe { controller.as_mut() }) else {
+            return MecanumStatus::NullArgument;
+        };
+        let (Some(pose), Some(velocity)) = (vector3(pose), vector3(velocity)) else {
+            return MecanumStatus::NullArgument;
+        };
+        if torque.is_null() {
+            return MecanumStatus::NullArgument;
+        }
+        if !(t.is_finite() && period >= 0.0 && period.is_finite()) {
+            return MecanumStatus::InvalidArgument;
+        }
+        let applied = (!applied_torque.is_null()).then(|| {
+            // SAFETY: 4 readable doubles, as the caller promises.
+            Vector4::from_column_slice(unsafe { core::slice::from_raw_parts(applied_torque, 4) })
+        });
+        // SAFETY: NULL or valid.
+        let sample = match unsafe { reference.as_ref() } {
+            Some(r) => r.sample(),
+            None => match c.own_reference(t) {
+                Some(sample) => sample,
+                None => return MecanumStatus::NotAvailable,
+            },
+        };
+        let measurement = Measurement { pose, velocity };
+        let result = with_deployed!(&mut c.loaded, d => d.step(t, period, &measurement, applied.as_ref(), &sample));
+        match result {
+            Ok(command) => {
+                // SAFETY: 4 writable doubles, as the caller promises.
+                unsafe { core::slice::from_raw_parts_mut(torque, 4) }
+                    .copy_from_slice(command.saturated.as_slice());
+                c.last_error = None;
+                MecanumStatus::Ok
+            }
+            Err(e) => {
+                c.last_error = Some(e);
+                MecanumStatus::ControlError
+            }
+        }
+    })
+}
+
+impl MecanumController {
+    /// The scenario's reference at `t`, if the controller came from one.
+    fn own_reference(&self, t: f64) -> Option<ReferenceSample> {
+        #[cfg(feature = "std")]
+        {
+            use mecanum_control::Reference;
+            self.reference.as_ref().map(|r| r.sample(t))
+        }
+        #[cfg(not(feature = "std"))]
+        {
+            let _ = t;
+            None
+        }
+    }
+}
+
+/// Writes what the last step computed to `*output`; `NotAvailable` before
+/// the first step (or after a reset or a failed step's reset).
+///
+/// # Safety
+///
+/// `controller` is NULL or a live handle; `output` is NULL or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mecanum_controller_output(
+    controller: *const MecanumController,
+    output: *mut MecanumOutput,
+) -> MecanumStatus {
+    guarded(|| {
+        // SAFETY: NULL or live, as the caller promises.
+        let Some(c) = (unsafe { controller.as_ref() }) else {
+            return MecanumStatus::NullArgument;
+        };
+        if output.is_null() {
+            return MecanumStatus::NullArgument;
+        }
+        match with_deployed!(&c.loaded, d => d.output()) {
+            Some(o) => {
+                // SAFETY: checked non-NULL, writable as promised.
+                unsafe { output.write(o) };
+                MecanumStatus::Ok
+            }
+            None => MecanumStatus::NotAvailable,
+        }
+    })
+}
+
+/// The reference of the controller's scenario at `t`, in `*reference`;
+/// `NotAvailable` for a controller built from parameters.
+///
+/// # Safety
+///
+/// `controller` is NULL or a live handle; `reference` is NULL or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mecanum_controller_reference(
+    controller: *const MecanumController,
+    t: f64,
+    reference: *mut MecanumReference,
+) -> MecanumStatus {
+    guarded(|| {
+        // SAFETY: NULL or live, as the caller promises.
+        let Some(c) = (unsafe { controller.as_ref() }) else {
+            return MecanumStatus::NullArgument;
+        };
+        if reference.is_null() {
+            return MecanumStatus::NullArgument;
+        }
+        if !t.is_finite() {
+            return MecanumStatus::InvalidArgument;
+        }
+        match c.own_reference(t) {
+            Some(sample) => {
+                // SAFETY: checked non-NULL, writable as promised.
+                unsafe { reference.write(MecanumReference::of(&sample)) };
+                MecanumStatus::Ok
+            }
+            None => MecanumStatus::NotAvailable,
+        }
+    })
+}
+
+/// The sample period `Ts` the controller was configured for, s: the
+/// scenario's `[sampling]` period (or its `simulation.dt` without one), or
+/// `MecanumParameters::sample_period`. NaN for a NULL handle.
+///
+/// # Safety
+///
+/// `controller` is NULL or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mecanum_controller_period(controller: *const MecanumController) -> f64 {
+    // SAFETY: NULL or live, as the caller promises.
+    unsafe { controller.as_ref() }.map_or(f64::NAN, |c| c.period)
+}
+
+/// The length of the controller's state vector (observer, fuzzy weights,
+/// filters); 0 for a NULL handle.
+///
+/// # Safety
+///
+/// `controller` is NULL or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mecanum_controller_state_dimension(
+    controller: *const MecanumController,
+) -> usize {
+    // SAFETY: NULL or live, as the caller promises.
+    unsafe { controller.as_ref() }.map_or(0, |c| with_deployed!(&c.loaded, d => d.state.len()))
+}
+
+/// Writes why the last step failed into `message` (NUL-terminated,
+/// truncated to `capacity`); `Ok` and an empty message if it did not.
+///
+/// # Safety
+///
+/// `controller` is NULL or a live handle; `message` is NULL or holds
+/// `capacity` writable bytes.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mecanum_controller_last_error(
+    controller: *const MecanumController,
+    message: *mut c_char,
+    capacity: usize,
+) -> MecanumStatus {
+    guarded(|| {
+        // SAFETY: NULL or live, as the caller promises.
+        let Some(c) = (unsafe { controller.as_ref() }) else {
+            return MecanumStatus::NullArgument;
+        };
+        match c.last_error {
+            Some(e) => {
+                write_message(message, capacity, format_args!("{e}"));
+                MecanumStatus::ControlError
+            }
+            None => {
+                write_message(message, capacity, format_args!(""));
+                MecanumStatus::Ok
+            }
+        }
+    })
+}

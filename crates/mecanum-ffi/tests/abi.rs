@@ -1,0 +1,367 @@
+//! The ABI's contracts, called as C calls them: caller memory, NULL and bad
+//! arguments, located messages, and a controller in the caller's memory
+//! stepping exactly as one on the heap.
+
+use std::ffi::{CStr, CString, c_char};
+use std::ptr;
+
+use mecanum_ffi::*;
+
+fn message_of(buffer: &[c_char]) -> String {
+    // SAFETY: the library NUL-terminates what it writes.
+    unsafe { CStr::from_ptr(buffer.as_ptr()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn paper(kind: u32) -> MecanumParameters {
+    let mut p = std::mem::MaybeUninit::uninit();
+    // SAFETY: a writable MecanumParameters.
+    assert_eq!(
+        unsafe { mecanum_parameters_paper(kind, p.as_mut_ptr()) },
+        MecanumStatus::Ok
+    );
+    // SAFETY: written on Ok.
+    unsafe { p.assume_init() }
+}
+
+/// Steps `c` 200 times along a circle of the reference's own making,
+/// feeding back a crude plant (the torque integrated), and returns the torques.
+fn torques_of(c: *mut MecanumController) -> Vec<[f64; 4]> {
+    let mut pose = [0.1, -0.05, 0.02];
+    let mut velocity = [0.0; 3];
+    let mut out = Vec::new();
+    for j in 0..200 {
+        let t = j as f64 * 1e-3;
+        let reference = MecanumReference {
+            pose: [t.sin(), 1.0 - t.cos(), 0.0],
+            velocity: [t.cos(), t.sin(), 0.0],
+            acceleration: [-t.sin(), t.cos(), 0.0],
+        };
+        let mut torque = [0.0; 4];
+        // SAFETY: live handle, arrays of the stated lengths.
+        let status = unsafe {
+            mecanum_controller_step(
+                c,
+                t,
+                1e-3,
+                pose.as_ptr(),
+                velocity.as_ptr(),
+                ptr::null(),
+                &reference,
+                torque.as_mut_ptr(),
+            )
+        };
+        assert_eq!(status, MecanumStatus::Ok);
+        for i in 0..3 {
+            velocity[i] += 1e-3 * 0.05 * (torque[i] - torque[3]);
+            pose[i] += 1e-3 * velocity[i];
+        }
+        out.push(torque);
+    }
+    out
+}
+
+#[test]
+fn a_controller_in_caller_memory_steps_as_one_on_the_heap() {
+    for kind in [
+        MECANUM_CONTROLLER_FXAFC_G,
+        MECANUM_CONTROLLER_FXAFC,
+        MECANUM_CONTROLLER_STSMC,
+        MECANUM_CONTROLLER_FXAFC_GS,
+    ] {
+        let p = paper(kind);
+        let mut bytes = 0usize;
+        let mut message = [0 as c_char; 256];
+        // SAFETY: valid pointers.
+        let status = unsafe {
+            mecanum_controller_memory_size(&p, &mut bytes, message.as_mut_ptr(), message.len())
+        };
+        assert_eq!(status, MecanumStatus::Ok);
+        let mut memory = vec![0u64; bytes / 8];
+        let mut placed = ptr::null_mut();
+        // SAFETY: `bytes` writable bytes, 8-aligned, kept alive below.
+        let status = unsafe {
+            mecanum_controller_init(
+                &p,
+                memory.as_mut_ptr().cast(),
+                bytes,
+                &mut placed,
+                message.as_mut_ptr(),
+                message.len(),
+            )
+        };
+        assert_eq!(status, MecanumStatus::Ok, "{}", message_of(&message));
+        let mut heap = ptr::null_mut();
+        // SAFETY: valid pointers.
+        assert_eq!(
+            unsafe { mecanum_controller_new(&p, &mut heap, ptr::null_mut(), 0) },
+            MecanumStatus::Ok
+        );
+        let a = torques_of(placed);
+        let b = torques_of(heap);
+        assert_eq!(a, b, "controller {kind}");
+        assert!(a.iter().any(|t| t.iter().any(|v| *v != 0.0)));
+        // Reset: the same run again.
+        // SAFETY: live handle.
+        assert_eq!(
+            unsafe { mecanum_controller_reset(placed) },
+            MecanumStatus::Ok
+        );
+        assert_eq!(torques_of(placed), a);
+        let mut output = MecanumOutput::default();
+        // SAFETY: live handle.
+        assert_eq!(
+            unsafe { mecanum_controller_output(placed, &mut output) },
+            MecanumStatus::Ok
+        );
+        assert_eq!(output.torque, a[199]);
+        assert_eq!(
+            output.has_funnel,
+            kind != MECANUM_CONTROLLER_FXAFC && kind != MECANUM_CONTROLLER_STSMC
+        );
+        // SAFETY: live handles, not used again.
+        unsafe {
+            mecanum_controller_destroy(placed);
+            mecanum_controller_destroy(heap);
+        }
+        drop(memory);
+    }
+}
+
+#[test]
+fn bad_arguments_get_a_status_and_a_message() {
+    let p = paper(MECANUM_CONTROLLER_FXAFC_G);
+    let mut message = [0 as c_char; 256];
+    let mut c = ptr::null_mut();
+    // SAFETY: every pointer is valid or NULL.
+    unsafe {
+        assert_eq!(
+            mecanum_parameters_paper(9, &mut paper(0)),
+            MecanumStatus::InvalidArgument
+        );
+        assert_eq!(
+            mecanum_controller_new(ptr::null(), &mut c, ptr::null_mut(), 0),
+            MecanumStatus::NullArgument
+        );
+        let mut bad = p;
+        bad.robot.mass = -1.0;
+        assert_eq!(
+            mecanum_controller_new(&bad, &mut c, message.as_mut_ptr(), message.len()),
+            MecanumStatus::ParameterError
+        );
+        assert!(
+            message_of(&message).starts_with("robot: `mass`"),
+            "{}",
+            message_of(&message)
+        );
+        let mut bad = p;
+        bad.fxafc_gains.psi = 0.0;
+        assert_eq!(
+            mecanum_controller_new(&bad, &mut c, message.as_mut_ptr(), message.len()),
+            MecanumStatus::ParameterError
+        );
+        assert!(
+            message_of(&message).contains("psi"),
+            "{}",
+            message_of(&message)
+        );
+        let mut bad = p;
+        bad.saturation = 7;
+        assert_eq!(
+            mecanum_controller_new(&bad, &mut c, message.as_mut_ptr(), message.len()),
+            MecanumStatus::InvalidArgument
+        );
+        assert!(
+            message_of(&message).starts_with("saturation"),
+            "{}",
+            message_of(&message)
+        );
+        // Memory too small, and misaligned.
+        let mut bytes = 0;
+        mecanum_controller_memory_size(&p, &mut bytes, ptr::null_mut(), 0);
+        let mut memory = vec![0u64; bytes / 8 + 1];
+        let base = memory.as_mut_ptr().cast::<u8>();
+        assert_eq!(
+            mecanum_controller_init(
+                &p,
+                base.cast(),
+                bytes - 8,
+                &mut c,
+                message.as_mut_ptr(),
+                message.len()
+            ),
+            MecanumStatus::InvalidArgument
+        );
+        assert!(
+            message_of(&message).contains("needs"),
+            "{}",
+            message_of(&message)
+        );
+        assert_eq!(
+            mecanum_controller_init(
+                &p,
+                base.add(4).cast(),
+                bytes,
+                &mut c,
+                message.as_mut_ptr(),
+                message.len()
+            ),
+            MecanumStatus::InvalidArgument
+        );
+        // A controller from parameters has no reference of its own.
+        assert_eq!(
+            mecanum_controller_new(&p, &mut c, ptr::null_mut(), 0),
+            MecanumStatus::Ok
+        );
+        let (pose, velocity, mut torque) = ([0.0; 3], [0.0; 3], [0.0; 4]);
+        assert_eq!(
+            mecanum_controller_step(
+                c,
+                0.0,
+                1e-3,
+                pose.as_ptr(),
+                velocity.as_ptr(),
+                ptr::null(),
+                ptr::null(),
+                torque.as_mut_ptr()
+            ),
+            MecanumStatus::NotAvailable
+        );
+        let mut output = MecanumOutput::default();
+        assert_eq!(
+            mecanum_controller_output(c, &mut output),
+            MecanumStatus::NotAvailable
+        );
+        // A NaN measurement: ControlError, the reason kept, the torque untouched.
+        let reference = MecanumReference::default();
+        let nan = [f64::NAN, 0.0, 0.0];
+        torque = [5.0; 4];
+        assert_eq!(
+            mecanum_controller_step(
+                c,
+                0.0,
+                1e-3,
+                nan.as_ptr(),
+                velocity.as_ptr(),
+                ptr::null(),
+                &reference,
+                torque.as_mut_ptr()
+            ),
+            MecanumStatus::ControlError
+        );
+        assert_eq!(torque, [5.0; 4]);
+        assert_eq!(
+            mecanum_controller_last_error(c, message.as_mut_ptr(), message.len()),
+            MecanumStatus::ControlError
+        );
+        assert_eq!(message_of(&message), "measurement is not finite");
+        assert_eq!(
+            mecanum_controller_step(
+                ptr::null_mut(),
+                0.0,
+                1e-3,
+                pose.as_ptr(),
+                velocity.as_ptr(),
+                ptr::null(),
+                &reference,
+                torque.as_mut_ptr()
+            ),
+            MecanumStatus::NullArgument
+        );
+        mecanum_controller_destroy(c);
+        mecanum_controller_destroy(ptr::null_mut());
+    }
+}
+
+#[test]
+fn scenario_errors_are_the_clis() {
+    let path = CString::new("scenarios/broken.toml").unwrap();
+    let text = CString::new("name = \"x\"\n[robot]\nmass = -8.0\n").unwrap();
+    let mut scenario = ptr::null_mut();
+    let mut message = [0 as c_char; 512];
+    // SAFETY: valid strings and buffers.
+    let status = unsafe {
+        mecanum_scenario_load(
+            path.as_ptr(),
+            text.as_ptr(),
+            &mut scenario,
+            message.as_mut_ptr(),
+            message.len(),
+        )
+    };
+    assert_eq!(status, MecanumStatus::ScenarioError);
+    let expected =
+        mecanum_sim::Scenario::from_toml(text.to_str().unwrap(), "scenarios/broken.toml")
+            .unwrap_err()
+            .to_string();
+    assert_eq!(message_of(&message), expected);
+    assert!(expected.starts_with("scenarios/broken.toml:"), "{expected}");
+    // A controller the scenario does not configure.
+    let file = CString::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/c/scenario-a-1khz.toml"
+    ))
+    .unwrap();
+    // SAFETY: as above.
+    unsafe {
+        assert_eq!(
+            mecanum_scenario_load(
+                file.as_ptr(),
+                ptr::null(),
+                &mut scenario,
+                message.as_mut_ptr(),
+                message.len()
+            ),
+            MecanumStatus::Ok
+        );
+        let mut c = ptr::null_mut();
+        let name = CString::new("fxafc-gs").unwrap();
+        assert_eq!(
+            mecanum_controller_from_scenario(
+                scenario,
+                name.as_ptr(),
+                &mut c,
+                message.as_mut_ptr(),
+                message.len()
+            ),
+            MecanumStatus::InvalidArgument
+        );
+        assert!(
+            message_of(&message).contains("not in the scenario"),
+            "{}",
+            message_of(&message)
+        );
+        let name = CString::new("pid").unwrap();
+        assert_eq!(
+            mecanum_controller_from_scenario(
+                scenario,
+                name.as_ptr(),
+                &mut c,
+                message.as_mut_ptr(),
+                message.len()
+            ),
+            MecanumStatus::InvalidArgument
+        );
+        let name = CString::new("stsmc").unwrap();
+        assert_eq!(
+            mecanum_controller_from_scenario(
+                scenario,
+                name.as_ptr(),
+                &mut c,
+                message.as_mut_ptr(),
+                message.len()
+            ),
+            MecanumStatus::Ok
+        );
+        assert_eq!(mecanum_controller_period(c), 1e-3);
+        let mut reference = MecanumReference::default();
+        assert_eq!(
+            mecanum_controller_reference(c, 0.0, &mut reference),
+            MecanumStatus::Ok
+        );
+        assert_eq!(reference.pose[0], 5.0);
+        mecanum_controller_destroy(c);
+        mecanum_scenario_destroy(scenario);
+    }
+}

@@ -1,0 +1,145 @@
+//! The C and C++ examples, built with the system's gcc and g++ against the
+//! static library and run:
+//!
+//! * `examples/c/closed_loop.c` closes the loop of paper scenario A at
+//!   dt = 1e-3 (controller at 1 kHz) through the ABI; every recorded row of
+//!   `mecanum run`'s trace of the same scenario (pose, wheel torques,
+//!   command, disturbance estimate) equals the C program's bit for bit;
+//! * `examples/cpp/test_tracking_controller.cpp` tests the
+//!   ros2_control-shaped class and exits with its number of failures.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use mecanum_sim::{ControllerId, Scenario, run_scenario};
+
+fn crate_dir() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `target/<profile>`, where cargo put `libmecanum_ffi.a` for this test.
+fn profile_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable");
+    exe.parent()
+        .and_then(Path::parent)
+        .expect("target/<profile>/deps")
+        .to_path_buf()
+}
+
+/// Compiles `source` with `compiler` against the header and the static library.
+fn build(compiler: &str, standard: &str, source: &Path, output: &Path) {
+    let library = profile_dir().join("libmecanum_ffi.a");
+    assert!(library.exists(), "{} was not built", library.display());
+    let status = Command::new(compiler)
+        .arg(standard)
+        .args(["-O2", "-Wall", "-Wextra", "-Werror"])
+        .arg("-I")
+        .arg(crate_dir().join("include"))
+        .arg("-I")
+        .arg(crate_dir().join("examples/cpp"))
+        .arg(source)
+        .arg(&library)
+        .args(["-lpthread", "-ldl", "-lm", "-o"])
+        .arg(output)
+        .status()
+        .unwrap_or_else(|e| panic!("cannot run {compiler} (install gcc and g++): {e}"));
+    assert!(
+        status.success(),
+        "{compiler} failed on {}",
+        source.display()
+    );
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = profile_dir().join("ffi-examples");
+    std::fs::create_dir_all(&dir).expect("scratch directory");
+    dir.join(name)
+}
+
+#[test]
+fn c_closed_loop_equals_the_simulator_bit_for_bit() {
+    let program = scratch("closed_loop");
+    build(
+        "gcc",
+        "-std=c11",
+        &crate_dir().join("examples/c/closed_loop.c"),
+        &program,
+    );
+    let scenario_path = crate_dir().join("examples/c/scenario-a-1khz.toml");
+    let scenario = Scenario::load(&scenario_path).expect("the example's scenario");
+    assert_eq!(
+        scenario.controller_ids(),
+        [
+            ControllerId::FxafcG,
+            ControllerId::Fxafc,
+            ControllerId::Stsmc
+        ]
+    );
+    for id in scenario.controller_ids() {
+        let csv = scratch(&format!("closed-loop-{id}.csv"));
+        let output = Command::new(&program)
+            .arg(&scenario_path)
+            .arg(id.to_string())
+            .arg(&csv)
+            .output()
+            .expect("run closed_loop");
+        assert!(
+            output.status.success(),
+            "closed_loop {id}: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+        let text = std::fs::read_to_string(&csv).expect("the C trace");
+        let rows: Vec<Vec<f64>> = text
+            .lines()
+            .skip(1)
+            .map(|line| {
+                line.split(',')
+                    .map(|v| v.parse().expect("a number"))
+                    .collect()
+            })
+            .collect();
+        let response = run_scenario(&scenario, id).expect("the simulator's run");
+        assert_eq!(rows.len() as u64, 30_001, "one C row per sample");
+        let mut compared = 0;
+        for sample in response.trace.iter().chain(&response.detail) {
+            let k = (sample.t / response.dt).round() as usize;
+            let c = &rows[k];
+            let rust: Vec<f64> = [sample.t]
+                .iter()
+                .chain(&sample.pose)
+                .chain(&sample.torque)
+                .chain(&sample.command)
+                .chain(&sample.disturbance_estimate)
+                .copied()
+                .collect();
+            for (i, (a, b)) in rust.iter().zip(c).enumerate() {
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "{id}: column {i} at t = {}: Rust {a:e}, C {b:e}",
+                    sample.t
+                );
+            }
+            compared += 1;
+        }
+        assert!(compared > 3000, "{id}: compared {compared} rows");
+    }
+}
+
+#[test]
+fn cpp_tracking_controller_passes_its_checks() {
+    let program = scratch("test_tracking_controller");
+    build(
+        "g++",
+        "-std=c++17",
+        &crate_dir().join("examples/cpp/test_tracking_controller.cpp"),
+        &program,
+    );
+    let output = Command::new(&program)
+        .arg(crate_dir().join("examples/c/scenario-a-1khz.toml"))
+        .output()
+        .expect("run test_tracking_controller");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(output.status.success(), "the C++ checks failed:\n{stdout}");
+    assert_eq!(stdout.matches("ok:").count(), 9, "{stdout}");
+}
