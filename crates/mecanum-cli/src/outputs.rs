@@ -94,6 +94,17 @@ impl OutputPlan {
         Ok(())
     }
 
+    /// Names the MCAP copy of a trace (`--mcap`), `<stem>.mcap` or `<stem>.partial.mcap`.
+    pub fn trace_mcap(&mut self, stem: &str, what: &str) -> Result<(), CliError> {
+        for suffix in ["mcap", "partial.mcap"] {
+            self.file(
+                format!("{stem}.{suffix}"),
+                format!("the MCAP trace of {what}"),
+            )?;
+        }
+        Ok(())
+    }
+
     /// Names a figure, written as `<stem>.png` and `<stem>.svg`.
     pub fn figure(&mut self, stem: &str, what: &str) -> Result<(), CliError> {
         for suffix in mecanum_plot::names::SUFFIXES {

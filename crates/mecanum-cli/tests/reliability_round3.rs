@@ -322,6 +322,7 @@ fn a_full_disk_is_named_with_the_file_being_written_and_leaves_nothing() {
         &dir,
         "nominal-stsmc",
         scenario.trace_columns(ControllerId::Stsmc),
+        None,
     )
     .unwrap();
     let failure = run_scenario_into(&scenario, ControllerId::Stsmc, &settings, trace.sink())

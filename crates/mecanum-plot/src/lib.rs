@@ -11,6 +11,7 @@ pub mod figures;
 pub mod names;
 pub mod noise_figures;
 pub mod panel;
+pub mod replay_figures;
 pub mod sweep_figures;
 pub mod tune_figures;
 
@@ -18,5 +19,6 @@ pub use compare_figures::compare_figures;
 pub use figures::{FigureSet, paper_figures, run_figures};
 pub use noise_figures::noise_figure;
 pub use panel::{Panel, PlotError, Series};
+pub use replay_figures::model_error_figure;
 pub use sweep_figures::sweep_figures;
 pub use tune_figures::tune_figure;

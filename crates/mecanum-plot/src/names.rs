@@ -42,5 +42,11 @@ pub const SWEEP_ECDF: &str = "sweep-ecdf";
 /// See [`SWEEP_ECDF`].
 pub const SWEEP_PARAMETERS: &str = "sweep-parameters";
 
+/// The figure of `mecanum replay --out <stem>.csv` when the log has
+/// measured poses: `<stem>-model-error`.
+pub fn model_error_figure(replay_stem: &str) -> String {
+    format!("{replay_stem}-model-error")
+}
+
 /// The figure of `mecanum tune`: the search's convergence.
 pub const TUNE_CONVERGENCE: &str = "tune-convergence";

@@ -39,11 +39,15 @@ pub mod controllers;
 pub mod driven_plant;
 pub mod feasibility;
 pub mod input;
+#[cfg(feature = "mcap")]
+pub mod mcap_trace;
 pub mod metric_columns;
 pub mod metrics;
 pub mod noise_gain;
 pub mod path_reference;
 pub mod response;
+#[cfg(feature = "mcap")]
+pub mod robot_log;
 pub mod runner;
 pub mod scenario;
 

@@ -341,9 +341,14 @@ pub enum ReplayError {
     Output(#[from] std::io::Error),
 }
 
+/// How far after a step's start, in steps, a log row still counts as
+/// holding from it.
+pub const HOLD_TOLERANCE: f64 = 1e-6;
+
 /// Integrates the plant over `span` (the log's first to last time) with RK4
-/// steps of `dt`, each step with the torque of the row holding at its start
-/// saturated at `limit`, and hands every `stride`-th state to `record`.
+/// steps of `dt` from `pose` and world `velocity`, each step with the
+/// torque of the row holding at its start saturated at `limit`, and hands
+/// every `stride`-th state to `record`.
 /// Reads `rows` as it goes. Stops at a non-finite state
 /// ([`TorqueLogError::Diverged`], naming time and state entry).
 pub fn replay_rows(
@@ -354,11 +359,12 @@ pub fn replay_rows(
     limit: f64,
     stride: u64,
     pose: Vector3<f64>,
+    velocity: Vector3<f64>,
     record: &mut dyn FnMut(&ReplaySample) -> std::io::Result<()>,
 ) -> Result<u64, ReplayError> {
     let n = plant.dimension();
     let mut x = vec![0.0; n];
-    plant.initial_state(&pose, &Vector3::zeros(), &mut x);
+    plant.initial_state(&pose, &velocity, &mut x);
     let t0 = span.start;
     let steps = ((span.end - t0) / dt).floor() as u64;
     let stride = stride.max(1);
@@ -379,10 +385,14 @@ pub fn replay_rows(
         if k == steps {
             break;
         }
-        // The row that holds at t_k: the last with t_i <= t_k.
+        // The row that holds at t_k: the last with t_i <= t_k, up to
+        // `HOLD_TOLERANCE` dt: a log's time stamps (rounded to ns in MCAP,
+        // or written in decimal) can land a hair after the step they
+        // belong to, which would otherwise hold the previous row a step longer.
+        let holds_until = t + HOLD_TOLERANCE * dt;
         while let Some(next) = rows.peek() {
             match next {
-                Ok(row) if row.t <= t => current = rows.next().and_then(Result::ok),
+                Ok(row) if row.t <= holds_until => current = rows.next().and_then(Result::ok),
                 Ok(_) => break,
                 Err(_) => return Err(rows.next().expect("peeked").expect_err("an error").into()),
             }
@@ -444,6 +454,7 @@ pub fn replay(
         limit,
         stride,
         pose,
+        Vector3::zeros(),
         &mut |s| {
             out.push(*s);
             Ok(())

@@ -276,6 +276,33 @@ impl StreamFile {
     }
 }
 
+/// A [`StreamFile`] is written and sought like its file (an MCAP writer
+/// seeks back to fill in its summary).
+impl Write for StreamFile {
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        match &mut self.out {
+            Some(out) => out.write(bytes),
+            None => Err(std::io::Error::other("the file is already finished")),
+        }
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        match &mut self.out {
+            Some(out) => out.flush(),
+            None => Ok(()),
+        }
+    }
+}
+
+impl std::io::Seek for StreamFile {
+    fn seek(&mut self, position: std::io::SeekFrom) -> std::io::Result<u64> {
+        match &mut self.out {
+            Some(out) => out.seek(position),
+            None => Err(std::io::Error::other("the file is already finished")),
+        }
+    }
+}
+
 impl Drop for StreamFile {
     fn drop(&mut self) {
         if self.out.take().is_some() {

@@ -47,6 +47,9 @@ pub struct Args {
     /// Run even if the trace files together take more than 2 GB.
     #[arg(long)]
     pub allow_large: bool,
+    /// The traces as MCAP too.
+    #[command(flatten)]
+    pub mcap: super::McapOption,
 }
 
 /// One run to do.
@@ -186,10 +189,12 @@ fn plan_outputs(args: &Args, scenarios: &[Scenario], jobs: &[Job]) -> Result<Out
     }
     for j in jobs {
         let name = &scenarios[j.scenario].name;
-        plan.trace(
-            &super::run_stem(name, j.controller),
-            &format!("{name} with {}", j.controller),
-        )?;
+        let stem = super::run_stem(name, j.controller);
+        let what = format!("{name} with {}", j.controller);
+        plan.trace(&stem, &what)?;
+        if args.mcap.mcap {
+            plan.trace_mcap(&stem, &what)?;
+        }
     }
     plan.file("compare.json", "the metrics")?;
     plan.file("compare.md", "the comparison table")?;
@@ -204,11 +209,20 @@ fn run_one(
     controller: ControllerId,
 ) -> Result<(SimulationResponse, Option<String>), CliError> {
     let stem = super::run_stem(&scenario.name, controller);
-    let mut trace = RunTrace::start(&args.out, &stem, scenario.trace_columns(controller))?;
     let settings = RunSettings {
         memory_rows: super::run::MEMORY_ROWS,
         ..RunSettings::from_scenario(scenario)
     };
+    let header = args
+        .mcap
+        .mcap
+        .then(|| super::trace_header(scenario, controller, &settings));
+    let mut trace = RunTrace::start(
+        &args.out,
+        &stem,
+        scenario.trace_columns(controller),
+        header.as_ref(),
+    )?;
     match run_scenario_into(scenario, controller, &settings, trace.sink()) {
         Ok(r) => {
             trace.complete()?;

@@ -19,6 +19,7 @@ pub mod web;
 
 use std::path::{Path, PathBuf};
 
+use mecanum_sim::mcap_trace::{McapTraceWriter, TraceHeader};
 use mecanum_sim::runner::settings::MAX_STEPS;
 use mecanum_sim::runner::settings::{MAX_TRACE_BYTES, TRACE_FILE_ROW_BYTES};
 use mecanum_sim::writers::{
@@ -94,6 +95,19 @@ pub fn run_stem(scenario: &str, controller: mecanum_sim::ControllerId) -> String
     format!("{scenario}-{controller}")
 }
 
+/// What an MCAP trace's metadata says about its run.
+pub fn trace_header(
+    scenario: &mecanum_sim::Scenario,
+    controller: mecanum_sim::ControllerId,
+    settings: &mecanum_sim::RunSettings,
+) -> TraceHeader {
+    TraceHeader {
+        scenario: scenario.name.clone(),
+        controller: controller.to_string(),
+        dt: settings.dt,
+    }
+}
+
 /// Finds a file shipped in the repository's `scenarios/` folder, from the
 /// current directory or from the source tree this binary was built from.
 pub fn shipped_scenario(name: &str) -> PathBuf {
@@ -110,45 +124,83 @@ pub fn shipped_scenario(name: &str) -> PathBuf {
 /// renamed to `<stem>.csv` when it finishes, or to `<stem>.partial.csv`
 /// (with the reason in `<stem>.partial.reason.txt`) when it stops. Either
 /// way the other name's stale file from an earlier run is removed, so a
-/// directory never holds a complete and a partial trace of one run.
+/// directory never holds a complete and a partial trace of one run. With
+/// `--mcap` the same rows also stream to `<stem>.mcap` (or
+/// `<stem>.partial.mcap`), [`mecanum_sim::mcap_trace`].
 pub struct RunTrace {
     dir: PathBuf,
     stem: String,
-    writer: TraceWriter,
+    sinks: TraceSinks,
+}
+
+/// The files one run's rows go to.
+pub struct TraceSinks {
+    csv: TraceWriter,
+    mcap: Option<McapTraceWriter>,
+}
+
+impl mecanum_sim::runner::TraceSink for TraceSinks {
+    fn push(&mut self, sample: &mecanum_sim::response::TraceSample) -> std::io::Result<()> {
+        self.csv.push(sample)?;
+        match &mut self.mcap {
+            Some(mcap) => mcap.push(sample),
+            None => Ok(()),
+        }
+    }
+}
+
+/// `--mcap`: also write each trace as MCAP, for Foxglove, PlotJuggler and `ros2 bag`.
+#[derive(clap::Args, Debug, Clone, Copy, Default)]
+pub struct McapOption {
+    /// Also write each trace as `<scenario>-<controller>.mcap` (JSON-schema
+    /// topics, simulation time stamps; opens in Foxglove and PlotJuggler).
+    #[arg(long)]
+    pub mcap: bool,
 }
 
 impl RunTrace {
     /// Starts the trace of `stem` in `dir`, with the columns of `columns`
     /// ([`mecanum_sim::Scenario::trace_columns`]).
+    /// The MCAP file too when `mcap` names the run.
     pub fn start(
         dir: &Path,
         stem: &str,
         columns: mecanum_sim::response::TraceColumns,
+        mcap: Option<&TraceHeader>,
     ) -> Result<RunTrace, CliError> {
-        let writer =
-            TraceWriter::create(&dir.join(format!("{stem}.csv")), columns).map_err(failed)?;
+        let csv = TraceWriter::create(&dir.join(format!("{stem}.csv")), columns).map_err(failed)?;
+        let mcap = mcap
+            .map(|header| McapTraceWriter::create(&dir.join(format!("{stem}.mcap")), header))
+            .transpose()
+            .map_err(failed)?;
         Ok(RunTrace {
             dir: dir.to_path_buf(),
             stem: stem.to_string(),
-            writer,
+            sinks: TraceSinks { csv, mcap },
         })
     }
 
     /// The sink the run writes its rows to.
-    pub fn sink(&mut self) -> &mut TraceWriter {
-        &mut self.writer
+    pub fn sink(&mut self) -> &mut TraceSinks {
+        &mut self.sinks
     }
 
     /// Names the trace complete.
     pub fn complete(self) -> Result<(), CliError> {
         let stem = &self.stem;
-        self.writer
+        self.sinks
+            .csv
             .finish(&self.dir.join(format!("{stem}.csv")))
             .map_err(failed)?;
+        if let Some(mcap) = self.sinks.mcap {
+            mcap.finish(&self.dir.join(format!("{stem}.mcap")))
+                .map_err(failed)?;
+        }
         remove_stale(
             &self.dir,
             &[
                 format!("{stem}.partial.csv"),
+                format!("{stem}.partial.mcap"),
                 format!("{stem}.partial.reason.txt"),
             ],
         )
@@ -163,21 +215,26 @@ impl RunTrace {
         let stem = self.stem.clone();
         if let mecanum_sim::RunError::Output { message, .. } = &failure.error {
             let path = self.dir.join(format!("{stem}.csv"));
-            drop(self.writer);
+            drop(self.sinks);
             return Err(CliError::Failed(format!(
                 "cannot write {}: {message}; nothing of this run is kept",
                 path.display()
             )));
         }
-        self.writer
+        self.sinks
+            .csv
             .finish(&self.dir.join(format!("{stem}.partial.csv")))
             .map_err(failed)?;
+        if let Some(mcap) = self.sinks.mcap {
+            mcap.finish(&self.dir.join(format!("{stem}.partial.mcap")))
+                .map_err(failed)?;
+        }
         write_atomic(
             &self.dir.join(format!("{stem}.partial.reason.txt")),
             format!("{}\n", failure.error).as_bytes(),
         )
         .map_err(failed)?;
-        remove_stale(&self.dir, &[format!("{stem}.csv")])?;
+        remove_stale(&self.dir, &[format!("{stem}.csv"), format!("{stem}.mcap")])?;
         Ok(stem)
     }
 }

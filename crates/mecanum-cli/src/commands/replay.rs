@@ -5,8 +5,10 @@ use std::path::{Path, PathBuf};
 use mecanum_control::nalgebra::Vector3;
 use mecanum_control::{RobotModel, RobotParameters};
 use mecanum_sim::replay::{
-    LogRows, ReplayError, TorqueLogError, push_replay_row, replay_header, replay_rows, scan,
+    LogRow, LogRows, LogSpan, ReplayError, TorqueLogError, push_replay_row, replay_header,
+    replay_rows, scan,
 };
+use mecanum_sim::robot_log::{LogTopics, LoggedPose, ModelError, PoseMatcher, read_mcap};
 use mecanum_sim::writers::{StreamFile, with_suffix};
 use mecanum_sim::{Plant, PlantKind, Scenario, ViscousFriction, WheelDisturbance};
 
@@ -16,9 +18,20 @@ use crate::outputs::Inputs;
 /// Arguments of `mecanum replay`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// CSV with columns t,tau1,tau2,tau3,tau4 (N m), one row per sample; held between rows.
+    /// CSV with columns t,tau1,tau2,tau3,tau4 (N m), one row per sample, or
+    /// a robot's MCAP log (`.mcap`); the torques are held between rows.
     #[arg(long)]
     pub torques: PathBuf,
+    /// MCAP log: the topic of the applied wheel torques (fields wheel1..wheel4, N m).
+    #[arg(long, default_value = mecanum_sim::mcap_trace::APPLIED_TORQUE_TOPIC)]
+    pub torque_topic: String,
+    /// MCAP log: the topic of the measured poses (fields x, y, theta; optional
+    /// xdot, ydot, thetadot). When the log has it, the replay starts at the
+    /// first logged pose and reports the model's error against every logged
+    /// pose, per axis, with the figure `<out stem>-model-error.png`.
+    /// Default: `/mecanum/pose`, if the log has it.
+    #[arg(long)]
+    pub pose_topic: Option<String>,
     /// Plant model: wheel-space, rigid-body or design.
     #[arg(long, default_value = "wheel-space")]
     pub plant: String,
@@ -97,7 +110,36 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     }
     check_output(&args)?;
     let (plant, limit, record_interval) = plant_from(&args, kind)?;
-    let span = scan(&args.torques).map_err(|e| CliError::Input(e.to_string()))?;
+    let log = if is_mcap(&args.torques) {
+        let topics = LogTopics {
+            torque: args.torque_topic.clone(),
+            pose: args
+                .pose_topic
+                .clone()
+                .unwrap_or_else(|| mecanum_sim::mcap_trace::POSE_TOPIC.to_string()),
+            pose_required: args.pose_topic.is_some(),
+        };
+        Some(
+            read_mcap(&args.torques, &topics, MCAP_LIMIT)
+                .map_err(|e| CliError::Input(e.to_string()))?,
+        )
+    } else {
+        if args.pose_topic.is_some() {
+            return Err(CliError::Input(format!(
+                "--pose-topic: {} is a CSV torque log, which has no topics; give an MCAP log (.mcap)",
+                args.torques.display()
+            )));
+        }
+        None
+    };
+    let span = match &log {
+        Some(log) => LogSpan {
+            start: log.torques.times[0],
+            end: *log.torques.times.last().expect("two rows"),
+            rows: log.torques.times.len() as u64,
+        },
+        None => scan(&args.torques).map_err(|e| CliError::Input(e.to_string()))?,
+    };
     if args.dt > span.end - span.start {
         return Err(CliError::Input(format!(
             "--dt {} is longer than the log's time span",
@@ -113,7 +155,83 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let stride = args
         .every
         .unwrap_or_else(|| mecanum_sim::runner::trace_stride(record_interval, args.dt));
-    write_replay(&args, &plant, &span, limit, stride)
+    match &log {
+        Some(log) => {
+            let figure = figure_stem(&args.out);
+            if !log.poses.is_empty() && !args.force {
+                for suffix in mecanum_plot::names::SUFFIXES {
+                    let path = with_suffix(&figure, suffix);
+                    if path.exists() {
+                        return Err(CliError::Input(format!(
+                            "{} exists; pass --force to overwrite it",
+                            path.display()
+                        )));
+                    }
+                }
+            }
+            let first = log.poses.first();
+            let start = Start {
+                pose: first.map_or(Vector3::zeros(), |p| Vector3::from(p.pose)),
+                velocity: first
+                    .and_then(|p| p.velocity)
+                    .map_or(Vector3::zeros(), Vector3::from),
+            };
+            write_replay(
+                &args,
+                &plant,
+                log.torques.rows(),
+                &span,
+                limit,
+                stride,
+                start,
+                &log.poses,
+            )
+        }
+        None => {
+            let rows = LogRows::open(&args.torques).map_err(|e| CliError::Input(e.to_string()))?;
+            write_replay(
+                &args,
+                &plant,
+                rows,
+                &span,
+                limit,
+                stride,
+                Start::default(),
+                &[],
+            )
+        }
+    }
+}
+
+/// The most of an MCAP log `replay` reads into memory, bytes.
+const MCAP_LIMIT: u64 = 2_000_000_000;
+
+/// An MCAP file: named `.mcap`, or starting with MCAP's magic bytes.
+fn is_mcap(path: &Path) -> bool {
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
+    {
+        return true;
+    }
+    let mut magic = [0u8; 8];
+    std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic))
+        .is_ok_and(|()| &magic == b"\x89MCAP0\r\n")
+}
+
+/// `--out` without `.csv`, with `-model-error`: the model-error figure's stem.
+fn figure_stem(out: &Path) -> PathBuf {
+    let text = out.as_os_str().to_string_lossy();
+    let stem = text.strip_suffix(".csv").unwrap_or(&text);
+    PathBuf::from(mecanum_plot::names::model_error_figure(stem))
+}
+
+/// Where the replay starts.
+#[derive(Clone, Copy, Debug, Default)]
+struct Start {
+    pose: Vector3<f64>,
+    velocity: Vector3<f64>,
 }
 
 /// The plant, torque limit and record interval: from `--scenario`, or the
@@ -194,38 +312,58 @@ fn check_output(args: &Args) -> Result<(), CliError> {
 
 /// Streams the replay into `out.tmp` and renames it to `--out`, or, if the
 /// replay diverges, to the `.partial.csv` beside it (exit 1).
+///
+/// With logged `poses`, every step is matched against them and the model's
+/// error is printed per axis and drawn.
 fn write_replay(
     args: &Args,
     plant: &Plant,
+    rows: impl Iterator<Item = Result<LogRow, TorqueLogError>>,
     span: &mecanum_sim::replay::LogSpan,
     limit: f64,
     stride: u64,
+    start: Start,
+    poses: &[LoggedPose],
 ) -> Result<(), CliError> {
     let failed = |e: String| CliError::Failed(e);
     let out = &args.out;
     let mut file = StreamFile::create(out).map_err(|e| failed(e.to_string()))?;
-    let rows = LogRows::open(&args.torques).map_err(|e| CliError::Input(e.to_string()))?;
     let mut line = replay_header();
+    let mut matcher = PoseMatcher::new(poses, args.dt);
+    let mut step = 0u64;
+    let mut written = 0u64;
     let mut record = |s: &mecanum_sim::replay::ReplaySample| {
+        matcher.observe(s);
+        let k = step;
+        step += 1;
+        if k % stride != 0 {
+            return Ok(());
+        }
+        written += 1;
         push_replay_row(&mut line, s);
         let r = file.write_all(line.as_bytes());
         line.clear();
         r
     };
+    // Every step goes to `record`, which writes every `stride`-th.
     let result = replay_rows(
         plant,
         rows,
         span,
         args.dt,
         limit,
-        stride,
-        Vector3::zeros(),
+        1,
+        start.pose,
+        start.velocity,
         &mut record,
     );
     match result {
-        Ok(rows) => {
+        Ok(_) => {
             file.finish(out).map_err(|e| failed(e.to_string()))?;
-            eprintln!("wrote {rows} rows to {}", out.display());
+            eprintln!("wrote {written} rows to {}", out.display());
+            if !poses.is_empty() {
+                report_model_error(args, &matcher.error)?;
+            }
             Ok(())
         }
         Err(ReplayError::Log(TorqueLogError::Diverged { t, what })) => {
@@ -240,4 +378,41 @@ fn write_replay(
         Err(ReplayError::Log(e)) => Err(CliError::Input(e.to_string())),
         Err(ReplayError::Output(e)) => Err(failed(format!("cannot write {}: {e}", out.display()))),
     }
+}
+
+/// Prints the model's error against the logged poses per axis and draws it.
+fn report_model_error(args: &Args, error: &ModelError) -> Result<(), CliError> {
+    if error.times.is_empty() {
+        eprintln!("no logged pose falls on the replay's steps: nothing to compare");
+        return Ok(());
+    }
+    let (rms, max, last) = (error.rms(), error.max_abs(), error.last());
+    println!(
+        "the model against {} logged poses of {} (model minus log):\n",
+        error.times.len(),
+        args.torques.display()
+    );
+    println!("| axis | RMS | max abs | at the end |\n|---|---|---|---|");
+    for (i, (axis, unit)) in [("x", "m"), ("y", "m"), ("theta", "rad")]
+        .iter()
+        .enumerate()
+    {
+        println!(
+            "| {axis} | {:.3e} {unit} | {:.3e} {unit} | {:.3e} {unit} |",
+            rms[i], max[i], last[i]
+        );
+    }
+    let stem = figure_stem(&args.out);
+    let dir = stem
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = stem.file_name().expect("a file name").to_string_lossy();
+    let written =
+        mecanum_plot::model_error_figure(dir, &name, error, &args.torques.display().to_string())
+            .map_err(|e| CliError::Failed(e.to_string()))?;
+    for stem in written {
+        eprintln!("wrote {}", with_suffix(&stem, "png").display());
+    }
+    Ok(())
 }

@@ -302,8 +302,12 @@ fn run_paper(
     let outcomes: Vec<Result<Result<SimulationResponse, String>, CliError>> =
         run_scheduled(jobs, "paper", |j| {
             let stem = super::run_stem(&j.scenario.name, j.controller);
-            let mut trace =
-                super::RunTrace::start(&args.out, &stem, j.scenario.trace_columns(j.controller))?;
+            let mut trace = super::RunTrace::start(
+                &args.out,
+                &stem,
+                j.scenario.trace_columns(j.controller),
+                None,
+            )?;
             let mut settings = j.settings;
             settings.memory_rows = super::run::MEMORY_ROWS;
             match run_scenario_into(j.scenario, j.controller, &settings, trace.sink()) {

@@ -37,6 +37,9 @@ pub struct Args {
     /// Run even if the trace file takes more than 2 GB.
     #[arg(long)]
     pub allow_large: bool,
+    /// The trace as MCAP too.
+    #[command(flatten)]
+    pub mcap: super::McapOption,
 }
 
 /// Trace rows a command keeps in memory per run (for figures); the trace
@@ -79,13 +82,25 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     plan.scenario(&args.scenario, &scenario);
     let what = format!("{} with {kind}", scenario.name);
     plan.trace(&stem, &what)?;
+    if args.mcap.mcap {
+        plan.trace_mcap(&stem, &what)?;
+    }
     for figure in mecanum_plot::names::run_figures(&stem) {
         plan.figure(&figure, &figure)?;
     }
     plan.file("metrics.json", "the metrics")?;
     let _outputs = plan.take(args.force, Existing::Refuse)?;
     let failed = |e: mecanum_sim::writers::WriteError| CliError::Failed(e.to_string());
-    let mut trace = RunTrace::start(&args.out, &stem, scenario.trace_columns(kind))?;
+    let header = args
+        .mcap
+        .mcap
+        .then(|| super::trace_header(&scenario, kind, &settings));
+    let mut trace = RunTrace::start(
+        &args.out,
+        &stem,
+        scenario.trace_columns(kind),
+        header.as_ref(),
+    )?;
     match run_scenario_into(&scenario, kind, &settings, trace.sink()) {
         Ok(r) => {
             trace.complete()?;
@@ -105,7 +120,12 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             .map_err(failed)?;
             print!("{}", metrics_markdown(&[record], Detail::Headline));
             println!(
-                "wrote the trace, metrics.json and {} figures to {}",
+                "wrote the trace{}, metrics.json and {} figures to {}",
+                if args.mcap.mcap {
+                    " (CSV and MCAP)"
+                } else {
+                    ""
+                },
                 figures.len(),
                 args.out.display()
             );
