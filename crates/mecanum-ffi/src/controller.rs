@@ -538,11 +538,6 @@ pub unsafe extern "C" fn mecanum_controller_reset(
     })
 }
 
-fn vector3(v: *const f64) -> Option<Vector3<f64>> {
-    // SAFETY: the caller of the entry point promises 3 readable doubles.
-    (!v.is_null()).then(|| Vector3::from_column_slice(unsafe { core::slice::from_raw_parts(v, 3) }))
-}
-
 /// One control step at time `t` (s): the crate's sampled-data step.
 ///
 /// * `period`: the time since the last step, s, over which the
@@ -580,41 +575,31 @@ pub unsafe extern "C" fn mecanum_controller_step(
         let Some(c) = (unsafe { controller.as_mut() }) else {
             return MecanumStatus::NullArgument;
         };
-        let (Some(pose), Some(velocity)) = (vector3(pose), vector3(velocity)) else {
-            return MecanumStatus::NullArgument;
-        };
-        if torque.is_null() {
+        if pose.is_null() || velocity.is_null() || torque.is_null() {
             return MecanumStatus::NullArgument;
         }
-        if !(t.is_finite() && period >= 0.0 && period.is_finite()) {
+        // `x * 0 == 0` is false for NaN and infinities: the finiteness
+        // checks of `t` and `period` without branches (callgrind: 30 of
+        // STSMC's 1000 instructions with `is_finite`).
+        let finite = (t * 0.0 == 0.0) & (period * 0.0 == 0.0) & (period >= 0.0);
+        if !finite {
             return MecanumStatus::InvalidArgument;
         }
-        let applied = (!applied_torque.is_null()).then(|| {
-            // SAFETY: 4 readable doubles, as the caller promises.
-            Vector4::from_column_slice(unsafe { core::slice::from_raw_parts(applied_torque, 4) })
-        });
+        // SAFETY: 4 readable doubles, as the caller promises.
+        let applied = unsafe { applied_torque.cast::<[f64; 4]>().as_ref() };
         // SAFETY: NULL or valid.
-        let sample = match unsafe { reference.as_ref() } {
-            Some(r) => r.sample(),
-            None => match c.own_reference(t) {
-                Some(sample) => sample,
-                None => return MecanumStatus::NotAvailable,
-            },
-        };
-        let measurement = Measurement { pose, velocity };
-        let result = with_deployed!(&mut c.loaded, d => d.step(t, period, &measurement, applied.as_ref(), &sample));
-        match result {
+        let reference = unsafe { reference.as_ref() };
+        // SAFETY: 3 readable doubles each, as the caller promises.
+        let (pose, velocity) =
+            unsafe { (&*pose.cast::<[f64; 3]>(), &*velocity.cast::<[f64; 3]>()) };
+        match rust_step(c, t, period, pose, velocity, applied, reference) {
             Ok(command) => {
                 // SAFETY: 4 writable doubles, as the caller promises.
-                unsafe { core::slice::from_raw_parts_mut(torque, 4) }
-                    .copy_from_slice(command.saturated.as_slice());
-                c.last_error = None;
+                unsafe { torque.cast::<[f64; 4]>().write(command) };
                 MecanumStatus::Ok
             }
-            Err(e) => {
-                c.last_error = Some(e);
-                MecanumStatus::ControlError
-            }
+            Err(StepError::NoReference) => MecanumStatus::NotAvailable,
+            Err(StepError::Control(_)) => MecanumStatus::ControlError,
         }
     })
 }
@@ -755,4 +740,52 @@ pub unsafe extern "C" fn mecanum_controller_last_error(
             }
         }
     })
+}
+
+/// Why [`rust_step`] gave no torque.
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepError {
+    /// No reference given, and the controller has none of its own.
+    NoReference,
+    /// The step failed (kept as the controller's last error).
+    Control(ControlError),
+}
+
+/// The Rust call that [`mecanum_controller_step`] wraps (the step-cost
+/// benchmark, `examples/step_cost.rs`, compares the two): the sampled-data
+/// step on a handle from the caller's arrays, keeping the reason of a
+/// failure for [`mecanum_controller_last_error`].
+#[doc(hidden)]
+#[inline(never)]
+pub fn rust_step(
+    controller: &mut MecanumController,
+    t: f64,
+    period: f64,
+    pose: &[f64; 3],
+    velocity: &[f64; 3],
+    applied_torque: Option<&[f64; 4]>,
+    reference: Option<&MecanumReference>,
+) -> Result<[f64; 4], StepError> {
+    let sample = match reference {
+        Some(r) => r.sample(),
+        None => controller.own_reference(t).ok_or(StepError::NoReference)?,
+    };
+    let measurement = Measurement {
+        pose: Vector3::from(*pose),
+        velocity: Vector3::from(*velocity),
+    };
+    let applied = applied_torque.map(|tau| Vector4::from(*tau));
+    let c = controller;
+    match with_deployed!(&mut c.loaded, d => d.step(t, period, &measurement, applied.as_ref(), &sample))
+    {
+        Ok(command) => {
+            c.last_error = None;
+            Ok(command.saturated.into())
+        }
+        Err(e) => {
+            c.last_error = Some(e);
+            Err(StepError::Control(e))
+        }
+    }
 }
