@@ -17,7 +17,7 @@ use std::process::Command;
 mod common;
 
 /// The documents whose commands are run, relative to the repository.
-const DOCUMENTS: [&str; 2] = ["README.md", "docs/guide.md"];
+const DOCUMENTS: [&str; 3] = ["README.md", "docs/guide.md", "docs/robot.md"];
 
 /// One documented command: where it is written and what it should exit with.
 #[derive(Debug)]
