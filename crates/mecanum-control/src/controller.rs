@@ -159,6 +159,64 @@ pub trait Controller {
     );
 }
 
+/// A borrowed controller is a controller (the simulator's sampled-data
+/// runner holds its controller by reference in a
+/// [`crate::sampled::SampledController`]).
+impl<T: Controller + ?Sized> Controller for &T {
+    type Evaluation = T::Evaluation;
+
+    #[inline]
+    fn state_dimension(&self) -> usize {
+        (**self).state_dimension()
+    }
+
+    fn state_entry(&self, index: usize) -> StateEntry {
+        (**self).state_entry(index)
+    }
+
+    #[inline]
+    fn initialize(
+        &self,
+        t0: f64,
+        reference: &ReferenceSample,
+        measurement: &Measurement,
+        state: &mut [f64],
+    ) -> Result<(), ControlError> {
+        (**self).initialize(t0, reference, measurement, state)
+    }
+
+    #[inline]
+    fn evaluate(
+        &self,
+        t: f64,
+        state: &[f64],
+        reference: &ReferenceSample,
+        measurement: &Measurement,
+    ) -> Result<Self::Evaluation, ControlError> {
+        (**self).evaluate(t, state, reference, measurement)
+    }
+
+    #[inline]
+    fn state_derivative(
+        &self,
+        t: f64,
+        state: &[f64],
+        evaluation: &Self::Evaluation,
+        measurement: &Measurement,
+        applied_input: &Vector3<f64>,
+        state_derivative: &mut [f64],
+    ) {
+        (**self).state_derivative(
+            t,
+            state,
+            evaluation,
+            measurement,
+            applied_input,
+            state_derivative,
+        )
+    }
+}
+
 /// A controller built from one parameter table: the table a scenario file
 /// names `[controllers.<name>]` (with the `serde` feature, the table's type
 /// derives `Deserialize`), and the one place its parameters are checked.

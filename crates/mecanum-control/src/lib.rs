@@ -88,6 +88,7 @@ pub mod params;
 pub mod performance;
 pub mod pose_filter;
 pub mod reference;
+pub mod sampled;
 pub mod stsmc;
 #[cfg(test)]
 mod test_seed;

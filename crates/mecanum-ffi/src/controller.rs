@@ -136,13 +136,14 @@ impl Memory {
         funnel: Option<mecanum_control::PrescribedPerformance>,
     ) -> Deployed<C> {
         Deployed {
-            controller,
+            sampled: mecanum_control::sampled::SampledController::new(
+                controller,
+                self.state,
+                self.derivative,
+            ),
             model,
             actuator,
             funnel,
-            state: self.state,
-            euler: mecanum_control::integrate::Euler::new(self.derivative),
-            last: None,
         }
     }
 }
@@ -244,6 +245,34 @@ fn build(
     Ok((built, actuator, model))
 }
 
+/// [`build`], its problem written into the caller's `message` buffer.
+fn build_or_report(
+    p: &MecanumParameters,
+    message: *mut c_char,
+    capacity: usize,
+) -> Result<(Built, mecanum_control::Actuator, RobotModel), MecanumStatus> {
+    build(p).map_err(|(status, problem)| {
+        write_message(message, capacity, format_args!("{problem}"));
+        status
+    })
+}
+
+/// `value` written to `out`, or `NotAvailable` without one.
+///
+/// # Safety
+///
+/// `out` is non-NULL and writable.
+unsafe fn write_or_not_available<T>(out: *mut T, value: Option<T>) -> MecanumStatus {
+    match value {
+        Some(v) => {
+            // SAFETY: as the caller promises.
+            unsafe { out.write(v) };
+            MecanumStatus::Ok
+        }
+        None => MecanumStatus::NotAvailable,
+    }
+}
+
 /// Why [`build`] failed, for the message.
 enum BuildProblem {
     Argument(&'static str),
@@ -320,16 +349,13 @@ pub unsafe extern "C" fn mecanum_controller_memory_size(
         let (Some(p), false) = (unsafe { parameters.as_ref() }, bytes.is_null()) else {
             return MecanumStatus::NullArgument;
         };
-        match build(p) {
+        match build_or_report(p, message, capacity) {
             Ok((built, ..)) => {
                 // SAFETY: checked non-NULL.
                 unsafe { bytes.write(memory_bytes(built.dimension())) };
                 MecanumStatus::Ok
             }
-            Err((status, problem)) => {
-                write_message(message, capacity, format_args!("{problem}"));
-                status
-            }
+            Err(status) => status,
         }
     })
 }
@@ -363,12 +389,9 @@ pub unsafe extern "C" fn mecanum_controller_init(
         if memory.is_null() || controller.is_null() {
             return MecanumStatus::NullArgument;
         }
-        let (built, actuator, model) = match build(p) {
+        let (built, actuator, model) = match build_or_report(p, message, capacity) {
             Ok(b) => b,
-            Err((status, problem)) => {
-                write_message(message, capacity, format_args!("{problem}"));
-                return status;
-            }
+            Err(status) => return status,
         };
         let needed = memory_bytes(built.dimension());
         if bytes < needed || memory.align_offset(8) != 0 {
@@ -430,12 +453,9 @@ pub unsafe extern "C" fn mecanum_controller_new(
         if controller.is_null() {
             return MecanumStatus::NullArgument;
         }
-        let (built, actuator, model) = match build(p) {
+        let (built, actuator, model) = match build_or_report(p, message, capacity) {
             Ok(b) => b,
-            Err((status, problem)) => {
-                write_message(message, capacity, format_args!("{problem}"));
-                return status;
-            }
+            Err(status) => return status,
         };
         let (base, words) = heap_memory(built.dimension());
         // SAFETY: a fresh block of the size the layout needs, 8-aligned (u64).
@@ -639,14 +659,8 @@ pub unsafe extern "C" fn mecanum_controller_output(
         if output.is_null() {
             return MecanumStatus::NullArgument;
         }
-        match with_deployed!(&c.loaded, d => d.output()) {
-            Some(o) => {
-                // SAFETY: checked non-NULL, writable as promised.
-                unsafe { output.write(o) };
-                MecanumStatus::Ok
-            }
-            None => MecanumStatus::NotAvailable,
-        }
+        // SAFETY: checked non-NULL, writable as promised.
+        unsafe { write_or_not_available(output, with_deployed!(&c.loaded, d => d.output())) }
     })
 }
 
@@ -673,14 +687,9 @@ pub unsafe extern "C" fn mecanum_controller_reference(
         if !t.is_finite() {
             return MecanumStatus::InvalidArgument;
         }
-        match c.own_reference(t) {
-            Some(sample) => {
-                // SAFETY: checked non-NULL, writable as promised.
-                unsafe { reference.write(MecanumReference::of(&sample)) };
-                MecanumStatus::Ok
-            }
-            None => MecanumStatus::NotAvailable,
-        }
+        let sample = c.own_reference(t).map(|r| MecanumReference::of(&r));
+        // SAFETY: checked non-NULL, writable as promised.
+        unsafe { write_or_not_available(reference, sample) }
     })
 }
 
@@ -708,7 +717,10 @@ pub unsafe extern "C" fn mecanum_controller_state_dimension(
     controller: *const MecanumController,
 ) -> usize {
     // SAFETY: NULL or live, as the caller promises.
-    unsafe { controller.as_ref() }.map_or(0, |c| with_deployed!(&c.loaded, d => d.state.len()))
+    unsafe { controller.as_ref() }.map_or(
+        0,
+        |c| with_deployed!(&c.loaded, d => d.sampled.state().len()),
+    )
 }
 
 /// Writes why the last step failed into `message` (NUL-terminated,

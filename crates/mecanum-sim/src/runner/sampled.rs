@@ -17,30 +17,28 @@
 //! modes are scored alike. The controllers are the same objects as in
 //! continuous mode: only who integrates their state changes.
 
-use mecanum_control::controller::HeldController;
-use mecanum_control::integrate::{Euler, OdeSystem, Rk4};
-use mecanum_control::kinematics::Heading;
-use mecanum_control::{ControlEvaluation, Controller, Reference};
+use mecanum_control::integrate::{OdeSystem, Rk4};
+use mecanum_control::sampled::SampledController;
+use mecanum_control::{Controller, Reference};
 
 use super::recording::Recorder;
 use super::{Job, RunError, RunFailure, Sampling, StepSample};
-use crate::closed_loop::{DriveCommand, StageSample, drive_command};
+use crate::closed_loop::{DriveCommand, StageSample};
 use crate::driven_plant::DrivenPlant;
 use crate::response::SimulationResponse;
 use crate::sensor::Sensor;
 
-/// The controller's side of a sampled-data loop: its state, the sensor it
-/// reads, and forward Euler over the sampling period.
-struct SampledController<'a, C: Controller> {
-    controller: &'a C,
-    state: Vec<f64>,
-    euler: Euler<Vec<f64>>,
+/// The controller's side of a sampled-data loop: the core's sampled
+/// controller (its state, forward Euler over the sampling period) and the
+/// sensor it reads.
+struct SampledLoop<'a, C: Controller> {
+    controller: SampledController<&'a C, Vec<f64>>,
     sensor: Sensor,
     /// Plant steps per sample: `Ts = substeps dt`.
     substeps: u64,
 }
 
-impl<C: Controller> SampledController<'_, C> {
+impl<C: Controller> SampledLoop<'_, C> {
     /// One sample at step `k` (time `t`) with the plant in state `xp`: the
     /// sensor's measurement, the controller's evaluation and command (17)
     /// at the measured heading, and, unless `last`, the controller state
@@ -54,41 +52,25 @@ impl<C: Controller> SampledController<'_, C> {
         last: bool,
     ) -> Result<(C::Evaluation, DriveCommand), RunError> {
         let s = job.settings;
-        let control_error = |t, source| job.control_error(t, source);
         let measured = self.sensor.sample(&job.plant.measure(xp));
         let reference = job.reference.sample(t);
-        if k == 0 {
-            self.controller
-                .initialize(t, &reference, &measured, &mut self.state)
-                .map_err(|e| control_error(t, e))?;
-        }
-        let evaluation = self
-            .controller
-            .evaluate(t, &self.state, &reference, &measured)
-            .map_err(|e| control_error(t, e))?;
         // (17) at the measured heading: the controller knows no other.
-        let heading = Heading::new(measured.pose.z);
-        let command = drive_command(
-            job.input_model,
-            &heading,
-            &evaluation.command(),
-            &s.actuator,
-        )
-        .map_err(|e| control_error(t, e))?;
+        let (evaluation, command) = self
+            .controller
+            .sample(t, &reference, &measured, job.input_model, &s.actuator)
+            .map_err(|e| job.control_error(t, e))?;
         if !last {
-            let mut state_equation = HeldController {
-                controller: self.controller,
-                evaluation: &evaluation,
-                measurement: &measured,
-                applied_input: &command.applied_input,
-            };
-            let period = s.time(self.substeps);
-            let Ok(()) = self
-                .euler
-                .step(&mut state_equation, t, period, &mut self.state);
+            self.controller
+                .advance(s.time(self.substeps), &command.applied_input);
             let np = xp.len();
             let next = s.time(k + self.substeps);
-            job.check_finite(self.controller, &self.state, np, np, next)?;
+            job.check_finite(
+                *self.controller.controller(),
+                self.controller.state(),
+                np,
+                np,
+                next,
+            )?;
         }
         Ok((evaluation, command))
     }
@@ -111,10 +93,8 @@ pub(crate) fn simulate_sampled<C: Controller>(
     let mut drive = DrivenPlant::new(plant, s.actuator);
     let steps = s.steps();
     let substeps = sampling.substeps(s.dt);
-    let mut sampled = SampledController {
-        controller,
-        state: vec![0.0; nc],
-        euler: Euler::new(vec![0.0; nc]),
+    let mut sampled = SampledLoop {
+        controller: SampledController::new(controller, vec![0.0; nc], vec![0.0; nc]),
         sensor: Sensor::new(sampling.sensor, sampling.period),
         substeps,
     };
