@@ -1,5 +1,7 @@
 //! A run's trace as an MCAP file, the log format of ROS 2 (`ros2 bag`),
 //! Foxglove and PlotJuggler, and robot logs in MCAP read back for `replay`.
+//! The topics are JSON, which Foxglove and PlotJuggler plot; `ros2 bag
+//! play` republishes only ROS 2 (CDR) messages.
 //!
 //! Every trace row becomes one message on each topic below, stamped with
 //! the simulation time (`log_time = publish_time = round(t 1e9)` ns).

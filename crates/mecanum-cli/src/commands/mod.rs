@@ -149,7 +149,7 @@ impl mecanum_sim::runner::TraceSink for TraceSinks {
     }
 }
 
-/// `--mcap`: also write each trace as MCAP, for Foxglove, PlotJuggler and `ros2 bag`.
+/// `--mcap`: also write each trace as MCAP, for Foxglove and PlotJuggler.
 #[derive(clap::Args, Debug, Clone, Copy, Default)]
 pub struct McapOption {
     /// Also write each trace as `<scenario>-<controller>.mcap` (JSON-schema
