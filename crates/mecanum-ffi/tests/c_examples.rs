@@ -10,6 +10,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::OnceLock;
 
 use mecanum_sim::{ControllerId, Scenario, run_scenario};
 
@@ -26,10 +27,37 @@ fn profile_dir() -> PathBuf {
         .to_path_buf()
 }
 
+/// The static library of this source tree, built once per test run with
+/// the test's profile into its own target directory (`cargo test` builds
+/// the crate as an rlib only, and the workspace's target directory is
+/// cargo's while the tests run).
+fn static_library() -> &'static Path {
+    static LIBRARY: OnceLock<PathBuf> = OnceLock::new();
+    LIBRARY.get_or_init(|| {
+        let profile = profile_dir();
+        let release = profile.file_name().is_some_and(|n| n == "release");
+        let target = profile.parent().expect("target/").join("ffi-examples");
+        let mut cargo = Command::new(env!("CARGO"));
+        cargo
+            .args(["build", "-q", "-p", "mecanum-ffi", "--lib"])
+            .env("CARGO_TARGET_DIR", &target)
+            .current_dir(crate_dir());
+        if release {
+            cargo.arg("--release");
+        }
+        let status = cargo.status().expect("run cargo");
+        assert!(status.success(), "cargo build -p mecanum-ffi failed");
+        let library = target
+            .join(if release { "release" } else { "debug" })
+            .join("libmecanum_ffi.a");
+        assert!(library.exists(), "{} was not built", library.display());
+        library
+    })
+}
+
 /// Compiles `source` with `compiler` against the header and the static library.
 fn build(compiler: &str, standard: &str, source: &Path, output: &Path) {
-    let library = profile_dir().join("libmecanum_ffi.a");
-    assert!(library.exists(), "{} was not built", library.display());
+    let library = static_library();
     let status = Command::new(compiler)
         .arg(standard)
         .args(["-O2", "-Wall", "-Wextra", "-Werror"])
@@ -38,7 +66,7 @@ fn build(compiler: &str, standard: &str, source: &Path, output: &Path) {
         .arg("-I")
         .arg(crate_dir().join("examples/cpp"))
         .arg(source)
-        .arg(&library)
+        .arg(library)
         .args(["-lpthread", "-ldl", "-lm", "-o"])
         .arg(output)
         .status()
