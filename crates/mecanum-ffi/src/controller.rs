@@ -14,7 +14,7 @@ use nalgebra::{Vector3, Vector4};
 use crate::MecanumStatus;
 use crate::deployed::Deployed;
 use crate::guard::guarded;
-use crate::parameters::{MecanumParameters, Table};
+use crate::parameters::MecanumParameters;
 use crate::status::write_message;
 
 /// A reference sample: the pose to track and its first two derivatives,
@@ -93,27 +93,44 @@ macro_rules! define_loaded {
             };
         }
 
-        #[cfg(feature = "std")]
-        impl Loaded {
-            /// The scenario's controller, unboxed, with its state in `memory`.
-            pub(crate) fn of_any(
-                any: mecanum_sim::controllers::AnyController,
-                model: RobotModel,
-                actuator: mecanum_control::Actuator,
-                funnel: Option<mecanum_control::PrescribedPerformance>,
-                memory: Memory,
-            ) -> Loaded {
-                use mecanum_sim::controllers::AnyController;
-                match any {
-                    $(AnyController::$variant(c) => {
-                        Loaded::$variant(memory.deployed(*c, model, actuator, funnel))
-                    })*
+        /// A built controller of any kind before it has memory for its state.
+        #[allow(clippy::large_enum_variant)]
+        pub(crate) enum Unplaced {
+            $($(#[$doc])* $variant($ty),)*
+        }
+
+        impl Unplaced {
+            /// Its state dimension.
+            fn dimension(&self) -> usize {
+                match self {
+                    $(Unplaced::$variant(c) => c.state_dimension(),)*
                 }
             }
 
-            /// The state dimension of `any`.
-            pub(crate) fn dimension_of(any: &mecanum_sim::controllers::AnyController) -> usize {
-                any.state_dimension()
+            /// The controller with its state in `memory`.
+            fn deployed(
+                self,
+                memory: Memory,
+                model: RobotModel,
+                actuator: mecanum_control::Actuator,
+                funnel: Option<mecanum_control::PrescribedPerformance>,
+            ) -> Loaded {
+                match self {
+                    $(Unplaced::$variant(c) => {
+                        Loaded::$variant(memory.deployed(c, model, actuator, funnel))
+                    })*
+                }
+            }
+        }
+
+        /// A scenario's controller, unboxed.
+        #[cfg(feature = "std")]
+        impl From<mecanum_sim::controllers::AnyController> for Unplaced {
+            fn from(any: mecanum_sim::controllers::AnyController) -> Unplaced {
+                use mecanum_sim::controllers::AnyController;
+                match any {
+                    $(AnyController::$variant(c) => Unplaced::$variant(*c),)*
+                }
             }
         }
     };
@@ -149,6 +166,7 @@ impl Memory {
 }
 
 /// Where a handle's memory came from, for `destroy`.
+#[derive(Clone, Copy)]
 enum Owner {
     /// The caller's (`mecanum_controller_init`): nothing to free.
     Caller,
@@ -202,47 +220,45 @@ unsafe fn split_memory(base: *mut u8, dimension: usize) -> (*mut MecanumControll
     }
 }
 
-/// The core controller [`MecanumParameters`] describe, checked.
-enum Built {
-    Fxafc(Fxafc, Option<mecanum_control::PrescribedPerformance>),
-    FxafcGs(FxafcGs, Option<mecanum_control::PrescribedPerformance>),
-    Stsmc(Stsmc),
-}
-
-impl Built {
-    fn dimension(&self) -> usize {
-        match self {
-            Built::Fxafc(c, _) => c.state_dimension(),
-            Built::FxafcGs(c, _) => c.state_dimension(),
-            Built::Stsmc(c) => c.state_dimension(),
-        }
-    }
-}
+/// What [`build`] gives: the controller, the funnel (8) it is scored by,
+/// its drives and model.
+type Built = (
+    Unplaced,
+    Option<mecanum_control::PrescribedPerformance>,
+    mecanum_control::Actuator,
+    RobotModel,
+);
 
 /// Builds the controller of `p`, or the status and a message.
-fn build(
-    p: &MecanumParameters,
-) -> Result<(Built, mecanum_control::Actuator, RobotModel), (MecanumStatus, BuildProblem)> {
+fn build(p: &MecanumParameters) -> Result<Built, (MecanumStatus, BuildProblem)> {
     let invalid = |m| (MecanumStatus::InvalidArgument, BuildProblem::Argument(m));
     let actuator = p.actuator().map_err(invalid)?;
-    let table = p
-        .table()
-        .ok_or(invalid("controller: not a MECANUM_CONTROLLER_* code"))?;
+    if p.controller > crate::MECANUM_CONTROLLER_FXAFC_GS {
+        return Err(invalid("controller: not a MECANUM_CONTROLLER_* code"));
+    }
     let model = RobotModel::new(p.robot)
         .map_err(|e| (MecanumStatus::ParameterError, BuildProblem::Robot(e)))?;
     let parameter = |e| (MecanumStatus::ParameterError, BuildProblem::Parameter(e));
-    let built = match table {
-        Table::Fxafc(t) if p.controller == crate::MECANUM_CONTROLLER_FXAFC_GS => Built::FxafcGs(
-            FxafcGs::from_parameters(&t, &model).map_err(parameter)?,
-            t.funnel,
+    let (controller, funnel) = match p.controller {
+        crate::MECANUM_CONTROLLER_STSMC => (
+            Unplaced::Stsmc(Stsmc::from_parameters(&p.stsmc_table(), &model).map_err(parameter)?),
+            None,
         ),
-        Table::Fxafc(t) => Built::Fxafc(
-            Fxafc::from_parameters(&t, &model).map_err(parameter)?,
-            t.funnel,
-        ),
-        Table::Stsmc(t) => Built::Stsmc(Stsmc::from_parameters(&t, &model).map_err(parameter)?),
+        kind => {
+            let table = p.fxafc_table();
+            let controller = match kind {
+                crate::MECANUM_CONTROLLER_FXAFC_GS => {
+                    Unplaced::FxafcGs(FxafcGs::from_parameters(&table, &model).map_err(parameter)?)
+                }
+                crate::MECANUM_CONTROLLER_FXAFC => {
+                    Unplaced::Fxafc(Fxafc::from_parameters(&table, &model).map_err(parameter)?)
+                }
+                _ => Unplaced::FxafcG(Fxafc::from_parameters(&table, &model).map_err(parameter)?),
+            };
+            (controller, table.funnel)
+        }
     };
-    Ok((built, actuator, model))
+    Ok((controller, funnel, actuator, model))
 }
 
 /// [`build`], its problem written into the caller's `message` buffer.
@@ -250,7 +266,7 @@ fn build_or_report(
     p: &MecanumParameters,
     message: *mut c_char,
     capacity: usize,
-) -> Result<(Built, mecanum_control::Actuator, RobotModel), MecanumStatus> {
+) -> Result<Built, MecanumStatus> {
     build(p).map_err(|(status, problem)| {
         write_message(message, capacity, format_args!("{problem}"));
         status
@@ -290,31 +306,22 @@ impl core::fmt::Display for BuildProblem {
     }
 }
 
-/// Places the controller `built` in `base` and returns the handle.
+/// Places `controller` and its state in `base` and returns the handle:
+/// the one way every handle is made.
 ///
 /// # Safety
 ///
-/// As [`split_memory`].
+/// As [`split_memory`], for `memory_bytes(controller.dimension())` bytes.
 unsafe fn place(
     base: *mut u8,
-    built: Built,
-    actuator: mecanum_control::Actuator,
-    model: RobotModel,
+    (controller, funnel, actuator, model): Built,
     period: f64,
     owner: Owner,
 ) -> *mut MecanumController {
     // SAFETY: forwarded from the caller.
-    let (handle, memory) = unsafe { split_memory(base, built.dimension()) };
-    let loaded = match built {
-        Built::Fxafc(c, funnel) if funnel.is_some() => {
-            Loaded::FxafcG(memory.deployed(c, model, actuator, funnel))
-        }
-        Built::Fxafc(c, _) => Loaded::Fxafc(memory.deployed(c, model, actuator, None)),
-        Built::FxafcGs(c, funnel) => Loaded::FxafcGs(memory.deployed(c, model, actuator, funnel)),
-        Built::Stsmc(c) => Loaded::Stsmc(memory.deployed(c, model, actuator, None)),
-    };
+    let (handle, memory) = unsafe { split_memory(base, controller.dimension()) };
     let controller = MecanumController {
-        loaded,
+        loaded: controller.deployed(memory, model, actuator, funnel),
         #[cfg(feature = "std")]
         reference: None,
         period,
@@ -324,6 +331,15 @@ unsafe fn place(
     // SAFETY: `handle` is aligned and large enough (HEADER_WORDS).
     unsafe { handle.write(controller) };
     handle
+}
+
+/// [`place`]s `built` in a fresh heap block (std).
+#[cfg(feature = "std")]
+fn place_on_heap(built: Built, period: f64) -> *mut MecanumController {
+    let words = memory_bytes(built.0.dimension()) / 8;
+    let block = Box::into_raw(vec![0u64; words].into_boxed_slice());
+    // SAFETY: a fresh block of the size the layout needs, 8-aligned (u64).
+    unsafe { place(block.cast::<u8>(), built, period, Owner::Heap { words }) }
 }
 
 /// The number of bytes [`mecanum_controller_init`] needs for the
@@ -350,9 +366,9 @@ pub unsafe extern "C" fn mecanum_controller_memory_size(
             return MecanumStatus::NullArgument;
         };
         match build_or_report(p, message, capacity) {
-            Ok((built, ..)) => {
+            Ok((controller, ..)) => {
                 // SAFETY: checked non-NULL.
-                unsafe { bytes.write(memory_bytes(built.dimension())) };
+                unsafe { bytes.write(memory_bytes(controller.dimension())) };
                 MecanumStatus::Ok
             }
             Err(status) => status,
@@ -389,11 +405,11 @@ pub unsafe extern "C" fn mecanum_controller_init(
         if memory.is_null() || controller.is_null() {
             return MecanumStatus::NullArgument;
         }
-        let (built, actuator, model) = match build_or_report(p, message, capacity) {
+        let built = match build_or_report(p, message, capacity) {
             Ok(b) => b,
             Err(status) => return status,
         };
-        let needed = memory_bytes(built.dimension());
+        let needed = memory_bytes(built.0.dimension());
         if bytes < needed || memory.align_offset(8) != 0 {
             write_message(
                 message,
@@ -406,28 +422,11 @@ pub unsafe extern "C" fn mecanum_controller_init(
             return MecanumStatus::InvalidArgument;
         }
         // SAFETY: checked large enough and aligned; the caller gives it to us.
-        let handle = unsafe {
-            place(
-                memory.cast(),
-                built,
-                actuator,
-                model,
-                p.sample_period,
-                Owner::Caller,
-            )
-        };
+        let handle = unsafe { place(memory.cast(), built, p.sample_period, Owner::Caller) };
         // SAFETY: checked non-NULL.
         unsafe { controller.write(handle) };
         MecanumStatus::Ok
     })
-}
-
-/// Heap memory for a handle of state dimension `dimension` (std).
-#[cfg(feature = "std")]
-pub(crate) fn heap_memory(dimension: usize) -> (*mut u8, usize) {
-    let words = memory_bytes(dimension) / 8;
-    let block: Box<[u64]> = vec![0u64; words].into_boxed_slice();
-    (Box::into_raw(block).cast::<u8>(), words)
 }
 
 /// Builds the controller `parameters` describe on the heap and writes its
@@ -453,22 +452,11 @@ pub unsafe extern "C" fn mecanum_controller_new(
         if controller.is_null() {
             return MecanumStatus::NullArgument;
         }
-        let (built, actuator, model) = match build_or_report(p, message, capacity) {
+        let built = match build_or_report(p, message, capacity) {
             Ok(b) => b,
             Err(status) => return status,
         };
-        let (base, words) = heap_memory(built.dimension());
-        // SAFETY: a fresh block of the size the layout needs, 8-aligned (u64).
-        let handle = unsafe {
-            place(
-                base,
-                built,
-                actuator,
-                model,
-                p.sample_period,
-                Owner::Heap { words },
-            )
-        };
+        let handle = place_on_heap(built, p.sample_period);
         // SAFETY: checked non-NULL.
         unsafe { controller.write(handle) };
         MecanumStatus::Ok
@@ -485,19 +473,9 @@ pub(crate) fn from_any(
     reference: mecanum_sim::path_reference::PathReference,
     period: f64,
 ) -> *mut MecanumController {
-    let dimension = Loaded::dimension_of(&any);
-    let (base, words) = heap_memory(dimension);
-    // SAFETY: a fresh block of the size the layout needs, 8-aligned (u64).
-    let (handle, memory) = unsafe { split_memory(base, dimension) };
-    let controller = MecanumController {
-        loaded: Loaded::of_any(any, model, actuator, funnel, memory),
-        reference: Some(reference),
-        period,
-        last_error: None,
-        owner: Owner::Heap { words },
-    };
-    // SAFETY: aligned and large enough.
-    unsafe { handle.write(controller) };
+    let handle = place_on_heap((Unplaced::from(any), funnel, actuator, model), period);
+    // SAFETY: the handle just placed, not yet given out.
+    unsafe { (*handle).reference = Some(reference) };
     handle
 }
 
@@ -515,11 +493,7 @@ pub unsafe extern "C" fn mecanum_controller_destroy(controller: *mut MecanumCont
         }
         // SAFETY: a live handle, as the caller promises; read out and dropped once.
         let handle = unsafe { controller.read() };
-        let owner = match handle.owner {
-            Owner::Caller => Owner::Caller,
-            #[cfg(feature = "std")]
-            Owner::Heap { words } => Owner::Heap { words },
-        };
+        let owner = handle.owner;
         drop(handle);
         #[cfg(feature = "std")]
         if let Owner::Heap { words } = owner {

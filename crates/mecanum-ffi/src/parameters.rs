@@ -64,16 +64,6 @@ pub struct MecanumParameters {
     pub stsmc_nominal_friction: [f64; 4],
 }
 
-/// What [`MecanumParameters`] builds: the core's parameter table of one controller.
-// Built once, on the stack, when a controller is made: the size is no matter.
-#[allow(clippy::large_enum_variant)]
-pub(crate) enum Table {
-    /// FXAFC-G, FXAFC or FXAFC-GS.
-    Fxafc(FxafcParameters),
-    /// STSMC.
-    Stsmc(StsmcParameters),
-}
-
 impl MecanumParameters {
     /// The paper's parameters of controller `kind`, or `None` for an unknown code.
     pub fn paper(kind: u32) -> Option<Self> {
@@ -117,34 +107,33 @@ impl MecanumParameters {
         })
     }
 
-    /// The core's table for this controller (checked when the controller is built).
-    pub(crate) fn table(&self) -> Option<Table> {
-        let fxafc = |funnel: Option<PrescribedPerformance>, saturation| {
-            Table::Fxafc(FxafcParameters {
-                gains: self.fxafc_gains,
-                funnel,
-                observer: Observer::FixedTime(Fxeso::default()),
-                observer_input: ObserverInput::Applied,
-                fuzzy: None,
-                pose_filter: None,
-                law_velocity: LawVelocity::default(),
-                saturation,
-            })
-        };
-        Some(match self.controller {
-            MECANUM_CONTROLLER_FXAFC_G => fxafc(Some(self.funnel), None),
-            MECANUM_CONTROLLER_FXAFC => fxafc(None, None),
-            MECANUM_CONTROLLER_FXAFC_GS => fxafc(Some(self.funnel), Some(Default::default())),
-            MECANUM_CONTROLLER_STSMC => Table::Stsmc(StsmcParameters {
-                gains: self.stsmc_gains,
-                nominal_friction: self.stsmc_nominal_friction,
-                observer: Observer::Linear(LinearEso::PAPER),
-                observer_input: ObserverInput::Applied,
-                pose_filter: None,
-                law_velocity: LawVelocity::default(),
-            }),
-            _ => return None,
-        })
+    /// The core's table of FXAFC-G, FXAFC or FXAFC-GS (by `controller`:
+    /// the funnel for FXAFC-G and FXAFC-GS, the saturation awareness's
+    /// defaults for FXAFC-GS), checked when the controller is built.
+    pub(crate) fn fxafc_table(&self) -> FxafcParameters {
+        let has_funnel = self.controller != MECANUM_CONTROLLER_FXAFC;
+        FxafcParameters {
+            gains: self.fxafc_gains,
+            funnel: has_funnel.then_some(self.funnel),
+            observer: Observer::FixedTime(Fxeso::default()),
+            observer_input: ObserverInput::Applied,
+            fuzzy: None,
+            pose_filter: None,
+            law_velocity: LawVelocity::default(),
+            saturation: (self.controller == MECANUM_CONTROLLER_FXAFC_GS).then(Default::default),
+        }
+    }
+
+    /// The core's table of STSMC, checked when the controller is built.
+    pub(crate) fn stsmc_table(&self) -> StsmcParameters {
+        StsmcParameters {
+            gains: self.stsmc_gains,
+            nominal_friction: self.stsmc_nominal_friction,
+            observer: Observer::Linear(LinearEso::PAPER),
+            observer_input: ObserverInput::Applied,
+            pose_filter: None,
+            law_velocity: LawVelocity::default(),
+        }
     }
 }
 
