@@ -101,6 +101,21 @@ pub fn read_input_file(path: &Path) -> Result<String, ScenarioError> {
 /// Reads at most `limit` bytes of a UTF-8 text file; more is an error that
 /// names `what` is limited.
 pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<String, ScenarioError> {
+    let bytes = read_limited_bytes(path, limit, what)?;
+    String::from_utf8(bytes).map_err(|e| {
+        ScenarioError::whole_file(
+            &path.display().to_string(),
+            format!(
+                "cannot read the file: it is not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })
+}
+
+/// Reads at most `limit` bytes of a file (text or binary, such as an MCAP
+/// log); more is an error that names `what` is limited.
+pub fn read_limited_bytes(path: &Path, limit: u64, what: &str) -> Result<Vec<u8>, ScenarioError> {
     use std::io::Read;
     let file = path.display().to_string();
     let cannot =
@@ -129,15 +144,7 @@ pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<String, Scena
             format!("the file has more than {limit} bytes; {what} are at most {limit} bytes"),
         ));
     }
-    String::from_utf8(bytes).map_err(|e| {
-        ScenarioError::whole_file(
-            &file,
-            format!(
-                "cannot read the file: it is not UTF-8 text (invalid byte at offset {})",
-                e.utf8_error().valid_up_to()
-            ),
-        )
-    })
+    Ok(bytes)
 }
 
 std::thread_local! {

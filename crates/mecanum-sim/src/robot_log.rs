@@ -77,10 +77,16 @@ pub fn read_mcap(path: &Path, topics: &LogTopics, limit: u64) -> Result<RobotLog
         file: file.clone(),
         message,
     };
-    if path.is_dir() {
-        return Err(read_error("is a directory, not a file".into()));
-    }
-    let bytes = read_bytes_limited(path, limit).map_err(read_error)?;
+    // The reader's message without its own "cannot read the file: ", which
+    // `TorqueLogError::Read` says already.
+    let bytes = crate::input::read_limited_bytes(path, limit, "MCAP logs read by `replay`")
+        .map_err(|e| {
+            let message = e
+                .message
+                .strip_prefix("cannot read the file: ")
+                .unwrap_or(&e.message);
+            read_error(message.to_string())
+        })?;
     let messages =
         read_messages(&bytes, &file, &[&topics.torque, &topics.pose]).map_err(|e| match e {
             LogError::Format { message, .. } => {
@@ -167,23 +173,6 @@ pub fn read_mcap(path: &Path, topics: &LogTopics, limit: u64) -> Result<RobotLog
         torques: log,
         poses,
     })
-}
-
-/// The bytes of `path`, refused beyond `limit`.
-fn read_bytes_limited(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
-    use std::io::Read;
-    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
-    let mut bytes = Vec::new();
-    file.take(limit + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| e.to_string())?;
-    if bytes.len() as u64 > limit {
-        return Err(format!(
-            "larger than {} MB, the most `replay` reads into memory",
-            limit / 1_000_000
-        ));
-    }
-    Ok(bytes)
 }
 
 /// The topics of an MCAP file, for error messages.

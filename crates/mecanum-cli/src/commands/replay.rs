@@ -220,11 +220,17 @@ fn is_mcap(path: &Path) -> bool {
         .is_ok_and(|()| &magic == b"\x89MCAP0\r\n")
 }
 
-/// `--out` without `.csv`, with `-model-error`: the model-error figure's stem.
-fn figure_stem(out: &Path) -> PathBuf {
+/// `--out` without `.csv`: the stem of the files written beside it.
+fn out_stem(out: &Path) -> PathBuf {
     let text = out.as_os_str().to_string_lossy();
-    let stem = text.strip_suffix(".csv").unwrap_or(&text);
-    PathBuf::from(mecanum_plot::names::model_error_figure(stem))
+    PathBuf::from(text.strip_suffix(".csv").unwrap_or(&text))
+}
+
+/// `<out stem>-model-error`: the model-error figure's stem.
+fn figure_stem(out: &Path) -> PathBuf {
+    PathBuf::from(mecanum_plot::names::model_error_figure(
+        &out_stem(out).to_string_lossy(),
+    ))
 }
 
 /// Where the replay starts.
@@ -273,11 +279,7 @@ fn plant_from(args: &Args, kind: PlantKind) -> Result<(Plant, f64, f64), CliErro
 
 /// Where a replay that diverges writes its rows: `<out without .csv>.partial.csv`.
 fn partial_path(out: &Path) -> PathBuf {
-    let text = out.as_os_str().to_string_lossy();
-    match text.strip_suffix(".csv") {
-        Some(stem) => with_suffix(Path::new(stem), "partial.csv"),
-        None => with_suffix(out, "partial.csv"),
-    }
+    with_suffix(&out_stem(out), "partial.csv")
 }
 
 /// Refuses an output that is an input (the torque log, the scenario or its
