@@ -171,20 +171,12 @@ pub unsafe extern "C" fn mecanum_controller_from_scenario(
             s.actuator,
             s.controller_spec(id).and_then(|spec| spec.funnel()),
             s.reference.clone(),
-            sample_period(&settings),
+            settings.controller_period(),
         );
         // SAFETY: checked non-NULL.
         unsafe { controller.write(handle) };
         MecanumStatus::Ok
     })
-}
-
-/// The controller's period in a scenario: the simulator's `Ts = (Ts/dt) dt`.
-fn sample_period(settings: &RunSettings) -> f64 {
-    match &settings.sampling {
-        Some(sampling) => settings.time(sampling.substeps(settings.dt)),
-        None => settings.dt,
-    }
 }
 
 /// The plant of a scenario (its model, `D(t)`, `d(t)`, mismatch and

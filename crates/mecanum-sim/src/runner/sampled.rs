@@ -61,7 +61,7 @@ impl<C: Controller> SampledLoop<'_, C> {
             .map_err(|e| job.control_error(t, e))?;
         if !last {
             self.controller
-                .advance(s.time(self.substeps), &command.applied_input);
+                .advance(s.controller_period(), &command.applied_input);
             let np = xp.len();
             let next = s.time(k + self.substeps);
             job.check_finite(

@@ -255,6 +255,15 @@ impl RunSettings {
         (self.t_end / self.dt).round() as u64
     }
 
+    /// The controller's sample period as the sampled-data runner steps it,
+    /// `Ts = round(Ts / dt) dt`; `dt` without `[sampling]`.
+    pub fn controller_period(&self) -> f64 {
+        match &self.sampling {
+            Some(sampling) => self.time(sampling.substeps(self.dt)),
+            None => self.dt,
+        }
+    }
+
     /// The time of step `k`, `t_k = k dt` (computed, never accumulated).
     #[inline]
     pub fn time(&self, k: u64) -> f64 {
