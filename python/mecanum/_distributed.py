@@ -5,7 +5,9 @@ The driver (this process) opens the output directory as the CLI does (its
 hold as Dask tasks, a chunk of (sample, controller) runs each, and journals
 each row as its task completes. Every worker runs the Rust core with the GIL
 released and reads the sweep file at the same path (on a cluster: a shared
-file system, or the same checkout on every machine). When every run is
+file system, or the same checkout on every machine); each task checks that
+what it read has the fingerprint the driver read, and raises if a file was
+edited in between, so no row of another sweep is journaled. When every run is
 journaled, the CLI's ``sweep`` writes the result files from the journal.
 
 So the rows equal ``mecanum sweep``'s bit for bit (a sample's draws depend on
@@ -49,6 +51,8 @@ def sweep_on(
 
     path = os.path.abspath(os.fspath(path))
     out = os.fspath(out)
+    if not out.strip():
+        raise ValueError(f"out must name the output directory, got {out!r}")
     if chunk_size is not None and (not isinstance(chunk_size, int) or chunk_size < 1):
         raise ValueError(f"chunk_size={chunk_size!r}: give a whole number of runs >= 1")
     # A bad sweep file raises ScenarioError here, before any task is submitted.
@@ -59,7 +63,9 @@ def sweep_on(
         threads = sum(client.nthreads().values()) or 1
         size = chunk_size or default_chunk_size(len(pending), threads)
         chunks = [pending[i : i + size] for i in range(0, len(pending), size)]
-        futures = [client.submit(_mecanum.sweep_chunk, path, chunk, pure=False) for chunk in chunks]
+        # Every task checks that the files it reads are the ones read here.
+        fingerprint = journal.fingerprint()
+        futures = [client.submit(_mecanum.sweep_chunk, path, chunk, fingerprint, pure=False) for chunk in chunks]
         started = time.monotonic()
         for future in as_completed(futures):
             journal.record(future.result())
@@ -95,13 +101,15 @@ def tune_rows(
     t_end: Optional[float],
     dt: Optional[float],
     chunk_size: Optional[int],
+    fingerprint: Optional[str] = None,
 ) -> List[str]:
     """One candidate's rows of ``mecanum.tune(..., client=...)``: its samples
     in tasks of ``chunk_size`` (default 2) on the client's workers, gathered
-    in sample order."""
+    in sample order. Each task checks the tuning's ``fingerprint`` (the
+    driver's) before it runs."""
     size = chunk_size or 2
     futures = [
-        client.submit(_mecanum.tune_chunk, os.fspath(path), values, list(range(a, min(a + size, samples))), t_end, dt, pure=False)
+        client.submit(_mecanum.tune_chunk, os.fspath(path), values, list(range(a, min(a + size, samples))), t_end, dt, fingerprint, pure=False)
         for a in range(0, samples, size)
     ]
     return [line for part in client.gather(futures) for line in part]

@@ -77,6 +77,12 @@ impl SweepJournal {
             .collect())
     }
 
+    /// The sweep's fingerprint (its file, its scenarios and the files they
+    /// read), which every task checks before it runs.
+    fn fingerprint(&self) -> String {
+        self.sweep.fingerprint.clone()
+    }
+
     /// The runs of the sweep.
     fn total(&self) -> PyResult<u64> {
         Ok(self.open()?.total())
@@ -124,16 +130,33 @@ impl SweepJournal {
     }
 }
 
+/// Raises unless a worker's `found` fingerprint is the driver's `expected`:
+/// an input edited since the driver read it is never run.
+pub fn check_fingerprint(path: &Path, found: &str, expected: Option<&str>) -> PyResult<()> {
+    match expected {
+        Some(expected) if expected != found => Err(PyRuntimeError::new_err(format!(
+            "{} changed since the driver read it (fingerprint {found}, the driver's {expected}): a worker runs only what the driver read; restore the file, or start again",
+            path.display()
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// Runs `jobs` (`[(sample, controller), ...]`) of the sweep file at `path`,
 /// one after another with the GIL released, and returns their rows as JSON
-/// lines (a line of the CLI's `runs.jsonl` each). The task a Dask worker runs.
+/// lines (a line of the CLI's `runs.jsonl` each). The task a Dask worker
+/// runs. The sweep the worker reads must have the driver's `fingerprint`:
+/// a file edited since the driver read it raises instead of running.
 #[pyfunction]
+#[pyo3(signature = (path, jobs, fingerprint = None))]
 pub fn sweep_chunk(
     py: Python<'_>,
     path: PathBuf,
     jobs: Vec<(u64, String)>,
+    fingerprint: Option<String>,
 ) -> PyResult<Vec<String>> {
     let sweep = cached_sweep(&path)?;
+    check_fingerprint(&path, &sweep.fingerprint, fingerprint.as_deref())?;
     let jobs: Vec<(u64, ControllerId)> = jobs
         .into_iter()
         .map(|(i, name)| {

@@ -6,6 +6,7 @@
 //! Runs and sweeps release the GIL; Ctrl-C is checked about every 0.1 s of
 //! wall time and stops a run without writing anything.
 
+mod arguments;
 mod controller;
 mod distributed;
 mod errors;

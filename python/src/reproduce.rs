@@ -37,6 +37,7 @@ pub fn reproduce(
     allow_long: bool,
     allow_large: bool,
 ) -> PyResult<String> {
+    crate::arguments::output_directory(&out, "out")?;
     let step_study = step_study.unwrap_or_default();
     if let Some(m) = step_study.iter().find(|m| !(m.is_finite() && **m > 0.0)) {
         return Err(PyValueError::new_err(format!(

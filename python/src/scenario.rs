@@ -38,7 +38,13 @@ fn to_toml_at(value: &Bound<'_, PyAny>, depth: usize) -> PyResult<toml::Value> {
         return Ok(toml::Value::Boolean(value.extract()?));
     }
     if value.is_instance_of::<PyInt>() {
-        return Ok(toml::Value::Integer(value.extract()?));
+        // A scenario's integers are TOML's, 64-bit signed.
+        return value.extract().map(toml::Value::Integer).map_err(|_| {
+            ScenarioError::new_err(format!(
+                "{} is outside the whole numbers a scenario holds (-2^63 to 2^63 - 1)",
+                value.repr().map_or_else(|_| "?".into(), |r| r.to_string())
+            ))
+        });
     }
     if value.is_instance_of::<PyFloat>() {
         return Ok(toml::Value::Float(value.extract()?));
@@ -88,7 +94,13 @@ impl Scenario {
     fn with_overrides(&self, overrides: &Bound<'_, PyDict>) -> PyResult<Self> {
         let mut pairs = Vec::new();
         for (k, v) in overrides.iter() {
-            pairs.push((k.extract::<String>()?, to_toml(&v)?));
+            let key = k.extract::<String>().map_err(|_| {
+                ScenarioError::new_err("an override's key must be a string, like \"sensor.seed\"")
+            })?;
+            let value = to_toml(&v).map_err(|e| {
+                ScenarioError::new_err(format!("override {key:?}: {}", e.value(k.py())))
+            })?;
+            pairs.push((key, value));
         }
         self.inner
             .with_overrides(pairs.iter().map(|(k, v)| (k.as_str(), v.clone())))

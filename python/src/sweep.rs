@@ -21,11 +21,13 @@ use crate::run::InterruptCheck;
 /// controller, as `summary.json`. Nothing is written.
 #[pyfunction]
 #[pyo3(signature = (path, threads = None))]
-pub fn sweep(py: Python<'_>, path: PathBuf, threads: Option<usize>) -> PyResult<Py<PyAny>> {
+pub fn sweep(
+    py: Python<'_>,
+    path: PathBuf,
+    threads: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Py<PyAny>> {
+    let threads = crate::arguments::threads(threads)?;
     let spec = Sweep::load(&path).map_err(|e| scenario_error(&e))?;
-    mecanum_sim::runner::check_threads(threads).map_err(|e| {
-        PyValueError::new_err(format!("threads={}: {e}", threads.unwrap_or_default()))
-    })?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()

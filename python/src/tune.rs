@@ -22,26 +22,31 @@ pub fn tune(
     py: Python<'_>,
     path: std::path::PathBuf,
     out: String,
-    max_evaluations: Option<u64>,
+    max_evaluations: Option<&Bound<'_, PyAny>>,
     t_end: Option<f64>,
     dt: Option<f64>,
-    threads: Option<usize>,
+    threads: Option<&Bound<'_, PyAny>>,
     force: bool,
     client: Option<Py<PyAny>>,
-    chunk_size: Option<usize>,
+    chunk_size: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Py<PyAny>> {
-    if max_evaluations == Some(0) {
-        return Err(PyValueError::new_err("max_evaluations must be at least 1"));
-    }
-    if chunk_size == Some(0) {
-        return Err(PyValueError::new_err("chunk_size must be at least 1"));
-    }
+    use crate::arguments::optional_whole_number;
+    crate::arguments::output_directory(&out, "out")?;
+    // The CLI's `--max-evaluations` is a u64; a budget past 2^53 candidates
+    // would outlast any machine, so the range stops there.
+    let max_evaluations = optional_whole_number(max_evaluations, "max_evaluations", 1, 1 << 53)?;
+    let chunk_size =
+        optional_whole_number(chunk_size, "chunk_size", 1, 1 << 20)?.map(|n| n as usize);
+    let threads = crate::arguments::threads(threads)?;
     let changes = mecanum_cli::commands::changes::ScenarioChanges {
         set: Vec::new(),
         t_end: positive(t_end, "t_end")?,
         dt: positive(dt, "dt")?,
     };
     let failure = std::sync::Arc::new(std::sync::Mutex::new(None::<PyErr>));
+    // This call's own cancellation: a failing client stops this search,
+    // never another thread's runs.
+    let cancel = mecanum_cli::commands::tune::CancelFlag::default();
     let remote = match client {
         None => None,
         Some(client) => Some(remote_rows(
@@ -50,6 +55,7 @@ pub fn tune(
             client,
             chunk_size,
             failure.clone(),
+            cancel.clone(),
         )?),
     };
     let threads = match (&remote, threads) {
@@ -65,6 +71,7 @@ pub fn tune(
         force,
         stop_after_generations: None,
         remote,
+        cancel: Some(cancel),
     };
     let outcome = execute(py, mecanum_cli::Command::Tune(args), "tune");
     if let Some(e) = failure.lock().unwrap_or_else(|p| p.into_inner()).take() {
@@ -89,6 +96,7 @@ fn remote_rows(
     client: Py<PyAny>,
     chunk_size: Option<usize>,
     failure: std::sync::Arc<std::sync::Mutex<Option<PyErr>>>,
+    cancel: mecanum_cli::commands::tune::CancelFlag,
 ) -> PyResult<mecanum_cli::commands::tune::RemoteRows> {
     let path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     let (t_end, dt) = (changes.t_end, changes.dt);
@@ -109,6 +117,7 @@ fn remote_rows(
                         t_end,
                         dt,
                         chunk_size,
+                        &tuning.fingerprint,
                     ),
                 )?
                 .extract()?;
@@ -131,7 +140,7 @@ fn remote_rows(
                     .lock()
                     .unwrap_or_else(|p| p.into_inner())
                     .get_or_insert(e);
-                mecanum_sim::runner::cancel::request();
+                cancel.0.store(true, std::sync::atomic::Ordering::SeqCst);
                 rows
             }
             Err(e) => {
@@ -139,7 +148,7 @@ fn remote_rows(
                     .lock()
                     .unwrap_or_else(|p| p.into_inner())
                     .get_or_insert(e);
-                mecanum_sim::runner::cancel::request();
+                cancel.0.store(true, std::sync::atomic::Ordering::SeqCst);
                 Vec::new()
             }
         }
@@ -152,9 +161,13 @@ fn remote_rows(
 /// Runs samples `samples` of the tuning file at `path` (with the horizon
 /// and step `t_end`, `dt` if given) for the candidate `values` and returns
 /// their rows as JSON lines: the task a Dask worker runs for
-/// `mecanum.tune(..., client=...)`.
+/// `mecanum.tune(..., client=...)`. The tuning the worker reads must have
+/// the driver's `fingerprint` (its files, the sweep's and the scenarios'):
+/// a file edited since the driver read it raises instead of running
+/// another tuning's samples.
 #[pyfunction]
-#[pyo3(signature = (path, values, samples, t_end = None, dt = None))]
+#[pyo3(signature = (path, values, samples, t_end = None, dt = None, fingerprint = None))]
+#[allow(clippy::too_many_arguments)] // a task's arguments, as Dask passes them
 pub fn tune_chunk(
     py: Python<'_>,
     path: std::path::PathBuf,
@@ -162,6 +175,7 @@ pub fn tune_chunk(
     samples: Vec<u64>,
     t_end: Option<f64>,
     dt: Option<f64>,
+    fingerprint: Option<String>,
 ) -> PyResult<Vec<String>> {
     let changes = mecanum_cli::commands::changes::ScenarioChanges {
         set: Vec::new(),
@@ -171,6 +185,7 @@ pub fn tune_chunk(
     let overrides = changes.overrides().map_err(crate::errors::cli_error)?;
     let tuning = mecanum_sim::tune::Tuning::load(&path, &overrides)
         .map_err(|e| crate::errors::scenario_error(&e))?;
+    crate::distributed::check_fingerprint(&path, &tuning.fingerprint, fingerprint.as_deref())?;
     if values.len() != tuning.parameters.len() {
         return Err(PyValueError::new_err(format!(
             "{} values for {} parameters",

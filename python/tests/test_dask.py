@@ -182,5 +182,5 @@ def test_a_tuning_on_the_cluster_equals_the_local_one_and_resumes(client, tmp_pa
             raise RuntimeError("the cluster is gone")
 
     with pytest.raises(RuntimeError, match="the cluster is gone"):
-        mecanum.tune(tuning, out=str(tmp_path / "failing"), max_evaluations=5, t_end=3.0, client=Failing())
+        mecanum.tune(tuning, out=str(tmp_path / "failing"), max_evaluations=11, t_end=3.0, client=Failing())
     assert (tmp_path / "failing" / "tune-journal.jsonl").read_text() == ""

@@ -237,6 +237,43 @@ impl<'a> Inputs<'a> {
     }
 }
 
+/// Checks, before any work, one file that a command writes by its own path
+/// rather than into an output directory (`animate`'s GIF, `replay`'s CSV):
+/// not one of the inputs (under any spelling), not a directory, in a
+/// directory that exists or can be made, and not there already unless `force`.
+pub fn check_output_file(
+    path: &Path,
+    what: &str,
+    inputs: &Inputs<'_>,
+    force: bool,
+) -> Result<(), CliError> {
+    inputs.refuse(path, what)?;
+    if path.is_dir() {
+        return Err(CliError::Input(format!(
+            "--out {} is a directory; give the path of the file to write",
+            path.display()
+        )));
+    }
+    // A missing directory is made now, as an output directory is: a
+    // directory that cannot be made is refused before any work.
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|e| {
+            CliError::Input(format!(
+                "--out {}: cannot make the directory {}: {e}",
+                path.display(),
+                parent.display()
+            ))
+        })?;
+    }
+    if path.exists() && !force {
+        return Err(CliError::Input(format!(
+            "--out {} exists; pass --force to overwrite it",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
 /// `path` resolved: every symbolic link followed, or, for a file not there
 /// yet, its directory resolved and its name.
 fn resolve(path: &Path) -> Option<PathBuf> {

@@ -120,5 +120,5 @@ fn bad_input_is_refused_with_the_problem_named() {
     // An output that is an input.
     std::fs::write(dir.join("x.gif"), "GIF").unwrap();
     let o = mecanum(&["animate", "x.gif", "--out", "x.gif", "--force"], &dir);
-    assert_refused(&o, &["x.gif", "overwrite an input"]);
+    assert_refused(&o, &["x.gif", "is an input of this command"]);
 }

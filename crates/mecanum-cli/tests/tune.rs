@@ -227,15 +227,17 @@ fn the_shipped_tuning_files_run() {
             );
             o
         };
-        tune_for("2");
+        // Both files' populations (10, 12) fit a budget of 13.
+        tune_for("13");
         let record: serde_json::Value = serde_json::from_str(&read(out.join("tune.json"))).unwrap();
-        // The start and one generation: the budget counts whole generations.
-        assert!(
-            record["evaluations"].as_array().unwrap().len() >= 2,
+        // The budget counts candidates, the start included, not whole generations.
+        assert_eq!(
+            record["evaluations"].as_array().unwrap().len(),
+            13,
             "{name}"
         );
         // A larger budget on the same directory goes on from the journal.
-        assert!(answered(&tune_for("20")) >= 2, "{name}");
+        assert!(answered(&tune_for("30")) >= 13, "{name}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -43,6 +43,10 @@
 #include <stdint.h>
 #include <stdbool.h>
 
+// The largest applied torque a step takes, N m: far above any wheel
+// drive, and small enough that the state stays finite.
+#define MECANUM_MAX_APPLIED_TORQUE 1e6
+
 // FXAFC-G: the paper's controller, with the prescribed-performance funnel.
 #define MECANUM_CONTROLLER_FXAFC_G 0
 
@@ -358,8 +362,11 @@ enum MecanumStatus mecanum_controller_reset(struct MecanumController *controller
 //   the limit (wheel order 1..4 as in `docs/model.md` §2).
 //
 // Returns `ControlError` when a measurement, the command or the state is
-// not finite (see [`mecanum_controller_last_error`]); `torque` is then
-// left unchanged. Allocates nothing.
+// not finite, and `InvalidArgument` for a `t` that is not finite, a
+// negative `period`, or an `applied_torque` that is not finite or exceeds
+// [`MECANUM_MAX_APPLIED_TORQUE`] (refused before the state is touched);
+// [`mecanum_controller_last_error`] says why. `torque` is then left
+// unchanged. Allocates nothing.
 //
 // # Safety
 //
@@ -410,8 +417,10 @@ double mecanum_controller_period(const struct MecanumController *controller);
 // `controller` is NULL or a live handle.
 size_t mecanum_controller_state_dimension(const struct MecanumController *controller);
 
-// Writes why the last step failed into `message` (NUL-terminated,
-// truncated to `capacity`); `Ok` and an empty message if it did not.
+// Writes why the last call on the handle failed into `message`
+// (NUL-terminated, truncated to `capacity`) and returns that call's
+// status (`ControlError`, `InvalidArgument` or `NotAvailable`); `Ok` and
+// an empty message if it did not fail.
 //
 // # Safety
 //

@@ -2,6 +2,7 @@
 //! [`MecanumParameters`] (both builds) or a scenario file (std), stepped
 //! once per sample.
 
+use core::cell::Cell;
 use core::ffi::c_char;
 use core::mem::{align_of, size_of};
 
@@ -185,9 +186,38 @@ pub struct MecanumController {
     #[cfg(feature = "std")]
     reference: Option<mecanum_sim::path_reference::PathReference>,
     period: f64,
-    last_error: Option<ControlError>,
+    /// Why the last call on the handle failed (a `Cell`: the calls that
+    /// read the handle record their refusals too).
+    last_error: Cell<Option<LastError>>,
     owner: Owner,
 }
+
+/// Why the last call on a handle failed, for [`mecanum_controller_last_error`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum LastError {
+    /// The step failed: a measurement, the command or the state is not finite.
+    Control(ControlError),
+    /// An argument was refused before anything was touched.
+    Argument(&'static str),
+    /// The step was given no reference and the controller has none of its own.
+    NoReference,
+}
+
+impl core::fmt::Display for LastError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            LastError::Control(e) => write!(f, "{e}"),
+            LastError::Argument(why) => f.write_str(why),
+            LastError::NoReference => f.write_str(
+                "no reference: give `reference`, or build the controller from a scenario, which has its own",
+            ),
+        }
+    }
+}
+
+/// The largest applied torque a step takes, N m: far above any wheel
+/// drive, and small enough that the state stays finite.
+pub const MECANUM_MAX_APPLIED_TORQUE: f64 = 1e6;
 
 /// The layout of a handle's memory: the handle, then the state and the
 /// scratch derivative, each `dimension` `f64`s.
@@ -325,7 +355,7 @@ unsafe fn place(
         #[cfg(feature = "std")]
         reference: None,
         period,
-        last_error: None,
+        last_error: Cell::new(None),
         owner,
     };
     // SAFETY: `handle` is aligned and large enough (HEADER_WORDS).
@@ -527,7 +557,7 @@ pub unsafe extern "C" fn mecanum_controller_reset(
             return MecanumStatus::NullArgument;
         };
         with_deployed!(&mut c.loaded, d => d.reset());
-        c.last_error = None;
+        c.last_error.set(None);
         MecanumStatus::Ok
     })
 }
@@ -546,8 +576,11 @@ pub unsafe extern "C" fn mecanum_controller_reset(
 ///   the limit (wheel order 1..4 as in `docs/model.md` §2).
 ///
 /// Returns `ControlError` when a measurement, the command or the state is
-/// not finite (see [`mecanum_controller_last_error`]); `torque` is then
-/// left unchanged. Allocates nothing.
+/// not finite, and `InvalidArgument` for a `t` that is not finite, a
+/// negative `period`, or an `applied_torque` that is not finite or exceeds
+/// [`MECANUM_MAX_APPLIED_TORQUE`] (refused before the state is touched);
+/// [`mecanum_controller_last_error`] says why. `torque` is then left
+/// unchanged. Allocates nothing.
 ///
 /// # Safety
 ///
@@ -577,6 +610,12 @@ pub unsafe extern "C" fn mecanum_controller_step(
         // STSMC's 1000 instructions with `is_finite`).
         let finite = (t * 0.0 == 0.0) & (period * 0.0 == 0.0) & (period >= 0.0);
         if !finite {
+            c.last_error
+                .set(Some(LastError::Argument(if t * 0.0 != 0.0 {
+                    "`t` is not a finite time"
+                } else {
+                    "`period` must be a finite number of seconds >= 0"
+                })));
             return MecanumStatus::InvalidArgument;
         }
         // SAFETY: 4 readable doubles, as the caller promises.
@@ -594,6 +633,7 @@ pub unsafe extern "C" fn mecanum_controller_step(
             }
             Err(StepError::NoReference) => MecanumStatus::NotAvailable,
             Err(StepError::Control(_)) => MecanumStatus::ControlError,
+            Err(StepError::Argument) => MecanumStatus::InvalidArgument,
         }
     })
 }
@@ -659,6 +699,8 @@ pub unsafe extern "C" fn mecanum_controller_reference(
             return MecanumStatus::NullArgument;
         }
         if !t.is_finite() {
+            c.last_error
+                .set(Some(LastError::Argument("`t` is not a finite time")));
             return MecanumStatus::InvalidArgument;
         }
         let sample = c.own_reference(t).map(|r| MecanumReference::of(&r));
@@ -697,8 +739,10 @@ pub unsafe extern "C" fn mecanum_controller_state_dimension(
     )
 }
 
-/// Writes why the last step failed into `message` (NUL-terminated,
-/// truncated to `capacity`); `Ok` and an empty message if it did not.
+/// Writes why the last call on the handle failed into `message`
+/// (NUL-terminated, truncated to `capacity`) and returns that call's
+/// status (`ControlError`, `InvalidArgument` or `NotAvailable`); `Ok` and
+/// an empty message if it did not fail.
 ///
 /// # Safety
 ///
@@ -715,10 +759,14 @@ pub unsafe extern "C" fn mecanum_controller_last_error(
         let Some(c) = (unsafe { controller.as_ref() }) else {
             return MecanumStatus::NullArgument;
         };
-        match c.last_error {
+        match c.last_error.get() {
             Some(e) => {
                 write_message(message, capacity, format_args!("{e}"));
-                MecanumStatus::ControlError
+                match e {
+                    LastError::Control(_) => MecanumStatus::ControlError,
+                    LastError::Argument(_) => MecanumStatus::InvalidArgument,
+                    LastError::NoReference => MecanumStatus::NotAvailable,
+                }
             }
             None => {
                 write_message(message, capacity, format_args!(""));
@@ -736,6 +784,8 @@ pub enum StepError {
     NoReference,
     /// The step failed (kept as the controller's last error).
     Control(ControlError),
+    /// An argument was refused, the state untouched (kept as the last error).
+    Argument,
 }
 
 /// The Rust call that [`mecanum_controller_step`] wraps (the step-cost
@@ -753,10 +803,30 @@ pub fn rust_step(
     applied_torque: Option<&[f64; 4]>,
     reference: Option<&MecanumReference>,
 ) -> Result<[f64; 4], StepError> {
-    let sample = match reference {
-        Some(r) => r.sample(),
-        None => controller.own_reference(t).ok_or(StepError::NoReference)?,
+    let refuse = |c: &MecanumController, error: LastError, step: StepError| {
+        c.last_error.set(Some(error));
+        Err(step)
     };
+    let sample = match reference.map(|r| r.sample()) {
+        Some(r) => r,
+        None => match controller.own_reference(t) {
+            Some(r) => r,
+            None => return refuse(controller, LastError::NoReference, StepError::NoReference),
+        },
+    };
+    // Checked before the state is advanced with it: a torque that is not
+    // finite, or so large that the state overflows, leaves the state as it was.
+    if let Some(tau) = applied_torque {
+        if !tau.iter().all(|v| v.abs() <= MECANUM_MAX_APPLIED_TORQUE) {
+            return refuse(
+                controller,
+                LastError::Argument(
+                    "`applied_torque` is not finite or exceeds 1e6 N m; the state is untouched",
+                ),
+                StepError::Argument,
+            );
+        }
+    }
     let measurement = Measurement {
         pose: Vector3::from(*pose),
         velocity: Vector3::from(*velocity),
@@ -766,11 +836,11 @@ pub fn rust_step(
     match with_deployed!(&mut c.loaded, d => d.step(t, period, &measurement, applied.as_ref(), &sample))
     {
         Ok(command) => {
-            c.last_error = None;
+            c.last_error.set(None);
             Ok(command.saturated.into())
         }
         Err(e) => {
-            c.last_error = Some(e);
+            c.last_error.set(Some(LastError::Control(e)));
             Err(StepError::Control(e))
         }
     }

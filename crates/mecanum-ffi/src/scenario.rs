@@ -21,19 +21,35 @@ pub struct MecanumScenario {
     scenario: Scenario,
 }
 
-/// `text` as UTF-8, or the status for its absence or encoding.
+/// `text` as UTF-8, or the status for its absence or encoding, with the
+/// message naming the argument `what` written into `message`.
 ///
 /// # Safety
 ///
-/// `text` is NULL or a NUL-terminated string.
-unsafe fn text_of<'a>(text: *const c_char) -> Result<&'a str, MecanumStatus> {
+/// `text` is NULL or a NUL-terminated string; `message` is NULL or holds
+/// `capacity` writable bytes.
+unsafe fn text_of<'a>(
+    text: *const c_char,
+    what: &str,
+    message: *mut c_char,
+    capacity: usize,
+) -> Result<&'a str, MecanumStatus> {
     if text.is_null() {
+        write_message(message, capacity, format_args!("`{what}` is NULL"));
         return Err(MecanumStatus::NullArgument);
     }
     // SAFETY: NUL-terminated, as the caller promises.
-    unsafe { CStr::from_ptr(text) }
-        .to_str()
-        .map_err(|_| MecanumStatus::InvalidArgument)
+    unsafe { CStr::from_ptr(text) }.to_str().map_err(|e| {
+        write_message(
+            message,
+            capacity,
+            format_args!(
+                "`{what}` is not UTF-8 text (an invalid byte at offset {})",
+                e.valid_up_to()
+            ),
+        );
+        MecanumStatus::InvalidArgument
+    })
 }
 
 /// Reads the scenario file at `path` (`text` NULL), or the scenario `text`
@@ -60,7 +76,7 @@ pub unsafe extern "C" fn mecanum_scenario_load(
             return MecanumStatus::NullArgument;
         }
         // SAFETY: NULL or NUL-terminated, as the caller promises.
-        let path = match unsafe { text_of(path) } {
+        let path = match unsafe { text_of(path, "path", message, capacity) } {
             Ok(p) => p,
             Err(status) => return status,
         };
@@ -68,7 +84,7 @@ pub unsafe extern "C" fn mecanum_scenario_load(
             Scenario::load(Path::new(path))
         } else {
             // SAFETY: as above.
-            match unsafe { text_of(text) } {
+            match unsafe { text_of(text, "text", message, capacity) } {
                 Ok(text) => Scenario::from_toml(text, path),
                 Err(status) => return status,
             }
@@ -132,7 +148,7 @@ pub unsafe extern "C" fn mecanum_controller_from_scenario(
             return MecanumStatus::NullArgument;
         }
         // SAFETY: NULL or NUL-terminated.
-        let name = match unsafe { text_of(name) } {
+        let name = match unsafe { text_of(name, "name", message, capacity) } {
             Ok(n) => n,
             Err(status) => return status,
         };

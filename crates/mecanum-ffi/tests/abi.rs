@@ -365,3 +365,191 @@ fn scenario_errors_are_the_clis() {
         mecanum_scenario_destroy(scenario);
     }
 }
+
+/// Issue 34, cases 18 and 19: an applied torque that is not finite, or so
+/// large the state would overflow, is refused with the state untouched (the
+/// next valid step goes on as if it had not been made), and every failure,
+/// a bad `t` or `period` and text that is not UTF-8 included, leaves a
+/// message.
+#[test]
+fn refused_steps_leave_the_state_untouched_and_every_failure_a_message() {
+    let p = paper(MECANUM_CONTROLLER_FXAFC_G);
+    let mut message = [0 as c_char; 256];
+    let (mut a, mut b) = (ptr::null_mut(), ptr::null_mut());
+    let reference = MecanumReference {
+        pose: [0.1, 0.0, 0.0],
+        ..MecanumReference::default()
+    };
+    let (pose, velocity) = ([0.0; 3], [0.0; 3]);
+    // SAFETY: every pointer is valid or NULL, the handles live until destroyed.
+    unsafe {
+        assert_eq!(
+            mecanum_controller_new(&p, &mut a, ptr::null_mut(), 0),
+            MecanumStatus::Ok
+        );
+        assert_eq!(
+            mecanum_controller_new(&p, &mut b, ptr::null_mut(), 0),
+            MecanumStatus::Ok
+        );
+        let step = |c, t: f64, period: f64, applied: Option<&[f64; 4]>, torque: &mut [f64; 4]| {
+            mecanum_controller_step(
+                c,
+                t,
+                period,
+                pose.as_ptr(),
+                velocity.as_ptr(),
+                applied.map_or(ptr::null(), |x| x.as_ptr()),
+                &reference,
+                torque.as_mut_ptr(),
+            )
+        };
+        let (mut ta, mut tb) = ([0.0; 4], [0.0; 4]);
+        assert_eq!(step(a, 0.0, 1e-3, None, &mut ta), MecanumStatus::Ok);
+        assert_eq!(step(b, 0.0, 1e-3, None, &mut tb), MecanumStatus::Ok);
+        for bad in [
+            [f64::NAN, 0.0, 0.0, 0.0],
+            [1e308, 0.0, 0.0, 0.0],
+            [0.0, 0.0, f64::INFINITY, 0.0],
+        ] {
+            let mut kept = [7.0; 4];
+            assert_eq!(
+                step(a, 1e-3, 1e-3, Some(&bad), &mut kept),
+                MecanumStatus::InvalidArgument
+            );
+            assert_eq!(kept, [7.0; 4], "the torque is left unchanged");
+            assert_eq!(
+                mecanum_controller_last_error(a, message.as_mut_ptr(), message.len()),
+                MecanumStatus::InvalidArgument
+            );
+            assert!(
+                message_of(&message).contains("applied_torque"),
+                "{}",
+                message_of(&message)
+            );
+        }
+        // The refused steps changed nothing: `a` steps on as `b`, bit for bit.
+        for k in 1..50 {
+            let t = k as f64 * 1e-3;
+            let (applied_a, applied_b) = (ta, tb);
+            assert_eq!(
+                step(a, t, 1e-3, Some(&applied_a), &mut ta),
+                MecanumStatus::Ok,
+                "step {k}"
+            );
+            assert_eq!(
+                step(b, t, 1e-3, Some(&applied_b), &mut tb),
+                MecanumStatus::Ok,
+                "step {k}"
+            );
+            assert_eq!(ta.map(f64::to_bits), tb.map(f64::to_bits), "step {k}");
+        }
+        // A time that is not finite and a negative period, each with its message.
+        for (t, period, word) in [
+            (f64::NAN, 1e-3, "`t`"),
+            (1.0, -1e-3, "`period`"),
+            (1.0, f64::INFINITY, "`period`"),
+        ] {
+            let mut torque = [0.0; 4];
+            assert_eq!(
+                step(a, t, period, None, &mut torque),
+                MecanumStatus::InvalidArgument
+            );
+            assert_eq!(
+                mecanum_controller_last_error(a, message.as_mut_ptr(), message.len()),
+                MecanumStatus::InvalidArgument
+            );
+            assert!(
+                message_of(&message).contains(word),
+                "{t} {period}: {}",
+                message_of(&message)
+            );
+        }
+        let mut sample = MecanumReference::default();
+        assert_eq!(
+            mecanum_controller_reference(a, f64::NAN, &mut sample),
+            MecanumStatus::InvalidArgument
+        );
+        mecanum_controller_last_error(a, message.as_mut_ptr(), message.len());
+        assert!(
+            message_of(&message).contains("`t`"),
+            "{}",
+            message_of(&message)
+        );
+        // A valid step clears the error.
+        assert_eq!(step(a, 0.06, 1e-3, None, &mut ta), MecanumStatus::Ok);
+        assert_eq!(
+            mecanum_controller_last_error(a, message.as_mut_ptr(), message.len()),
+            MecanumStatus::Ok
+        );
+        assert_eq!(message_of(&message), "");
+        mecanum_controller_destroy(a);
+        mecanum_controller_destroy(b);
+
+        // Text, path and name that are not UTF-8.
+        let invalid = CString::from_vec_with_nul(b"caf\xe9.toml\0".to_vec()).unwrap();
+        let good = CString::new("x.toml").unwrap();
+        let mut scenario = ptr::null_mut();
+        for (path, body, word) in [
+            (invalid.as_ptr(), ptr::null(), "`path`"),
+            (good.as_ptr(), invalid.as_ptr(), "`text`"),
+        ] {
+            message[0] = 0;
+            assert_eq!(
+                mecanum_scenario_load(
+                    path,
+                    body,
+                    &mut scenario,
+                    message.as_mut_ptr(),
+                    message.len()
+                ),
+                MecanumStatus::InvalidArgument
+            );
+            assert!(
+                message_of(&message).contains(word),
+                "{}",
+                message_of(&message)
+            );
+            assert!(
+                message_of(&message).contains("UTF-8"),
+                "{}",
+                message_of(&message)
+            );
+        }
+        let nominal = std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../scenarios/paper-nominal.toml"),
+        )
+        .unwrap();
+        let nominal = CString::new(nominal).unwrap();
+        assert_eq!(
+            mecanum_scenario_load(
+                good.as_ptr(),
+                nominal.as_ptr(),
+                &mut scenario,
+                message.as_mut_ptr(),
+                message.len()
+            ),
+            MecanumStatus::Ok,
+            "{}",
+            message_of(&message)
+        );
+        let mut c = ptr::null_mut();
+        message[0] = 0;
+        assert_eq!(
+            mecanum_controller_from_scenario(
+                scenario,
+                invalid.as_ptr(),
+                &mut c,
+                message.as_mut_ptr(),
+                message.len()
+            ),
+            MecanumStatus::InvalidArgument
+        );
+        assert!(
+            message_of(&message).contains("`name`"),
+            "{}",
+            message_of(&message)
+        );
+        mecanum_scenario_destroy(scenario);
+    }
+}

@@ -59,18 +59,27 @@ const WHEEL_LAYOUT: [([f64; 2], [f64; 2]); 4] = [
     ([1.0, -1.0], [1.0, 1.0]),
 ];
 
-/// The frame times of `settings` over traces that end at `end`.
+/// The frame times of `settings` over traces that end at `end` (at most
+/// [`MAX_FRAMES`]).
 pub fn frame_times(settings: &AnimationSettings, end: f64) -> Vec<f64> {
     let step = settings.speed / settings.fps;
-    let n = frame_count(settings, end).min(MAX_FRAMES);
+    let n = frame_count(settings, end);
+    let n = if n.is_finite() && n > 0.0 {
+        n.min(MAX_FRAMES as f64) as usize
+    } else {
+        0
+    };
     (0..n).map(|k| settings.from + k as f64 * step).collect()
 }
 
 /// The frames `settings` asks of traces that end at `end`, before the
 /// [`MAX_FRAMES`] cap.
-pub fn frame_count(settings: &AnimationSettings, end: f64) -> usize {
+///
+/// A float, so that a span over a tiny step is a huge count (or infinite)
+/// to refuse, not an integer that wrapped.
+pub fn frame_count(settings: &AnimationSettings, end: f64) -> f64 {
     let step = settings.speed / settings.fps;
-    ((settings.to.min(end) - settings.from) / step).floor() as usize + 1
+    ((settings.to.min(end) - settings.from) / step).floor() + 1.0
 }
 
 /// The time the longest of the traces of `runs` ends at, s.
@@ -204,6 +213,35 @@ impl View {
     }
 }
 
+/// The most grid lines across the box's wider side.
+const MAX_GRID_LINES: f64 = 12.0;
+
+/// The grid's spacing for a box `extent` metres wide: 1 m, or the smallest
+/// of 2, 5 and 10 times a power of ten that keeps [`MAX_GRID_LINES`] lines.
+pub fn grid_step(extent: f64) -> f64 {
+    if !(extent.is_finite() && extent > MAX_GRID_LINES) {
+        return 1.0;
+    }
+    let rough = extent / MAX_GRID_LINES;
+    let decade = 10f64.powf(rough.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * decade)
+        .find(|s| *s >= rough)
+        .unwrap_or(10.0 * decade)
+}
+
+/// The multiples of `step` in `[low, high]` (none for a box that is not finite).
+fn grid_lines(low: f64, high: f64, step: f64) -> impl Iterator<Item = f64> {
+    let (first, last) = ((low / step).ceil(), (high / step).floor());
+    let count = if first.is_finite() && last.is_finite() && last >= first {
+        ((last - first) as u64 + 1).min(4 * MAX_GRID_LINES as u64)
+    } else {
+        0
+    };
+    (0..count).map(move |k| (first + k as f64) * step)
+}
+
 fn bars_width(runs: usize) -> f64 {
     44.0 + 64.0 * runs as f64
 }
@@ -227,11 +265,12 @@ fn draw_frame<'a>(
 ) -> DrawResult<'a> {
     root.fill(&WHITE)?;
     let font = |size: f64| ("sans-serif", size).into_font();
-    // Grid, 1 m apart.
+    // Grid, 1 m apart, or a wider round step when the box spans more than
+    // a dozen metres: at most about a dozen lines, whatever the data.
     let grid = RGBColor(235, 235, 235);
     let b = view.box_;
-    for x in (b[0].ceil() as i64)..=(b[1].floor() as i64) {
-        let x = x as f64;
+    let step = grid_step((b[1] - b[0]).max(b[3] - b[2]));
+    for x in grid_lines(b[0], b[1], step) {
         root.draw(&PathElement::new(
             vec![view.px(x, b[2]), view.px(x, b[3])],
             grid,
@@ -243,8 +282,7 @@ fn draw_frame<'a>(
             font(11.0).color(&RGBColor(136, 136, 136)),
         ))?;
     }
-    for y in (b[2].ceil() as i64)..=(b[3].floor() as i64) {
-        let y = y as f64;
+    for y in grid_lines(b[2], b[3], step) {
         root.draw(&PathElement::new(
             vec![view.px(b[0], y), view.px(b[1], y)],
             grid,

@@ -288,15 +288,23 @@ pub struct BoundedLines<R> {
     inner: R,
     total: u64,
     line: u64,
+    limit: u64,
 }
 
 impl<R> BoundedLines<R> {
     /// Wraps `inner`.
     pub fn new(inner: R) -> Self {
+        Self::with_limit(inner, MAX_STREAM_BYTES)
+    }
+
+    /// Wraps `inner`, failing after `limit` bytes in all (trace files may
+    /// be larger than [`MAX_STREAM_BYTES`]).
+    pub fn with_limit(inner: R, limit: u64) -> Self {
         BoundedLines {
             inner,
             total: 0,
             line: 0,
+            limit,
         }
     }
 }
@@ -305,10 +313,13 @@ impl<R: std::io::Read> std::io::Read for BoundedLines<R> {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
         let n = self.inner.read(buf)?;
         self.total += n as u64;
-        if self.total > MAX_STREAM_BYTES {
+        if self.total > self.limit {
             return Err(std::io::Error::new(
                 std::io::ErrorKind::InvalidData,
-                format!("the input has more than {MAX_STREAM_BYTES} bytes, the most read"),
+                format!(
+                    "the input has more than {} bytes, the most read",
+                    self.limit
+                ),
             ));
         }
         for &b in &buf[..n] {

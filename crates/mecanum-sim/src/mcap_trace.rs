@@ -341,6 +341,8 @@ pub struct LoggedMessage {
     pub topic: String,
     /// `log_time`, s.
     pub t: f64,
+    /// `log_time` as stamped, ns (exact, for times taken relative to a first stamp).
+    pub log_time: u64,
     /// The message, parsed.
     pub fields: serde_json::Value,
 }
@@ -370,19 +372,74 @@ pub enum LogError {
         /// The message's index on its topic (from 0).
         index: usize,
     },
+    /// More than a reader holds: decompressed chunks or messages past the bounds.
+    #[error("{file}: {message}")]
+    TooLarge {
+        /// The file.
+        file: String,
+        /// Which bound, and by how much.
+        message: String,
+    },
+}
+
+/// How much of a log [`read_messages`] reads at most: a small file of
+/// highly compressed chunks cannot make it hold more.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LogLimits {
+    /// Decompressed chunk bytes in all, from the chunks' headers, checked
+    /// before any chunk is decompressed.
+    pub decompressed_bytes: u64,
+    /// Messages kept of the topics asked for.
+    pub messages: usize,
+}
+
+impl LogLimits {
+    /// 1 GiB decompressed and 4 million messages (over an hour of a 1 kHz log).
+    pub const DEFAULT: LogLimits = LogLimits {
+        decompressed_bytes: 1 << 30,
+        messages: 4_000_000,
+    };
 }
 
 /// The messages of `topics` in the MCAP file `bytes` (named `file` in
-/// errors), in the file's order; other topics are skipped unread.
+/// errors), in the file's order; other topics are skipped unread. At most
+/// [`LogLimits::DEFAULT`] is read.
 pub fn read_messages(
     bytes: &[u8],
     file: &str,
     topics: &[&str],
 ) -> Result<Vec<LoggedMessage>, LogError> {
+    read_messages_within(bytes, file, topics, LogLimits::DEFAULT)
+}
+
+/// [`read_messages`] within `limits`.
+pub fn read_messages_within(
+    bytes: &[u8],
+    file: &str,
+    topics: &[&str],
+    limits: LogLimits,
+) -> Result<Vec<LoggedMessage>, LogError> {
     let format = |e: mcap::McapError| LogError::Format {
         file: file.to_string(),
         message: e.to_string(),
     };
+    let too_large = |message: String| LogError::TooLarge {
+        file: file.to_string(),
+        message,
+    };
+    // The chunks' sizes, from their headers, before any is decompressed.
+    let mut decompressed: u64 = 0;
+    for record in mcap::read::LinearReader::new(bytes).map_err(format)? {
+        if let mcap::records::Record::Chunk { header, .. } = record.map_err(format)? {
+            decompressed = decompressed.saturating_add(header.uncompressed_size);
+        }
+    }
+    if decompressed > limits.decompressed_bytes {
+        return Err(too_large(format!(
+            "its chunks decompress to {decompressed} bytes; logs are read up to {} decompressed bytes (split the log)",
+            limits.decompressed_bytes
+        )));
+    }
     let mut counts = vec![0usize; topics.len()];
     let mut out = Vec::new();
     for message in mcap::MessageStream::new(bytes).map_err(format)? {
@@ -390,6 +447,13 @@ pub fn read_messages(
         let Some(which) = topics.iter().position(|t| *t == message.channel.topic) else {
             continue;
         };
+        if out.len() == limits.messages {
+            return Err(too_large(format!(
+                "it has more than {} messages on the topics read ({}); split the log",
+                limits.messages,
+                topics.join(", ")
+            )));
+        }
         let index = counts[which];
         counts[which] += 1;
         let fields = (message.channel.message_encoding == "json")
@@ -404,6 +468,7 @@ pub fn read_messages(
         out.push(LoggedMessage {
             topic: message.channel.topic.clone(),
             t: message.log_time as f64 * 1e-9,
+            log_time: message.log_time,
             fields,
         });
     }
@@ -414,6 +479,47 @@ pub fn read_messages(
 mod tests {
     use super::*;
     use crate::runner::TraceSink;
+
+    /// Issue 34, case 13: a log past the bounds is refused before its
+    /// messages are held: the decompressed size from the chunks' headers,
+    /// and the count of messages.
+    #[test]
+    fn a_log_past_the_bounds_is_refused_before_it_is_held() {
+        let dir = std::env::temp_dir().join(format!("mecanum-mcap-bounds-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t.mcap");
+        let header = TraceHeader {
+            scenario: "s".into(),
+            controller: "stsmc".into(),
+            dt: 1e-3,
+        };
+        let mut w = McapTraceWriter::create(&path, &header).unwrap();
+        for k in 0..200 {
+            let sample = TraceSample {
+                t: k as f64 * 0.01,
+                ..TraceSample::default()
+            };
+            w.push(&sample).unwrap();
+        }
+        w.finish(&path).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let topics = [APPLIED_TORQUE_TOPIC, POSE_TOPIC];
+        let all = read_messages(&bytes, "t.mcap", &topics).unwrap();
+        assert_eq!(all.len(), 400);
+        let few = LogLimits {
+            messages: 399,
+            ..LogLimits::DEFAULT
+        };
+        let e = read_messages_within(&bytes, "t.mcap", &topics, few).unwrap_err();
+        assert!(e.to_string().contains("more than 399 messages"), "{e}");
+        let small = LogLimits {
+            decompressed_bytes: 1000,
+            ..LogLimits::DEFAULT
+        };
+        let e = read_messages_within(&bytes, "t.mcap", &topics, small).unwrap_err();
+        assert!(e.to_string().contains("decompress to"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn a_trace_reads_back_message_for_message() {

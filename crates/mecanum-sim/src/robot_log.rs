@@ -26,12 +26,41 @@ pub struct LoggedPose {
 }
 
 /// What `replay` reads from a robot's log.
+///
+/// Times are the log's own from its first stamp: `t = (log_time -
+/// first log_time) 1e-9` s, taken in integer nanoseconds, so stamps in
+/// epoch time (1.7e18 ns) or near 2^64 keep their spacing, and a
+/// time-varying friction `D(t)` runs from the log's start.
+///
+/// The two streams are aligned by their stamps: the replay starts at the
+/// first logged pose at or after the first torque message (from that pose,
+/// with the torque that holds then), so poses before it, which no known
+/// torque drove, are left out, and poses after the last torque message
+/// are not compared. [`RobotLog::notes`] says what was left out.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RobotLog {
     /// The torques, held between messages.
     pub torques: TorqueLog,
-    /// The measured poses (empty if the log has no pose topic).
+    /// The measured poses from the replay's start (empty if the log has no
+    /// pose topic).
     pub poses: Vec<LoggedPose>,
+    /// The first stamp of the log, ns: time 0 of [`RobotLog`]'s times.
+    pub origin_ns: u64,
+    /// What the alignment left out, one sentence each (none: nothing).
+    pub notes: Vec<String>,
+}
+
+impl RobotLog {
+    /// Where the replay starts, s: the first pose kept, or the first torque
+    /// message without poses.
+    pub fn start(&self) -> f64 {
+        self.poses.first().map_or(self.torques.times[0], |p| p.t)
+    }
+
+    /// Where the replay ends, s: the last torque message.
+    pub fn end(&self) -> f64 {
+        *self.torques.times.last().expect("two rows")
+    }
 }
 
 /// Which topics to read.
@@ -120,20 +149,26 @@ pub fn read_mcap(path: &Path, topics: &LogTopics, limit: u64) -> Result<RobotLog
             all.join(", ")
         )));
     }
-    torque.sort_by(|a, b| a.t.total_cmp(&b.t));
-    pose.sort_by(|a, b| a.t.total_cmp(&b.t));
+    torque.sort_by_key(|m| m.log_time);
+    pose.sort_by_key(|m| m.log_time);
+    let origin_ns = torque[0]
+        .log_time
+        .min(pose.first().map_or(u64::MAX, |m| m.log_time));
+    // Divided, not multiplied by 1e-9: 300_000_000 ns is then 0.3 s exactly.
+    let time = |m: &LoggedMessage| (m.log_time - origin_ns) as f64 / 1e9;
     let mut log = TorqueLog {
         times: Vec::with_capacity(torque.len()),
         torques: Vec::with_capacity(torque.len()),
     };
     for (i, m) in torque.iter().enumerate() {
-        if log.times.last().is_some_and(|&last| m.t <= last) {
+        let t = time(m);
+        if i > 0 && m.log_time == torque[i - 1].log_time {
             return Err(TorqueLogError::BadRow {
                 file: file.clone(),
                 line: i,
                 message: format!(
-                    "two messages of `{}` at t = {} s: time must increase",
-                    topics.torque, m.t
+                    "two messages of `{}` stamped {} ns (t = {t} s from the log's first stamp): time must increase",
+                    topics.torque, m.log_time
                 ),
             });
         }
@@ -141,7 +176,7 @@ pub fn read_mcap(path: &Path, topics: &LogTopics, limit: u64) -> Result<RobotLog
         for (w, v) in values.iter_mut().enumerate() {
             *v = number(m, &format!("wheel{}", w + 1), &file, i)?;
         }
-        log.times.push(m.t);
+        log.times.push(t);
         log.torques.push(values);
     }
     if log.times.len() < 2 {
@@ -164,15 +199,69 @@ pub fn read_mcap(path: &Path, topics: &LogTopics, limit: u64) -> Result<RobotLog
             .filter(|v| v.iter().all(|x| x.is_finite()))
             .map(|v| [v[0], v[1], v[2]]);
         poses.push(LoggedPose {
-            t: m.t,
+            t: time(m),
             pose: p,
             velocity,
         });
     }
+    let notes = align(&log, &mut poses, origin_ns, topics).map_err(read_error)?;
     Ok(RobotLog {
         torques: log,
         poses,
+        origin_ns,
+        notes,
     })
+}
+
+/// Keeps the poses from the first at or after the first torque message
+/// ([`RobotLog`]'s alignment); what was left out, or why nothing overlaps.
+fn align(
+    log: &TorqueLog,
+    poses: &mut Vec<LoggedPose>,
+    origin_ns: u64,
+    topics: &LogTopics,
+) -> Result<Vec<String>, String> {
+    let mut notes = Vec::new();
+    if origin_ns > 0 {
+        notes.push(format!(
+            "times are the log's from its first stamp ({origin_ns} ns = t 0)"
+        ));
+    }
+    if poses.is_empty() {
+        return Ok(notes);
+    }
+    let (first, last) = (log.times[0], *log.times.last().expect("two rows"));
+    let Some(kept) = poses.iter().position(|p| p.t >= first) else {
+        return Err(format!(
+            "every message of the pose topic `{}` comes before the first of the torque topic `{}` (t = {first} s): no logged pose was driven by a logged torque",
+            topics.pose, topics.torque
+        ));
+    };
+    if poses[kept].t >= last {
+        return Err(format!(
+            "the pose topic `{}` has no message before the last of the torque topic `{}` (t = {last} s): nothing to replay",
+            topics.pose, topics.torque
+        ));
+    }
+    if kept > 0 {
+        notes.push(format!(
+            "{kept} pose message(s) before the first torque message (t = {first} s) are left out: no logged torque drove them"
+        ));
+    }
+    if poses[kept].t > first {
+        notes.push(format!(
+            "the torques start at t = {first} s and the poses at t = {} s: the replay starts at the first pose, with the torque that holds then",
+            poses[kept].t
+        ));
+    }
+    poses.drain(..kept);
+    let after = poses.iter().filter(|p| p.t > last).count();
+    if after > 0 {
+        notes.push(format!(
+            "{after} pose message(s) after the last torque message (t = {last} s) are not compared: the replay ends there"
+        ));
+    }
+    Ok(notes)
 }
 
 /// The topics of an MCAP file, for error messages.

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use crate::input::{ScenarioError, quoted, repeated_column};
+use crate::input::{BoundedLines, ScenarioError, quoted, repeated_column};
 
 /// The columns a trace needs to be drawn: time, pose, reference, wheel torques.
 pub const DRAWN_COLUMNS: [&str; 11] = [
@@ -40,18 +40,26 @@ impl TraceTable {
     pub fn read(path: &Path, required: &[&str]) -> Result<TraceTable, ScenarioError> {
         let file = path.display().to_string();
         let whole = |message: String| ScenarioError::whole_file(&file, message);
-        let size = std::fs::metadata(path)
-            .map_err(|e| whole(format!("cannot read the file: {e}")))?
-            .len();
-        if size > MAX_TRACE_FILE_BYTES {
+        let metadata =
+            std::fs::metadata(path).map_err(|e| whole(format!("cannot read the file: {e}")))?;
+        if !metadata.is_file() {
+            return Err(whole(
+                "not a regular file (a directory, a device or a pipe); give a trace CSV".into(),
+            ));
+        }
+        if metadata.len() > MAX_TRACE_FILE_BYTES {
             return Err(whole(format!(
-                "the file has {size} bytes; trace files are read up to {MAX_TRACE_FILE_BYTES} bytes"
+                "the file has {} bytes; trace files are read up to {MAX_TRACE_FILE_BYTES} bytes",
+                metadata.len()
             )));
         }
+        // Bounded while reading too: a file that grows, or one line without
+        // end, stops the reader rather than memory.
+        let file =
+            std::fs::File::open(path).map_err(|e| whole(format!("cannot read the file: {e}")))?;
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(true)
-            .from_path(path)
-            .map_err(|e| whole(format!("cannot read the file: {e}")))?;
+            .from_reader(BoundedLines::with_limit(file, MAX_TRACE_FILE_BYTES));
         let names: Vec<String> = reader
             .headers()
             .map_err(|e| whole(format!("cannot read the header: {e}")))?
@@ -94,7 +102,14 @@ impl TraceTable {
         if columns.first().is_none_or(Vec::is_empty) {
             return Err(whole("the trace has no rows".into()));
         }
-        Ok(TraceTable { names, columns })
+        let table = TraceTable { names, columns };
+        if let Some(ts) = table.column("t") {
+            check_times(ts).map_err(|(row, message)| ScenarioError {
+                line: row + 2,
+                ..whole(message)
+            })?;
+        }
+        Ok(table)
     }
 
     /// The column `name`, if the trace has it.
@@ -113,6 +128,26 @@ impl TraceTable {
         let ts = self.column("t").unwrap_or(&[]);
         ts.partition_point(|&x| x <= t).saturating_sub(1)
     }
+}
+
+/// A trace's times are finite and increase from row to row: the row (from
+/// 0) and what is wrong, otherwise.
+fn check_times(ts: &[f64]) -> Result<(), (usize, String)> {
+    for (i, &t) in ts.iter().enumerate() {
+        if !t.is_finite() {
+            return Err((i, format!("column t: {t} is not a finite time")));
+        }
+        if i > 0 && t <= ts[i - 1] {
+            return Err((
+                i,
+                format!(
+                    "column t: {t} s does not come after the row before it ({} s): a trace's rows are in time order",
+                    ts[i - 1]
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

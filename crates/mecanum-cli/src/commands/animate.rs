@@ -2,7 +2,7 @@
 //! above, the drawing of the browser page (`mecanum_plot::animation`), for
 //! a slide or a README.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use mecanum_plot::animation::{
     AnimatedRun, AnimationSettings, MAX_FRAMES, animation_gif, frame_count, traces_end,
@@ -13,6 +13,7 @@ use mecanum_sim::{ControllerId, Scenario};
 use plotters::style::RGBColor;
 
 use crate::error::CliError;
+use crate::outputs::{Inputs, check_output_file};
 
 /// Arguments of `mecanum animate`.
 #[derive(clap::Args, Debug)]
@@ -89,25 +90,24 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             return bad(format!("{flag} {v}: give 200 to 2000 pixels"));
         }
     }
-    if args.out.exists() && !args.force {
-        return bad(format!(
-            "{} exists; give --force to overwrite it",
-            args.out.display()
-        ));
-    }
     let scenario_path = args
         .scenario
         .clone()
         .unwrap_or_else(|| super::shipped_scenario("paper-nominal.toml"));
+    // Every file read (the traces, the scenario and what it reads) is
+    // checked against the GIF before anything is drawn.
+    let mut given = args.traces.clone();
+    given.push(scenario_path.clone());
     let scenario = Scenario::load(&scenario_path)?;
+    given.extend(scenario.files_read().into_iter().map(Path::to_path_buf));
+    check_output_file(
+        &args.out,
+        "the animation",
+        &Inputs::resolve(&given),
+        args.force,
+    )?;
     let mut tables = Vec::with_capacity(args.traces.len());
     for path in &args.traces {
-        if same_file(path, &args.out) {
-            return bad(format!(
-                "{}: the output would overwrite an input",
-                path.display()
-            ));
-        }
         tables.push(TraceTable::read(path, &DRAWN_COLUMNS)?);
     }
     let mut others = OTHER_COLORS.iter().cycle();
@@ -134,8 +134,14 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let to = args.to.unwrap_or(end);
     if !(args.from.is_finite() && to.is_finite() && args.from < to) {
         return bad(format!(
-            "--from {} --to {to}: give a span with from < to",
-            args.from
+            "--from {} --to {}: give a span with from < to{}",
+            brief(args.from),
+            brief(to),
+            if args.to.is_none() {
+                format!(" (the traces end at t = {} s)", brief(end))
+            } else {
+                String::new()
+            }
         ));
     }
     let robot = scenario.robot;
@@ -149,21 +155,20 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         geometry: [robot.half_length, robot.half_width, robot.wheel_radius],
         torque_limit: scenario.actuator.torque_limit,
     };
+    // A float: a tiny --speed or a huge span is a count to refuse, never a wrapped integer.
     let frames = frame_count(&settings, end);
-    if frames > MAX_FRAMES {
+    if !(frames >= 1.0 && frames <= MAX_FRAMES as f64) {
         return bad(format!(
-            "{frames} frames ({:.0} s at {}x, {} frames/s); an animation takes at most {MAX_FRAMES}: raise --speed or shorten --from/--to",
-            to.min(end) - args.from,
-            args.speed,
+            "{} frames ({} s at {}x, {} frames/s); an animation takes 1 to {MAX_FRAMES}: raise --speed or shorten --from/--to",
+            brief(frames),
+            brief(to.min(end) - args.from),
+            brief(args.speed),
             args.fps
         ));
     }
+    let frames = frames as usize;
     let bytes =
         animation_gif(&runs, &settings, &args.out).map_err(|e| CliError::Failed(e.to_string()))?;
-    if let Some(parent) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent)
-            .map_err(|e| CliError::Failed(format!("cannot create {}: {e}", parent.display())))?;
-    }
     write_atomic(&args.out, &bytes).map_err(|e| CliError::Failed(e.to_string()))?;
     println!(
         "wrote {} ({frames} frames, {:.1} s at {} frames/s, {} kB)",
@@ -175,10 +180,11 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     Ok(())
 }
 
-/// True if `a` and `b` are the same existing file.
-fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
-    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
-        (Ok(a), Ok(b)) => a == b,
-        _ => false,
+/// A number for a message: as written when short, else in three significant digits.
+fn brief(x: f64) -> String {
+    if x == 0.0 || (1e-4..1e7).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:.3e}")
     }
 }

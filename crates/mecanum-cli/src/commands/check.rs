@@ -133,6 +133,16 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let what = args.scenario.display().to_string();
     super::check_step_count(&what, &settings, args.allow_long)?;
     super::check_trace_files(&what, [&settings], args.allow_large)?;
+    // The figure's directory is checked and taken before any work.
+    let taken = match &args.out {
+        Some(dir) => Some(super::noise_report::take_noise_figure(
+            &args.scenario,
+            &scenario,
+            dir,
+            args.force,
+        )?),
+        None => None,
+    };
     let trace_bytes =
         settings.trace_rows() as f64 * mecanum_sim::runner::settings::TRACE_FILE_ROW_BYTES as f64;
     let mut out = format!(
@@ -180,8 +190,8 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     }
     out.push_str(&feasibility_report(&scenario));
     out.push_str(&super::noise_report::noise_report(&scenario));
-    if let Some(dir) = &args.out {
-        let figure = super::noise_report::noise_figure(&args.scenario, &scenario, dir, args.force)?;
+    if let (Some(dir), Some(taken)) = (&args.out, &taken) {
+        let figure = super::noise_report::noise_figure(&scenario, dir, taken)?;
         out.push_str(&format!(
             "\nThe noise figure: {}.png and .svg.\n",
             figure.display()

@@ -46,6 +46,23 @@ pub fn check_threads(threads: Option<usize>) -> Result<(), CliError> {
         .map_err(|e| CliError::Input(format!("--threads {}: {e}", threads.unwrap_or_default())))
 }
 
+/// Refuses an input that is not a regular file once links are followed (a
+/// directory, `/dev/zero`, a pipe): before it is read, not after a
+/// gigabyte of it.
+pub fn check_regular_file(path: &std::path::Path, flag: &str) -> Result<(), CliError> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => Ok(()),
+        Ok(_) => Err(CliError::Input(format!(
+            "{flag} {}: not a regular file (a directory, a device or a pipe); give a log file",
+            path.display()
+        ))),
+        Err(e) => Err(CliError::Input(format!(
+            "{flag} {}: cannot read: {e}",
+            path.display()
+        ))),
+    }
+}
+
 /// The step limit a command applies: [`MAX_STEPS`] unless `--allow-long`.
 pub fn step_limit(allow_long: bool) -> u64 {
     if allow_long { u64::MAX } else { MAX_STEPS }

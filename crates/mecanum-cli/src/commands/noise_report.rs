@@ -75,21 +75,40 @@ fn gain_cell(v: f64) -> String {
 /// How many samples after a noise sample the figure shows.
 const FIGURE_SAMPLES: usize = 200;
 
-/// Draws `<scenario>-noise-gain` into `dir` (its output plan taken first,
-/// with `force` as the commands' `--force`): the impulse response of the
-/// torques to one noise sample on `x` and on `xdot`, every controller of
-/// the scenario. Returns the figure's stem.
-pub fn noise_figure(
+/// The noise figure's output directory, taken (locked, checked against the
+/// inputs) before any work: [`noise_figure`] draws into it.
+pub struct NoiseFigureOutputs {
+    /// Held: the directory stays locked until the figure is written.
+    _outputs: crate::outputs::Outputs,
+}
+
+/// Takes `dir` for the noise figure of `scenario` (read from `file`).
+pub fn take_noise_figure(
     file: &Path,
     scenario: &Scenario,
     dir: &Path,
     force: bool,
-) -> Result<PathBuf, CliError> {
-    let name = mecanum_plot::names::noise_figure(&scenario.name);
+) -> Result<NoiseFigureOutputs, CliError> {
     let mut plan = OutputPlan::new(dir);
     plan.scenario(file, scenario);
-    plan.figure(&name, "the noise figure")?;
-    let _outputs = plan.take(force, Existing::Refuse)?;
+    plan.figure(
+        &mecanum_plot::names::noise_figure(&scenario.name),
+        "the noise figure",
+    )?;
+    Ok(NoiseFigureOutputs {
+        _outputs: plan.take(force, Existing::Refuse)?,
+    })
+}
+
+/// Draws `<scenario>-noise-gain` into `dir`, taken by [`take_noise_figure`]:
+/// the impulse response of the torques to one noise sample on `x` and on
+/// `xdot`, every controller of the scenario. Returns the figure's stem.
+pub fn noise_figure(
+    scenario: &Scenario,
+    dir: &Path,
+    _taken: &NoiseFigureOutputs,
+) -> Result<PathBuf, CliError> {
+    let name = mecanum_plot::names::noise_figure(&scenario.name);
     let mut responses = Vec::new();
     for channel in [Channel::Pose(0), Channel::Velocity(0)] {
         for id in scenario.controller_ids() {

@@ -13,7 +13,7 @@ use mecanum_sim::writers::{StreamFile, with_suffix};
 use mecanum_sim::{Plant, PlantKind, Scenario, ViscousFriction, WheelDisturbance};
 
 use crate::error::CliError;
-use crate::outputs::Inputs;
+use crate::outputs::{Inputs, check_output_file};
 
 /// Arguments of `mecanum replay`.
 #[derive(clap::Args, Debug)]
@@ -119,6 +119,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 .unwrap_or_else(|| mecanum_sim::mcap_trace::POSE_TOPIC.to_string()),
             pose_required: args.pose_topic.is_some(),
         };
+        super::check_regular_file(&args.torques, "--torques")?;
         Some(
             read_mcap(&args.torques, &topics, MCAP_LIMIT)
                 .map_err(|e| CliError::Input(e.to_string()))?,
@@ -133,11 +134,16 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         None
     };
     let span = match &log {
-        Some(log) => LogSpan {
-            start: log.torques.times[0],
-            end: *log.torques.times.last().expect("two rows"),
-            rows: log.torques.times.len() as u64,
-        },
+        Some(log) => {
+            for note in &log.notes {
+                eprintln!("{}: {note}", args.torques.display());
+            }
+            LogSpan {
+                start: log.start(),
+                end: log.end(),
+                rows: log.torques.times.len() as u64,
+            }
+        }
         None => scan(&args.torques).map_err(|e| CliError::Input(e.to_string()))?,
     };
     if args.dt > span.end - span.start {
@@ -297,19 +303,12 @@ fn check_output(args: &Args) -> Result<(), CliError> {
     let inputs = Inputs::resolve(&given);
     inputs.refuse(out, "the replay")?;
     inputs.refuse(&partial_path(out), "the replay's partial rows")?;
-    if out.is_dir() {
-        return Err(CliError::Input(format!(
-            "--out {} is a directory; give the output CSV file's path",
-            out.display()
-        )));
+    // An MCAP log may hold poses, whose model-error figure goes beside --out.
+    let figure = figure_stem(out);
+    for suffix in mecanum_plot::names::SUFFIXES {
+        inputs.refuse(&with_suffix(&figure, suffix), "the model-error figure")?;
     }
-    if out.exists() && !args.force {
-        return Err(CliError::Input(format!(
-            "--out {} exists; pass --force to overwrite it",
-            out.display()
-        )));
-    }
-    Ok(())
+    check_output_file(out, "the replay", &inputs, args.force)
 }
 
 /// Streams the replay into `out.tmp` and renames it to `--out`, or, if the

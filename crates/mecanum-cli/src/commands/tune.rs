@@ -42,7 +42,15 @@ pub struct Args {
     /// (the Python package's Dask client; not a command-line option).
     #[arg(skip)]
     pub remote: Option<RemoteRows>,
+    /// This tuning's own cancellation (set by `remote` when it fails; not a
+    /// command-line option): it stops this search, not the process's runs.
+    #[arg(skip)]
+    pub cancel: Option<CancelFlag>,
 }
+
+/// A search's own cancellation ([`mecanum_sim::tune::TuneOptions::cancel`]).
+#[derive(Clone, Debug, Default)]
+pub struct CancelFlag(pub std::sync::Arc<std::sync::atomic::AtomicBool>);
 
 /// A candidate's rows computed elsewhere ([`mecanum_sim::tune::search::CandidateRows`]).
 #[derive(Clone)]
@@ -67,11 +75,27 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         Some(n) => tuning.max_evaluations = n,
         None => {}
     }
+    mecanum_sim::tune::spec::check_population(tuning.population, tuning.max_evaluations).map_err(
+        |m| {
+            CliError::Input(format!(
+                "{}: {m} (the budget as --max-evaluations sets it)",
+                args.tuning.display()
+            ))
+        },
+    )?;
     let mut plan = OutputPlan::new(&args.out);
     plan.input(&args.tuning);
     plan.input(&tuning.sweep.file);
     let base =
         mecanum_sim::sweep::spec::build_scenario(&tuning.sweep.base).map_err(CliError::Input)?;
+    super::check_step_count(
+        &format!(
+            "{} (its sweep's base scenario with the overrides)",
+            args.tuning.display()
+        ),
+        &mecanum_sim::RunSettings::from_scenario(&base),
+        false,
+    )?;
     plan.scenario(&tuning.sweep.scenario_file, &base);
     for (name, what) in [
         (MANIFEST, "the tuning's manifest"),
@@ -98,6 +122,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         stop_after_generations: args.stop_after_generations,
         progress: Some(&progress),
         rows: args.remote.as_ref().map(|r| &*r.0),
+        cancel: args.cancel.as_ref().map(|c| &*c.0),
     };
     let started = Instant::now();
     let outcome = pool
@@ -119,12 +144,20 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 .map_err(|e| CliError::Failed(e.to_string()))?;
             print!("{summary}");
             println!(
-                "\n{simulated} candidates simulated in {wall:.1} s on {} threads ({} more answered from the journal or repeated); the best scenario is {}",
+                "\n{simulated} candidates simulated in {wall:.1} s on {} threads ({} more answered from the journal or repeated)",
                 pool.current_num_threads(),
                 results.evaluations.len() as u64 - simulated.min(results.evaluations.len() as u64),
-                args.out.join(BEST_TOML).display()
             );
-            Ok(())
+            match mecanum_sim::tune::report::best_verdict(&tuning, &results) {
+                Ok(_) => {
+                    println!(
+                        "the best scenario is {}",
+                        args.out.join(BEST_TOML).display()
+                    );
+                    Ok(())
+                }
+                Err(why) => Err(CliError::Failed(why)),
+            }
         }
     }
 }

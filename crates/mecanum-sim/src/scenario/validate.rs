@@ -48,20 +48,21 @@ impl Scenario {
                 "simulation.dt",
                 format!(
                     "step {} s is larger than the horizon t_end = {} s",
-                    s.dt, s.t_end
+                    Num(s.dt),
+                    Num(s.t_end)
                 ),
             );
         }
         if !is_multiple(s.t_end, s.dt) {
             return bad(
                 "simulation.t_end",
-                format!("must be a whole number of steps dt = {} s", s.dt),
+                format!("must be a whole number of steps dt = {} s", Num(s.dt)),
             );
         }
         if !is_multiple(s.record_interval, s.dt) {
             return bad(
                 "simulation.record_interval",
-                format!("must be a whole multiple of dt = {} s", s.dt),
+                format!("must be a whole multiple of dt = {} s", Num(s.dt)),
             );
         }
         if !(s.steady_state_from.is_finite() && s.steady_state_from >= 0.0) {
@@ -184,15 +185,17 @@ impl Scenario {
                 return bad(
                     "sampling.rate",
                     format!(
-                        "the sample period 1/{rate} = {period} s must be a whole multiple of the plant step simulation.dt = {} s",
-                        s.dt
+                        "the sample period 1/{} = {} s must be a whole multiple of the plant step simulation.dt = {} s",
+                        Num(rate),
+                        Num(period),
+                        Num(s.dt)
                     ),
                 );
             }
             if !is_multiple(s.t_end, period) {
                 return bad(
                     "simulation.t_end",
-                    format!("must be a whole number of sample periods 1/{rate} s"),
+                    format!("must be a whole number of sample periods 1/{} s", Num(rate)),
                 );
             }
         }

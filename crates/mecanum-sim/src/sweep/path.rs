@@ -125,18 +125,59 @@ pub fn set_number_in_each(
     set_number(path, table, value)
 }
 
-/// The number at the path, or the first entry of an array of numbers there.
-pub fn number_at(path: &KeyPath, table: &toml::Table) -> Option<f64> {
-    let mut probe = table.clone();
-    let slot = path.slot(&mut probe).ok()?;
-    let first = match slot {
-        Value::Array(entries) => entries.first()?,
-        other => other,
+/// The value at the path: `Ok(None)` where a table along it lacks the key
+/// (the scenario's default applies there); an error, naming the range or
+/// the kind, for an index past an array's end or a step into a value that
+/// is not a table or array.
+pub fn value_at<'a>(path: &KeyPath, table: &'a toml::Table) -> Result<Option<&'a Value>, String> {
+    let mut segments = path.0.iter();
+    let Some(Segment::Key(first)) = segments.next() else {
+        return Err("empty key path".into());
     };
-    match first {
-        Value::Integer(i) => Some(*i as f64),
-        Value::Float(f) => Some(*f),
-        _ => None,
+    let Some(mut current) = table.get(first) else {
+        return Ok(None);
+    };
+    let mut walked = first.clone();
+    for segment in segments {
+        current = match (segment, current) {
+            (Segment::Key(k), Value::Table(t)) => match t.get(k) {
+                Some(v) => v,
+                None => return Ok(None),
+            },
+            (Segment::Index(i), Value::Array(a)) => a.get(*i).ok_or_else(|| {
+                format!(
+                    "`{walked}[{i}]`: index {i} is out of range: `{walked}` has {} entries (indices 0 to {})",
+                    a.len(),
+                    a.len().saturating_sub(1)
+                )
+            })?,
+            (Segment::Key(k), other) => {
+                return Err(format!(
+                    "`{walked}` is a {}, not a table, so it has no key `{k}`",
+                    other.type_str()
+                ));
+            }
+            (Segment::Index(i), other) => {
+                return Err(format!(
+                    "`{walked}` is a {}, not an array, so it has no entry [{i}]",
+                    other.type_str()
+                ));
+            }
+        };
+        walked = match segment {
+            Segment::Key(k) => format!("{walked}.{k}"),
+            Segment::Index(i) => format!("{walked}[{i}]"),
+        };
+    }
+    Ok(Some(current))
+}
+
+impl KeyPath {
+    /// Whether one path is the other or lies inside it (`friction.base`
+    /// and `friction.base[0]`): setting both would set one value twice.
+    pub fn overlaps(&self, other: &KeyPath) -> bool {
+        let n = self.0.len().min(other.0.len());
+        self.0[..n] == other.0[..n]
     }
 }
 

@@ -61,6 +61,18 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
+    /// Refuses a shard of a sweep of `samples` that would be empty: more
+    /// shards than samples.
+    pub fn check(&self, samples: u64) -> Result<(), String> {
+        if self.count > samples {
+            return Err(format!(
+                "--shard {self}: {} shards of a sweep of {samples} samples leave some empty; give at most {samples} shards",
+                self.count
+            ));
+        }
+        Ok(())
+    }
+
     /// The sample indices of this shard out of `samples`.
     pub fn range(&self, samples: u64) -> std::ops::Range<u64> {
         let at = |k: u64| ((k as u128 * samples as u128) / self.count as u128) as u64;

@@ -73,18 +73,47 @@ pub fn best_scenario(tuning: &Tuning, results: &TuneResults) -> Result<String, S
     Ok(format!("{header}\n{body}"))
 }
 
-/// Writes `best.toml`, `tune.json` and `tune.md`; returns `tune.md`'s text.
+/// The text of `best.toml`, checked as `run` and `check` would read it; or
+/// why there is none: no candidate finished a single sample (a failed
+/// sample costs more than any finished one, so the best has the fewest
+/// failures), or its scenario does not build.
+pub fn best_verdict(tuning: &Tuning, results: &TuneResults) -> Result<String, String> {
+    let best = results.best();
+    if best.score.ok_share == 0.0 {
+        return Err(format!(
+            "no candidate finished a single one of the {} samples inside the funnel, so {BEST_TOML} is not written; widen the ranges, start elsewhere or ease the scenario",
+            tuning.samples
+        ));
+    }
+    let table = tuning.candidate_table(&best.values)?;
+    crate::sweep::spec::build_scenario(&table).map_err(|m| {
+        format!("the best candidate's scenario is invalid ({m}), so {BEST_TOML} is not written")
+    })?;
+    best_scenario(tuning, results)
+}
+
+/// Writes `best.toml` (when [`best_verdict`] gives one), `tune.json` and
+/// `tune.md`; returns `tune.md`'s text.
 pub fn write_results(
     dir: &Path,
     tuning: &Tuning,
     results: &TuneResults,
 ) -> Result<String, TuneError> {
     let best = results.best();
-    let scenario = best_scenario(tuning, results).map_err(|message| TuneError::Directory {
-        dir: dir.to_path_buf(),
-        message: format!("cannot write {BEST_TOML}: {message}"),
-    })?;
-    write_atomic(&dir.join(BEST_TOML), scenario.as_bytes())?;
+    let best_path = dir.join(BEST_TOML);
+    match best_verdict(tuning, results) {
+        Ok(scenario) => write_atomic(&best_path, scenario.as_bytes())?,
+        // No stale best.toml of an earlier search is left to be taken for this one's.
+        Err(_) => match std::fs::remove_file(&best_path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(TuneError::Directory {
+                    dir: dir.to_path_buf(),
+                    message: format!("cannot remove the earlier {BEST_TOML}: {e}"),
+                });
+            }
+            _ => {}
+        },
+    }
     let record = TuneRecord {
         tuning: tuning.file.display().to_string(),
         description: &tuning.description,
@@ -134,6 +163,9 @@ pub fn summary_markdown(tuning: &Tuning, results: &TuneResults) -> String {
         tuning.samples,
         tuning.sweep.file.display()
     );
+    if let Err(why) = best_verdict(tuning, results) {
+        let _ = writeln!(md, "**No tuned scenario:** {why}.\n");
+    }
     md.push_str("| parameter | start | best | range |\n|---|---|---|---|\n");
     for (p, v) in tuning.parameters.iter().zip(&best.values) {
         let scale = match p.scale {

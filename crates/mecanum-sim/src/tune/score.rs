@@ -1,15 +1,23 @@
 //! A candidate's objective over its samples' rows.
 //!
-//! With `P` the failure penalty, `s` the share of samples whose status is
-//! `ok` (ran to the end inside the prescribed funnel), `S_k` the statistic of
-//! figure `k` over the `ok` samples and `c` the constraints,
+//! With `P` the failure penalty, `n_f` the number of samples whose status
+//! is not `ok` (ran to the end inside the prescribed funnel), `S_k` the
+//! statistic of figure `k` over the `ok` samples and `c` the constraints,
+//! each term is capped at `P`,
 //!
 //! ```text
-//! J = P (1 - s) + sum_k w_k S_k / u_k + P sum_c max(0, S_c / max_c - 1)
+//! t_k = min(w_k S_k / u_k, P)        c_j = min(P max(0, S_j / max_j - 1), P)
+//! J_finished = sum_k t_k + sum_j c_j             <= B = P (K + C)
+//! J = (B + P) n_f + J_finished
 //! ```
 //!
-//! A statistic with no `ok` sample to take it over counts as `P`. A
-//! candidate is feasible when every sample is `ok` and every constraint holds.
+//! so a failed sample always costs more than all the finished samples'
+//! figures can (`B + P > B >= J_finished`): of two candidates, the one
+//! with fewer failed samples has the lower objective, and the figures
+//! decide between candidates with as many. `J` is finite whatever the
+//! figures (a statistic that is not a number, or has no `ok` sample to
+//! take it over, counts as `P`). A candidate is feasible when every sample
+//! is `ok` and every constraint holds.
 
 use std::collections::BTreeMap;
 
@@ -62,6 +70,16 @@ fn statistic(statistic: Statistic, values: Vec<f64>) -> Option<f64> {
 }
 
 impl Objective {
+    /// `B = P (K + C)`: the most the finished samples' figures add up to.
+    pub fn finished_bound(&self) -> f64 {
+        self.failure_penalty * (self.terms.len() + self.constraints.len()) as f64
+    }
+
+    /// `B + P`: what each failed sample adds, more than the figures can.
+    pub fn failed_sample_cost(&self) -> f64 {
+        self.finished_bound() + self.failure_penalty
+    }
+
     /// The score of one candidate's rows (one per sample).
     pub fn score(&self, rows: &[SweepRow]) -> Score {
         let ok: Vec<&SweepRow> = rows.iter().filter(|r| r.status == RunStatus::Ok).collect();
@@ -74,11 +92,18 @@ impl Objective {
             statistic(stat, values)
         };
         let p = self.failure_penalty;
-        let mut objective = p * (1.0 - ok_share);
+        // A term or excess past P, or not a number, counts as P.
+        let capped = |v: f64| if v.is_nan() { p } else { v.min(p) };
+        let mut objective = 0.0;
         let mut figures = Vec::new();
         for t in &self.terms {
             let value = of(t.metric, t.statistic);
-            objective += value.map_or(p, |v| t.weight * v / t.unit);
+            objective += match value {
+                // A weight of zero leaves the figure out, even an infinite one.
+                _ if t.weight == 0.0 => 0.0,
+                Some(v) => capped(t.weight * v / t.unit),
+                None => p,
+            };
             figures.push(Figure {
                 metric: t.metric.column().name.to_string(),
                 statistic: t.statistic.name().to_string(),
@@ -91,7 +116,7 @@ impl Objective {
             let value = of(c.metric, c.statistic);
             let excess = value.map_or(1.0, |v| (v / c.max - 1.0).max(0.0));
             met &= value.is_some_and(|v| v <= c.max);
-            objective += p * excess;
+            objective += capped(p * excess);
             figures.push(Figure {
                 metric: c.metric.column().name.to_string(),
                 statistic: c.statistic.name().to_string(),
@@ -99,6 +124,7 @@ impl Objective {
                 max: Some(c.max),
             });
         }
+        objective += self.failed_sample_cost() * (rows.len() - ok.len()) as f64;
         let mut statuses = BTreeMap::new();
         for r in rows {
             *statuses.entry(r.status.name().to_string()).or_insert(0) += 1;
@@ -118,7 +144,7 @@ mod tests {
     use super::*;
     use crate::controllers::ControllerId;
     use crate::sweep::RowMetrics;
-    use crate::tune::spec::{Constraint, Term};
+    use crate::tune::spec::{Constraint, MAX_FAILURE_PENALTY, Term};
 
     fn row(status: RunStatus, tv: f64, sat: f64) -> SweepRow {
         let mut metrics = RowMetrics::default();
@@ -160,9 +186,9 @@ mod tests {
             row(RunStatus::Ok, 200.0, 0.05),
         ];
         let s = objective().score(&rows);
-        // P (1 - 3/4) + 2 * 200/100 + P (0.2/0.1 - 1)
+        // One failed sample, B + P = 3 P, then 2 * 200/100 + min(P (0.2/0.1 - 1), P)
         assert!(
-            (s.objective - (2.5 + 4.0 + 10.0)).abs() < 1e-12,
+            (s.objective - (30.0 + 4.0 + 10.0)).abs() < 1e-12,
             "{}",
             s.objective
         );
@@ -183,8 +209,50 @@ mod tests {
         assert!(s.feasible);
         assert!((s.objective - 4.0).abs() < 1e-12);
         let none_ok = objective().score(&[row(RunStatus::Diverged, 0.0, 0.0)]);
-        // Every sample failed: P, plus P for the term and P for the constraint.
-        assert_eq!(none_ok.objective, 30.0);
+        // The one sample failed: B + P = 3 P, P for the term and P for the constraint.
+        assert_eq!(none_ok.objective, 50.0);
         assert!(!none_ok.feasible);
+    }
+
+    #[test]
+    fn a_failed_sample_costs_more_than_any_finished_candidate_and_scores_stay_finite() {
+        let mut o = objective();
+        o.failure_penalty = MAX_FAILURE_PENALTY;
+        o.terms[0].unit = 1e-300;
+        o.terms[0].weight = 1e300;
+        let worst_finished = o.score(&[row(RunStatus::Ok, f64::MAX, f64::INFINITY)]);
+        let one_failed = o.score(&[
+            row(RunStatus::Ok, 0.0, 0.0),
+            row(RunStatus::Ok, 0.0, 0.0),
+            row(RunStatus::Ok, 0.0, 0.0),
+            row(RunStatus::Diverged, 0.0, 0.0),
+        ]);
+        assert!(worst_finished.objective.is_finite(), "{worst_finished:?}");
+        assert!(one_failed.objective.is_finite(), "{one_failed:?}");
+        assert!(worst_finished.objective <= o.finished_bound());
+        assert!(one_failed.objective > worst_finished.objective);
+        // One failed sample more costs more than any difference in the figures.
+        let two_failed_best_figures = o.score(&[
+            row(RunStatus::Ok, 0.0, 0.0),
+            row(RunStatus::Ok, 0.0, 0.0),
+            row(RunStatus::Diverged, 0.0, 0.0),
+            row(RunStatus::Diverged, 0.0, 0.0),
+        ]);
+        let one_failed_worst_figures = o.score(&[
+            row(RunStatus::Ok, f64::MAX, 1e9),
+            row(RunStatus::Ok, f64::MAX, 1e9),
+            row(RunStatus::Ok, f64::MAX, 1e9),
+            row(RunStatus::Diverged, 0.0, 0.0),
+        ]);
+        assert!(two_failed_best_figures.objective > one_failed_worst_figures.objective);
+        // NaN figures count as P; a weight of zero leaves an infinite figure out.
+        let mut o = objective();
+        let nan = o.score(&[row(RunStatus::Ok, f64::NAN, 0.0)]);
+        assert_eq!(nan.objective, 10.0);
+        o.terms[0].weight = 0.0;
+        assert_eq!(
+            o.score(&[row(RunStatus::Ok, f64::INFINITY, 0.0)]).objective,
+            0.0
+        );
     }
 }

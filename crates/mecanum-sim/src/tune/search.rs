@@ -12,12 +12,19 @@
 //! candidates are drawn before any is evaluated, and a candidate's score
 //! depends only on its values (its samples are the sweep's, by index). So a
 //! seed gives the same candidates and the same best, whatever the thread
-//! count, until the evaluation budget; a wall-time budget stops earlier on a
+//! count, up to the evaluation budget; a wall-time budget stops earlier on a
 //! slower machine.
 //!
+//! Budgets are checked before every candidate, the start included (the
+//! wall time counts from before it), so a search stops within one
+//! candidate's time of its budget. A generation that the evaluation budget
+//! cuts short runs its candidates in CMA-ES's order, so the same ones run
+//! whatever the thread count.
+//!
 //! Cancellation ([`crate::runner::cancel`], which the Python package
-//! requests on Ctrl-C): no candidate evaluated while it is requested is
-//! journaled, and the search ends with [`TuneError::Cancelled`].
+//! requests on Ctrl-C, or the search's own [`TuneOptions::cancel`]): no
+//! candidate evaluated while it is requested is journaled, and the search
+//! ends with [`TuneError::Cancelled`].
 //!
 //! Resume: every candidate simulated is appended to `tune-journal.jsonl`
 //! (its values' bit patterns and its score) and flushed. Restarted on the
@@ -29,7 +36,7 @@ use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 use cmaes::{CMAESOptions, DVector};
@@ -188,6 +195,10 @@ pub struct TuneOptions<'a> {
     /// to its rows, one per sample in sample order, as [`candidate_row`]
     /// gives them. The search, its journal and its results are the same.
     pub rows: Option<&'a CandidateRows>,
+    /// This search's own cancellation, besides the process-wide
+    /// [`crate::runner::cancel`] of a real Ctrl-C: set (by `rows` when the
+    /// remote evaluation failed), it stops this search and no other run.
+    pub cancel: Option<&'a AtomicBool>,
 }
 
 /// A candidate's values to its rows, computed elsewhere ([`TuneOptions::rows`]).
@@ -268,6 +279,10 @@ pub fn run_tuning(
         })?;
     let search = Search {
         tuning,
+        clock: Instant::now(),
+        exhausted: Mutex::new(None),
+        // The start is the first candidate admitted.
+        admitted: AtomicU64::new(1),
         known: Mutex::new(known),
         journal: Mutex::new(journal),
         failure: Mutex::new(None),
@@ -276,13 +291,16 @@ pub fn run_tuning(
         simulated: AtomicU64::new(0),
         progress: options.progress,
         rows: options.rows,
+        cancel: options.cancel,
     };
     let start: Vec<f64> = tuning.parameters.iter().map(|p| p.start).collect();
     search.candidate(&start);
-    if crate::runner::cancel::requested() {
+    if search.cancelled() {
         return Err(TuneError::Cancelled);
     }
-    let objective = |u: &DVector<f64>| search.objective(u.as_slice());
+    // A candidate past a budget is not run: the objective is NaN, which
+    // ends CMA-ES's generation (and the search) with the budget's reason.
+    let objective = |u: &DVector<f64>| search.objective(u.as_slice()).unwrap_or(f64::NAN);
     let initial: Vec<f64> = tuning.parameters.iter().map(|p| p.unit(p.start)).collect();
     let mut cma = CMAESOptions::new(initial, tuning.initial_step).seed(tuning.seed);
     if let Some(lambda) = tuning.population {
@@ -291,18 +309,12 @@ pub fn run_tuning(
     let mut cma = cma
         .build(objective)
         .map_err(|e| TuneError::Optimiser(format!("{e:?}")))?;
-    let clock = Instant::now();
+    let lambda = cma.parameters().lambda() as u64;
     let mut generations = 0;
     let stopped_by = loop {
         search.check_journal(&journal_path)?;
-        if search.evaluated() >= tuning.max_evaluations {
-            break StopReason::EvaluationBudget;
-        }
-        if tuning
-            .max_wall_seconds
-            .is_some_and(|w| clock.elapsed().as_secs_f64() >= w)
-        {
-            break StopReason::WallTime;
+        if let Some(reason) = search.budget_spent() {
+            break reason;
         }
         if options.stop_after_generations == Some(generations) {
             return Ok(TuneOutcome::Stopped {
@@ -311,9 +323,21 @@ pub fn run_tuning(
         }
         generations += 1;
         search.generation.store(generations, Ordering::SeqCst);
-        let end = cma.next_parallel();
-        if crate::runner::cancel::requested() {
+        // A generation that the evaluation budget cuts short is evaluated
+        // in CMA-ES's order, so which of its candidates run does not depend
+        // on the threads; the others run in parallel (each candidate's
+        // samples run in parallel either way).
+        let end = if search.evaluated() + lambda > tuning.max_evaluations {
+            cma.next()
+        } else {
+            cma.next_parallel()
+        };
+        if search.cancelled() {
             return Err(TuneError::Cancelled);
+        }
+        if let Some(reason) = search.exhausted.lock().expect("exhausted lock").clone() {
+            search.check_journal(&journal_path)?;
+            break reason;
         }
         if let Some(end) = end {
             search.check_journal(&journal_path)?;
@@ -359,6 +383,12 @@ pub fn run_tuning(
 /// The state shared by the optimiser's parallel evaluations.
 struct Search<'a> {
     tuning: &'a Tuning,
+    /// Started before the start candidate: `max_wall_seconds` counts it.
+    clock: Instant,
+    /// The budget that stopped a candidate from running, if one did.
+    exhausted: Mutex<Option<StopReason>>,
+    /// Candidates admitted to run (the start included), within the budget or not.
+    admitted: AtomicU64,
     /// Scores by the values' bit patterns: the journal's and this run's.
     known: Mutex<HashMap<Vec<String>, Score>>,
     journal: Mutex<std::fs::File>,
@@ -369,16 +399,35 @@ struct Search<'a> {
     simulated: AtomicU64,
     progress: Option<&'a (dyn Fn(u64, u64) + Sync)>,
     rows: Option<&'a CandidateRows>,
+    cancel: Option<&'a AtomicBool>,
 }
 
 impl Search<'_> {
+    /// A real Ctrl-C (every call's), or this search's own cancellation.
+    fn cancelled(&self) -> bool {
+        crate::runner::cancel::requested() || self.cancel.is_some_and(|c| c.load(Ordering::SeqCst))
+    }
+
     /// Candidates evaluated so far (journal answers included).
     fn evaluated(&self) -> u64 {
         self.records.lock().expect("records lock").len() as u64
     }
 
-    /// What CMA-ES minimises at unit coordinates `u`.
-    fn objective(&self, u: &[f64]) -> f64 {
+    /// The budget spent, if one is: checked before every candidate, so the
+    /// search stops within one candidate's time.
+    fn budget_spent(&self) -> Option<StopReason> {
+        if self.evaluated() >= self.tuning.max_evaluations {
+            return Some(StopReason::EvaluationBudget);
+        }
+        self.tuning
+            .max_wall_seconds
+            .filter(|w| self.clock.elapsed().as_secs_f64() >= *w)
+            .map(|_| StopReason::WallTime)
+    }
+
+    /// What CMA-ES minimises at unit coordinates `u`; `None`, and the
+    /// candidate not run, once a budget is spent.
+    fn objective(&self, u: &[f64]) -> Option<f64> {
         let values: Vec<f64> = self
             .tuning
             .parameters
@@ -387,7 +436,23 @@ impl Search<'_> {
             .map(|(p, u)| p.value(*u))
             .collect();
         let outside: f64 = u.iter().map(|u| (u - u.clamp(0.0, 1.0)).powi(2)).sum();
-        self.candidate(&values).objective + self.tuning.objective.failure_penalty * outside
+        // A slot of the evaluation budget is taken before the candidate
+        // runs, so two threads cannot both take the last one.
+        let admitted = self.admitted.fetch_add(1, Ordering::SeqCst);
+        let spent = if admitted >= self.tuning.max_evaluations {
+            Some(StopReason::EvaluationBudget)
+        } else {
+            self.budget_spent()
+        };
+        if let Some(reason) = spent {
+            self.exhausted
+                .lock()
+                .expect("exhausted lock")
+                .get_or_insert(reason);
+            return None;
+        }
+        let score = self.candidate(&values).objective;
+        Some((score + self.tuning.objective.failure_penalty * outside).min(f64::MAX))
     }
 
     /// The score of a candidate: from the journal, or run and journaled.
@@ -398,7 +463,7 @@ impl Search<'_> {
             Some(score) => score,
             None => {
                 let score = evaluate(self.tuning, values, self.rows);
-                if crate::runner::cancel::requested() {
+                if self.cancelled() {
                     // Its runs may have stopped early: neither journaled nor counted.
                     return score;
                 }

@@ -40,7 +40,7 @@ use serde::{Deserialize, Serialize};
 use crate::controllers::ControllerId;
 use crate::metric_columns::{METRIC_NAMES, MetricId};
 use crate::scenario::{ScenarioError, read_input_file};
-use crate::sweep::path::{KeyPath, number_at, set_number_in_each};
+use crate::sweep::path::{KeyPath, Segment, set_number_in_each, value_at};
 use crate::sweep::spec::{Fnv, Source, Sweep, build_scenario, replaced_by_draw};
 
 /// The tuning file as written.
@@ -325,8 +325,8 @@ impl Tuning {
                 ),
             ));
         }
-        if spec.population.is_some_and(|p| p < 2) {
-            return Err(src.locate("population", "must be at least 2".into()));
+        if spec.max_evaluations == 0 {
+            return Err(src.locate("max_evaluations", "must be at least 1".into()));
         }
         if !(spec.initial_step > 0.0 && spec.initial_step <= 1.0) {
             return Err(src.locate(
@@ -337,8 +337,8 @@ impl Tuning {
                 ),
             ));
         }
-        if spec.max_evaluations == 0 {
-            return Err(src.locate("max_evaluations", "must be at least 1".into()));
+        if let Err(message) = check_population(spec.population, spec.max_evaluations) {
+            return Err(src.locate("population", message));
         }
         if let Some(w) = spec
             .max_wall_seconds
@@ -413,8 +413,29 @@ fn check_parameters(
     for (i, p) in spec.parameters.iter().enumerate() {
         let at = |field: &str| format!("parameter[{i}].{field}");
         let path = KeyPath::parse(&p.key).map_err(|m| src.locate(&at("key"), m))?;
-        if parameters.iter().any(|q| q.key == p.key) {
-            return Err(src.locate(&at("key"), format!("{:?} is tuned twice", p.key)));
+        if let Some(q) = parameters.iter().find(|q| q.path.overlaps(&path)) {
+            return Err(src.locate(
+                &at("key"),
+                if q.key == p.key {
+                    format!("{:?} is tuned twice", p.key)
+                } else {
+                    format!(
+                        "{:?} overlaps {:?}, tuned before it: both would set the same value; keep one",
+                        p.key, q.key
+                    )
+                },
+            ));
+        }
+        if let [Segment::Key(table), Segment::Key(other), ..] = path.0.as_slice() {
+            if table == "controllers" && *other != spec.controller {
+                return Err(src.locate(
+                &at("key"),
+                format!(
+                    "{:?} is a parameter of {other}, but this file tunes {}: it would change nothing the candidates run",
+                    p.key, spec.controller
+                ),
+                ));
+            }
         }
         if let Some(s) = sweep
             .parameters
@@ -444,17 +465,23 @@ fn check_parameters(
                 format!("a log scale needs low > 0, got {}", p.low),
             ));
         }
-        let start = match p.start {
-            Some(s) => s,
-            None => number_at(&path, &sweep.base).ok_or_else(|| {
-                src.locate(
+        let start = match (p.start, start_in_base(&path, &p.key, &sweep.base, p.start)) {
+            (_, Err(m)) => return Err(src.locate(&at("key"), m)),
+            (Some(s), _) => s,
+            (None, Ok(Some(s))) => s,
+            (None, Ok(None)) => {
+                return Err(src.locate(
                     &at("key"),
-                    format!(
-                        "the base scenario holds no number at {:?}; give `start`",
-                        p.key
-                    ),
-                )
-            })?,
+                    if is_integer_parameter(&path, &sweep.base, 0.5 * (p.low + p.high)) {
+                        integer_refusal(&p.key)
+                    } else {
+                        format!(
+                            "the base scenario does not set `{}` (its default applies there); give `start`",
+                            p.key
+                        )
+                    },
+                ));
+            }
         };
         if !(p.low..=p.high).contains(&start) {
             return Err(src.locate(
@@ -469,12 +496,16 @@ fn check_parameters(
         // candidate that makes an invalid scenario scores as failed.
         let mut table = sweep.base.clone();
         set_number_in_each(&path, &mut table, start).map_err(|m| src.locate(&at("key"), m))?;
-        build_scenario(&table).map_err(|m| {
-            src.locate(
+        if let Err(m) = build_scenario(&table) {
+            return Err(src.locate(
                 &at("key"),
-                format!("the scenario with {} = {start} is invalid: {m}", p.key),
-            )
-        })?;
+                if is_integer_parameter(&path, &sweep.base, start) {
+                    integer_refusal(&p.key)
+                } else {
+                    format!("the scenario with {} = {start} is invalid: {m}", p.key)
+                },
+            ));
+        }
         parameters.push(TunedParameter {
             key: p.key.clone(),
             path,
@@ -485,6 +516,86 @@ fn check_parameters(
         });
     }
     Ok(parameters)
+}
+
+/// The largest `objective.failure_penalty`: a score is at most a few times
+/// it, so it stays finite and journals as a number.
+pub const MAX_FAILURE_PENALTY: f64 = 1e100;
+
+/// The largest `population`: CMA-ES holds a generation's candidates and
+/// their samples' rows in memory.
+pub const MAX_POPULATION: usize = 10_000;
+
+/// Refuses a population under 2, over [`MAX_POPULATION`], or larger than
+/// the evaluation budget (not one generation would finish).
+pub fn check_population(population: Option<usize>, max_evaluations: u64) -> Result<(), String> {
+    match population {
+        Some(p) if p < 2 => Err(format!("population must be at least 2, got {p}")),
+        Some(p) if p > MAX_POPULATION => Err(format!(
+            "population must be at most {MAX_POPULATION} candidates per generation, got {p}"
+        )),
+        Some(p) if p as u64 > max_evaluations => Err(format!(
+            "population = {p} is larger than the budget max_evaluations = {max_evaluations}: not one generation would finish; lower population or raise max_evaluations"
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Whether the scenario's schema holds an integer at `path`: a float
+/// there does not build, the same value as an integer does.
+fn is_integer_parameter(path: &KeyPath, base: &toml::Table, value: f64) -> bool {
+    let with = |v: toml::Value| {
+        let mut table = base.clone();
+        path.set(&mut table, v).is_ok() && build_scenario(&table).is_ok()
+    };
+    let integer = value.round().clamp(0.0, i32::MAX as f64) as i64;
+    !with(toml::Value::Float(value + 0.5)) && with(toml::Value::Integer(integer))
+}
+
+/// Why an integer parameter is refused.
+fn integer_refusal(key: &str) -> String {
+    format!(
+        "`{key}` is an integer parameter: integer parameters cannot be tuned (the search moves over real numbers); sweep it, or fix it with --set"
+    )
+}
+
+/// The start the base scenario gives a tuned key: its number, or the one
+/// value of an array whose entries are all equal; `None` where the scenario
+/// does not set it. An integer is refused, and so is an array whose entries
+/// differ unless a `given` start sets them all alike.
+fn start_in_base(
+    path: &KeyPath,
+    key: &str,
+    base: &toml::Table,
+    given: Option<f64>,
+) -> Result<Option<f64>, String> {
+    use toml::Value;
+    match value_at(path, base)? {
+        None => Ok(None),
+        Some(Value::Float(f)) => Ok(Some(*f)),
+        Some(Value::Integer(_)) => Err(integer_refusal(key)),
+        Some(Value::Array(entries))
+            if !entries.is_empty()
+                && entries
+                    .iter()
+                    .all(|e| matches!(e, Value::Float(_) | Value::Integer(_))) =>
+        {
+            if entries.iter().any(Value::is_integer) {
+                return Err(integer_refusal(key));
+            }
+            let values: Vec<f64> = entries.iter().filter_map(Value::as_float).collect();
+            if given.is_none() && values.iter().any(|v| *v != values[0]) {
+                return Err(format!(
+                    "`{key}` holds {values:?}, whose entries differ: tuned as one value, every entry would be set alike; tune `{key}[0]`, `{key}[1]`, ... each, or give `start` to set them all"
+                ));
+            }
+            Ok(Some(values[0]))
+        }
+        Some(other) => Err(format!(
+            "`{key}` holds a {}, not a number or an array of numbers",
+            other.type_str()
+        )),
+    }
 }
 
 /// A metric column by its name, or an error that lists the names.
@@ -501,10 +612,13 @@ fn metric(name: &str, key: &str, src: &Source<'_>) -> Result<MetricId, ScenarioE
 }
 
 fn check_objective(spec: &ObjectiveSpec, src: &Source<'_>) -> Result<Objective, ScenarioError> {
-    if !(spec.failure_penalty > 0.0 && spec.failure_penalty.is_finite()) {
+    if !(spec.failure_penalty > 0.0 && spec.failure_penalty <= MAX_FAILURE_PENALTY) {
         return Err(src.locate(
             "objective.failure_penalty",
-            format!("must be a positive number, got {}", spec.failure_penalty),
+            format!(
+                "must be a positive number up to {MAX_FAILURE_PENALTY:e} (every term is capped at it, so scores stay finite), got {:e}",
+                spec.failure_penalty
+            ),
         ));
     }
     if spec.minimize.is_empty() {
