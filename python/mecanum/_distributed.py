@@ -77,6 +77,9 @@ def sweep_on(
             print(file=sys.stderr)
     finally:
         journal.close()
+        # Dropped here, on its own thread, even when an error's traceback
+        # keeps this frame alive (the journal is bound to one thread).
+        del journal
     _mecanum.sweep_finish(path, out)
     return read_results(out)
 

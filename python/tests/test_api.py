@@ -161,7 +161,7 @@ def test_nested_runs_raise_recursion_error(nominal_fast):
 
 def test_python_arguments_go_through_the_cli_checks(nominal_fast, tmp_path):
     """Reliability round 3, cases 6 and 23."""
-    with pytest.raises(ValueError, match="at most 256"):
+    with pytest.raises(ValueError, match="from 1 to 256"):
         mecanum.sweep(SCENARIOS / "sweep-disturbed-1khz.toml", threads=10**6)
     with pytest.raises(ValueError, match="allow_long=True"):
         mecanum.run(nominal_fast.with_overrides({"simulation.t_end": 1e300, "simulation.dt": 1e-3}), controller="stsmc")

@@ -184,3 +184,56 @@ def test_a_tuning_on_the_cluster_equals_the_local_one_and_resumes(client, tmp_pa
     with pytest.raises(RuntimeError, match="the cluster is gone"):
         mecanum.tune(tuning, out=str(tmp_path / "failing"), max_evaluations=11, t_end=3.0, client=Failing())
     assert (tmp_path / "failing" / "tune-journal.jsonl").read_text() == ""
+
+
+def test_a_sweep_file_edited_mid_sweep_stops_it_and_journals_no_row_of_another(client, cli, tmp_path):
+    """Issue 34, case 16: a worker runs only the sweep the driver read; an
+    edit in between raises, no row of the other sweep is journaled, and the
+    restored file resumes to the CLI's results."""
+    path = small_sweep(tmp_path, samples=16, t_end=10.0)
+    cli_sweep(cli, path, tmp_path / "cli")
+    expected = {
+        (row["sample"], row["controller"]): row
+        for row in (json.loads(line) for line in (tmp_path / "cli" / "runs.jsonl").read_text().splitlines())
+    }
+    original = path.read_text()
+    out = tmp_path / "dask"
+    raised = {}
+
+    def run() -> None:
+        try:
+            mecanum.sweep(path, client=client, out=out, chunk_size=1, progress=False)
+        except Exception as e:  # noqa: BLE001 - the test looks at it
+            raised["error"] = e
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    journal = out / "journal.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and (not journal.exists() or len(journal.read_text().splitlines()) < 3):
+        time.sleep(0.02)
+    # Another sweep: the masses drawn from another range.
+    path.write_text(original.replace("low = 0.7\nhigh = 1.3", "low = 1.7\nhigh = 2.3", 1))
+    assert path.read_text() != original
+    thread.join(timeout=300)
+    path.write_text(original)
+    assert not thread.is_alive()
+    assert "changed since the driver read it" in str(raised.get("error")), raised
+    lines = journal.read_text().splitlines()
+    assert len(lines) < 48, "the sweep went on after the edit"
+    for line in lines:
+        row = json.loads(line)
+        row.pop("check", None)  # the journal line's checksum
+        assert row == expected[(row["sample"], row["controller"])], "a row of another sweep was journaled"
+    mecanum.sweep(path, client=client, out=out, progress=False)
+    assert_same_results(tmp_path / "cli", out)
+
+
+def test_a_task_refuses_inputs_other_than_the_drivers(tmp_path):
+    """Case 16 at the task: a fingerprint other than the file's raises."""
+    path = small_sweep(tmp_path, samples=3)
+    with pytest.raises(RuntimeError, match="changed since the driver read it"):
+        mecanum._mecanum.sweep_chunk(str(path), [(0, "stsmc")], "0000000000000000")
+    tuning = SCENARIOS / "deploy" / "tune-stsmc.toml"
+    with pytest.raises(RuntimeError, match="changed since the driver read it"):
+        mecanum._mecanum.tune_chunk(str(tuning), [1.0] * 6, [0], 2.0, None, "0000000000000000")

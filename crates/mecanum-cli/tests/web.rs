@@ -38,22 +38,7 @@ fn the_page_is_served_on_localhost_and_nothing_outside_it() {
     std::fs::write(page.join("index.html"), "<!doctype html><title>t</title>").unwrap();
     std::fs::write(page.join("assets/m.wasm"), b"\0asm").unwrap();
     std::fs::write(dir.join("secret.txt"), "no").unwrap();
-    let mut server = command()
-        .args(["web", "--port", "0", "--dir"])
-        .arg(&page)
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(server.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let address = line
-        .split("http://")
-        .nth(1)
-        .and_then(|rest| rest.split('/').next())
-        .unwrap_or_else(|| panic!("no address in {line:?}"))
-        .to_string();
+    let (mut server, address) = serve(&page, 10);
     assert!(address.starts_with("127.0.0.1:"), "{address}");
 
     let (status, headers, body) = get(&address, "/");

@@ -79,10 +79,12 @@ impl KeyPath {
                 }
                 (Segment::Index(i), Value::Array(a)) => {
                     let len = a.len();
-                    walked = format!("{walked}[{i}]");
+                    let array = std::mem::take(&mut walked);
+                    walked = format!("{array}[{i}]");
                     a.get_mut(*i).ok_or_else(|| {
                         format!(
-                            "`{walked}`: index {i} is out of range (the array has {len} entries)"
+                            "`{walked}`: index {i} is out of range: `{array}` has {len} entries (indices 0 to {})",
+                            len.saturating_sub(1)
                         )
                     })?
                 }
@@ -129,47 +131,13 @@ pub fn set_number_in_each(
 /// (the scenario's default applies there); an error, naming the range or
 /// the kind, for an index past an array's end or a step into a value that
 /// is not a table or array.
-pub fn value_at<'a>(path: &KeyPath, table: &'a toml::Table) -> Result<Option<&'a Value>, String> {
-    let mut segments = path.0.iter();
-    let Some(Segment::Key(first)) = segments.next() else {
-        return Err("empty key path".into());
-    };
-    let Some(mut current) = table.get(first) else {
-        return Ok(None);
-    };
-    let mut walked = first.clone();
-    for segment in segments {
-        current = match (segment, current) {
-            (Segment::Key(k), Value::Table(t)) => match t.get(k) {
-                Some(v) => v,
-                None => return Ok(None),
-            },
-            (Segment::Index(i), Value::Array(a)) => a.get(*i).ok_or_else(|| {
-                format!(
-                    "`{walked}[{i}]`: index {i} is out of range: `{walked}` has {} entries (indices 0 to {})",
-                    a.len(),
-                    a.len().saturating_sub(1)
-                )
-            })?,
-            (Segment::Key(k), other) => {
-                return Err(format!(
-                    "`{walked}` is a {}, not a table, so it has no key `{k}`",
-                    other.type_str()
-                ));
-            }
-            (Segment::Index(i), other) => {
-                return Err(format!(
-                    "`{walked}` is a {}, not an array, so it has no entry [{i}]",
-                    other.type_str()
-                ));
-            }
-        };
-        walked = match segment {
-            Segment::Key(k) => format!("{walked}.{k}"),
-            Segment::Index(i) => format!("{walked}[{i}]"),
-        };
-    }
-    Ok(Some(current))
+pub fn value_at(path: &KeyPath, table: &toml::Table) -> Result<Option<Value>, String> {
+    let mut probe = table.clone();
+    Ok(match path.slot(&mut probe)? {
+        // A key that was missing, made by the walk.
+        Value::Table(t) if t.is_empty() => None,
+        value => Some(value.clone()),
+    })
 }
 
 impl KeyPath {

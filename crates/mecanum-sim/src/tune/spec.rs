@@ -570,7 +570,7 @@ fn start_in_base(
     given: Option<f64>,
 ) -> Result<Option<f64>, String> {
     use toml::Value;
-    match value_at(path, base)? {
+    match value_at(path, base)?.as_ref() {
         None => Ok(None),
         Some(Value::Float(f)) => Ok(Some(*f)),
         Some(Value::Integer(_)) => Err(integer_refusal(key)),
