@@ -278,3 +278,101 @@ fn a_connection_without_a_thread_is_closed_and_the_server_goes_on() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// The CPU seconds a process has used, from /proc (user + system).
+fn cpu_seconds(pid: u32) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    // The fields after the command name in parentheses; utime and stime
+    // are the 12th and 13th of them, in clock ticks (100 a second here).
+    let after = &stat[stat.rfind(')').unwrap() + 2..];
+    let fields: Vec<&str> = after.split(' ').collect();
+    let ticks: f64 = fields[11].parse::<f64>().unwrap() + fields[12].parse::<f64>().unwrap();
+    ticks / 100.0
+}
+
+/// Issue 34, case 23: out of file descriptors (`ulimit -n 12`), the
+/// accept loop waits instead of spinning a core, and serves again once
+/// connections close.
+#[test]
+fn out_of_file_descriptors_the_server_waits_instead_of_spinning() {
+    let dir = temp_dir("web-nofile");
+    std::fs::write(dir.join("index.html"), "<p>page</p>").unwrap();
+    let mut server = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -n 12 && exec \"$0\" web --port 0 --head-seconds 2 --dir \"$1\"")
+        .arg(env!("CARGO_BIN_EXE_mecanum"))
+        .arg(&dir)
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    BufReader::new(server.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let address = line
+        .split("http://")
+        .nth(1)
+        .and_then(|rest| rest.split('/').next())
+        .unwrap_or_else(|| panic!("no address in {line:?}"))
+        .to_string();
+    // More idle connections than descriptors: the backlog holds the rest.
+    let idle: Vec<TcpStream> = (0..20)
+        .map(|_| TcpStream::connect(&address).unwrap())
+        .collect();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let before = cpu_seconds(server.id());
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    let used = cpu_seconds(server.id()) - before;
+    assert!(
+        used < 0.5,
+        "the server used {used:.2} s of CPU in 1 s while out of descriptors"
+    );
+    drop(idle);
+    let mut answered = false;
+    for _ in 0..40 {
+        std::thread::sleep(std::time::Duration::from_millis(250));
+        let (status, _, _) = match std::panic::catch_unwind(|| get(&address, "/")) {
+            Ok(answer) => answer,
+            Err(_) => continue,
+        };
+        if status == "HTTP/1.1 200 OK" {
+            answered = true;
+            break;
+        }
+    }
+    assert!(server.try_wait().unwrap().is_none(), "the server exited");
+    assert!(answered, "the server never answered again");
+    server.kill().unwrap();
+    let _ = server.wait();
+}
+
+/// Issue 34, case 7: ten readers that take nothing of a 30 MB file hold a
+/// buffer each, not the file (298 MB of memory before).
+#[test]
+fn stuck_readers_of_a_large_file_hold_a_buffer_each_not_the_file() {
+    let dir = temp_dir("web-stream");
+    std::fs::write(dir.join("index.html"), "<p>page</p>").unwrap();
+    std::fs::write(dir.join("big.bin"), vec![7u8; 30_000_000]).unwrap();
+    let (mut server, address) = serve(&dir, 10);
+    let readers: Vec<TcpStream> = (0..10)
+        .map(|_| {
+            let mut s = TcpStream::connect(&address).unwrap();
+            write!(s, "GET /big.bin HTTP/1.1\r\n\r\n").unwrap();
+            s
+        })
+        .collect();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let status = std::fs::read_to_string(format!("/proc/{}/status", server.id())).unwrap();
+    let rss_kb: u64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap();
+    assert!(
+        rss_kb < 60_000,
+        "{rss_kb} kB resident with 10 stuck readers"
+    );
+    drop(readers);
+    server.kill().unwrap();
+    let _ = server.wait();
+}
