@@ -217,7 +217,7 @@ impl View {
 const MAX_GRID_LINES: f64 = 12.0;
 
 /// The grid's spacing for a box `extent` metres wide: 1 m, or the smallest
-/// of 2, 5 and 10 times a power of ten that keeps [`MAX_GRID_LINES`] lines.
+/// of 2, 5 and 10 times a power of ten that keeps about a dozen lines.
 pub fn grid_step(extent: f64) -> f64 {
     if !(extent.is_finite() && extent > MAX_GRID_LINES) {
         return 1.0;
