@@ -78,17 +78,41 @@ fn serve(page: &std::path::Path, head_seconds: u64) -> (std::process::Child, Str
         .stdout(Stdio::piped())
         .spawn()
         .unwrap();
+    let address = address_of(&mut server);
+    (server, address)
+}
+
+/// The address a server started with `--port 0` printed on its first line.
+fn address_of(server: &mut std::process::Child) -> String {
     let mut line = String::new();
     BufReader::new(server.stdout.take().unwrap())
         .read_line(&mut line)
         .unwrap();
-    let address = line
-        .split("http://")
+    line.split("http://")
         .nth(1)
         .and_then(|rest| rest.split('/').next())
         .unwrap_or_else(|| panic!("no address in {line:?}"))
-        .to_string();
-    (server, address)
+        .to_string()
+}
+
+/// Starts `mecanum web` on `dir` under `ulimit LIMIT` (`-v 16000`, `-n 12`)
+/// with a head time of `head_seconds`.
+fn serve_under_ulimit(
+    limit: &str,
+    dir: &std::path::Path,
+    head_seconds: u64,
+) -> std::process::Child {
+    std::process::Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit {limit} && exec \"$0\" web --port 0 --head-seconds {head_seconds} --dir \"$1\""
+        ))
+        .arg(env!("CARGO_BIN_EXE_mecanum"))
+        .arg(dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
 }
 
 /// Issue 34, cases 7, 8 and 23: a symbolic link out of the directory is not
@@ -191,40 +215,15 @@ fn vm_size_kb(pid: u32) -> u64 {
 fn a_connection_without_a_thread_is_closed_and_the_server_goes_on() {
     let dir = temp_dir("web-ulimit");
     std::fs::write(dir.join("index.html"), "<p>page</p>").unwrap();
-    let capped = |kb: u64| {
-        std::process::Command::new("sh")
-            .arg("-c")
-            .arg(format!(
-                "ulimit -v {kb} && exec \"$0\" web --port 0 --head-seconds 1 --dir \"$1\""
-            ))
-            .arg(env!("CARGO_BIN_EXE_mecanum"))
-            .arg(&dir)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap()
-    };
     // Idle under a cap (glibc reserves less then than without one), then
     // capped 1 MB above that: room for about three connection threads.
-    let mut probe = capped(1 << 20);
-    let mut first = String::new();
-    BufReader::new(probe.stdout.take().unwrap())
-        .read_line(&mut first)
-        .unwrap();
+    let mut probe = serve_under_ulimit(&format!("-v {}", 1 << 20), &dir, 1);
+    address_of(&mut probe);
     let idle = vm_size_kb(probe.id());
     probe.kill().unwrap();
     let _ = probe.wait();
-    let mut server = capped(idle + 1024);
-    let mut line = String::new();
-    BufReader::new(server.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let address = line
-        .split("http://")
-        .nth(1)
-        .and_then(|rest| rest.split('/').next())
-        .unwrap_or_else(|| panic!("no address in {line:?}"))
-        .to_string();
+    let mut server = serve_under_ulimit(&format!("-v {}", idle + 1024), &dir, 1);
+    let address = address_of(&mut server);
     let half_open: Vec<TcpStream> = (0..12)
         .map(|_| {
             let mut s = TcpStream::connect(&address).unwrap();
@@ -297,24 +296,8 @@ fn cpu_seconds(pid: u32) -> f64 {
 fn out_of_file_descriptors_the_server_waits_instead_of_spinning() {
     let dir = temp_dir("web-nofile");
     std::fs::write(dir.join("index.html"), "<p>page</p>").unwrap();
-    let mut server = std::process::Command::new("sh")
-        .arg("-c")
-        .arg("ulimit -n 12 && exec \"$0\" web --port 0 --head-seconds 2 --dir \"$1\"")
-        .arg(env!("CARGO_BIN_EXE_mecanum"))
-        .arg(&dir)
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    BufReader::new(server.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let address = line
-        .split("http://")
-        .nth(1)
-        .and_then(|rest| rest.split('/').next())
-        .unwrap_or_else(|| panic!("no address in {line:?}"))
-        .to_string();
+    let mut server = serve_under_ulimit("-n 12", &dir, 2);
+    let address = address_of(&mut server);
     // More idle connections than descriptors: the backlog holds the rest.
     let idle: Vec<TcpStream> = (0..20)
         .map(|_| TcpStream::connect(&address).unwrap())

@@ -138,25 +138,25 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             "tuning stopped after {evaluations} candidates; run the same command again to resume"
         ))),
         TuneOutcome::Complete { results, simulated } => {
-            let summary = write_results(&args.out, &tuning, &results)
+            let written = write_results(&args.out, &tuning, &results)
                 .map_err(|e| CliError::Failed(e.to_string()))?;
             mecanum_plot::tune_figure(&args.out, &tuning, &results)
                 .map_err(|e| CliError::Failed(e.to_string()))?;
-            print!("{summary}");
+            print!("{}", written.summary);
             println!(
                 "\n{simulated} candidates simulated in {wall:.1} s on {} threads ({} more answered from the journal or repeated)",
                 pool.current_num_threads(),
                 results.evaluations.len() as u64 - simulated.min(results.evaluations.len() as u64),
             );
-            match mecanum_sim::tune::report::best_verdict(&tuning, &results) {
-                Ok(_) => {
+            match written.no_best {
+                None => {
                     println!(
                         "the best scenario is {}",
                         args.out.join(BEST_TOML).display()
                     );
                     Ok(())
                 }
-                Err(why) => Err(CliError::Failed(why)),
+                Some(why) => Err(CliError::Failed(why)),
             }
         }
     }

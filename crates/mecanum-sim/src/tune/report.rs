@@ -92,16 +92,26 @@ pub fn best_verdict(tuning: &Tuning, results: &TuneResults) -> Result<String, St
     best_scenario(tuning, results)
 }
 
+/// What [`write_results`] wrote.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Written {
+    /// `tune.md`'s text.
+    pub summary: String,
+    /// Why there is no `best.toml` ([`best_verdict`]), if there is none.
+    pub no_best: Option<String>,
+}
+
 /// Writes `best.toml` (when [`best_verdict`] gives one), `tune.json` and
-/// `tune.md`; returns `tune.md`'s text.
+/// `tune.md`.
 pub fn write_results(
     dir: &Path,
     tuning: &Tuning,
     results: &TuneResults,
-) -> Result<String, TuneError> {
+) -> Result<Written, TuneError> {
     let best = results.best();
     let best_path = dir.join(BEST_TOML);
-    match best_verdict(tuning, results) {
+    let verdict = best_verdict(tuning, results);
+    match &verdict {
         Ok(scenario) => write_atomic(&best_path, scenario.as_bytes())?,
         // No stale best.toml of an earlier search is left to be taken for this one's.
         Err(_) => match std::fs::remove_file(&best_path) {
@@ -141,17 +151,21 @@ pub fn write_results(
         evaluations: &results.evaluations,
     };
     write_json(&dir.join(TUNE_JSON), &record)?;
-    let markdown = summary_markdown(tuning, results);
+    let no_best = verdict.err();
+    let markdown = summary_markdown(tuning, results, no_best.as_deref());
     write_atomic(&dir.join(TUNE_MD), markdown.as_bytes())?;
-    Ok(markdown)
+    Ok(Written {
+        summary: markdown,
+        no_best,
+    })
 }
 
 fn number(v: Option<f64>) -> String {
     v.map_or("-".into(), |v| format!("{v:.4e}"))
 }
 
-/// `tune.md`.
-pub fn summary_markdown(tuning: &Tuning, results: &TuneResults) -> String {
+/// `tune.md`; `no_best` says why there is no `best.toml`, if there is none.
+pub fn summary_markdown(tuning: &Tuning, results: &TuneResults, no_best: Option<&str>) -> String {
     let (start, best) = (results.start(), results.best());
     let mut md = format!(
         "# Tuning {} on {}\n\n{} candidates ({} generations), stopped by {}. Each candidate ran on samples 0..{} of {} (the same draws for every candidate).\n\n",
@@ -163,7 +177,7 @@ pub fn summary_markdown(tuning: &Tuning, results: &TuneResults) -> String {
         tuning.samples,
         tuning.sweep.file.display()
     );
-    if let Err(why) = best_verdict(tuning, results) {
+    if let Some(why) = no_best {
         let _ = writeln!(md, "**No tuned scenario:** {why}.\n");
     }
     md.push_str("| parameter | start | best | range |\n|---|---|---|---|\n");
