@@ -11,19 +11,24 @@ numbers as the CLI, bit for bit. Runs and sweeps release the GIL.
 >>> r.metrics["overall"]["ss_rmse"]                                # doctest: +SKIP
 """
 
-from __future__ import annotations
-
-from typing import Any, Dict, List, Optional
+# The typing names are imported under private names, so that `dir(mecanum)`
+# lists the package's own names only.
+from typing import Any as _Any
+from typing import Dict as _Dict
+from typing import List as _List
+from typing import Optional as _Optional
 
 from ._mecanum import (
     CONTROLLER_COLORS,
     CONTROLLERS,
     METRICS,
+    WHEEL_COLORS,
     Controller,
     Response,
     RunFailed,
     Scenario,
     ScenarioError,
+    SteadyStateWarning,
     __version__,
     load_scenario,
     metrics_table,
@@ -37,11 +42,13 @@ __all__ = [
     "CONTROLLER_COLORS",
     "CONTROLLERS",
     "METRICS",
+    "WHEEL_COLORS",
     "Controller",
     "Response",
     "RunFailed",
     "Scenario",
     "ScenarioError",
+    "SteadyStateWarning",
     "__version__",
     "load_scenario",
     "metrics_table",
@@ -54,14 +61,14 @@ __all__ = [
 
 
 def sweep(
-    path: Any,
-    threads: Optional[int] = None,
-    client: Any = None,
-    out: Any = None,
-    chunk_size: Optional[int] = None,
+    path: _Any,
+    threads: "_Optional[int]" = None,
+    client: _Any = None,
+    out: _Any = None,
+    chunk_size: "_Optional[int]" = None,
     force: bool = False,
     progress: bool = True,
-) -> Dict[str, List[Dict[str, Any]]]:
+) -> "_Dict[str, _List[_Dict[str, _Any]]]":
     """Runs the Monte Carlo sweep file at ``path`` and returns
     ``{"rows": [...], "summary": [...]}``: one dict per (sample, controller),
     as a line of the CLI's ``runs.jsonl``, and one per controller, as
@@ -93,7 +100,7 @@ def sweep(
     return sweep_on(client, path, out="sweep" if out is None else out, chunk_size=chunk_size, force=force, progress=progress)
 
 
-def plot(response: Response, path: Optional[str] = None, window: Optional[float] = 10.0) -> Any:
+def plot(response: Response, path: "_Optional[str]" = None, window: "_Optional[float]" = 10.0) -> _Any:
     """Plots a response with matplotlib (the ``plot`` extra): the tracking
     errors with the funnel (and the prescribed one, if it was widened), and
     the wheel torques with the limit. ``window`` limits the time axis to the

@@ -4,11 +4,13 @@ from typing import Any, Dict, List, Optional, Union
 from ._mecanum import (
     CONTROLLERS as CONTROLLERS,
     METRICS as METRICS,
+    WHEEL_COLORS as WHEEL_COLORS,
     Controller as Controller,
     Response as Response,
     RunFailed as RunFailed,
     Scenario as Scenario,
     ScenarioError as ScenarioError,
+    SteadyStateWarning as SteadyStateWarning,
     __version__ as __version__,
     load_scenario as load_scenario,
     metrics_table as metrics_table,

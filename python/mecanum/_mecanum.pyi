@@ -9,6 +9,7 @@ import numpy.typing as npt
 __version__: str
 CONTROLLERS: List[str]
 CONTROLLER_COLORS: Dict[str, str]
+WHEEL_COLORS: List[str]
 METRICS: List[Tuple[str, str, str, str]]
 
 Array = npt.NDArray[np.float64]
@@ -17,6 +18,9 @@ PythonController = Callable[[float, Array, Array], Union[Array, Sequence[float]]
 
 class ScenarioError(ValueError):
     """A scenario, file or override that is not valid (the CLI's message, `file:line:col: `key`: ...`)."""
+
+class SteadyStateWarning(UserWarning):
+    """A run whose steady-state window opened before it settled: its steady-state figures measure the transient."""
 
 class RunFailed(RuntimeError):
     """A run that stopped early: why, and the run up to then."""
@@ -112,7 +116,9 @@ class Controller:
     def wheel_torques(self, command: Array, heading: float) -> Array: ...
     def applied_input(self, torques: Array, heading: float) -> Array: ...
 
-def load_scenario(path: Union[str, PathLike[str]]) -> Scenario: ...
+def load_scenario(
+    path: Union[str, PathLike[str]], overrides: Optional[Dict[str, Any]] = None
+) -> Scenario: ...
 def metrics_table(responses: List[Response], full: bool = False) -> str: ...
 def run(
     scenario: Union[Scenario, str, PathLike[str]],

@@ -20,7 +20,7 @@ def plot_response(response: Any, path: Optional[str] = None, window: Optional[fl
     rho = response.funnel
     torque = response.torque
     limit = response.torque_limit
-    from . import CONTROLLER_COLORS
+    from . import CONTROLLER_COLORS, WHEEL_COLORS
 
     # The controller's colour of the Rust figures; its own funnel dotted in
     # dark grey, apart from its error and from the prescribed funnel (dashed).
@@ -41,7 +41,7 @@ def plot_response(response: Any, path: Optional[str] = None, window: Optional[fl
         ax.legend(loc="lower right", fontsize=8)
     ax = axes[3]
     for w in range(4):
-        ax.plot(t, torque[:, w], lw=1, label="tau{}".format(w + 1))
+        ax.plot(t, torque[:, w], lw=1, color=WHEEL_COLORS[w], label="tau{}".format(w + 1))
     ax.axhline(limit, color="grey", ls="--", lw=1, label="limit")
     ax.axhline(-limit, color="grey", ls="--", lw=1)
     ax.set_ylim(-1.4 * limit, 1.4 * limit)

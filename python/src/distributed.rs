@@ -212,6 +212,7 @@ pub fn sweep_finish(py: Python<'_>, path: PathBuf, out: PathBuf) -> PyResult<()>
     let args = mecanum_cli::commands::sweep::Args {
         sweep: path,
         changes: Default::default(),
+        samples: None,
         out,
         shard: None,
         threads: Some(1),

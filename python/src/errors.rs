@@ -1,7 +1,7 @@
 //! The package's exceptions, and the conversion of the simulator's errors.
 
 use pyo3::create_exception;
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 
 create_exception!(
@@ -16,6 +16,24 @@ create_exception!(
     PyRuntimeError,
     "A run that stopped (funnel left, divergence): `.reason` says why, `.response` holds the run up to then."
 );
+
+create_exception!(
+    mecanum,
+    SteadyStateWarning,
+    PyUserWarning,
+    "A run whose steady-state window opened before it settled: its steady-state figures (`ss_rmse` and the others) measure the transient. Lengthen `simulation.t_end`, or set `simulation.steady_state_from` past the settle time."
+);
+
+/// Warns (as `SteadyStateWarning`) when `response`'s steady-state window
+/// opened before the run settled; the warning is the CLI's.
+pub fn warn_of_steady_state(py: Python<'_>, metrics: &mecanum_sim::Metrics) -> PyResult<()> {
+    if let Some(warning) = metrics.overall.steady_state_warning() {
+        let message = std::ffi::CString::new(warning).unwrap_or_default();
+        let category = py.get_type::<SteadyStateWarning>();
+        PyErr::warn(py, category.as_any(), &message, 1)?;
+    }
+    Ok(())
+}
 
 /// A scenario error with the CLI's message.
 pub fn scenario_error(e: &mecanum_sim::ScenarioError) -> PyErr {

@@ -26,6 +26,10 @@ fn _mecanum(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("ScenarioError", py.get_type::<errors::ScenarioError>())?;
     m.add("RunFailed", py.get_type::<errors::RunFailed>())?;
+    m.add(
+        "SteadyStateWarning",
+        py.get_type::<errors::SteadyStateWarning>(),
+    )?;
     m.add_class::<scenario::Scenario>()?;
     m.add_class::<response::Response>()?;
     m.add_class::<controller::Controller>()?;
@@ -40,6 +44,13 @@ fn _mecanum(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tune::tune_chunk, m)?)?;
     m.add_function(wrap_pyfunction!(response::metrics_table, m)?)?;
     m.add("CONTROLLERS", mecanum_sim::ControllerId::NAMES.to_vec())?;
+    // The wheels' colours (tau1..tau4) of the Rust figures: none is a controller's.
+    m.add(
+        "WHEEL_COLORS",
+        (0..4)
+            .map(mecanum_plot::figures::wheel_hex)
+            .collect::<Vec<_>>(),
+    )?;
     // Each controller's colour in the Rust figures, for matplotlib.
     let colors = pyo3::types::PyDict::new(m.py());
     for id in mecanum_sim::ControllerId::ALL {

@@ -67,7 +67,7 @@ pub fn scenario_of(scenario: &Bound<'_, PyAny>) -> PyResult<Scenario> {
         return Ok(s.get().clone());
     }
     match scenario.extract::<std::path::PathBuf>() {
-        Ok(path) => load_scenario(path),
+        Ok(path) => load_scenario(path, None),
         Err(_) => Err(ScenarioError::new_err(format!(
             "give a mecanum.Scenario or the path of a scenario file, got {}",
             scenario.get_type().name()?
@@ -128,6 +128,13 @@ fn run_failed(py: Python<'_>, failure: RunFailure, limit: f64) -> PyErr {
 /// command `taubar` (m/s^2, rad/s^2) or 4 wheel torques (N m). A callable is
 /// run in sampled-data mode: at the scenario's `[sampling]` rate, or once
 /// per step `dt`.
+///
+/// Returns a `Response`: the run's time series as numpy arrays (`t`,
+/// `pose`, `error`, `torque`, `funnel`, ...), its `metrics` as the CLI's
+/// `metrics.json` entry, and `plot()`. A run that stops early (funnel left,
+/// divergence) raises `RunFailed`, whose `.response` holds the run up to
+/// then. A run whose steady-state window opened before it settled warns
+/// with `SteadyStateWarning`: its `ss_rmse` measures the transient.
 ///
 /// A run of more than 1e8 steps is refused (as the CLI refuses it) unless
 /// `allow_long=True`, and one whose trace rows take more than 2 GB of
@@ -244,10 +251,13 @@ fn response_of(
     limit: f64,
 ) -> PyResult<Response> {
     match outcome {
-        Ok(inner) => Ok(Response {
-            inner,
-            torque_limit: limit,
-        }),
+        Ok(inner) => {
+            crate::errors::warn_of_steady_state(py, &inner.metrics)?;
+            Ok(Response {
+                inner,
+                torque_limit: limit,
+            })
+        }
         Err(f) => Err(run_failed(py, *f, limit)),
     }
 }

@@ -92,16 +92,7 @@ impl Scenario {
     /// The scenario with values replaced by key path, as a sweep file's
     /// `[overrides]`: `{"robot.mass": 9.0, "simulation.dt": 1e-3}`.
     fn with_overrides(&self, overrides: &Bound<'_, PyDict>) -> PyResult<Self> {
-        let mut pairs = Vec::new();
-        for (k, v) in overrides.iter() {
-            let key = k.extract::<String>().map_err(|_| {
-                ScenarioError::new_err("an override's key must be a string, like \"sensor.seed\"")
-            })?;
-            let value = to_toml(&v).map_err(|e| {
-                ScenarioError::new_err(format!("override {key:?}: {}", e.value(k.py())))
-            })?;
-            pairs.push((key, value));
-        }
+        let pairs = override_pairs(overrides)?;
         self.inner
             .with_overrides(pairs.iter().map(|(k, v)| (k.as_str(), v.clone())))
             .map(|inner| Scenario { inner })
@@ -166,10 +157,33 @@ impl Scenario {
 }
 
 /// Reads and validates a scenario file (TOML); errors name the file, line,
-/// column and key.
+/// column and key. `overrides` (key path to value, as
+/// `Scenario.with_overrides` takes) are applied to the file's values before
+/// they are checked, so `{"simulation.t_end": 40.0}` reads a file whose own
+/// path ends at 40 s.
 #[pyfunction]
-pub fn load_scenario(path: PathBuf) -> PyResult<Scenario> {
-    mecanum_sim::Scenario::load(&path)
+#[pyo3(signature = (path, overrides = None))]
+pub fn load_scenario(path: PathBuf, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Scenario> {
+    let pairs = match overrides {
+        Some(overrides) => override_pairs(overrides)?,
+        None => Vec::new(),
+    };
+    mecanum_sim::Scenario::load_with_overrides(&path, &pairs, "overrides")
         .map(|inner| Scenario { inner })
         .map_err(|e| scenario_error(&e))
+}
+
+/// A dict of overrides as `(key path, TOML value)` pairs.
+fn override_pairs(overrides: &Bound<'_, PyDict>) -> PyResult<Vec<(String, toml::Value)>> {
+    let mut pairs = Vec::new();
+    for (k, v) in overrides.iter() {
+        let key = k.extract::<String>().map_err(|_| {
+            ScenarioError::new_err("an override's key must be a string, like \"sensor.seed\"")
+        })?;
+        let value = to_toml(&v).map_err(|e| {
+            ScenarioError::new_err(format!("override {key:?}: {}", e.value(k.py())))
+        })?;
+        pairs.push((key, value));
+    }
+    Ok(pairs)
 }

@@ -214,3 +214,48 @@ def test_each_controller_has_the_colour_of_the_rust_figures():
     assert set(mecanum.CONTROLLER_COLORS) == set(mecanum.CONTROLLERS)
     assert mecanum.CONTROLLER_COLORS["fxafc-g"] == "#d62728"
     assert len(set(mecanum.CONTROLLER_COLORS.values())) == len(mecanum.CONTROLLERS)
+
+
+def test_a_file_is_read_with_its_overrides_applied_before_it_is_checked(tmp_path):
+    """Issue 35, item 1: a path of one's own shorter than the parent's horizon."""
+    import tomllib
+
+    wp = tmp_path / "wp.toml"
+    wp.write_text(
+        f'extends = "{(SCENARIOS / "paper-nominal.toml").as_posix()}"\n'
+        "[reference.waypoints]\nt = [0.0, 10.0, 20.0, 30.0, 40.0]\nx = [0.0, 1.0, 2.0, 1.0, 0.0]\n"
+        "y = [0.0, 0.5, 1.0, 0.5, 0.0]\ntheta = [0.0, 0.2, 0.4, 0.2, 0.0]\n"
+    )
+    with pytest.raises(mecanum.ScenarioError, match="--t-end 40"):
+        mecanum.load_scenario(wp)
+    sc = mecanum.load_scenario(wp, overrides={"simulation.t_end": 40.0})
+    simulation = tomllib.loads(sc.to_toml())["simulation"]
+    assert simulation["t_end"] == 40.0 and simulation["detail_window"] == [24.0, 24.8]
+
+
+def test_a_steady_state_window_in_the_transient_warns():
+    """Issue 35, item 2: a 20 s run's steady state opens at 4 s, before the settle."""
+    import warnings
+
+    short = mecanum.load_scenario(
+        SCENARIOS / "paper-nominal.toml", overrides={"simulation.dt": 1e-3, "simulation.t_end": 20.0}
+    )
+    with pytest.warns(mecanum.SteadyStateWarning, match="opens at 4.00 s, before the run settled"):
+        r = mecanum.run(short, controller="stsmc")
+    assert r.metrics["overall"]["steady_state_in_transient"] is True
+    long = mecanum.load_scenario(
+        SCENARIOS / "paper-nominal.toml", overrides={"simulation.dt": 1e-3, "simulation.t_end": 30.0}
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", mecanum.SteadyStateWarning)
+        r = mecanum.run(long, controller="stsmc")
+    assert r.metrics["overall"]["steady_state_in_transient"] is False
+
+
+def test_the_package_lists_its_own_names_and_the_wheels_have_their_own_colours():
+    """Issue 35, items 6 and 11."""
+    for name in ["Any", "Dict", "List", "Optional", "annotations"]:
+        assert name not in dir(mecanum), name
+    assert len(mecanum.WHEEL_COLORS) == 4 and len(set(mecanum.WHEEL_COLORS)) == 4
+    assert not set(mecanum.WHEEL_COLORS) & set(mecanum.CONTROLLER_COLORS.values())
+    assert "Response" in (mecanum.run.__doc__ or "")

@@ -5,7 +5,7 @@
 
 import init, { Simulator } from "./pkg/mecanum_wasm.js";
 import { parseTrace, controllerOfFile } from "./trace.js";
-import { drawFrame, viewMap, worldBox } from "./robot.js";
+import { drawFrame, viewMap, worldBox, WHEEL_COLORS } from "./robot.js";
 import { makePlots } from "./plots.js";
 import { slidersFor } from "./sliders.js";
 
@@ -52,6 +52,7 @@ async function start() {
   const loadStart = performance.now();
   const project = await (await fetch("./project.json")).json();
   state.colors = project.colors;
+  if (Array.isArray(project.wheel_colors)) WHEEL_COLORS.splice(0, WHEEL_COLORS.length, ...project.wheel_colors);
   await Promise.all(
     project.files.map(async (path) => state.files.set(path, await (await fetch(`./${path}`)).text())),
   );
@@ -72,6 +73,8 @@ async function start() {
   window.mecanum.ready = true;
   window.mecanum.readyMs = performance.now() - loadStart;
   window.mecanum.sinceNavigationMs = performance.now();
+  // Something to see at once: the default scenario's short run.
+  if (!state.running && !state.runs.length) run();
 }
 
 function startWorker() {
@@ -84,11 +87,30 @@ function startWorker() {
   state.worker.postMessage({ type: "init", files: [...state.files] });
 }
 
+/** The horizon and step the page runs by default: short and fast. */
+const PAGE_T_END = 30;
+const PAGE_DT = 1e-3;
+
 function openScenario(path) {
   state.file = path;
   state.changes.clear();
   $("editor").value = state.files.get(path);
-  describe(true);
+  // The boxes show what will run: the file's horizon and step, or the
+  // page's 30 s at 1 ms when the file's are longer or finer.
+  $("t-end").value = "";
+  $("dt").value = "";
+  if (describe(true)) {
+    const sim = state.base.scenario.simulation;
+    $("t-end").value = String(Math.min(sim.t_end, PAGE_T_END));
+    $("dt").value = String(sim.dt < PAGE_DT && isMultiple(PAGE_DT, sim.dt) ? PAGE_DT : sim.dt);
+    describe(false);
+  }
+}
+
+/** True if `a` is a whole multiple of `b` (within rounding). */
+function isMultiple(a, b) {
+  const n = Math.round(a / b);
+  return n >= 1 && Math.abs(a - n * b) <= 1e-9 * a;
 }
 
 /** Checks the editor's text with the changes; rebuilds the controls when `rebuild`. */
@@ -153,7 +175,12 @@ function buildSliders() {
     const row = document.createElement("div");
     row.className = "slider";
     const name = document.createElement("code");
-    name.textContent = def.key;
+    // Broken only after a dot: each part of the key path stays whole.
+    def.key.split(".").forEach((part, i, parts) => {
+      const span = document.createElement("span");
+      span.textContent = i < parts.length - 1 ? `${part}.` : part;
+      name.append(span, document.createElement("wbr"));
+    });
     name.title = def.help;
     const range = document.createElement("input");
     range.type = "range";
@@ -310,14 +337,40 @@ function show(runs) {
   plotTime = null;
 }
 
+/** The figures a reader looks at first, in this order, with their names. */
+const HEADLINE = [
+  ["overall.ss_rmse", "ss_rmse: steady-state RMS error (m, rad)"],
+  ["overall.rmse", "rmse: RMS error over the run (m, rad)"],
+  ["overall.settle_time", "settle time (s)"],
+  ["overall.prescribed_funnel_kept", "inside the paper's funnel"],
+  ["torque.max_abs_tau_cmd", "max |tau_cmd|, before saturation (N m)"],
+  ["torque.sat_fraction", "share of steps saturated"],
+  ["torque.chattering_tv_rate", "TV rate, steady state (N m/s)"],
+  ["torque.energy", "energy (N^2 m^2 s)"],
+];
+
 function metricsTable(runs) {
   const flat = runs.map((r) => flatten(r.metrics));
   const keys = Object.keys(flat[0] ?? {});
   const head = `<tr><th>metric</th>${runs.map((r) => `<th style="color:${r.color}">${r.controller}</th>`).join("")}</tr>`;
-  const rows = keys
-    .map((k) => `<tr><td>${k}</td>${flat.map((f) => `<td title="${f[k]}">${format(f[k])}</td>`).join("")}</tr>`)
-    .join("");
-  $("metrics").innerHTML = `<table class="metrics">${head}${rows}</table>`;
+  const row = (k, label) =>
+    `<tr><td title="${k}">${label}</td>${flat.map((f) => `<td title="${f[k]}">${f[k] == null ? "-" : format(f[k])}</td>`).join("")}</tr>`;
+  const headline = HEADLINE.filter(([k]) => keys.includes(k)).map(([k, label]) => row(k, label));
+  // The rest: overall and torque figures, then the axes x, y, theta; labels
+  // and metadata and the rows no run has a value for left out.
+  const shown = new Set(HEADLINE.map(([k]) => k));
+  const group = (k) => (k.startsWith("overall.") ? 0 : k.startsWith("torque.") ? 1 : k.startsWith("axes.x.") ? 2 : k.startsWith("axes.y.") ? 3 : k.startsWith("axes.theta.") ? 4 : 5);
+  const rest = keys
+    .filter((k) => !shown.has(k) && group(k) < 5 && flat.some((f) => f[k] != null))
+    .sort((a, b) => group(a) - group(b))
+    .map((k) => row(k, k));
+  const transient = runs.filter((r) => r.metrics.overall?.steady_state_in_transient);
+  const note = transient.length
+    ? `<p class="hint">${transient.map((r) => r.controller).join(", ")}: the steady-state window opened at ${transient[0].metrics.overall.steady_state_from} s, before the run settled, so ss_rmse and the other steady-state figures measure the transient. Lengthen t_end.</p>`
+    : "";
+  $("metrics").innerHTML =
+    `<table class="metrics">${head}${headline.join("")}</table>${note}` +
+    `<details><summary>every figure (${rest.length} more)</summary><table class="metrics">${head}${rest.join("")}</table></details>`;
 }
 
 function flatten(obj, prefix = "", out = {}) {

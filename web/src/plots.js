@@ -1,5 +1,6 @@
 // The time series under the animation (uPlot): |e| per axis with the funnel,
-// each run's wheel torques with the limit, the velocities. Every plot shares
+// each run's wheel torques with the limit (in the wheels' own colours), the
+// velocities per axis. Every plot shares
 // the cursor and shows the animation's time as a red line; a click on a
 // plot moves the animation there.
 
@@ -79,18 +80,13 @@ export function makePlots(area, runs, { logScale, torqueLimit, onPick, getTime }
     series.push({ label: "limit", stroke: "#787878", dash: [4, 3] }, { label: "-limit", stroke: "#787878", dash: [4, 3] });
     add(`${r.label}: applied wheel torques, N m`, series, data, { range: [-1.1 * torqueLimit, 1.1 * torqueLimit] });
   }
-  // Velocities.
-  {
-    const sets = [];
-    const series = [];
-    for (const r of runs) {
-      for (const [name, dash] of [["xdot", []], ["ydot", [6, 3]], ["thetadot", [2, 2]]]) {
-        if (!r.trace.data[name]) continue;
-        sets.push([r.trace.data.t, r.trace.data[name]]);
-        series.push({ label: `${r.label} ${name}`, stroke: r.color, dash, width: 1.2 });
-      }
-    }
-    if (sets.length) add("velocities: xdot (m/s, solid), ydot (m/s, dashed), thetadot (rad/s, dotted)", series, uPlot.join(sets));
+  // Velocities, one plot per axis as for the errors: one line per run.
+  for (const [name, unit] of [["xdot", "m/s"], ["ydot", "m/s"], ["thetadot", "rad/s"]]) {
+    const withIt = runs.filter((r) => r.trace.data[name]);
+    if (!withIt.length) continue;
+    const sets = withIt.map((r) => [r.trace.data.t, r.trace.data[name]]);
+    const series = withIt.map((r) => ({ label: r.label, stroke: r.color, width: 1.2 }));
+    add(`${name}, ${unit}`, series, uPlot.join(sets));
   }
   area._plots = plots;
   return {

@@ -7,8 +7,12 @@
 
 import { rowAt } from "./trace.js";
 
-/** The wheels' colours in every figure of the project (tau1..tau4). */
-export const WHEEL_COLORS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728"];
+/**
+ * The wheels' colours in every figure of the project (tau1..tau4): a palette
+ * no controller uses. The page replaces these with project.json's, which
+ * come from the figures (mecanum-plot's `wheel_hex`).
+ */
+export const WHEEL_COLORS = ["#17becf", "#bcbd22", "#e377c2", "#393b79"];
 
 /**
  * Wheel i (1..4) of the kinematics J+ (docs/model.md §2): its corner of the

@@ -90,6 +90,14 @@ try {
   console.log(`target: interactive ${readyMs.toFixed(0)} ms after navigation (<= 1000 ms); wasm module ${(wasmBytes / 1e6).toFixed(2)} MB (<= 3 MB)`);
   check(wasmBytes <= 3e6, "the wasm module is at most 3 MB");
 
+  // At once, with no click: the boxes show what runs, and the default run
+  // finishes with the headline figures first.
+  const boxes = [await page.inputValue("#t-end"), await page.inputValue("#dt")];
+  check(boxes[0] === "30" && boxes[1] === "0.001", `the t_end and dt boxes show what runs (${boxes.join(", ")})`);
+  await page.waitForFunction(() => window.mecanum.runs >= 1 && window.mecanum.runFinished === true, null, { timeout: 60000 });
+  const firstMetric = await page.$eval("#metrics table tr:nth-child(2) td", (td) => td.textContent);
+  check(firstMetric.startsWith("ss_rmse"), `the page shows a run at once, its headline figures first (first row: ${firstMetric})`);
+
   // Scenario A at dt = 1e-3 for 30 s with FXAFC-G and STSMC (the page's default choice).
   await page.fill("#t-end", "30");
   await page.dispatchEvent("#t-end", "change");

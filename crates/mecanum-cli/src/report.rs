@@ -25,6 +25,35 @@ fn opt(t: Option<f64>) -> String {
         .unwrap_or_else(|| "never".into())
 }
 
+/// The tables' footnote for the steady-state figures marked `*`
+/// (a window that opened before the run settled), or nothing when no run
+/// of `shown` (the records whose steady-state figures the table shows) has one.
+fn steady_state_footnote<'a>(shown: impl IntoIterator<Item = &'a RunRecord>) -> String {
+    if shown
+        .into_iter()
+        .any(|r| r.metrics.overall.steady_state_in_transient)
+    {
+        "\n(*) measured in the transient: the steady-state window opened before the run settled. Lengthen `simulation.t_end`, or set `simulation.steady_state_from` past the settle time.\n".into()
+    } else {
+        String::new()
+    }
+}
+
+/// One warning line per run whose steady-state window opened before it
+/// settled ([`mecanum_sim::metrics::OverallMetrics::steady_state_warning`]),
+/// for the commands to print on stderr.
+pub fn steady_state_warnings(runs: &[RunRecord]) -> Vec<String> {
+    runs.iter()
+        .filter(|r| r.stopped_at.is_none())
+        .filter_map(|r| {
+            r.metrics
+                .overall
+                .steady_state_warning()
+                .map(|w| format!("{} with {}: {w}", r.scenario, r.controller))
+        })
+        .collect()
+}
+
 /// The metrics of every run as a Markdown table: the metric columns of
 /// `detail` and the wall time.
 pub fn metrics_markdown(runs: &[RunRecord], detail: Detail) -> String {
@@ -38,7 +67,7 @@ pub fn metrics_markdown(runs: &[RunRecord], detail: Detail) -> String {
         cells.push(format!("{:.2}", r.metrics.wall_time_s));
         table.row(cells);
     }
-    table.markdown()
+    table.markdown() + &steady_state_footnote(runs)
 }
 
 /// `metrics.md`: the headline table, then every figure.
@@ -151,7 +180,11 @@ pub fn ablation_markdown(rows: &[AblationRow], detail: Detail) -> String {
         cells.push(outcome(&r.record, r.failure.as_deref()));
         table.row(cells);
     }
-    table.markdown()
+    let shown = rows
+        .iter()
+        .filter(|r| r.failure.is_none())
+        .map(|r| &r.record);
+    table.markdown() + &steady_state_footnote(shown)
 }
 
 /// One row of `mecanum compare`'s table: a run's record and why it stopped, if it did.
@@ -208,7 +241,11 @@ pub fn compare_markdown(rows: &[CompareRow], detail: Detail) -> String {
         cells.extend(metric_cells(&columns, &r.score(), row.failure.is_some()));
         table.row(cells);
     }
-    table.markdown()
+    let shown = rows
+        .iter()
+        .filter(|r| r.failure.is_none())
+        .map(|r| &r.record);
+    table.markdown() + &steady_state_footnote(shown)
 }
 
 #[cfg(test)]
@@ -265,6 +302,28 @@ mod tests {
         }
         // A stopped run's steady-state figures are not shown; its reason is escaped.
         assert!(tables[2].contains("stopped \\| early"), "{}", tables[2]);
+    }
+
+    #[test]
+    fn a_steady_state_measured_in_the_transient_is_marked_with_a_footnote_and_a_warning() {
+        assert!(!metrics_markdown(&[record()], Detail::Headline).contains("(*)"));
+        assert!(steady_state_warnings(&[record()]).is_empty());
+        let mut transient = record();
+        transient.metrics.overall.steady_state_in_transient = true;
+        transient.metrics.overall.steady_state_from = 4.0;
+        transient.metrics.overall.settle_time = Some(6.2);
+        let table = metrics_markdown(&[transient.clone()], Detail::Headline);
+        assert!(
+            table.contains("0.000e0*") || table.contains("*|") || table.contains("* |"),
+            "{table}"
+        );
+        assert!(table.contains("(*) measured in the transient"), "{table}");
+        let warnings = steady_state_warnings(&[transient]);
+        assert_eq!(warnings.len(), 1);
+        assert!(
+            warnings[0].starts_with("s with fxafc-g: the steady-state window opens at 4.00 s, before the run settled at 6.20 s,"),
+            "{warnings:?}"
+        );
     }
 
     /// Case 18 of the third reliability round: an ablation row of FXAFC-GS

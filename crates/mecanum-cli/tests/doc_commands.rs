@@ -2,13 +2,18 @@
 //! written: each line of their `sh` blocks that calls `mecanum` (or
 //! `cargo run --release --`, the same program) is run by bash, with this
 //! build's binary as `mecanum`, from a scratch directory that holds a copy
-//! of `scenarios/`, in the order the documents give them. A command must
+//! of `scenarios/` (and of the C example's folder), in the order the documents give them. A command must
 //! exit 0, or the code its comment states (`# exits 1: ...`).
 //!
 //! Lines of other programs (`cargo install`, `pip install`, `bash
 //! scripts/test`) are not run here: CI runs the test command and the
 //! installs itself. `docs/results.md` shows the long runs its tables come
-//! from; the README's reproduction among them is run by `readme.rs`.
+//! from.
+//!
+//! The README's result tables are the program's output: the README's own
+//! `reproduce` (at its defaults, into `results/`) is one of the commands
+//! run, and its `claims.md` and `metrics.md` tables must appear in the
+//! README as they are (apart from the wall-time column).
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -80,6 +85,11 @@ fn every_command_of_the_readme_and_the_guide_runs_as_written() {
     let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
     let dir = common::temp_dir("doc-commands");
     copy_tree(&root.join("scenarios"), &dir.join("scenarios"));
+    // docs/robot.md runs the C example's scenario.
+    copy_tree(
+        &root.join("crates/mecanum-ffi/examples/c"),
+        &dir.join("crates/mecanum-ffi/examples/c"),
+    );
     let bin = dir.join("bin");
     std::fs::create_dir_all(&bin).unwrap();
     std::os::unix::fs::symlink(env!("CARGO_BIN_EXE_mecanum"), bin.join("mecanum")).unwrap();
@@ -103,29 +113,172 @@ fn every_command_of_the_readme_and_the_guide_runs_as_written() {
     // means the blocks were not read.
     assert!(documented.len() >= 15, "{documented:#?}");
 
-    let mut failures = Vec::new();
-    for c in &documented {
+    // Commands that share a directory (one writes it, a later one reads or
+    // writes it) run in order, in one chain; the chains run side by side.
+    let run = |c: &Documented| -> Option<String> {
+        let started = std::time::Instant::now();
         let o = Command::new("bash")
             .args(["-c", &c.line])
             .current_dir(&dir)
             .env("PATH", &path)
             .output()
             .unwrap();
-        if o.status.code() != Some(c.exit_code) {
+        // Each command's time, for `--nocapture` (where the test's time goes).
+        eprintln!(
+            "{:6.1} s  {}  {}",
+            started.elapsed().as_secs_f64(),
+            c.at,
+            c.line
+        );
+        (o.status.code() != Some(c.exit_code)).then(|| {
             let stderr = String::from_utf8_lossy(&o.stderr);
             let tail: Vec<&str> = stderr.lines().rev().take(6).collect();
-            failures.push(format!(
+            format!(
                 "{} `{}`: exit {:?}, expected {}\n{}",
                 c.at,
                 c.line,
                 o.status.code(),
                 c.exit_code,
                 tail.into_iter().rev().collect::<Vec<_>>().join("\n")
-            ));
+            )
+        })
+    };
+    let chains = chains(&documented);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let lanes = std::thread::available_parallelism().map_or(2, |n| n.get().clamp(2, 4));
+    let mut failures: Vec<(usize, String)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..lanes)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut failed = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                        let Some(chain) = chains.get(k) else { break };
+                        for &i in chain {
+                            if let Some(f) = run(&documented[i]) {
+                                failed.push((i, f));
+                            }
+                        }
+                    }
+                    failed
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().unwrap())
+            .collect()
+    });
+    failures.sort();
+    let failures: Vec<String> = failures.into_iter().map(|(_, f)| f).collect();
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+    the_readme_tables_are_what_reproduce_wrote(&root, &dir.join("results"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The first path component of a command's `--out`: the directory (or
+/// file) it writes.
+fn written(line: &str) -> Option<&str> {
+    let mut words = line.split_whitespace();
+    words.find(|w| *w == "--out")?;
+    words.next()?.split('/').next()
+}
+
+/// The commands grouped into chains, each in document order: a command that
+/// names (as an argument's first path component) what an earlier one wrote
+/// joins that one's chain, so it runs after it; two chains it joins become
+/// one. Chains are in the order of their first command.
+fn chains(commands: &[Documented]) -> Vec<Vec<usize>> {
+    let mut chain_of: Vec<usize> = (0..commands.len()).collect();
+    fn root(chain_of: &mut [usize], mut i: usize) -> usize {
+        while chain_of[i] != i {
+            i = chain_of[i];
+        }
+        i
+    }
+    for (i, c) in commands.iter().enumerate() {
+        for (j, earlier) in commands[..i].iter().enumerate() {
+            let Some(out) = written(&earlier.line) else {
+                continue;
+            };
+            let names_it = c
+                .line
+                .split_whitespace()
+                .any(|w| w.split('/').next() == Some(out));
+            if names_it {
+                let (a, b) = (root(&mut chain_of, j), root(&mut chain_of, i));
+                chain_of[a.max(b)] = a.min(b);
+            }
         }
     }
-    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
-    let _ = std::fs::remove_dir_all(&dir);
+    let mut chains: Vec<Vec<usize>> = Vec::new();
+    let mut index_of_root = std::collections::BTreeMap::new();
+    for i in 0..commands.len() {
+        let r = root(&mut chain_of, i);
+        let k = *index_of_root.entry(r).or_insert_with(|| {
+            chains.push(Vec::new());
+            chains.len() - 1
+        });
+        chains[k].push(i);
+    }
+    chains
+}
+
+/// The table rows of a Markdown text that start with `header`, with the
+/// last cell (wall time) dropped when `drop_last` is set.
+fn table(text: &str, header: &str, drop_last: bool) -> Vec<String> {
+    let lines: Vec<&str> = text.lines().collect();
+    let start = lines
+        .iter()
+        .position(|l| l.starts_with(header))
+        .unwrap_or_else(|| panic!("no table starting with {header:?}"));
+    lines[start..]
+        .iter()
+        .take_while(|l| l.starts_with('|'))
+        .map(|l| {
+            if drop_last {
+                l.rsplitn(3, '|').nth(2).unwrap_or(l).to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect()
+}
+
+/// The README's claims and metrics tables against `results`, the output of
+/// the README's `reproduce` at its defaults.
+fn the_readme_tables_are_what_reproduce_wrote(root: &Path, results: &Path) {
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let read = |name: &str| {
+        std::fs::read_to_string(results.join(name)).unwrap_or_else(|e| {
+            panic!(
+                "the README's `reproduce` wrote no {name} in {}: {e}",
+                results.display()
+            )
+        })
+    };
+    let (claims, metrics) = (read("claims.md"), read("metrics.md"));
+    assert_eq!(
+        table(&readme, "| # | claim |", false),
+        table(&claims, "| # | claim |", false),
+        "README's claims table differs from `reproduce`'s claims.md: update it from a fresh run"
+    );
+    assert_eq!(
+        table(&readme, "| scenario | controller | rmse (m, rad) |", true),
+        table(&metrics, "| scenario | controller | rmse (m, rad) |", true),
+        "README's metrics table differs from `reproduce`'s metrics.md: update it from a fresh run"
+    );
+}
+
+#[test]
+fn commands_that_share_a_directory_run_in_one_chain_in_order() {
+    let text = "```sh\nmecanum compare a.toml --out anim/\nmecanum run b.toml --out quick/\nmecanum animate anim/x.csv --out anim/x.gif\nmecanum sweep s.toml --out shards/1\nmecanum sweep s.toml --out shards/2\nmecanum sweep-merge shards/1 shards/2 --out merged/\nmecanum show b.toml\n```\n";
+    let found = commands(text, "t.md");
+    assert_eq!(written(&found[2].line), Some("anim"));
+    assert_eq!(
+        chains(&found),
+        [vec![0, 2], vec![1], vec![3, 4, 5], vec![6]]
+    );
 }
 
 #[test]

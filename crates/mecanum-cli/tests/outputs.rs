@@ -131,7 +131,7 @@ fn wait_for(moment: Moment, dir: &Path, child: &mut std::process::Child) {
 
 #[test]
 fn interrupted_reproduce_leaves_complete_files_or_none() {
-    // Interrupt a 100 s run at dt = 5e-4 (about 2 s of work) while it
+    // Interrupt a 50 s run at dt = 5e-4 (about 2 s of work) while it
     // computes, and at several moments while it writes its figures, where a
     // temporary file is most likely to be caught.
     use Moment::*;
@@ -147,7 +147,7 @@ fn interrupted_reproduce_leaves_complete_files_or_none() {
     let mut interrupted = 0;
     for (i, moment) in moments.into_iter().enumerate() {
         let dir = common::temp_dir(&format!("sigint-{i}"));
-        let mut child = reproduce(&dir, "2", &["--dt", "5e-4"])
+        let mut child = reproduce(&dir, "2", &["--dt", "5e-4", "--t-end", "50"])
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::null())
             .spawn()

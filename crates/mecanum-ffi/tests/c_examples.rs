@@ -27,13 +27,24 @@ fn profile_dir() -> PathBuf {
         .to_path_buf()
 }
 
-/// The static library of this source tree, built once per test run with
-/// the test's profile into its own target directory (`cargo test` builds
-/// the crate as an rlib only, and the workspace's target directory is
-/// cargo's while the tests run).
+/// The static library of this source tree: the one `MECANUM_FFI_STATICLIB`
+/// names (the test command builds the workspace first, with this
+/// library, and names it), or else one built once per test run with the
+/// test's profile into its own target directory (`cargo test` builds the
+/// crate as an rlib only, and the workspace's target directory is cargo's
+/// while the tests run).
 fn static_library() -> &'static Path {
     static LIBRARY: OnceLock<PathBuf> = OnceLock::new();
     LIBRARY.get_or_init(|| {
+        if let Some(given) = std::env::var_os("MECANUM_FFI_STATICLIB") {
+            let given = PathBuf::from(given);
+            assert!(
+                given.is_file(),
+                "MECANUM_FFI_STATICLIB={} is not a file",
+                given.display()
+            );
+            return given;
+        }
         let profile = profile_dir();
         let release = profile.file_name().is_some_and(|n| n == "release");
         let target = profile.parent().expect("target/").join("ffi-examples");

@@ -17,14 +17,27 @@ use crate::panel::{Heading, Panel, PlotError, Series, render};
 const REFERENCE: RGBColor = RGBColor(0, 0, 0);
 pub(crate) const FUNNEL: RGBColor = RGBColor(150, 150, 150);
 pub(crate) const WHEELS: [RGBColor; 4] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
+    RGBColor(23, 190, 207),
+    RGBColor(188, 189, 34),
+    RGBColor(227, 119, 194),
+    RGBColor(57, 59, 121),
 ];
 
 /// The names of [`WHEELS`], for captions.
-const WHEEL_COLOR_NAMES: [&str; 4] = ["blue", "orange", "green", "red"];
+const WHEEL_COLOR_NAMES: [&str; 4] = ["teal", "olive", "pink", "navy"];
+
+/// The colour of wheel `w` (0..4, `tau1`..`tau4`) in every figure, as
+/// `#rrggbb`: a palette of its own, which no controller's colour
+/// ([`controller_hex`]) shares, so a colour names a controller or a wheel,
+/// never both. The page and the Python package take theirs from here.
+///
+/// ```
+/// assert_eq!(mecanum_plot::figures::wheel_hex(0), "#17becf");
+/// ```
+pub fn wheel_hex(w: usize) -> String {
+    let RGBColor(r, g, b) = WHEELS[w % WHEELS.len()];
+    format!("#{r:02x}{g:02x}{b:02x}")
+}
 
 /// The caption of a wheel-torque figure: which colour is which wheel (the
 /// panels carry no legend, which would cover the torques), and the limit.
@@ -77,6 +90,7 @@ const CONTROLLER_COLORS: [RGBColor; 6] = [
 ];
 
 /// The colour of controller `id` in every figure (and the animation).
+/// None is a wheel's colour ([`wheel_hex`]).
 pub fn controller_color(id: ControllerId) -> RGBColor {
     CONTROLLER_COLORS[id.index() % CONTROLLER_COLORS.len()]
 }
@@ -803,11 +817,28 @@ fn fig_observers(disturbed: &[&SimulationResponse], steady_state_from: f64) -> F
         title: "Observer estimates dhat against qddot - F(theta) qdot - taubar_applied (disturbed)"
             .into(),
         caption: "FXAFC-G's and FXAFC's observer estimates what their fuzzy system leaves \
-                  unexplained (qddot - thetahat^T xi - taubar), so it sits off the black line \
+                  unexplained (qddot - thetahat·xi - taubar), so it sits off the black line \
                   by the fuzzy part; STSMC's estimates the black line itself"
             .into(),
         cols: disturbed.len().max(1),
         panels,
         size: (560, 300),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A colour names a controller or a wheel, never both (issue 35, item 6).
+    #[test]
+    fn no_wheel_shares_a_colour_with_a_controller() {
+        for wheel in WHEELS {
+            for controller in CONTROLLER_COLORS {
+                assert_ne!(wheel, controller);
+            }
+        }
+        let distinct: std::collections::BTreeSet<String> = (0..4).map(wheel_hex).collect();
+        assert_eq!(distinct.len(), 4);
     }
 }

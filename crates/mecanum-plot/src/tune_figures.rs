@@ -45,16 +45,22 @@ pub fn tune_figure(
         .enumerate()
         .map(|(i, &b)| (i as f64, evaluations[b].score.objective))
         .collect();
+    let feasible = dots(true);
+    let none_feasible = feasible.is_empty();
+    // The line first and thin, the dots over it: a candidate on the best
+    // value so far stays visible.
     let mut objective = vec![
+        Series::line("best so far", RGBColor(0, 0, 0), 1, best_so_far),
         Series::dots(
-            "infeasible candidates",
+            "infeasible candidates (a sample failed)",
             RGBColor(150, 150, 150),
             dots(false),
         ),
-        Series::dots("feasible candidates", RGBColor(44, 160, 44), dots(true)),
-        Series::line("best so far", RGBColor(0, 0, 0), 2, best_so_far),
+        Series::dots("feasible candidates", RGBColor(44, 160, 44), feasible),
     ];
     objective.retain(|s| !s.points.is_empty());
+    // Both panels on one x axis, with room on the right for the legends.
+    let x_range = Some((0.0, 1.45 * evaluations.len().max(2) as f64));
     // The keys without the tuned controller's table, which all share.
     let table = format!("controllers.{}.", tuning.controller);
     let parameters = tuning
@@ -85,6 +91,7 @@ pub fn tune_figure(
                     y_label: "objective, log scale".into(),
                     series: objective,
                     y_log: true,
+                    x_range,
                     ..Panel::default()
                 },
                 Panel {
@@ -96,17 +103,21 @@ pub fn tune_figure(
                     y_label: "share of the parameter's range".into(),
                     series: parameters,
                     y_range: Some((-0.02, 1.02)),
-                    // Room on the right for the legend, off the lines.
-                    x_range: Some((0.0, 1.45 * evaluations.len().max(2) as f64)),
+                    x_range,
                     ..Panel::default()
                 },
             ],
             cols: 1,
             caption: format!(
-                "{} candidates on samples 0..{} of {}; the objective adds a penalty per failed sample",
+                "{} candidates on samples 0..{} of {}; the objective adds a penalty per failed sample{}",
                 evaluations.len(),
                 tuning.samples,
-                tuning.sweep.file.display()
+                tuning.sweep.file.display(),
+                if none_feasible {
+                    "; no candidate was feasible: every one failed a sample"
+                } else {
+                    ""
+                }
             ),
             size: (900, 420),
         }],

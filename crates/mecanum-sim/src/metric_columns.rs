@@ -179,10 +179,14 @@ impl MetricColumn {
     }
 
     /// The value as a human-readable cell; `-` for a steady-state figure of
-    /// a run that stopped (`stopped`).
+    /// a run that stopped (`stopped`), and a steady-state figure marked `*`
+    /// when its window opened before the run settled
+    /// ([`crate::metrics::OverallMetrics::steady_state_in_transient`]).
     pub fn cell(&self, score: &RunScore, stopped: bool) -> String {
         if stopped && self.steady_state {
             "-".into()
+        } else if self.steady_state && score.metrics.overall.steady_state_in_transient {
+            format!("{}*", self.style.format((self.value)(score)))
         } else {
             self.style.format((self.value)(score))
         }
@@ -389,5 +393,18 @@ mod tests {
             MetricId::ChatteringTvRate.column().header_with_unit(),
             "TV rate (N m/s)"
         );
+        // A steady state measured in the transient is marked, and only the
+        // steady-state figures are.
+        let mut transient = metrics;
+        transient.overall.steady_state_in_transient = true;
+        let score = RunScore {
+            metrics: &transient,
+            ..score
+        };
+        assert_eq!(
+            MetricId::ChatteringTvRate.column().cell(&score, false),
+            "1.310*"
+        );
+        assert_eq!(MetricId::SatFraction.column().cell(&score, false), "6.18%");
     }
 }

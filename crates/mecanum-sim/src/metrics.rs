@@ -64,6 +64,35 @@ pub struct OverallMetrics {
     /// scoring (prescribed) funnel: false for a run that left it, and for
     /// one that finished only because its own funnel widened.
     pub prescribed_funnel_kept: bool,
+    /// The start of the steady-state window, s: the `steady_state_from`
+    /// the steady-state figures were measured from.
+    #[serde(default)]
+    pub steady_state_from: f64,
+    /// True if the steady-state window opened before the run settled
+    /// (`settle_time > steady_state_from`, or it never settled): the
+    /// steady-state figures then measure the transient, and tables mark
+    /// them ([`OverallMetrics::steady_state_warning`]).
+    #[serde(default)]
+    pub steady_state_in_transient: bool,
+}
+
+impl OverallMetrics {
+    /// Why the steady-state figures measure the transient, when they do
+    /// (`steady_state_in_transient`): a warning for the CLI, Python and
+    /// the tables' footnote. `None` for a run that settled first.
+    pub fn steady_state_warning(&self) -> Option<String> {
+        if !self.steady_state_in_transient {
+            return None;
+        }
+        let settled = match self.settle_time {
+            Some(t) => format!(", before the run settled at {t:.2} s,"),
+            None => ", and the run never settled,".into(),
+        };
+        Some(format!(
+            "the steady-state window opens at {:.2} s{settled} so the steady-state figures (ss_rmse and the others marked *) measure the transient; lengthen simulation.t_end or set simulation.steady_state_from past the settle time",
+            self.steady_state_from
+        ))
+    }
 }
 
 /// Torque metrics.
@@ -326,6 +355,9 @@ impl MetricsAccumulator {
                 ss_rmse: (self.ss_sum_sq.iter().sum::<f64>() / nss).sqrt(),
                 settle_time: overall_settle,
                 prescribed_funnel_kept: self.bound_margin.iter().all(|m| *m > 0.0),
+                steady_state_from: self.steady_state_from,
+                steady_state_in_transient: self.samples > 0
+                    && overall_settle.is_none_or(|settle| settle > self.steady_state_from),
             },
             torque: TorqueMetrics {
                 max_abs_tau: self.max_tau,
@@ -385,6 +417,28 @@ mod tests {
         assert_eq!(m.torque.ss_sat_fraction, 1.0);
         assert!((m.torque.energy - 10.0 * dt).abs() < 1e-12);
         assert_eq!(m.steps, 10);
+        // Settled at 2 s, steady state from 3 s: a real steady state.
+        assert_eq!(m.overall.steady_state_from, 3.0);
+        assert!(!m.overall.steady_state_in_transient);
+        assert_eq!(m.overall.steady_state_warning(), None);
+    }
+
+    #[test]
+    fn a_steady_state_window_that_opens_before_settling_is_flagged() {
+        // e = 1 until t = 2: the window from 1 s opens in the transient.
+        let mut acc = MetricsAccumulator::new(0.5, 1.0, 0.05, 12.0);
+        for k in 0..=10 {
+            let t = k as f64 * 0.5;
+            let e = if t < 2.0 { 1.0 } else { 0.01 };
+            acc.push_tracking(t, &[e, 0.0, 0.0], &[2.0; 3], &[0.0; 4], &[0.0; 4]);
+        }
+        let m = acc.finish(1.0);
+        assert!(m.overall.steady_state_in_transient);
+        let warning = m.overall.steady_state_warning().unwrap();
+        assert!(
+            warning.contains("opens at 1.00 s, before the run settled at 2.00 s, so"),
+            "{warning}"
+        );
     }
 
     #[test]
@@ -415,5 +469,13 @@ mod tests {
         }
         assert_eq!(acc.finish(1.0).axes[0].settle_time, None);
         assert_eq!(acc.finish(1.0).overall.settle_time, None);
+        assert!(acc.finish(1.0).overall.steady_state_in_transient);
+        assert!(
+            acc.finish(1.0)
+                .overall
+                .steady_state_warning()
+                .unwrap()
+                .contains("never settled")
+        );
     }
 }

@@ -89,20 +89,24 @@ pub fn load(
     text: &str,
     changes: &[Change],
 ) -> Result<Scenario, PageError> {
-    let scenario = with_files_in_memory(files, || Scenario::from_toml(text, file))
-        .map_err(PageError::of_scenario)?;
-    if changes.is_empty() {
-        return Ok(scenario);
-    }
     let mut overrides = Vec::with_capacity(changes.len());
     for (key, value) in changes {
         let value = parse_value(value.trim()).map_err(|e| {
             PageError::unlocated(ErrorKind::Change, key, format!("--set {key}={value}: {e}"))
         })?;
-        overrides.push((key.as_str(), value));
+        overrides.push((key.clone(), value));
     }
-    with_files_in_memory(files, || scenario.with_overrides(overrides)).map_err(|e| {
-        PageError::unlocated(ErrorKind::Change, &e.key, format!("{file} with --set: {e}"))
+    // The changes apply before any check, as the CLI's do; a value a
+    // change set is the change's error, not the text's.
+    with_files_in_memory(files, || {
+        Scenario::from_toml_with_overrides(text, file, &overrides, "--set")
+    })
+    .map_err(|e| {
+        if e.line == 0 && e.file == format!("{file} with --set") {
+            PageError::unlocated(ErrorKind::Change, &e.key.clone(), e.to_string())
+        } else {
+            PageError::of_scenario(e)
+        }
     })
 }
 

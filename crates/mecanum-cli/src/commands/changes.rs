@@ -1,8 +1,10 @@
 //! `--set KEY=VALUE`, `--t-end` and `--dt`: one way to change a run, the
 //! same on every command that runs a scenario (and the same as Python's
-//! `Scenario.with_overrides`): each is an override by key path, applied by
-//! [`mecanum_sim::Scenario::with_overrides`], so the windows that depend on
-//! the horizon follow it by one rule (`mecanum_sim::scenario::horizon`).
+//! `Scenario.with_overrides`): each is an override by key path, applied to
+//! the file's values before they are checked
+//! ([`mecanum_sim::Scenario::load_with_overrides`]), so the windows that
+//! depend on the horizon follow it by one rule
+//! (`mecanum_sim::scenario::horizon`).
 
 use std::path::Path;
 
@@ -72,21 +74,14 @@ impl ScenarioChanges {
         Ok(overrides)
     }
 
-    /// `scenario` (read from `path`) with the changes applied and validated.
-    pub fn apply(&self, path: &Path, scenario: Scenario) -> Result<Scenario, CliError> {
-        if self.is_empty() {
-            return Ok(scenario);
-        }
-        let overrides = self.overrides()?;
-        scenario
-            .with_overrides(overrides.iter().map(|(k, v)| (k.as_str(), v.clone())))
-            .map_err(|e| {
-                CliError::Input(format!("{} with --set/--t-end/--dt: {e}", path.display()))
-            })
-    }
-
-    /// Loads the scenario at `path` and applies the changes.
+    /// Loads the scenario at `path` with the changes applied to its values
+    /// before anything is checked, so `--t-end 40` runs a file whose own
+    /// path ends at 40 s.
     pub fn load(&self, path: &Path) -> Result<Scenario, CliError> {
-        self.apply(path, Scenario::load(path)?)
+        Ok(Scenario::load_with_overrides(
+            path,
+            &self.overrides()?,
+            "--set/--t-end/--dt",
+        )?)
     }
 }

@@ -16,7 +16,7 @@ use super::changes::ScenarioChanges;
 use super::run::controller_parser;
 use crate::error::CliError;
 use crate::outputs::{Existing, OutputPlan};
-use crate::report::{CompareRow, compare_markdown};
+use crate::report::{CompareRow, compare_markdown, steady_state_warnings};
 use mecanum_sim::table::Detail;
 
 /// Arguments of `mecanum compare`.
@@ -159,6 +159,14 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         })
         .collect();
     write_results(&args, &rows, &compare_markdown(&rows, Detail::Full))?;
+    let finished: Vec<RunRecord> = rows
+        .iter()
+        .filter(|r| r.failure.is_none())
+        .map(|r| r.record.clone())
+        .collect();
+    for warning in steady_state_warnings(&finished) {
+        eprintln!("warning: {warning}");
+    }
     print!("{}", compare_markdown(&rows, Detail::Headline));
     println!(
         "wrote compare.md, compare.json, {} traces and {} figures to {}",

@@ -157,6 +157,9 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         ));
     }
 
+    for warning in crate::report::steady_state_warnings(&records) {
+        eprintln!("warning: {warning}");
+    }
     write_json(&args.out.join("metrics.json"), &metrics_json(&records)).map_err(failed)?;
     let metrics_table = metrics_document(&records);
     write_atomic(&args.out.join("metrics.md"), metrics_table.as_bytes()).map_err(failed)?;

@@ -11,7 +11,7 @@ use super::RunTrace;
 use super::changes::ScenarioChanges;
 use crate::error::CliError;
 use crate::outputs::{Existing, OutputPlan};
-use crate::report::metrics_markdown;
+use crate::report::{metrics_markdown, steady_state_warnings};
 use mecanum_sim::table::Detail;
 
 /// Arguments of `mecanum run`.
@@ -118,6 +118,9 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 &metrics_json(std::slice::from_ref(&record)),
             )
             .map_err(failed)?;
+            for warning in steady_state_warnings(std::slice::from_ref(&record)) {
+                eprintln!("warning: {warning}");
+            }
             print!("{}", metrics_markdown(&[record], Detail::Headline));
             println!(
                 "wrote the trace{}, metrics.json and {} figures to {}",

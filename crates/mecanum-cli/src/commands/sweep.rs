@@ -22,6 +22,10 @@ pub struct Args {
     /// overrides (a resumed or merged shard must be given the same).
     #[command(flatten)]
     pub changes: ScenarioChanges,
+    /// The number of samples, in place of the file's `samples` (1 to
+    /// 1,000,000); a resumed or merged shard must be given the same.
+    #[arg(long)]
+    pub samples: Option<u64>,
     /// Output directory; a sweep restarted on it resumes where it stopped.
     #[arg(long, default_value = "sweep")]
     pub out: PathBuf,
@@ -61,6 +65,15 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 args.sweep.display()
             ))
         })?;
+    if let Some(samples) = args.samples {
+        use mecanum_sim::sweep::spec::MAX_SAMPLES;
+        if !(1..=MAX_SAMPLES).contains(&samples) {
+            return Err(CliError::Input(format!(
+                "--samples {samples}: must be between 1 and {MAX_SAMPLES} (results are held in memory, about 1 KB per run)"
+            )));
+        }
+        sweep.samples = samples;
+    }
     shard.check(sweep.samples).map_err(CliError::Input)?;
     sweep.max_steps = super::step_limit(args.allow_long);
     let base = build_scenario(&sweep.base).map_err(CliError::Input)?;

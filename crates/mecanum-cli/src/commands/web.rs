@@ -51,6 +51,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         "serving the page in {} at http://{address}/ (Ctrl-C stops)",
         dir.display()
     );
+    crate::interrupt::on_interrupt_say("stopped serving the page");
     // Containment is checked against the resolved directory (a symbolic
     // link inside it that points out is not followed out).
     let dir = Arc::new(

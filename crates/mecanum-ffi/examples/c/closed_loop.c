@@ -52,7 +52,7 @@ int main(int argc, char **argv) {
         perror(argv[3]);
         return 1;
     }
-    if (trace) fprintf(trace, "t,x,y,theta,tau1,tau2,tau3,tau4,taubar4,taubar5,taubar6,dhat4,dhat5,dhat6\n");
+    if (trace) fprintf(trace, "t,x,y,theta,tau1,tau2,tau3,tau4,taubar1,taubar2,taubar3,dhat1,dhat2,dhat3\n");
 
     const double period = mecanum_controller_period(controller); /* Ts */
     const double dt = mecanum_plant_dt(plant);

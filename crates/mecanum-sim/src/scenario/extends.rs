@@ -12,6 +12,11 @@
 //! - Chains are allowed (a file may extend a file that extends another, at
 //!   most [`MAX_DEPTH`] deep); a cycle is refused.
 //! - A relative `reference.table.file` is relative to the file that wrote it.
+//! - A file that changes the horizon (`simulation.t_end`) or the step moves
+//!   the inherited windows that no longer fit by the rule of
+//!   [`super::horizon`], as `--t-end` does: `t_end = 40` over the paper's
+//!   `detail_window = [60, 62]` gives `[24, 24.8]`. A window the file writes
+//!   itself is kept as written.
 //! - An error names the file and line where the offending value was written.
 
 use std::path::{Path, PathBuf};
@@ -102,11 +107,25 @@ pub fn read_chain(file: &str, text: &str) -> Result<Vec<Layer>, ScenarioError> {
 }
 
 /// The chain merged: the last file's table, then each file before it
-/// merged over it.
+/// merged over it, the inherited windows following each file's horizon
+/// ([`super::horizon::follow_horizon`], with the keys that file writes in
+/// `[simulation]` as the ones set).
 pub fn merged(chain: &[Layer]) -> toml::Table {
     let mut table = toml::Table::new();
     for layer in chain.iter().rev() {
+        let before = table.clone();
         merge(&mut table, layer.table.clone(), "");
+        if !before.is_empty() {
+            let written: Vec<String> = match layer.table.get("simulation") {
+                Some(toml::Value::Table(simulation)) => simulation
+                    .keys()
+                    .map(|key| format!("simulation.{key}"))
+                    .collect(),
+                _ => Vec::new(),
+            };
+            let written: Vec<&str> = written.iter().map(String::as_str).collect();
+            super::horizon::follow_horizon(&before, &mut table, &written);
+        }
     }
     table
 }
@@ -189,6 +208,44 @@ mod tests {
 
     fn table(text: &str) -> toml::Table {
         toml::from_str(text).unwrap()
+    }
+
+    fn layer(text: &str) -> Layer {
+        Layer {
+            file: "f.toml".into(),
+            text: text.into(),
+            table: table(text),
+        }
+    }
+
+    #[test]
+    fn inherited_windows_follow_a_shorter_horizon_and_written_ones_stay() {
+        let parent = layer(
+            "[simulation]\nt_end = 100.0\ndt = 1e-4\nrecord_interval = 0.01\nsteady_state_from = 20.0\ndetail_window = [60.0, 62.0]\n",
+        );
+        let child = layer("[simulation]\nt_end = 40.0\n");
+        let table = merged(&[child, parent.clone()]);
+        let window: Vec<f64> = table["simulation"]["detail_window"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect();
+        assert!(
+            (window[0] - 24.0).abs() < 1e-12 && (window[1] - 24.8).abs() < 1e-12,
+            "{window:?}"
+        );
+        assert_eq!(
+            table["simulation"]["steady_state_from"].as_float(),
+            Some(20.0)
+        );
+        // A window the child writes is its own, even if it does not fit.
+        let child = layer("[simulation]\nt_end = 40.0\ndetail_window = [50.0, 52.0]\n");
+        let table = merged(&[child, parent]);
+        assert_eq!(
+            table["simulation"]["detail_window"],
+            toml::Value::Array(vec![50.0.into(), 52.0.into()])
+        );
     }
 
     #[test]

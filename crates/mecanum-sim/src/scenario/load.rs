@@ -7,6 +7,7 @@ use std::path::Path;
 use super::Scenario;
 use super::controller_set::{fill_empty_tables, has_empty_tables};
 use super::extends::{EXTENDS, Layer, merged, read_chain, writer_of};
+use super::overrides::apply_overrides;
 use super::suggest::with_suggestion;
 use crate::input::{ScenarioError, key_span, read_input_file};
 
@@ -15,6 +16,73 @@ impl Scenario {
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
         let text = read_input_file(path)?;
         Scenario::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Reads a scenario file with `overrides` (key path, value) applied
+    /// to its table before anything is checked, so a change can make a
+    /// file valid that is not valid alone (`--t-end 40` on a path that
+    /// ends at 40 s). The windows follow a changed horizon
+    /// ([`super::horizon`]). An error in a value an override set names it
+    /// as changed `by` (for example `"--set/--t-end/--dt"`); any other is
+    /// located in the file that wrote the value.
+    pub fn load_with_overrides(
+        path: &Path,
+        overrides: &[(String, toml::Value)],
+        by: &str,
+    ) -> Result<Scenario, ScenarioError> {
+        let text = read_input_file(path)?;
+        Scenario::from_toml_with_overrides(&text, &path.display().to_string(), overrides, by)
+    }
+
+    /// [`Scenario::from_toml`] with `overrides` applied first, as
+    /// [`Scenario::load_with_overrides`] does.
+    pub fn from_toml_with_overrides(
+        text: &str,
+        file: &str,
+        overrides: &[(String, toml::Value)],
+        by: &str,
+    ) -> Result<Scenario, ScenarioError> {
+        if overrides.is_empty() {
+            return Scenario::from_toml(text, file);
+        }
+        if toml::from_str::<toml::Table>(text)
+            .as_ref()
+            .is_ok_and(is_sweep_file)
+        {
+            // The same refusal as without changes.
+            return Scenario::from_toml(text, file);
+        }
+        let chain = read_chain(file, text)?;
+        let changed_file = format!("{file} with {by}");
+        let changed =
+            |key: &str, message: String| ScenarioError::at(&changed_file, "", key, message, None);
+        let mut table = merged(&chain);
+        fill_empty_tables(&mut table);
+        let keys = apply_overrides(
+            &mut table,
+            overrides.iter().map(|(k, v)| (k.as_str(), v.clone())),
+        )
+        .map_err(|e| changed(&e.key, e.message))?;
+        let set_by_override = |key: &str| {
+            keys.iter().any(|k| {
+                let k = k.trim();
+                key == k
+                    || key
+                        .strip_prefix(k)
+                        .is_some_and(|r| r.starts_with(['.', '[']))
+                    || k.strip_prefix(key)
+                        .is_some_and(|r| r.starts_with(['.', '[']))
+            })
+        };
+        Scenario::from_merged_table(table, &|key, message| {
+            if set_by_override(&key) {
+                changed(&key, message)
+            } else {
+                let layer = writer_of(&chain, &key);
+                let span = key_span(&layer.text, &key);
+                ScenarioError::at(&layer.file, &layer.text, &key, message, span)
+            }
+        })
     }
 
     /// Parses and validates scenario text; `file` names it in errors.
@@ -73,13 +141,24 @@ impl Scenario {
         };
         let mut table = merged(chain);
         fill_empty_tables(&mut table);
+        Scenario::from_merged_table(table, &locate)
+    }
+
+    /// The scenario of `table`, a chain's merged table (with any overrides
+    /// applied), deserialized and validated; `locate` makes an error of a
+    /// key and a message.
+    fn from_merged_table(
+        table: toml::Table,
+        locate: &dyn Fn(String, String) -> ScenarioError,
+    ) -> Result<Scenario, ScenarioError> {
         let mut scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
             .map_err(|e| {
                 let key = e.path().to_string();
                 let key = if key == "." { String::new() } else { key };
                 locate(key, with_suggestion(e.into_inner().message()))
             })?;
-        // Each file's pose table was made relative to that file already.
+        // Each file's pose table was made relative to that file already
+        // (an overridden one is relative to the working directory).
         scenario.reference.load_table(Path::new(""))?;
         scenario
             .validate()

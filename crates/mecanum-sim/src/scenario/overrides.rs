@@ -76,18 +76,7 @@ impl Scenario {
             key: String::new(),
             message: format!("the scenario cannot be written as TOML: {e}"),
         })?;
-        let before = table.clone();
-        let mut keys = Vec::new();
-        for (key, value) in overrides {
-            let at = |message: String| OverrideError {
-                key: key.to_string(),
-                message,
-            };
-            let path = KeyPath::parse(key).map_err(at)?;
-            path.set(&mut table, value).map_err(at)?;
-            keys.push(key);
-        }
-        super::horizon::follow_horizon(&before, &mut table, &keys);
+        apply_overrides(&mut table, overrides)?;
         let mut scenario: Scenario = serde_path_to_error::deserialize(toml::Value::Table(table))
             .map_err(|e| OverrideError {
                 key: e.path().to_string(),
@@ -113,6 +102,30 @@ impl Scenario {
             .map_err(|(key, message)| OverrideError { key, message })?;
         Ok(scenario)
     }
+}
+
+/// Sets each `(key path, value)` of `overrides` in the scenario table
+/// `table`, in turn, then moves the windows and the record interval that
+/// no longer fit by [`super::horizon`]'s rule. Returns the keys set. Both
+/// [`Scenario::with_overrides`] and the files read with changes
+/// ([`Scenario::load_with_overrides`]) apply their changes here.
+pub fn apply_overrides<'a>(
+    table: &mut toml::Table,
+    overrides: impl IntoIterator<Item = (&'a str, toml::Value)>,
+) -> Result<Vec<&'a str>, OverrideError> {
+    let before = table.clone();
+    let mut keys = Vec::new();
+    for (key, value) in overrides {
+        let at = |message: String| OverrideError {
+            key: key.to_string(),
+            message,
+        };
+        let path = KeyPath::parse(key).map_err(at)?;
+        path.set(table, value).map_err(at)?;
+        keys.push(key);
+    }
+    super::horizon::follow_horizon(&before, table, &keys);
+    Ok(keys)
 }
 
 #[cfg(test)]

@@ -358,14 +358,27 @@ impl Scenario {
                 }
             }
             let t_end = self.simulation.t_end;
-            if a > 0.0 || b < t_end {
+            if a > 0.0 {
                 return bad(
                     key,
                     format!(
-                        "the path covers [{}, {}] s, but the run goes from 0 to t_end = {} s: the poses must span the run",
+                        "the path covers [{}, {}] s, but the run goes from 0 to t_end = {} s: the poses must span the run (start them at t = 0)",
                         Num(a),
                         Num(b),
                         Num(t_end)
+                    ),
+                );
+            }
+            if b < t_end {
+                return bad(
+                    key,
+                    format!(
+                        "the path covers [{}, {}] s, but the run goes from 0 to t_end = {} s: the poses must span the run. Set `t_end = {}` in the file's [simulation] (the inherited windows follow it) or run with --t-end {}",
+                        Num(a),
+                        Num(b),
+                        Num(t_end),
+                        Num(b),
+                        Num(b)
                     ),
                 );
             }

@@ -212,7 +212,7 @@ pub fn brief_markdown(summaries: &[ControllerSummary]) -> String {
         "runs",
         "inside the paper's funnel",
         "widened",
-        "left it",
+        "funnel violated",
         "diverged",
         "invalid",
     ])
