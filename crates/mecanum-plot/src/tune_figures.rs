@@ -86,7 +86,11 @@ pub fn tune_figure(
             title: format!("tuning {} ({})", tuning.controller, tuning.file.display()),
             panels: vec![
                 Panel {
-                    title: "objective of every candidate".into(),
+                    title: if none_feasible {
+                        "objective of every candidate (none feasible: each failed a sample)".into()
+                    } else {
+                        "objective of every candidate".into()
+                    },
                     x_label: "candidate (in the order evaluated)".into(),
                     y_label: "objective, log scale".into(),
                     series: objective,
@@ -109,15 +113,10 @@ pub fn tune_figure(
             ],
             cols: 1,
             caption: format!(
-                "{} candidates on samples 0..{} of {}; the objective adds a penalty per failed sample{}",
+                "{} candidates on samples 0..{} of {}; the objective adds a penalty per failed sample",
                 evaluations.len(),
                 tuning.samples,
                 tuning.sweep.file.display(),
-                if none_feasible {
-                    "; no candidate was feasible: every one failed a sample"
-                } else {
-                    ""
-                }
             ),
             size: (900, 420),
         }],

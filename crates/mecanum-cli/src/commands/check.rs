@@ -375,7 +375,7 @@ pub fn feasibility_warnings(f: &Feasibility) -> Vec<String> {
     let mut lines = Vec::new();
     if !f.holds() {
         lines.push(format!(
-            "the prescribed funnel is not shown to be followable under the {} N m torque limit. This is a sufficient condition that did not hold, not a failure: the one motion tried (the witness, which catches up with the reference inside the funnel) needs {:.3} N m more than the limit at t = {:.2} s (wheel {}), so a controller that keeps this funnel may have to saturate there, and FXAFC-G may leave it. The runs show whether it does; docs/results.md, \"Beyond the paper: the torque limit\", explains the check",
+            "the prescribed funnel is not shown to be followable under the {} N m torque limit: a sufficient condition did not hold, which is not a failure. The one motion tried (the witness, catching up with the reference inside the funnel) needs {:.3} N m more than the limit at t = {:.2} s (wheel {}), so a controller that keeps this funnel may saturate there and FXAFC-G may leave it; the runs show whether it does (docs/results.md, \"Beyond the paper: the torque limit\")",
             f.torque_limit, -f.torque_margin, f.tightest_at, f.tightest_wheel
         ));
     }
