@@ -24,8 +24,8 @@ create_exception!(
     "A run whose steady-state window opened before it settled: its steady-state figures (`ss_rmse` and the others) measure the transient. Lengthen `simulation.t_end`, or set `simulation.steady_state_from` past the settle time."
 );
 
-/// Warns (as `SteadyStateWarning`) when `response`'s steady-state window
-/// opened before the run settled; the warning is the CLI's.
+/// Warns (as `SteadyStateWarning`) when the run of `metrics` opened its
+/// steady-state window before it settled; the warning is the CLI's.
 pub fn warn_of_steady_state(py: Python<'_>, metrics: &mecanum_sim::Metrics) -> PyResult<()> {
     if let Some(warning) = metrics.overall.steady_state_warning() {
         let message = std::ffi::CString::new(warning).unwrap_or_default();

@@ -42,8 +42,8 @@ fn steady_state_footnote<'a>(shown: impl IntoIterator<Item = &'a RunRecord>) -> 
 /// One warning line per run whose steady-state window opened before it
 /// settled ([`mecanum_sim::metrics::OverallMetrics::steady_state_warning`]),
 /// for the commands to print on stderr.
-pub fn steady_state_warnings(runs: &[RunRecord]) -> Vec<String> {
-    runs.iter()
+pub fn steady_state_warnings<'a>(runs: impl IntoIterator<Item = &'a RunRecord>) -> Vec<String> {
+    runs.into_iter()
         .filter(|r| r.stopped_at.is_none())
         .filter_map(|r| {
             r.metrics

@@ -35,7 +35,11 @@ const WHEEL_COLOR_NAMES: [&str; 4] = ["teal", "olive", "pink", "navy"];
 /// assert_eq!(mecanum_plot::figures::wheel_hex(0), "#17becf");
 /// ```
 pub fn wheel_hex(w: usize) -> String {
-    let RGBColor(r, g, b) = WHEELS[w % WHEELS.len()];
+    hex(WHEELS[w % WHEELS.len()])
+}
+
+/// A colour as `#rrggbb`.
+fn hex(RGBColor(r, g, b): RGBColor) -> String {
     format!("#{r:02x}{g:02x}{b:02x}")
 }
 
@@ -103,8 +107,7 @@ pub fn controller_color(id: ControllerId) -> RGBColor {
 /// assert_eq!(mecanum_plot::figures::controller_hex(ControllerId::FxafcG), "#d62728");
 /// ```
 pub fn controller_hex(id: ControllerId) -> String {
-    let RGBColor(r, g, b) = controller_color(id);
-    format!("#{r:02x}{g:02x}{b:02x}")
+    hex(controller_color(id))
 }
 
 pub(crate) fn label(id: ControllerId) -> String {

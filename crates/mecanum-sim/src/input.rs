@@ -28,6 +28,10 @@ pub struct ScenarioError {
     pub span: Option<Range<usize>>,
     /// The source text, for reports.
     pub source_text: String,
+    /// True if the value at fault was set by a change (an override:
+    /// `--set`, `--t-end`, a page's slider), not written in a file; `file`
+    /// then names the file with the changes ([`ScenarioError::of_change`]).
+    pub from_changes: bool,
 }
 
 impl ScenarioError {
@@ -51,6 +55,16 @@ impl ScenarioError {
             message,
             span,
             source_text: text.to_string(),
+            from_changes: false,
+        }
+    }
+
+    /// An error in a value a change set: `file` is the file that was read
+    /// and `by` what changed it (`wp.toml with --set/--t-end/--dt: ...`).
+    pub fn of_change(file: &str, by: &str, key: &str, message: String) -> Self {
+        ScenarioError {
+            from_changes: true,
+            ..ScenarioError::at(&format!("{file} with {by}"), "", key, message, None)
         }
     }
 

@@ -102,8 +102,8 @@ pub fn load(
         Scenario::from_toml_with_overrides(text, file, &overrides, "--set")
     })
     .map_err(|e| {
-        if e.line == 0 && e.file == format!("{file} with --set") {
-            PageError::unlocated(ErrorKind::Change, &e.key.clone(), e.to_string())
+        if e.from_changes {
+            PageError::unlocated(ErrorKind::Change, &e.key, e.to_string())
         } else {
             PageError::of_scenario(e)
         }

@@ -159,12 +159,8 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         })
         .collect();
     write_results(&args, &rows, &compare_markdown(&rows, Detail::Full))?;
-    let finished: Vec<RunRecord> = rows
-        .iter()
-        .filter(|r| r.failure.is_none())
-        .map(|r| r.record.clone())
-        .collect();
-    for warning in steady_state_warnings(&finished) {
+    // A run that stopped has `stopped_at` set, and no warning.
+    for warning in steady_state_warnings(rows.iter().map(|r| &r.record)) {
         eprintln!("warning: {warning}");
     }
     print!("{}", compare_markdown(&rows, Detail::Headline));

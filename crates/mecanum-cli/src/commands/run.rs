@@ -118,7 +118,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 &metrics_json(std::slice::from_ref(&record)),
             )
             .map_err(failed)?;
-            for warning in steady_state_warnings(std::slice::from_ref(&record)) {
+            for warning in steady_state_warnings([&record]) {
                 eprintln!("warning: {warning}");
             }
             print!("{}", metrics_markdown(&[record], Detail::Headline));

@@ -66,12 +66,8 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             ))
         })?;
     if let Some(samples) = args.samples {
-        use mecanum_sim::sweep::spec::MAX_SAMPLES;
-        if !(1..=MAX_SAMPLES).contains(&samples) {
-            return Err(CliError::Input(format!(
-                "--samples {samples}: must be between 1 and {MAX_SAMPLES} (results are held in memory, about 1 KB per run)"
-            )));
-        }
+        mecanum_sim::sweep::spec::check_samples(samples)
+            .map_err(|e| CliError::Input(format!("--samples {samples}: {e}")))?;
         sweep.samples = samples;
     }
     shard.check(sweep.samples).map_err(CliError::Input)?;

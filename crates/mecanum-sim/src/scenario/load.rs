@@ -10,6 +10,7 @@ use super::extends::{EXTENDS, Layer, merged, read_chain, writer_of};
 use super::overrides::apply_overrides;
 use super::suggest::with_suggestion;
 use crate::input::{ScenarioError, key_span, read_input_file};
+use crate::sweep::path::KeyPath;
 
 impl Scenario {
     /// Reads and validates a scenario file.
@@ -45,17 +46,12 @@ impl Scenario {
         if overrides.is_empty() {
             return Scenario::from_toml(text, file);
         }
-        if toml::from_str::<toml::Table>(text)
-            .as_ref()
-            .is_ok_and(is_sweep_file)
-        {
+        let chain = read_chain(file, text)?;
+        if is_sweep_file(&chain[0].table) {
             // The same refusal as without changes.
             return Scenario::from_toml(text, file);
         }
-        let chain = read_chain(file, text)?;
-        let changed_file = format!("{file} with {by}");
-        let changed =
-            |key: &str, message: String| ScenarioError::at(&changed_file, "", key, message, None);
+        let changed = |key: &str, message: String| ScenarioError::of_change(file, by, key, message);
         let mut table = merged(&chain);
         fill_empty_tables(&mut table);
         let keys = apply_overrides(
@@ -63,17 +59,10 @@ impl Scenario {
             overrides.iter().map(|(k, v)| (k.as_str(), v.clone())),
         )
         .map_err(|e| changed(&e.key, e.message))?;
-        let set_by_override = |key: &str| {
-            keys.iter().any(|k| {
-                let k = k.trim();
-                key == k
-                    || key
-                        .strip_prefix(k)
-                        .is_some_and(|r| r.starts_with(['.', '[']))
-                    || k.strip_prefix(key)
-                        .is_some_and(|r| r.starts_with(['.', '[']))
-            })
-        };
+        // Every key was parsed by `apply_overrides` already.
+        let set: Vec<KeyPath> = keys.iter().filter_map(|k| KeyPath::parse(k).ok()).collect();
+        let set_by_override =
+            |key: &str| KeyPath::parse(key).is_ok_and(|key| set.iter().any(|k| k.overlaps(&key)));
         Scenario::from_merged_table(table, &|key, message| {
             if set_by_override(&key) {
                 changed(&key, message)

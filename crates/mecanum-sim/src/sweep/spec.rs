@@ -37,6 +37,18 @@ use crate::sweep::path::{KeyPath, set_number};
 /// memory (about 1 KB per run) before the final files are written.
 pub const MAX_SAMPLES: u64 = 1_000_000;
 
+/// Refuses a number of samples outside `1..=MAX_SAMPLES`: the file's
+/// `samples` and `mecanum sweep --samples` alike.
+pub fn check_samples(samples: u64) -> Result<(), String> {
+    if (1..=MAX_SAMPLES).contains(&samples) {
+        Ok(())
+    } else {
+        Err(format!(
+            "must be between 1 and {MAX_SAMPLES} (results are held in memory, about 1 KB per run), got {samples}"
+        ))
+    }
+}
+
 /// The sweep file as written.
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -227,15 +239,7 @@ impl Sweep {
         };
         let spec: SweepFile = src.parse()?;
         let controllers = check_controllers(&spec, &src)?;
-        if !(1..=MAX_SAMPLES).contains(&spec.samples) {
-            return Err(src.locate(
-                "samples",
-                format!(
-                    "must be between 1 and {MAX_SAMPLES} (results are held in memory, about 1 KB per run), got {}",
-                    spec.samples
-                ),
-            ));
-        }
+        check_samples(spec.samples).map_err(|message| src.locate("samples", message))?;
         let (scenario_file, scenario_text) = read_base(path, &spec, &controllers, &src)?;
         let chain = crate::scenario::extends::read_chain(
             &scenario_file.display().to_string(),
