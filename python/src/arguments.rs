@@ -45,7 +45,7 @@ pub fn optional_whole_number(
 
 /// `threads`: 1 to the simulator's limit of worker threads.
 pub fn threads(value: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
-    let max = mecanum_sim::runner::settings::MAX_THREADS as u64;
+    let max = mecanum_sim::simulation::runner::settings::MAX_THREADS as u64;
     Ok(optional_whole_number(value, "threads", 1, max)?.map(|n| n as usize))
 }
 

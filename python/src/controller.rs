@@ -5,7 +5,7 @@ use mecanum_control::{
     ControlEvaluation, Controller as CoreController, Measurement, ReferenceSample,
 };
 use mecanum_control::{Reference, RobotModel};
-use mecanum_sim::controllers::{AnyController, AnyEvaluation};
+use mecanum_sim::simulation::controllers::{AnyController, AnyEvaluation};
 use nalgebra::{Vector3, Vector4};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1,
@@ -27,7 +27,7 @@ pub struct Controller {
     inner: AnyController,
     id: mecanum_sim::ControllerId,
     model: RobotModel,
-    reference: mecanum_sim::path_reference::PathReference,
+    reference: mecanum_sim::simulation::path_reference::PathReference,
     last: Option<AnyEvaluation>,
     last_measurement: Option<Measurement>,
     /// The derivative of `step`, reused so a step allocates nothing but its result.

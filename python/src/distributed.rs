@@ -8,11 +8,11 @@
 
 use std::path::{Path, PathBuf};
 
-use mecanum_sim::sweep::run::SweepJournal as Journal;
-use mecanum_sim::sweep::sample::{draw, run_sample};
-use mecanum_sim::sweep::spec::build_scenario;
-use mecanum_sim::sweep::{Shard, Sweep, SweepRow};
-use mecanum_sim::writers::{DirectoryLock, lock_output_directory};
+use mecanum_sim::files::writers::{DirectoryLock, lock_output_directory};
+use mecanum_sim::studies::sweep::run::SweepJournal as Journal;
+use mecanum_sim::studies::sweep::sample::{draw, run_sample};
+use mecanum_sim::studies::sweep::spec::build_scenario;
+use mecanum_sim::studies::sweep::{Shard, Sweep, SweepRow};
 use mecanum_sim::{ControllerId, ScenarioError as SimScenarioError};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -32,7 +32,7 @@ fn load_sweep(path: &Path) -> PyResult<Sweep> {
     let base = build_scenario(&sweep.base).map_err(whole)?;
     let settings = mecanum_sim::RunSettings::from_scenario(&base);
     settings
-        .check_step_count(mecanum_sim::runner::settings::MAX_STEPS)
+        .check_step_count(mecanum_sim::simulation::runner::settings::MAX_STEPS)
         .map_err(|m| whole(format!("its base scenario with the overrides: {m}")))?;
     Ok(sweep)
 }

@@ -75,13 +75,13 @@ pub fn execute(py: Python<'_>, command: mecanum_cli::Command, what: &str) -> PyR
             std::thread::sleep(std::time::Duration::from_millis(100));
             if interrupted.is_none() {
                 if let Err(e) = Python::attach(|py| py.check_signals()) {
-                    mecanum_sim::runner::cancel::request();
+                    mecanum_sim::simulation::runner::cancel::request();
                     interrupted = Some(e);
                 }
             }
         }
         let outcome = worker.join();
-        mecanum_sim::runner::cancel::clear();
+        mecanum_sim::simulation::runner::cancel::clear();
         (outcome, interrupted)
     });
     if let Some(e) = interrupted {

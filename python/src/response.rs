@@ -1,10 +1,10 @@
 //! `mecanum.Response`: a run's trace as numpy arrays and its metrics as a
 //! dict (the same keys and values as one entry of the CLI's `metrics.json`).
 
-use mecanum_sim::claims::RunRecord;
-use mecanum_sim::metric_columns::METRIC_COLUMNS;
-use mecanum_sim::response::TraceColumns;
-use mecanum_sim::table::Detail;
+use mecanum_sim::files::table::Detail;
+use mecanum_sim::simulation::metric_columns::METRIC_COLUMNS;
+use mecanum_sim::simulation::trace::TraceColumns;
+use mecanum_sim::studies::claims::RunRecord;
 use mecanum_sim::{SimulationResponse, TraceSample};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{IntoPyArray, PyArray1, PyArray2};

@@ -7,11 +7,11 @@ use std::time::{Duration, Instant};
 
 use mecanum_control::{ControlError, ControlEvaluation, Controller as CoreController};
 use mecanum_control::{Measurement, ReferenceSample, RobotModel};
-use mecanum_sim::response::TraceColumns;
-use mecanum_sim::runner::{
+use mecanum_sim::simulation::runner::{
     Job, RunSettings, Sampling, TraceSink, run_scenario_into, simulate_into, with_columns,
 };
-use mecanum_sim::sensor::SensorSettings;
+use mecanum_sim::simulation::sensor::SensorSettings;
+use mecanum_sim::simulation::trace::TraceColumns;
 use mecanum_sim::{ControllerId, RunFailure, SimulationResponse, TraceSample};
 use nalgebra::{Vector3, Vector4};
 use numpy::{PyArray2, PyReadonlyArray1};
@@ -77,11 +77,11 @@ pub fn scenario_of(scenario: &Bound<'_, PyAny>) -> PyResult<Scenario> {
 
 /// A controller name the scenario can run.
 pub fn controller_of(scenario: &Scenario, name: &str) -> PyResult<ControllerId> {
-    let id: ControllerId =
-        name.parse()
-            .map_err(|e: mecanum_sim::controllers::UnknownController| {
-                PyValueError::new_err(e.to_string())
-            })?;
+    let id: ControllerId = name.parse().map_err(
+        |e: mecanum_sim::simulation::controllers::UnknownController| {
+            PyValueError::new_err(e.to_string())
+        },
+    )?;
     scenario
         .inner
         .build_controller(id)
@@ -214,7 +214,7 @@ impl Drop for NestedRun {
     }
 }
 
-/// The CLI's step guard ([`mecanum_sim::runner::settings::MAX_STEPS`]), in Python's words.
+/// The CLI's step guard ([`mecanum_sim::simulation::runner::settings::MAX_STEPS`]), in Python's words.
 /// The CLI's guards for a run kept in memory: at most 1e8 steps unless
 /// `allow_long`, at most 2 GB of trace rows unless `allow_large`.
 fn check_size(
@@ -222,7 +222,7 @@ fn check_size(
     allow_long: bool,
     allow_large: bool,
 ) -> PyResult<()> {
-    use mecanum_sim::runner::settings::{
+    use mecanum_sim::simulation::runner::settings::{
         MAX_STEPS, MAX_TRACE_BYTES, TRACE_MEMORY_ROW_BYTES, check_trace_size,
     };
     let settings = RunSettings::from_scenario(scenario);

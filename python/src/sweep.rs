@@ -3,10 +3,10 @@
 
 use std::path::PathBuf;
 
-use mecanum_sim::sweep::row::sort_rows;
-use mecanum_sim::sweep::sample::{draw, run_sample};
-use mecanum_sim::sweep::summary::summarize;
-use mecanum_sim::sweep::{Sweep, SweepRow};
+use mecanum_sim::studies::sweep::row::sort_rows;
+use mecanum_sim::studies::sweep::sample::{draw, run_sample};
+use mecanum_sim::studies::sweep::summary::summarize;
+use mecanum_sim::studies::sweep::{Sweep, SweepRow};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

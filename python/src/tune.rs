@@ -79,7 +79,7 @@ pub fn tune(
     }
     outcome?;
     let record = std::fs::read_to_string(
-        std::path::Path::new(&out).join(mecanum_sim::tune::report::TUNE_JSON),
+        std::path::Path::new(&out).join(mecanum_sim::studies::tune::report::TUNE_JSON),
     )
     .map_err(|e| PyValueError::new_err(format!("cannot read {out}/tune.json: {e}")))?;
     let value: serde_json::Value = serde_json::from_str(&record)
@@ -100,11 +100,11 @@ fn remote_rows(
 ) -> PyResult<mecanum_cli::commands::tune::RemoteRows> {
     let path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
     let (t_end, dt) = (changes.t_end, changes.dt);
-    let rows = move |tuning: &mecanum_sim::tune::Tuning,
+    let rows = move |tuning: &mecanum_sim::studies::tune::Tuning,
                      values: &[f64]|
-          -> Vec<mecanum_sim::sweep::SweepRow> {
+          -> Vec<mecanum_sim::studies::sweep::SweepRow> {
         let samples = tuning.samples;
-        let got: PyResult<Vec<mecanum_sim::sweep::SweepRow>> = Python::attach(|py| {
+        let got: PyResult<Vec<mecanum_sim::studies::sweep::SweepRow>> = Python::attach(|py| {
             let lines: Vec<String> = py
                 .import("mecanum._distributed")?
                 .call_method1(
@@ -183,7 +183,7 @@ pub fn tune_chunk(
         dt,
     };
     let overrides = changes.overrides().map_err(crate::errors::cli_error)?;
-    let tuning = mecanum_sim::tune::Tuning::load(&path, &overrides)
+    let tuning = mecanum_sim::studies::tune::Tuning::load(&path, &overrides)
         .map_err(|e| crate::errors::scenario_error(&e))?;
     crate::distributed::check_fingerprint(&path, &tuning.fingerprint, fingerprint.as_deref())?;
     if values.len() != tuning.parameters.len() {
@@ -193,12 +193,14 @@ pub fn tune_chunk(
             tuning.parameters.len()
         )));
     }
-    let sweep = mecanum_sim::tune::search::candidate_sweep(&tuning, &values)
+    let sweep = mecanum_sim::studies::tune::search::candidate_sweep(&tuning, &values)
         .map_err(PyValueError::new_err)?;
     Ok(py.detach(|| {
         samples
             .iter()
-            .map(|&i| mecanum_sim::tune::search::candidate_row(&tuning, &sweep, i).to_json_line())
+            .map(|&i| {
+                mecanum_sim::studies::tune::search::candidate_row(&tuning, &sweep, i).to_json_line()
+            })
             .collect()
     }))
 }

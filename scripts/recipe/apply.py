@@ -41,7 +41,7 @@ def scenario_table(root: pathlib.Path) -> None:
 
 def metric(root: pathlib.Path) -> None:
     """A metric: its definition and computation, and its column entry."""
-    metrics = root / "crates/mecanum-sim/src/metrics.rs"
+    metrics = root / "crates/mecanum-sim/src/simulation/metrics.rs"
     insert(metrics, "pub struct TorqueMetrics {\n",
            "    /// Largest wheel speed `max |w_i|`, rad/s.\n"
            "    #[serde(default)]\n"
@@ -54,7 +54,7 @@ def metric(root: pathlib.Path) -> None:
            "        }\n")
     insert(metrics, "            torque: TorqueMetrics {\n",
            "                peak_wheel_speed: self.peak_wheel_speed,\n")
-    columns = root / "crates/mecanum-sim/src/metric_columns.rs"
+    columns = root / "crates/mecanum-sim/src/simulation/metric_columns.rs"
     insert(columns, "        |s| s.stopped_at;\n",
            "    /// Largest wheel speed.\n"
            "    PeakWheelSpeed = \"peak_wheel_speed\", \"peak wheel speed\", Unit::AngularSpeed, Style::Fixed(2),\n"

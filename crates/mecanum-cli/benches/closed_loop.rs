@@ -5,7 +5,7 @@
 //! `mecanum bench --quick`'s, each figure next to its target with met/missed.
 
 use divan::{Bencher, black_box};
-use mecanum_sim::bench::{LoopFixture, PlantFixture};
+use mecanum_sim::studies::bench::{LoopFixture, PlantFixture};
 use mecanum_sim::{ControllerId, PlantKind, RunSettings, run_scenario_with};
 
 fn main() {
@@ -21,13 +21,13 @@ fn main() {
 
 /// The controllers the step fixture's scenario configures (every one of the registry).
 fn fixture_controllers() -> Vec<&'static str> {
-    let ids = mecanum_sim::bench::beyond_disturbed().controller_ids();
+    let ids = mecanum_sim::studies::bench::beyond_disturbed().controller_ids();
     ids.into_iter().map(ControllerId::name).collect()
 }
 
 /// The controllers of the paper's scenario B.
 fn paper_controllers() -> Vec<&'static str> {
-    let ids = mecanum_sim::bench::paper_disturbed().controller_ids();
+    let ids = mecanum_sim::studies::bench::paper_disturbed().controller_ids();
     ids.into_iter().map(ControllerId::name).collect()
 }
 
@@ -65,7 +65,7 @@ fn closed_loop_rk4_step(bencher: Bencher, controller: &str) {
 /// A whole 100 s run at dt = 1e-3 (continuous mode, one thread).
 #[divan::bench(args = paper_controllers(), sample_count = 5, sample_size = 1)]
 fn run_100_s_at_1e_3(bencher: Bencher, controller: &str) {
-    let scenario = mecanum_sim::bench::paper_disturbed();
+    let scenario = mecanum_sim::studies::bench::paper_disturbed();
     let settings = RunSettings {
         dt: 1e-3,
         record_interval: 0.01,
@@ -80,7 +80,7 @@ fn run_100_s_at_1e_3(bencher: Bencher, controller: &str) {
 /// A whole 100 s run at dt = 1e-4 (continuous mode, one thread).
 #[divan::bench(args = paper_controllers(), sample_count = 1, sample_size = 1)]
 fn run_100_s_at_1e_4(bencher: Bencher, controller: &str) {
-    let scenario = mecanum_sim::bench::paper_disturbed();
+    let scenario = mecanum_sim::studies::bench::paper_disturbed();
     let settings = RunSettings {
         dt: 1e-4,
         record_interval: 0.01,
@@ -96,9 +96,9 @@ fn run_100_s_at_1e_4(bencher: Bencher, controller: &str) {
 /// cores (divan prints runs per second; multiply by 60 for runs per minute).
 #[divan::bench(sample_count = 3, sample_size = 1)]
 fn sweep_30_runs_of_30_s(bencher: Bencher) {
-    use mecanum_sim::sweep::{RunOptions, Shard, run_sweep};
+    use mecanum_sim::studies::sweep::{RunOptions, Shard, run_sweep};
     let dir = std::env::temp_dir().join(format!("mecanum-divan-sweep-{}", std::process::id()));
-    let sweep = mecanum_sim::bench::throughput_sweep(&dir, 10).unwrap();
+    let sweep = mecanum_sim::studies::bench::throughput_sweep(&dir, 10).unwrap();
     let options = RunOptions {
         force: true,
         ..RunOptions::default()

@@ -31,6 +31,16 @@ pub enum CliError {
     Failed(String),
 }
 
+impl From<mecanum_sim::files::output_plan::OutputError> for CliError {
+    fn from(e: mecanum_sim::files::output_plan::OutputError) -> Self {
+        use mecanum_sim::files::output_plan::OutputError;
+        match e {
+            OutputError::Refused(message) => CliError::Input(message),
+            OutputError::Failed(message) => CliError::Failed(message),
+        }
+    }
+}
+
 impl From<ScenarioError> for CliError {
     fn from(e: ScenarioError) -> Self {
         CliError::Scenario(Box::new(e))

@@ -1,8 +1,8 @@
 //! Ctrl-C (SIGINT, and SIGTERM): every result file is written to a temporary
-//! name and renamed into place by [`mecanum_sim::writers::write_atomic`], so
+//! name and renamed into place by [`mecanum_sim::files::writers::write_atomic`], so
 //! an interrupted command leaves complete files or none.
 //!
-//! The handler takes [`mecanum_sim::writers::hold_outputs_and_discard_streams`],
+//! The handler takes [`mecanum_sim::files::writers::hold_outputs_and_discard_streams`],
 //! which waits for a file being written to reach its final name, keeps any
 //! other from starting, and removes the temporary files of traces being
 //! streamed by runs in progress; then it exits with 130 while still holding
@@ -15,7 +15,7 @@ static MESSAGE: std::sync::OnceLock<&'static str> = std::sync::OnceLock::new();
 /// Installs the handler (once, at start-up).
 pub fn install() {
     let _ = ctrlc::set_handler(|| {
-        let _no_file_half_written = mecanum_sim::writers::hold_outputs_and_discard_streams();
+        let _no_file_half_written = mecanum_sim::files::writers::hold_outputs_and_discard_streams();
         let message = MESSAGE
             .get()
             .copied()

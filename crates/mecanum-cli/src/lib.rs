@@ -6,7 +6,6 @@
 pub mod commands;
 pub mod error;
 pub mod interrupt;
-pub mod outputs;
 pub mod report;
 
 use clap::{Parser, Subcommand};

@@ -1,10 +1,10 @@
 //! Result tables in Markdown: metrics.md, claims.md, the step-size study and
-//! the ablation table (`metrics.json` is serde's, [`mecanum_sim::claims::metrics_json`]).
+//! the ablation table (`metrics.json` is serde's, [`mecanum_sim::studies::claims::metrics_json`]).
 
 use mecanum_sim::Metrics;
-use mecanum_sim::claims::{Claim, RunRecord, claims_markdown};
-use mecanum_sim::sweep::{RowMetrics, RunStatus};
-use mecanum_sim::table::{Detail, Table, metric_cells};
+use mecanum_sim::files::table::{Detail, Table, metric_cells};
+use mecanum_sim::studies::claims::{Claim, RunRecord, claims_markdown};
+use mecanum_sim::studies::sweep::{RowMetrics, RunStatus};
 
 /// How a run ended, as sweeps label it: `completed` inside the prescribed
 /// funnel, `widened: ...` or `funnel-violated: ...` if it reached the horizon
@@ -40,7 +40,7 @@ fn steady_state_footnote<'a>(shown: impl IntoIterator<Item = &'a RunRecord>) -> 
 }
 
 /// One warning line per run whose steady-state window opened before it
-/// settled ([`mecanum_sim::metrics::OverallMetrics::steady_state_warning`]),
+/// settled ([`mecanum_sim::simulation::metrics::OverallMetrics::steady_state_warning`]),
 /// for the commands to print on stderr.
 pub fn steady_state_warnings<'a>(runs: impl IntoIterator<Item = &'a RunRecord>) -> Vec<String> {
     runs.into_iter()
@@ -190,7 +190,7 @@ pub fn ablation_markdown(rows: &[AblationRow], detail: Detail) -> String {
 /// One row of `mecanum compare`'s table: a run's record and why it stopped, if it did.
 pub struct CompareRow {
     /// Labels and metrics (up to the stop, for a run that stopped).
-    pub record: mecanum_sim::claims::RunRecord,
+    pub record: mecanum_sim::studies::claims::RunRecord,
     /// Why the run stopped early, if it did.
     pub failure: Option<String>,
 }
@@ -251,7 +251,7 @@ pub fn compare_markdown(rows: &[CompareRow], detail: Detail) -> String {
 #[cfg(test)]
 mod tests {
     use mecanum_sim::ControllerId;
-    use mecanum_sim::metric_columns::METRIC_COLUMNS;
+    use mecanum_sim::simulation::metric_columns::METRIC_COLUMNS;
 
     use super::*;
 

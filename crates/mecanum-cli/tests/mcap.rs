@@ -11,7 +11,7 @@ use common::{assert_refused, mecanum, short, stderr, temp_dir};
 fn stdout(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
-use mecanum_sim::mcap_trace::{TOPICS, read_messages};
+use mecanum_sim::files::mcap_trace::{TOPICS, read_messages};
 
 /// The CSV's rows as numbers, and its header.
 fn csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {

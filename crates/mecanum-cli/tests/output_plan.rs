@@ -1,5 +1,5 @@
 //! Cases 7 to 10 of the third reliability round: what a command writes is
-//! named before it runs (`mecanum_cli::outputs::OutputPlan`), never shares a
+//! named before it runs (`mecanum_sim::files::output_plan::OutputPlan`), never shares a
 //! path with another output or an input, is bounded in size, and `--force`
 //! replaces exactly what an earlier command wrote.
 

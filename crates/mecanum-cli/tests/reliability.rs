@@ -243,7 +243,7 @@ fn a_diverging_replay_exits_1_and_keeps_its_rows_as_partial() {
 fn a_locked_output_directory_is_refused() {
     let dir = common::temp_dir("lock");
     std::fs::write(dir.join("s.toml"), short()).unwrap();
-    let held = mecanum_sim::writers::lock_output_directory(&dir.join("out")).unwrap();
+    let held = mecanum_sim::files::writers::lock_output_directory(&dir.join("out")).unwrap();
     let o = mecanum(&["run", "s.toml", "--out", "out"], &dir);
     assert_refused(&o, &["in use by another mecanum command"]);
     std::fs::write(dir.join("base.toml"), short()).unwrap();

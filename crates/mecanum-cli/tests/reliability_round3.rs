@@ -308,9 +308,9 @@ fn figures_of_extreme_ranges_are_drawn_and_the_command_ends() {
 #[cfg(target_os = "linux")]
 #[test]
 fn a_full_disk_is_named_with_the_file_being_written_and_leaves_nothing() {
-    use mecanum_cli::CliError;
-    use mecanum_cli::commands::RunTrace;
-    use mecanum_sim::runner::run_scenario_into;
+    use mecanum_sim::files::output_plan::OutputError;
+    use mecanum_sim::files::run_trace::RunTrace;
+    use mecanum_sim::simulation::runner::run_scenario_into;
     use mecanum_sim::{ControllerId, RunSettings, Scenario};
 
     let dir = common::temp_dir("full-disk");
@@ -327,7 +327,7 @@ fn a_full_disk_is_named_with_the_file_being_written_and_leaves_nothing() {
     .unwrap();
     let failure = run_scenario_into(&scenario, ControllerId::Stsmc, &settings, trace.sink())
         .expect_err("the disk is full");
-    let Err(CliError::Failed(e)) = trace.partial(&failure) else {
+    let Err(OutputError::Failed(e)) = trace.partial(&failure) else {
         panic!("a full disk is a failure")
     };
     assert!(e.contains("nominal-stsmc.csv: the disk is full"), "{e}");

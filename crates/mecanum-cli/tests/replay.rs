@@ -6,7 +6,9 @@ use std::path::Path;
 
 use mecanum_control::nalgebra::Vector3;
 use mecanum_control::{RobotModel, RobotParameters};
-use mecanum_sim::replay::{TorqueLog, replay, replay_csv};
+use mecanum_sim::files::replay_trace::replay_csv;
+use mecanum_sim::files::torque_log::TorqueLog;
+use mecanum_sim::studies::replay::replay;
 use mecanum_sim::{Plant, PlantKind, ViscousFriction, WheelDisturbance};
 
 fn torque_csv(path: &Path) {

@@ -131,7 +131,7 @@ pub use nalgebra;
 ///
 /// The macro hands the list to `$callback!`, which the simulator uses to
 /// generate its controller identity, table, dispatch and name lists
-/// (`mecanum_sim::controllers`): adding a controller is its core file, a
+/// (`mecanum_sim::simulation::controllers`): adding a controller is its core file, a
 /// line here and its scenario table.
 ///
 /// ```

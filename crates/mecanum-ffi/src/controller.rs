@@ -126,9 +126,9 @@ macro_rules! define_loaded {
 
         /// A scenario's controller, unboxed.
         #[cfg(feature = "std")]
-        impl From<mecanum_sim::controllers::AnyController> for Unplaced {
-            fn from(any: mecanum_sim::controllers::AnyController) -> Unplaced {
-                use mecanum_sim::controllers::AnyController;
+        impl From<mecanum_sim::simulation::controllers::AnyController> for Unplaced {
+            fn from(any: mecanum_sim::simulation::controllers::AnyController) -> Unplaced {
+                use mecanum_sim::simulation::controllers::AnyController;
                 match any {
                     $(AnyController::$variant(c) => Unplaced::$variant(*c),)*
                 }
@@ -184,7 +184,7 @@ pub struct MecanumController {
     loaded: Loaded,
     /// The scenario's reference (std), used when a step is given none.
     #[cfg(feature = "std")]
-    reference: Option<mecanum_sim::path_reference::PathReference>,
+    reference: Option<mecanum_sim::simulation::path_reference::PathReference>,
     period: f64,
     /// Why the last call on the handle failed (a `Cell`: the calls that
     /// read the handle record their refusals too).
@@ -496,11 +496,11 @@ pub unsafe extern "C" fn mecanum_controller_new(
 /// Places a scenario's controller on the heap (std).
 #[cfg(feature = "std")]
 pub(crate) fn from_any(
-    any: mecanum_sim::controllers::AnyController,
+    any: mecanum_sim::simulation::controllers::AnyController,
     model: RobotModel,
     actuator: mecanum_control::Actuator,
     funnel: Option<mecanum_control::PrescribedPerformance>,
-    reference: mecanum_sim::path_reference::PathReference,
+    reference: mecanum_sim::simulation::path_reference::PathReference,
     period: f64,
 ) -> *mut MecanumController {
     let handle = place_on_heap((Unplaced::from(any), funnel, actuator, model), period);

@@ -6,7 +6,7 @@ use core::ffi::{CStr, c_char};
 use std::path::Path;
 
 use mecanum_control::integrate::{OdeSystem, Rk4};
-use mecanum_sim::driven_plant::DrivenPlant;
+use mecanum_sim::simulation::driven_plant::DrivenPlant;
 use mecanum_sim::{ControllerId, Plant, RunSettings, Scenario};
 use nalgebra::Vector4;
 

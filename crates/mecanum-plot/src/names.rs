@@ -1,10 +1,8 @@
 //! The file stem of every figure, made in one place: the figure builders
 //! name their files with these, and the commands list them among their
 //! outputs before anything runs (so two outputs never share a path).
-//! Each stem is written as `<stem>.png` and `<stem>.svg` ([`SUFFIXES`]).
-
-/// The suffixes each figure is written with.
-pub const SUFFIXES: [&str; 2] = ["png", "svg"];
+//! Each stem is written as `<stem>.png` and `<stem>.svg`
+//! (`mecanum_sim::files::output_plan::FIGURE_SUFFIXES`).
 
 /// The paper's figures of the nominal runs (Figs. 2 to 5).
 pub const PAPER_NOMINAL: [&str; 4] = [

@@ -1,12 +1,12 @@
 //! The figure of `mecanum check --out`: how one noise sample of a
 //! measurement moves each controller's wheel torques, at once and in the
-//! samples after it ([`mecanum_sim::noise_gain::impulse`]).
+//! samples after it ([`mecanum_sim::studies::noise_gain::impulse`]).
 
 use std::path::{Path, PathBuf};
 
 use mecanum_control::error::Num;
 use mecanum_sim::ControllerId;
-use mecanum_sim::noise_gain::ImpulseResponse;
+use mecanum_sim::studies::noise_gain::ImpulseResponse;
 
 use crate::figures::{Figure, controller_color, label, layered, write};
 use crate::panel::{Panel, PlotError, Series};

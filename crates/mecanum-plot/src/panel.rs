@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
-use mecanum_sim::writers::write_atomic;
+use mecanum_sim::files::writers::write_atomic;
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
@@ -926,7 +926,7 @@ fn draw_grid<DB: DrawingBackend>(
 /// `<stem>.png` and `<stem>.svg`.
 ///
 /// Both images are drawn in memory and written with
-/// [`mecanum_sim::writers::write_atomic`] (a temporary name, then a rename),
+/// [`mecanum_sim::files::writers::write_atomic`] (a temporary name, then a rename),
 /// so an interrupted command leaves each figure whole or absent.
 pub fn render(
     stem: &Path,
@@ -946,8 +946,8 @@ pub fn render(
         panel_size.0 * cols as u32,
         panel_size.1 * rows + 40 + caption,
     );
-    let png_path = mecanum_sim::writers::with_suffix(stem, "png");
-    let svg_path = mecanum_sim::writers::with_suffix(stem, "svg");
+    let png_path = mecanum_sim::files::writers::with_suffix(stem, "png");
+    let svg_path = mecanum_sim::files::writers::with_suffix(stem, "svg");
     let failed = |path: &Path| {
         let path = path.to_path_buf();
         move |message: String| PlotError { path, message }

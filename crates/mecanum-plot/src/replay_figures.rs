@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use mecanum_sim::robot_log::ModelError;
+use mecanum_sim::studies::model_error::ModelError;
 use plotters::style::RGBColor;
 
 use crate::figures::{Figure, write};

@@ -3,13 +3,13 @@
 
 use std::path::{Path, PathBuf};
 
-use mecanum_sim::sweep::SweepRow;
+use mecanum_sim::studies::sweep::SweepRow;
 use plotters::style::RGBColor;
 
 use crate::figures::{controller_color, label, legend_once};
 use crate::panel::{Heading, Panel, PlotError, Series, render};
 use mecanum_sim::ControllerId;
-use mecanum_sim::metric_columns::MetricId;
+use mecanum_sim::simulation::metric_columns::MetricId;
 
 fn log_ss_rmse(r: &SweepRow) -> Option<f64> {
     let v = r.metrics.as_ref()?.get(MetricId::SsRmse)?;

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use mecanum_sim::tune::{TuneResults, Tuning};
+use mecanum_sim::studies::tune::{TuneResults, Tuning};
 use plotters::style::RGBColor;
 
 use crate::figures::{Figure, write};

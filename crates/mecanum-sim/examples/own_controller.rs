@@ -10,7 +10,7 @@
 
 use mecanum_control::nalgebra::Vector3;
 use mecanum_control::{ControlError, ControlEvaluation, Controller, Measurement, ReferenceSample};
-use mecanum_sim::runner::{Job, simulate};
+use mecanum_sim::simulation::runner::{Job, simulate};
 use mecanum_sim::{ControllerId, RunSettings, Scenario, run_scenario_with};
 
 /// A PD law with feedforward: no state.
@@ -104,7 +104,8 @@ fn main() {
                 "| {} | {:.3e} | {} | {:.1} |",
                 r.controller,
                 r.metrics.overall.ss_rmse,
-                mecanum_sim::metric_columns::Style::Time.format(r.metrics.overall.settle_time),
+                mecanum_sim::simulation::metric_columns::Style::Time
+                    .format(r.metrics.overall.settle_time),
                 r.metrics.torque.max_abs_tau_cmd
             ),
             Err(f) => println!("| {} | failed: {} | | |", f.partial.controller, f.error),

@@ -31,7 +31,8 @@ fn main() {
                         kind.name(),
                         m.overall.ss_rmse,
                         m.overall.rmse,
-                        mecanum_sim::metric_columns::Style::Time.format(m.overall.settle_time),
+                        mecanum_sim::simulation::metric_columns::Style::Time
+                            .format(m.overall.settle_time),
                         m.axes.map(|a| a.bound_margin),
                         m.torque.max_abs_tau,
                         m.torque.chattering_tv_rate,

@@ -39,7 +39,7 @@ fn main() {
         m.overall.ss_rmse, settings.steady_state_from
     );
     // `never` if it does not settle (the tables' style for a time).
-    let settle = mecanum_sim::metric_columns::Style::Time.format(m.overall.settle_time);
+    let settle = mecanum_sim::simulation::metric_columns::Style::Time.format(m.overall.settle_time);
     println!("  settle time        {settle} s");
     println!(
         "  max |tau| applied  {:.2} N m, commanded {:.3e} N m",

@@ -11,7 +11,7 @@
 //! `(I(N2) - I(N1)) / (N2 - N1)`, which cancels the fixture's set-up.
 
 use mecanum_sim::ControllerId;
-use mecanum_sim::bench::LoopFixture;
+use mecanum_sim::studies::bench::LoopFixture;
 
 fn main() {
     let mut args = std::env::args().skip(1);

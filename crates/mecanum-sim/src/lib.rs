@@ -1,8 +1,19 @@
 //! # mecanum-sim
 //!
-//! The simulator of **mecanum**: plant models, friction and disturbance
-//! signals, scenario files, the closed-loop runner, the response object,
-//! metrics and writers. Built on the `no_std` core `mecanum-control`.
+//! The simulator of **mecanum**, built on the `no_std` core
+//! `mecanum-control`, in three layers, each importing only the ones before
+//! it (checked by `tests/layers.rs`):
+//!
+//! 1. [`simulation`]: what one run is. A scenario file becomes a
+//!    [`Scenario`]; the runner steps the closed loop and hands each plant
+//!    step, as a [`simulation::step::StepSample`], to the metrics and to the
+//!    trace; the run ends as a [`SimulationResponse`].
+//! 2. [`files`]: what is written and read back. Every result file (the
+//!    output plan of a command's directory, atomic writers, the trace as CSV
+//!    and as MCAP, Markdown tables) and the robot logs a replay reads.
+//! 3. [`studies`]: what is built on many runs: sweeps, tuning, ablations,
+//!    the paper's claims, feasibility, the theory behind `check`, where
+//!    noise goes, open-loop replay and the benchmark fixtures.
 //!
 //! A run in a few lines: load a scenario file ([`Scenario::load`]), run one
 //! of its controllers ([`run_scenario`], or [`run_scenario_with`] with other
@@ -17,54 +28,26 @@
 //! println!("steady-state RMSE {:e}", response.metrics.overall.ss_rmse);
 //! ```
 //!
-//! A controller of one's own runs through [`runner::simulate`] with a
-//! [`runner::Job`] (see `examples/own_controller.rs`). The scenario file's
-//! tables are described in [`scenario`]; the equations and every project
-//! choice in the repository's `docs/model.md`.
+//! A controller of one's own runs through [`simulation::runner::simulate`]
+//! with a [`simulation::runner::Job`] (see `examples/own_controller.rs`).
+//! The scenario file's tables are described in [`simulation::scenario`]; the
+//! equations and every project choice in the repository's `docs/model.md`.
+//!
+//! The names below are re-exported for users; the crate's own files name
+//! each item by the module that defines it.
 #![deny(missing_docs)]
 
-pub mod disturbance;
-pub mod friction;
-pub mod plant;
+pub mod files;
+pub mod simulation;
+pub mod studies;
 
-pub use disturbance::{Sinusoid, WheelDisturbance};
-pub use friction::ViscousFriction;
-pub use plant::{Plant, PlantKind, PlantSignals};
-pub mod ablation;
 pub use mecanum_control::actuator;
-pub mod bench;
-pub mod closed_loop;
-pub mod conditions;
-pub mod controllers;
-pub mod driven_plant;
-pub mod feasibility;
-pub mod input;
-#[cfg(feature = "mcap")]
-pub mod mcap_trace;
-pub mod metric_columns;
-pub mod metrics;
-pub mod noise_gain;
-pub mod path_reference;
-pub mod response;
-#[cfg(feature = "mcap")]
-pub mod robot_log;
-pub mod runner;
-pub mod scenario;
-
-pub use controllers::{AnyController, ControllerId, ControllerSpec};
-pub use metrics::Metrics;
-pub use response::{SimulationResponse, TraceSample};
-pub use runner::{RunError, RunFailure, RunSettings, run_scenario, run_scenario_with};
-pub use scenario::{Scenario, ScenarioError};
-pub mod claims;
-pub mod replay;
-pub mod sensor;
-pub mod spline;
-pub mod sweep;
-pub mod table;
-pub mod theory;
-pub mod time_cache;
-pub mod trace_file;
-#[cfg(feature = "tune")]
-pub mod tune;
-pub mod writers;
+pub use simulation::controllers::{AnyController, ControllerId, ControllerSpec};
+pub use simulation::disturbance::{Sinusoid, WheelDisturbance};
+pub use simulation::friction::ViscousFriction;
+pub use simulation::metrics::Metrics;
+pub use simulation::plant::{Plant, PlantKind, PlantSignals};
+pub use simulation::response::SimulationResponse;
+pub use simulation::runner::{RunError, RunFailure, RunSettings, run_scenario, run_scenario_with};
+pub use simulation::scenario::{Scenario, ScenarioError};
+pub use simulation::trace::TraceSample;

@@ -1,8 +1,8 @@
 //! Cooperative cancellation (its own test binary: the request is
 //! process-wide and would stop the runs of other tests).
 
-use mecanum_sim::bench::paper_nominal;
-use mecanum_sim::runner::cancel;
+use mecanum_sim::simulation::runner::cancel;
+use mecanum_sim::studies::bench::paper_nominal;
 use mecanum_sim::{ControllerId, RunError, RunSettings, run_scenario_with};
 
 #[test]

@@ -4,8 +4,8 @@
 //! FXAFC-G; under low noise FXAFC-G's barely move; without noise both keep
 //! the funnel, settle and track. docs/results.md has the sweeps' figures.
 
-use mecanum_sim::bench::shipped;
-use mecanum_sim::runner::run_scenario;
+use mecanum_sim::simulation::runner::run_scenario;
+use mecanum_sim::studies::bench::shipped;
 use mecanum_sim::{ControllerId, Metrics, Scenario};
 
 /// 30 s at dt = 1e-3, the torque window after 20 s.

@@ -2,8 +2,8 @@
 //! controller, the state entry (axis) and the cause, keeping the trace so far.
 
 use mecanum_control::{Controller, Measurement, ReferenceSample, Stsmc};
-use mecanum_sim::bench::paper_nominal;
-use mecanum_sim::runner::{Job, simulate};
+use mecanum_sim::simulation::runner::{Job, simulate};
+use mecanum_sim::studies::bench::paper_nominal;
 use mecanum_sim::{AnyController, ControllerId, RunError, RunSettings};
 use nalgebra::Vector3;
 
@@ -84,7 +84,7 @@ fn non_finite_state_stops_the_run_and_names_the_entry() {
     };
     for sampled in [false, true] {
         let settings = RunSettings {
-            sampling: sampled.then_some(mecanum_sim::runner::Sampling {
+            sampling: sampled.then_some(mecanum_sim::simulation::runner::Sampling {
                 period: 1e-3,
                 sensor: Default::default(),
             }),

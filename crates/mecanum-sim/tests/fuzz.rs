@@ -7,7 +7,7 @@
 //! `MECANUM_FUZZ_CASES=200000 MECANUM_FUZZ_SEED=7 cargo test --release -p mecanum-sim --test fuzz -- --nocapture`.
 
 use mecanum_control::{ControlEvaluation, Controller, Measurement, Reference, ReferenceSample};
-use mecanum_sim::bench::{beyond_disturbed, shipped_text};
+use mecanum_sim::studies::bench::{beyond_disturbed, shipped_text};
 use mecanum_sim::{RunSettings, Scenario, run_scenario_with};
 use nalgebra::Vector3;
 use proptest::prelude::*;

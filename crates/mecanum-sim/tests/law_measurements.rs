@@ -7,9 +7,9 @@
 //! keeps the funnel and settles.
 
 use mecanum_control::{FxafcParameters, LawVelocity, PoseFilter, StsmcParameters};
-use mecanum_sim::bench::shipped;
-use mecanum_sim::noise_gain::{Channel, noise_gains};
-use mecanum_sim::runner::run_scenario;
+use mecanum_sim::simulation::runner::run_scenario;
+use mecanum_sim::studies::bench::shipped;
+use mecanum_sim::studies::noise_gain::{Channel, noise_gains};
 use mecanum_sim::{ControllerId, ControllerSpec, Scenario};
 
 /// FXAFC-G's table of `scenario`.
@@ -108,7 +108,7 @@ fn without_noise_the_filtered_controller_keeps_the_funnel_and_settles() {
 
 #[test]
 fn a_bad_bandwidth_is_refused_at_its_key() {
-    let text = mecanum_sim::bench::shipped_text("paper-nominal.toml").replace(
+    let text = mecanum_sim::studies::bench::shipped_text("paper-nominal.toml").replace(
         "[controllers.fxafc-g.gains]",
         "[controllers.fxafc-g.pose_filter]\nbandwidth = 0.0\n\n[controllers.fxafc-g.gains]",
     );

@@ -2,7 +2,7 @@
 //! column's machine name and header appear in one of its table rows, with
 //! its unit.
 
-use mecanum_sim::metric_columns::METRIC_COLUMNS;
+use mecanum_sim::simulation::metric_columns::METRIC_COLUMNS;
 
 #[test]
 fn every_metric_column_is_documented_with_its_header_and_unit() {

@@ -5,7 +5,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use mecanum_control::{Controller, Fxafc, Measurement, Reference, Stsmc};
-use mecanum_sim::closed_loop::ClosedLoop;
+use mecanum_sim::simulation::closed_loop::ClosedLoop;
 use nalgebra::Vector3;
 
 struct Counting;
@@ -71,7 +71,7 @@ fn controller_steps_allocate_nothing() {
 
 #[test]
 fn closed_loop_evaluation_allocates_nothing() {
-    let scenario = mecanum_sim::bench::beyond_disturbed();
+    let scenario = mecanum_sim::studies::bench::beyond_disturbed();
     // The scenario configures every controller of the registry (checked by
     // `bench::tests::the_fixture_scenario_configures_every_controller`).
     let plant = scenario.plant();

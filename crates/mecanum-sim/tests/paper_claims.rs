@@ -5,8 +5,8 @@
 //! `mecanum reproduce` shows that the deciding figures change little between
 //! the two (the claims' verdicts do not change).
 
-use mecanum_sim::bench::shipped as scenario;
-use mecanum_sim::claims::{ClaimCriteria, RunRecord, evaluate_claims};
+use mecanum_sim::studies::bench::shipped as scenario;
+use mecanum_sim::studies::claims::{ClaimCriteria, RunRecord, evaluate_claims};
 use mecanum_sim::{ControllerId, RunSettings, Scenario, run_scenario_with};
 
 fn scenarios() -> [Scenario; 2] {

@@ -1,9 +1,9 @@
 //! What a run records: every trace row to its sink, and a copy of at most
 //! `memory_rows` rows in the response, thinned evenly over the whole run.
 
-use mecanum_sim::bench::paper_nominal;
-use mecanum_sim::response::TraceSample;
-use mecanum_sim::runner::{TraceSink, run_scenario_into};
+use mecanum_sim::simulation::runner::{TraceSink, run_scenario_into};
+use mecanum_sim::simulation::trace::TraceSample;
+use mecanum_sim::studies::bench::paper_nominal;
 use mecanum_sim::{ControllerId, RunSettings};
 
 /// Counts the rows and keeps their times.

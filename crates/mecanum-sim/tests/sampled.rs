@@ -1,9 +1,9 @@
 //! Sampled-data mode against continuous mode, seeded noise end to end, and
 //! the chattering claim at 1 kHz.
 
-use mecanum_sim::bench::shipped as scenario;
-use mecanum_sim::runner::Sampling;
-use mecanum_sim::sensor::SensorSettings;
+use mecanum_sim::simulation::runner::Sampling;
+use mecanum_sim::simulation::sensor::SensorSettings;
+use mecanum_sim::studies::bench::shipped as scenario;
 use mecanum_sim::{ControllerId, Metrics, RunSettings, Scenario, run_scenario_with};
 
 /// 30 s (10 s of steady state), plant step 1e-4, sampled at `rate` (None: continuous).

@@ -4,14 +4,14 @@
 //! check flagging and passing the cases it must.
 
 use mecanum_control::ControlError;
-use mecanum_sim::feasibility::feasibility;
-use mecanum_sim::scenario::parse_value;
+use mecanum_sim::simulation::scenario::parse_value;
+use mecanum_sim::studies::feasibility::feasibility;
 use mecanum_sim::{
     ControllerId, PlantKind, RunError, RunSettings, Scenario, SimulationResponse, run_scenario_with,
 };
 
 fn beyond(name: &str) -> Scenario {
-    mecanum_sim::bench::shipped(&format!("beyond/{name}"))
+    mecanum_sim::studies::bench::shipped(&format!("beyond/{name}"))
 }
 
 fn with(s: &Scenario, overrides: &[(&str, &str)]) -> Scenario {

@@ -3,7 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use mecanum_sim::sweep::{RunOptions, Shard, Sweep, SweepOutcome, merge_shards, run_sweep};
+use mecanum_sim::studies::sweep::{
+    RunOptions, Shard, Sweep, SweepOutcome, merge_shards, run_sweep,
+};
 
 fn workdir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("mecanum-sweep-{}-{name}", std::process::id()));
@@ -14,7 +16,7 @@ fn workdir(name: &str) -> PathBuf {
 
 /// A small sweep: 9 samples x 3 controllers of 2 s at 1 kHz, noisy sensor.
 fn small_sweep(dir: &Path) -> Sweep {
-    let scenario = mecanum_sim::bench::shipped_path("paper-disturbed-1khz.toml");
+    let scenario = mecanum_sim::studies::bench::shipped_path("paper-disturbed-1khz.toml");
     let text = format!(
         r#"
 scenario = "{}"
@@ -237,7 +239,7 @@ fn a_sweep_resumes_whatever_the_spelling_of_its_file() {
 #[test]
 fn a_key_both_overridden_and_swept_is_refused() {
     let root = workdir("overridden-and-swept");
-    let base = mecanum_sim::bench::shipped_path("paper-disturbed-1khz.toml");
+    let base = mecanum_sim::studies::bench::shipped_path("paper-disturbed-1khz.toml");
     for (overridden, swept) in [
         ("mismatch.friction", "mismatch.friction"),
         ("sensor.pose_noise[0]", "sensor.pose_noise[0]"),
@@ -277,7 +279,7 @@ fn a_key_both_overridden_and_swept_is_refused() {
         "sweep-disturbed-1khz.toml",
         "beyond/sweep-disturbed-1khz.toml",
     ] {
-        Sweep::load(&mecanum_sim::bench::shipped_path(shipped))
+        Sweep::load(&mecanum_sim::studies::bench::shipped_path(shipped))
             .unwrap_or_else(|e| panic!("{shipped}: {e}"));
     }
     let _ = std::fs::remove_dir_all(&root);
@@ -289,8 +291,9 @@ fn a_key_both_overridden_and_swept_is_refused() {
 #[test]
 fn the_pose_table_is_fingerprinted_and_found_beside_the_sweep_file() {
     let root = workdir("table-fingerprint");
-    let scenario = mecanum_sim::bench::shipped_path("custom-path.toml");
-    let csv = std::fs::read_to_string(mecanum_sim::bench::shipped_path("custom-path.csv")).unwrap();
+    let scenario = mecanum_sim::studies::bench::shipped_path("custom-path.toml");
+    let csv = std::fs::read_to_string(mecanum_sim::studies::bench::shipped_path("custom-path.csv"))
+        .unwrap();
     std::fs::write(root.join("mine.csv"), &csv).unwrap();
     let text = format!(
         "scenario = \"{}\"\ncontrollers = [\"stsmc\"]\nsamples = 2\nseed = 1\n[overrides]\n\"reference.table.file\" = \"mine.csv\"\n\"simulation.dt\" = 1e-3\n",
@@ -371,8 +374,8 @@ fn an_edited_journal_row_is_refused_on_resume() {
 
 #[test]
 fn rows_recorded_from_elsewhere_make_the_same_files_and_each_is_written_once() {
-    use mecanum_sim::sweep::run::SweepJournal;
-    use mecanum_sim::sweep::sample::{draw, run_sample};
+    use mecanum_sim::studies::sweep::run::SweepJournal;
+    use mecanum_sim::studies::sweep::sample::{draw, run_sample};
     let dir = workdir("journal");
     let sweep = small_sweep(&dir);
 

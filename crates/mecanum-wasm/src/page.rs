@@ -4,12 +4,12 @@
 //! hands back what the CLI's `mecanum run` writes (`metrics.json`, the trace
 //! CSV) and the complete scenario it ran.
 
-use mecanum_sim::claims::{RunRecord, metrics_json};
-use mecanum_sim::input::with_files_in_memory;
-use mecanum_sim::response::{TraceColumns, TraceSample};
-use mecanum_sim::runner::{TraceSink, run_scenario_into, settings::check_step_count};
-use mecanum_sim::scenario::parse_value;
-use mecanum_sim::writers::push_row;
+use mecanum_sim::files::writers::push_row;
+use mecanum_sim::simulation::input::with_files_in_memory;
+use mecanum_sim::simulation::runner::{TraceSink, run_scenario_into, settings::check_step_count};
+use mecanum_sim::simulation::scenario::parse_value;
+use mecanum_sim::simulation::trace::{TraceColumns, TraceSample};
+use mecanum_sim::studies::claims::{RunRecord, metrics_json};
 use mecanum_sim::{ControllerId, RunSettings, Scenario, ScenarioError};
 use serde::Serialize;
 

@@ -2,8 +2,8 @@
 //! with the files it extends given in memory, gives the same trace CSV and
 //! the same metrics (but for the wall time) as the simulator reading files.
 
-use mecanum_sim::scenario::parse_value;
-use mecanum_sim::writers::trace_csv;
+use mecanum_sim::files::writers::trace_csv;
+use mecanum_sim::simulation::scenario::parse_value;
 use mecanum_sim::{ControllerId, RunSettings, Scenario, run_scenario_with};
 use mecanum_wasm::page::{self, ErrorKind};
 
@@ -52,8 +52,9 @@ fn a_run_in_the_page_equals_the_simulators_run_of_the_file() {
     settings.memory_rows = usize::MAX;
     let response = run_scenario_with(&from_disk, ControllerId::Stsmc, &settings).unwrap();
     assert_eq!(out.trace_csv, trace_csv(&response.trace, response.columns));
-    let record = mecanum_sim::claims::RunRecord::of(&response);
-    let json = serde_json::to_string_pretty(&mecanum_sim::claims::metrics_json(&[record])).unwrap();
+    let record = mecanum_sim::studies::claims::RunRecord::of(&response);
+    let json = serde_json::to_string_pretty(&mecanum_sim::studies::claims::metrics_json(&[record]))
+        .unwrap();
     assert_eq!(
         without_wall_time(&out.metrics_json),
         without_wall_time(&json)

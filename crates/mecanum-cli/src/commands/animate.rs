@@ -7,13 +7,13 @@ use std::path::{Path, PathBuf};
 use mecanum_plot::animation::{
     AnimatedRun, AnimationSettings, MAX_FRAMES, animation_gif, frame_count, traces_end,
 };
-use mecanum_sim::trace_file::{DRAWN_COLUMNS, TraceTable};
-use mecanum_sim::writers::write_atomic;
+use mecanum_sim::files::trace_file::{DRAWN_COLUMNS, TraceTable};
+use mecanum_sim::files::writers::write_atomic;
 use mecanum_sim::{ControllerId, Scenario};
 use plotters::style::RGBColor;
 
 use crate::error::CliError;
-use crate::outputs::{Inputs, check_output_file};
+use mecanum_sim::files::output_plan::{Inputs, check_output_file};
 
 /// Arguments of `mecanum animate`.
 #[derive(clap::Args, Debug)]

@@ -11,8 +11,8 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use mecanum_sim::bench::{LoopFixture, PlantFixture, beyond_disturbed};
-use mecanum_sim::sweep::{RunOptions, Shard, SweepOutcome, run_sweep};
+use mecanum_sim::studies::bench::{LoopFixture, PlantFixture, beyond_disturbed};
+use mecanum_sim::studies::sweep::{RunOptions, Shard, SweepOutcome, run_sweep};
 use mecanum_sim::{ControllerId, PlantKind, RunSettings, run_scenario_with};
 
 use crate::error::CliError;
@@ -280,7 +280,7 @@ fn temp_dir(name: &str) -> PathBuf {
 /// Runs/minute of a sweep of `samples` x 3 controllers of 30 s at dt = 1e-3.
 fn sweep_throughput(samples: u64) -> Result<f64, CliError> {
     let dir = temp_dir("sweep");
-    let sweep = mecanum_sim::bench::throughput_sweep(&dir, samples)
+    let sweep = mecanum_sim::studies::bench::throughput_sweep(&dir, samples)
         .map_err(|e| CliError::Failed(format!("cannot set up the benchmark sweep: {e}")))?;
     let t = Instant::now();
     let outcome = run_sweep(

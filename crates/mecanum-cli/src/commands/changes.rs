@@ -4,12 +4,12 @@
 //! the file's values before they are checked
 //! ([`mecanum_sim::Scenario::load_with_overrides`]), so the windows that
 //! depend on the horizon follow it by one rule
-//! (`mecanum_sim::scenario::horizon`).
+//! (`mecanum_sim::simulation::scenario::horizon`).
 
 use std::path::Path;
 
 use mecanum_sim::Scenario;
-use mecanum_sim::scenario::parse_value;
+use mecanum_sim::simulation::scenario::parse_value;
 
 use crate::error::CliError;
 

@@ -1,5 +1,5 @@
 //! `mecanum check`: validates a scenario without running it and prints what
-//! the theory says about its gains (see `mecanum_sim::theory` for the
+//! the theory says about its gains (see `mecanum_sim::studies::theory` for the
 //! formulas and the quantities the paper leaves open).
 
 use std::path::PathBuf;
@@ -7,9 +7,9 @@ use std::path::PathBuf;
 use mecanum_control::error::Num;
 use mecanum_control::nalgebra::Matrix2;
 use mecanum_control::{FxafcParameters, Fxeso, LinearEso, Observer, StsmcParameters};
-use mecanum_sim::feasibility::{Feasibility, feasibility};
-use mecanum_sim::scenario::{ControllerSet, Scenario};
-use mecanum_sim::theory::{
+use mecanum_sim::simulation::scenario::{ControllerSet, Scenario};
+use mecanum_sim::studies::feasibility::{Feasibility, feasibility};
+use mecanum_sim::studies::theory::{
     companion_poles, fixed_time_bound, lyapunov_rates, observer_bound, symmetric_extremes,
 };
 
@@ -143,14 +143,14 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         )?),
         None => None,
     };
-    let trace_bytes =
-        settings.trace_rows() as f64 * mecanum_sim::runner::settings::TRACE_FILE_ROW_BYTES as f64;
+    let trace_bytes = settings.trace_rows() as f64
+        * mecanum_sim::simulation::runner::settings::TRACE_FILE_ROW_BYTES as f64;
     let mut out = format!(
         "# `mecanum check {}`\n\n## The file is valid\n\nEvery value passes the checks that `run` applies. The run takes {} steps and writes a trace of {} rows, about {} per controller. Scenario `{}`: plant `{}`, dt = {} s, t_end = {} s, steady state from {} s, {}, {}.\n\n## What the theory says about these gains\n\nBounds and conditions from the paper's lemmas. They do not make the file invalid: a condition that does not hold means the paper's proof does not cover these gains, not that the run fails.\n",
         args.scenario.display(),
         settings.steps(),
         settings.trace_rows(),
-        mecanum_sim::runner::settings::size_words(trace_bytes),
+        mecanum_sim::simulation::runner::settings::size_words(trace_bytes),
         scenario.name,
         scenario.plant.model.name(),
         scenario.simulation.dt,
@@ -319,7 +319,7 @@ fn observer_poles(o: &Observer) -> String {
     }
 }
 
-/// The sufficient condition of `mecanum_sim::feasibility` for the scoring
+/// The sufficient condition of `mecanum_sim::studies::feasibility` for the scoring
 /// (prescribed) funnel: the margin per axis and a warning where it is tight.
 fn feasibility_report(scenario: &Scenario) -> String {
     let funnel = scenario.scoring_funnel();
@@ -331,7 +331,7 @@ fn feasibility_report(scenario: &Scenario) -> String {
     let limit = f.torque_limit;
     let mut out = format!(
         "{heading}A sufficient condition (docs/model.md §12): each axis catches up with the reference bang-coast-bang (acceleration a, the error rate capped at the least v_c that keeps it inside {:.0} % of the funnel eta = ({} - {}) e^(-{} t) + {}; of 25 accelerations, the one with the best torque margin); the wheel torques of that motion (heading included) follow from the design model and the input map (17), with the scenario's friction, disturbance and [mismatch]. A positive margin means a motion inside the funnel exists that the drives (limit {limit} N m) can produce; a negative one means the condition does not show it (it is sufficient, not necessary).\n\n| axis | catch-up acceleration a | speed cap v_c | caught up at (s) | torque margin, this axis catching up (N m) | at t (s) | |\n|---|---|---|---|---|---|---|\n",
-        100.0 * mecanum_sim::feasibility::WITNESS_SHARE,
+        100.0 * mecanum_sim::studies::feasibility::WITNESS_SHARE,
         funnel.eta0,
         funnel.eta_inf,
         funnel.decay_rate,
@@ -384,7 +384,7 @@ pub fn feasibility_warnings(f: &Feasibility) -> Vec<String> {
             lines.push(format!(
                 "the funnel is tight on axis {name}: {:.3} N m of margin (below {:.0} % of the limit) at t = {:.2} s",
                 f.axes[i].torque_margin,
-                100.0 * mecanum_sim::feasibility::TIGHT_SHARE,
+                100.0 * mecanum_sim::studies::feasibility::TIGHT_SHARE,
                 f.axes[i].tightest_at
             ));
         }

@@ -4,20 +4,20 @@
 use std::path::PathBuf;
 
 use indicatif::{ParallelProgressIterator, ProgressBar, ProgressStyle};
-use mecanum_sim::claims::RunRecord;
-use mecanum_sim::runner::run_scenario_into;
-use mecanum_sim::writers::{write_atomic, write_json};
+use mecanum_sim::files::writers::{write_atomic, write_json};
+use mecanum_sim::simulation::runner::run_scenario_into;
+use mecanum_sim::studies::claims::RunRecord;
 use mecanum_sim::{ControllerId, RunSettings, Scenario, SimulationResponse};
 use rayon::prelude::*;
 use serde_json::json;
 
-use super::RunTrace;
 use super::changes::ScenarioChanges;
 use super::run::controller_parser;
 use crate::error::CliError;
-use crate::outputs::{Existing, OutputPlan};
 use crate::report::{CompareRow, compare_markdown, steady_state_warnings};
-use mecanum_sim::table::Detail;
+use mecanum_sim::files::output_plan::{Existing, OutputPlan};
+use mecanum_sim::files::run_trace::RunTrace;
+use mecanum_sim::files::table::Detail;
 
 /// Arguments of `mecanum compare`.
 #[derive(clap::Args, Debug)]
@@ -117,7 +117,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let settings: Vec<RunSettings> = scenarios.iter().map(RunSettings::from_scenario).collect();
     // What `check` would warn about, before the runs.
     for s in &scenarios {
-        let lines = match mecanum_sim::feasibility::feasibility(s, &s.scoring_funnel()) {
+        let lines = match mecanum_sim::studies::feasibility::feasibility(s, &s.scoring_funnel()) {
             Ok(f) => super::check::feasibility_warnings(&f),
             Err(not_shown) => vec![not_shown.to_string()],
         };
@@ -193,7 +193,7 @@ fn plan_outputs(args: &Args, scenarios: &[Scenario], jobs: &[Job]) -> Result<Out
     }
     for j in jobs {
         let name = &scenarios[j.scenario].name;
-        let stem = super::run_stem(name, j.controller);
+        let stem = mecanum_sim::files::run_trace::run_stem(name, j.controller);
         let what = format!("{name} with {}", j.controller);
         plan.trace(&stem, &what)?;
         if args.mcap.mcap {
@@ -212,7 +212,7 @@ fn run_one(
     scenario: &Scenario,
     controller: ControllerId,
 ) -> Result<(SimulationResponse, Option<String>), CliError> {
-    let stem = super::run_stem(&scenario.name, controller);
+    let stem = mecanum_sim::files::run_trace::run_stem(&scenario.name, controller);
     let settings = RunSettings {
         memory_rows: super::run::MEMORY_ROWS,
         ..RunSettings::from_scenario(scenario)
@@ -220,7 +220,7 @@ fn run_one(
     let header = args
         .mcap
         .mcap
-        .then(|| super::trace_header(scenario, controller, &settings));
+        .then(|| mecanum_sim::files::run_trace::trace_header(scenario, controller, &settings));
     let mut trace = RunTrace::start(
         &args.out,
         &stem,
@@ -271,7 +271,7 @@ fn write_figures(
 /// `compare.json` (every run's labels and metrics, and why it stopped if it
 /// did) and `compare.md` (with the table `table` of the rows).
 fn write_results(args: &Args, rows: &[CompareRow], table: &str) -> Result<(), CliError> {
-    let failed = |e: mecanum_sim::writers::WriteError| CliError::Failed(e.to_string());
+    let failed = |e: mecanum_sim::files::writers::WriteError| CliError::Failed(e.to_string());
     let entries: Vec<_> = rows
         .iter()
         .map(|row| {

@@ -1,17 +1,17 @@
 //! `check`'s report of where measurement noise goes: each controller's
 //! small-signal gain from each measurement channel to the wheel torques
-//! ([`mecanum_sim::noise_gain`]), and the term of its law that carries it.
+//! ([`mecanum_sim::studies::noise_gain`]), and the term of its law that carries it.
 
 use std::path::{Path, PathBuf};
 
 use mecanum_control::error::Num;
 use mecanum_sim::Scenario;
-use mecanum_sim::noise_gain::{Channel, impulse};
+use mecanum_sim::studies::noise_gain::{Channel, impulse};
 
 use crate::error::CliError;
-use crate::outputs::{Existing, OutputPlan};
-use mecanum_sim::metric_columns::Style;
-use mecanum_sim::noise_gain::{DEFAULT_STEP, noise_gains};
+use mecanum_sim::files::output_plan::{Existing, OutputPlan};
+use mecanum_sim::simulation::metric_columns::Style;
+use mecanum_sim::studies::noise_gain::{DEFAULT_STEP, noise_gains};
 
 /// The section of `check`'s report, in Markdown.
 pub fn noise_report(scenario: &Scenario) -> String {
@@ -79,7 +79,7 @@ const FIGURE_SAMPLES: usize = 200;
 /// inputs) before any work: [`noise_figure`] draws into it.
 pub struct NoiseFigureOutputs {
     /// Held: the directory stays locked until the figure is written.
-    _outputs: crate::outputs::Outputs,
+    _outputs: mecanum_sim::files::output_plan::Outputs,
 }
 
 /// Takes `dir` for the noise figure of `scenario` (read from `file`).

@@ -4,16 +4,16 @@ use std::path::{Path, PathBuf};
 
 use mecanum_control::nalgebra::Vector3;
 use mecanum_control::{RobotModel, RobotParameters};
-use mecanum_sim::replay::{
-    LogRow, LogRows, LogSpan, ReplayError, TorqueLogError, push_replay_row, replay_header,
-    replay_rows, scan,
-};
-use mecanum_sim::robot_log::{LogTopics, LoggedPose, ModelError, PoseMatcher, read_mcap};
-use mecanum_sim::writers::{StreamFile, with_suffix};
+use mecanum_sim::files::replay_trace::{push_replay_row, replay_header};
+use mecanum_sim::files::robot_log::{LogTopics, LoggedPose, read_mcap};
+use mecanum_sim::files::torque_log::{LogRow, LogRows, LogSpan, TorqueLogError, scan};
+use mecanum_sim::files::writers::{StreamFile, with_suffix};
+use mecanum_sim::studies::model_error::{ModelError, PoseMatcher};
+use mecanum_sim::studies::replay::{ReplayError, replay_rows};
 use mecanum_sim::{Plant, PlantKind, Scenario, ViscousFriction, WheelDisturbance};
 
 use crate::error::CliError;
-use crate::outputs::{Inputs, check_output_file};
+use mecanum_sim::files::output_plan::{Inputs, check_output_file};
 
 /// Arguments of `mecanum replay`.
 #[derive(clap::Args, Debug)]
@@ -23,7 +23,7 @@ pub struct Args {
     #[arg(long)]
     pub torques: PathBuf,
     /// MCAP log: the topic of the applied wheel torques (fields wheel1..wheel4, N m).
-    #[arg(long, default_value = mecanum_sim::mcap_trace::APPLIED_TORQUE_TOPIC)]
+    #[arg(long, default_value = mecanum_sim::files::mcap_trace::APPLIED_TORQUE_TOPIC)]
     pub torque_topic: String,
     /// MCAP log: the topic of the measured poses (fields x, y, theta; optional
     /// xdot, ydot, thetadot). When the log has it, the replay starts at the
@@ -116,7 +116,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             pose: args
                 .pose_topic
                 .clone()
-                .unwrap_or_else(|| mecanum_sim::mcap_trace::POSE_TOPIC.to_string()),
+                .unwrap_or_else(|| mecanum_sim::files::mcap_trace::POSE_TOPIC.to_string()),
             pose_required: args.pose_topic.is_some(),
         };
         super::check_regular_file(&args.torques, "--torques")?;
@@ -160,12 +160,12 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     )?;
     let stride = args
         .every
-        .unwrap_or_else(|| mecanum_sim::runner::trace_stride(record_interval, args.dt));
+        .unwrap_or_else(|| mecanum_sim::simulation::runner::trace_stride(record_interval, args.dt));
     match &log {
         Some(log) => {
             let figure = figure_stem(&args.out);
             if !log.poses.is_empty() && !args.force {
-                for suffix in mecanum_plot::names::SUFFIXES {
+                for suffix in mecanum_sim::files::output_plan::FIGURE_SUFFIXES {
                     let path = with_suffix(&figure, suffix);
                     if path.exists() {
                         return Err(CliError::Input(format!(
@@ -305,10 +305,10 @@ fn check_output(args: &Args) -> Result<(), CliError> {
     inputs.refuse(&partial_path(out), "the replay's partial rows")?;
     // An MCAP log may hold poses, whose model-error figure goes beside --out.
     let figure = figure_stem(out);
-    for suffix in mecanum_plot::names::SUFFIXES {
+    for suffix in mecanum_sim::files::output_plan::FIGURE_SUFFIXES {
         inputs.refuse(&with_suffix(&figure, suffix), "the model-error figure")?;
     }
-    check_output_file(out, "the replay", &inputs, args.force)
+    Ok(check_output_file(out, "the replay", &inputs, args.force)?)
 }
 
 /// Streams the replay into `out.tmp` and renames it to `--out`, or, if the
@@ -320,7 +320,7 @@ fn write_replay(
     args: &Args,
     plant: &Plant,
     rows: impl Iterator<Item = Result<LogRow, TorqueLogError>>,
-    span: &mecanum_sim::replay::LogSpan,
+    span: &LogSpan,
     limit: f64,
     stride: u64,
     start: Start,
@@ -333,7 +333,7 @@ fn write_replay(
     let mut matcher = PoseMatcher::new(poses, args.dt);
     let mut step = 0u64;
     let mut written = 0u64;
-    let mut record = |s: &mecanum_sim::replay::ReplaySample| {
+    let mut record = |s: &mecanum_sim::files::replay_trace::ReplaySample| {
         matcher.observe(s);
         let k = step;
         step += 1;

@@ -5,17 +5,19 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use mecanum_plot::{FigureSet, paper_figures};
-use mecanum_sim::claims::{Claim, ClaimCriteria, RunRecord, evaluate_claims, metrics_json};
-use mecanum_sim::runner::run_scenario_into;
-use mecanum_sim::writers::{WriteError, write_atomic, write_json};
+use mecanum_sim::files::writers::{WriteError, write_atomic, write_json};
+use mecanum_sim::simulation::runner::run_scenario_into;
+use mecanum_sim::studies::claims::{
+    Claim, ClaimCriteria, RunRecord, evaluate_claims, metrics_json,
+};
 use mecanum_sim::{ControllerId, RunSettings, Scenario, SimulationResponse, run_scenario_with};
 
 use super::changes::ScenarioChanges;
 use super::schedule::longest_first;
 use crate::error::CliError;
-use crate::outputs::{Existing, OutputPlan};
 use crate::report::{claims_document, metrics_document, step_study_markdown};
 use mecanum_plot::names::{PAPER_DISTURBED, PAPER_NOMINAL};
+use mecanum_sim::files::output_plan::{Existing, OutputPlan};
 
 /// Arguments of `mecanum reproduce`.
 #[derive(clap::Args, Debug)]
@@ -149,7 +151,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     let responses = run_paper(&args, &jobs, &mut failures)?;
     let records: Vec<RunRecord> = responses.iter().map(RunRecord::of).collect();
     let study = step_study(&study_jobs, &mut failures);
-    if mecanum_sim::runner::cancel::requested() {
+    if mecanum_sim::simulation::runner::cancel::requested() {
         // Cancelled by the host (the Python package's Ctrl-C): no summary of
         // runs that did not finish; their traces are named .partial.
         return Err(CliError::Failed(
@@ -207,7 +209,7 @@ fn plan_outputs(
     for j in jobs {
         let name = &j.scenario.name;
         plan.trace(
-            &super::run_stem(name, j.controller),
+            &mecanum_sim::files::run_trace::run_stem(name, j.controller),
             &format!("{name} with {}", j.controller),
         )?;
     }
@@ -304,8 +306,8 @@ fn run_paper(
 ) -> Result<Vec<SimulationResponse>, CliError> {
     let outcomes: Vec<Result<Result<SimulationResponse, String>, CliError>> =
         run_scheduled(jobs, "paper", |j| {
-            let stem = super::run_stem(&j.scenario.name, j.controller);
-            let mut trace = super::RunTrace::start(
+            let stem = mecanum_sim::files::run_trace::run_stem(&j.scenario.name, j.controller);
+            let mut trace = mecanum_sim::files::run_trace::RunTrace::start(
                 &args.out,
                 &stem,
                 j.scenario.trace_columns(j.controller),
@@ -383,7 +385,7 @@ fn print_summary(
     started: Instant,
 ) {
     println!("\n{metrics_table}");
-    println!("{}", mecanum_sim::claims::claims_markdown(claims));
+    println!("{}", mecanum_sim::studies::claims::claims_markdown(claims));
     println!(
         "wrote {traces} traces, {figures} figures, metrics.json, metrics.md and claims.md to {} in {:.1} s",
         args.out.display(),

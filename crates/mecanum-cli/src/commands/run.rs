@@ -2,17 +2,17 @@
 
 use std::path::PathBuf;
 
-use mecanum_sim::claims::{RunRecord, metrics_json};
-use mecanum_sim::runner::run_scenario_into;
-use mecanum_sim::writers::write_json;
+use mecanum_sim::files::writers::write_json;
+use mecanum_sim::simulation::runner::run_scenario_into;
+use mecanum_sim::studies::claims::{RunRecord, metrics_json};
 use mecanum_sim::{ControllerId, RunSettings};
 
-use super::RunTrace;
 use super::changes::ScenarioChanges;
 use crate::error::CliError;
-use crate::outputs::{Existing, OutputPlan};
 use crate::report::{metrics_markdown, steady_state_warnings};
-use mecanum_sim::table::Detail;
+use mecanum_sim::files::output_plan::{Existing, OutputPlan};
+use mecanum_sim::files::run_trace::RunTrace;
+use mecanum_sim::files::table::Detail;
 
 /// Arguments of `mecanum run`.
 #[derive(clap::Args, Debug)]
@@ -77,7 +77,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     )?;
     // Every row streams to the file; the response keeps a bounded copy.
     settings.memory_rows = MEMORY_ROWS;
-    let stem = super::run_stem(&scenario.name, kind);
+    let stem = mecanum_sim::files::run_trace::run_stem(&scenario.name, kind);
     let mut plan = OutputPlan::new(&args.out);
     plan.scenario(&args.scenario, &scenario);
     let what = format!("{} with {kind}", scenario.name);
@@ -90,11 +90,11 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     }
     plan.file("metrics.json", "the metrics")?;
     let _outputs = plan.take(args.force, Existing::Refuse)?;
-    let failed = |e: mecanum_sim::writers::WriteError| CliError::Failed(e.to_string());
+    let failed = |e: mecanum_sim::files::writers::WriteError| CliError::Failed(e.to_string());
     let header = args
         .mcap
         .mcap
-        .then(|| super::trace_header(&scenario, kind, &settings));
+        .then(|| mecanum_sim::files::run_trace::trace_header(&scenario, kind, &settings));
     let mut trace = RunTrace::start(
         &args.out,
         &stem,

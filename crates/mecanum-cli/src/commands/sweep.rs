@@ -6,12 +6,14 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 use mecanum_plot::sweep_figures;
 use mecanum_sim::RunSettings;
-use mecanum_sim::sweep::spec::build_scenario;
-use mecanum_sim::sweep::{RunOptions, Shard, Sweep, SweepOutcome, SweepResults, run_sweep};
+use mecanum_sim::studies::sweep::spec::build_scenario;
+use mecanum_sim::studies::sweep::{
+    RunOptions, Shard, Sweep, SweepOutcome, SweepResults, run_sweep,
+};
 
 use super::changes::ScenarioChanges;
 use crate::error::CliError;
-use crate::outputs::{Existing, OutputPlan};
+use mecanum_sim::files::output_plan::{Existing, OutputPlan};
 
 /// Arguments of `mecanum sweep`.
 #[derive(clap::Args, Debug)]
@@ -66,7 +68,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             ))
         })?;
     if let Some(samples) = args.samples {
-        mecanum_sim::sweep::spec::check_samples(samples)
+        mecanum_sim::studies::sweep::spec::check_samples(samples)
             .map_err(|e| CliError::Input(format!("--samples {samples}: {e}")))?;
         sweep.samples = samples;
     }
@@ -106,7 +108,9 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         .install(|| run_sweep(&sweep, shard, &args.out, &options))
         .map_err(|e| match e {
             // The directory holds another sweep or other files: refused before any run.
-            mecanum_sim::sweep::SweepError::Directory { .. } => CliError::Input(e.to_string()),
+            mecanum_sim::studies::sweep::SweepError::Directory { .. } => {
+                CliError::Input(e.to_string())
+            }
             // I/O: a write failed (exit 1, at once).
             other => CliError::Failed(other.to_string()),
         })?;
@@ -147,7 +151,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
 
 /// Names the files of a sweep's directory (`sweep` and `sweep-merge`).
 pub fn plan_sweep_results(plan: &mut OutputPlan) -> Result<(), CliError> {
-    use mecanum_sim::sweep::run::{
+    use mecanum_sim::studies::sweep::run::{
         JOURNAL, MANIFEST, RUNS_CSV, RUNS_JSONL, SUMMARY_JSON, SUMMARY_MD,
     };
     for (name, what) in [
@@ -183,10 +187,10 @@ pub fn print_results(out: &Path, title: &str, results: &SweepResults) -> Result<
     draw_figures(out, title, results)?;
     // A few columns; summary.md has every figure's quantiles, the
     // failures by reason and each failed run.
-    let summaries = mecanum_sim::sweep::summary::summarize(&results.rows, &m.controllers);
+    let summaries = mecanum_sim::studies::sweep::summary::summarize(&results.rows, &m.controllers);
     print!(
         "{title}\n\n{}",
-        mecanum_sim::sweep::summary::brief_markdown(&summaries)
+        mecanum_sim::studies::sweep::summary::brief_markdown(&summaries)
     );
     let failed = results.rows.iter().filter(|r| !r.succeeded()).count();
     println!(
@@ -196,7 +200,8 @@ pub fn print_results(out: &Path, title: &str, results: &SweepResults) -> Result<
         } else {
             String::new()
         },
-        out.join(mecanum_sim::sweep::run::SUMMARY_MD).display()
+        out.join(mecanum_sim::studies::sweep::run::SUMMARY_MD)
+            .display()
     );
     Ok(())
 }

@@ -2,10 +2,10 @@
 
 use std::path::PathBuf;
 
-use mecanum_sim::sweep::{read_shards, write_merged};
+use mecanum_sim::studies::sweep::{read_shards, write_merged};
 
 use crate::error::CliError;
-use crate::outputs::{Existing, OutputPlan};
+use mecanum_sim::files::output_plan::{Existing, OutputPlan};
 
 /// Arguments of `mecanum sweep-merge`.
 #[derive(clap::Args, Debug)]
@@ -24,9 +24,9 @@ pub struct Args {
 /// Runs the command: checks the shards, then takes `--out` (never one of
 /// them) and writes the merged sweep there.
 pub fn execute(args: Args) -> Result<(), CliError> {
-    let refused = |e: mecanum_sim::sweep::SweepError| match e {
+    let refused = |e: mecanum_sim::studies::sweep::SweepError| match e {
         // Shards that do not make one complete sweep: refused.
-        mecanum_sim::sweep::SweepError::Directory { .. } => CliError::Input(e.to_string()),
+        mecanum_sim::studies::sweep::SweepError::Directory { .. } => CliError::Input(e.to_string()),
         other => CliError::Failed(other.to_string()),
     };
     let (manifest, rows) = read_shards(&args.shards).map_err(refused)?;

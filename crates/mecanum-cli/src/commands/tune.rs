@@ -5,13 +5,13 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
-use mecanum_sim::tune::report::{BEST_TOML, TUNE_JSON, TUNE_MD, write_results};
-use mecanum_sim::tune::search::{JOURNAL, MANIFEST};
-use mecanum_sim::tune::{TuneError, TuneOptions, TuneOutcome, Tuning, run_tuning};
+use mecanum_sim::studies::tune::report::{BEST_TOML, TUNE_JSON, TUNE_MD, write_results};
+use mecanum_sim::studies::tune::search::{JOURNAL, MANIFEST};
+use mecanum_sim::studies::tune::{TuneError, TuneOptions, TuneOutcome, Tuning, run_tuning};
 
 use super::changes::ScenarioChanges;
 use crate::error::CliError;
-use crate::outputs::{Existing, OutputPlan};
+use mecanum_sim::files::output_plan::{Existing, OutputPlan};
 
 /// Arguments of `mecanum tune`.
 #[derive(clap::Args, Debug)]
@@ -48,13 +48,13 @@ pub struct Args {
     pub cancel: Option<CancelFlag>,
 }
 
-/// A search's own cancellation ([`mecanum_sim::tune::TuneOptions::cancel`]).
+/// A search's own cancellation ([`mecanum_sim::studies::tune::TuneOptions::cancel`]).
 #[derive(Clone, Debug, Default)]
 pub struct CancelFlag(pub std::sync::Arc<std::sync::atomic::AtomicBool>);
 
-/// A candidate's rows computed elsewhere ([`mecanum_sim::tune::search::CandidateRows`]).
+/// A candidate's rows computed elsewhere ([`mecanum_sim::studies::tune::search::CandidateRows`]).
 #[derive(Clone)]
-pub struct RemoteRows(pub std::sync::Arc<mecanum_sim::tune::search::CandidateRows>);
+pub struct RemoteRows(pub std::sync::Arc<mecanum_sim::studies::tune::search::CandidateRows>);
 
 impl std::fmt::Debug for RemoteRows {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -75,19 +75,18 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         Some(n) => tuning.max_evaluations = n,
         None => {}
     }
-    mecanum_sim::tune::spec::check_population(tuning.population, tuning.max_evaluations).map_err(
-        |m| {
-            CliError::Input(format!(
-                "{}: {m} (the budget as --max-evaluations sets it)",
-                args.tuning.display()
-            ))
-        },
-    )?;
+    mecanum_sim::studies::tune::spec::check_population(tuning.population, tuning.max_evaluations)
+        .map_err(|m| {
+        CliError::Input(format!(
+            "{}: {m} (the budget as --max-evaluations sets it)",
+            args.tuning.display()
+        ))
+    })?;
     let mut plan = OutputPlan::new(&args.out);
     plan.input(&args.tuning);
     plan.input(&tuning.sweep.file);
-    let base =
-        mecanum_sim::sweep::spec::build_scenario(&tuning.sweep.base).map_err(CliError::Input)?;
+    let base = mecanum_sim::studies::sweep::spec::build_scenario(&tuning.sweep.base)
+        .map_err(CliError::Input)?;
     super::check_step_count(
         &format!(
             "{} (its sweep's base scenario with the overrides)",
