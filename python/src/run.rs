@@ -223,11 +223,11 @@ fn check_size(
     allow_large: bool,
 ) -> PyResult<()> {
     use mecanum_sim::simulation::runner::settings::{
-        MAX_STEPS, MAX_TRACE_BYTES, TRACE_MEMORY_ROW_BYTES, check_trace_size,
+        MAX_TRACE_BYTES, TRACE_MEMORY_ROW_BYTES, check_trace_size, step_limit,
     };
     let settings = RunSettings::from_scenario(scenario);
     settings
-        .check_step_count(if allow_long { u64::MAX } else { MAX_STEPS })
+        .check_step_count(step_limit(allow_long))
         .map_err(|e| PyValueError::new_err(e.replace("--allow-long", "allow_long=True")))?;
     let rows = settings.trace_rows() as f64;
     check_trace_size(

@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use mecanum_sim::files::trace_file::TraceTable;
+use mecanum_sim::files::trace_csv::TraceTable;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
@@ -475,7 +475,7 @@ mod tests {
 
     /// A robot driving along x at 1 m/s, heading 0, for 4 s.
     fn straight_run() -> TraceTable {
-        let names: Vec<String> = mecanum_sim::files::trace_file::DRAWN_COLUMNS
+        let names: Vec<String> = mecanum_sim::files::trace_csv::DRAWN_COLUMNS
             .iter()
             .map(|s| s.to_string())
             .collect();

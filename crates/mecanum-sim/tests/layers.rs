@@ -93,9 +93,9 @@ impl ImportGraph {
         circles
     }
 
-    fn reachable_from(&self, start: &PathBuf) -> BTreeSet<PathBuf> {
+    fn reachable_from(&self, start: &Path) -> BTreeSet<PathBuf> {
         let mut reached = BTreeSet::new();
-        let mut stack = vec![start.clone()];
+        let mut stack = vec![start.to_path_buf()];
         while let Some(file) = stack.pop() {
             for next in self.arrows.get(&file).into_iter().flatten() {
                 if reached.insert(next.clone()) {

@@ -4,7 +4,7 @@
 //! hands back what the CLI's `mecanum run` writes (`metrics.json`, the trace
 //! CSV) and the complete scenario it ran.
 
-use mecanum_sim::files::writers::push_row;
+use mecanum_sim::files::trace_csv::{header, push_sample};
 use mecanum_sim::simulation::input::with_files_in_memory;
 use mecanum_sim::simulation::runner::{TraceSink, run_scenario_into, settings::check_step_count};
 use mecanum_sim::simulation::scenario::parse_value;
@@ -161,7 +161,7 @@ struct CsvSink<'a> {
 
 impl TraceSink for CsvSink<'_> {
     fn push(&mut self, sample: &TraceSample) -> std::io::Result<()> {
-        push_row(&mut self.csv, &sample.values()[..self.columns.len()]);
+        push_sample(&mut self.csv, sample, self.columns);
         let share = sample.t / self.t_end;
         if share >= self.next_report {
             (self.progress)(share);
@@ -204,8 +204,7 @@ pub fn run(
     }
     let columns = scenario.trace_columns(id);
     let mut csv = String::with_capacity(settings.trace_rows() as usize * 400 + 400);
-    csv.push_str(&TraceSample::columns(columns).join(","));
-    csv.push('\n');
+    csv.push_str(&header(columns));
     let mut sink = CsvSink {
         csv,
         columns,

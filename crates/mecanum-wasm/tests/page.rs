@@ -2,7 +2,7 @@
 //! with the files it extends given in memory, gives the same trace CSV and
 //! the same metrics (but for the wall time) as the simulator reading files.
 
-use mecanum_sim::files::writers::trace_csv;
+use mecanum_sim::files::trace_csv::trace_csv;
 use mecanum_sim::simulation::scenario::parse_value;
 use mecanum_sim::{ControllerId, RunSettings, Scenario, run_scenario_with};
 use mecanum_wasm::page::{self, ErrorKind};

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use mecanum_plot::animation::{
     AnimatedRun, AnimationSettings, MAX_FRAMES, animation_gif, frame_count, traces_end,
 };
-use mecanum_sim::files::trace_file::{DRAWN_COLUMNS, TraceTable};
+use mecanum_sim::files::trace_csv::{DRAWN_COLUMNS, TraceTable};
 use mecanum_sim::files::writers::write_atomic;
 use mecanum_sim::{ControllerId, Scenario};
 use plotters::style::RGBColor;

@@ -19,7 +19,6 @@ pub mod web;
 
 use std::path::{Path, PathBuf};
 
-use mecanum_sim::simulation::runner::settings::MAX_STEPS;
 use mecanum_sim::simulation::runner::settings::{MAX_TRACE_BYTES, TRACE_FILE_ROW_BYTES};
 
 use crate::error::CliError;
@@ -51,11 +50,6 @@ pub fn check_regular_file(path: &std::path::Path, flag: &str) -> Result<(), CliE
     }
 }
 
-/// The step limit a command applies: [`MAX_STEPS`] unless `--allow-long`.
-pub fn step_limit(allow_long: bool) -> u64 {
-    if allow_long { u64::MAX } else { MAX_STEPS }
-}
-
 /// Refuses a run over the step limit (exit 2), before anything is written.
 pub fn check_step_count(
     what: &str,
@@ -67,8 +61,12 @@ pub fn check_step_count(
 
 /// [`check_step_count`] for `span` seconds at steps of `dt`.
 pub fn check_span(what: &str, span: f64, dt: f64, allow_long: bool) -> Result<(), CliError> {
-    mecanum_sim::simulation::runner::settings::check_step_count(span, dt, step_limit(allow_long))
-        .map_err(|m| CliError::Input(format!("{what}: {m}")))
+    mecanum_sim::simulation::runner::settings::check_step_count(
+        span,
+        dt,
+        mecanum_sim::simulation::runner::settings::step_limit(allow_long),
+    )
+    .map_err(|m| CliError::Input(format!("{what}: {m}")))
 }
 
 /// Refuses runs whose trace files together would take more than

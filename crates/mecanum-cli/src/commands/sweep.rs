@@ -73,7 +73,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         sweep.samples = samples;
     }
     shard.check(sweep.samples).map_err(CliError::Input)?;
-    sweep.max_steps = super::step_limit(args.allow_long);
+    sweep.max_steps = mecanum_sim::simulation::runner::settings::step_limit(args.allow_long);
     let base = build_scenario(&sweep.base).map_err(CliError::Input)?;
     super::check_step_count(
         &format!(

@@ -1,13 +1,16 @@
 //! **What is written and read back.** Every result file goes through this
-//! layer: the output plan every command that writes names its files in
-//! first ([`output_plan`]), one run's trace files ([`run_trace`]), the
-//! atomic writers and the output directory's lock and record
-//! ([`writers`]), the trace as CSV ([`writers::TraceWriter`],
-//! [`writers::trace_csv`]) and read back ([`trace_file`]), the trace as
-//! MCAP and MCAP logs read within limits ([`mcap_trace`]), a torque log for `replay` ([`torque_log`]) and a
-//! robot's MCAP log ([`robot_log`]), the replay's own trace
-//! ([`replay_trace`]), and the Markdown tables of the result
-//! files ([`table`]).
+//! layer:
+//! - the output plan, in which every command that writes names its files
+//!   first ([`output_plan`]);
+//! - atomic writers and the output directory's lock and record
+//!   ([`writers`]);
+//! - the trace as CSV, written and read back ([`trace_csv`]), and as MCAP,
+//!   with MCAP logs read within limits ([`mcap_trace`]); one run's trace
+//!   files, complete or partial ([`run_trace`]);
+//! - what `replay` reads and writes: a torque log ([`torque_log`]), a
+//!   robot's MCAP log ([`robot_log`]), the replay's own trace
+//!   ([`replay_trace`]);
+//! - the Markdown tables of the result files ([`table`]).
 //!
 //! It stands on [`crate::simulation`] (a response, its trace rows, its
 //! metrics) and knows nothing of the studies built on runs.
@@ -22,5 +25,5 @@ pub mod robot_log;
 pub mod run_trace;
 pub mod table;
 pub mod torque_log;
-pub mod trace_file;
+pub mod trace_csv;
 pub mod writers;

@@ -27,7 +27,7 @@ pub fn push_replay_row(out: &mut String, s: &ReplaySample) {
     let mut row = [0.0; 11];
     row[0] = s.t;
     row[1..].copy_from_slice(&s.values);
-    crate::files::writers::push_row(out, &row);
+    crate::files::trace_csv::push_row(out, &row);
 }
 
 /// A replay trace as CSV text.

@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 
 use crate::files::mcap_trace::{McapTraceWriter, TraceHeader};
 use crate::files::output_plan::OutputError;
-use crate::files::writers::{TraceWriter, WriteError, write_atomic};
+use crate::files::trace_csv::TraceWriter;
+use crate::files::writers::{WriteError, write_atomic};
 use crate::simulation::controllers::ControllerId;
 use crate::simulation::runner::recording::TraceSink;
 use crate::simulation::runner::settings::RunSettings;

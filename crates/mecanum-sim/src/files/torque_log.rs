@@ -242,7 +242,7 @@ pub fn scan(path: &Path) -> Result<LogSpan, TorqueLogError> {
 
 impl TorqueLog {
     /// Reads a whole CSV file into memory (see [`LogRows`] for the format);
-    /// [`replay_rows`] reads a file of any length without this.
+    /// `studies::replay::replay_rows` reads a file of any length without this.
     pub fn read(path: &Path) -> Result<TorqueLog, TorqueLogError> {
         Self::collect(LogRows::open(path)?, &path.display().to_string())
     }

@@ -1,15 +1,16 @@
-//! Writers: CSV traces and JSON, always through a temporary file renamed into
-//! place, so a reader never sees a truncated file under its final name. A
-//! trace can also be streamed while its run goes on ([`TraceWriter`]): the
-//! rows go to the temporary file as they are recorded, so memory does not
-//! grow with the horizon.
+//! Result files written atomically: through a temporary file renamed into
+//! place, so a reader never sees a truncated file under its final name
+//! ([`write_atomic`], [`write_json`]), or streamed while a run goes on into
+//! a temporary file renamed when it ends ([`StreamFile`], which
+//! [`crate::files::trace_csv::TraceWriter`] writes a trace into, so memory
+//! does not grow with the horizon); and the output directory's lock and
+//! record of what the last command wrote there.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use crate::simulation::input::io_cause;
-use crate::simulation::trace::{TraceColumns, TraceSample};
 
 /// A write failure, naming the file.
 #[derive(Debug, thiserror::Error)]
@@ -299,45 +300,6 @@ impl Drop for StreamFile {
     }
 }
 
-/// A trace CSV written row by row while its run goes on (a [`StreamFile`]);
-/// its bytes equal [`trace_csv`]'s.
-pub struct TraceWriter {
-    file: StreamFile,
-    line: String,
-    columns: TraceColumns,
-}
-
-impl TraceWriter {
-    /// Starts `path.tmp` with the header of `columns`.
-    pub fn create(path: &Path, columns: TraceColumns) -> Result<TraceWriter, WriteError> {
-        let mut file = StreamFile::create(path)?;
-        let header = format!("{}\n", TraceSample::columns(columns).join(","));
-        file.write_all(header.as_bytes())
-            .map_err(|source| WriteError {
-                path: path.to_path_buf(),
-                source,
-            })?;
-        Ok(TraceWriter {
-            file,
-            line: String::with_capacity(1024),
-            columns,
-        })
-    }
-
-    /// Flushes the rows to disk and renames the file to `to`.
-    pub fn finish(self, to: &Path) -> Result<(), WriteError> {
-        self.file.finish(to)
-    }
-}
-
-impl crate::simulation::runner::TraceSink for TraceWriter {
-    fn push(&mut self, sample: &TraceSample) -> std::io::Result<()> {
-        self.line.clear();
-        push_row(&mut self.line, &sample.values()[..self.columns.len()]);
-        self.file.write_all(self.line.as_bytes())
-    }
-}
-
 /// Writes `bytes` to `path` atomically: `path.tmp` first, then a rename; on
 /// failure the temporary file is removed and `path` is untouched. Writes are
 /// serialised by the lock of [`hold_outputs`].
@@ -358,52 +320,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
         let _ = std::fs::remove_file(&tmp);
     }
     result.map_err(err)
-}
-
-/// The trace as CSV text, one row per sample, the columns of `columns`
-/// ([`TraceSample::columns`]).
-pub fn trace_csv(samples: &[TraceSample], columns: TraceColumns) -> String {
-    let mut out = String::with_capacity(samples.len() * 400 + 400);
-    out.push_str(&TraceSample::columns(columns).join(","));
-    out.push('\n');
-    for s in samples {
-        push_row(&mut out, &s.values()[..columns.len()]);
-    }
-    out
-}
-
-/// Appends `values` as one CSV row, each number in the fewest digits that
-/// read back to the same f64 ([`push_number`]).
-pub fn push_row(out: &mut String, values: &[f64]) {
-    for (i, v) in values.iter().enumerate() {
-        if i > 0 {
-            out.push(',');
-        }
-        push_number(out, *v);
-    }
-    out.push('\n');
-}
-
-/// Appends `v` in the fewest digits that read back to the same f64: plain
-/// (`12`, `0.5`, `-4.949962677172921`) for magnitudes in [1e-4, 1e15), in
-/// scientific notation (`1.1102230246251565e-16`) outside, where plain
-/// notation would spell out the zeros (`0.000000000000000111...`).
-///
-/// ```
-/// let mut s = String::new();
-/// mecanum_sim::files::writers::push_number(&mut s, 1.1102230246251565e-16);
-/// s.push(' ');
-/// mecanum_sim::files::writers::push_number(&mut s, 12.0);
-/// assert_eq!(s, "1.1102230246251565e-16 12");
-/// ```
-pub fn push_number(out: &mut String, v: f64) {
-    use std::fmt::Write as _;
-    let a = v.abs();
-    let _ = if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&a) {
-        write!(out, "{v}")
-    } else {
-        write!(out, "{v:e}")
-    };
 }
 
 /// Writes pretty JSON atomically.
@@ -452,49 +368,6 @@ mod tests {
     }
 
     #[test]
-    fn a_streamed_trace_equals_the_whole_one_and_leaves_no_temporary() {
-        use crate::simulation::runner::TraceSink;
-        let dir = std::env::temp_dir().join(format!("mecanum-stream-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let samples: Vec<TraceSample> = (0..5)
-            .map(|k| TraceSample {
-                t: k as f64 * 0.1,
-                pose: [1.0 / 3.0, -2e-300, k as f64],
-                ..TraceSample::default()
-            })
-            .collect();
-        let p = dir.join("s.csv");
-        for columns in [TraceColumns::WithOwnFunnel, TraceColumns::WithoutOwnFunnel] {
-            let mut w = TraceWriter::create(&p, columns).unwrap();
-            assert!(dir.join("s.csv.tmp").exists());
-            for s in &samples {
-                w.push(s).unwrap();
-            }
-            w.finish(&p).unwrap();
-            let text = std::fs::read_to_string(&p).unwrap();
-            assert_eq!(text, trace_csv(&samples, columns));
-            let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-            assert_eq!(header.len(), columns.len());
-            assert_eq!(
-                header.contains(&"rho1"),
-                columns == TraceColumns::WithOwnFunnel
-            );
-        }
-        assert!(!dir.join("s.csv.tmp").exists());
-        // Dropped unfinished (a failed write, an error elsewhere): nothing left.
-        let q = dir.join("q.csv");
-        let w = TraceWriter::create(&q, TraceColumns::default()).unwrap();
-        drop(w);
-        assert!(!dir.join("q.csv.tmp").exists() && !q.exists());
-        // The interrupt handler removes a stream in progress.
-        let r = dir.join("r.csv");
-        let _w = TraceWriter::create(&r, TraceColumns::default()).unwrap();
-        drop(hold_outputs_and_discard_streams());
-        assert!(!dir.join("r.csv.tmp").exists());
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-
-    #[test]
     fn an_output_directory_is_locked_once() {
         let dir = std::env::temp_dir().join(format!("mecanum-lock-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
@@ -520,32 +393,6 @@ mod tests {
             "{e}"
         );
         std::fs::remove_dir_all(&dir).unwrap();
-    }
-
-    #[test]
-    fn floats_round_trip() {
-        let values = [
-            0.1,
-            1.0 / 3.0,
-            -2e-300,
-            1.1102230246251565e-16,
-            -0.0,
-            1e-4,
-            9.999999999999999e-5,
-            1e15,
-            -7919.859666165109,
-            f64::MAX,
-            f64::MIN_POSITIVE,
-            5e-324,
-        ];
-        let mut s = String::new();
-        push_row(&mut s, &values);
-        let back: Vec<f64> = s.trim().split(',').map(|v| v.parse().unwrap()).collect();
-        for (a, b) in values.iter().zip(&back) {
-            assert_eq!(a.to_bits(), b.to_bits(), "{a} read back as {b} from {s}");
-        }
-        // No cell spells out a run of zeros.
-        assert!(!s.contains("00000"), "{s}");
     }
 
     /// Reliability round 3, case 21: a full disk left the `.tmp` behind

@@ -49,7 +49,7 @@ impl Job<'_> {
 }
 
 /// Where the trace rows of a run go as they are recorded, e.g. a CSV file
-/// written while the run goes on ([`crate::files::writers::TraceWriter`]), so that
+/// written while the run goes on (`mecanum_sim::files::trace_csv::TraceWriter`), so that
 /// memory does not grow with the horizon.
 pub trait TraceSink {
     /// Takes one row; an error stops the run ([`RunError::Output`]).

@@ -57,6 +57,12 @@ pub fn check_threads(threads: Option<usize>) -> Result<(), String> {
     }
 }
 
+/// The step limit a run is held to: [`MAX_STEPS`] unless the user asked
+/// for longer (`--allow-long`, Python's `allow_long=True`).
+pub fn step_limit(allow_long: bool) -> u64 {
+    if allow_long { u64::MAX } else { MAX_STEPS }
+}
+
 /// Refuses integrating `span` seconds at steps of `dt` if that takes more
 /// than `limit` steps, naming the step count and a time estimate.
 pub fn check_step_count(span: f64, dt: f64, limit: u64) -> Result<(), String> {

@@ -3,7 +3,7 @@
 //! did-you-mean suggestions ([`suggest`]).
 //!
 //! The tables are the core types themselves (`[robot]` is a
-//! [`RobotParameters`], `[reference.lemniscate]` a
+//! [`mecanum_control::RobotParameters`], `[reference.lemniscate]` a
 //! [`mecanum_control::Lemniscate`], `[controllers.fxafc-g.gains]` a
 //! [`mecanum_control::FxafcGains`], ...), so a key has one name in the file,
 //! in error messages and in Rust, documented once on the core field. Every
