@@ -223,7 +223,7 @@ fn check_size(
     allow_large: bool,
 ) -> PyResult<()> {
     use mecanum_sim::simulation::runner::settings::{
-        MAX_TRACE_BYTES, TRACE_MEMORY_ROW_BYTES, check_trace_size, step_limit,
+        TRACE_MEMORY_ROW_BYTES, check_trace_size, step_limit, trace_byte_limit,
     };
     let settings = RunSettings::from_scenario(scenario);
     settings
@@ -234,11 +234,7 @@ fn check_size(
         rows,
         rows * TRACE_MEMORY_ROW_BYTES as f64,
         "of memory",
-        if allow_large {
-            u64::MAX
-        } else {
-            MAX_TRACE_BYTES
-        },
+        trace_byte_limit(allow_large),
         "allow_large=True",
     )
     .map_err(PyValueError::new_err)

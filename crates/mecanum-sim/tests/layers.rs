@@ -246,22 +246,11 @@ fn paths_named(code: &str) -> Vec<Vec<String>> {
     let mut paths = Vec::new();
     let mut rest = String::new();
     for statement in code.split_inclusive(';') {
-        let trimmed = statement.trim_start();
-        let body = trimmed
-            .find("use ")
-            .filter(|&at| {
-                let before = &trimmed[..at];
-                before.trim().is_empty()
-                    || before.trim().ends_with(')')
-                    || before.trim().ends_with("pub")
-                    || before.trim().ends_with(']')
-                    || before.trim().ends_with('}')
-            })
-            .map(|at| &trimmed[at + 4..]);
-        match body {
-            Some(tree) => {
-                rest.push_str(&trimmed[..trimmed.find("use ").unwrap()]);
-                expand_use_tree(tree.trim_end_matches(';').trim(), &[], &mut paths);
+        match use_keyword_at(statement) {
+            Some(at) => {
+                rest.push_str(&statement[..at]);
+                let tree = statement[at + "use".len()..].trim_end_matches(';');
+                expand_use_tree(tree.trim(), &[], &mut paths);
             }
             None => rest.push_str(statement),
         }
@@ -291,6 +280,22 @@ fn paths_named(code: &str) -> Vec<Vec<String>> {
         }
     }
     paths
+}
+
+/// Where a statement's `use` keyword stands (a whole word followed by
+/// white space: after `pub`, `pub(crate)`, an attribute or a closing brace
+/// alike), if it has one.
+fn use_keyword_at(statement: &str) -> Option<usize> {
+    let bytes = statement.as_bytes();
+    statement
+        .match_indices("use")
+        .map(|(at, _)| at)
+        .find(|&at| {
+            let starts_word =
+                at == 0 || !(bytes[at - 1].is_ascii_alphanumeric() || bytes[at - 1] == b'_');
+            let ends_word = bytes.get(at + 3).is_some_and(|b| b.is_ascii_whitespace());
+            starts_word && ends_word
+        })
 }
 
 fn expand_use_tree(tree: &str, prefix: &[String], out: &mut Vec<Vec<String>>) {
@@ -478,7 +483,7 @@ fn the_reader_finds_a_circle_and_an_arrow_up() {
     .unwrap();
     std::fs::write(
         src.join("simulation/a.rs"),
-        "use crate::simulation::b::B;\npub struct A;\n",
+        "pub struct A;\nfn f() { use crate::simulation::{b::B}; }\n",
     )
     .unwrap();
     std::fs::write(

@@ -19,7 +19,7 @@ pub mod web;
 
 use std::path::{Path, PathBuf};
 
-use mecanum_sim::simulation::runner::settings::{MAX_TRACE_BYTES, TRACE_FILE_ROW_BYTES};
+use mecanum_sim::simulation::runner::settings::TRACE_FILE_ROW_BYTES;
 
 use crate::error::CliError;
 
@@ -70,23 +70,18 @@ pub fn check_span(what: &str, span: f64, dt: f64, allow_long: bool) -> Result<()
 }
 
 /// Refuses runs whose trace files together would take more than
-/// [`MAX_TRACE_BYTES`] (exit 2) unless `--allow-large`, before anything is written.
+/// [`mecanum_sim::simulation::runner::settings::MAX_TRACE_BYTES`] (exit 2) unless `--allow-large`, before anything is written.
 pub fn check_trace_files<'a>(
     what: &str,
     runs: impl IntoIterator<Item = &'a mecanum_sim::RunSettings>,
     allow_large: bool,
 ) -> Result<(), CliError> {
     let rows: f64 = runs.into_iter().map(|s| s.trace_rows() as f64).sum();
-    let limit = if allow_large {
-        u64::MAX
-    } else {
-        MAX_TRACE_BYTES
-    };
     mecanum_sim::simulation::runner::settings::check_trace_size(
         rows,
         rows * TRACE_FILE_ROW_BYTES as f64,
         "of trace files",
-        limit,
+        mecanum_sim::simulation::runner::settings::trace_byte_limit(allow_large),
         "--allow-large",
     )
     .map_err(|m| CliError::Input(format!("{what}: {m}")))

@@ -63,6 +63,17 @@ pub fn step_limit(allow_long: bool) -> u64 {
     if allow_long { u64::MAX } else { MAX_STEPS }
 }
 
+/// The trace-byte limit a command or the Python package holds a run to:
+/// [`MAX_TRACE_BYTES`] unless the user asked for more (`--allow-large`,
+/// Python's `allow_large=True`).
+pub fn trace_byte_limit(allow_large: bool) -> u64 {
+    if allow_large {
+        u64::MAX
+    } else {
+        MAX_TRACE_BYTES
+    }
+}
+
 /// Refuses integrating `span` seconds at steps of `dt` if that takes more
 /// than `limit` steps, naming the step count and a time estimate.
 pub fn check_step_count(span: f64, dt: f64, limit: u64) -> Result<(), String> {
