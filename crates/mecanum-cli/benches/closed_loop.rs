@@ -32,7 +32,7 @@ fn paper_controllers() -> Vec<&'static str> {
 }
 
 fn plants() -> Vec<&'static str> {
-    PlantKind::ALL.iter().map(PlantKind::name).collect()
+    PlantKind::ANALYTIC.iter().map(PlantKind::name).collect()
 }
 
 fn kind(name: &str) -> ControllerId {

@@ -55,6 +55,7 @@ fn replay_round_trip_matches_the_library() {
         model: RobotModel::new(RobotParameters::default()).unwrap(),
         friction: ViscousFriction::paper(),
         disturbance: WheelDisturbance::paper(),
+        mujoco: Default::default(),
     };
     let log = TorqueLog::read(&torques).unwrap();
     let expected = replay_csv(&replay(&plant, &log, 1e-3, 12.0, 1, Vector3::zeros()).unwrap());

@@ -213,7 +213,9 @@ pub struct MecanumPlant {
     k: u64,
 }
 
-/// Builds the scenario's plant and writes its handle to `*plant`.
+/// Builds the scenario's plant and writes its handle to `*plant`;
+/// `NotAvailable` for `[plant] model = "mujoco"` (the C ABI's plant is one
+/// of the analytic ones).
 ///
 /// # Safety
 ///
@@ -233,6 +235,11 @@ pub unsafe extern "C" fn mecanum_plant_from_scenario(
         }
         let s = &s.scenario;
         let model = s.plant();
+        // The C ABI's plant integrates equations; MuJoCo's is stepped by
+        // the simulator's runner only.
+        if !model.kind.is_analytic() {
+            return MecanumStatus::NotAvailable;
+        }
         let settings = RunSettings::from_scenario(s);
         let n = model.dimension() + settings.actuator.dimension();
         let mut state = vec![0.0; n];

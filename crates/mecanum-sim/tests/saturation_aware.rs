@@ -76,7 +76,7 @@ fn on_the_rigid_body_plant_fxafc_g_leaves_its_funnel_and_fxafc_gs_meets_its_targ
 #[test]
 fn the_hard_funnel_holds_on_all_three_plants() {
     let base = beyond("rigid-body-disturbed.toml");
-    for plant in PlantKind::ALL {
+    for plant in PlantKind::ANALYTIC {
         let s = with(&base, &[("plant.model", plant.name())]);
         let r = run(&s, ControllerId::FxafcGs, 12.0)
             .unwrap_or_else(|f| panic!("{}: {}", plant.name(), f.error));

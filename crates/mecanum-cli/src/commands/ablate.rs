@@ -37,7 +37,7 @@ pub struct Args {
 
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
-    let scenario = args.changes.load(&args.scenario)?;
+    let scenario = args.changes.load_to_run(&args.scenario)?;
     let variants = ablations(&scenario)
         .map_err(|e| CliError::Input(format!("{}: {e}", args.scenario.display())))?;
     super::check_step_count(

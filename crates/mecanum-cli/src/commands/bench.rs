@@ -199,7 +199,7 @@ fn controller_steps(controllers: &[ControllerId]) {
 
 /// One row per plant model: its derivative.
 fn plant_derivatives() {
-    for plant in PlantKind::ALL {
+    for plant in PlantKind::ANALYTIC {
         let mut fixture = PlantFixture::new(plant);
         let ns = ns_per_call(|| {
             black_box(fixture.derivative(black_box(2.0)));

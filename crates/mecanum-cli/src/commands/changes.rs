@@ -84,4 +84,20 @@ impl ScenarioChanges {
             "--set/--t-end/--dt",
         )?)
     }
+
+    /// [`ScenarioChanges::load`] for a command that runs the scenario: a
+    /// plant this build cannot step (MuJoCo without the `mujoco` feature)
+    /// is refused before any work, with how to get it.
+    pub fn load_to_run(&self, path: &Path) -> Result<Scenario, CliError> {
+        let scenario = self.load(path)?;
+        if !scenario.plant.model.is_analytic() {
+            mecanum_sim::simulation::mujoco::availability().map_err(|how| {
+                CliError::Input(format!(
+                    "{}: plant.model = \"mujoco\": {how}",
+                    path.display()
+                ))
+            })?;
+        }
+        Ok(scenario)
+    }
 }

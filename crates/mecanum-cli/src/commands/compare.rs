@@ -71,7 +71,7 @@ fn load_scenarios(args: &Args) -> Result<Vec<Scenario>, CliError> {
     let mut scenarios = Vec::new();
     for path in &args.scenarios {
         let what = path.display().to_string();
-        let scenario = args.changes.load(path)?;
+        let scenario = args.changes.load_to_run(path)?;
         super::check_step_count(
             &what,
             &RunSettings::from_scenario(&scenario),

@@ -93,12 +93,14 @@ fn parse_friction(s: &str) -> Result<ViscousFriction, CliError> {
 
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
-    let kind = PlantKind::from_name(&args.plant).ok_or_else(|| {
-        CliError::Input(format!(
-            "--plant {:?}: unknown plant; choose wheel-space, rigid-body or design",
-            args.plant
-        ))
-    })?;
+    let kind = PlantKind::from_name(&args.plant)
+        .filter(PlantKind::is_analytic)
+        .ok_or_else(|| {
+            CliError::Input(format!(
+                "--plant {:?}: not a plant replay integrates; choose wheel-space, rigid-body or design",
+                args.plant
+            ))
+        })?;
     if !(args.dt.is_finite() && args.dt > 0.0) {
         return Err(CliError::Input(format!(
             "--dt {}: must be a finite number > 0",
@@ -256,6 +258,7 @@ fn plant_from(args: &Args, kind: PlantKind) -> Result<(Plant, f64, f64), CliErro
             model: s.robot_model(),
             friction: s.friction.clone(),
             disturbance: s.disturbance.clone(),
+            mujoco: Default::default(),
         };
         return Ok((plant, s.actuator.torque_limit, s.simulation.record_interval));
     }
@@ -279,6 +282,7 @@ fn plant_from(args: &Args, kind: PlantKind) -> Result<(Plant, f64, f64), CliErro
         model: RobotModel::new(RobotParameters::default()).expect("paper parameters are valid"),
         friction: parse_friction(&args.friction)?,
         disturbance,
+        mujoco: Default::default(),
     };
     Ok((plant, args.torque_limit, DEFAULT_RECORD_INTERVAL))
 }

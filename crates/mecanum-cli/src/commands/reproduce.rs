@@ -234,8 +234,8 @@ fn load_scenarios(args: &Args) -> Result<([PathBuf; 2], [Scenario; 2]), CliError
         .clone()
         .unwrap_or_else(|| super::shipped_scenario("paper-disturbed.toml"));
     let scenarios = [
-        args.changes.load(&nominal_path)?,
-        args.changes.load(&disturbed_path)?,
+        args.changes.load_to_run(&nominal_path)?,
+        args.changes.load_to_run(&disturbed_path)?,
     ];
     Ok(([nominal_path, disturbed_path], scenarios))
 }

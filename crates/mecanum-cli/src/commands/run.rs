@@ -57,7 +57,7 @@ pub fn controller_parser() -> impl clap::builder::TypedValueParser<Value = Contr
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
     let kind = args.controller;
-    let scenario = args.changes.load(&args.scenario)?;
+    let scenario = args.changes.load_to_run(&args.scenario)?;
     if let Err((key, message)) = scenario.build_controller(kind) {
         return Err(CliError::Input(format!(
             "{}: `{key}`: {message}",

@@ -12,7 +12,9 @@
 //!
 //! The rooms, bottom first:
 //! - the files a run reads: [`input`] (size limit, located errors);
-//! - the robot and its surroundings: [`plant`], [`friction`],
+//! - the robot and its surroundings: [`plant`], [`mujoco`] (the
+//!   contact-physics plant: its settings, its generated model, MuJoCo
+//!   stepped), [`friction`],
 //!   [`disturbance`], [`sensor`], [`conditions`] (`[sampling]`,
 //!   `[mismatch]`), [`time_cache`], [`time_grid`] (what must be a whole
 //!   number of steps);
@@ -34,6 +36,7 @@ pub mod friction;
 pub mod input;
 pub mod metric_columns;
 pub mod metrics;
+pub mod mujoco;
 pub mod path_reference;
 pub mod plant;
 pub mod response;

@@ -206,6 +206,7 @@ mod tests {
             model: mecanum_control::RobotModel::new(Default::default()).unwrap(),
             friction: crate::simulation::friction::ViscousFriction::constant([0.0; 4]),
             disturbance: crate::simulation::disturbance::WheelDisturbance::none(),
+            mujoco: Default::default(),
         };
         // The wheel torques that accelerate the robot along x at 1 m/s^2 (17).
         let up = plant.model.wheel_torques(0.0, &Vector3::new(1.0, 0.0, 0.0));
@@ -254,6 +255,7 @@ mod tests {
             model: mecanum_control::RobotModel::new(Default::default()).unwrap(),
             friction: crate::simulation::friction::ViscousFriction::constant([0.0; 4]),
             disturbance: crate::simulation::disturbance::WheelDisturbance::none(),
+            mujoco: Default::default(),
         };
         let log = TorqueLog::parse(
             "t,tau1,tau2,tau3,tau4\n0,1e308,1e308,1e308,1e308\n10,0,0,0,0\n",

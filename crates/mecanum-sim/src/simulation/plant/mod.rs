@@ -5,8 +5,9 @@
 //! | `wheel-space` (default, the paper's) | `(x, y, theta, w1..w4)` | `M wdot = tau_sat + d - D w`, `qdot = R J w` (15) |
 //! | `rigid-body` (exact ideal rolling) | `(q, qdot)` | `M_q qddot = R J+^T (tau_sat + d - D J+ R^T qdot)` |
 //! | `design` | `(q, qdot)` | `qddot = F(theta) qdot + taubar_applied + dbar` (18) |
+//! | `mujoco` (contact physics) | `(q, qdot, w1..w4)` as read from MuJoCo | none: MuJoCo steps it ([`crate::simulation::mujoco`]) |
 //!
-//! Every derivative is a pure function of `(t, state, torque)` that allocates nothing.
+//! Every derivative of the analytic kinds is a pure function of `(t, state, torque)` that allocates nothing.
 //! The two world-frame models coincide when `M` is derived from `J`; the
 //! wheel-space model differs when the robot turns because (15) writes
 //! Newton's law in the rotating body frame without the `omega x (m v)` term,
@@ -23,6 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::simulation::disturbance::WheelDisturbance;
 use crate::simulation::friction::ViscousFriction;
+use crate::simulation::mujoco::settings::MujocoSettings;
 
 pub use design::design_derivative;
 pub use rigid_body::rigid_body_derivative;
@@ -39,6 +41,9 @@ pub enum PlantKind {
     RigidBody,
     /// `(q, qdot)`, the design model (18) itself.
     Design,
+    /// `(q, qdot, w)` read from MuJoCo's contact physics: rollers on a floor
+    /// with friction (docs/mujoco.md). Needs the `mujoco` cargo feature to run.
+    Mujoco,
 }
 
 impl PlantKind {
@@ -48,15 +53,30 @@ impl PlantKind {
             PlantKind::WheelSpace => "wheel-space",
             PlantKind::RigidBody => "rigid-body",
             PlantKind::Design => "design",
+            PlantKind::Mujoco => "mujoco",
         }
     }
 
     /// Every plant model.
-    pub const ALL: [PlantKind; 3] = [
+    pub const ALL: [PlantKind; 4] = [
+        PlantKind::WheelSpace,
+        PlantKind::RigidBody,
+        PlantKind::Design,
+        PlantKind::Mujoco,
+    ];
+
+    /// The plants given by equations: every kind but `mujoco`, the ones
+    /// with a derivative to integrate (and that every build has).
+    pub const ANALYTIC: [PlantKind; 3] = [
         PlantKind::WheelSpace,
         PlantKind::RigidBody,
         PlantKind::Design,
     ];
+
+    /// Whether the plant is given by equations (not by MuJoCo).
+    pub fn is_analytic(&self) -> bool {
+        *self != PlantKind::Mujoco
+    }
 
     /// Parses a name as written in scenario files.
     pub fn from_name(name: &str) -> Option<Self> {
@@ -84,14 +104,17 @@ pub struct Plant {
     pub friction: ViscousFriction,
     /// `d(t)`.
     pub disturbance: WheelDisturbance,
+    /// How the `mujoco` kind builds and steps its model (read by no other kind).
+    pub mujoco: MujocoSettings,
 }
 
 impl Plant {
-    /// Length of the state vector: 7 for `wheel-space`, 6 otherwise.
+    /// Length of the state vector: 7 for `wheel-space`, 10 for `mujoco`, 6 otherwise.
     pub fn dimension(&self) -> usize {
         match self.kind {
             PlantKind::WheelSpace => 7,
             PlantKind::RigidBody | PlantKind::Design => 6,
+            PlantKind::Mujoco => 10,
         }
     }
 
@@ -109,6 +132,14 @@ impl Plant {
             PlantKind::RigidBody | PlantKind::Design => {
                 state[3..6].copy_from_slice(velocity.as_slice())
             }
+            PlantKind::Mujoco => {
+                state[3..6].copy_from_slice(velocity.as_slice());
+                let w = self
+                    .model
+                    .kinematics
+                    .wheel_speeds_from_world(pose.z, velocity);
+                state[6..10].copy_from_slice(w.as_slice());
+            }
         }
     }
 
@@ -116,9 +147,13 @@ impl Plant {
     pub fn state_name(&self, index: usize) -> &'static str {
         const WHEEL: [&str; 7] = ["x", "y", "theta", "w1", "w2", "w3", "w4"];
         const WORLD: [&str; 6] = ["x", "y", "theta", "xdot", "ydot", "thetadot"];
+        const CONTACT: [&str; 10] = [
+            "x", "y", "theta", "xdot", "ydot", "thetadot", "w1", "w2", "w3", "w4",
+        ];
         let names: &[&str] = match self.kind {
             PlantKind::WheelSpace => &WHEEL,
             PlantKind::RigidBody | PlantKind::Design => &WORLD,
+            PlantKind::Mujoco => &CONTACT,
         };
         names.get(index).copied().unwrap_or("drive torque lag")
     }
@@ -138,15 +173,19 @@ impl Plant {
                 let w = Vector4::new(state[3], state[4], state[5], state[6]);
                 self.model.kinematics.world_velocity_at(heading, &w)
             }
-            PlantKind::RigidBody | PlantKind::Design => Vector3::new(state[3], state[4], state[5]),
+            PlantKind::RigidBody | PlantKind::Design | PlantKind::Mujoco => {
+                Vector3::new(state[3], state[4], state[5])
+            }
         };
         Measurement { pose, velocity }
     }
 
-    /// Wheel speeds `w` (rad/s): the state itself, or `J+ R^T qdot`.
+    /// Wheel speeds `w` (rad/s): the state itself (the wheels' own on
+    /// `mujoco`, which can slip), or `J+ R^T qdot`.
     pub fn wheel_speeds(&self, state: &[f64]) -> Vector4<f64> {
         match self.kind {
             PlantKind::WheelSpace => Vector4::new(state[3], state[4], state[5], state[6]),
+            PlantKind::Mujoco => Vector4::new(state[6], state[7], state[8], state[9]),
             PlantKind::RigidBody | PlantKind::Design => {
                 let m = self.measure(state);
                 self.model
@@ -214,6 +253,24 @@ impl Plant {
                 &wheel_torque,
                 dstate,
             ),
+            // MuJoCo has no derivative to give: the runner steps MuJoCo
+            // instead. What stands here is the rigid-body plant's (the
+            // limit of the contact model with round, rigid wheels), the
+            // wheels rolling ideally, so that nothing reading a derivative
+            // of this kind reads garbage.
+            PlantKind::Mujoco => {
+                rigid_body_derivative(
+                    &self.model,
+                    &friction,
+                    heading,
+                    &state[..6],
+                    &wheel_torque,
+                    &mut dstate[..6],
+                );
+                let body = heading.rotate_back(&Vector3::new(dstate[3], dstate[4], dstate[5]));
+                let wdot = self.model.kinematics.wheel_speeds_from_body(&body);
+                dstate[6..10].copy_from_slice(wdot.as_slice());
+            }
         }
     }
 
@@ -233,15 +290,24 @@ impl Plant {
                     Vector3::new(-s * body.x - c * body.y, c * body.x - s * body.y, 0.0) * thetadot;
                 turning + rotate(theta, &self.model.kinematics.body_velocity(&wdot))
             }
-            PlantKind::RigidBody | PlantKind::Design => {
+            PlantKind::RigidBody | PlantKind::Design | PlantKind::Mujoco => {
                 Vector3::new(dstate[3], dstate[4], dstate[5])
             }
         }
     }
 
-    /// Kinetic energy, J: `w^T M w / 2` (wheel space) or `qdot^T M_q qdot / 2`.
+    /// Kinetic energy, J: `w^T M w / 2` (wheel space), `qdot^T M_q qdot / 2`,
+    /// or on `mujoco` the chassis's and the wheels' spin apart
+    /// (`(m |v|^2 + Iz thetadot^2 + I_M |w|^2) / 2`, the rollers left out).
     pub fn kinetic_energy(&self, state: &[f64]) -> f64 {
         match self.kind {
+            PlantKind::Mujoco => {
+                let p = &self.model.parameters;
+                let w = self.wheel_speeds(state);
+                0.5 * (p.mass * (state[3] * state[3] + state[4] * state[4])
+                    + p.yaw_inertia * state[5] * state[5]
+                    + p.wheel_inertia * w.norm_squared())
+            }
             PlantKind::WheelSpace => {
                 let w = self.wheel_speeds(state);
                 0.5 * w.dot(&(self.model.inertia * w))

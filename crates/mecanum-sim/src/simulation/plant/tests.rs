@@ -24,6 +24,7 @@ fn plant(kind: PlantKind, friction: [f64; 4]) -> Plant {
         model: RobotModel::new(RobotParameters::default()).unwrap(),
         friction: ViscousFriction::constant(friction),
         disturbance: WheelDisturbance::none(),
+        mujoco: Default::default(),
     }
 }
 

@@ -38,6 +38,17 @@ pub enum RunError {
         /// Which part of the state.
         what: String,
     },
+    /// The plant could not be built or stepped (the MuJoCo plant: a build
+    /// without it, a model MuJoCo refused, an unstable step).
+    #[error("{controller} stopped at t = {t:.6} s: {message}")]
+    Plant {
+        /// The controller.
+        controller: ControllerId,
+        /// Time, s.
+        t: f64,
+        /// What went wrong and what to do.
+        message: String,
+    },
     /// The run was cancelled ([`super::cancel::request`]).
     #[error("{controller} stopped at t = {t:.6} s: cancelled (Ctrl-C)")]
     Cancelled {
@@ -55,6 +66,7 @@ impl RunError {
             RunError::Control { t, .. }
             | RunError::Output { t, .. }
             | RunError::Diverged { t, .. }
+            | RunError::Plant { t, .. }
             | RunError::Cancelled { t, .. } => *t,
         }
     }

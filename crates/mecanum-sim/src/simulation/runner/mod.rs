@@ -10,10 +10,16 @@
 //!   a zero-order hold, its states advanced by forward Euler, the plant
 //!   integrated by RK4 substeps between samples.
 //!
-//! Both compute metrics from every plant step and record a decimated trace
+//! On the MuJoCo plant a third, [`contact`] (with the `mujoco` feature),
+//! steps MuJoCo where the others integrate, the controller sampled as in
+//! sampled-data mode.
+//!
+//! All compute metrics from every plant step and record a decimated trace
 //! ([`recording`]).
 
 pub mod cancel;
+#[cfg(feature = "mujoco")]
+pub mod contact;
 pub mod continuous;
 mod error;
 mod job;
@@ -110,7 +116,8 @@ impl WithController for Simulation<'_, '_> {
 }
 
 /// Integrates the closed loop from t = 0 to `t_end` with the strategy the
-/// settings give: sampled-data if they have a sample period, else continuous.
+/// settings give: sampled-data if they have a sample period, else
+/// continuous; on the MuJoCo plant, MuJoCo's steps ([`contact`]).
 pub fn simulate<C: Controller>(
     job: &Job<'_>,
     controller: &C,
@@ -125,6 +132,16 @@ pub fn simulate_into<C: Controller>(
     sink: &mut dyn TraceSink,
 ) -> Result<SimulationResponse, Box<RunFailure>> {
     let recorder = Recorder::new(job, sink);
+    if !job.plant.kind.is_analytic() {
+        #[cfg(feature = "mujoco")]
+        return contact::simulate_contact(job, controller, recorder);
+        #[cfg(not(feature = "mujoco"))]
+        return Err(recorder.fail(RunError::Plant {
+            controller: job.controller,
+            t: 0.0,
+            message: crate::simulation::mujoco::UNAVAILABLE.to_string(),
+        }));
+    }
     match &job.settings.sampling {
         Some(sampling) => sampled::simulate_sampled(job, controller, sampling, recorder),
         None => continuous::simulate_continuous(job, controller, recorder),

@@ -34,11 +34,11 @@ use crate::simulation::step::StepSample;
 /// The controller's side of a sampled-data loop: the core's sampled
 /// controller (its state, forward Euler over the sampling period) and the
 /// sensor it reads.
-struct SampledLoop<'a, C: Controller> {
-    controller: SampledController<&'a C, Vec<f64>>,
-    sensor: Sensor,
+pub(super) struct SampledLoop<'a, C: Controller> {
+    pub(super) controller: SampledController<&'a C, Vec<f64>>,
+    pub(super) sensor: Sensor,
     /// Plant steps per sample: `Ts = substeps dt`.
-    substeps: u64,
+    pub(super) substeps: u64,
 }
 
 impl<C: Controller> SampledLoop<'_, C> {
@@ -46,7 +46,7 @@ impl<C: Controller> SampledLoop<'_, C> {
     /// sensor's measurement, the controller's evaluation and command (17)
     /// at the measured heading, and, unless `last`, the controller state
     /// advanced over `Ts` by forward Euler with both held.
-    fn sample(
+    pub(super) fn sample(
         &mut self,
         job: &Job<'_>,
         xp: &[f64],

@@ -12,6 +12,7 @@ use crate::simulation::conditions::{MismatchSettings, SamplingSettings};
 use crate::simulation::controllers::{AnyController, ControllerId, ControllerSpec, LocatedProblem};
 use crate::simulation::disturbance::WheelDisturbance;
 use crate::simulation::friction::ViscousFriction;
+use crate::simulation::mujoco::settings::MujocoSettings;
 use crate::simulation::path_reference::PathReference;
 use crate::simulation::plant::{Plant, PlantKind};
 use crate::simulation::sensor::SensorSettings;
@@ -93,8 +94,12 @@ fn default_settle_threshold() -> f64 {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantSettings {
-    /// `wheel-space`, `rigid-body` or `design`.
+    /// `wheel-space`, `rigid-body`, `design` or `mujoco`.
     pub model: PlantKind,
+    /// `[plant.mujoco]`: how the MuJoCo plant's model is built (only with
+    /// `model = "mujoco"`; absent, every default).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mujoco: Option<MujocoSettings>,
 }
 
 /// Initial state of the robot.
@@ -164,6 +169,7 @@ impl Scenario {
             model: RobotModel::new(self.plant_parameters()).expect("validated"),
             friction,
             disturbance: self.disturbance.clone(),
+            mujoco: self.plant.mujoco.unwrap_or_default(),
         }
     }
 

@@ -6,6 +6,8 @@ use mecanum_control::{ParameterError, Reference, RobotModel};
 
 use super::schema::Scenario;
 use crate::simulation::input::quoted;
+use crate::simulation::mujoco::mjcf::MassBudget;
+use crate::simulation::plant::PlantKind;
 use crate::simulation::time_grid::{check_detail_window, is_multiple};
 
 /// A problem: the dotted key path and what is wrong.
@@ -26,6 +28,7 @@ impl Scenario {
         self.validate_simulation()?;
         self.validate_robot()?;
         self.validate_conditions()?;
+        self.validate_plant()?;
         self.validate_friction()?;
         self.validate_disturbance()?;
         self.validate_initial()?;
@@ -220,6 +223,32 @@ impl Scenario {
                     format!("the plant's parameters (robot x mismatch) are invalid: {e}"),
                 )
             })
+    }
+
+    /// `[plant.mujoco]`: read only by `model = "mujoco"`, checked against
+    /// the true robot's wheel radius and the step; the robot must leave
+    /// room for the generated model's wheels.
+    fn validate_plant(&self) -> Result<(), Problem> {
+        if self.plant.model != PlantKind::Mujoco {
+            if self.plant.mujoco.is_none() {
+                return Ok(());
+            }
+            return bad(
+                "plant.mujoco",
+                format!(
+                    "is read only by model = \"mujoco\", and the plant is \"{}\": remove the table or set plant.model = \"mujoco\"",
+                    self.plant.model.name()
+                ),
+            );
+        }
+        let settings = &self.plant.mujoco.unwrap_or_default();
+        let parameters = self.plant_parameters();
+        settings
+            .validate(parameters.wheel_radius, self.simulation.dt)
+            .map_err(|(key, msg)| (format!("plant.mujoco.{key}"), msg))?;
+        MassBudget::of(&parameters, settings)
+            .map(|_| ())
+            .map_err(|msg| ("plant.mujoco".to_string(), msg))
     }
 
     fn validate_actuator(&self) -> Result<(), Problem> {

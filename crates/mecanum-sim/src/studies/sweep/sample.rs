@@ -129,7 +129,10 @@ fn stopped_status(error: &RunError) -> RunStatus {
             source: ControlError::FunnelViolated { .. },
             ..
         } => RunStatus::FunnelViolated,
-        RunError::Control { .. } | RunError::Diverged { .. } => RunStatus::Diverged,
+        // An unstable MuJoCo step is the plant's divergence.
+        RunError::Control { .. } | RunError::Diverged { .. } | RunError::Plant { .. } => {
+            RunStatus::Diverged
+        }
         // Sweeps keep no trace, so nothing is written during a run.
         RunError::Output { .. } | RunError::Cancelled { .. } => RunStatus::Diverged,
     }

@@ -1,0 +1,137 @@
+//! The MuJoCo plant from the command line: its model written by `show
+//! --mjcf` in every build, its settings checked, a clear refusal in a build
+//! without it, and (with the `mujoco` feature) the shipped scenarios run.
+
+mod common;
+
+use common::{assert_refused, mecanum, shipped_standalone, stderr, temp_dir};
+
+/// The shipped MuJoCo scenario A, written standalone into `dir`.
+fn mujoco_nominal(dir: &std::path::Path) -> std::path::PathBuf {
+    let path = dir.join("mujoco.toml");
+    std::fs::write(&path, shipped_standalone("mujoco/nominal.toml")).unwrap();
+    path
+}
+
+#[test]
+fn show_writes_the_mujoco_model_of_the_robot() {
+    let dir = temp_dir("show-mjcf");
+    let scenario = mujoco_nominal(&dir);
+    let o = mecanum(
+        &[
+            "show",
+            scenario.to_str().unwrap(),
+            "--mjcf",
+            "robot.xml",
+            "--set",
+            "plant.mujoco.rollers=12",
+            "--set",
+            "mismatch.mass=1.5",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let xml = std::fs::read_to_string(dir.join("robot.xml")).unwrap();
+    assert_eq!(xml.matches("type=\"sphere\"").count(), 48, "{xml}");
+    // The true robot: [robot] scaled by [mismatch].
+    assert!(xml.contains("m = 12 kg"), "{xml}");
+    // Not replaced without --force.
+    let again = mecanum(
+        &["show", scenario.to_str().unwrap(), "--mjcf", "robot.xml"],
+        &dir,
+    );
+    assert_refused(&again, &["robot.xml", "--force"]);
+}
+
+#[test]
+fn bad_mujoco_settings_are_refused_by_key() {
+    let dir = temp_dir("bad-settings");
+    let scenario = mujoco_nominal(&dir);
+    let s = scenario.to_str().unwrap();
+    for (change, words) in [
+        (
+            "plant.mujoco.rollers=2",
+            &["plant.mujoco.rollers", "4 to 64"][..],
+        ),
+        (
+            "plant.mujoco.roller_radius=0.06",
+            &["plant.mujoco.roller_radius", "wheel radius"],
+        ),
+        ("plant.mujoco.friction=-1.0", &["plant.mujoco.friction"]),
+        (
+            "plant.mujoco.contact_time_constant=0.001",
+            &["plant.mujoco.contact_time_constant", "twice"],
+        ),
+        (
+            "plant.model=\"rigid-body\"",
+            &["plant.mujoco", "read only by model"],
+        ),
+        ("robot.mass=0.2", &["too light"]),
+    ] {
+        let o = mecanum(&["show", s, "--set", change], &dir);
+        assert_refused(&o, words);
+    }
+}
+
+/// A build without the feature says so before any work, and how to get it.
+#[cfg(not(feature = "mujoco"))]
+#[test]
+fn a_build_without_mujoco_refuses_to_run_it_and_says_how() {
+    let dir = temp_dir("unavailable");
+    let scenario = mujoco_nominal(&dir);
+    for command in ["run", "compare"] {
+        let o = mecanum(&[command, scenario.to_str().unwrap(), "--out", "out"], &dir);
+        assert_refused(
+            &o,
+            &["no MuJoCo plant", "scripts/mujoco-lib", "--features mujoco"],
+        );
+        assert!(!dir.join("out").exists(), "{command} wrote before refusing");
+    }
+}
+
+/// Scenario B on MuJoCo for 3 s, sampled at 1 kHz: the run completes and
+/// its trace shows the wheels as MuJoCo turned them (not as rolling implies).
+#[cfg(feature = "mujoco")]
+#[test]
+fn the_shipped_scenarios_run_on_mujoco() {
+    let dir = temp_dir("run");
+    let path = dir.join("disturbed.toml");
+    std::fs::write(&path, shipped_standalone("mujoco/disturbed.toml")).unwrap();
+    std::fs::write(
+        dir.join("nominal.toml"),
+        shipped_standalone("mujoco/nominal.toml"),
+    )
+    .unwrap();
+    let o = mecanum(
+        &[
+            "run",
+            path.to_str().unwrap(),
+            "--controller",
+            "stsmc",
+            "--t-end",
+            "3",
+            "--out",
+            "out",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let trace = std::fs::read_to_string(dir.join("out/mujoco-disturbed-stsmc.csv")).unwrap();
+    let header: Vec<&str> = trace.lines().next().unwrap().split(',').collect();
+    let column = |name| header.iter().position(|h| *h == name).unwrap();
+    let last: Vec<f64> = trace
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(last[column("t")], 3.0);
+    // The robot moved towards the reference (it starts 5 m from it).
+    assert!(last[column("x")] > 0.5, "{:?}", last);
+    let w: Vec<f64> = ["w1", "w2", "w3", "w4"]
+        .iter()
+        .map(|c| last[column(c)])
+        .collect();
+    assert!(w.iter().all(|w| w.is_finite() && w.abs() > 0.1), "{w:?}");
+}

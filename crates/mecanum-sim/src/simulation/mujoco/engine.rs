@@ -1,0 +1,199 @@
+//! The MuJoCo plant stepped: the generated model (`mjcf`) loaded into
+//! MuJoCo, the wheel torques and friction applied on the wheel hinges, the
+//! disturbance as a wrench on the chassis, and the state read back in the
+//! layout every other part of a run reads ([`VIEW`]).
+
+use mecanum_control::kinematics::Heading;
+use mujoco_rs::mujoco_c::mjtWarning;
+use mujoco_rs::prelude::{MjData, MjModel, MjtObjBase};
+use nalgebra::{Vector3, Vector4};
+
+use super::mjcf::mjcf;
+use crate::simulation::plant::{Plant, PlantSignals};
+
+/// Length of the MuJoCo plant's state as a run reads it:
+/// `(x, y, theta, xdot, ydot, thetadot, w1..w4)`.
+pub const VIEW: usize = 10;
+
+/// A MuJoCo model of the robot and its state.
+pub struct ContactPlant {
+    data: MjData<Box<MjModel>>,
+    /// Each wheel hinge's index in `qvel`.
+    wheel_dof: [usize; 4],
+    /// MuJoCo steps per simulation step.
+    substeps: u32,
+    /// The yaw unwrapped across steps (MuJoCo's quaternion gives it modulo 2 pi).
+    theta: f64,
+    /// MuJoCo's count of bad-acceleration warnings (after which it resets the state).
+    resets: i32,
+}
+
+/// What can go wrong when building or stepping the MuJoCo plant.
+#[derive(Debug, thiserror::Error)]
+pub enum ContactError {
+    /// The robot does not fit the generated model, or MuJoCo refused it.
+    #[error("cannot build the MuJoCo model: {0}")]
+    Model(String),
+    /// MuJoCo found the state unstable and reset it (its `mjWARN_BADQACC`).
+    #[error(
+        "MuJoCo's step became unstable (it reset the state): lower simulation.dt or raise plant.mujoco.substeps"
+    )]
+    Unstable,
+}
+
+impl ContactPlant {
+    /// The MuJoCo model of `plant` stepping at `dt / substeps`.
+    pub fn new(plant: &Plant, dt: f64) -> Result<Self, ContactError> {
+        let settings = &plant.mujoco;
+        let xml = mjcf(&plant.model.parameters, settings, settings.timestep(dt))
+            .map_err(ContactError::Model)?;
+        let model =
+            MjModel::from_xml_string(&xml).map_err(|e| ContactError::Model(e.to_string()))?;
+        let mut wheel_dof = [0; 4];
+        for (i, dof) in wheel_dof.iter_mut().enumerate() {
+            let id = model
+                .name_to_id(MjtObjBase::mjOBJ_JOINT, &format!("wheel{}", i + 1))
+                .ok_or_else(|| ContactError::Model(format!("no joint wheel{}", i + 1)))?;
+            *dof = model.jnt_dofadr()[id] as usize;
+        }
+        let data = MjData::new(Box::new(model));
+        Ok(ContactPlant {
+            data,
+            wheel_dof,
+            substeps: settings.substeps.max(1),
+            theta: 0.0,
+            resets: 0,
+        })
+    }
+
+    /// Places the robot at pose `pose` with world velocity `velocity`, its
+    /// wheels turning as rolling implies and its rollers still.
+    pub fn reset(&mut self, plant: &Plant, pose: &Vector3<f64>, velocity: &Vector3<f64>) {
+        self.data.reset();
+        let r = plant.model.parameters.wheel_radius;
+        let (s, c) = (0.5 * pose.z).sin_cos();
+        let qpos = self.data.qpos_mut();
+        qpos[..7].copy_from_slice(&[pose.x, pose.y, r, c, 0.0, 0.0, s]);
+        let wheels = plant
+            .model
+            .kinematics
+            .wheel_speeds_from_world(pose.z, velocity);
+        let qvel = self.data.qvel_mut();
+        qvel[..6].copy_from_slice(&[velocity.x, velocity.y, 0.0, 0.0, 0.0, velocity.z]);
+        for (i, dof) in self.wheel_dof.iter().enumerate() {
+            qvel[*dof] = wheels[i];
+        }
+        self.theta = pose.z;
+        self.data.forward();
+        self.resets = self.bad_accelerations();
+    }
+
+    fn bad_accelerations(&self) -> i32 {
+        self.data.ffi().warning[mjtWarning::mjWARN_BADQACC as usize].number
+    }
+
+    /// Advances one simulation step: the wheel torques `torque` (after
+    /// saturation and lag) and `D(t)` on the wheel hinges, `d(t)` as the
+    /// chassis wrench it would give through ideal rollers, `R J+^T d` (the
+    /// rigid-body plant's map), all held over the step.
+    pub fn step(
+        &mut self,
+        plant: &Plant,
+        signals: &PlantSignals,
+        torque: &Vector4<f64>,
+    ) -> Result<(), ContactError> {
+        let theta = self.theta;
+        let wrench = Heading::new(theta)
+            .rotate(&(plant.model.kinematics.pseudo_inverse.transpose() * signals.disturbance));
+        for _ in 0..self.substeps {
+            let wheels = self.wheel_speeds();
+            let qfrc = self.data.qfrc_applied_mut();
+            for (i, dof) in self.wheel_dof.iter().enumerate() {
+                qfrc[*dof] = torque[i] - signals.friction[i] * wheels[i];
+            }
+            self.data.xfrc_applied_mut()[1] = [wrench.x, wrench.y, 0.0, 0.0, 0.0, wrench.z];
+            self.data.step();
+            if self.bad_accelerations() != self.resets {
+                return Err(ContactError::Unstable);
+            }
+            self.unwrap_yaw();
+        }
+        Ok(())
+    }
+
+    fn unwrap_yaw(&mut self) {
+        let q = &self.data.qpos()[3..7];
+        let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
+        let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
+        // theta becomes the yaw plus the whole turns that keep it within
+        // half a turn of its last value.
+        let turn = std::f64::consts::TAU;
+        let delta = yaw - self.theta;
+        self.theta += delta - turn * (delta / turn).round();
+    }
+
+    /// The wheel hinges' speeds, rad/s.
+    pub fn wheel_speeds(&self) -> Vector4<f64> {
+        let qvel = self.data.qvel();
+        Vector4::from_fn(|i, _| qvel[self.wheel_dof[i]])
+    }
+
+    /// The state as a run reads it, `(x, y, theta, xdot, ydot, thetadot,
+    /// w1..w4)` (world frame; `theta` unwrapped; `thetadot` the world yaw rate).
+    pub fn view(&self, state: &mut [f64]) {
+        let qpos = self.data.qpos();
+        let qvel = self.data.qvel();
+        state[..2].copy_from_slice(&qpos[..2]);
+        state[2] = self.theta;
+        state[3..5].copy_from_slice(&qvel[..2]);
+        state[5] = world_z(&qpos[3..7], &qvel[3..6]);
+        let w = self.wheel_speeds();
+        state[6..10].copy_from_slice(w.as_slice());
+    }
+
+    /// The rate of [`ContactPlant::view`] over the last step: the world
+    /// acceleration MuJoCo computed, and the wheels' angular accelerations.
+    pub fn view_rate(&self, state: &[f64], rate: &mut [f64]) {
+        let qpos = self.data.qpos();
+        let qacc = self.data.qacc();
+        rate[..3].copy_from_slice(&state[3..6]);
+        rate[3..5].copy_from_slice(&qacc[..2]);
+        rate[5] = world_z(&qpos[3..7], &qacc[3..6]);
+        for (i, dof) in self.wheel_dof.iter().enumerate() {
+            rate[6 + i] = qacc[*dof];
+        }
+    }
+
+    /// The simulated time MuJoCo has reached, s.
+    pub fn time(&self) -> f64 {
+        self.data.ffi().time
+    }
+}
+
+/// The world z component of a body-frame vector `v` of a body with
+/// orientation `q = (w, x, y, z)`: the third row of its rotation matrix times `v`.
+fn world_z(q: &[f64], v: &[f64]) -> f64 {
+    let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
+    2.0 * (x * z - w * y) * v[0]
+        + 2.0 * (y * z + w * x) * v[1]
+        + (1.0 - 2.0 * (x * x + y * y)) * v[2]
+}
+
+/// `plant` (of kind `mujoco`) from rest at the origin under constant wheel
+/// torques `torque` for `t_end` s, MuJoCo stepping at `dt`: the state at the
+/// end (the open-loop check of docs/mujoco.md).
+pub fn open_loop(
+    plant: &Plant,
+    torque: &Vector4<f64>,
+    dt: f64,
+    t_end: f64,
+) -> Result<[f64; VIEW], ContactError> {
+    let mut contact = ContactPlant::new(plant, dt)?;
+    contact.reset(plant, &Vector3::zeros(), &Vector3::zeros());
+    for k in 0..(t_end / dt).round() as u64 {
+        contact.step(plant, &plant.signals(k as f64 * dt), torque)?;
+    }
+    let mut view = [0.0; VIEW];
+    contact.view(&mut view);
+    Ok(view)
+}
