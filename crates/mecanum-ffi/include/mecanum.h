@@ -488,7 +488,9 @@ enum MecanumStatus mecanum_controller_from_scenario(const struct MecanumScenario
                                                     char *message,
                                                     size_t capacity);
 
-// Builds the scenario's plant and writes its handle to `*plant`.
+// Builds the scenario's plant and writes its handle to `*plant`;
+// `NotAvailable` for `[plant] model = "mujoco"` (the C ABI's plant is one
+// of the analytic ones).
 //
 // # Safety
 //

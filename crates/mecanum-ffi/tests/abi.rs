@@ -553,3 +553,37 @@ fn refused_steps_leave_the_state_untouched_and_every_failure_a_message() {
         mecanum_scenario_destroy(scenario);
     }
 }
+
+/// The C ABI's plant is one of the analytic ones: a MuJoCo scenario loads
+/// (its controllers can run on a robot), but asking for its plant says
+/// `NotAvailable` and writes no handle.
+#[test]
+fn a_mujoco_scenario_has_no_c_plant() {
+    let file = CString::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/mujoco/nominal.toml"
+    ))
+    .unwrap();
+    let mut message = [0 as c_char; 512];
+    let mut scenario = ptr::null_mut();
+    // SAFETY: valid strings, a writable handle slot and buffer.
+    unsafe {
+        assert_eq!(
+            mecanum_scenario_load(
+                file.as_ptr(),
+                ptr::null(),
+                &mut scenario,
+                message.as_mut_ptr(),
+                message.len()
+            ),
+            MecanumStatus::Ok
+        );
+        let mut plant = ptr::null_mut();
+        assert_eq!(
+            mecanum_plant_from_scenario(scenario, &mut plant),
+            MecanumStatus::NotAvailable
+        );
+        assert!(plant.is_null());
+        mecanum_scenario_destroy(scenario);
+    }
+}

@@ -7,16 +7,14 @@
 use mecanum_control::{RobotModel, RobotParameters};
 use mecanum_sim::simulation::mujoco::engine::open_loop;
 use mecanum_sim::simulation::mujoco::settings::MujocoSettings;
-use mecanum_sim::{Plant, PlantKind, ViscousFriction, WheelDisturbance};
+use mecanum_sim::{Plant, PlantKind};
 use nalgebra::Vector4;
 
 fn plant(mujoco: MujocoSettings) -> Plant {
+    let model = RobotModel::new(RobotParameters::default()).unwrap();
     Plant {
-        kind: PlantKind::Mujoco,
-        model: RobotModel::new(RobotParameters::default()).unwrap(),
-        friction: ViscousFriction::constant([0.0; 4]),
-        disturbance: WheelDisturbance::none(),
         mujoco,
+        ..Plant::ideal(PlantKind::Mujoco, model)
     }
 }
 
@@ -37,7 +35,7 @@ fn rigid_displacement(tau: &Vector4<f64>, axis: usize, t: f64) -> f64 {
 }
 
 /// Each pattern moves the robot along its axis within 5 % of the rigid
-/// body (8 rollers; the gap is the rollers' smaller effective radius and
+/// body (16 rollers, the default; the gap is the rollers' smaller effective radius and
 /// soft contact), and along the other two by less than 1 % of that.
 #[test]
 fn constant_torques_move_the_robot_as_the_rigid_body() {

@@ -93,14 +93,21 @@ fn parse_friction(s: &str) -> Result<ViscousFriction, CliError> {
 
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
-    let kind = PlantKind::from_name(&args.plant)
-        .filter(PlantKind::is_analytic)
-        .ok_or_else(|| {
-            CliError::Input(format!(
-                "--plant {:?}: not a plant replay integrates; choose wheel-space, rigid-body or design",
+    let kind = match PlantKind::from_name(&args.plant) {
+        Some(kind) if kind.is_analytic() => kind,
+        Some(_) => {
+            return Err(CliError::Input(format!(
+                "--plant {:?}: replay integrates the plants given by equations; choose wheel-space, rigid-body or design",
                 args.plant
-            ))
-        })?;
+            )));
+        }
+        None => {
+            return Err(CliError::Input(format!(
+                "--plant {:?}: unknown plant; choose wheel-space, rigid-body or design",
+                args.plant
+            )));
+        }
+    };
     if !(args.dt.is_finite() && args.dt > 0.0) {
         return Err(CliError::Input(format!(
             "--dt {}: must be a finite number > 0",

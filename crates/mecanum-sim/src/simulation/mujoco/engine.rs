@@ -1,9 +1,17 @@
 //! The MuJoCo plant stepped: the generated model (`mjcf`) loaded into
-//! MuJoCo, the wheel torques and friction applied on the wheel hinges, the
-//! disturbance as a wrench on the chassis, and the state read back in the
-//! layout every other part of a run reads ([`VIEW`]).
+//! MuJoCo, the wheel torques, the disturbance `d(t)` and the friction
+//! `D(t) w` applied on the wheel hinges (where (15) puts them), and the
+//! state read back in the layout every other part of a run reads ([`VIEW`]).
+//!
+//! Why `d(t)` acts on the wheels and not as a wrench on the chassis: the
+//! wrench it gives through ideal rollers, `R J+^T d`, is up to 80 N for
+//! scenario B's 1 N m sinusoids (`J+` carries `1/r = 20`), applied to an
+//! 8 kg chassis whose wheels weigh `I_M / r^2 = 80` kg each in spin. On
+//! rigid rollers the two are the same; on a floor with friction the
+//! wrench must spin the wheels through the contacts and they slip (measured:
+//! STSMC's error on scenario B grew to 10 m). That is another disturbance
+//! than the paper's, which is a wheel torque.
 
-use mecanum_control::kinematics::Heading;
 use mujoco_rs::mujoco_c::mjtWarning;
 use mujoco_rs::prelude::{MjData, MjModel, MjtObjBase};
 use nalgebra::{Vector3, Vector4};
@@ -92,26 +100,21 @@ impl ContactPlant {
         self.data.ffi().warning[mjtWarning::mjWARN_BADQACC as usize].number
     }
 
-    /// Advances one simulation step: the wheel torques `torque` (after
-    /// saturation and lag) and `D(t)` on the wheel hinges, `d(t)` as the
-    /// chassis wrench it would give through ideal rollers, `R J+^T d` (the
-    /// rigid-body plant's map), all held over the step.
+    /// Advances one simulation step: on wheel hinge `i`, the torque
+    /// `tau_i + d_i(t) - D_i(t) w_i` of (15) (`torque` after saturation and
+    /// lag, `signals` held over the step, `w_i` read at each MuJoCo step).
     pub fn step(
         &mut self,
-        plant: &Plant,
         signals: &PlantSignals,
         torque: &Vector4<f64>,
     ) -> Result<(), ContactError> {
-        let theta = self.theta;
-        let wrench = Heading::new(theta)
-            .rotate(&(plant.model.kinematics.pseudo_inverse.transpose() * signals.disturbance));
+        let driving = torque + signals.disturbance;
         for _ in 0..self.substeps {
             let wheels = self.wheel_speeds();
             let qfrc = self.data.qfrc_applied_mut();
             for (i, dof) in self.wheel_dof.iter().enumerate() {
-                qfrc[*dof] = torque[i] - signals.friction[i] * wheels[i];
+                qfrc[*dof] = driving[i] - signals.friction[i] * wheels[i];
             }
-            self.data.xfrc_applied_mut()[1] = [wrench.x, wrench.y, 0.0, 0.0, 0.0, wrench.z];
             self.data.step();
             if self.bad_accelerations() != self.resets {
                 return Err(ContactError::Unstable);
@@ -191,7 +194,7 @@ pub fn open_loop(
     let mut contact = ContactPlant::new(plant, dt)?;
     contact.reset(plant, &Vector3::zeros(), &Vector3::zeros());
     for k in 0..(t_end / dt).round() as u64 {
-        contact.step(plant, &plant.signals(k as f64 * dt), torque)?;
+        contact.step(&plant.signals(k as f64 * dt), torque)?;
     }
     let mut view = [0.0; VIEW];
     contact.view(&mut view);

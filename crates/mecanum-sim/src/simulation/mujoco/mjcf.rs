@@ -30,8 +30,9 @@ use super::settings::MujocoSettings;
 /// Mass of one wheel hub, kg (a small share of the robot: the contact
 /// solver needs bodies with mass; it is taken out of the chassis).
 pub const HUB_MASS: f64 = 0.05;
-/// Mass of one roller, kg.
-pub const ROLLER_MASS: f64 = 0.005;
+/// Mass of one wheel's rollers together, kg (shared among however many
+/// there are, so that the roller count changes nothing else).
+pub const ROLLERS_MASS: f64 = 0.04;
 /// Armature of a roller's hinge, kg m^2: a free roller with only its own
 /// spin inertia (~1e-6) makes the step stiff for nothing.
 pub const ROLLER_ARMATURE: f64 = 1e-5;
@@ -58,14 +59,14 @@ impl WheelAssembly {
         let rho = s.roller_radius_for(r);
         let n = f64::from(s.rollers);
         let hub = hub_inertia(r);
-        let roller_own = 0.4 * ROLLER_MASS * rho * rho;
+        let roller_own = 0.4 * ROLLERS_MASS / n * rho * rho;
         let centre = r - rho;
         WheelAssembly {
-            mass: HUB_MASS + n * ROLLER_MASS,
+            mass: HUB_MASS + ROLLERS_MASS,
             // The rollers' centres are at (0, c sin phi, -c cos phi): about a
             // vertical axis, sum of sin^2 phi over a full ring is n/2.
-            yaw_inertia: hub[2] + n * (roller_own + ROLLER_MASS * centre * centre / 2.0),
-            spin_inertia: hub[0] + n * (roller_own + ROLLER_MASS * centre * centre),
+            yaw_inertia: hub[2] + n * roller_own + ROLLERS_MASS * centre * centre / 2.0,
+            spin_inertia: hub[0] + n * roller_own + ROLLERS_MASS * centre * centre,
         }
     }
 }
@@ -163,7 +164,8 @@ pub fn mjcf(p: &RobotParameters, s: &MujocoSettings, timestep: f64) -> Result<St
         b
     );
     let hub = hub_inertia(r);
-    let roller_own = 0.4 * ROLLER_MASS * rho * rho;
+    let roller_mass = ROLLERS_MASS / n as f64;
+    let roller_own = 0.4 * roller_mass * rho * rho;
     for wheel in 0..4 {
         let [px, py] = wheel_position(p, wheel);
         let w = wheel + 1;
@@ -208,7 +210,7 @@ pub fn mjcf(p: &RobotParameters, s: &MujocoSettings, timestep: f64) -> Result<St
             );
             let _ = writeln!(
                 x,
-                "          <inertial pos=\"0 0 0\" mass=\"{ROLLER_MASS}\" diaginertia=\"{roller_own} {roller_own} {roller_own}\"/>"
+                "          <inertial pos=\"0 0 0\" mass=\"{roller_mass}\" diaginertia=\"{roller_own} {roller_own} {roller_own}\"/>"
             );
             let _ = writeln!(
                 x,

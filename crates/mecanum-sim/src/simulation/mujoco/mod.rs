@@ -6,7 +6,7 @@
 //!   without MuJoCo: `mecanum show --mjcf` works in every build);
 //! - `engine` (with the `mujoco` cargo feature): MuJoCo loaded and stepped.
 //!
-//! The runner steps it in [`crate::simulation::runner::contact`].
+//! The runner steps it in `simulation::runner::contact` (with the feature).
 
 #[cfg(feature = "mujoco")]
 pub mod engine;

@@ -11,11 +11,12 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MujocoSettings {
-    /// Rollers per wheel (8): each a sphere on a free hinge whose axis lies
-    /// at 45 degrees to the axle, as the kinematics `J+` (13) implies. More
-    /// rollers make the rim rounder (ride ripple ~ `(r - rho)(1 - cos(pi/n))`)
-    /// and cost more contacts; 8 is the fewest that keeps one roller under
-    /// each wheel at every angle with the default roller radius.
+    /// Rollers per wheel (16): each a sphere on a free hinge whose axis lies
+    /// at 45 degrees to the axle, as the kinematics `J+` (13) implies. A real
+    /// roller is a barrel whose outline is the round rim; spheres make it a
+    /// polygon, whose ride ripple `(r - rho)(1 - cos(pi/n))` is 1.9 mm at 8
+    /// and 0.5 mm at 16. Measured (docs/mujoco.md): 16 rollers move within
+    /// 2.5-3.6 % of the rigid body, 8 within 5.4-8.4 %, at half the cost.
     pub rollers: u32,
     /// Roller sphere radius `rho`, m; `None` (the default) is half the wheel
     /// radius, so neighbouring rollers overlap (they do not collide with each
@@ -42,7 +43,7 @@ pub struct MujocoSettings {
 impl Default for MujocoSettings {
     fn default() -> Self {
         MujocoSettings {
-            rollers: 8,
+            rollers: 16,
             roller_radius: None,
             friction: 0.8,
             contact_time_constant: 0.004,

@@ -109,6 +109,19 @@ pub struct Plant {
 }
 
 impl Plant {
+    /// The robot `model` as a plant of `kind` with neither friction nor
+    /// disturbance, and the default MuJoCo settings: what open-loop checks
+    /// start from (`Plant { mujoco: ..., ..Plant::ideal(kind, model) }`).
+    pub fn ideal(kind: PlantKind, model: RobotModel) -> Self {
+        Plant {
+            kind,
+            model,
+            friction: ViscousFriction::constant([0.0; 4]),
+            disturbance: WheelDisturbance::none(),
+            mujoco: MujocoSettings::default(),
+        }
+    }
+
     /// Length of the state vector: 7 for `wheel-space`, 10 for `mujoco`, 6 otherwise.
     pub fn dimension(&self) -> usize {
         match self.kind {

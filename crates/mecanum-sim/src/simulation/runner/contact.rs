@@ -92,7 +92,7 @@ pub(crate) fn simulate_contact<C: Controller>(
         if k == steps {
             break;
         }
-        if let Err(e) = contact.step(plant, &plant.signals(t), &torque) {
+        if let Err(e) = contact.step(&plant.signals(t), &torque) {
             return Err(recorder.fail(plant_error(t, e.to_string())));
         }
         advance_lag(&s.actuator, &mut lag, &command.saturated, s.dt);

@@ -10,7 +10,7 @@
 //!   a zero-order hold, its states advanced by forward Euler, the plant
 //!   integrated by RK4 substeps between samples.
 //!
-//! On the MuJoCo plant a third, [`contact`] (with the `mujoco` feature),
+//! On the MuJoCo plant a third, `contact` (with the `mujoco` feature),
 //! steps MuJoCo where the others integrate, the controller sampled as in
 //! sampled-data mode.
 //!
@@ -117,7 +117,7 @@ impl WithController for Simulation<'_, '_> {
 
 /// Integrates the closed loop from t = 0 to `t_end` with the strategy the
 /// settings give: sampled-data if they have a sample period, else
-/// continuous; on the MuJoCo plant, MuJoCo's steps ([`contact`]).
+/// continuous; on the MuJoCo plant, MuJoCo's steps (`contact`).
 pub fn simulate<C: Controller>(
     job: &Job<'_>,
     controller: &C,
