@@ -13,6 +13,18 @@ fn mujoco_nominal(dir: &std::path::Path) -> std::path::PathBuf {
     path
 }
 
+/// The shipped files `scenarios/mujoco/<name>` written standalone into
+/// `dir` under their names (so that the ones extending each other still
+/// find each other); the path of the last.
+fn mujoco_files(dir: &std::path::Path, names: &[&str]) -> std::path::PathBuf {
+    let mut last = dir.to_path_buf();
+    for name in names {
+        last = dir.join(name);
+        std::fs::write(&last, shipped_standalone(&format!("mujoco/{name}"))).unwrap();
+    }
+    last
+}
+
 #[test]
 fn show_writes_the_mujoco_model_of_the_robot() {
     let dir = temp_dir("show-mjcf");
@@ -87,6 +99,11 @@ fn a_build_without_mujoco_refuses_to_run_it_and_says_how() {
         );
         assert!(!dir.join("out").exists(), "{command} wrote before refusing");
     }
+    // A sweep over it too, before any run.
+    let sweep = mujoco_files(&dir, &["nominal.toml", "disturbed.toml", "sweep.toml"]);
+    let o = mecanum(&["sweep", sweep.to_str().unwrap(), "--out", "out"], &dir);
+    assert_refused(&o, &["no MuJoCo plant", "scripts/mujoco-lib"]);
+    assert!(!dir.join("out").exists(), "sweep wrote before refusing");
 }
 
 /// Scenario B on MuJoCo for 3 s, sampled at 1 kHz: the run completes and
@@ -95,13 +112,7 @@ fn a_build_without_mujoco_refuses_to_run_it_and_says_how() {
 #[test]
 fn the_shipped_scenarios_run_on_mujoco() {
     let dir = temp_dir("run");
-    let path = dir.join("disturbed.toml");
-    std::fs::write(&path, shipped_standalone("mujoco/disturbed.toml")).unwrap();
-    std::fs::write(
-        dir.join("nominal.toml"),
-        shipped_standalone("mujoco/nominal.toml"),
-    )
-    .unwrap();
+    let path = mujoco_files(&dir, &["nominal.toml", "disturbed.toml"]);
     let o = mecanum(
         &[
             "run",
@@ -134,4 +145,47 @@ fn the_shipped_scenarios_run_on_mujoco() {
         .map(|c| last[column(c)])
         .collect();
     assert!(w.iter().all(|w| w.is_finite() && w.abs() > 0.1), "{w:?}");
+}
+
+/// The shipped MuJoCo sweep, two draws of 3 s: every row is a completed
+/// run or a funnel violation with its floor friction drawn in [0.5, 1].
+#[cfg(feature = "mujoco")]
+#[test]
+fn the_shipped_sweep_runs_on_mujoco() {
+    let dir = temp_dir("sweep");
+    let sweep = mujoco_files(&dir, &["nominal.toml", "disturbed.toml", "sweep.toml"]);
+    let o = mecanum(
+        &[
+            "sweep",
+            sweep.to_str().unwrap(),
+            "--samples",
+            "2",
+            "--t-end",
+            "3",
+            "--set",
+            "simulation.detail_window=[1.0,1.5]",
+            "--out",
+            "out",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let runs = std::fs::read_to_string(dir.join("out/runs.csv")).unwrap();
+    let header: Vec<&str> = runs.lines().next().unwrap().split(',').collect();
+    let mu = header
+        .iter()
+        .position(|h| *h == "plant.mujoco.friction")
+        .unwrap();
+    let status = header.iter().position(|h| *h == "status").unwrap();
+    let rows: Vec<Vec<&str>> = runs
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 4, "{runs}");
+    for row in rows {
+        let drawn: f64 = row[mu].parse().unwrap();
+        assert!((0.5..=1.0).contains(&drawn), "{drawn}");
+        assert!(["ok", "funnel-violated"].contains(&row[status]), "{row:?}");
+    }
 }

@@ -90,14 +90,7 @@ impl ScenarioChanges {
     /// is refused before any work, with how to get it.
     pub fn load_to_run(&self, path: &Path) -> Result<Scenario, CliError> {
         let scenario = self.load(path)?;
-        if !scenario.plant.model.is_analytic() {
-            mecanum_sim::simulation::mujoco::availability().map_err(|how| {
-                CliError::Input(format!(
-                    "{}: plant.model = \"mujoco\": {how}",
-                    path.display()
-                ))
-            })?;
-        }
+        super::check_plant_available(&scenario, &path.display().to_string())?;
         Ok(scenario)
     }
 }

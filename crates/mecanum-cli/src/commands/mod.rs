@@ -19,6 +19,7 @@ pub mod web;
 
 use std::path::{Path, PathBuf};
 
+use mecanum_sim::Scenario;
 use mecanum_sim::simulation::runner::settings::TRACE_FILE_ROW_BYTES;
 
 use crate::error::CliError;
@@ -26,6 +27,17 @@ use crate::error::CliError;
 /// The largest worker-thread count accepted: more threads than this only
 /// queue on the cores.
 pub use mecanum_sim::simulation::runner::MAX_THREADS;
+
+/// Refuses, before any work, a scenario whose plant this build cannot
+/// step (MuJoCo without the `mujoco` feature), saying how to get it;
+/// `what` names the file in the message.
+pub fn check_plant_available(scenario: &Scenario, what: &str) -> Result<(), CliError> {
+    if scenario.plant.model.is_analytic() {
+        return Ok(());
+    }
+    mecanum_sim::simulation::mujoco::availability()
+        .map_err(|how| CliError::Input(format!("{what}: plant.model = \"mujoco\": {how}")))
+}
 
 /// Checks a `--threads` value ([`mecanum_sim::simulation::runner::check_threads`]).
 pub fn check_threads(threads: Option<usize>) -> Result<(), CliError> {

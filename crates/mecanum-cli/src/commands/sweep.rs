@@ -75,6 +75,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     shard.check(sweep.samples).map_err(CliError::Input)?;
     sweep.max_steps = mecanum_sim::simulation::runner::settings::step_limit(args.allow_long);
     let base = build_scenario(&sweep.base).map_err(CliError::Input)?;
+    super::check_plant_available(&base, &args.sweep.display().to_string())?;
     super::check_step_count(
         &format!(
             "{} (its base scenario with the overrides)",

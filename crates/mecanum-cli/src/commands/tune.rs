@@ -87,6 +87,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     plan.input(&tuning.sweep.file);
     let base = mecanum_sim::studies::sweep::spec::build_scenario(&tuning.sweep.base)
         .map_err(CliError::Input)?;
+    super::check_plant_available(&base, &args.tuning.display().to_string())?;
     super::check_step_count(
         &format!(
             "{} (its sweep's base scenario with the overrides)",
