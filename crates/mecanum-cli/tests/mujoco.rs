@@ -189,3 +189,16 @@ fn the_shipped_sweep_runs_on_mujoco() {
         assert!(["ok", "funnel-violated"].contains(&row[status]), "{row:?}");
     }
 }
+
+/// `check` works on a MuJoCo scenario in every build, and says that its
+/// torque-limit witness is the model's, not the floor's.
+#[test]
+fn check_says_its_witness_leaves_the_floor_out() {
+    let dir = temp_dir("check");
+    let scenario = mujoco_nominal(&dir);
+    let o = mecanum(&["check", scenario.to_str().unwrap()], &dir);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.contains("plant `mujoco`"), "{out}");
+    assert!(out.contains("not the floor's"), "{out}");
+}

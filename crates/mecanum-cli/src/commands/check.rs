@@ -337,6 +337,12 @@ fn feasibility_report(scenario: &Scenario) -> String {
         funnel.decay_rate,
         funnel.eta_inf,
     );
+    if !scenario.plant.model.is_analytic() {
+        out.insert_str(
+            out.find("\n\n| axis").unwrap_or(out.len()),
+            " On the MuJoCo plant this is the model's answer, not the floor's: the rollers, the grip and the soft contact are not in it (docs/mujoco.md).",
+        );
+    }
     for (i, (axis, unit)) in [("x", "m/s"), ("y", "m/s"), ("theta", "rad/s")]
         .iter()
         .enumerate()
