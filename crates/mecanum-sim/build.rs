@@ -1,6 +1,6 @@
-//! With the `mujoco` feature: the binaries and tests find MuJoCo's library
-//! where they were built against it (`MUJOCO_DYNAMIC_LINK_DIR`, e.g. the
-//! directory `scripts/mujoco-lib` prints), without `LD_LIBRARY_PATH`.
+// With the `mujoco` feature: the binaries and tests find MuJoCo's library
+// where they were built against it (`MUJOCO_DYNAMIC_LINK_DIR`, e.g. the
+// directory `scripts/mujoco-lib` prints), without `LD_LIBRARY_PATH`.
 
 fn main() {
     println!("cargo:rerun-if-env-changed=MUJOCO_DYNAMIC_LINK_DIR");

@@ -166,11 +166,6 @@ impl ContactPlant {
             rate[6 + i] = qacc[*dof];
         }
     }
-
-    /// The simulated time MuJoCo has reached, s.
-    pub fn time(&self) -> f64 {
-        self.data.ffi().time
-    }
 }
 
 /// The world z component of a body-frame vector `v` of a body with

@@ -59,7 +59,7 @@ impl WheelAssembly {
         let rho = s.roller_radius_for(r);
         let n = f64::from(s.rollers);
         let hub = hub_inertia(r);
-        let roller_own = 0.4 * ROLLERS_MASS / n * rho * rho;
+        let (_, roller_own) = roller_inertia(rho, s.rollers);
         let centre = r - rho;
         WheelAssembly {
             mass: HUB_MASS + ROLLERS_MASS,
@@ -69,6 +69,13 @@ impl WheelAssembly {
             spin_inertia: hub[0] + n * roller_own + ROLLERS_MASS * centre * centre,
         }
     }
+}
+
+/// One roller's mass, kg, and its inertia about any axis through its
+/// centre, kg m^2 (a solid sphere of radius `rho`), with `rollers` on a wheel.
+fn roller_inertia(rho: f64, rollers: u32) -> (f64, f64) {
+    let mass = ROLLERS_MASS / f64::from(rollers);
+    (mass, 0.4 * mass * rho * rho)
 }
 
 /// The hub's principal inertia (axle along x): a thin disc of radius `r/2`.
@@ -164,8 +171,7 @@ pub fn mjcf(p: &RobotParameters, s: &MujocoSettings, timestep: f64) -> Result<St
         b
     );
     let hub = hub_inertia(r);
-    let roller_mass = ROLLERS_MASS / n as f64;
-    let roller_own = 0.4 * roller_mass * rho * rho;
+    let (roller_mass, roller_own) = roller_inertia(rho, s.rollers);
     for wheel in 0..4 {
         let [px, py] = wheel_position(p, wheel);
         let w = wheel + 1;

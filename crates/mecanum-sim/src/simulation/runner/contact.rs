@@ -14,7 +14,6 @@
 //! every plant; then MuJoCo advanced by `dt` with the torques, `D(t_k)` and
 //! `d(t_k)` held.
 
-use mecanum_control::sampled::SampledController;
 use mecanum_control::{Controller, Reference};
 use nalgebra::Vector4;
 
@@ -26,7 +25,7 @@ use super::settings::Sampling;
 use crate::simulation::closed_loop::{DriveCommand, StageSample};
 use crate::simulation::mujoco::engine::{ContactPlant, VIEW};
 use crate::simulation::response::SimulationResponse;
-use crate::simulation::sensor::{Sensor, SensorSettings};
+use crate::simulation::sensor::SensorSettings;
 use crate::simulation::step::StepSample;
 
 /// Runs the job on the MuJoCo plant.
@@ -51,13 +50,8 @@ pub(crate) fn simulate_contact<C: Controller>(
         period: s.dt,
         sensor: SensorSettings::default(),
     });
-    let nc = controller.state_dimension();
-    let substeps = sampling.substeps(s.dt);
-    let mut sampled = SampledLoop {
-        controller: SampledController::new(controller, vec![0.0; nc], vec![0.0; nc]),
-        sensor: Sensor::new(sampling.sensor, sampling.period),
-        substeps,
-    };
+    let mut sampled = SampledLoop::new(controller, &sampling, s.dt);
+    let substeps = sampled.substeps;
     let mut lag = vec![0.0; s.actuator.dimension()];
     let mut view = [0.0; VIEW];
     let mut rate = [0.0; VIEW];

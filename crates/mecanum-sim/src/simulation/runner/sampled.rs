@@ -41,7 +41,18 @@ pub(super) struct SampledLoop<'a, C: Controller> {
     pub(super) substeps: u64,
 }
 
-impl<C: Controller> SampledLoop<'_, C> {
+impl<'a, C: Controller> SampledLoop<'a, C> {
+    /// `controller` from a zero state, read through `sampling`'s sensor, on
+    /// plant steps of `dt`.
+    pub(super) fn new(controller: &'a C, sampling: &Sampling, dt: f64) -> Self {
+        let nc = controller.state_dimension();
+        SampledLoop {
+            controller: SampledController::new(controller, vec![0.0; nc], vec![0.0; nc]),
+            sensor: Sensor::new(sampling.sensor, sampling.period),
+            substeps: sampling.substeps(dt),
+        }
+    }
+
     /// One sample at step `k` (time `t`) with the plant in state `xp`: the
     /// sensor's measurement, the controller's evaluation and command (17)
     /// at the measured heading, and, unless `last`, the controller state
@@ -89,18 +100,13 @@ pub(crate) fn simulate_sampled<C: Controller>(
     let s = job.settings;
     let plant = job.plant;
     let np = plant.dimension() + s.actuator.dimension();
-    let nc = controller.state_dimension();
     let mut xp = vec![0.0; np];
     plant.initial_state(&job.pose, &job.velocity, &mut xp[..plant.dimension()]);
     let mut rk4 = Rk4::new(std::array::from_fn(|_| vec![0.0; np]));
     let mut drive = DrivenPlant::new(plant, s.actuator);
     let steps = s.steps();
-    let substeps = sampling.substeps(s.dt);
-    let mut sampled = SampledLoop {
-        controller: SampledController::new(controller, vec![0.0; nc], vec![0.0; nc]),
-        sensor: Sensor::new(sampling.sensor, sampling.period),
-        substeps,
-    };
+    let mut sampled = SampledLoop::new(controller, sampling, s.dt);
+    let substeps = sampled.substeps;
     // The latest sample, held between samples.
     let mut held = None;
     for k in 0..=steps {
