@@ -56,7 +56,7 @@ def test_a_run_gives_arrays_of_the_documented_shapes(nominal_fast):
     np.testing.assert_array_equal(r.error, r.pose - r.reference)
     assert np.abs(r.torque).max() <= 12.0
     assert r.metrics["overall"]["ss_rmse"] < 1e-6
-    assert set(r.metrics) == {"controller", "scenario", "dt", "t_end", "axes", "overall", "torque", "wall_time_s", "steps_per_s"}
+    assert set(r.metrics) == {"controller", "scenario", "dt", "t_end", "axes", "overall", "torque", "grip", "wall_time_s", "steps_per_s"}
     columns = r.to_dict()
     assert list(columns)[:4] == ["t", "x", "y", "theta"] and list(columns)[-1] == "rho3"
     np.testing.assert_array_equal(columns["y"], r.pose[:, 1])
@@ -64,7 +64,7 @@ def test_a_run_gives_arrays_of_the_documented_shapes(nominal_fast):
     # and in the columns (as in the CLI's trace CSV).
     stsmc = mecanum.run(nominal_fast, controller="stsmc")
     assert stsmc.funnel is None
-    assert list(stsmc.to_dict())[-1] == "w4" and "rho1" not in stsmc.to_dict()
+    assert list(stsmc.to_dict())[-1] == "traction4" and "rho1" not in stsmc.to_dict()
 
 
 def test_controller_names_and_tables_are_checked(nominal_fast):

@@ -66,7 +66,8 @@ fn every_command_shortens_a_run_with_one_flag() {
             let out = String::from_utf8_lossy(&o.stdout);
             let header = out.lines().find(|l| l.starts_with("| controller")).unwrap();
             assert!(header.contains("inside the paper's funnel"), "{out}");
-            assert_eq!(header.matches('|').count(), 10, "{header}");
+            assert!(header.contains("inside, feasible draws"), "{out}");
+            assert_eq!(header.matches('|').count(), 11, "{header}");
             assert!(out.contains("summary.md"), "{out}");
         }
     }

@@ -100,7 +100,8 @@ fn compare_runs_every_pair_and_writes_tables_figures_and_traces() {
     let csv = std::fs::read_to_string(out.join("rigid-body-nominal-stsmc.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert!(
-        header.ends_with(",w1,w2,w3,w4") && !header.contains("rho"),
+        header.ends_with(",w1,w2,w3,w4,traction1,traction2,traction3,traction4")
+            && !header.contains("rho"),
         "{header}"
     );
     let row = csv.lines().nth(1).unwrap();

@@ -69,7 +69,10 @@ fn bad_mujoco_settings_are_refused_by_key() {
             "plant.mujoco.roller_radius=0.06",
             &["plant.mujoco.roller_radius", "wheel radius"],
         ),
-        ("plant.mujoco.friction=-1.0", &["plant.mujoco.friction"]),
+        (
+            "plant.floor_friction=-1.0",
+            &["plant.floor_friction", "above 0"],
+        ),
         (
             "plant.mujoco.contact_time_constant=0.001",
             &["plant.mujoco.contact_time_constant", "twice"],
@@ -174,7 +177,7 @@ fn the_shipped_sweep_runs_on_mujoco() {
     let header: Vec<&str> = runs.lines().next().unwrap().split(',').collect();
     let mu = header
         .iter()
-        .position(|h| *h == "plant.mujoco.friction")
+        .position(|h| *h == "plant.floor_friction")
         .unwrap();
     let status = header.iter().position(|h| *h == "status").unwrap();
     let rows: Vec<Vec<&str>> = runs

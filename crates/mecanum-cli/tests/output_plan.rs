@@ -279,6 +279,8 @@ fn force_replaces_exactly_what_an_earlier_command_wrote() {
             "compare.md",
             "nominal-errors.png",
             "nominal-errors.svg",
+            "nominal-grip.png",
+            "nominal-grip.svg",
             "nominal-stsmc.csv",
             "nominal-torques.png",
             "nominal-torques.svg",

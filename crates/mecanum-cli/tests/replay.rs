@@ -55,6 +55,7 @@ fn replay_round_trip_matches_the_library() {
         model: RobotModel::new(RobotParameters::default()).unwrap(),
         friction: ViscousFriction::paper(),
         disturbance: WheelDisturbance::paper(),
+        floor_friction: mecanum_sim::simulation::floor::DEFAULT_FLOOR_FRICTION,
         mujoco: Default::default(),
     };
     let log = TorqueLog::read(&torques).unwrap();

@@ -70,6 +70,18 @@ pub struct Actuator {
     /// Time constant `T` of the first-order lag, s (default 0 = no lag, the paper).
     #[cfg_attr(feature = "serde", serde(default))]
     pub time_constant: f64,
+    /// The drives' estimate `Dhat` of each wheel's viscous friction, N m
+    /// s/rad, whose part in the wheels' null space they add to every
+    /// command ([`null_space_friction_torque`]); absent (the paper's
+    /// drives) adds nothing. Torque in the null space moves nothing on a
+    /// robot whose wheels roll, so no controller's law supplies it; where
+    /// the wheels' friction differs, the floor must, and a real wheel slips
+    /// (docs/model.md §14).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub null_space_friction: Option<[f64; 4]>,
 }
 
 impl Actuator {
@@ -79,6 +91,7 @@ impl Actuator {
             torque_limit,
             saturation: SaturationMode::PerWheel,
             time_constant: 0.0,
+            null_space_friction: None,
         }
     }
 
@@ -154,11 +167,37 @@ pub struct DriveCommand {
     pub applied_input: Vector3<f64>,
 }
 
+/// The null-space part of the friction torque `Dhat w` at the wheel speeds
+/// `w = J+ R(theta)^T qdot` that a measured world velocity `qdot` implies:
+///
+/// ```text
+/// tau_N = (I - J+ J) Dhat J+ R^T qdot
+/// ```
+///
+/// (`J+ J` is the orthogonal projection onto the speeds the wheels can
+/// roll at, so `J tau_N = 0`: the chassis feels none of it, and the design
+/// model's input `R J M^-1 tau_N` is zero too, because `M` maps the null
+/// space onto itself). With equal `Dhat_i` it is zero.
+#[inline]
+pub fn null_space_friction_torque(
+    input_model: &RobotModel,
+    heading: &Heading,
+    velocity: &Vector3<f64>,
+    friction: &[f64; 4],
+) -> Vector4<f64> {
+    let k = &input_model.kinematics;
+    let w = k.wheel_speeds_from_world_at(heading, velocity);
+    let torque = Vector4::from(*friction).component_mul(&w);
+    torque - k.pseudo_inverse * (k.jacobian * torque)
+}
+
 /// Maps a command through the controller's model (17) at `heading` and the
 /// drives' saturation, and back to the design model for the observer: the
 /// one place where a command turns into torque (both strategies of the
-/// simulator's runner, and the C ABI's step). Fails if the command is not
-/// finite.
+/// simulator's runner, and the C ABI's step). With
+/// [`Actuator::null_space_friction`] the drives add
+/// [`null_space_friction_torque`] at the measured velocity `velocity`
+/// before the saturation. Fails if the command is not finite.
 // Always inlined: it runs at every RK4 stage, and a call returning the
 // struct costs a copy (measured with callgrind: +1.4 % instructions per run).
 #[inline(always)]
@@ -166,9 +205,13 @@ pub fn drive_command(
     input_model: &RobotModel,
     heading: &Heading,
     command: &Vector3<f64>,
+    velocity: &Vector3<f64>,
     actuator: &Actuator,
 ) -> Result<DriveCommand, ControlError> {
-    let torque_command = input_model.wheel_torques_at(heading, command); // (17)
+    let mut torque_command = input_model.wheel_torques_at(heading, command); // (17)
+    if let Some(friction) = &actuator.null_space_friction {
+        torque_command += null_space_friction_torque(input_model, heading, velocity, friction);
+    }
     let saturated = actuator.saturate_command(&torque_command)?;
     let applied_input = input_model.applied_input_at(heading, &saturated);
     Ok(DriveCommand {
@@ -188,6 +231,7 @@ mod tests {
             torque_limit: 12.0,
             saturation: SaturationMode::DirectionPreserving,
             time_constant: 0.0,
+            null_space_friction: None,
         };
         let cmd = Vector4::new(30.0, -6.0, 15.0, -48.0);
         let tau = a.saturate(&cmd);
@@ -204,12 +248,45 @@ mod tests {
         assert_eq!(a.saturate(&small), small);
     }
 
+    /// The drives' null-space friction torque moves nothing: `J tau_N = 0`,
+    /// the design model's input is the same with and without it, and with
+    /// the same friction on every wheel it is zero.
+    #[test]
+    fn the_null_space_friction_torque_moves_nothing() {
+        let model = RobotModel::new(crate::RobotParameters::default()).unwrap();
+        let heading = Heading::new(0.7);
+        let velocity = Vector3::new(0.4, -0.3, 0.2);
+        let friction = [0.3, 0.4, 0.35, 0.45];
+        let tau = null_space_friction_torque(&model, &heading, &velocity, &friction);
+        assert!(tau.norm() > 1e-2, "{tau}");
+        assert!((model.kinematics.jacobian * tau).norm() < 1e-12 * tau.norm());
+        let equal = null_space_friction_torque(&model, &heading, &velocity, &[0.4; 4]);
+        assert!(equal.norm() < 1e-12, "{equal}");
+        let command = Vector3::new(0.1, -0.2, 0.05);
+        let plain = drive_command(
+            &model,
+            &heading,
+            &command,
+            &velocity,
+            &Actuator::ideal(12.0),
+        )
+        .unwrap();
+        let drives = Actuator {
+            null_space_friction: Some(friction),
+            ..Actuator::ideal(12.0)
+        };
+        let with = drive_command(&model, &heading, &command, &velocity, &drives).unwrap();
+        assert!((with.torque_command - plain.torque_command - tau).norm() < 1e-12);
+        assert!((with.applied_input - plain.applied_input).norm() < 1e-12);
+    }
+
     #[test]
     fn lag_relaxes_towards_the_command() {
         let a = Actuator {
             torque_limit: 12.0,
             saturation: SaturationMode::PerWheel,
             time_constant: 0.02,
+            null_space_friction: None,
         };
         assert_eq!(a.dimension(), 4);
         let mut d = [0.0; 4];

@@ -88,7 +88,13 @@ impl<C: Controller, S: AsMut<[f64]> + AsRef<[f64]>> SampledController<C, S> {
             self.controller
                 .evaluate(t, self.state.as_ref(), reference, measurement)?;
         let heading = Heading::new(measurement.pose.z);
-        let command = drive_command(model, &heading, &evaluation.command(), actuator)?;
+        let command = drive_command(
+            model,
+            &heading,
+            &evaluation.command(),
+            &measurement.velocity,
+            actuator,
+        )?;
         self.last = Some(Sample {
             t,
             evaluation,

@@ -104,6 +104,7 @@ impl MecanumParameters {
             torque_limit: self.torque_limit,
             saturation,
             time_constant: 0.0,
+            null_space_friction: None,
         })
     }
 

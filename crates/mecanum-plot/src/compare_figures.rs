@@ -1,15 +1,17 @@
 //! The figures of `mecanum compare`: for one scenario, every controller's
 //! tracking errors with the prescribed funnel `eta(t)` and, for a controller
-//! that widened its own (FXAFC-GS), the funnel `rho(t)` it enforced; and the
-//! wheel torques of every controller with the limit.
+//! that widened its own (FXAFC-GS), the funnel `rho(t)` it enforced; the
+//! wheel torques of every controller with the limit; and every controller's
+//! grip, each wheel's traction ratio with the floor's limit.
 
 use std::path::{Path, PathBuf};
 
 use mecanum_sim::SimulationResponse;
 
 use crate::figures::{
-    Figure, UNITS, controller_color, error_extent, funnel, funnel_bound, label, letter, seconds,
-    series, stop_line, stopped_note, symmetric, torque_limits, wheel_caption, wheel_torque, write,
+    Figure, LIMIT, UNITS, WHEELS, controller_color, error_extent, funnel, funnel_bound, label,
+    letter, seconds, series, stop_line, stopped_note, symmetric, torque_limits, wheel_caption,
+    wheel_colours, wheel_torque, write,
 };
 use plotters::style::RGBColor;
 
@@ -171,8 +173,69 @@ fn torques_figure(scenario: &str, runs: &[&SimulationResponse], limit: f64) -> F
     }
 }
 
+/// Every run's grip over the whole run: each wheel's traction ratio
+/// `|F_i| / (mu N_i)` (the floor force it transmits against the most the
+/// floor's friction gives), the floor's limit 1 dashed. The titles give
+/// the peak and the share of steps at the limit, from every step (the
+/// lines are the trace's rows, which may miss a spike between them).
+fn grip_figure(scenario: &str, runs: &[&SimulationResponse]) -> Figure {
+    let top = runs
+        .iter()
+        .map(|r| r.metrics.grip.peak_traction_ratio)
+        .filter(|p| p.is_finite())
+        .fold(1.0, f64::max);
+    let panels = runs
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let span = (0.0, r.t_end);
+            let mut lines: Vec<Series> = (0..4)
+                .map(|w| {
+                    Series::line(
+                        "",
+                        WHEELS[w],
+                        1,
+                        r.trace.iter().map(|s| (s.t, s.traction_ratio[w])).collect(),
+                    )
+                })
+                .collect();
+            lines.push(Series::line("", LIMIT, 1, vec![(span.0, 1.0), (span.1, 1.0)]).dashed());
+            lines.extend(stop_line(r, (0.0, 1.1 * top)));
+            let g = &r.metrics.grip;
+            Panel {
+                title: format!(
+                    "({}) {}: peak {:.2}, {:.2} % of steps at the limit{}",
+                    letter(k),
+                    label(r.controller),
+                    g.peak_traction_ratio,
+                    100.0 * g.grip_limited_fraction,
+                    stopped_note(r)
+                ),
+                x_label: "t (s)".into(),
+                y_label: "|F| / (mu N)".into(),
+                series: lines,
+                x_range: Some(span),
+                y_range: Some((0.0, 1.1 * top)),
+                ..Default::default()
+            }
+        })
+        .collect();
+    Figure {
+        name: crate::names::compare_figures(scenario)[2].clone(),
+        title: format!("{scenario}: grip, each wheel's floor force against mu times its load"),
+        panels,
+        cols: runs.len().clamp(1, 2),
+        caption: format!(
+            "{}; 1 (dashed grey) is the most the floor's friction gives; a black line where a run stopped",
+            wheel_colours("wheel ")
+        ),
+        size: (700, 320),
+    }
+}
+
 /// Writes the figures of one scenario's runs into `dir` (PNG and SVG):
-/// `<scenario>-errors` and `<scenario>-torques`. Returns the files' stems.
+/// `<scenario>-errors`, `<scenario>-torques` and `<scenario>-grip`.
+/// Returns the files' stems.
 pub fn compare_figures(
     scenario: &str,
     runs: &[&SimulationResponse],
@@ -183,6 +246,7 @@ pub fn compare_figures(
         vec![
             errors_figure(scenario, runs),
             torques_figure(scenario, runs, torque_limit),
+            grip_figure(scenario, runs),
         ],
         dir,
     )

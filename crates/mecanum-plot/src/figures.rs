@@ -46,16 +46,21 @@ fn hex(RGBColor(r, g, b): RGBColor) -> String {
 /// The caption of a wheel-torque figure: which colour is which wheel (the
 /// panels carry no legend, which would cover the torques), and the limit.
 pub(crate) fn wheel_caption(limit: f64) -> String {
+    format!(
+        "{}; the ±{} N m limit dashed grey; a black line where a run stopped",
+        wheel_colours("tau"),
+        Num(limit)
+    )
+}
+
+/// Which colour is which wheel, each named `<prefix><n>`: `tau1 teal, tau2 olive, ...`.
+pub(crate) fn wheel_colours(prefix: &str) -> String {
     let wheels: Vec<String> = WHEEL_COLOR_NAMES
         .iter()
         .enumerate()
-        .map(|(w, name)| format!("tau{} {name}", w + 1))
+        .map(|(w, name)| format!("{prefix}{} {name}", w + 1))
         .collect();
-    format!(
-        "{}; the ±{} N m limit dashed grey; a black line where a run stopped",
-        wheels.join(", "),
-        Num(limit)
-    )
+    wheels.join(", ")
 }
 
 /// Wheel `w`'s torque over `samples`, without a legend ([`wheel_caption`]).
@@ -116,7 +121,7 @@ pub(crate) fn label(id: ControllerId) -> String {
 
 const AXES: [&str; 3] = ["x", "y", "theta"];
 pub(crate) const UNITS: [&str; 3] = ["m", "m", "rad"];
-const LIMIT: RGBColor = RGBColor(120, 120, 120);
+pub(crate) const LIMIT: RGBColor = RGBColor(120, 120, 120);
 /// The reference's heading ticks: apart from the reference's black.
 const HEADING: RGBColor = RGBColor(148, 103, 189);
 /// The colour of a path's waypoints in the path figure.

@@ -22,9 +22,9 @@ pub fn run_figures(run: &str) -> [String; 3] {
 }
 
 /// The overlay figures of one scenario (`mecanum compare`):
-/// `<scenario>-errors`, `<scenario>-torques`.
-pub fn compare_figures(scenario: &str) -> [String; 2] {
-    ["errors", "torques"].map(|what| format!("{scenario}-{what}"))
+/// `<scenario>-errors`, `<scenario>-torques`, `<scenario>-grip`.
+pub fn compare_figures(scenario: &str) -> [String; 3] {
+    ["errors", "torques", "grip"].map(|what| format!("{scenario}-{what}"))
 }
 
 /// The noise figure of `mecanum check --out` for one scenario:

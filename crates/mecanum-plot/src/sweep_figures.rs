@@ -74,9 +74,19 @@ fn ecdf_panel(rows: &[SweepRow], controllers: &[ControllerId]) -> Panel {
                 points.push((*v, i as f64 / n));
                 points.push((*v, (i + 1) as f64 / n));
             }
+            let feasible: Vec<&&SweepRow> = mine.iter().filter(|r| r.feasible()).collect();
+            let of_feasible = if feasible.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "; {} of the {} feasible draws",
+                    feasible.iter().filter(|r| r.succeeded()).count(),
+                    feasible.len()
+                )
+            };
             Series {
                 label: format!(
-                    "{} ({} of {} inside the paper's funnel)",
+                    "{} ({} of {} inside the paper's funnel{of_feasible})",
                     label(*c),
                     values.len(),
                     mine.len()

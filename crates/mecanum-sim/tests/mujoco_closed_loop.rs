@@ -39,3 +39,38 @@ fn continuous_mode_is_the_sampled_loop_at_the_plant_step() {
         assert!(last.pose[0] > 0.1, "{id}: {:?}", last.pose);
     }
 }
+
+/// The grip is measured from MuJoCo's contacts: every wheel's traction
+/// ratio stays within the friction cone (up to the solver's tolerance), the
+/// sliding speeds are reported, and a slipperier floor is at its limit more
+/// often.
+#[test]
+fn the_grip_is_measured_from_the_contacts() {
+    let grip = |mu: f64| {
+        let mut s = scenario();
+        s.plant.floor_friction = mu;
+        let mut settings = RunSettings::from_scenario(&s);
+        settings.t_end = 2.0;
+        run_scenario_with(&s, ControllerId::Stsmc, &settings).unwrap()
+    };
+    let dry = grip(0.8);
+    let g = dry.metrics.grip;
+    assert!(
+        g.peak_traction_ratio > 0.5 && g.peak_traction_ratio < 1.0 + 1e-6,
+        "{g:?}"
+    );
+    assert!(g.peak_slip_speed.is_some_and(|v| v > 0.0), "{g:?}");
+    for row in &dry.trace {
+        assert!(
+            row.traction_ratio
+                .iter()
+                .all(|k| (0.0..1.0 + 1e-6).contains(k)),
+            "{row:?}"
+        );
+    }
+    let slippery = grip(0.3).metrics.grip;
+    assert!(
+        slippery.grip_limited_fraction > g.grip_limited_fraction,
+        "{slippery:?} against {g:?}"
+    );
+}

@@ -323,7 +323,8 @@ fn observer_poles(o: &Observer) -> String {
 /// (prescribed) funnel: the margin per axis and a warning where it is tight.
 fn feasibility_report(scenario: &Scenario) -> String {
     let funnel = scenario.scoring_funnel();
-    let heading = "\n## Can the prescribed funnel be followed under the torque limit?\n\n";
+    let heading =
+        "\n## Can the prescribed funnel be followed under the torque limit and the grip?\n\n";
     let f = match feasibility(scenario, &funnel) {
         Ok(f) => f,
         Err(not_shown) => return format!("{heading}**warning:** {not_shown}.\n"),
@@ -368,6 +369,20 @@ fn feasibility_report(scenario: &Scenario) -> String {
         "\nAll axes catching up together: margin {:.3} N m (tightest at t = {:.2} s, wheel {}); following the reference alone: margin {:.3} N m.\n",
         f.torque_margin, f.tightest_at, f.tightest_wheel, f.reference_margin
     ));
+    out.push_str(&format!(
+        "\nGrip (docs/model.md §14): the least floor force each wheel must transmit for the motion, sqrt(2) |f_i| with f = J^T R^T (m xddot, m yddot, Iz thetaddot) / r, against mu m g / 4 with mu = {} (plant.floor_friction). The witness asks for at most {:.3} of it, the reference alone {:.3}: {} (The torque pattern that asks this least of the floor has a torque margin of {:.3} N m. The design model's own torques (17), what a controller commands, differ from it in the wheels' null space: on wheels that roll they ask {:.3} of the floor's limit along the witness and {:.3} along the reference alone, the null-space part of the wheels' unequal friction included; `[actuator] null_space_friction` lets the drives supply that part, docs/model.md §14.)\n",
+        f.floor_friction,
+        f.grip.peak_traction,
+        f.reference_grip.peak_traction,
+        if f.grip.peak_traction < 1.0 {
+            "the floor can carry the witness's motion."
+        } else {
+            "**the floor cannot carry the witness's motion**: above 1, a real robot's wheels would slip."
+        },
+        f.grip.torque_margin,
+        f.grip.design_peak_traction,
+        f.reference_grip.design_peak_traction,
+    ));
     for line in feasibility_warnings(&f) {
         out.push_str(&format!("\n**warning:** {line}\n"));
     }
@@ -383,6 +398,12 @@ pub fn feasibility_warnings(f: &Feasibility) -> Vec<String> {
         lines.push(format!(
             "the prescribed funnel is not shown to be followable under the {} N m torque limit: a sufficient condition did not hold, which is not a failure. The one motion tried (the witness, catching up with the reference inside the funnel) needs {:.3} N m more than the limit at t = {:.2} s (wheel {}), so a controller that keeps this funnel may saturate there and FXAFC-G may leave it; the runs show whether it does (docs/results.md, \"Beyond the paper: the torque limit\")",
             f.torque_limit, -f.torque_margin, f.tightest_at, f.tightest_wheel
+        ));
+    }
+    if f.grip.peak_traction >= 1.0 {
+        lines.push(format!(
+            "the witness asks the floor for {:.2} times what its friction gives (mu = {}): on a real floor its wheels would slip, so the funnel is not shown followable there, whatever the drives can do; runs on the analytic plants cannot show this (their wheels never slip), the MuJoCo plant can",
+            f.grip.peak_traction, f.floor_friction
         ));
     }
     for (i, name) in names.iter().enumerate() {

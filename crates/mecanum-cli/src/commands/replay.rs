@@ -265,6 +265,7 @@ fn plant_from(args: &Args, kind: PlantKind) -> Result<(Plant, f64, f64), CliErro
             model: s.robot_model(),
             friction: s.friction.clone(),
             disturbance: s.disturbance.clone(),
+            floor_friction: s.plant.floor_friction,
             mujoco: Default::default(),
         };
         return Ok((plant, s.actuator.torque_limit, s.simulation.record_interval));
@@ -289,6 +290,7 @@ fn plant_from(args: &Args, kind: PlantKind) -> Result<(Plant, f64, f64), CliErro
         model: RobotModel::new(RobotParameters::default()).expect("paper parameters are valid"),
         friction: parse_friction(&args.friction)?,
         disturbance,
+        floor_friction: mecanum_sim::simulation::floor::DEFAULT_FLOOR_FRICTION,
         mujoco: Default::default(),
     };
     Ok((plant, args.torque_limit, DEFAULT_RECORD_INTERVAL))

@@ -47,6 +47,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         let settings = scenario.plant.mujoco.unwrap_or_default();
         let model = mjcf(
             &scenario.plant_parameters(),
+            scenario.plant.floor_friction,
             &settings,
             settings.timestep(scenario.simulation.dt),
         )

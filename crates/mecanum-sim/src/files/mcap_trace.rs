@@ -20,6 +20,7 @@
 //! | `/mecanum/command` | `mecanum.Command` | `taubar` and `taubar_applied`, each `x`, `y`, `theta` |
 //! | `/mecanum/estimates` | `mecanum.Estimates` | `disturbance` (the observer's `dhat`) and `true_disturbance` (`dtrue`), each `x`, `y`, `theta` |
 //! | `/mecanum/wheel_speed` | `mecanum.WheelSpeeds` | `wheel1`..`wheel4`, rad/s |
+//! | `/mecanum/traction` | `mecanum.WheelTraction` | `wheel1`..`wheel4`: the traction ratio, floor force against `mu` times the load (`traction1`..) |
 //!
 //! A metadata record `mecanum` names the scenario, the controller and the
 //! step. Numbers are written in the shortest form that reads back as the
@@ -35,7 +36,7 @@ use crate::files::writers::{StreamFile, WriteError};
 use crate::simulation::trace::TraceSample;
 
 /// The topics of a trace file, in the order they are written.
-pub const TOPICS: [&str; 9] = [
+pub const TOPICS: [&str; 10] = [
     POSE_TOPIC,
     "/mecanum/reference",
     "/mecanum/error",
@@ -45,6 +46,7 @@ pub const TOPICS: [&str; 9] = [
     "/mecanum/command",
     "/mecanum/estimates",
     "/mecanum/wheel_speed",
+    "/mecanum/traction",
 ];
 
 /// The pose topic, `mecanum.PoseVelocity` (fields `x`, `y`, `theta`).
@@ -162,7 +164,7 @@ pub struct TraceHeader {
 /// `path.tmp` (a [`StreamFile`]), renamed by [`McapTraceWriter::finish`].
 pub struct McapTraceWriter {
     writer: mcap::Writer<StreamFile>,
-    channels: [u16; 9],
+    channels: [u16; 10],
     sequence: u32,
     path: std::path::PathBuf,
     buffer: Vec<u8>,
@@ -205,6 +207,7 @@ impl McapTraceWriter {
         let wheels: Vec<(&str, Option<&[&str]>)> = WHEELS.iter().map(|w| (*w, None)).collect();
         let torques = schema("mecanum.WheelTorques", &wheels);
         let speeds = schema("mecanum.WheelSpeeds", &wheels);
+        let traction = schema("mecanum.WheelTraction", &wheels);
         let funnel = schema(
             "mecanum.Funnel",
             &[("prescribed", axes), ("enforced", axes)],
@@ -217,7 +220,7 @@ impl McapTraceWriter {
             "mecanum.Estimates",
             &[("disturbance", axes), ("true_disturbance", axes)],
         );
-        let schemas: [(&str, &[u8]); 9] = [
+        let schemas: [(&str, &[u8]); 10] = [
             ("mecanum.PoseVelocity", &pose_velocity),
             ("mecanum.Pose", &pose),
             ("mecanum.Pose", &pose),
@@ -227,8 +230,9 @@ impl McapTraceWriter {
             ("mecanum.Command", &command),
             ("mecanum.Estimates", &estimates),
             ("mecanum.WheelSpeeds", &speeds),
+            ("mecanum.WheelTraction", &traction),
         ];
-        let mut channels = [0u16; 9];
+        let mut channels = [0u16; 10];
         for (i, (name, data)) in schemas.iter().enumerate() {
             let schema_id = writer.add_schema(name, "jsonschema", data).map_err(err)?;
             channels[i] = writer
@@ -329,6 +333,7 @@ impl crate::simulation::runner::TraceSink for McapTraceWriter {
             },
         )?;
         self.message(8, time, &Wheels::of(s.wheel_speeds))?;
+        self.message(9, time, &Wheels::of(s.traction_ratio))?;
         self.sequence = self.sequence.wrapping_add(1);
         Ok(())
     }

@@ -107,6 +107,14 @@ impl<'a, C: Controller> ClosedLoop<'a, C> {
         }
     }
 
+    /// `D(t)` and `d(t)` at `t` (from the cache when the loop was just
+    /// evaluated there).
+    #[inline]
+    pub fn signals_at(&mut self, t: f64) -> PlantSignals {
+        let plant = self.plant;
+        self.signals.get(t, |t| plant.signals(t))
+    }
+
     /// Length of the joint state.
     pub fn dimension(&self) -> usize {
         self.plant_dimension() + self.controller.state_dimension()
@@ -157,6 +165,7 @@ impl<'a, C: Controller> ClosedLoop<'a, C> {
             self.input_model,
             &heading,
             &evaluation.command(),
+            &measurement.velocity,
             &self.actuator,
         )?;
         let torque = self.actuator.wheel_torque(lag, &command.saturated);

@@ -42,6 +42,14 @@ impl<'a> DrivenPlant<'a> {
         }
     }
 
+    /// `D(t)` and `d(t)` at `t` (from the cache when the derivative was
+    /// just taken there).
+    #[inline]
+    pub fn signals_at(&mut self, t: f64) -> PlantSignals {
+        let plant = self.plant;
+        self.signals.get(t, |t| plant.signals(t))
+    }
+
     /// Holds the saturated command `sat(tau_j)` until the next call.
     pub fn hold(&mut self, saturated: Vector4<f64>) {
         self.saturated = saturated;

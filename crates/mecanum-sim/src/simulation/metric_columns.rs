@@ -43,6 +43,8 @@ pub enum Unit {
     Radians,
     /// Radians per second (a wheel speed).
     AngularSpeed,
+    /// Metres per second.
+    Speed,
     /// Newton metres (a wheel torque).
     Torque,
     /// Newton metres per second (a torque rate).
@@ -65,6 +67,7 @@ impl Unit {
             Unit::Metres => "m",
             Unit::Radians => "rad",
             Unit::AngularSpeed => "rad/s",
+            Unit::Speed => "m/s",
             Unit::Torque => "N m",
             Unit::TorqueRate => "N m/s",
             Unit::TorqueSquaredTime => "N^2 m^2 s",
@@ -322,6 +325,25 @@ metric_columns! {
     Energy = "energy", "energy", Unit::TorqueSquaredTime, Style::Scientific(3),
         headline: true, steady: false, summary: Summary::None,
         |s| finite(s.metrics.torque.energy);
+    /// `max_t max_i |F_i| / (mu N_i)`: the largest floor force a wheel
+    /// transmitted against the most the floor's friction gives (its static
+    /// load `m g / 4` times `plant.floor_friction`; on MuJoCo its measured
+    /// load). Above 1 the motion asks more than the floor gives: a real
+    /// wheel slips. On the plants given by equations it is what the motion
+    /// asks; on MuJoCo it is measured and cannot pass 1.
+    PeakTraction = "peak_traction", "peak traction", Unit::Dimensionless, Style::Fixed(3),
+        headline: true, steady: false, summary: Summary::Finished,
+        |s| finite(s.metrics.grip.peak_traction_ratio);
+    /// Share of the steps with a wheel at or above the floor's limit
+    /// (traction ratio 0.99 or more).
+    GripLimited = "grip_limited", "grip-limited", Unit::Share, Style::Percent(2),
+        headline: false, steady: false, summary: Summary::None,
+        |s| finite(s.metrics.grip.grip_limited_fraction);
+    /// The fastest a wheel's contact slid on the floor (MuJoCo only: the
+    /// other plants roll ideally).
+    PeakSlipSpeed = "peak_slip_speed", "peak slip", Unit::Speed, Style::Scientific(2),
+        headline: false, steady: false, summary: Summary::None,
+        |s| s.metrics.grip.peak_slip_speed.and_then(finite);
     /// Integration steps taken.
     Steps = "steps", "steps", Unit::Steps, Style::Count,
         headline: false, steady: false, summary: Summary::None,

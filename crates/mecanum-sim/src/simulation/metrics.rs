@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::simulation::grip::{AT_THE_LIMIT, WheelGrip};
 use crate::simulation::step::StepSample;
 
 /// Metrics of one axis.
@@ -114,6 +115,21 @@ pub struct TorqueMetrics {
     pub energy: f64,
 }
 
+/// Grip: how much of the floor's friction the wheels used
+/// ([`crate::simulation::grip`]). On the plants given by equations the
+/// ratios are what the motion asks of the floor; on MuJoCo they are
+/// measured from the contacts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct GripMetrics {
+    /// `max_t max_i |F_i| / (mu N_i)`: above 1, more than the floor gives.
+    pub peak_traction_ratio: f64,
+    /// Share of steps with a wheel at or above the floor's limit
+    /// ([`crate::simulation::grip::AT_THE_LIMIT`]).
+    pub grip_limited_fraction: f64,
+    /// The fastest a wheel's contact slid on the floor, m/s (MuJoCo only).
+    pub peak_slip_speed: Option<f64>,
+}
+
 /// All metrics of one run: one entry of `metrics.json` (with the run's labels
 /// of [`crate::studies::claims::RunRecord`]), serialised by serde alone.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -125,6 +141,9 @@ pub struct Metrics {
     pub overall: OverallMetrics,
     /// Torques.
     pub torque: TorqueMetrics,
+    /// Grip (absent from a `metrics.json` written before it was measured).
+    #[serde(default)]
+    pub grip: GripMetrics,
     /// Steps integrated (not in `metrics.json`, whose keys predate it; the
     /// sweep rows carry it).
     #[serde(skip)]
@@ -194,6 +213,9 @@ pub struct MetricsAccumulator {
     energy: f64,
     last_t: f64,
     widening: [WideningMetrics; 3],
+    peak_traction: f64,
+    grip_limited: u64,
+    peak_slip: Option<f64>,
 }
 
 impl MetricsAccumulator {
@@ -226,6 +248,9 @@ impl MetricsAccumulator {
             energy: 0.0,
             last_t: 0.0,
             widening: [WideningMetrics::default(); 3],
+            peak_traction: 0.0,
+            grip_limited: 0,
+            peak_slip: None,
         }
     }
 
@@ -241,6 +266,20 @@ impl MetricsAccumulator {
         );
         if let Some(f) = step.funnel {
             self.push_widening(step.t, &f.prescribed.into(), &f.actual.into());
+        }
+        self.push_grip(&step.grip);
+    }
+
+    /// The wheels' grip at a step.
+    fn push_grip(&mut self, grip: &WheelGrip) {
+        let peak = grip.peak_traction_ratio();
+        self.peak_traction = self.peak_traction.max(peak);
+        if peak >= AT_THE_LIMIT {
+            self.grip_limited += 1;
+        }
+        if let Some(slip) = grip.slip_speed {
+            let fastest = slip.iter().copied().fold(0.0, f64::max);
+            self.peak_slip = Some(self.peak_slip.map_or(fastest, |s| s.max(fastest)));
         }
     }
 
@@ -371,6 +410,11 @@ impl MetricsAccumulator {
                 chattering_tv_rate: self.tv / window,
                 energy: self.energy,
             },
+            grip: GripMetrics {
+                peak_traction_ratio: self.peak_traction,
+                grip_limited_fraction: self.grip_limited as f64 / n,
+                peak_slip_speed: self.peak_slip,
+            },
             steps,
             wall_time_s,
             steps_per_s: if wall_time_s > 0.0 {
@@ -459,6 +503,28 @@ mod tests {
         assert_eq!(m.axes[1].widening, WideningMetrics::default());
         // |e| = 2.5 > eta = 2 on x: the prescribed funnel was not kept.
         assert!(!m.overall.prescribed_funnel_kept);
+    }
+
+    #[test]
+    fn grip_counts_the_steps_at_the_floors_limit() {
+        let mut acc = MetricsAccumulator::new(1.0, 0.0, 0.05, 12.0);
+        let ratios = [0.2, 1.3, 0.995, 0.5];
+        for (k, ratio) in ratios.iter().enumerate() {
+            acc.push_grip(&WheelGrip {
+                traction_ratio: [0.1, *ratio, 0.0, 0.0],
+                slip_speed: None,
+            });
+            acc.push_tracking(k as f64, &[0.0; 3], &[1.0; 3], &[0.0; 4], &[0.0; 4]);
+        }
+        let m = acc.finish(1.0).grip;
+        assert_eq!(m.peak_traction_ratio, 1.3);
+        assert_eq!(m.grip_limited_fraction, 0.5);
+        assert_eq!(m.peak_slip_speed, None);
+        acc.push_grip(&WheelGrip {
+            traction_ratio: [0.0; 4],
+            slip_speed: Some([0.0, 0.02, 0.01, 0.0]),
+        });
+        assert_eq!(acc.finish(1.0).grip.peak_slip_speed, Some(0.02));
     }
 
     #[test]

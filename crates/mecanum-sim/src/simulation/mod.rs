@@ -16,7 +16,7 @@
 //!   contact-physics plant: its settings, its generated model, MuJoCo
 //!   stepped), [`friction`],
 //!   [`disturbance`], [`sensor`], [`conditions`] (`[sampling]`,
-//!   `[mismatch]`), [`time_cache`], [`time_grid`] (what must be a whole
+//!   `[mismatch]`), [`floor`] (its friction), [`time_cache`], [`time_grid`] (what must be a whole
 //!   number of steps);
 //! - the path: [`spline`], [`path_reference`];
 //! - the controllers a scenario can name, from the core's registry:
@@ -24,7 +24,8 @@
 //! - the loop: [`closed_loop`] (one ODE), [`driven_plant`] (the plant and its
 //!   drives under a held torque);
 //! - the scenario file: [`scenario`];
-//! - a run and what it yields: [`runner`], [`step`], [`trace`], [`metrics`],
+//! - a run and what it yields: [`runner`], [`step`], [`grip`] (how much of
+//!   the floor's friction each wheel uses), [`trace`], [`metrics`],
 //!   [`metric_columns`] (every figure as a table column), [`response`].
 
 pub mod closed_loop;
@@ -32,7 +33,9 @@ pub mod conditions;
 pub mod controllers;
 pub mod disturbance;
 pub mod driven_plant;
+pub mod floor;
 pub mod friction;
+pub mod grip;
 pub mod input;
 pub mod metric_columns;
 pub mod metrics;

@@ -5,6 +5,7 @@
 use mecanum_control::{ControlEvaluation, FunnelSample, PrescribedPerformance};
 
 use crate::simulation::closed_loop::StageSample;
+use crate::simulation::grip::WheelGrip;
 use crate::simulation::plant::Plant;
 use crate::simulation::trace::TraceSample;
 
@@ -39,6 +40,9 @@ pub struct StepSample<'a> {
     pub torque: [f64; 4],
     /// The commanded wheel torques, before saturation.
     pub torque_command: [f64; 4],
+    /// How much of the floor's friction each wheel uses
+    /// ([`crate::simulation::grip`]).
+    pub grip: WheelGrip,
     /// The plant, for what is derived from its state on demand.
     pub plant: &'a Plant,
     /// The true plant state (without drive lag or controller states).
@@ -47,12 +51,13 @@ pub struct StepSample<'a> {
 
 impl<'a> StepSample<'a> {
     /// The step of a closed-loop evaluation `stage` with the plant in state
-    /// `plant_state`, scored by `scoring`.
+    /// `plant_state` and its wheels' `grip`, scored by `scoring`.
     #[inline]
     pub fn new<E: ControlEvaluation>(
         stage: &StageSample<E>,
         plant: &'a Plant,
         plant_state: &'a [f64],
+        grip: WheelGrip,
         scoring: &PrescribedPerformance,
     ) -> Self {
         StepSample {
@@ -68,6 +73,7 @@ impl<'a> StepSample<'a> {
             disturbance_estimate: stage.evaluation.disturbance_estimate().into(),
             torque: stage.torque.into(),
             torque_command: stage.torque_command.into(),
+            grip,
             plant,
             plant_state,
         }
@@ -115,6 +121,7 @@ impl<'a> StepSample<'a> {
             disturbance_estimate: self.disturbance_estimate,
             lumped_disturbance: lumped.into(),
             wheel_speeds: self.wheel_speeds(),
+            traction_ratio: self.grip.traction_ratio,
         }
     }
 }

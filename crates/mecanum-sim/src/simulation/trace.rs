@@ -37,11 +37,13 @@ pub struct TraceSample {
     pub lumped_disturbance: [f64; 3],
     /// Wheel speeds, rad/s.
     pub wheel_speeds: [f64; 4],
+    /// Each wheel's traction ratio `|F_i| / (mu N_i)` ([`crate::simulation::grip`]).
+    pub traction_ratio: [f64; 4],
 }
 
 impl TraceSample {
     /// CSV column names, in the order of [`TraceSample::values`].
-    pub const COLUMNS: [&'static str; 43] = [
+    pub const COLUMNS: [&'static str; 47] = [
         "t",
         "x",
         "y",
@@ -82,13 +84,17 @@ impl TraceSample {
         "w2",
         "w3",
         "w4",
+        "traction1",
+        "traction2",
+        "traction3",
+        "traction4",
         "rho1",
         "rho2",
         "rho3",
     ];
 
     /// Number of meaningful columns.
-    pub const WIDTH: usize = 43;
+    pub const WIDTH: usize = 47;
 
     /// The columns a trace of `columns` has, in order: [`TraceSample::COLUMNS`]
     /// without the last three (`rho1`-`rho3`) for a controller without a funnel.
@@ -119,6 +125,7 @@ impl TraceSample {
         put(&self.disturbance_estimate);
         put(&self.lumped_disturbance);
         put(&self.wheel_speeds);
+        put(&self.traction_ratio);
         put(&self.funnel);
         out
     }

@@ -29,6 +29,7 @@
 use mecanum_control::{PrescribedPerformance, Reference};
 use nalgebra::Vector3;
 
+use crate::simulation::grip::{WheelGrip, least_for_motion, world_wheel_accelerations};
 use crate::simulation::plant::Plant;
 use crate::simulation::scenario::Scenario;
 
@@ -91,6 +92,15 @@ pub struct Feasibility {
     pub reference_margin: f64,
     /// The torque limit, N m.
     pub torque_limit: f64,
+    /// What the witness's motion asks of the floor (all three axes catching
+    /// up, then the reference), with the torque pattern that asks least of
+    /// it: its peak traction ratio `|F_i| / (mu N_i)` and that pattern's
+    /// torque margin.
+    pub grip: GripDemand,
+    /// The same of following the reference alone.
+    pub reference_grip: GripDemand,
+    /// The floor's friction coefficient `mu` it was measured against.
+    pub floor_friction: f64,
 }
 
 impl Feasibility {
@@ -98,6 +108,13 @@ impl Feasibility {
     /// torque than the limit at every time.
     pub fn holds(&self) -> bool {
         self.torque_margin > 0.0
+    }
+
+    /// True if, besides, the floor can carry the witness's motion: with the
+    /// torque pattern that asks least of the floor, the motion asks less
+    /// than the floor's friction gives and the drives' limit at every time.
+    pub fn holds_with_grip(&self) -> bool {
+        self.holds() && self.grip.holds()
     }
 
     /// True if the margin of `axis` is below [`TIGHT_SHARE`] of the limit.
@@ -127,32 +144,112 @@ pub struct NoWitness {
 /// The wheel torques of a motion of the true robot: (17) of the design model (18).
 struct MotionTorque {
     plant: Plant,
+    /// Whether to evaluate the grip too (only where it is reported: the
+    /// witness search compares torque margins alone).
+    grip: bool,
+}
+
+/// What a motion asks at one time: the largest `|tau_k|` of the design
+/// model's torques (17), its wheel (0-3), and, for the torque pattern that
+/// asks least of the floor ([`least_for_motion`]), the largest traction
+/// ratio and the largest `|tau_k|` of that pattern.
+#[derive(Clone, Copy, Debug)]
+struct Demand {
+    torque: f64,
+    wheel: usize,
+    traction: f64,
+    grip_torque: f64,
+    design_traction: f64,
 }
 
 impl MotionTorque {
-    /// The largest `|tau_k|` of the motion with `pose`, `velocity` and
-    /// `acceleration` at `t`, and its wheel (0-3).
+    /// What the motion with `pose`, `velocity` and `acceleration` at `t` asks.
     fn worst(
         &self,
         t: f64,
         pose: &Vector3<f64>,
         velocity: &Vector3<f64>,
         acceleration: &Vector3<f64>,
-    ) -> (f64, usize) {
+    ) -> Demand {
         let model = &self.plant.model;
         let theta = pose.z;
-        let friction = self.plant.friction.coefficients(t);
-        let disturbance = self.plant.disturbance.value(t);
+        let signals = self.plant.signals(t);
         let taubar = acceleration
-            - model.drift(theta, &friction, velocity)
-            - model.design_disturbance(theta, &disturbance);
+            - model.drift(theta, &signals.friction, velocity)
+            - model.design_disturbance(theta, &signals.disturbance);
         let tau = model.wheel_torques(theta, &taubar);
-        (0..4)
-            .map(|k| (tau[k].abs(), k))
-            .fold(
-                (f64::NEG_INFINITY, 0),
-                |best, x| if x.0 > best.0 { x } else { best },
-            )
+        let (torque, wheel) =
+            (0..4)
+                .map(|k| (tau[k].abs(), k))
+                .fold(
+                    (f64::NEG_INFINITY, 0),
+                    |best, x| if x.0 > best.0 { x } else { best },
+                );
+        if !self.grip {
+            return Demand {
+                torque,
+                wheel,
+                traction: 0.0,
+                grip_torque: 0.0,
+                design_traction: 0.0,
+            };
+        }
+        let (f, grip) = least_for_motion(&self.plant, theta, acceleration);
+        let w = model.kinematics.wheel_speeds_from_world(theta, velocity);
+        let wdot = world_wheel_accelerations(&model.kinematics, theta, velocity, acceleration);
+        let design = WheelGrip::of_wheels(&self.plant, &signals, &w, &wdot, &tau);
+        let p = &model.parameters;
+        let grip_pattern =
+            f * p.wheel_radius + wdot * p.wheel_inertia + signals.friction.component_mul(&w)
+                - signals.disturbance;
+        Demand {
+            torque,
+            wheel,
+            traction: grip.peak_traction_ratio(),
+            grip_torque: grip_pattern.amax(),
+            design_traction: design.peak_traction_ratio(),
+        }
+    }
+}
+
+/// The grip of a motion over a span: the largest traction ratio of the
+/// pattern that asks least of the floor, and that pattern's smallest
+/// torque margin, N m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GripDemand {
+    /// `max_t max_i |F_i| / (mu N_i)`.
+    pub peak_traction: f64,
+    /// `min_t (limit - max_k |tau_k|)` of that pattern.
+    pub torque_margin: f64,
+    /// The peak traction ratio of the design model's own torques (17) on
+    /// wheels that roll: what a controller's command asks of the floor.
+    pub design_peak_traction: f64,
+}
+
+impl GripDemand {
+    const NONE: GripDemand = GripDemand {
+        peak_traction: 0.0,
+        torque_margin: f64::INFINITY,
+        design_peak_traction: 0.0,
+    };
+
+    fn add(&mut self, demand: &Demand, limit: f64) {
+        self.peak_traction = self.peak_traction.max(demand.traction);
+        self.torque_margin = self.torque_margin.min(limit - demand.grip_torque);
+        self.design_peak_traction = self.design_peak_traction.max(demand.design_traction);
+    }
+
+    fn worse(self, other: GripDemand) -> GripDemand {
+        GripDemand {
+            peak_traction: self.peak_traction.max(other.peak_traction),
+            torque_margin: self.torque_margin.min(other.torque_margin),
+            design_peak_traction: self.design_peak_traction.max(other.design_peak_traction),
+        }
+    }
+
+    /// True if the floor can carry the motion with torques the drives give.
+    pub fn holds(&self) -> bool {
+        self.peak_traction < 1.0 && self.torque_margin > 0.0
     }
 }
 
@@ -232,13 +329,12 @@ impl Witness {
     }
 
     /// True if it stays inside `WITNESS_SHARE eta(t)` until it reaches the
-    /// reference (or `t_end`); it is left where it stopped.
-    fn stays_inside(mut self, funnel: &PrescribedPerformance, t_end: f64) -> bool {
-        let steps = (t_end / WITNESS_STEP).ceil() as u64;
-        for k in 1..=steps {
+    /// reference (or the funnel's end); it is left where it stopped.
+    fn stays_inside(mut self, funnel: &WitnessFunnel) -> bool {
+        for (k, bound) in (1u64..).zip(&funnel.bounds) {
             let t = k as f64 * WITNESS_STEP;
             self.step(WITNESS_STEP, t);
-            if self.error.abs() >= WITNESS_SHARE * funnel.bound(t).0 {
+            if self.error.abs() >= *bound {
                 return false;
             }
             if self.caught_up_at.is_some() {
@@ -261,6 +357,24 @@ impl Witness {
     }
 }
 
+/// `WITNESS_SHARE eta(k h)` at the witness's steps `k = 1, 2, ...` to
+/// `t_end`: computed once, since every witness tried (thousands per axis
+/// in the speed caps' bisections) reads the same funnel.
+struct WitnessFunnel {
+    bounds: Vec<f64>,
+}
+
+impl WitnessFunnel {
+    fn new(funnel: &PrescribedPerformance, t_end: f64) -> Self {
+        let steps = (t_end / WITNESS_STEP).ceil() as u64;
+        WitnessFunnel {
+            bounds: (1..=steps)
+                .map(|k| WITNESS_SHARE * funnel.bound(k as f64 * WITNESS_STEP).0)
+                .collect(),
+        }
+    }
+}
+
 /// The accelerations tried for a witness, m/s^2 or rad/s^2.
 fn authorities() -> impl Iterator<Item = f64> {
     (0..25).map(|k| 0.02 * 10f64.powf(k as f64 / 8.0))
@@ -268,14 +382,8 @@ fn authorities() -> impl Iterator<Item = f64> {
 
 /// The least speed cap with which the catch-up at `authority` stays inside
 /// the funnel (bisection on a log scale), if any does.
-fn least_speed_cap(
-    authority: f64,
-    e0: f64,
-    r0: f64,
-    funnel: &PrescribedPerformance,
-    t_end: f64,
-) -> Option<f64> {
-    let inside = |cap: f64| Witness::new(authority, cap, e0, r0).stays_inside(funnel, t_end);
+fn least_speed_cap(authority: f64, e0: f64, r0: f64, funnel: &WitnessFunnel) -> Option<f64> {
+    let inside = |cap: f64| Witness::new(authority, cap, e0, r0).stays_inside(funnel);
     let (mut low, mut high) = (1e-4f64, 1e3f64);
     if !inside(high) {
         return None;
@@ -296,19 +404,19 @@ fn least_speed_cap(
 
 /// The torque margin over `[0, until]` of the motion `q_d + e` where the
 /// axes in `correcting` follow their witnesses and the others the
-/// reference: `(margin, time, wheel)`.
+/// reference, `(margin, time, wheel)`, and its grip.
 fn margin_of(
     scenario: &Scenario,
     torque: &MotionTorque,
     witnesses: &[Witness; 3],
     correcting: [bool; 3],
     until: f64,
-) -> (f64, f64, usize) {
+) -> (Margin, GripDemand) {
     let limit = scenario.actuator.torque_limit;
     let mut w = *witnesses;
     let h = grid_step(until);
     let steps = (until / h).ceil() as u64;
-    let mut worst = (f64::INFINITY, 0.0, 0);
+    let mut worst = ((f64::INFINITY, 0.0, 0), GripDemand::NONE);
     for k in 0..=steps {
         let t = (k as f64 * h).min(until);
         let r = scenario.reference.sample(t);
@@ -320,10 +428,11 @@ fn margin_of(
                 acceleration[i] += w[i].acceleration();
             }
         }
-        let (demand, wheel) = torque.worst(t, &pose, &velocity, &acceleration);
-        if limit - demand < worst.0 {
-            worst = (limit - demand, t, wheel);
+        let demand = torque.worst(t, &pose, &velocity, &acceleration);
+        if limit - demand.torque < worst.0.0 {
+            worst.0 = (limit - demand.torque, t, demand.wheel);
         }
+        worst.1.add(&demand, limit);
         for wi in w.iter_mut() {
             wi.step(h, t + h);
         }
@@ -339,29 +448,31 @@ fn margin_of(
 pub fn reference_torque_margin(scenario: &Scenario, from: f64, to: f64) -> f64 {
     let torque = MotionTorque {
         plant: scenario.plant(),
+        grip: false,
     };
-    reference_margin(scenario, &torque, from, to).0
+    reference_margin(scenario, &torque, from, to).0.0
 }
 
-/// The torque margin of following the reference exactly over `[from, to]`:
-/// `(margin, time, wheel)`.
+/// The torque margin of following the reference exactly over `[from, to]`,
+/// `(margin, time, wheel)`, and its grip.
 fn reference_margin(
     scenario: &Scenario,
     torque: &MotionTorque,
     from: f64,
     to: f64,
-) -> (f64, f64, usize) {
+) -> (Margin, GripDemand) {
     let limit = scenario.actuator.torque_limit;
     let h = grid_step(to - from);
     let steps = ((to - from) / h).ceil().max(0.0) as u64;
-    let mut worst = (f64::INFINITY, from, 0);
+    let mut worst = ((f64::INFINITY, from, 0), GripDemand::NONE);
     for k in 0..=steps {
         let t = (from + k as f64 * h).min(to);
         let r = scenario.reference.sample(t);
-        let (demand, wheel) = torque.worst(t, &r.pose, &r.velocity, &r.acceleration);
-        if limit - demand < worst.0 {
-            worst = (limit - demand, t, wheel);
+        let demand = torque.worst(t, &r.pose, &r.velocity, &r.acceleration);
+        if limit - demand.torque < worst.0.0 {
+            worst.0 = (limit - demand.torque, t, demand.wheel);
         }
+        worst.1.add(&demand, limit);
     }
     worst
 }
@@ -376,6 +487,11 @@ pub fn feasibility(
 ) -> Result<Feasibility, NoWitness> {
     let torque = MotionTorque {
         plant: scenario.plant(),
+        grip: true,
+    };
+    let search = MotionTorque {
+        grip: false,
+        plant: torque.plant.clone(),
     };
     let (pose, velocity) = scenario.initial_state();
     let r0 = scenario.reference.sample(0.0);
@@ -384,10 +500,11 @@ pub fn feasibility(
     let t_end = scenario.simulation.t_end;
     let horizon = witness_horizon(funnel, t_end);
     let on_reference = [Witness::new(1.0, 1.0, 0.0, 0.0); 3];
+    let witness_funnel = WitnessFunnel::new(funnel, horizon);
     // After the witnesses arrive the motion is the reference's: its margin
     // over the whole run is computed once.
-    let reference = reference_margin(scenario, &torque, 0.0, t_end);
-    let with_reference = |m: (f64, f64, usize)| if reference.0 < m.0 { reference } else { m };
+    let (reference, reference_traction) = reference_margin(scenario, &torque, 0.0, t_end);
+    let with_reference = |m: Margin| if reference.0 < m.0 { reference } else { m };
     // Per axis, the witness (acceleration, least speed cap) with the best
     // torque margin while the other two axes stay on the reference.
     let best: [Option<(Witness, Margin)>; 3] = std::array::from_fn(|i| {
@@ -395,11 +512,11 @@ pub fn feasibility(
         only[i] = true;
         authorities()
             .filter_map(|a| {
-                let cap = least_speed_cap(a, e0[i], rate0[i], funnel, horizon)?;
+                let cap = least_speed_cap(a, e0[i], rate0[i], &witness_funnel)?;
                 let mut witnesses = on_reference;
                 witnesses[i] = Witness::new(a, cap, e0[i], rate0[i]);
                 let until = witnesses[i].arrival(horizon);
-                let margin = margin_of(scenario, &torque, &witnesses, only, until);
+                let (margin, _) = margin_of(scenario, &search, &witnesses, only, until);
                 Some((witnesses[i], with_reference(margin)))
             })
             .fold(None, |best: Option<(Witness, Margin)>, x| match best {
@@ -427,8 +544,8 @@ pub fn feasibility(
         .iter()
         .map(|w| w.arrival(horizon))
         .fold(0.0, f64::max);
-    let (torque_margin, tightest_at, wheel) =
-        with_reference(margin_of(scenario, &torque, &witnesses, [true; 3], until));
+    let (together, traction) = margin_of(scenario, &torque, &witnesses, [true; 3], until);
+    let (torque_margin, tightest_at, wheel) = with_reference(together);
     let reference_margin = reference.0;
     Ok(Feasibility {
         axes,
@@ -437,6 +554,9 @@ pub fn feasibility(
         tightest_wheel: wheel + 1,
         reference_margin,
         torque_limit: scenario.actuator.torque_limit,
+        grip: traction.worse(reference_traction),
+        reference_grip: reference_traction,
+        floor_friction: scenario.plant.floor_friction,
     })
 }
 
@@ -458,11 +578,12 @@ mod tests {
     #[test]
     fn the_least_speed_cap_is_the_boundary_of_staying_inside() {
         let funnel = PrescribedPerformance::PAPER;
-        let cap = least_speed_cap(1.0, -5.0, 0.0, &funnel, 100.0).unwrap();
-        assert!(Witness::new(1.0, cap, -5.0, 0.0).stays_inside(&funnel, 100.0));
-        assert!(!Witness::new(1.0, 0.95 * cap, -5.0, 0.0).stays_inside(&funnel, 100.0));
+        let funnel = WitnessFunnel::new(&funnel, 100.0);
+        let cap = least_speed_cap(1.0, -5.0, 0.0, &funnel).unwrap();
+        assert!(Witness::new(1.0, cap, -5.0, 0.0).stays_inside(&funnel));
+        assert!(!Witness::new(1.0, 0.95 * cap, -5.0, 0.0).stays_inside(&funnel));
         // Too little acceleration cannot catch up at any speed.
-        assert_eq!(least_speed_cap(1e-3, -5.0, 0.0, &funnel, 100.0), None);
+        assert_eq!(least_speed_cap(1e-3, -5.0, 0.0, &funnel), None);
     }
 
     /// Regression (reliability round 3, case 1): a funnel no witness can

@@ -2,7 +2,8 @@
 //! tuning over a sweep's samples ([`tune`], feature `tune`), FXAFC-G
 //! ablations ([`ablation`]), the paper's claims and `metrics.json`
 //! ([`claims`]), whether the prescribed funnel can be followed under the
-//! torque limit ([`feasibility`]), the theory behind `check` ([`theory`]),
+//! torque limit ([`feasibility`]), whether any controller can keep it on a
+//! sweep's draw ([`verdict`]), the theory behind `check` ([`theory`]),
 //! where measurement noise goes ([`noise_gain`]), open-loop replay of a
 //! torque log ([`replay`]) and the model's error against a robot's logged
 //! poses ([`model_error`], feature `mcap`), and the fixtures of the benchmarks and tests,
@@ -22,3 +23,4 @@ pub mod sweep;
 pub mod theory;
 #[cfg(feature = "tune")]
 pub mod tune;
+pub mod verdict;

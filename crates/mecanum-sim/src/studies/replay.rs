@@ -206,6 +206,7 @@ mod tests {
             model: mecanum_control::RobotModel::new(Default::default()).unwrap(),
             friction: crate::simulation::friction::ViscousFriction::constant([0.0; 4]),
             disturbance: crate::simulation::disturbance::WheelDisturbance::none(),
+            floor_friction: crate::simulation::floor::DEFAULT_FLOOR_FRICTION,
             mujoco: Default::default(),
         };
         // The wheel torques that accelerate the robot along x at 1 m/s^2 (17).
@@ -255,6 +256,7 @@ mod tests {
             model: mecanum_control::RobotModel::new(Default::default()).unwrap(),
             friction: crate::simulation::friction::ViscousFriction::constant([0.0; 4]),
             disturbance: crate::simulation::disturbance::WheelDisturbance::none(),
+            floor_friction: crate::simulation::floor::DEFAULT_FLOOR_FRICTION,
             mujoco: Default::default(),
         };
         let log = TorqueLog::parse(

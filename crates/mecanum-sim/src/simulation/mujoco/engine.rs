@@ -17,6 +17,7 @@ use mujoco_rs::prelude::{MjData, MjModel, MjtObjBase};
 use nalgebra::{Vector3, Vector4};
 
 use super::mjcf::mjcf;
+use crate::simulation::grip::WheelGrip;
 use crate::simulation::plant::{Plant, PlantSignals};
 
 /// Length of the MuJoCo plant's state as a run reads it:
@@ -28,6 +29,11 @@ pub struct ContactPlant {
     data: MjData<Box<MjModel>>,
     /// Each wheel hinge's index in `qvel`.
     wheel_dof: [usize; 4],
+    /// The wheel (0-3) whose roller each geom is, by geom id (`None` for
+    /// the floor, the plate and the hubs).
+    geom_wheel: Vec<Option<usize>>,
+    /// The floor's friction coefficient.
+    floor_friction: f64,
     /// MuJoCo steps per simulation step.
     substeps: u32,
     /// The yaw unwrapped across steps (MuJoCo's quaternion gives it modulo 2 pi).
@@ -53,8 +59,13 @@ impl ContactPlant {
     /// The MuJoCo model of `plant` stepping at `dt / substeps`.
     pub fn new(plant: &Plant, dt: f64) -> Result<Self, ContactError> {
         let settings = &plant.mujoco;
-        let xml = mjcf(&plant.model.parameters, settings, settings.timestep(dt))
-            .map_err(ContactError::Model)?;
+        let xml = mjcf(
+            &plant.model.parameters,
+            plant.floor_friction,
+            settings,
+            settings.timestep(dt),
+        )
+        .map_err(ContactError::Model)?;
         let model =
             MjModel::from_xml_string(&xml).map_err(|e| ContactError::Model(e.to_string()))?;
         let mut wheel_dof = [0; 4];
@@ -64,10 +75,28 @@ impl ContactPlant {
                 .ok_or_else(|| ContactError::Model(format!("no joint wheel{}", i + 1)))?;
             *dof = model.jnt_dofadr()[id] as usize;
         }
+        let wheel_bodies: Vec<usize> = (1..=4)
+            .map(|i| {
+                model
+                    .name_to_id(MjtObjBase::mjOBJ_BODY, &format!("wheel{i}"))
+                    .ok_or_else(|| ContactError::Model(format!("no body wheel{i}")))
+            })
+            .collect::<Result<_, _>>()?;
+        let parents = model.body_parentid();
+        let geom_wheel = model
+            .geom_bodyid()
+            .iter()
+            .map(|&body| {
+                let parent = parents[body as usize] as usize;
+                wheel_bodies.iter().position(|&w| w == parent)
+            })
+            .collect();
         let data = MjData::new(Box::new(model));
         Ok(ContactPlant {
             data,
             wheel_dof,
+            geom_wheel,
+            floor_friction: plant.floor_friction,
             substeps: settings.substeps.max(1),
             theta: 0.0,
             resets: 0,
@@ -164,6 +193,56 @@ impl ContactPlant {
         rate[5] = world_z(&qpos[3..7], &qacc[3..6]);
         for (i, dof) in self.wheel_dof.iter().enumerate() {
             rate[6 + i] = qacc[*dof];
+        }
+    }
+}
+
+impl ContactPlant {
+    /// The grip measured from the contacts of the last MuJoCo step (those
+    /// MuJoCo solved at the start of that step): per wheel, the tangential
+    /// force of its rollers touching the floor against `mu` times their
+    /// normal force, and the fastest sliding speed of those contacts (the
+    /// roller surface's velocity at the contact point, in the floor's
+    /// plane). A wheel off the floor has ratio and speed 0.
+    pub fn grip(&self) -> WheelGrip {
+        let mut normal = [0.0f64; 4];
+        let mut tangential = [[0.0f64; 3]; 4];
+        let mut slip = [0.0f64; 4];
+        for (id, contact) in self.data.contact().iter().enumerate() {
+            let wheel_of = |geom: i32| self.geom_wheel.get(geom as usize).copied().flatten();
+            let (roller, wheel) = match (wheel_of(contact.geom1), wheel_of(contact.geom2)) {
+                (Some(wheel), _) => (contact.geom1, wheel),
+                (None, Some(wheel)) => (contact.geom2, wheel),
+                (None, None) => continue,
+            };
+            // The force in the contact frame (normal, tangent 1, tangent 2),
+            // whose rows are `frame`'s.
+            let f = self.data.contact_force(id);
+            let frame = &contact.frame;
+            normal[wheel] += f[0];
+            for (k, t) in tangential[wheel].iter_mut().enumerate() {
+                *t += f[1] * frame[3 + k] + f[2] * frame[6 + k];
+            }
+            let v = self
+                .data
+                .object_velocity(MjtObjBase::mjOBJ_GEOM, roller as usize, false);
+            let centre = self.data.geom_xpos()[roller as usize];
+            let arm = Vector3::from_fn(|k, _| contact.pos[k] - centre[k]);
+            let point = Vector3::new(v[3], v[4], v[5]) + Vector3::new(v[0], v[1], v[2]).cross(&arm);
+            let n = Vector3::new(frame[0], frame[1], frame[2]);
+            let sliding = (point - n * point.dot(&n)).norm();
+            slip[wheel] = slip[wheel].max(sliding);
+        }
+        WheelGrip {
+            traction_ratio: std::array::from_fn(|w| {
+                let t = Vector3::from(tangential[w]).norm();
+                if normal[w] > 0.0 {
+                    t / (self.floor_friction * normal[w])
+                } else {
+                    0.0
+                }
+            }),
+            slip_speed: Some(slip),
         }
     }
 }

@@ -22,9 +22,6 @@ pub struct MujocoSettings {
     /// radius, so neighbouring rollers overlap (they do not collide with each
     /// other) and the rim's envelope is within 2 mm of a circle at 8 rollers.
     pub roller_radius: Option<f64>,
-    /// Floor friction coefficient `mu` (0.8): rubber on a dry lab floor; 0.5
-    /// is a dusty or polished one.
-    pub friction: f64,
     /// Contact time constant, s (0.004), MuJoCo's `solref[0]`: how soft the
     /// floor is. MuJoCo's default 0.02 lets an 8 kg robot sink by
     /// centimetres; 0.004 keeps it within 2 mm. At least twice MuJoCo's
@@ -45,7 +42,6 @@ impl Default for MujocoSettings {
         MujocoSettings {
             rollers: 16,
             roller_radius: None,
-            friction: 0.8,
             contact_time_constant: 0.004,
             contact_damping_ratio: 1.0,
             substeps: 1,
@@ -93,12 +89,6 @@ impl MujocoSettings {
                     ),
                 ));
             }
-        }
-        if !(self.friction.is_finite() && self.friction > 0.0 && self.friction <= 10.0) {
-            return Err((
-                "friction",
-                format!("must be above 0 and at most 10, got {}", self.friction),
-            ));
         }
         if !(1..=MAX_SUBSTEPS).contains(&self.substeps) {
             return Err((

@@ -23,6 +23,7 @@ use nalgebra::{Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::simulation::disturbance::WheelDisturbance;
+use crate::simulation::floor::DEFAULT_FLOOR_FRICTION;
 use crate::simulation::friction::ViscousFriction;
 use crate::simulation::mujoco::settings::MujocoSettings;
 
@@ -104,13 +105,17 @@ pub struct Plant {
     pub friction: ViscousFriction,
     /// `d(t)`.
     pub disturbance: WheelDisturbance,
+    /// The floor's friction coefficient `mu`: MuJoCo's contacts on the
+    /// `mujoco` kind, and what every kind's grip is measured against
+    /// ([`crate::simulation::grip`]).
+    pub floor_friction: f64,
     /// How the `mujoco` kind builds and steps its model (read by no other kind).
     pub mujoco: MujocoSettings,
 }
 
 impl Plant {
     /// The robot `model` as a plant of `kind` with neither friction nor
-    /// disturbance, and the default MuJoCo settings: what open-loop checks
+    /// disturbance, the default floor and the default MuJoCo settings: what open-loop checks
     /// start from (`Plant { mujoco: ..., ..Plant::ideal(kind, model) }`).
     pub fn ideal(kind: PlantKind, model: RobotModel) -> Self {
         Plant {
@@ -118,6 +123,7 @@ impl Plant {
             model,
             friction: ViscousFriction::constant([0.0; 4]),
             disturbance: WheelDisturbance::none(),
+            floor_friction: DEFAULT_FLOOR_FRICTION,
             mujoco: MujocoSettings::default(),
         }
     }

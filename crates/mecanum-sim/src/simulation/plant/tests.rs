@@ -24,6 +24,7 @@ fn plant(kind: PlantKind, friction: [f64; 4]) -> Plant {
         model: RobotModel::new(RobotParameters::default()).unwrap(),
         friction: ViscousFriction::constant(friction),
         disturbance: WheelDisturbance::none(),
+        floor_friction: crate::simulation::floor::DEFAULT_FLOOR_FRICTION,
         mujoco: Default::default(),
     }
 }

@@ -74,7 +74,13 @@ pub(crate) fn simulate_contact<C: Controller>(
         let measurement = plant.measure(&view);
         let reference = job.reference.sample(t);
         let stage = StageSample::new(t, measurement, reference, evaluation, &command, torque);
-        let step = StepSample::new(&stage, plant, &view, recorder.scoring_funnel());
+        let step = StepSample::new(
+            &stage,
+            plant,
+            &view,
+            contact.grip(),
+            recorder.scoring_funnel(),
+        );
         recorder.score(&step);
         let recording = recorder.at(k, t);
         if recording.any() {

@@ -10,6 +10,7 @@ use super::error::RunFailure;
 use super::job::Job;
 use super::recording::Recorder;
 use crate::simulation::closed_loop::ClosedLoop;
+use crate::simulation::grip::WheelGrip;
 use crate::simulation::response::SimulationResponse;
 use crate::simulation::step::StepSample;
 
@@ -42,7 +43,14 @@ pub(crate) fn simulate_continuous<C: Controller>(
             Err(e) => return Err(recorder.fail(control_error(t, e))),
         };
         let np = job.plant.dimension();
-        let step = StepSample::new(&stage, job.plant, &x[..np], recorder.scoring_funnel());
+        let grip = WheelGrip::implied(
+            job.plant,
+            &system.signals_at(t),
+            &x[..np],
+            &rk4.k1_mut(n)[..np],
+            &stage.torque,
+        );
+        let step = StepSample::new(&stage, job.plant, &x[..np], grip, recorder.scoring_funnel());
         recorder.score(&step);
         let recording = recorder.at(k, t);
         if recording.any() {

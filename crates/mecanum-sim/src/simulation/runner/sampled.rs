@@ -27,6 +27,7 @@ use super::recording::Recorder;
 use super::settings::Sampling;
 use crate::simulation::closed_loop::{DriveCommand, StageSample};
 use crate::simulation::driven_plant::DrivenPlant;
+use crate::simulation::grip::WheelGrip;
 use crate::simulation::response::SimulationResponse;
 use crate::simulation::sensor::Sensor;
 use crate::simulation::step::StepSample;
@@ -125,18 +126,13 @@ pub(crate) fn simulate_sampled<C: Controller>(
         let measurement = plant.measure(&xp);
         let reference = job.reference.sample(t);
         let stage = StageSample::new(t, measurement, reference, evaluation, &command, torque);
-        let step = StepSample::new(
-            &stage,
-            plant,
-            &xp[..plant.dimension()],
-            recorder.scoring_funnel(),
-        );
+        let k1 = rk4.k1_mut(np);
+        let Ok(()) = drive.derivative(t, &xp, k1);
+        let n = plant.dimension();
+        let grip = WheelGrip::implied(plant, &drive.signals_at(t), &xp[..n], &k1[..n], &torque);
+        let step = StepSample::new(&stage, plant, &xp[..n], grip, recorder.scoring_funnel());
         recorder.score(&step);
         let recording = recorder.at(k, t);
-        let k1 = rk4.k1_mut(np);
-        if recording.any() || k < steps {
-            let Ok(()) = drive.derivative(t, &xp, k1);
-        }
         if recording.any() {
             let sample = step.trace_row(rk4.k1_mut(np));
             if let Err(e) = recorder.push(recording, sample) {

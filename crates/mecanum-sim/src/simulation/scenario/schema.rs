@@ -11,6 +11,7 @@ use super::controller_set::ControllerSet;
 use crate::simulation::conditions::{MismatchSettings, SamplingSettings};
 use crate::simulation::controllers::{AnyController, ControllerId, ControllerSpec, LocatedProblem};
 use crate::simulation::disturbance::WheelDisturbance;
+use crate::simulation::floor::DEFAULT_FLOOR_FRICTION;
 use crate::simulation::friction::ViscousFriction;
 use crate::simulation::mujoco::settings::MujocoSettings;
 use crate::simulation::path_reference::PathReference;
@@ -89,6 +90,9 @@ fn default_steady_state_from() -> f64 {
 fn default_settle_threshold() -> f64 {
     0.05
 }
+fn default_floor_friction() -> f64 {
+    DEFAULT_FLOOR_FRICTION
+}
 
 /// Plant selection.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -96,6 +100,12 @@ fn default_settle_threshold() -> f64 {
 pub struct PlantSettings {
     /// `wheel-space`, `rigid-body`, `design` or `mujoco`.
     pub model: PlantKind,
+    /// The floor's friction coefficient `mu` (0.8, rubber on a dry lab
+    /// floor; 0.5 is a dusty or polished one): the contacts of the `mujoco`
+    /// plant, and what every plant's grip figures are measured against
+    /// (`peak_traction`, `grip_limited`; docs/metrics.md).
+    #[serde(default = "default_floor_friction")]
+    pub floor_friction: f64,
     /// `[plant.mujoco]`: how the MuJoCo plant's model is built (only with
     /// `model = "mujoco"`; absent, every default).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -169,6 +179,7 @@ impl Scenario {
             model: RobotModel::new(self.plant_parameters()).expect("validated"),
             friction,
             disturbance: self.disturbance.clone(),
+            floor_friction: self.plant.floor_friction,
             mujoco: self.plant.mujoco.unwrap_or_default(),
         }
     }

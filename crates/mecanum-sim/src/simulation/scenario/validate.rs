@@ -5,6 +5,7 @@ use mecanum_control::error::Num;
 use mecanum_control::{ParameterError, Reference, RobotModel};
 
 use super::schema::Scenario;
+use crate::simulation::floor::check_floor_friction;
 use crate::simulation::input::quoted;
 use crate::simulation::mujoco::mjcf::MassBudget;
 use crate::simulation::plant::PlantKind;
@@ -225,10 +226,12 @@ impl Scenario {
             })
     }
 
-    /// `[plant.mujoco]`: read only by `model = "mujoco"`, checked against
+    /// The floor's friction; `[plant.mujoco]`: read only by `model = "mujoco"`, checked against
     /// the true robot's wheel radius and the step; the robot must leave
     /// room for the generated model's wheels.
     fn validate_plant(&self) -> Result<(), Problem> {
+        check_floor_friction(self.plant.floor_friction)
+            .map_err(|msg| ("plant.floor_friction".to_string(), msg))?;
         if self.plant.model != PlantKind::Mujoco {
             if self.plant.mujoco.is_none() {
                 return Ok(());
@@ -253,6 +256,17 @@ impl Scenario {
 
     fn validate_actuator(&self) -> Result<(), Problem> {
         let a = &self.actuator;
+        if let Some(friction) = a.null_space_friction {
+            if let Some(bad_value) = friction.iter().find(|d| !(d.is_finite() && **d >= 0.0)) {
+                return bad(
+                    "actuator.null_space_friction",
+                    format!(
+                        "must be four finite numbers >= 0 N m s/rad (each wheel's friction as the drives estimate it), got {}",
+                        Num(*bad_value)
+                    ),
+                );
+            }
+        }
         if !(a.torque_limit.is_finite() && a.torque_limit > 0.0) {
             return bad(
                 "actuator.torque_limit",

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::simulation::controllers::ControllerId;
 use crate::simulation::metric_columns::{METRIC_COLUMNS, METRIC_NAMES, MetricId, RunScore, Style};
 use crate::simulation::metrics::Metrics;
+use crate::studies::verdict::Verdict;
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -191,12 +192,22 @@ pub struct SweepRow {
     pub parameters: BTreeMap<String, f64>,
     /// Metrics (up to the failure); None if the sample was invalid.
     pub metrics: Option<RowMetrics>,
+    /// Whether the draw lets any controller keep the funnel
+    /// ([`crate::studies::verdict`]); None for an invalid sample, and in
+    /// rows of journals written before verdicts were given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub feasibility: Option<Verdict>,
 }
 
 impl SweepRow {
     /// True if the run succeeded: no divergence, funnel never violated.
     pub fn succeeded(&self) -> bool {
         self.status == RunStatus::Ok
+    }
+
+    /// True if its draw is feasible ([`Verdict::Feasible`]).
+    pub fn feasible(&self) -> bool {
+        self.feasibility == Some(Verdict::Feasible)
     }
 
     /// One JSON line (no trailing newline).
@@ -231,7 +242,7 @@ pub fn rows_jsonl(rows: &[SweepRow]) -> String {
 /// All rows as CSV, one column per swept key (in `keys` order) and per metric.
 pub fn rows_csv(rows: &[SweepRow], keys: &[String]) -> String {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let mut header: Vec<String> = ["sample", "controller", "status", "reason"]
+    let mut header: Vec<String> = ["sample", "controller", "status", "reason", "feasibility"]
         .map(String::from)
         .to_vec();
     header.extend(keys.iter().cloned());
@@ -243,6 +254,7 @@ pub fn rows_csv(rows: &[SweepRow], keys: &[String]) -> String {
             r.controller.to_string(),
             r.status.name().to_string(),
             r.reason.clone().unwrap_or_default(),
+            r.feasibility.map_or("", |v| v.name()).to_string(),
         ];
         record.extend(
             keys.iter()

@@ -814,6 +814,7 @@ mod tests {
                         reason: None,
                         parameters: Default::default(),
                         metrics: None,
+                        feasibility: None,
                     }
                 },
             )

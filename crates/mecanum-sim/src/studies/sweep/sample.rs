@@ -21,6 +21,7 @@ use crate::simulation::scenario::key_path::set_number;
 use crate::studies::feasibility::reference_torque_margin;
 use crate::studies::sweep::row::{RowMetrics, RunStatus, SweepRow};
 use crate::studies::sweep::spec::{Distribution, Sweep, build_scenario};
+use crate::studies::verdict::judge_once;
 use mecanum_control::ControlError;
 
 /// The drawn values of one sample.
@@ -81,6 +82,7 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> Sweep
         reason,
         parameters: parameters.clone(),
         metrics,
+        feasibility: None,
     };
     let scenario = match realize(sweep, draw) {
         Ok(s) => s,
@@ -107,7 +109,8 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> Sweep
             reference_torque_margin: reference_margin,
         })
     };
-    match run_scenario_with(&scenario, kind, &settings) {
+    let verdict = judge_once(&scenario, settings.steady_state_from).verdict;
+    let ran = match run_scenario_with(&scenario, kind, &settings) {
         Ok(r) => {
             let metrics = figures(&r.metrics, None);
             let (status, reason) = RunStatus::of_finished(&metrics);
@@ -118,6 +121,10 @@ pub fn run_sample(sweep: &Sweep, draw: &SampleDraw, kind: ControllerId) -> Sweep
             Some(f.error.to_string()),
             Some(figures(&f.partial.metrics, f.partial.stopped_at)),
         ),
+    };
+    SweepRow {
+        feasibility: Some(verdict),
+        ..ran
     }
 }
 

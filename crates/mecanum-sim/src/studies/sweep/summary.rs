@@ -13,6 +13,7 @@ use crate::simulation::metric_columns::{METRIC_COLUMNS, MetricColumn, MetricId, 
 
 use crate::files::table::Table;
 use crate::studies::sweep::row::{RunStatus, SweepRow};
+use crate::studies::verdict::Verdict;
 
 /// Quantiles of one figure.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -77,6 +78,18 @@ pub struct ControllerSummary {
     pub trackable: usize,
     /// Of those, the runs within `eta_inf` (as `within_eta_inf`).
     pub trackable_within_eta_inf: usize,
+    /// Runs on draws that are feasible ([`crate::studies::verdict`]): where
+    /// `check`'s sufficient condition shows the drives and the grip allow
+    /// the funnel (0 in summaries of journals without verdicts).
+    #[serde(default)]
+    pub feasible: usize,
+    /// Of those, the successful runs.
+    #[serde(default)]
+    pub feasible_succeeded: usize,
+    /// Runs on draws where a necessary condition fails: no controller can
+    /// keep the funnel there.
+    #[serde(default)]
+    pub infeasible: usize,
     /// Runs that left the funnel.
     pub funnel_violated: usize,
     /// Runs that diverged.
@@ -135,6 +148,22 @@ fn trackable(r: &SweepRow) -> bool {
         .is_some_and(|v| v > 0.0)
 }
 
+impl ControllerSummary {
+    /// `feasible_succeeded / feasible`: success over the draws where the
+    /// drives and the grip allow it; None without a feasible draw.
+    pub fn feasible_success_rate(&self) -> Option<f64> {
+        (self.feasible > 0).then(|| self.feasible_succeeded as f64 / self.feasible as f64)
+    }
+
+    /// The cell `97.5% of 40` (`-` without a feasible draw).
+    fn feasible_cell(&self) -> String {
+        self.feasible_success_rate().map_or_else(
+            || "-".into(),
+            |rate| format!("{:.1}% of {}", 100.0 * rate, self.feasible),
+        )
+    }
+}
+
 /// Summaries per controller, in `controllers` order.
 pub fn summarize(rows: &[SweepRow], controllers: &[ControllerId]) -> Vec<ControllerSummary> {
     controllers
@@ -179,6 +208,12 @@ pub fn summarize(rows: &[SweepRow], controllers: &[ControllerId]) -> Vec<Control
                     .iter()
                     .filter(|r| trackable(r) && within(r))
                     .count(),
+                feasible: mine.iter().filter(|r| r.feasible()).count(),
+                feasible_succeeded: ok.iter().filter(|r| r.feasible()).count(),
+                infeasible: mine
+                    .iter()
+                    .filter(|r| r.feasibility == Some(Verdict::Infeasible))
+                    .count(),
                 funnel_violated: count(RunStatus::FunnelViolated),
                 diverged: count(RunStatus::Diverged),
                 invalid: count(RunStatus::Invalid),
@@ -211,6 +246,7 @@ pub fn brief_markdown(summaries: &[ControllerSummary]) -> String {
         "controller",
         "runs",
         "inside the paper's funnel",
+        "inside, feasible draws",
         "widened",
         "funnel violated",
         "diverged",
@@ -233,6 +269,7 @@ pub fn brief_markdown(summaries: &[ControllerSummary]) -> String {
             s.controller.to_string(),
             s.runs.to_string(),
             format!("{:.1}%", 100.0 * s.success_rate),
+            s.feasible_cell(),
             s.widened.to_string(),
             s.funnel_violated.to_string(),
             s.diverged.to_string(),
@@ -251,27 +288,29 @@ pub fn summary_markdown(
     failures: &[&SweepRow],
 ) -> String {
     let mut out = format!("# {title}\n\n");
-    out.push_str("Inside the paper's funnel (success) = reached the horizon with the error inside the paper's prescribed funnel eta (FXAFC-G's) throughout. FXAFC and STSMC have no funnel of their own: for them this is the paper's yardstick, not a promise of theirs. Widened = reached the horizon inside the controller's own funnel only by widening it (FXAFC-GS), so the prescribed funnel was left. Within eta_inf = finished (successful or widened) with the steady-state max |e| <= eta_inf on every axis, as a share of all runs, and of the trackable runs: those whose reference the drives can follow at all over the steady-state window (a positive reference torque margin; `mecanum check` explains it). Quantiles of ss_rmse, settle time, torque and TV rate over the successful runs, of the widening over the finished runs (p05 / p50 / p95 / max).\n\n");
+    out.push_str("Inside the paper's funnel (success) = reached the horizon with the error inside the paper's prescribed funnel eta (FXAFC-G's) throughout. FXAFC and STSMC have no funnel of their own: for them this is the paper's yardstick, not a promise of theirs. Widened = reached the horizon inside the controller's own funnel only by widening it (FXAFC-GS), so the prescribed funnel was left. Within eta_inf = finished (successful or widened) with the steady-state max |e| <= eta_inf on every axis, as a share of all runs, and of the trackable runs: those whose reference the drives can follow at all over the steady-state window (a positive reference torque margin; `mecanum check` explains it). Feasible draws = draws where `check`'s sufficient condition shows that the drives and the floor's grip allow the funnel (a witness motion inside it under the torque limit and friction); inside, feasible draws = the success rate over those, which separates the controller from the physics; infeasible draws = draws where a necessary condition fails (the drives cannot hold the reference's motion, or cannot move the robot fast enough to catch up inside the funnel), so no controller can succeed there. Quantiles of ss_rmse, settle time, torque and TV rate over the successful runs, of the widening over the finished runs (p05 / p50 / p95 / max).\n\n");
     let summarised: Vec<&MetricColumn> = METRIC_COLUMNS
         .iter()
         .filter(|c| c.summary != Summary::None)
         .collect();
     let mut header = String::from(
-        "| controller | runs | inside the paper's funnel | widened | funnel violated | diverged | invalid | within eta_inf | trackable | within eta_inf, trackable |",
+        "| controller | runs | inside the paper's funnel | inside, feasible draws | infeasible draws | widened | funnel violated | diverged | invalid | within eta_inf | trackable | within eta_inf, trackable |",
     );
     for c in &summarised {
         header.push_str(&format!(" {} |", c.header_with_unit()));
     }
     out.push_str(&header);
     out.push('\n');
-    out.push_str(&"|---".repeat(10 + summarised.len()));
+    out.push_str(&"|---".repeat(12 + summarised.len()));
     out.push_str("|\n");
     for s in summaries {
         out.push_str(&format!(
-            "| {} | {} | {:.1}% | {} | {} | {} | {} | {:.1}% | {} | {:.1}% |",
+            "| {} | {} | {:.1}% | {} | {} | {} | {} | {} | {} | {:.1}% | {} | {:.1}% |",
             s.controller,
             s.runs,
             100.0 * s.success_rate,
+            s.feasible_cell(),
+            s.infeasible,
             s.widened,
             s.funnel_violated,
             s.diverged,
@@ -382,6 +421,7 @@ mod tests {
             reason: Some(reason.into()),
             parameters: Default::default(),
             metrics: None,
+            feasibility: None,
         };
         let rows = [
             row(1, "left at t = 4.1 s"),

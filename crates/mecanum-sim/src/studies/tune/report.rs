@@ -204,6 +204,14 @@ pub fn summary_markdown(tuning: &Tuning, results: &TuneResults, no_best: Option<
         100.0 * start.score.ok_share,
         100.0 * best.score.ok_share
     );
+    let of_feasible =
+        |share: Option<f64>| share.map_or("-".into(), |v| format!("{:.1}%", 100.0 * v));
+    let _ = writeln!(
+        md,
+        "| samples ok, of the feasible draws | {} | {} |",
+        of_feasible(start.score.ok_share_of_feasible),
+        of_feasible(best.score.ok_share_of_feasible)
+    );
     let _ = writeln!(
         md,
         "| feasible | {} | {} |",

@@ -48,6 +48,12 @@ pub struct Score {
     pub objective: f64,
     /// Share of samples with status `ok`.
     pub ok_share: f64,
+    /// The same over the samples whose draw is feasible
+    /// ([`crate::studies::verdict`]), where the drives and the grip allow
+    /// success: the controller's share apart from the physics. None
+    /// without a feasible draw (and in journals written before verdicts).
+    #[serde(default)]
+    pub ok_share_of_feasible: Option<f64>,
     /// Every sample `ok` and every constraint met.
     pub feasible: bool,
     /// The minimised terms' figures, then the constraints'.
@@ -129,9 +135,13 @@ impl Objective {
         for r in rows {
             *statuses.entry(r.status.name().to_string()).or_insert(0) += 1;
         }
+        let feasible_draws = rows.iter().filter(|r| r.feasible()).count();
+        let ok_share_of_feasible = (feasible_draws > 0)
+            .then(|| ok.iter().filter(|r| r.feasible()).count() as f64 / feasible_draws as f64);
         Score {
             objective,
             ok_share,
+            ok_share_of_feasible,
             feasible: met && ok.len() == rows.len(),
             figures,
             statuses,
@@ -157,6 +167,7 @@ mod tests {
             reason: None,
             parameters: BTreeMap::new(),
             metrics: Some(metrics),
+            feasibility: None,
         }
     }
 

@@ -259,6 +259,7 @@ pub fn evaluate(tuning: &Tuning, values: &[f64], rows: Option<&CandidateRows>) -
                 reason: Some(message.clone()),
                 parameters: Default::default(),
                 metrics: None,
+                feasibility: None,
             })
             .collect(),
     };
@@ -627,6 +628,7 @@ mod tests {
             score: Score {
                 objective,
                 ok_share: 1.0,
+                ok_share_of_feasible: None,
                 feasible: true,
                 figures: Vec::new(),
                 statuses: Default::default(),
