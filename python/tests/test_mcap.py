@@ -38,7 +38,7 @@ def test_an_independent_reader_reads_every_message(cli, tmp_path):
         summary = reader.get_summary()
         topics = {c.id: c.topic for c in summary.channels.values()}
         counts = summary.statistics.channel_message_counts
-        assert len(topics) == 9
+        assert len(topics) == 10
         assert all(counts[i] == len(rows) for i in topics), counts
         metadata = {m.name: m.metadata for m in reader.iter_metadata()}
         assert metadata["mecanum"]["controller"] == "fxafc-g"

@@ -211,8 +211,10 @@ pub fn catch_up_bound(scenario: &Scenario) -> Result<(), String> {
         let now = [r.velocity.x.abs(), r.velocity.y.abs()];
         let eta = funnel.bound(t).0;
         for i in 0..2 {
-            // The trapezoid rule on |qdot_d,i|, the bound's own speed exactly.
-            covered[i] += STEP * (vbar + 0.5 * (previous[i] + now[i]));
+            // |qdot_d,i| at the larger end of the step: the distance covered
+            // is not underestimated (the condition claims infeasible only
+            // past what the robot could have covered).
+            covered[i] += STEP * (vbar + previous[i].max(now[i]));
             let least = (pose[i] - r0.pose[i]).abs() - covered[i];
             if least >= eta {
                 return Err(format!(
@@ -222,21 +224,15 @@ pub fn catch_up_bound(scenario: &Scenario) -> Result<(), String> {
             }
         }
         previous = now;
-        if least_possible_exhausted(&covered, &pose, &r0.pose) {
+        // The lower bound only falls and the funnel never passes below
+        // eta_inf: once the bound is below eta_inf on both axes it cannot
+        // reach the funnel again.
+        let initial = [(pose[0] - r0.pose[0]).abs(), (pose[1] - r0.pose[1]).abs()];
+        if (0..2).all(|i| initial[i] - covered[i] < funnel.eta_inf) {
             break;
         }
     }
     Ok(())
-}
-
-/// True once the bound has covered the whole initial error on both axes:
-/// from then on the lower bound is below zero and cannot fail.
-fn least_possible_exhausted(
-    covered: &[f64; 2],
-    pose: &nalgebra::Vector3<f64>,
-    reference: &nalgebra::Vector3<f64>,
-) -> bool {
-    (0..2).all(|i| covered[i] >= (pose[i] - reference[i]).abs())
 }
 
 #[cfg(test)]
