@@ -92,11 +92,16 @@ impl WheelGrip {
             - signals.friction.component_mul(w)
             - wdot * p.wheel_inertia)
             / p.wheel_radius;
+        WheelGrip::of_rolling_forces(plant, &rolling)
+    }
+
+    /// The grip of ideal rollers whose rolling-direction forces are `f`
+    /// (N): `sqrt(2) |f_i|` against `mu m g / 4`.
+    fn of_rolling_forces(plant: &Plant, f: &Vector4<f64>) -> WheelGrip {
+        let p = &plant.model.parameters;
         let limit = plant.floor_friction * p.mass * GRAVITY / 4.0;
         WheelGrip {
-            traction_ratio: std::array::from_fn(|i| {
-                std::f64::consts::SQRT_2 * rolling[i].abs() / limit
-            }),
+            traction_ratio: std::array::from_fn(|i| std::f64::consts::SQRT_2 * f[i].abs() / limit),
             slip_speed: None,
         }
     }
@@ -126,12 +131,7 @@ pub fn least_for_motion(
     let world = Vector3::new(p.mass * qddot.x, p.mass * qddot.y, p.yaw_inertia * qddot.z);
     let wrench = Heading::new(theta).rotate_back(&world);
     let f = plant.model.kinematics.jacobian.transpose() * wrench / p.wheel_radius;
-    let limit = plant.floor_friction * p.mass * GRAVITY / 4.0;
-    let grip = WheelGrip {
-        traction_ratio: std::array::from_fn(|i| std::f64::consts::SQRT_2 * f[i].abs() / limit),
-        slip_speed: None,
-    };
-    (f, grip)
+    (f, WheelGrip::of_rolling_forces(plant, &f))
 }
 
 /// The wheels' angular accelerations `wdot`, rad/s^2, of a state and its
@@ -206,10 +206,6 @@ mod tests {
         }
     }
 
-    /// Turning on the spot at a steady rate: nothing accelerates, so the
-    /// floor carries only what friction takes (none here): no force at all,
-    /// however fast the robot turns (the centripetal pull of the chassis
-    /// is zero at its own centre).
     /// Where the wheels agree (equal torques, no friction), the rigid
     /// body's wheel balance and the least floor forces are the same.
     #[test]
@@ -230,6 +226,10 @@ mod tests {
         }
     }
 
+    /// Turning on the spot at a steady rate: nothing accelerates, so the
+    /// floor carries only what friction takes (none here): no force at all,
+    /// however fast the robot turns (the centripetal pull of the chassis
+    /// is zero at its own centre).
     #[test]
     fn a_steady_spin_asks_nothing() {
         let plant = plant(PlantKind::RigidBody);

@@ -203,6 +203,7 @@ pub fn catch_up_bound(scenario: &Scenario) -> Result<(), String> {
     let r0 = scenario.reference.sample(0.0);
     let steps = (t_end / STEP).ceil() as u64;
     let axes = ["x", "y"];
+    let initial = [(pose[0] - r0.pose[0]).abs(), (pose[1] - r0.pose[1]).abs()];
     let mut covered = [0.0f64; 2];
     let mut previous = [r0.velocity.x.abs(), r0.velocity.y.abs()];
     for k in 1..=steps {
@@ -215,7 +216,7 @@ pub fn catch_up_bound(scenario: &Scenario) -> Result<(), String> {
             // is not underestimated (the condition claims infeasible only
             // past what the robot could have covered).
             covered[i] += STEP * (vbar + previous[i].max(now[i]));
-            let least = (pose[i] - r0.pose[i]).abs() - covered[i];
+            let least = initial[i] - covered[i];
             if least >= eta {
                 return Err(format!(
                     "the drives cannot move the robot fast enough: at most {vbar:.3} m/s against the friction (steady state), so the error on {} is still at least {least:.3} m at t = {t:.3} s, where the funnel is {eta:.3} m wide",
@@ -227,7 +228,6 @@ pub fn catch_up_bound(scenario: &Scenario) -> Result<(), String> {
         // The lower bound only falls and the funnel never passes below
         // eta_inf: once the bound is below eta_inf on both axes it cannot
         // reach the funnel again.
-        let initial = [(pose[0] - r0.pose[0]).abs(), (pose[1] - r0.pose[1]).abs()];
         if (0..2).all(|i| initial[i] - covered[i] < funnel.eta_inf) {
             break;
         }
