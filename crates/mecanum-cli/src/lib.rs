@@ -33,6 +33,8 @@ pub enum Command {
     Compare(commands::compare::Args),
     /// Drive a plant open-loop with a logged torque time series.
     Replay(commands::replay::Args),
+    /// Fit the robot's mass, inertias and wheel friction to its logs; write them as a scenario.
+    Identify(commands::identify::Args),
     /// Run FXAFC-G with one part changed at a time and tabulate the metrics.
     Ablate(commands::ablate::Args),
     /// Monte Carlo robustness sweep over scenario parameters (resumable, shardable).
@@ -60,6 +62,7 @@ pub fn execute(command: Command) -> Result<(), CliError> {
         Command::Run(args) => commands::run::execute(args),
         Command::Compare(args) => commands::compare::execute(args),
         Command::Replay(args) => commands::replay::execute(args),
+        Command::Identify(args) => commands::identify::execute(args),
         Command::Ablate(args) => commands::ablate::execute(args),
         Command::Sweep(args) => commands::sweep::execute(args),
         Command::SweepMerge(args) => commands::sweep_merge::execute(args),

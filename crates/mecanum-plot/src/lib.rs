@@ -8,6 +8,7 @@
 pub mod animation;
 pub mod compare_figures;
 pub mod figures;
+pub mod identify_figures;
 pub mod names;
 pub mod noise_figures;
 pub mod panel;

@@ -48,3 +48,7 @@ pub fn model_error_figure(replay_stem: &str) -> String {
 
 /// The figure of `mecanum tune`: the search's convergence.
 pub const TUNE_CONVERGENCE: &str = "tune-convergence";
+
+/// The figure of `mecanum identify`: the logged motion against the base
+/// and the identified model's predictions.
+pub const IDENTIFY_MOTION: &str = "identify-motion";

@@ -17,6 +17,7 @@
 
 #[cfg(feature = "mcap")]
 pub mod mcap_trace;
+pub mod motion_log;
 pub mod output_plan;
 pub mod replay_trace;
 #[cfg(feature = "mcap")]

@@ -15,6 +15,7 @@ pub mod ablation;
 pub mod bench;
 pub mod claims;
 pub mod feasibility;
+pub mod identify;
 #[cfg(feature = "mcap")]
 pub mod model_error;
 pub mod noise_gain;

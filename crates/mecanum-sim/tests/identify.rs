@@ -1,0 +1,246 @@
+//! `identify` recovers the parameters of the project's own plants, where
+//! the truth is known: the plant's `[mismatch]` against the base scenario.
+
+use std::path::PathBuf;
+
+use mecanum_sim::files::motion_log::MotionLog;
+use mecanum_sim::studies::identify::equations::Balance;
+use mecanum_sim::studies::identify::parameter::Parameter;
+use mecanum_sim::studies::identify::{Identification, IdentifyError, IdentifyOptions, identify};
+use mecanum_sim::{ControllerId, Scenario, run_scenario};
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+
+fn scenarios() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+}
+
+/// The plant's truth: the base scenario's robot scaled by `[mismatch]`.
+const MASS: f64 = 8.0 * 1.25;
+const YAW_INERTIA: f64 = 0.1 * 0.8;
+const WHEEL_INERTIA: f64 = 0.2 * 1.1;
+const FRICTION: [f64; 4] = [0.3 * 1.3, 0.4 * 1.3, 0.35 * 1.3, 0.45 * 1.3];
+
+/// A closed-loop log of STSMC on scenario A sampled at 1 kHz, the plant's
+/// parameters scaled by `[mismatch]`, friction constant. With `noisy`, the
+/// controller reads the shipped 1 kHz sensor (pose 1 mm, 1 mm, 2 mrad;
+/// velocity 1 cm/s, 1 cm/s, 2 crad/s) and the logged poses and wheel
+/// speeds carry that noise too (the wheels the velocity noise over `r`).
+fn log(t_end: f64, noisy: bool, wheels: bool, seed: u64) -> (MotionLog, Scenario) {
+    let sensor = if noisy {
+        "[sensor]\npose_noise = [1e-3, 1e-3, 2e-3]\nvelocity_noise = [1e-2, 1e-2, 2e-2]\nseed = 1\n"
+    } else {
+        ""
+    };
+    let text = format!(
+        r#"extends = "deploy/nominal.toml"
+name = "identify-truth"
+[sampling]
+rate = 1000.0
+{sensor}
+[simulation]
+t_end = {t_end}
+record_interval = 0.001
+[friction]
+base = [0.3, 0.4, 0.35, 0.45]
+amplitude = [0.0, 0.0, 0.0, 0.0]
+[mismatch]
+mass = 1.25
+yaw_inertia = 0.8
+wheel_inertia = 1.1
+friction = 1.3
+"#
+    );
+    let file = scenarios().join("identify-truth.toml");
+    let scenario = Scenario::from_toml(&text, &file.display().to_string()).unwrap();
+    let response = run_scenario(&scenario, ControllerId::Stsmc)
+        .map_err(|e| e.error.to_string())
+        .unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let scale = if noisy { 1.0 } else { 0.0 };
+    let pose_noise = [1e-3 * scale, 1e-3 * scale, 2e-3 * scale];
+    let wheel_noise = scale * 1e-2 / scenario.robot.wheel_radius;
+    let mut normal = |s: f64| {
+        if s > 0.0 {
+            Normal::new(0.0, s).unwrap().sample(&mut rng)
+        } else {
+            0.0
+        }
+    };
+    let mut log = MotionLog {
+        file: "simulated".into(),
+        times: Vec::new(),
+        torques: Vec::new(),
+        poses: Vec::new(),
+        wheel_speeds: wheels.then(Vec::new),
+    };
+    for row in &response.trace {
+        log.times.push(row.t);
+        log.torques.push(row.torque);
+        log.poses.push(core::array::from_fn(|a| {
+            row.pose[a] + normal(pose_noise[a])
+        }));
+        if let Some(w) = log.wheel_speeds.as_mut() {
+            w.push(core::array::from_fn(|i| {
+                row.wheel_speeds[i] + normal(wheel_noise)
+            }));
+        }
+    }
+    (log, scenario)
+}
+
+fn estimate(fit: &Identification, p: Parameter) -> (f64, f64) {
+    let e = fit.estimates.iter().find(|e| e.parameter == p).unwrap();
+    (e.value, e.half_width.unwrap_or(0.0))
+}
+
+fn within(what: &str, value: f64, truth: f64, relative: f64) {
+    assert!(
+        (value - truth).abs() <= relative * truth.abs(),
+        "{what}: {value} against the truth {truth} (more than {} % off)",
+        100.0 * relative
+    );
+}
+
+#[test]
+fn an_exact_log_with_wheel_speeds_gives_every_parameter() {
+    // The closed loop's friction couples the wheels' null-space mode, which
+    // is enough, without noise, to separate m, Iz and I_M.
+    let (log, scenario) = log(30.0, false, true, 1);
+    let (fit, _) = identify(
+        &[log],
+        &scenario.robot,
+        &scenario.friction,
+        &IdentifyOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(fit.balance, Balance::Wheels);
+    for (p, truth) in [
+        (Parameter::Mass, MASS),
+        (Parameter::YawInertia, YAW_INERTIA),
+        (Parameter::WheelInertia, WHEEL_INERTIA),
+    ]
+    .into_iter()
+    .chain((0..4).map(|i| (Parameter::Friction(i), FRICTION[i])))
+    {
+        let (value, half) = estimate(&fit, p);
+        within(&p.name(), value, truth, 0.005);
+        assert!(
+            (value - truth).abs() <= 3.0 * half + 1e-6 * truth,
+            "{p}: {value} +- {half}"
+        );
+    }
+    // The identified model predicts the log; the base one does not.
+    assert!(fit.prediction.identified.rms[0] < 0.01 * fit.prediction.base.rms[0]);
+}
+
+#[test]
+fn noisy_poses_give_the_effective_inertias() {
+    let (log, scenario) = log(30.0, true, false, 2);
+    let (fit, _) = identify(
+        &[log],
+        &scenario.robot,
+        &scenario.friction,
+        &IdentifyOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(fit.balance, Balance::Chassis);
+    let r2 = 0.05f64 * 0.05;
+    let translation = MASS + 4.0 * WHEEL_INERTIA / r2;
+    let rotation = YAW_INERTIA + 4.0 * WHEEL_INERTIA * 0.36 / r2;
+    let eff = fit.effective;
+    within("m + 4 I_M/r^2", eff.translation.value, translation, 0.02);
+    assert!((eff.translation.value - translation).abs() <= eff.translation.half_width * 1.5);
+    assert!((eff.rotation.value - rotation).abs() <= eff.rotation.half_width * 1.5);
+    // Poses alone do not see the wheels' null-space speed, through which
+    // unequal friction couples into the chassis: each wheel's friction comes
+    // within 5 %, not 2 % (docs/model.md §15).
+    for i in 0..4 {
+        within(
+            &format!("friction{}", i + 1),
+            estimate(&fit, Parameter::Friction(i)).0,
+            FRICTION[i],
+            0.05,
+        );
+    }
+    assert!(fit.prediction.identified.rms[0] < 0.1 * fit.prediction.base.rms[0]);
+}
+
+#[test]
+fn noisy_wheel_speeds_give_friction_within_two_percent() {
+    // Iz is 0.06 % of what the chassis turns with: at this noise the fit
+    // cannot place it (its interval spans 0), so it is held too.
+    let (log, scenario) = log(30.0, true, true, 3);
+    let options = IdentifyOptions {
+        fixed: vec![
+            (Parameter::WheelInertia, Some(WHEEL_INERTIA)),
+            (Parameter::YawInertia, Some(YAW_INERTIA)),
+        ],
+        ..IdentifyOptions::default()
+    };
+    let (fit, _) = identify(&[log], &scenario.robot, &scenario.friction, &options).unwrap();
+    for i in 0..4 {
+        let (value, _) = estimate(&fit, Parameter::Friction(i));
+        within(&format!("friction{}", i + 1), value, FRICTION[i], 0.02);
+    }
+    within(
+        "m + 4 I_M/r^2",
+        fit.effective.translation.value,
+        MASS + 4.0 * WHEEL_INERTIA / 0.0025,
+        0.02,
+    );
+}
+
+#[test]
+fn a_closed_loop_log_with_noise_does_not_determine_the_wheel_inertia_alone() {
+    // I_M free: the noisy log gives m and Iz only as small differences of
+    // large effective inertias, and the fit says which bound it breaks or
+    // that it cannot tell, naming the parameter.
+    let (log, scenario) = log(30.0, true, true, 4);
+    let e = identify(
+        &[log],
+        &scenario.robot,
+        &scenario.friction,
+        &IdentifyOptions::default(),
+    )
+    .unwrap_err();
+    let text = e.to_string();
+    assert!(
+        matches!(
+            e,
+            IdentifyError::OutsideBound { .. } | IdentifyError::Undetermined { .. }
+        ),
+        "{text}"
+    );
+    assert!(
+        text.contains("yaw_inertia") || text.contains("mass") || text.contains("wheel_inertia"),
+        "{text}"
+    );
+    assert!(text.contains("--fix"), "{text}");
+}
+
+#[test]
+fn a_log_that_never_turns_does_not_determine_the_yaw_inertia() {
+    let (mut log, scenario) = log(10.0, false, false, 5);
+    // The same torques on every wheel pair drive straight; here the log's
+    // heading is held and its torques symmetrised, so nothing turns.
+    for (q, tau) in log.poses.iter_mut().zip(log.torques.iter_mut()) {
+        q[2] = 0.0;
+        let (a, b) = ((tau[0] + tau[2]) / 2.0, (tau[1] + tau[3]) / 2.0);
+        *tau = [a, b, a, b];
+    }
+    let e = identify(
+        &[log],
+        &scenario.robot,
+        &scenario.friction,
+        &IdentifyOptions::default(),
+    )
+    .unwrap_err();
+    match e {
+        IdentifyError::Undetermined { parameter, ref why } => {
+            assert_eq!(parameter, Parameter::YawInertia, "{why}");
+            assert!(why.contains("turned at most"), "{why}");
+        }
+        e => panic!("{e}"),
+    }
+}
