@@ -150,18 +150,20 @@ fn noisy_poses_give_the_effective_inertias() {
     let rotation = YAW_INERTIA + 4.0 * WHEEL_INERTIA * 0.36 / r2;
     let eff = fit.effective;
     within("m + 4 I_M/r^2", eff.translation.value, translation, 0.02);
-    assert!((eff.translation.value - translation).abs() <= eff.translation.half_width * 1.5);
-    assert!((eff.rotation.value - rotation).abs() <= eff.rotation.half_width * 1.5);
+    assert!((eff.translation.value - translation).abs() <= eff.translation.half_width);
+    // Scenario A turns the robot at most 0.32 rad/s: at this noise its 95 %
+    // interval is about +-9 %, which holds the truth.
+    assert!((eff.rotation.value - rotation).abs() <= eff.rotation.half_width);
+    assert!(eff.rotation.half_width < 0.15 * rotation);
     // Poses alone do not see the wheels' null-space speed, through which
-    // unequal friction couples into the chassis: each wheel's friction comes
-    // within 5 %, not 2 % (docs/model.md §15).
+    // unequal friction pushes the chassis: the least-squares fit misses
+    // each wheel's friction by up to 3 %, the output-error refinement,
+    // which simulates that speed, does not (docs/model.md §15).
+    let refinement = fit.refinement.as_ref().expect("a fit to poses is refined");
+    assert!(refinement.rms_after < refinement.rms_before);
     for i in 0..4 {
-        within(
-            &format!("friction{}", i + 1),
-            estimate(&fit, Parameter::Friction(i)).0,
-            FRICTION[i],
-            0.05,
-        );
+        let (value, _) = estimate(&fit, Parameter::Friction(i));
+        within(&format!("friction{}", i + 1), value, FRICTION[i], 0.02);
     }
     assert!(fit.prediction.identified.rms[0] < 0.1 * fit.prediction.base.rms[0]);
 }

@@ -53,6 +53,10 @@ pub struct Args {
     /// (default: wheels when every log has wheel speeds).
     #[arg(long)]
     pub balance: Option<String>,
+    /// Keep the least-squares fit of poses as it is (default: refined by
+    /// output error, the model's simulated poses fitted to the logged ones).
+    #[arg(long)]
+    pub no_refine: bool,
     /// Replace the files an earlier command wrote in --out.
     #[arg(long)]
     pub force: bool,
@@ -102,6 +106,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         }
     }
     options.window = args.window;
+    options.no_refine = args.no_refine;
     let scenario = Scenario::load(&args.scenario)?;
     options.plant = scenario.plant.model;
     for log in &args.logs {

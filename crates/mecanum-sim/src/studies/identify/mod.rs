@@ -18,6 +18,7 @@
 
 pub mod equations;
 pub mod least_squares;
+pub mod output_error;
 pub mod parameter;
 pub mod prediction;
 pub mod savitzky_golay;
@@ -80,6 +81,21 @@ pub struct IdentifyOptions {
     /// The base scenario's plant, whose equations are fitted: (15) for
     /// `wheel-space`, the rigid body for the others.
     pub plant: PlantKind,
+    /// Skip the output-error refinement of a fit to poses.
+    pub no_refine: bool,
+}
+
+/// The output-error refinement of a fit to poses ([`output_error`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Refinement {
+    /// The least-squares values it started from, free parameters only.
+    pub least_squares: Vec<(Parameter, f64)>,
+    /// The pose residual (m, `theta` as `L theta`), RMS, at the start.
+    pub rms_before: f64,
+    /// The same at the end.
+    pub rms_after: f64,
+    /// Iterations taken.
+    pub iterations: usize,
 }
 
 /// A log or an option `identify` cannot use.
@@ -302,6 +318,8 @@ pub struct Identification {
     pub logs: Vec<LogExcitation>,
     /// The pose errors of the base and the identified model.
     pub prediction: PredictionErrors,
+    /// The output-error refinement, if one was made.
+    pub refinement: Option<Refinement>,
     /// What was assumed or left out, one sentence each.
     pub notes: Vec<String>,
     /// The identified robot (the base scenario's geometry).
@@ -436,7 +454,7 @@ pub fn identify(
             best = Some((filters[0].span(), fit, smoothed));
         }
     }
-    let Some((span, fit, smoothed)) = best else {
+    let Some((span, mut fit, smoothed)) = best else {
         let (log, needed, window) = shortest_needed.expect("a window was tried");
         return Err(IdentifyError::TooFewSamples {
             file: log.file.clone(),
@@ -445,6 +463,35 @@ pub fn identify(
             window,
         });
     };
+    // Output error: the poses the model simulates, where poses are the data.
+    let segment = options.segment.unwrap_or(2.0);
+    let segment_of = |h: f64| ((segment / h).round() as usize).max(1);
+    let refinement =
+        if balance == Balance::Chassis && !options.no_refine && fit.undetermined.is_empty() {
+            let inputs: Vec<(&Smoothed, usize)> = smoothed
+                .iter()
+                .zip(&steps)
+                .map(|(s, &h)| (s, segment_of(h)))
+                .collect();
+            let refined =
+                output_error::refine(&inputs, robot, friction, chassis, &free, &fit.theta);
+            let least_squares = free
+                .iter()
+                .map(|&p| (Parameter::ALL[p], fit.theta[p]))
+                .collect();
+            if refined.rms[1] < refined.rms[0] {
+                fit.theta = refined.theta;
+                fit.covariance = refined.covariance;
+            }
+            Some(Refinement {
+                least_squares,
+                rms_before: refined.rms[0],
+                rms_after: refined.rms[1].min(refined.rms[0]),
+                iterations: refined.iterations,
+            })
+        } else {
+            None
+        };
     let excitation: Vec<LogExcitation> = logs
         .iter()
         .zip(&smoothed)
@@ -539,22 +586,12 @@ pub fn identify(
             held: held[p.index()].clone(),
         })
         .collect();
-    let identified_robot = RobotParameters {
-        mass: fit.theta[0],
-        yaw_inertia: fit.theta[1],
-        wheel_inertia: fit.theta[2],
-        ..*robot
-    };
-    let identified_friction = ViscousFriction {
-        base: core::array::from_fn(|i| fit.theta[3 + i]),
-        amplitude: core::array::from_fn(|i| fit.theta[7 + i]),
-        ..friction.clone()
-    };
-    let segment = options.segment.unwrap_or(2.0);
+    let (identified_robot, identified_friction) =
+        output_error::model_of(&fit.theta, robot, friction);
     let mut motions = Vec::new();
     let (mut base_error, mut identified_error) = (Vec::new(), Vec::new());
     for ((log, s), &h) in logs.iter().zip(&smoothed).zip(&steps) {
-        let segment_samples = ((segment / h).round() as usize).max(1);
+        let segment_samples = segment_of(h);
         let base = predict(s, robot, friction, chassis, segment_samples);
         let identified = predict(
             s,
@@ -608,6 +645,7 @@ pub fn identify(
                 base: pooled(&base_error),
                 identified: pooled(&identified_error),
             },
+            refinement,
             notes,
             robot: identified_robot,
             friction: identified_friction,
