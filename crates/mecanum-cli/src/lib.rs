@@ -35,6 +35,8 @@ pub enum Command {
     Replay(commands::replay::Args),
     /// Fit the robot's mass, inertias and wheel friction to its logs; write them as a scenario.
     Identify(commands::identify::Args),
+    /// Write a torque sequence that excites every parameter identify fits, within the torque limit and a floor area.
+    Excite(commands::excite::Args),
     /// Run FXAFC-G with one part changed at a time and tabulate the metrics.
     Ablate(commands::ablate::Args),
     /// Monte Carlo robustness sweep over scenario parameters (resumable, shardable).
@@ -63,6 +65,7 @@ pub fn execute(command: Command) -> Result<(), CliError> {
         Command::Compare(args) => commands::compare::execute(args),
         Command::Replay(args) => commands::replay::execute(args),
         Command::Identify(args) => commands::identify::execute(args),
+        Command::Excite(args) => commands::excite::execute(args),
         Command::Ablate(args) => commands::ablate::execute(args),
         Command::Sweep(args) => commands::sweep::execute(args),
         Command::SweepMerge(args) => commands::sweep_merge::execute(args),

@@ -218,3 +218,111 @@ fn bad_logs_and_options_are_refused_by_name_and_write_nothing() {
         &["long.csv", "--balance wheels needs wheel speeds"],
     );
 }
+
+#[test]
+fn excite_replayed_on_the_plant_then_identify_gives_mass_and_wheel_inertia_apart() {
+    let dir = temp_dir("excite");
+    let base = base();
+    let o = mecanum(
+        &[
+            "excite",
+            "--scenario",
+            &base,
+            "--out",
+            "ex",
+            "--duration",
+            "40",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for file in ["excite.csv", "excite.json", "excite.md"] {
+        assert!(dir.join("ex").join(file).is_file(), "{file}");
+    }
+    let e: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("ex/excite.json")).unwrap())
+            .unwrap();
+    assert!(e["peak_torque"].as_f64().unwrap() <= 0.8 * 12.0 + 1e-9);
+    assert!(e["extent"][0].as_f64().unwrap() <= 1.5 && e["extent"][2].as_f64().unwrap() <= 1.0);
+    // The robot: the base with its mass and wheel inertia changed.
+    std::fs::write(
+        dir.join("robot.toml"),
+        format!("extends = {base:?}\n[robot]\nmass = 9.0\nwheel_inertia = 0.25\n[friction]\nbase = [0.3, 0.4, 0.35, 0.45]\namplitude = [0.0, 0.0, 0.0, 0.0]\n"),
+    )
+    .unwrap();
+    let o = mecanum(
+        &[
+            "replay",
+            "--torques",
+            "ex/excite.csv",
+            "--scenario",
+            "robot.toml",
+            "--every",
+            "10",
+            "--out",
+            "log.csv",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = mecanum(
+        &["identify", "log.csv", "--scenario", &base, "--out", "id"],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let fit: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("id/identify.json")).unwrap())
+            .unwrap();
+    let value = |name: &str| {
+        fit["estimates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["parameter"] == name)
+            .unwrap()["value"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(
+        (value("mass") - 9.0).abs() < 0.01 * 9.0,
+        "{}",
+        value("mass")
+    );
+    assert!(
+        (value("wheel_inertia") - 0.25).abs() < 0.001 * 0.25,
+        "{}",
+        value("wheel_inertia")
+    );
+    assert!(
+        (value("friction4") - 0.45).abs() < 0.001 * 0.45,
+        "{}",
+        value("friction4")
+    );
+    // An excitation shorter than its period, or an area nothing fits in.
+    let o = mecanum(
+        &[
+            "excite",
+            "--scenario",
+            &base,
+            "--out",
+            "bad",
+            "--duration",
+            "5",
+        ],
+        &dir,
+    );
+    assert_refused(&o, &["--duration 5 s is shorter than one period"]);
+    let o = mecanum(
+        &[
+            "excite",
+            "--scenario",
+            &base,
+            "--out",
+            "bad",
+            "--area=-1",
+        ],
+        &dir,
+    );
+    assert_refused(&o, &["--area -1"]);
+    assert!(!dir.join("bad").exists());
+}

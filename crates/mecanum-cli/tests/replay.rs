@@ -64,7 +64,7 @@ fn replay_round_trip_matches_the_library() {
     assert_eq!(got, expected);
     assert_eq!(
         got.lines().next().unwrap(),
-        "t,x,y,theta,xdot,ydot,thetadot,w1,w2,w3,w4"
+        "t,x,y,theta,xdot,ydot,thetadot,w1,w2,w3,w4,tau1,tau2,tau3,tau4"
     );
     assert_eq!(got.lines().count(), 2002);
     std::fs::remove_dir_all(&dir).unwrap();

@@ -194,31 +194,37 @@ fn noisy_wheel_speeds_give_friction_within_two_percent() {
 }
 
 #[test]
-fn a_closed_loop_log_with_noise_does_not_determine_the_wheel_inertia_alone() {
-    // I_M free: the noisy log gives m and Iz only as small differences of
-    // large effective inertias, and the fit says which bound it breaks or
-    // that it cannot tell, naming the parameter.
+fn a_closed_loop_log_with_noisy_wheel_speeds_gives_friction_and_the_wheel_inertia() {
+    // The closed loop's friction couples a little of the null-space mode
+    // (14 % of the wheel accelerations): with noise, I_M comes within 2 %,
+    // and m, 2.8 % of the inertia the chassis moves with, is reported with
+    // an interval of several kg: the precision such a log allows.
     let (log, scenario) = log(30.0, true, true, 4);
-    let e = identify(
+    let (fit, _) = identify(
         &[log],
         &scenario.robot,
         &scenario.friction,
         &IdentifyOptions::default(),
     )
-    .unwrap_err();
-    let text = e.to_string();
-    assert!(
-        matches!(
-            e,
-            IdentifyError::OutsideBound { .. } | IdentifyError::Undetermined { .. }
-        ),
-        "{text}"
+    .unwrap();
+    within(
+        "wheel_inertia",
+        estimate(&fit, Parameter::WheelInertia).0,
+        WHEEL_INERTIA,
+        0.02,
     );
-    assert!(
-        text.contains("yaw_inertia") || text.contains("mass") || text.contains("wheel_inertia"),
-        "{text}"
-    );
-    assert!(text.contains("--fix"), "{text}");
+    for i in 0..4 {
+        within(
+            &format!("friction{}", i + 1),
+            estimate(&fit, Parameter::Friction(i)).0,
+            FRICTION[i],
+            0.005,
+        );
+    }
+    let (_, mass_half) = estimate(&fit, Parameter::Mass);
+    assert!(mass_half > 0.2 * MASS, "{mass_half}");
+    let null_share = fit.logs[0].null_space_share.unwrap();
+    assert!(null_share > 0.05 && null_share < 0.3, "{null_share}");
 }
 
 #[test]
@@ -245,4 +251,95 @@ fn a_log_that_never_turns_does_not_determine_the_yaw_inertia() {
         }
         e => panic!("{e}"),
     }
+}
+
+/// The excitation of the base scenario replayed on the truth's plant at
+/// 1 kHz, its poses and wheel speeds with the shipped sensor's noise.
+fn excite_log(noisy: bool, seed: u64) -> (MotionLog, Scenario) {
+    use mecanum_sim::files::torque_log::TorqueLog;
+    use mecanum_sim::studies::excitation::{ExcitationSpec, excite};
+    use mecanum_sim::studies::identify::equations::ChassisModel;
+    let (_, truth) = log(1.0, false, false, 0);
+    let base = Scenario::load(&scenarios().join("deploy/nominal.toml")).unwrap();
+    let spec = ExcitationSpec::new(base.actuator.torque_limit);
+    let e = excite(&spec, &base.robot, &base.friction, ChassisModel::WheelSpace).unwrap();
+    let torques = TorqueLog {
+        times: e.times.clone(),
+        torques: e.torques.clone(),
+    };
+    let rows = mecanum_sim::studies::replay::replay(
+        &truth.plant(),
+        &torques,
+        1e-4,
+        truth.actuator.torque_limit,
+        10,
+        mecanum_control::nalgebra::Vector3::zeros(),
+    )
+    .unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let scale = if noisy { 1.0 } else { 0.0 };
+    let mut normal = |s: f64| {
+        if s > 0.0 {
+            Normal::new(0.0, s).unwrap().sample(&mut rng)
+        } else {
+            0.0
+        }
+    };
+    let pose_noise = [1e-3 * scale, 1e-3 * scale, 2e-3 * scale];
+    let wheel_noise = scale * 1e-2 / base.robot.wheel_radius;
+    let log = MotionLog {
+        file: "excite".into(),
+        times: rows.iter().map(|r| r.t).collect(),
+        torques: rows.iter().map(|r| r.torque).collect(),
+        poses: rows
+            .iter()
+            .map(|r| core::array::from_fn(|a| r.values[a] + normal(pose_noise[a])))
+            .collect(),
+        wheel_speeds: Some(
+            rows.iter()
+                .map(|r| core::array::from_fn(|i| r.values[6 + i] + normal(wheel_noise)))
+                .collect(),
+        ),
+    };
+    (log, base)
+}
+
+#[test]
+fn an_excite_log_with_noisy_wheel_speeds_separates_mass_and_wheel_inertia() {
+    let (log, base) = excite_log(true, 7);
+    let (fit, _) = identify(
+        &[log],
+        &base.robot,
+        &base.friction,
+        &IdentifyOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(fit.balance, Balance::Wheels);
+    // The null-space mode carries I_M alone; m is then the difference of
+    // two large numbers, and comes within about 1 %.
+    for (p, truth, relative) in [
+        (Parameter::Mass, MASS, 0.02),
+        (Parameter::WheelInertia, WHEEL_INERTIA, 0.002),
+    ] {
+        let (value, half) = estimate(&fit, p);
+        within(&p.name(), value, truth, relative);
+        assert!((value - truth).abs() <= half, "{p}: {value} +- {half}");
+    }
+    for i in 0..4 {
+        within(
+            &format!("friction{}", i + 1),
+            estimate(&fit, Parameter::Friction(i)).0,
+            FRICTION[i],
+            0.005,
+        );
+    }
+    // Iz is 0.06 % of what the chassis turns with: its interval, about
+    // +-0.13 kg m^2 at this noise, holds the truth and says it is not
+    // separable from the wheels' share (docs/model.md §15).
+    let (value, half) = estimate(&fit, Parameter::YawInertia);
+    assert!(
+        (value - YAW_INERTIA).abs() <= half,
+        "yaw_inertia: {value} +- {half}"
+    );
+    assert!(half > 0.5 * YAW_INERTIA, "{half}");
 }

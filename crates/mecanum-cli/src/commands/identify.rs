@@ -45,8 +45,8 @@ pub struct Args {
     #[arg(long, default_value = "constant")]
     pub friction: String,
     /// The smoothing differentiator's window, s (default: chosen among
-    /// 0.02, 0.05, 0.1, 0.2 and 0.5 s as the one leaving the least of the
-    /// torques unexplained).
+    /// 0.02, 0.05, 0.1, 0.2 and 0.5 s as the one whose estimates are the
+    /// most precise and the least biased by the log's noise).
     #[arg(long)]
     pub window: Option<f64>,
     /// The balance fitted: `wheels` (needs wheel speeds) or `chassis`
@@ -260,7 +260,7 @@ fn interval(value: f64, half: Option<f64>) -> String {
 fn identify_markdown(fit: &Identification) -> String {
     let mut out = String::from("# Identification\n\n");
     out.push_str(&format!(
-        "Balance fitted: {}; chassis model: {}; friction: {}; Savitzky-Golay window {} s ({}).\n\n",
+        "Balance fitted: {}; chassis model: {}; friction: {}; smoothing window {} s (squared Hann kernel) ({}).\n\n",
         serde_json::to_value(fit.balance)
             .map_or_else(|_| String::new(), |v| v.as_str().unwrap_or("").to_string()),
         serde_json::to_value(fit.model)
@@ -308,9 +308,12 @@ fn identify_markdown(fit: &Identification) -> String {
         "\nUnexplained share of the weighted torques: {:.3e}; conditioning (smallest over largest singular value, columns scaled): {:.3e}.\n\n",
         fit.unexplained, fit.conditioning
     ));
-    out.push_str("Windows tried:\n\n| window (s) | unexplained |\n|---|---|\n");
+    out.push_str("Windows tried: the one chosen makes imprecision plus noise share least (imprecision: the geometric mean of the relative 95 % half-widths of the effective inertias, a free I_M and each friction; noise share: the largest share of a filtered acceleration's variance that is the log's own noise, which biases least squares towards zero by about as much):\n\n| window (s) | unexplained | imprecision | noise share |\n|---|---|---|---|\n");
     for c in &fit.window.candidates {
-        out.push_str(&format!("| {} | {:.3e} |\n", c.span, c.unexplained));
+        out.push_str(&format!(
+            "| {} | {:.3e} | {:.3e} | {:.3e} |\n",
+            c.span, c.unexplained, c.imprecision, c.noise_share
+        ));
     }
     out.push_str("\n## Excitation\n\n| log | samples | step (s) | duration (s) | peak speed (m/s) | peak turn rate (rad/s) | heading range (rad) | null-space share | torque RMS (N m) |\n|---|---|---|---|---|---|---|---|---|\n");
     for l in &fit.logs {

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod changes;
 pub mod check;
 pub mod compare;
+pub mod excite;
 pub mod identify;
 pub mod noise_report;
 pub mod replay;

@@ -55,7 +55,8 @@ pub struct Args {
     /// Write every Nth step (default: every 0.01 s, or the scenario's record interval).
     #[arg(long)]
     pub every: Option<u64>,
-    /// Output CSV: t,x,y,theta,xdot,ydot,thetadot,w1..w4.
+    /// Output CSV: t,x,y,theta,xdot,ydot,thetadot,w1..w4,tau1..tau4 (the
+    /// torque held from each row's time): a motion log `identify` reads.
     #[arg(long)]
     pub out: PathBuf,
     /// Overwrite an existing output file.
@@ -260,13 +261,11 @@ struct Start {
 fn plant_from(args: &Args, kind: PlantKind) -> Result<(Plant, f64, f64), CliError> {
     if let Some(path) = &args.scenario {
         let s = Scenario::load(path)?;
+        // The scenario's plant, its [mismatch] applied, on the --plant model.
         let plant = Plant {
             kind,
-            model: s.robot_model(),
-            friction: s.friction.clone(),
-            disturbance: s.disturbance.clone(),
-            floor_friction: s.plant.floor_friction,
             mujoco: Default::default(),
+            ..s.plant()
         };
         return Ok((plant, s.actuator.torque_limit, s.simulation.record_interval));
     }

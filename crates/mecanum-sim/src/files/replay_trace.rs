@@ -8,11 +8,15 @@ pub struct ReplaySample {
     pub t: f64,
     /// `(x, y, theta, xdot, ydot, thetadot, w1, w2, w3, w4)`.
     pub values: [f64; 10],
+    /// The (saturated) wheel torques held from `t`, N m: a replay's output
+    /// is a motion log `identify` reads.
+    pub torque: [f64; 4],
 }
 
 /// Column names of a replay trace.
-pub const REPLAY_COLUMNS: [&str; 11] = [
-    "t", "x", "y", "theta", "xdot", "ydot", "thetadot", "w1", "w2", "w3", "w4",
+pub const REPLAY_COLUMNS: [&str; 15] = [
+    "t", "x", "y", "theta", "xdot", "ydot", "thetadot", "w1", "w2", "w3", "w4", "tau1", "tau2",
+    "tau3", "tau4",
 ];
 
 /// The CSV header of a replay trace, with its newline.
@@ -24,9 +28,10 @@ pub fn replay_header() -> String {
 
 /// One replay row as CSV, appended to `out`.
 pub fn push_replay_row(out: &mut String, s: &ReplaySample) {
-    let mut row = [0.0; 11];
+    let mut row = [0.0; 15];
     row[0] = s.t;
-    row[1..].copy_from_slice(&s.values);
+    row[1..11].copy_from_slice(&s.values);
+    row[11..].copy_from_slice(&s.torque);
     crate::files::trace_csv::push_row(out, &row);
 }
 

@@ -14,6 +14,7 @@
 pub mod ablation;
 pub mod bench;
 pub mod claims;
+pub mod excitation;
 pub mod feasibility;
 pub mod identify;
 #[cfg(feature = "mcap")]

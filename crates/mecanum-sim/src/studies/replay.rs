@@ -79,13 +79,6 @@ pub fn replay_rows(
     let mut written = 0;
     for k in 0..=steps {
         let t = step_time(t0, dt, k);
-        if k % stride == 0 {
-            record(&sample(plant, t, &x))?;
-            written += 1;
-        }
-        if k == steps {
-            break;
-        }
         // The row that holds at t_k: the last with t_i <= t_k, up to
         // `HOLD_TOLERANCE` dt: a log's time stamps (rounded to ns in MCAP,
         // or written in decimal) can land a hair after the step they
@@ -100,6 +93,13 @@ pub fn replay_rows(
         }
         let held = current.map_or([0.0; 4], |r| r.torque);
         sys.torque = Vector4::from(held).map(|v| mecanum_control::math::saturate(v, limit));
+        if k % stride == 0 {
+            record(&sample(plant, t, &x, &sys.torque))?;
+            written += 1;
+        }
+        if k == steps {
+            break;
+        }
         let Ok(()) = rk4.step(&mut sys, t, dt, &mut x);
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
             return Err(TorqueLogError::Diverged {
@@ -112,7 +112,7 @@ pub fn replay_rows(
     Ok(written)
 }
 
-fn sample(plant: &Plant, t: f64, x: &[f64]) -> ReplaySample {
+fn sample(plant: &Plant, t: f64, x: &[f64], torque: &Vector4<f64>) -> ReplaySample {
     let m = plant.measure(x);
     let w = plant.wheel_speeds(x);
     ReplaySample {
@@ -129,6 +129,7 @@ fn sample(plant: &Plant, t: f64, x: &[f64]) -> ReplaySample {
             w[2],
             w[3],
         ],
+        torque: [torque[0], torque[1], torque[2], torque[3]],
     }
 }
 

@@ -17,7 +17,7 @@
 //!
 //! `D_i(t) = base_i + amplitude_i sin(frequency_i t + phase_i)` is linear
 //! in `base_i` and `amplitude_i`. Every signal goes through the same
-//! Savitzky-Golay filter, the torques included.
+//! smoothing kernel and its derivatives, the torques included.
 
 use mecanum_control::kinematics::rotate_back;
 use mecanum_control::nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
@@ -27,7 +27,7 @@ use serde::Serialize;
 use crate::files::motion_log::MotionLog;
 use crate::simulation::friction::ViscousFriction;
 use crate::studies::identify::parameter::COUNT;
-use crate::studies::identify::savitzky_golay::SavitzkyGolay;
+use crate::studies::identify::smoother::Smoother;
 
 /// Which balance the rows write.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -121,7 +121,7 @@ pub fn unwrapped(theta: &[f64]) -> Vec<f64> {
 }
 
 /// Smooths and differentiates a log with `filter`.
-pub fn smooth(log: &MotionLog, filter: &SavitzkyGolay) -> Smoothed {
+pub fn smooth(log: &MotionLog, filter: &Smoother) -> Smoothed {
     let k = filter.half_width;
     let column = |f: &dyn Fn(usize) -> f64| -> Vec<f64> { (0..log.len()).map(f).collect() };
     let x = column(&|i| log.poses[i][0]);

@@ -3,9 +3,9 @@
 //!
 //! The equations of motion are linear in the mass, the yaw inertia, the
 //! wheel inertia and each wheel's viscous friction ([`equations`]). Every
-//! log is smoothed and differentiated by a Savitzky-Golay filter
-//! ([`savitzky_golay`]) whose window is the one, of a few, that leaves the
-//! least of the torques unexplained (or the one given); the rows are
+//! log is smoothed and differentiated by one kernel and its derivatives
+//! ([`smoother`]) whose window is the one, of a few, that gives the most
+//! precise estimates (or the one given); the rows are
 //! fitted by weighted least squares with a covariance that allows for
 //! correlated residuals ([`least_squares`]). What a log can determine is
 //! said, not guessed: poses alone give the effective inertias
@@ -21,7 +21,7 @@ pub mod least_squares;
 pub mod output_error;
 pub mod parameter;
 pub mod prediction;
-pub mod savitzky_golay;
+pub mod smoother;
 
 use mecanum_control::RobotParameters;
 use mecanum_control::nalgebra::Vector4;
@@ -33,7 +33,7 @@ use crate::simulation::plant::PlantKind;
 use equations::{Balance, ChassisModel, Row, Smoothed, rows, smooth};
 use parameter::{Bound, COUNT, Parameter};
 use prediction::{PredictionError, predict};
-use savitzky_golay::{MIN_WINDOW, SavitzkyGolay};
+use smoother::{MIN_WINDOW, Smoother};
 
 /// The windows tried when none is given, s.
 pub const WINDOW_CANDIDATES: [f64; 5] = [0.02, 0.05, 0.1, 0.2, 0.5];
@@ -232,6 +232,13 @@ pub struct WindowCandidate {
     pub span: f64,
     /// The share of the weighted torques it leaves unexplained.
     pub unexplained: f64,
+    /// The geometric mean of the relative 95 % half-widths of what the
+    /// equations see (the effective inertias, a free `I_M`, each friction).
+    pub imprecision: f64,
+    /// The largest share of a filtered derivative's variance that is the
+    /// log's own noise (estimated from its second differences): noise on a
+    /// regressor biases least squares towards zero by about this share.
+    pub noise_share: f64,
 }
 
 /// The filter's window.
@@ -415,18 +422,21 @@ pub fn identify(
         held[p.index()] = Some(format!("held at {value} {} (--fix)", p.unit()));
     }
     let free: Vec<usize> = (0..COUNT).filter(|&p| held[p].is_none()).collect();
-    // The window: given, or the one leaving the least unexplained.
+    // The window: given, or the one whose estimates are the most precise.
+    // The filter keeps the equations whatever its window (`smoother`), so a
+    // wider window biases nothing; it removes noise, and the motion's
+    // faster parts with it, and the precision says which matters more.
     let spans: Vec<f64> = match options.window {
         Some(w) => vec![w],
         None => WINDOW_CANDIDATES.to_vec(),
     };
     let mut tried = Vec::new();
-    let mut best: Option<(f64, least_squares::WeightedFit, Vec<Smoothed>)> = None;
+    let mut best: Option<(f64, least_squares::WeightedFit, Vec<Smoothed>, f64)> = None;
     let mut shortest_needed = None;
     for &span in &spans {
-        let filters: Vec<SavitzkyGolay> = steps
+        let filters: Vec<Smoother> = steps
             .iter()
-            .map(|&h| SavitzkyGolay::new(((span / h) / 2.0).round() as usize, h))
+            .map(|&h| Smoother::new(((span / h) / 2.0).round() as usize, h))
             .collect();
         let short = logs
             .iter()
@@ -443,18 +453,27 @@ pub fn identify(
             .collect();
         let (all_rows, block) = build_rows(&smoothed, &filters, balance, chassis, robot, friction);
         let fit = least_squares::fit(&all_rows, balance.groups().len(), &free, &fixed, block);
+        let imprecision = imprecision(&fit, &free, robot);
+        let noise_share = logs
+            .iter()
+            .zip(&filters)
+            .zip(&smoothed)
+            .map(|((l, f), s)| noise_share(l, f, s, balance))
+            .fold(0.0_f64, f64::max);
         tried.push(WindowCandidate {
             span: filters[0].span(),
             unexplained: fit.unexplained,
+            imprecision,
+            noise_share,
         });
-        if best
-            .as_ref()
-            .is_none_or(|(_, b, _)| fit.unexplained < b.unexplained)
-        {
-            best = Some((filters[0].span(), fit, smoothed));
+        // The window whose estimates are the most precise and the least
+        // biased by noise on the regressors, both relative errors.
+        let score = imprecision + noise_share;
+        if best.as_ref().is_none_or(|(_, _, _, b)| score < *b) {
+            best = Some((filters[0].span(), fit, smoothed, score));
         }
     }
-    let Some((span, mut fit, smoothed)) = best else {
+    let Some((span, mut fit, smoothed, _)) = best else {
         let (log, needed, window) = shortest_needed.expect("a window was tried");
         return Err(IdentifyError::TooFewSamples {
             file: log.file.clone(),
@@ -658,7 +677,7 @@ pub fn identify(
 /// windows of the first log).
 fn build_rows(
     smoothed: &[Smoothed],
-    filters: &[SavitzkyGolay],
+    filters: &[Smoother],
     balance: Balance,
     chassis: ChassisModel,
     robot: &RobotParameters,
@@ -799,6 +818,99 @@ fn why_undetermined(
             i + 1
         ),
         _ => format!("{spread}; log a richer motion (`mecanum excite`), {hold}"),
+    }
+}
+
+/// The white noise on each of a log's channels (x, y, theta, then the
+/// wheels), standard deviation: from the second differences, whose
+/// variance is `6 sigma^2` for white noise and next to nothing for a motion
+/// sampled fast (a robust scale, the median absolute deviation, keeps the
+/// motion's own jumps out).
+fn channel_noise(log: &MotionLog) -> Vec<f64> {
+    let mut channels: Vec<Vec<f64>> = (0..3)
+        .map(|a| log.poses.iter().map(|q| q[a]).collect())
+        .collect();
+    channels[2] = equations::unwrapped(&channels[2]);
+    if let Some(w) = &log.wheel_speeds {
+        for i in 0..4 {
+            channels.push(w.iter().map(|v| v[i]).collect());
+        }
+    }
+    channels
+        .iter()
+        .map(|x| {
+            let mut d: Vec<f64> = x
+                .windows(3)
+                .map(|w| (w[2] - 2.0 * w[1] + w[0]).abs())
+                .collect();
+            if d.is_empty() {
+                return 0.0;
+            }
+            d.sort_by(f64::total_cmp);
+            1.4826 * d[d.len() / 2] / 6f64.sqrt()
+        })
+        .collect()
+}
+
+/// The largest share of a regressor's variance that is noise: the filtered
+/// accelerations (and, from poses, velocities).
+fn noise_share(log: &MotionLog, filter: &Smoother, smoothed: &Smoothed, balance: Balance) -> f64 {
+    let noise = channel_noise(log);
+    let mean_square = |v: &mut dyn Iterator<Item = f64>| {
+        let (sum, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
+        if n > 0 { sum / n as f64 } else { 0.0 }
+    };
+    let share = |sigma: f64, derivative: usize, signal: f64| {
+        if signal > 0.0 {
+            sigma * sigma * filter.noise_gain(derivative) / signal
+        } else {
+            0.0
+        }
+    };
+    let mut worst = 0.0_f64;
+    match (balance, &smoothed.wheels) {
+        (Balance::Wheels, Some((_, accelerations))) => {
+            for i in 0..4 {
+                let signal = mean_square(&mut accelerations.iter().map(|a| a[i]));
+                worst = worst.max(share(noise[3 + i], 1, signal));
+            }
+        }
+        _ => {
+            for a in 0..3 {
+                let acceleration = mean_square(&mut smoothed.acceleration.iter().map(|v| v[a]));
+                let velocity = mean_square(&mut smoothed.velocity.iter().map(|v| v[a]));
+                worst = worst
+                    .max(share(noise[a], 2, acceleration))
+                    .max(share(noise[a], 1, velocity));
+            }
+        }
+    }
+    worst
+}
+
+/// The geometric mean of the relative 95 % half-widths of the effective
+/// inertias, a free `I_M` and each free friction; infinite where the fit
+/// could not resolve a direction.
+fn imprecision(fit: &least_squares::WeightedFit, free: &[usize], robot: &RobotParameters) -> f64 {
+    if !fit.undetermined.is_empty() {
+        return f64::INFINITY;
+    }
+    let effective = effective_inertias(fit, free, robot);
+    let mut logs = vec![
+        (effective.translation.half_width / effective.translation.value.abs()).ln(),
+        (effective.rotation.half_width / effective.rotation.value.abs()).ln(),
+    ];
+    for (j, &p) in free.iter().enumerate() {
+        if p >= 2 && p < 7 {
+            let h = 1.96 * fit.covariance[(j, j)].max(0.0).sqrt();
+            logs.push((h / fit.theta[p].abs()).ln());
+        }
+    }
+    let mean = logs.iter().sum::<f64>() / logs.len() as f64;
+    if mean.is_nan() {
+        f64::INFINITY
+    } else {
+        mean.exp()
     }
 }
 
