@@ -12,6 +12,7 @@ from ._mecanum import (
     ScenarioError as ScenarioError,
     SteadyStateWarning as SteadyStateWarning,
     __version__ as __version__,
+    identify as identify,
     load_scenario as load_scenario,
     metrics_table as metrics_table,
     reproduce as reproduce,

@@ -150,6 +150,18 @@ def tune(
     threads: Optional[int] = None,
     force: bool = False,
 ) -> Dict[str, Any]: ...
+def identify(
+    logs: List[Union[str, PathLike[str]]],
+    scenario: Union[str, PathLike[str]],
+    out: str = "identify",
+    fix: Optional[Dict[str, Optional[float]]] = None,
+    bound: Optional[Dict[str, Tuple[Optional[float], Optional[float]]]] = None,
+    friction: str = "constant",
+    window: Optional[float] = None,
+    balance: Optional[str] = None,
+    refine: bool = True,
+    force: bool = False,
+) -> Dict[str, Any]: ...
 def reproduce(
     out: str = "results",
     dt: Optional[float] = None,

@@ -10,6 +10,7 @@ mod arguments;
 mod controller;
 mod distributed;
 mod errors;
+mod identify;
 mod json;
 mod reproduce;
 mod response;
@@ -41,6 +42,7 @@ fn _mecanum(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(distributed::sweep_finish, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::identify, m)?)?;
     m.add_function(wrap_pyfunction!(tune::tune_chunk, m)?)?;
     m.add_function(wrap_pyfunction!(response::metrics_table, m)?)?;
     m.add("CONTROLLERS", mecanum_sim::ControllerId::NAMES.to_vec())?;

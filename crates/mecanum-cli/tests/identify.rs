@@ -313,14 +313,7 @@ fn excite_replayed_on_the_plant_then_identify_gives_mass_and_wheel_inertia_apart
     );
     assert_refused(&o, &["--duration 5 s is shorter than one period"]);
     let o = mecanum(
-        &[
-            "excite",
-            "--scenario",
-            &base,
-            "--out",
-            "bad",
-            "--area=-1",
-        ],
+        &["excite", "--scenario", &base, "--out", "bad", "--area=-1"],
         &dir,
     );
     assert_refused(&o, &["--area -1"]);

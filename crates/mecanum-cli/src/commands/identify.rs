@@ -242,7 +242,7 @@ fn identified_toml(
     }
     if !base.plant.model.is_analytic() {
         out.push_str(&format!(
-            "\n[plant]                   # the identified model's own equations (the base runs {})\nmodel = \"wheel-space\"\n",
+            "\n# The base runs the {} plant, which this file keeps: `replay`, `tune` and\n# `check` read the model above; a run of this file builds that plant from it.\n",
             base.plant.model.name()
         ));
     }

@@ -10,6 +10,7 @@
 //! - what `replay` reads and writes: a torque log ([`torque_log`]), a
 //!   robot's MCAP log ([`robot_log`]), the replay's own trace
 //!   ([`replay_trace`]);
+//! - what `identify` reads: a robot's motion log ([`motion_log`]);
 //! - the Markdown tables of the result files ([`table`]).
 //!
 //! It stands on [`crate::simulation`] (a response, its trace rows, its

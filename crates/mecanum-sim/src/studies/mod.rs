@@ -6,7 +6,8 @@
 //! sweep's draw ([`verdict`]), the theory behind `check` ([`theory`]),
 //! where measurement noise goes ([`noise_gain`]), open-loop replay of a
 //! torque log ([`replay`]) and the model's error against a robot's logged
-//! poses ([`model_error`], feature `mcap`), and the fixtures of the benchmarks and tests,
+//! poses ([`model_error`], feature `mcap`), the model fitted to a robot's
+//! logs ([`identify`]) and the torques that excite it ([`excitation`]), and the fixtures of the benchmarks and tests,
 //! read from the shipped scenarios ([`bench`](mod@bench)).
 //!
 //! It stands on [`crate::simulation`] and [`crate::files`].

@@ -305,7 +305,8 @@ pub struct PredictionErrors {
 pub struct Identification {
     /// The balance fitted.
     pub balance: Balance,
-    /// The model of the chassis' balance and of the prediction.
+    /// The model of the chassis' balance (the prediction after a fit of the
+    /// wheels' balance is the wheel-space one).
     pub model: ChassisModel,
     /// The friction's form.
     pub friction_form: FrictionForm,
@@ -607,16 +608,22 @@ pub fn identify(
         .collect();
     let (identified_robot, identified_friction) =
         output_error::model_of(&fit.theta, robot, friction);
+    // The prediction writes the equations that were fitted: the wheels'
+    // (15), started from the logged wheel speeds, or the chassis'.
+    let predicted_by = match balance {
+        Balance::Wheels => ChassisModel::WheelSpace,
+        Balance::Chassis => chassis,
+    };
     let mut motions = Vec::new();
     let (mut base_error, mut identified_error) = (Vec::new(), Vec::new());
     for ((log, s), &h) in logs.iter().zip(&smoothed).zip(&steps) {
         let segment_samples = segment_of(h);
-        let base = predict(s, robot, friction, chassis, segment_samples);
+        let base = predict(s, robot, friction, predicted_by, segment_samples);
         let identified = predict(
             s,
             &identified_robot,
             &identified_friction,
-            chassis,
+            predicted_by,
             segment_samples,
         );
         base_error.push(PredictionError::of(s, &base));
@@ -901,7 +908,7 @@ fn imprecision(fit: &least_squares::WeightedFit, free: &[usize], robot: &RobotPa
         (effective.rotation.half_width / effective.rotation.value.abs()).ln(),
     ];
     for (j, &p) in free.iter().enumerate() {
-        if p >= 2 && p < 7 {
+        if (2..7).contains(&p) {
             let h = 1.96 * fit.covariance[(j, j)].max(0.0).sqrt();
             logs.push((h / fit.theta[p].abs()).ln());
         }
