@@ -4,7 +4,6 @@
 
 use std::path::PathBuf;
 
-use mecanum_sim::PlantKind;
 use mecanum_sim::Scenario;
 use mecanum_sim::files::output_plan::{Existing, OutputPlan};
 use mecanum_sim::files::trace_csv::push_row;
@@ -55,10 +54,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         margin: args.margin,
         ..ExcitationSpec::new(scenario.actuator.torque_limit)
     };
-    let model = match scenario.plant.model {
-        PlantKind::WheelSpace => ChassisModel::WheelSpace,
-        _ => ChassisModel::RigidBody,
-    };
+    let model = ChassisModel::of(scenario.plant.model);
     let mut plan = OutputPlan::new(&args.out);
     plan.file("excite.csv", "the torque sequence")?;
     plan.file("excite.json", "the excitation's description")?;

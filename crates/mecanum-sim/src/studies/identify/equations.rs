@@ -26,6 +26,7 @@ use serde::Serialize;
 
 use crate::files::motion_log::MotionLog;
 use crate::simulation::friction::ViscousFriction;
+use crate::simulation::plant::PlantKind;
 use crate::studies::identify::parameter::COUNT;
 use crate::studies::identify::smoother::Smoother;
 
@@ -69,6 +70,19 @@ pub enum ChassisModel {
     /// The rigid body, Newton's law in the world frame: `R^T qddot`, which
     /// differs from the one above by `thetadot (v_y, -v_x, 0)`.
     RigidBody,
+}
+
+impl ChassisModel {
+    /// The model of a plant: (15) for `wheel-space` and for MuJoCo, whose
+    /// wheels roll on free rollers and so have the null-space mode (15) has
+    /// (fitted to MuJoCo's poses, the rigid body, which has none, gave a
+    /// negative mass); the rigid body for `rigid-body` and `design`.
+    pub fn of(plant: PlantKind) -> ChassisModel {
+        match plant {
+            PlantKind::WheelSpace | PlantKind::Mujoco => ChassisModel::WheelSpace,
+            PlantKind::RigidBody | PlantKind::Design => ChassisModel::RigidBody,
+        }
+    }
 }
 
 /// One equation: `a . theta = b`, in group `group`, from sample `sample`

@@ -78,8 +78,8 @@ pub struct IdentifyOptions {
     /// The balance to fit (none: the wheels' where every log has wheel
     /// speeds, else the chassis').
     pub balance: Option<Balance>,
-    /// The base scenario's plant, whose equations are fitted: (15) for
-    /// `wheel-space`, the rigid body for the others.
+    /// The base scenario's plant, whose equations are fitted
+    /// ([`ChassisModel::of`]).
     pub plant: PlantKind,
     /// Skip the output-error refinement of a fit to poses.
     pub no_refine: bool,
@@ -363,10 +363,7 @@ pub fn identify(
     }
     let steps: Vec<f64> = logs.iter().map(check_log).collect::<Result<_, _>>()?;
     let mut notes = Vec::new();
-    let chassis = match options.plant {
-        PlantKind::WheelSpace => ChassisModel::WheelSpace,
-        _ => ChassisModel::RigidBody,
-    };
+    let chassis = ChassisModel::of(options.plant);
     let balance = if let Some(balance) = options.balance {
         if balance == Balance::Wheels {
             if let Some(log) = logs.iter().find(|l| l.wheel_speeds.is_none()) {
