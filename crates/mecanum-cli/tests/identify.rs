@@ -38,6 +38,18 @@ fn truth(dir: &Path) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
+/// The identified value of parameter `name` in an `identify.json`.
+fn estimate(fit: &serde_json::Value, name: &str) -> f64 {
+    fit["estimates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["parameter"] == name)
+        .unwrap()["value"]
+        .as_f64()
+        .unwrap()
+}
+
 fn base() -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../scenarios/deploy/nominal.toml")
@@ -70,16 +82,7 @@ fn a_log_of_the_projects_plant_gives_back_its_parameters() {
         let fit: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("id/identify.json")).unwrap())
                 .unwrap();
-        let value = |name: &str| {
-            fit["estimates"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|e| e["parameter"] == name)
-                .unwrap()["value"]
-                .as_f64()
-                .unwrap()
-        };
+        let value = |name: &str| estimate(&fit, name);
         for (name, truth) in [
             ("mass", 10.0),
             ("wheel_inertia", 0.22),
@@ -273,16 +276,7 @@ fn excite_replayed_on_the_plant_then_identify_gives_mass_and_wheel_inertia_apart
     let fit: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("id/identify.json")).unwrap())
             .unwrap();
-    let value = |name: &str| {
-        fit["estimates"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|e| e["parameter"] == name)
-            .unwrap()["value"]
-            .as_f64()
-            .unwrap()
-    };
+    let value = |name: &str| estimate(&fit, name);
     assert!(
         (value("mass") - 9.0).abs() < 0.01 * 9.0,
         "{}",

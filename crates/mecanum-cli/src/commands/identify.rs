@@ -256,22 +256,27 @@ fn interval(value: f64, half: Option<f64>) -> String {
     }
 }
 
+/// An enum's name as `identify.json` writes it (`wheels`, `wheel-space`).
+fn name_in_json(value: serde_json::Result<serde_json::Value>) -> String {
+    value
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
 /// `identify.md`.
 fn identify_markdown(fit: &Identification) -> String {
     let mut out = String::from("# Identification\n\n");
     out.push_str(&format!(
         "Balance fitted: {}; chassis model: {}; friction: {}; smoothing window {} s (squared Hann kernel) ({}).\n\n",
-        serde_json::to_value(fit.balance)
-            .map_or_else(|_| String::new(), |v| v.as_str().unwrap_or("").to_string()),
-        serde_json::to_value(fit.model)
-            .map_or_else(|_| String::new(), |v| v.as_str().unwrap_or("").to_string()),
-        serde_json::to_value(fit.friction_form)
-            .map_or_else(|_| String::new(), |v| v.as_str().unwrap_or("").to_string()),
+        name_in_json(serde_json::to_value(fit.balance)),
+        name_in_json(serde_json::to_value(fit.model)),
+        name_in_json(serde_json::to_value(fit.friction_form)),
         fit.window.span,
         if fit.window.given {
             "given"
         } else {
-            "the candidate leaving the least unexplained"
+            "the candidate with the least imprecision plus noise share"
         }
     ));
     out.push_str(

@@ -420,7 +420,8 @@ pub fn identify(
         held[p.index()] = Some(format!("held at {value} {} (--fix)", p.unit()));
     }
     let free: Vec<usize> = (0..COUNT).filter(|&p| held[p].is_none()).collect();
-    // The window: given, or the one whose estimates are the most precise.
+    // The window: given, or the one whose estimates are the most precise
+    // and the least biased by the log's noise.
     // The filter keeps the equations whatever its window (`smoother`), so a
     // wider window biases nothing; it removes noise, and the motion's
     // faster parts with it, and the precision says which matters more.
