@@ -211,6 +211,7 @@ fn cached_sweep(path: &Path) -> PyResult<std::sync::Arc<Sweep>> {
 pub fn sweep_finish(py: Python<'_>, path: PathBuf, out: PathBuf) -> PyResult<()> {
     let args = mecanum_cli::commands::sweep::Args {
         sweep: path,
+        scenario: None,
         changes: Default::default(),
         samples: None,
         out,

@@ -64,6 +64,7 @@ pub fn tune(
     };
     let args = mecanum_cli::commands::tune::Args {
         tuning: path,
+        scenario: None,
         changes,
         out: out.clone().into(),
         max_evaluations,

@@ -255,3 +255,103 @@ fn a_stopped_run_has_its_stop_time_in_the_table() {
     assert_eq!(cell("stsmc"), "-");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The overall figures of `compare.json`'s runs, in order.
+fn overall(out: &Path) -> Vec<serde_json::Value> {
+    let text = std::fs::read_to_string(out.join("compare.json")).unwrap();
+    let record: serde_json::Value = serde_json::from_str(&text).unwrap();
+    record["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["overall"].clone())
+        .collect()
+}
+
+/// `compare --robot`: a configuration on another file's robot runs as that
+/// file does when the configurations agree (here `identify/robot.toml`
+/// is `deploy/nominal.toml` on a heavier robot, sampled at 1 kHz), and the
+/// tables the robot gives cannot be changed by `--set` beside it.
+#[test]
+fn compare_on_a_robot_runs_the_configuration_on_that_robots_plant() {
+    let dir = common::temp_dir("on-robot");
+    let run = |args: &[&str], out: &str| {
+        let mut all = vec![
+            "compare",
+            "--controllers",
+            "stsmc",
+            "--t-end",
+            "3",
+            "--out",
+            out,
+        ];
+        all.extend_from_slice(args);
+        let o = mecanum(&all, root());
+        assert!(o.status.success(), "{}", stderr(&o));
+        overall(&dir.join(out.rsplit('/').next().unwrap()))
+    };
+    let out = |name: &str| dir.join(name).display().to_string();
+    let own = run(&["scenarios/identify/robot.toml"], &out("own"));
+    let moved = run(
+        &[
+            "scenarios/deploy/nominal.toml",
+            "--robot",
+            "scenarios/identify/robot.toml",
+            "--set",
+            "sampling.rate=1000.0",
+            "--set",
+            "simulation.record_interval=0.001",
+        ],
+        &out("moved"),
+    );
+    let nominal = run(
+        &[
+            "scenarios/deploy/nominal.toml",
+            "--set",
+            "sampling.rate=1000.0",
+            "--set",
+            "simulation.record_interval=0.001",
+        ],
+        &out("nominal"),
+    );
+    let rmse = |o: &[serde_json::Value]| o[0]["rmse"].as_f64().unwrap();
+    let (a, b, c) = (rmse(&own), rmse(&moved), rmse(&nominal));
+    assert!(
+        (a - b).abs() <= 1e-9 * a,
+        "on its own {a}, moved onto it {b}"
+    );
+    assert!(
+        (a - c).abs() > 1e-6 * a,
+        "the robot changed nothing: {a} and {c}"
+    );
+
+    let refused = mecanum(
+        &[
+            "compare",
+            "scenarios/deploy/nominal.toml",
+            "--robot",
+            "scenarios/identify/robot.toml",
+            "--set",
+            "mismatch.mass=2.0",
+            "--out",
+            &out("refused"),
+        ],
+        root(),
+    );
+    common::assert_refused(&refused, &["mismatch.mass", "[mismatch]", "robot gives"]);
+    let other = mecanum(
+        &[
+            "compare",
+            "scenarios/deploy/nominal.toml",
+            "--robot",
+            "scenarios/identify/robot.toml",
+            "--set",
+            "robot.half_length=0.4",
+            "--out",
+            &out("refused"),
+        ],
+        root(),
+    );
+    common::assert_refused(&other, &["--robot", "half_length", "geometry"]);
+    assert!(!dir.join("refused").exists());
+}

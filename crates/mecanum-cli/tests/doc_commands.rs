@@ -32,8 +32,22 @@ struct Documented {
     exit_code: i32,
 }
 
-/// The `mecanum` lines of the `sh` blocks of `text`.
+/// Which build of `mecanum` a documented line runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Build {
+    /// `mecanum ...` and `cargo run --release -- ...`.
+    Default,
+    /// `cargo run --release --features mujoco -- ...`: the MuJoCo plant's build.
+    Mujoco,
+}
+
+/// The `mecanum` lines of the `sh` blocks of `text`, of the default build.
 fn commands(text: &str, document: &str) -> Vec<Documented> {
+    commands_of(text, document, Build::Default)
+}
+
+/// The `sh` lines of `text` that `build` runs, each as `mecanum ...`.
+fn commands_of(text: &str, document: &str, build: Build) -> Vec<Documented> {
     let mut out = Vec::new();
     let mut in_sh = false;
     for (n, line) in text.lines().enumerate() {
@@ -45,9 +59,17 @@ fn commands(text: &str, document: &str) -> Vec<Documented> {
         if !in_sh {
             continue;
         }
-        let line = match trimmed.strip_prefix("cargo run --release -- ") {
-            Some(rest) => format!("mecanum {rest}"),
-            None => trimmed.to_string(),
+        let line = match build {
+            Build::Default => match trimmed.strip_prefix("cargo run --release -- ") {
+                Some(rest) => format!("mecanum {rest}"),
+                None => trimmed.to_string(),
+            },
+            Build::Mujoco => {
+                match trimmed.strip_prefix("cargo run --release --features mujoco -- ") {
+                    Some(rest) => format!("mecanum {rest}"),
+                    None => continue,
+                }
+            }
         };
         if !line.starts_with("mecanum ") {
             continue;
@@ -80,10 +102,12 @@ fn copy_tree(from: &Path, to: &Path) {
     }
 }
 
-#[test]
-fn every_command_of_the_readme_and_the_guide_runs_as_written() {
+/// A scratch directory holding a copy of `scenarios/` (and of the C
+/// example's folder), with this build's binary first on `PATH` as
+/// `mecanum`: the repository's root, the directory and that `PATH`.
+fn scratch(name: &str) -> (PathBuf, PathBuf, String) {
     let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
-    let dir = common::temp_dir("doc-commands");
+    let dir = common::temp_dir(name);
     copy_tree(&root.join("scenarios"), &dir.join("scenarios"));
     // docs/robot.md runs the C example's scenario.
     copy_tree(
@@ -98,29 +122,19 @@ fn every_command_of_the_readme_and_the_guide_runs_as_written() {
         bin.display(),
         std::env::var("PATH").unwrap_or_default()
     );
+    (root, dir, path)
+}
 
-    let mut seen = BTreeSet::new();
-    let mut documented = Vec::new();
-    for document in DOCUMENTS {
-        let text = std::fs::read_to_string(root.join(document)).unwrap();
-        for c in commands(&text, document) {
-            if seen.insert(c.line.clone()) {
-                documented.push(c);
-            }
-        }
-    }
-    // The documents show more than a dozen distinct commands: finding fewer
-    // means the blocks were not read.
-    assert!(documented.len() >= 15, "{documented:#?}");
-
-    // Commands that share a directory (one writes it, a later one reads or
-    // writes it) run in order, in one chain; the chains run side by side.
+/// Runs `documented` by bash in `dir` with `path`: commands that share a
+/// directory (one writes it, a later one reads or writes it) in order, in
+/// one chain; the chains side by side. What failed, in document order.
+fn run_documented(documented: &[Documented], dir: &Path, path: &str) -> Vec<String> {
     let run = |c: &Documented| -> Option<String> {
         let started = std::time::Instant::now();
         let o = Command::new("bash")
             .args(["-c", &c.line])
-            .current_dir(&dir)
-            .env("PATH", &path)
+            .current_dir(dir)
+            .env("PATH", path)
             .output()
             .unwrap();
         // Each command's time, for `--nocapture` (where the test's time goes).
@@ -143,7 +157,7 @@ fn every_command_of_the_readme_and_the_guide_runs_as_written() {
             )
         })
     };
-    let chains = chains(&documented);
+    let chains = chains(documented);
     let next = std::sync::atomic::AtomicUsize::new(0);
     let lanes = std::thread::available_parallelism().map_or(2, |n| n.get().clamp(2, 4));
     let mut failures: Vec<(usize, String)> = std::thread::scope(|scope| {
@@ -170,9 +184,50 @@ fn every_command_of_the_readme_and_the_guide_runs_as_written() {
             .collect()
     });
     failures.sort();
-    let failures: Vec<String> = failures.into_iter().map(|(_, f)| f).collect();
+    failures.into_iter().map(|(_, f)| f).collect()
+}
+
+#[test]
+fn every_command_of_the_readme_and_the_guide_runs_as_written() {
+    let (root, dir, path) = scratch("doc-commands");
+    let mut seen = BTreeSet::new();
+    let mut documented = Vec::new();
+    for document in DOCUMENTS {
+        let text = std::fs::read_to_string(root.join(document)).unwrap();
+        for c in commands(&text, document) {
+            if seen.insert(c.line.clone()) {
+                documented.push(c);
+            }
+        }
+    }
+    // The documents show more than a dozen distinct commands: finding fewer
+    // means the blocks were not read.
+    assert!(documented.len() >= 15, "{documented:#?}");
+    let failures = run_documented(&documented, &dir, &path);
     assert!(failures.is_empty(), "{}", failures.join("\n\n"));
     the_readme_tables_are_what_reproduce_wrote(&root, &dir.join("results"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The README's commands of the MuJoCo build (`cargo run --release
+/// --features mujoco -- ...` in `sh` blocks) run as written with this
+/// build, which must have the feature: "From a log to a tuned controller",
+/// end to end.
+#[cfg(feature = "mujoco")]
+#[test]
+fn every_mujoco_command_of_the_readme_runs_as_written() {
+    let (root, dir, path) = scratch("doc-commands-mujoco");
+    let text = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let documented = commands_of(&text, "README.md", Build::Mujoco);
+    // The six commands of the closed loop.
+    assert!(documented.len() >= 6, "{documented:#?}");
+    let failures = run_documented(&documented, &dir, &path);
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+    // The loop ends in the tuned configuration compared on MuJoCo's robot.
+    for out in ["mj-compare-a", "mj-compare-b"] {
+        let record = std::fs::read_to_string(dir.join(out).join("compare.json")).unwrap();
+        assert!(record.contains("deploy-disturbed-identified"), "{out}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -278,6 +333,22 @@ fn commands_that_share_a_directory_run_in_one_chain_in_order() {
     assert_eq!(
         chains(&found),
         [vec![0, 2], vec![1], vec![3, 4, 5], vec![6]]
+    );
+}
+
+#[test]
+fn the_mujoco_builds_commands_are_read_apart() {
+    let text = "```sh\nmecanum run a.toml\ncargo run --release --features mujoco -- compare m.toml --out c\ncargo run --release -- check a.toml\n```\n";
+    let of = |build| -> Vec<String> {
+        commands_of(text, "t.md", build)
+            .into_iter()
+            .map(|c| c.line)
+            .collect()
+    };
+    assert_eq!(of(Build::Mujoco), ["mecanum compare m.toml --out c"]);
+    assert_eq!(
+        of(Build::Default),
+        ["mecanum run a.toml", "mecanum check a.toml"]
     );
 }
 

@@ -107,6 +107,142 @@ fn a_build_without_mujoco_refuses_to_run_it_and_says_how() {
     let o = mecanum(&["sweep", sweep.to_str().unwrap(), "--out", "out"], &dir);
     assert_refused(&o, &["no MuJoCo plant", "scripts/mujoco-lib"]);
     assert!(!dir.join("out").exists(), "sweep wrote before refusing");
+    // A replay on it, named by --plant or by the scenario.
+    std::fs::write(
+        dir.join("log.csv"),
+        "t,tau1,tau2,tau3,tau4\n0,1,1,1,1\n1,0,0,0,0\n",
+    )
+    .unwrap();
+    for args in [
+        vec!["--plant", "mujoco"],
+        vec!["--scenario", scenario.to_str().unwrap()],
+    ] {
+        let mut all = vec!["replay", "--torques", "log.csv", "--out", "r.csv"];
+        all.extend(args);
+        let o = mecanum(&all, &dir);
+        assert_refused(&o, &["no MuJoCo plant", "--features mujoco"]);
+        assert!(!dir.join("r.csv").exists(), "replay wrote before refusing");
+    }
+}
+
+/// The way from a log to a model on MuJoCo's robot: `excite`'s torques
+/// replayed on it (`replay` stepping MuJoCo), then `identify`. The truth
+/// is its generated model: `scenarios/identify/mujoco-robot.toml`'s robot
+/// (m 8.8 kg, Iz 0.09 kg m^2, I_M 0.21 kg m^2, friction 0.36, 0.48, 0.42,
+/// 0.54 N m s/rad). Its rollers' contacts dissipate as well, so the
+/// friction the wheels' balance sees is higher; `Iz`, 0.07 % of the
+/// turning inertia, is held, and the notes say why.
+#[cfg(feature = "mujoco")]
+#[test]
+fn a_model_is_identified_from_mujocos_robot_under_excite() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let dir = temp_dir("identify");
+    let path = |p: &str| dir.join(p).display().to_string();
+    let ok = |args: &[&str]| {
+        let o = mecanum(args, &root);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    };
+    ok(&[
+        "excite",
+        "--scenario",
+        "scenarios/deploy/disturbed.toml",
+        "--out",
+        &path("excite"),
+    ]);
+    ok(&[
+        "replay",
+        "--torques",
+        &path("excite/excite.csv"),
+        "--scenario",
+        "scenarios/identify/mujoco-robot.toml",
+        "--every",
+        "1",
+        "--out",
+        &path("log.csv"),
+    ]);
+    ok(&[
+        "identify",
+        &path("log.csv"),
+        "--scenario",
+        "scenarios/deploy/disturbed.toml",
+        "--out",
+        &path("identified"),
+    ]);
+    let fit: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("identified/identify.json")).unwrap(),
+    )
+    .unwrap();
+    let estimate = |name: &str| {
+        fit["estimates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["parameter"] == name)
+            .unwrap()
+            .clone()
+    };
+    let near = |value: f64, truth: f64, share: f64| (value - truth).abs() <= share * truth;
+    let (m_t, i_t) = (8.8 + 4.0 * 0.21 / 0.0025, 0.09 + 4.0 * 0.21 * 0.36 / 0.0025);
+    let translation = fit["effective"]["translation"]["value"].as_f64().unwrap();
+    let rotation = fit["effective"]["rotation"]["value"].as_f64().unwrap();
+    assert!(near(translation, m_t, 0.01), "{translation} against {m_t}");
+    assert!(near(rotation, i_t, 0.01), "{rotation} against {i_t}");
+    let wheel = estimate("wheel_inertia")["value"].as_f64().unwrap();
+    assert!(near(wheel, 0.21, 0.01), "I_M {wheel}");
+    for (i, truth) in [0.36, 0.48, 0.42, 0.54].into_iter().enumerate() {
+        let d = estimate(&format!("friction{}", i + 1))["value"]
+            .as_f64()
+            .unwrap();
+        assert!(
+            d > truth && d < 1.15 * truth,
+            "D{} {d} against {truth}",
+            i + 1
+        );
+    }
+    let yaw = estimate("yaw_inertia");
+    assert!(
+        yaw["held"].as_str().unwrap().contains("does not separate"),
+        "{yaw}"
+    );
+    let notes = fit["notes"].to_string();
+    assert!(notes.contains("yaw_inertia: the fit"), "{notes}");
+}
+
+/// `compare --robot` with MuJoCo's robot: the shipped configuration, which
+/// assumes the paper's robot, on the heavier MuJoCo robot of
+/// `scenarios/identify/mujoco-robot.toml`, for 2 s: the run steps MuJoCo
+/// (its grip figures are MuJoCo's, with slip speeds) and keeps the funnel.
+#[cfg(feature = "mujoco")]
+#[test]
+fn a_configuration_runs_on_mujocos_robot() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let dir = temp_dir("on-robot");
+    let out = dir.join("out");
+    let o = mecanum(
+        &[
+            "compare",
+            "scenarios/deploy/disturbed-1khz.toml",
+            "--robot",
+            "scenarios/identify/mujoco-robot.toml",
+            "--controllers",
+            "stsmc",
+            "--dt",
+            "1e-3",
+            "--t-end",
+            "2",
+            "--set",
+            "simulation.detail_window=[1.0,1.5]",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &root,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    let run = &record["runs"][0];
+    assert_eq!(run["overall"]["prescribed_funnel_kept"], true, "{run}");
+    assert!(!run["grip"]["peak_slip_speed"].is_null(), "{}", run["grip"]);
 }
 
 /// Scenario B on MuJoCo for 3 s, sampled at 1 kHz: the run completes and

@@ -241,3 +241,49 @@ fn the_shipped_tuning_files_run() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `tune --scenario`: the tuning file's search on another base scenario
+/// (the model `identify` wrote, say): `best.toml` is built on it; a
+/// missing file, or one the sweep's draws do not fit (scenario A has no
+/// disturbance to draw), is refused by name before anything is written.
+#[test]
+fn a_tuning_runs_on_the_scenario_given_in_place_of_its_sweeps_base() {
+    let dir = temp_dir("on-scenario");
+    std::fs::write(dir.join("tuning.toml"), small_tuning("")).unwrap();
+    let shipped = |name: &str| {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../scenarios")
+            .join(name)
+    };
+    let base = shipped("deploy/disturbed.toml");
+    let o = tune(
+        &dir,
+        &[
+            "--scenario",
+            base.to_str().unwrap(),
+            "--max-evaluations",
+            "6",
+            "--out",
+            "t",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let best: toml::Table = toml::from_str(&read(dir.join("t/best.toml"))).unwrap();
+    assert_eq!(best["name"].as_str(), Some("deploy-disturbed"), "{best:#?}");
+    // The sweep's own base is paper scenario B's: without --scenario the
+    // best scenario is built on it.
+    let o = tune(&dir, &["--max-evaluations", "6", "--out", "u"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let own: toml::Table = toml::from_str(&read(dir.join("u/best.toml"))).unwrap();
+    assert_ne!(own["name"], best["name"]);
+
+    let o = tune(&dir, &["--scenario", "no-such.toml", "--out", "v"]);
+    assert_refused(&o, &["--scenario no-such.toml", "cannot read"]);
+    let without = shipped("identify/robot.toml");
+    let o = tune(
+        &dir,
+        &["--scenario", without.to_str().unwrap(), "--out", "v"],
+    );
+    assert_refused(&o, &["disturbance.sinusoids[0]", "is empty"]);
+    assert!(!dir.join("v").exists());
+}

@@ -9,6 +9,7 @@
 use std::path::Path;
 
 use mecanum_sim::Scenario;
+use mecanum_sim::simulation::scenario::on_robot::robot_overrides;
 use mecanum_sim::simulation::scenario::parse_value;
 
 use crate::error::CliError;
@@ -90,6 +91,36 @@ impl ScenarioChanges {
     /// is refused before any work, with how to get it.
     pub fn load_to_run(&self, path: &Path) -> Result<Scenario, CliError> {
         let scenario = self.load(path)?;
+        super::check_plant_available(&scenario, &path.display().to_string())?;
+        Ok(scenario)
+    }
+
+    /// [`ScenarioChanges::load_to_run`] on the robot of the scenario file
+    /// `robot` when given (`--robot`): its plant, true robot, friction and
+    /// drives, the scenario's controllers and the model they assume kept
+    /// ([`mecanum_sim::simulation::scenario::on_robot`]). A `--set` of a
+    /// table the robot gives is refused (the robot's value would replace it).
+    pub fn load_to_run_on(&self, path: &Path, robot: Option<&Path>) -> Result<Scenario, CliError> {
+        let Some(robot_file) = robot else {
+            return self.load_to_run(path);
+        };
+        let on = |m: String| CliError::Input(format!("--robot {}: {m}", robot_file.display()));
+        let robot = Scenario::load(robot_file)?;
+        let configuration = self.load(path)?;
+        let mut overrides = self.overrides()?;
+        let moved = robot_overrides(&configuration.robot, &robot).map_err(on)?;
+        for (key, _) in &overrides {
+            if let Some((table, _)) = moved
+                .iter()
+                .find(|(table, _)| key == table || key.starts_with(&format!("{table}.")))
+            {
+                return Err(on(format!(
+                    "`{key}` is in [{table}], which the robot gives; change it in that file"
+                )));
+            }
+        }
+        overrides.extend(moved);
+        let scenario = Scenario::load_with_overrides(path, &overrides, "--set/--robot")?;
         super::check_plant_available(&scenario, &path.display().to_string())?;
         Ok(scenario)
     }

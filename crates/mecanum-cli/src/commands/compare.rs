@@ -29,6 +29,12 @@ pub struct Args {
     /// scenario configures).
     #[arg(long, value_delimiter = ',', value_parser = controller_parser())]
     pub controllers: Vec<ControllerId>,
+    /// Run every scenario on the robot of this scenario file: its plant,
+    /// its true robot ([robot] scaled by [mismatch]), [friction] and
+    /// drives ([actuator]). Each scenario keeps its controllers, the model
+    /// they assume ([robot]) and its task: a configuration tried on a robot.
+    #[arg(long)]
+    pub robot: Option<PathBuf>,
     /// Changes to every scenario.
     #[command(flatten)]
     pub changes: ScenarioChanges,
@@ -71,7 +77,7 @@ fn load_scenarios(args: &Args) -> Result<Vec<Scenario>, CliError> {
     let mut scenarios = Vec::new();
     for path in &args.scenarios {
         let what = path.display().to_string();
-        let scenario = args.changes.load_to_run(path)?;
+        let scenario = args.changes.load_to_run_on(path, args.robot.as_deref())?;
         super::check_step_count(
             &what,
             &RunSettings::from_scenario(&scenario),

@@ -54,7 +54,7 @@ pub fn check_regular_file(path: &std::path::Path, flag: &str) -> Result<(), CliE
     match std::fs::metadata(path) {
         Ok(m) if m.is_file() => Ok(()),
         Ok(_) => Err(CliError::Input(format!(
-            "{flag} {}: not a regular file (a directory, a device or a pipe); give a log file",
+            "{flag} {}: not a regular file (a directory, a device or a pipe)",
             path.display()
         ))),
         Err(e) => Err(CliError::Input(format!(

@@ -32,12 +32,15 @@ pub struct Args {
     /// Default: `/mecanum/pose`, if the log has it.
     #[arg(long)]
     pub pose_topic: Option<String>,
-    /// Plant model: wheel-space, rigid-body or design.
-    #[arg(long, default_value = "wheel-space")]
-    pub plant: String,
-    /// RK4 step, s.
-    #[arg(long, default_value_t = 1e-4)]
-    pub dt: f64,
+    /// Plant model: wheel-space, rigid-body, design, or mujoco (a build
+    /// with the `mujoco` feature). Default: the scenario's plant with
+    /// --scenario, else wheel-space.
+    #[arg(long)]
+    pub plant: Option<String>,
+    /// The step, s (RK4's, or MuJoCo's). Default: the scenario's
+    /// simulation.dt with --scenario, else 1e-4.
+    #[arg(long)]
+    pub dt: Option<f64>,
     /// Friction: `paper` (time-varying D(t)), `none`, or `constant:D1,D2,D3,D4`.
     #[arg(long, default_value = "paper")]
     pub friction: String,
@@ -67,6 +70,9 @@ pub struct Args {
     pub allow_long: bool,
 }
 
+/// The step without a scenario, s.
+const DEFAULT_DT: f64 = 1e-4;
+
 /// The record interval without a scenario, s.
 const DEFAULT_RECORD_INTERVAL: f64 = 0.01;
 
@@ -94,32 +100,42 @@ fn parse_friction(s: &str) -> Result<ViscousFriction, CliError> {
 
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
-    let kind = match PlantKind::from_name(&args.plant) {
-        Some(kind) if kind.is_analytic() => kind,
-        Some(_) => {
-            return Err(CliError::Input(format!(
-                "--plant {:?}: replay integrates the plants given by equations; choose wheel-space, rigid-body or design",
-                args.plant
-            )));
-        }
-        None => {
-            return Err(CliError::Input(format!(
-                "--plant {:?}: unknown plant; choose wheel-space, rigid-body or design",
-                args.plant
-            )));
-        }
+    let kind = match &args.plant {
+        None => None,
+        Some(name) => match PlantKind::from_name(name) {
+            Some(kind) => Some(kind),
+            None => {
+                return Err(CliError::Input(format!(
+                    "--plant {name:?}: unknown plant; choose wheel-space, rigid-body, design or mujoco"
+                )));
+            }
+        },
     };
-    if !(args.dt.is_finite() && args.dt > 0.0) {
-        return Err(CliError::Input(format!(
-            "--dt {}: must be a finite number > 0",
-            args.dt
-        )));
+    if kind == Some(PlantKind::Mujoco) {
+        mecanum_sim::simulation::mujoco::availability()
+            .map_err(|e| CliError::Input(format!("--plant mujoco: {e}")))?;
+    }
+    if let Some(dt) = args.dt {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(CliError::Input(format!(
+                "--dt {dt}: must be a finite number > 0"
+            )));
+        }
     }
     if args.every == Some(0) {
         return Err(CliError::Input("--every must be at least 1".into()));
     }
     check_output(&args)?;
-    let (plant, limit, record_interval) = plant_from(&args, kind)?;
+    let Replayed {
+        plant,
+        limit,
+        record_interval,
+        dt,
+    } = plant_from(&args, kind)?;
+    if plant.kind == PlantKind::Mujoco {
+        mecanum_sim::simulation::mujoco::availability()
+            .map_err(|e| CliError::Input(format!("the scenario's plant is mujoco: {e}")))?;
+    }
     let log = if is_mcap(&args.torques) {
         let topics = LogTopics {
             torque: args.torque_topic.clone(),
@@ -156,21 +172,20 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         }
         None => scan(&args.torques).map_err(|e| CliError::Input(e.to_string()))?,
     };
-    if args.dt > span.end - span.start {
+    if dt > span.end - span.start {
         return Err(CliError::Input(format!(
-            "--dt {} is longer than the log's time span",
-            args.dt
+            "the step {dt} s (--dt) is longer than the log's time span"
         )));
     }
     super::check_span(
         &args.torques.display().to_string(),
         span.end - span.start,
-        args.dt,
+        dt,
         args.allow_long,
     )?;
     let stride = args
         .every
-        .unwrap_or_else(|| mecanum_sim::simulation::runner::trace_stride(record_interval, args.dt));
+        .unwrap_or_else(|| mecanum_sim::simulation::runner::trace_stride(record_interval, dt));
     match &log {
         Some(log) => {
             let figure = figure_stem(&args.out);
@@ -197,6 +212,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 &plant,
                 log.torques.rows(),
                 &span,
+                dt,
                 limit,
                 stride,
                 start,
@@ -210,6 +226,7 @@ pub fn execute(args: Args) -> Result<(), CliError> {
                 &plant,
                 rows,
                 &span,
+                dt,
                 limit,
                 stride,
                 Start::default(),
@@ -256,19 +273,37 @@ struct Start {
     velocity: Vector3<f64>,
 }
 
-/// The plant, torque limit and record interval: from `--scenario`, or the
-/// paper's robot with `--friction`, `--disturbance` and `--torque-limit`.
-fn plant_from(args: &Args, kind: PlantKind) -> Result<(Plant, f64, f64), CliError> {
+/// What a replay drives, and how.
+struct Replayed {
+    plant: Plant,
+    /// The per-wheel torque limit, N m.
+    limit: f64,
+    /// The record interval, s.
+    record_interval: f64,
+    /// The step, s.
+    dt: f64,
+}
+
+/// The plant, torque limit, record interval and step: from `--scenario`,
+/// or the paper's robot with `--friction`, `--disturbance` and
+/// `--torque-limit`; `--plant` and `--dt` where given.
+fn plant_from(args: &Args, kind: Option<PlantKind>) -> Result<Replayed, CliError> {
     if let Some(path) = &args.scenario {
         let s = Scenario::load(path)?;
         // The scenario's plant, its [mismatch] applied, on the --plant model.
-        let plant = Plant {
-            kind,
-            mujoco: Default::default(),
-            ..s.plant()
+        let plant = s.plant();
+        let plant = match kind {
+            Some(kind) if kind != plant.kind => Plant { kind, ..plant },
+            _ => plant,
         };
-        return Ok((plant, s.actuator.torque_limit, s.simulation.record_interval));
+        return Ok(Replayed {
+            plant,
+            limit: s.actuator.torque_limit,
+            record_interval: s.simulation.record_interval,
+            dt: args.dt.unwrap_or(s.simulation.dt),
+        });
     }
+    let kind = kind.unwrap_or(PlantKind::WheelSpace);
     if !(args.torque_limit.is_finite() && args.torque_limit > 0.0) {
         return Err(CliError::Input(format!(
             "--torque-limit {}: must be a finite number > 0 N m",
@@ -292,7 +327,12 @@ fn plant_from(args: &Args, kind: PlantKind) -> Result<(Plant, f64, f64), CliErro
         floor_friction: mecanum_sim::simulation::floor::DEFAULT_FLOOR_FRICTION,
         mujoco: Default::default(),
     };
-    Ok((plant, args.torque_limit, DEFAULT_RECORD_INTERVAL))
+    Ok(Replayed {
+        plant,
+        limit: args.torque_limit,
+        record_interval: DEFAULT_RECORD_INTERVAL,
+        dt: args.dt.unwrap_or(DEFAULT_DT),
+    })
 }
 
 /// Where a replay that diverges writes its rows: `<out without .csv>.partial.csv`.
@@ -333,6 +373,7 @@ fn write_replay(
     plant: &Plant,
     rows: impl Iterator<Item = Result<LogRow, TorqueLogError>>,
     span: &LogSpan,
+    dt: f64,
     limit: f64,
     stride: u64,
     start: Start,
@@ -342,7 +383,7 @@ fn write_replay(
     let out = &args.out;
     let mut file = StreamFile::create(out).map_err(|e| failed(e.to_string()))?;
     let mut line = replay_header();
-    let mut matcher = PoseMatcher::new(poses, args.dt);
+    let mut matcher = PoseMatcher::new(poses, dt);
     let mut step = 0u64;
     let mut written = 0u64;
     let mut record = |s: &mecanum_sim::files::replay_trace::ReplaySample| {
@@ -363,7 +404,7 @@ fn write_replay(
         plant,
         rows,
         span,
-        args.dt,
+        dt,
         limit,
         1,
         start.pose,
@@ -390,6 +431,8 @@ fn write_replay(
         // A bad row further down the log: nothing is kept (the file is dropped).
         Err(ReplayError::Log(e)) => Err(CliError::Input(e.to_string())),
         Err(ReplayError::Output(e)) => Err(failed(format!("cannot write {}: {e}", out.display()))),
+        // MuJoCo refused the model or became unstable: nothing is kept.
+        Err(e) => Err(failed(e.to_string())),
     }
 }
 

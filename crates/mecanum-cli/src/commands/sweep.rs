@@ -20,6 +20,11 @@ use mecanum_sim::files::output_plan::{Existing, OutputPlan};
 pub struct Args {
     /// Sweep file (TOML), e.g. scenarios/sweep-disturbed-1khz.toml.
     pub sweep: PathBuf,
+    /// The base scenario, in place of the sweep file's `scenario`: the
+    /// same overrides and draws on a scenario of one's own (the model
+    /// `identify` wrote, say); relative to the current directory.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
     /// Changes to the base scenario, applied after the sweep file's
     /// overrides (a resumed or merged shard must be given the same).
     #[command(flatten)]
@@ -59,7 +64,10 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         None => Shard::WHOLE,
     };
     super::check_threads(args.threads)?;
-    let mut sweep = Sweep::load(&args.sweep)?
+    if let Some(path) = &args.scenario {
+        super::check_regular_file(path, "--scenario")?;
+    }
+    let mut sweep = Sweep::load_on(&args.sweep, args.scenario.as_deref())?
         .with_overrides(&args.changes.overrides()?)
         .map_err(|e| {
             CliError::Input(format!(

@@ -18,6 +18,11 @@ use mecanum_sim::files::output_plan::{Existing, OutputPlan};
 pub struct Args {
     /// Tuning file (TOML), e.g. scenarios/deploy/tune-stsmc.toml.
     pub tuning: PathBuf,
+    /// The base scenario, in place of the sweep file's `scenario`: the
+    /// same overrides and draws on a scenario of one's own (the model
+    /// `identify` wrote, say); relative to the current directory.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
     /// Changes to the sweep's base scenario, applied after the sweep file's
     /// overrides (a resumed tuning must be given the same).
     #[command(flatten)]
@@ -65,7 +70,14 @@ impl std::fmt::Debug for RemoteRows {
 /// Runs the command.
 pub fn execute(args: Args) -> Result<(), CliError> {
     super::check_threads(args.threads)?;
-    let mut tuning = Tuning::load(&args.tuning, &args.changes.overrides()?)?;
+    if let Some(path) = &args.scenario {
+        super::check_regular_file(path, "--scenario")?;
+    }
+    let mut tuning = Tuning::load_on(
+        &args.tuning,
+        args.scenario.as_deref(),
+        &args.changes.overrides()?,
+    )?;
     match args.max_evaluations {
         Some(0) => {
             return Err(CliError::Input(

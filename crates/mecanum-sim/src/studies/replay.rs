@@ -5,7 +5,10 @@
 //! Each RK4 step `[t_k, t_k + dt)` is integrated with the torque of the row
 //! that holds at its start, `t_i <= t_k` (a zero-order hold over the step,
 //! as the sampled-data runner does): RK4's last stage is not given the next
-//! row's torque. The log is read row by row ([`crate::files::torque_log::LogRows`]), so memory does not
+//! row's torque. On the `mujoco` plant (with the `mujoco` feature) MuJoCo
+//! takes the steps instead, the torque held over each as in a closed-loop
+//! run on it: a log of MuJoCo's robot under a torque sequence (`excite`'s).
+//! The log is read row by row ([`crate::files::torque_log::LogRows`]), so memory does not
 //! depend on its length; [`crate::files::torque_log::scan`] checks a whole file and finds its span
 //! before a run, [`replay_rows`] integrates while reading.
 
@@ -14,7 +17,9 @@ use nalgebra::{Vector3, Vector4};
 
 use crate::files::replay_trace::ReplaySample;
 use crate::files::torque_log::{LogRow, LogSpan, TorqueLog, TorqueLogError};
-use crate::simulation::plant::Plant;
+#[cfg(feature = "mujoco")]
+use crate::simulation::mujoco::engine::{ContactError, ContactPlant, VIEW};
+use crate::simulation::plant::{Plant, PlantKind};
 
 /// The plant with the torque of the current step held.
 struct OpenLoop<'a> {
@@ -31,7 +36,7 @@ impl OdeSystem for OpenLoop<'_> {
 }
 
 /// How a replay ended early: a bad row found while integrating, the state
-/// diverging, or the output failing.
+/// diverging, MuJoCo failing, or the output failing.
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
     /// The log (a bad row) or the plant (divergence).
@@ -40,18 +45,28 @@ pub enum ReplayError {
     /// The output could not take a row.
     #[error("cannot write the replay trace: {0}")]
     Output(#[from] std::io::Error),
+    /// MuJoCo refused the model or its step became unstable.
+    #[cfg(feature = "mujoco")]
+    #[error(transparent)]
+    Contact(#[from] ContactError),
+    /// The plant is `mujoco` and this build has none.
+    #[error("{}", crate::simulation::mujoco::UNAVAILABLE)]
+    NoMujoco,
 }
 
 /// How far after a step's start, in steps, a log row still counts as
 /// holding from it.
 pub const HOLD_TOLERANCE: f64 = 1e-6;
 
-/// Integrates the plant over `span` (the log's first to last time) with RK4
+/// Integrates the plant over `span` (the log's first to last time) with
 /// steps of `dt` from `pose` and world `velocity`, each step with the
 /// torque of the row holding at its start saturated at `limit`, and hands
-/// every `stride`-th state to `record`.
+/// every `stride`-th state to `record`. A plant given by equations steps by
+/// RK4; the `mujoco` plant (with the `mujoco` feature) by MuJoCo at
+/// `dt / plant.mujoco.substeps`.
 /// Reads `rows` as it goes. Stops at a non-finite state
-/// ([`TorqueLogError::Diverged`], naming time and state entry).
+/// ([`TorqueLogError::Diverged`], naming time and state entry), or where
+/// MuJoCo's step became unstable.
 pub fn replay_rows(
     plant: &Plant,
     rows: impl Iterator<Item = Result<LogRow, TorqueLogError>>,
@@ -63,19 +78,12 @@ pub fn replay_rows(
     velocity: Vector3<f64>,
     record: &mut dyn FnMut(&ReplaySample) -> std::io::Result<()>,
 ) -> Result<u64, ReplayError> {
-    let n = plant.dimension();
-    let mut x = vec![0.0; n];
-    plant.initial_state(&pose, &velocity, &mut x);
+    let mut stepper = Stepper::new(plant, dt, &pose, &velocity)?;
     let t0 = span.start;
     let steps = ((span.end - t0) / dt).floor() as u64;
     let stride = stride.max(1);
-    let mut rk4 = Rk4::new(std::array::from_fn(|_| vec![0.0; n]));
     let mut rows = rows.peekable();
     let mut current: Option<LogRow> = None;
-    let mut sys = OpenLoop {
-        plant,
-        torque: Vector4::zeros(),
-    };
     let mut written = 0;
     for k in 0..=steps {
         let t = step_time(t0, dt, k);
@@ -92,16 +100,16 @@ pub fn replay_rows(
             }
         }
         let held = current.map_or([0.0; 4], |r| r.torque);
-        sys.torque = Vector4::from(held).map(|v| mecanum_control::math::saturate(v, limit));
+        let torque = Vector4::from(held).map(|v| mecanum_control::math::saturate(v, limit));
         if k % stride == 0 {
-            record(&sample(plant, t, &x, &sys.torque))?;
+            record(&sample(plant, t, stepper.state(), &torque))?;
             written += 1;
         }
         if k == steps {
             break;
         }
-        let Ok(()) = rk4.step(&mut sys, t, dt, &mut x);
-        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+        stepper.step(t, dt, &torque)?;
+        if let Some(i) = stepper.state().iter().position(|v| !v.is_finite()) {
             return Err(TorqueLogError::Diverged {
                 t: step_time(t0, dt, k + 1),
                 what: plant.state_name(i).to_string(),
@@ -110,6 +118,103 @@ pub fn replay_rows(
         }
     }
     Ok(written)
+}
+
+/// How a replay advances the plant by one step.
+enum Stepper<'a> {
+    /// A plant given by equations, by RK4 on its state.
+    Equations {
+        system: OpenLoop<'a>,
+        rk4: Rk4<Vec<f64>>,
+        state: Vec<f64>,
+    },
+    /// MuJoCo's contact physics, its state read back as [`Plant::measure`] reads it.
+    #[cfg(feature = "mujoco")]
+    Contact {
+        plant: &'a Plant,
+        contact: Box<ContactPlant>,
+        state: [f64; VIEW],
+    },
+}
+
+impl<'a> Stepper<'a> {
+    fn new(
+        plant: &'a Plant,
+        dt: f64,
+        pose: &Vector3<f64>,
+        velocity: &Vector3<f64>,
+    ) -> Result<Self, ReplayError> {
+        if plant.kind == PlantKind::Mujoco {
+            return Self::contact(plant, dt, pose, velocity);
+        }
+        let n = plant.dimension();
+        let mut state = vec![0.0; n];
+        plant.initial_state(pose, velocity, &mut state);
+        Ok(Stepper::Equations {
+            system: OpenLoop {
+                plant,
+                torque: Vector4::zeros(),
+            },
+            rk4: Rk4::new(std::array::from_fn(|_| vec![0.0; n])),
+            state,
+        })
+    }
+
+    #[cfg(feature = "mujoco")]
+    fn contact(
+        plant: &'a Plant,
+        dt: f64,
+        pose: &Vector3<f64>,
+        velocity: &Vector3<f64>,
+    ) -> Result<Self, ReplayError> {
+        let mut contact = Box::new(ContactPlant::new(plant, dt)?);
+        contact.reset(plant, pose, velocity);
+        let mut state = [0.0; VIEW];
+        contact.view(&mut state);
+        Ok(Stepper::Contact {
+            plant,
+            contact,
+            state,
+        })
+    }
+
+    #[cfg(not(feature = "mujoco"))]
+    fn contact(
+        _: &'a Plant,
+        _: f64,
+        _: &Vector3<f64>,
+        _: &Vector3<f64>,
+    ) -> Result<Self, ReplayError> {
+        Err(ReplayError::NoMujoco)
+    }
+
+    fn state(&self) -> &[f64] {
+        match self {
+            Stepper::Equations { state, .. } => state,
+            #[cfg(feature = "mujoco")]
+            Stepper::Contact { state, .. } => state,
+        }
+    }
+
+    /// From `t` to `t + dt` under `torque` (held).
+    fn step(&mut self, t: f64, dt: f64, torque: &Vector4<f64>) -> Result<(), ReplayError> {
+        match self {
+            Stepper::Equations { system, rk4, state } => {
+                system.torque = *torque;
+                let Ok(()) = rk4.step(system, t, dt, state);
+            }
+            #[cfg(feature = "mujoco")]
+            Stepper::Contact {
+                plant,
+                contact,
+                state,
+            } => {
+                contact.step(&plant.signals(t), torque)?;
+                contact.view(state);
+            }
+        }
+        Ok(())
+    }
 }
 
 fn sample(plant: &Plant, t: f64, x: &[f64], torque: &Vector4<f64>) -> ReplaySample {

@@ -81,11 +81,12 @@ impl KeyPath {
                     let len = a.len();
                     let array = std::mem::take(&mut walked);
                     walked = format!("{array}[{i}]");
-                    a.get_mut(*i).ok_or_else(|| {
-                        format!(
+                    a.get_mut(*i).ok_or_else(|| match len {
+                        0 => format!("`{walked}`: index {i} is out of range: `{array}` is empty"),
+                        _ => format!(
                             "`{walked}`: index {i} is out of range: `{array}` has {len} entries (indices 0 to {})",
-                            len.saturating_sub(1)
-                        )
+                            len - 1
+                        ),
                     })?
                 }
                 (Segment::Key(k), other) => {

@@ -15,6 +15,7 @@ pub mod extends;
 pub mod horizon;
 pub mod key_path;
 pub mod load;
+pub mod on_robot;
 pub mod overrides;
 pub mod schema;
 pub mod suggest;

@@ -358,6 +358,24 @@ pub fn identify(
     friction: &ViscousFriction,
     options: &IdentifyOptions,
 ) -> Result<(Identification, Vec<PredictedMotion>), IdentifyError> {
+    identify_holding(logs, robot, friction, options, &[])
+}
+
+/// [`identify`] with the inertias `unseparated` held at the base
+/// scenario's values, each with why: a fit outside an inertia's physical
+/// range by less than its interval, which the log therefore does not
+/// separate from the others (on MuJoCo's wheels `Iz` is 0.06 % of the
+/// turning inertia, and its interval 30 times `Iz`), is held and the fit
+/// made again, and the notes say so. A fit outside by more than its
+/// interval is an error ([`IdentifyError::OutsideBound`]): the model does
+/// not fit the log.
+fn identify_holding(
+    logs: &[MotionLog],
+    robot: &RobotParameters,
+    friction: &ViscousFriction,
+    options: &IdentifyOptions,
+    unseparated: &[(Parameter, String)],
+) -> Result<(Identification, Vec<PredictedMotion>), IdentifyError> {
     if logs.is_empty() {
         return Err(IdentifyError::NoLog);
     }
@@ -418,6 +436,14 @@ pub fn identify(
         }
         fixed[p.index()] = value;
         held[p.index()] = Some(format!("held at {value} {} (--fix)", p.unit()));
+    }
+    for (p, why) in unseparated {
+        held[p.index()] = Some(format!(
+            "the log does not separate it: the base scenario's {} {}",
+            fixed[p.index()],
+            p.unit()
+        ));
+        notes.push(why.clone());
     }
     let free: Vec<usize> = (0..COUNT).filter(|&p| held[p].is_none()).collect();
     // The window: given, or the one whose estimates are the most precise
@@ -577,6 +603,24 @@ pub fn identify(
         let value = fit.theta[p];
         let physical = parameter.physical_bound();
         let given = options.bounds.iter().filter(|(q, _)| *q == parameter);
+        let h = half_width(p);
+        let inertia = matches!(
+            parameter,
+            Parameter::Mass | Parameter::YawInertia | Parameter::WheelInertia
+        );
+        if inertia && !physical.holds(value) && physical.holds(value + h.copysign(-value)) {
+            let mut held = unseparated.to_vec();
+            held.push((
+                parameter,
+                format!(
+                    "{parameter}: the fit, {value:.4} +- {h:.4} {}, is outside its physical range {physical} by less than its 95 % interval: the log does not separate it from the other inertias, so it is held at the base scenario's {} {} (--fix {parameter}=VALUE holds it elsewhere)",
+                    parameter.unit(),
+                    parameter.value_in(robot, friction),
+                    parameter.unit(),
+                ),
+            ));
+            return identify_holding(logs, robot, friction, options, &held);
+        }
         for (bound, origin) in std::iter::once((physical, "its physical range"))
             .chain(given.map(|(_, b)| (*b, "--bound")))
         {

@@ -231,6 +231,16 @@ impl Source<'_> {
 impl Sweep {
     /// Reads and checks a sweep file and its base scenario.
     pub fn load(path: &Path) -> Result<Sweep, ScenarioError> {
+        Sweep::load_on(path, None)
+    }
+
+    /// [`Sweep::load`] with the base scenario `scenario` (a path as given,
+    /// relative to the current directory) in place of the file's
+    /// `scenario`, when given: the same overrides and draws on a scenario
+    /// of one's own (`sweep --scenario`, `tune --scenario`: a model
+    /// `identify` wrote, say). It joins the fingerprint as the file's own
+    /// base does.
+    pub fn load_on(path: &Path, scenario: Option<&Path>) -> Result<Sweep, ScenarioError> {
         let file = path.display().to_string();
         let text = read_input_file(path)?;
         let src = Source {
@@ -240,7 +250,11 @@ impl Sweep {
         let spec: SweepFile = src.parse()?;
         let controllers = check_controllers(&spec, &src)?;
         check_samples(spec.samples).map_err(|message| src.locate("samples", message))?;
-        let (scenario_file, scenario_text) = read_base(path, &spec, &controllers, &src)?;
+        let scenario_file = match scenario {
+            Some(file) => file.to_path_buf(),
+            None => path.parent().unwrap_or(Path::new(".")).join(&spec.scenario),
+        };
+        let scenario_text = read_base(&scenario_file, scenario.is_some(), &controllers, &src)?;
         let chain = crate::simulation::scenario::extends::read_chain(
             &scenario_file.display().to_string(),
             &scenario_text,
@@ -397,26 +411,30 @@ fn check_controllers(
     Ok(controllers)
 }
 
-/// The base scenario's path and text, checked as a scenario on its own (its
+/// The base scenario's text, checked as a scenario on its own (its
 /// errors point into its file) that can run every controller of the sweep.
+/// `given`: the file came from `--scenario`, not from the sweep file's
+/// `scenario` key, where a problem reading it is otherwise reported.
 fn read_base(
-    path: &Path,
-    spec: &SweepFile,
+    scenario_file: &Path,
+    given: bool,
     controllers: &[ControllerId],
     src: &Source<'_>,
-) -> Result<(PathBuf, String), ScenarioError> {
-    let scenario_file = path.parent().unwrap_or(Path::new(".")).join(&spec.scenario);
-    // Read with the same size limit as any input file; a problem is
-    // reported at this file's `scenario` key.
-    let scenario_text = read_input_file(&scenario_file).map_err(|e| {
-        src.locate(
-            "scenario",
-            format!(
-                "the base scenario {}: {}",
-                scenario_file.display(),
-                e.message
-            ),
-        )
+) -> Result<String, ScenarioError> {
+    // Read with the same size limit as any input file.
+    let scenario_text = read_input_file(scenario_file).map_err(|e| {
+        if given {
+            e
+        } else {
+            src.locate(
+                "scenario",
+                format!(
+                    "the base scenario {}: {}",
+                    scenario_file.display(),
+                    e.message
+                ),
+            )
+        }
     })?;
     let base_scenario = Scenario::from_toml(&scenario_text, &scenario_file.display().to_string())?;
     for id in controllers {
@@ -427,7 +445,7 @@ fn read_base(
             ));
         }
     }
-    Ok((scenario_file, scenario_text))
+    Ok(scenario_text)
 }
 
 /// Applies `[overrides]` to the base table; a problem, or an invalid

@@ -292,6 +292,17 @@ impl Tuning {
     /// Reads and checks a tuning file, its sweep and the sweep's base scenario;
     /// `overrides` (`tune --set`) change the base scenario as `sweep --set` does.
     pub fn load(path: &Path, overrides: &[(String, toml::Value)]) -> Result<Tuning, ScenarioError> {
+        Tuning::load_on(path, None, overrides)
+    }
+
+    /// [`Tuning::load`] with the sweep's base scenario replaced by
+    /// `scenario` when given ([`Sweep::load_on`]): the tuning file's search
+    /// on a model of one's own, `identify`'s say (`tune --scenario`).
+    pub fn load_on(
+        path: &Path,
+        scenario: Option<&Path>,
+        overrides: &[(String, toml::Value)],
+    ) -> Result<Tuning, ScenarioError> {
         let file = path.display().to_string();
         let text = read_input_file(path)?;
         let src = Source {
@@ -300,7 +311,7 @@ impl Tuning {
         };
         let spec: TuningFile = src.parse()?;
         let sweep_file = path.parent().unwrap_or(Path::new(".")).join(&spec.sweep);
-        let sweep = Sweep::load(&sweep_file)
+        let sweep = Sweep::load_on(&sweep_file, scenario)
             .map_err(|e| src.locate("sweep", format!("the sweep {}: {e}", sweep_file.display())))?
             .with_overrides(overrides)
             .map_err(|e| src.locate("sweep", format!("with --set/--t-end/--dt: {e}")))?;
