@@ -156,6 +156,7 @@ def identify(
     out: str = "identify",
     fix: Optional[Dict[str, Optional[float]]] = None,
     bound: Optional[Dict[str, Tuple[Optional[float], Optional[float]]]] = None,
+    prior: Optional[Dict[str, Tuple[float, float]]] = None,
     friction: str = "constant",
     window: Optional[float] = None,
     balance: Optional[str] = None,

@@ -19,13 +19,15 @@ type Bounds = BTreeMap<String, (Option<f64>, Option<f64>)>;
 ///
 /// `fix` holds parameters (`{"wheel_inertia": None}` at the base scenario's
 /// value, `{"mass": 9.5}` at a value); `bound` bounds fitted ones
-/// (`{"mass": (6.0, 12.0)}`, an end `None` for none); `friction` is
+/// (`{"mass": (6.0, 12.0)}`, an end `None` for none); `prior` combines
+/// the log with what is known of a parameter (`{"yaw_inertia": (0.1,
+/// 0.02)}`: a Gaussian of mean 0.1 and 95 % half-width 0.02); `friction` is
 /// `"constant"` or `"varying"`, `balance` `"wheels"` or `"chassis"`,
 /// `window` the smoothing window (s), `refine=False` skips the output-error
 /// refinement. The names are the CLI's: `mass`, `yaw_inertia`,
 /// `wheel_inertia`, `friction1`..`friction4`, `friction_amplitude1`..`4`.
 #[pyfunction]
-#[pyo3(signature = (logs, scenario, out = "identify".to_string(), fix = None, bound = None, friction = "constant".to_string(), window = None, balance = None, refine = true, force = false))]
+#[pyo3(signature = (logs, scenario, out = "identify".to_string(), fix = None, bound = None, prior = None, friction = "constant".to_string(), window = None, balance = None, refine = true, force = false))]
 #[allow(clippy::too_many_arguments)] // Python keyword arguments, one per CLI option
 pub fn identify(
     py: Python<'_>,
@@ -34,6 +36,7 @@ pub fn identify(
     out: String,
     fix: Option<BTreeMap<String, Option<f64>>>,
     bound: Option<Bounds>,
+    prior: Option<BTreeMap<String, (f64, f64)>>,
     friction: String,
     window: Option<f64>,
     balance: Option<String>,
@@ -58,12 +61,18 @@ pub fn identify(
         .into_iter()
         .map(|(name, (low, high))| format!("{name}={}..{}", end(low), end(high)))
         .collect();
+    let prior = prior
+        .unwrap_or_default()
+        .into_iter()
+        .map(|(name, (mean, half_width))| format!("{name}={mean}+-{half_width}"))
+        .collect();
     let args = mecanum_cli::commands::identify::Args {
         logs,
         scenario,
         out: out.clone().into(),
         fix,
         bound,
+        prior,
         friction,
         window: positive(window, "window")?,
         balance,

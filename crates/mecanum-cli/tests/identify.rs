@@ -213,6 +213,14 @@ fn bad_logs_and_options_are_refused_by_name_and_write_nothing() {
         &[&long, "--fix", "mass=-1"],
         &["--fix mass=-1", "physical range"],
     );
+    refused(
+        &[&long, "--prior", "mass=8"],
+        &["--prior", "name=mean+-half_width"],
+    );
+    refused(
+        &[&long, "--prior", "mass=8+-1", "--fix", "mass"],
+        &["--prior mass=8 +- 1", "is held", "--fix"],
+    );
     refused(&[&long, "--friction", "cubic"], &["--friction \"cubic\""]);
     refused(&[&long, "--window", "0"], &["--window 0"]);
     // Without wheel speeds, --balance wheels cannot be fitted.

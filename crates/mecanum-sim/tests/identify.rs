@@ -343,3 +343,85 @@ fn an_excite_log_with_noisy_wheel_speeds_separates_mass_and_wheel_inertia() {
     );
     assert!(half > 0.5 * YAW_INERTIA, "{half}");
 }
+
+/// A prior on the yaw inertia (a CAD value, say) narrows the mass an
+/// `excite` log with noisy wheel speeds gives: `I_t` then fixes `I_M`
+/// through `I_t - Iz`, and `m_t` the mass. A
+/// prior far from the log's own value pulls the estimate to it, as the
+/// log cannot tell; priors on held parameters, with a mean outside the
+/// physical range, or given twice are refused by name.
+#[test]
+fn a_prior_on_the_yaw_inertia_separates_the_mass() {
+    use mecanum_sim::studies::identify::parameter::Prior;
+    let (log, scenario) = excite_log(true, 5);
+    let fit_with = |priors: Vec<(Parameter, Prior)>, fixed: Vec<(Parameter, Option<f64>)>| {
+        identify(
+            std::slice::from_ref(&log),
+            &scenario.robot,
+            &scenario.friction,
+            &IdentifyOptions {
+                priors,
+                fixed,
+                ..IdentifyOptions::default()
+            },
+        )
+        .map(|(fit, _)| fit)
+    };
+    let prior = |mean: f64, half_width: f64| Prior { mean, half_width };
+    let alone = fit_with(vec![], vec![]).unwrap();
+    let known = fit_with(
+        vec![(Parameter::YawInertia, prior(YAW_INERTIA, 0.02))],
+        vec![],
+    )
+    .unwrap();
+    let (mass_alone, half_alone) = estimate(&alone, Parameter::Mass);
+    let (mass, half) = estimate(&known, Parameter::Mass);
+    assert!(half < 0.8 * half_alone, "{half} against {half_alone} alone");
+    within("mass", mass, MASS, 0.03);
+    assert!((mass - MASS).abs() <= half, "{mass} +- {half}");
+    assert!((mass_alone - MASS).abs() <= half_alone);
+    // The prior's own parameter: the two Gaussians' product, whose
+    // precision is the sum of theirs.
+    let (_, yaw_alone) = estimate(&alone, Parameter::YawInertia);
+    let (yaw, yaw_half) = estimate(&known, Parameter::YawInertia);
+    let product = (yaw_alone.powi(-2) + 0.02f64.powi(-2)).powf(-0.5);
+    assert!(
+        (yaw_half - product).abs() <= 1e-9 * product,
+        "{yaw_half} against {product}"
+    );
+    assert!((yaw - YAW_INERTIA).abs() <= yaw_half, "{yaw} +- {yaw_half}");
+    assert!(
+        known
+            .notes
+            .iter()
+            .any(|n| n.contains("combines the log with the priors"))
+    );
+    // A wrong prior the log cannot check moves the estimate to it.
+    let wrong = fit_with(vec![(Parameter::YawInertia, prior(0.2, 0.001))], vec![]).unwrap();
+    assert!((estimate(&wrong, Parameter::YawInertia).0 - 0.2).abs() < 0.001);
+
+    for (priors, fixed, words) in [
+        (
+            vec![(Parameter::WheelInertia, prior(0.2, 0.01))],
+            vec![(Parameter::WheelInertia, None)],
+            "is held",
+        ),
+        (
+            vec![(Parameter::Mass, prior(-1.0, 0.5))],
+            vec![],
+            "physical range",
+        ),
+        (
+            vec![
+                (Parameter::Mass, prior(9.0, 0.5)),
+                (Parameter::Mass, prior(8.0, 0.5)),
+            ],
+            vec![],
+            "given twice",
+        ),
+    ] {
+        let e = fit_with(priors, fixed).unwrap_err();
+        assert!(matches!(e, IdentifyError::BadPrior { .. }), "{e}");
+        assert!(e.to_string().contains(words), "{e}");
+    }
+}

@@ -191,6 +191,9 @@ pub fn execute(args: Args) -> Result<(), CliError> {
 /// Every file the command reads and writes.
 fn plan_outputs(args: &Args, scenarios: &[Scenario], jobs: &[Job]) -> Result<OutputPlan, CliError> {
     let mut plan = OutputPlan::new(&args.out);
+    if let Some(robot) = &args.robot {
+        plan.input(robot);
+    }
     for (path, s) in args.scenarios.iter().zip(scenarios) {
         plan.scenario(path, s);
         for figure in mecanum_plot::names::compare_figures(&s.name) {

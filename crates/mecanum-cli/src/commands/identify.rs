@@ -11,7 +11,7 @@ use mecanum_sim::files::motion_log::MotionLog;
 use mecanum_sim::files::output_plan::{Existing, OutputPlan};
 use mecanum_sim::files::writers::{write_atomic, write_json};
 use mecanum_sim::studies::identify::equations::Balance;
-use mecanum_sim::studies::identify::parameter::{parse_bound, parse_fixed};
+use mecanum_sim::studies::identify::parameter::{parse_bound, parse_fixed, parse_prior};
 use mecanum_sim::studies::identify::{FrictionForm, Identification, IdentifyOptions, identify};
 
 use crate::error::CliError;
@@ -39,6 +39,11 @@ pub struct Args {
     /// Bound a fitted parameter: `name=low..high` (an end may be left out).
     #[arg(long, value_delimiter = ',')]
     pub bound: Vec<String>,
+    /// What is known of a fitted parameter before the log:
+    /// `name=mean+-half_width`, a Gaussian with that 95 % half-width (as the
+    /// intervals are reported), combined with what the log says.
+    #[arg(long, value_delimiter = ',')]
+    pub prior: Vec<String>,
     /// The friction's form: `constant` (one D_i per wheel), or `varying`
     /// (also the amplitudes of the base scenario's D(t), at its frequencies
     /// and phases; the log's time must be the scenario's).
@@ -78,6 +83,11 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         options
             .bounds
             .push(parse_bound(text).map_err(|e| input(format!("--bound: {e}")))?);
+    }
+    for text in &args.prior {
+        options
+            .priors
+            .push(parse_prior(text).map_err(|e| input(format!("--prior: {e}")))?);
     }
     options.friction = match args.friction.as_str() {
         "constant" => FrictionForm::Constant,
@@ -147,6 +157,9 @@ pub fn execute(args: Args) -> Result<(), CliError> {
     .map_err(|e| failed(&e))?;
     identify_figure(&args.out, IDENTIFY_MOTION, &motions[0], &fit).map_err(|e| failed(&e))?;
     print!("{}", summary(&fit));
+    for note in &fit.notes {
+        eprintln!("note: {note}");
+    }
     println!("wrote {}", args.out.display());
     Ok(())
 }
@@ -289,7 +302,11 @@ fn identify_markdown(fit: &Identification) -> String {
             interval(e.value, e.half_width),
             e.base,
             e.unit,
-            e.held.as_deref().unwrap_or("")
+            match (&e.held, &e.prior) {
+                (Some(why), _) => why.clone(),
+                (None, Some(prior)) => format!("with the prior {prior}"),
+                (None, None) => String::new(),
+            }
         ));
     }
     let eff = &fit.effective;
@@ -372,7 +389,11 @@ fn summary(fit: &Identification) -> String {
             e.parameter.name(),
             interval(e.value, e.half_width),
             e.unit,
-            if e.held.is_some() { " (held)" } else { "" }
+            match (&e.held, &e.prior) {
+                (Some(_), _) => " (held)".to_string(),
+                (None, Some(prior)) => format!(" (prior {prior})"),
+                (None, None) => String::new(),
+            }
         ));
     }
     out.push_str(&format!(

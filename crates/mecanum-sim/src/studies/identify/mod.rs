@@ -31,7 +31,7 @@ use crate::files::motion_log::MotionLog;
 use crate::simulation::friction::ViscousFriction;
 use crate::simulation::plant::PlantKind;
 use equations::{Balance, ChassisModel, Row, Smoothed, rows, smooth};
-use parameter::{Bound, COUNT, Parameter};
+use parameter::{Bound, COUNT, Parameter, Prior};
 use prediction::{PredictionError, predict};
 use smoother::{MIN_WINDOW, Smoother};
 
@@ -69,6 +69,8 @@ pub struct IdentifyOptions {
     pub fixed: Vec<(Parameter, Option<f64>)>,
     /// Bounds a fitted value must lie in (besides the physical ones).
     pub bounds: Vec<(Parameter, Bound)>,
+    /// What is known of parameters before the log, combined with it.
+    pub priors: Vec<(Parameter, Prior)>,
     /// The friction's form.
     pub friction: FrictionForm,
     /// The filter's window, s (none: chosen from [`WINDOW_CANDIDATES`]).
@@ -175,6 +177,16 @@ pub enum IdentifyError {
         /// The range.
         bound: Bound,
     },
+    /// A prior that cannot be used.
+    #[error("--prior {parameter}={prior}: {why}")]
+    BadPrior {
+        /// The parameter.
+        parameter: Parameter,
+        /// The prior.
+        prior: Prior,
+        /// Why not.
+        why: String,
+    },
     /// No log given.
     #[error("no log to identify from")]
     NoLog,
@@ -203,6 +215,8 @@ pub struct Estimate {
     pub base: f64,
     /// Whether it was held, and why.
     pub held: Option<String>,
+    /// The prior the log was combined with, if one was given.
+    pub prior: Option<Prior>,
 }
 
 /// A derived value with its 95 % half-width.
@@ -445,6 +459,7 @@ fn identify_holding(
         ));
         notes.push(why.clone());
     }
+    check_priors(&options.priors, &held)?;
     let free: Vec<usize> = (0..COUNT).filter(|&p| held[p].is_none()).collect();
     // The window: given, or the one whose estimates are the most precise
     // and the least biased by the log's noise.
@@ -536,6 +551,25 @@ fn identify_holding(
         } else {
             None
         };
+    if !options.priors.is_empty() && fit.undetermined.is_empty() {
+        for (parameter, prior, log, half_width) in
+            combine_with_priors(&mut fit, &free, &options.priors)
+        {
+            notes.push(format!(
+                "{parameter}: the log says {log:.5} +- {half_width:.5} {unit} and the prior {prior} {unit}, which disagree at 95 %: a held parameter may be off (the chassis' balance holds I_M), or the prior is",
+                unit = parameter.unit()
+            ));
+        }
+        notes.push(format!(
+            "the fit combines the log with the priors ({}): each estimate and interval is the log's and the prior's together",
+            options
+                .priors
+                .iter()
+                .map(|(p, prior)| format!("{p} {prior} {}", p.unit()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
     let excitation: Vec<LogExcitation> = logs
         .iter()
         .zip(&smoothed)
@@ -608,7 +642,12 @@ fn identify_holding(
             parameter,
             Parameter::Mass | Parameter::YawInertia | Parameter::WheelInertia
         );
-        if inertia && !physical.holds(value) && physical.holds(value + h.copysign(-value)) {
+        let has_prior = options.priors.iter().any(|(q, _)| *q == parameter);
+        if inertia
+            && !has_prior
+            && !physical.holds(value)
+            && physical.holds(value + h.copysign(-value))
+        {
             let mut held = unseparated.to_vec();
             held.push((
                 parameter,
@@ -646,6 +685,11 @@ fn identify_holding(
             half_width: held[p.index()].is_none().then(|| half_width(p.index())),
             base: p.value_in(robot, friction),
             held: held[p.index()].clone(),
+            prior: options
+                .priors
+                .iter()
+                .find(|(q, _)| *q == p)
+                .map(|(_, prior)| *prior),
         })
         .collect();
     let (identified_robot, identified_friction) =
@@ -997,4 +1041,96 @@ fn effective_inertias(
             base: robot.yaw_inertia + 4.0 * robot.wheel_inertia * l2 / r2,
         },
     }
+}
+
+/// Refuses a prior that cannot be used: on a parameter held (by `--fix`,
+/// by the balance or the friction's form: a prior moves a fitted value,
+/// not a held one), given twice, or whose mean is outside the
+/// parameter's physical range.
+fn check_priors(
+    priors: &[(Parameter, Prior)],
+    held: &[Option<String>],
+) -> Result<(), IdentifyError> {
+    for (k, &(parameter, prior)) in priors.iter().enumerate() {
+        let bad = |why: String| IdentifyError::BadPrior {
+            parameter,
+            prior,
+            why,
+        };
+        if priors[..k].iter().any(|(q, _)| *q == parameter) {
+            return Err(bad("given twice; give it once".into()));
+        }
+        if let Some(why) = &held[parameter.index()] {
+            return Err(bad(format!(
+                "the parameter is held ({why}), so no prior moves it; leave one of the two out"
+            )));
+        }
+        let bound = parameter.physical_bound();
+        if !bound.holds(prior.mean) {
+            return Err(bad(format!(
+                "the mean is outside the parameter's physical range {bound}"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Combines the fit (the log's estimate `theta` and its covariance `C`,
+/// free parameters only) with independent Gaussian priors on some of them,
+/// taken as one measurement of those parameters with covariance `R`: with
+/// `H` selecting them and `K = C H^T (H C H^T + R)^-1`, the estimate
+/// becomes `theta + K (mean - H theta)` and the covariance `(I - K H) C`.
+/// A prior moves the parameters correlated with it too: a prior on `I_M`
+/// moves `m` along `m + 4 I_M/r^2`, which the log fixes. Returns the
+/// priors the log disagrees with, `|mean - theta| > 1.96 sqrt(S)`, each
+/// with the log's own value and 95 % half-width.
+fn combine_with_priors(
+    fit: &mut least_squares::WeightedFit,
+    free: &[usize],
+    priors: &[(Parameter, Prior)],
+) -> Vec<(Parameter, Prior, f64, f64)> {
+    use mecanum_control::nalgebra::{DMatrix, DVector};
+    let on: Vec<(usize, Prior)> = priors
+        .iter()
+        .filter_map(|(p, prior)| {
+            free.iter()
+                .position(|&f| f == p.index())
+                .map(|j| (j, *prior))
+        })
+        .collect();
+    if on.is_empty() {
+        return Vec::new();
+    }
+    let c = &fit.covariance;
+    let (f, k) = (free.len(), on.len());
+    let h = DMatrix::from_fn(k, f, |i, j| if on[i].0 == j { 1.0 } else { 0.0 });
+    let r = DMatrix::from_fn(k, k, |i, j| if i == j { on[i].1.variance() } else { 0.0 });
+    let combined = &h * c * h.transpose() + r;
+    let disagree = on
+        .iter()
+        .enumerate()
+        .filter_map(|(i, &(j, prior))| {
+            let log = fit.theta[free[j]];
+            let off = (prior.mean - log).abs() > 1.96 * combined[(i, i)].sqrt();
+            off.then(|| {
+                (
+                    Parameter::ALL[free[j]],
+                    prior,
+                    log,
+                    1.96 * c[(j, j)].max(0.0).sqrt(),
+                )
+            })
+        })
+        .collect();
+    let Some(s_inverse) = combined.try_inverse() else {
+        return disagree;
+    };
+    let gain = c * h.transpose() * s_inverse;
+    let innovation = DVector::from_fn(k, |i, _| on[i].1.mean - fit.theta[free[on[i].0]]);
+    let step = &gain * innovation;
+    for (j, &p) in free.iter().enumerate() {
+        fit.theta[p] += step[j];
+    }
+    fit.covariance = (DMatrix::identity(f, f) - &gain * &h) * c;
+    disagree
 }

@@ -184,6 +184,50 @@ impl fmt::Display for Bound {
     }
 }
 
+/// What is known of a parameter before the log: a Gaussian of this mean
+/// and 95 % half-width (`1.96 sigma`, the way `identify` reports its
+/// intervals), which the fit combines with what the log says.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Prior {
+    /// The mean.
+    pub mean: f64,
+    /// The 95 % half-width, > 0.
+    pub half_width: f64,
+}
+
+impl Prior {
+    /// `sigma^2`.
+    pub fn variance(&self) -> f64 {
+        (self.half_width / 1.96).powi(2)
+    }
+}
+
+impl fmt::Display for Prior {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} +- {}", self.mean, self.half_width)
+    }
+}
+
+/// `name=mean+-half_width` (the 95 % half-width), as `--prior` takes it.
+pub fn parse_prior(text: &str) -> Result<(Parameter, Prior), String> {
+    let shape = || {
+        format!(
+            "--prior {text:?}: expected name=mean+-half_width (95 %), for example wheel_inertia=0.2+-0.02"
+        )
+    };
+    let (name, value) = text.split_once('=').ok_or_else(shape)?;
+    let parameter: Parameter = name.parse()?;
+    let (mean, half_width) = value.split_once("+-").ok_or_else(shape)?;
+    let mean = finite(mean).map_err(|e| format!("--prior {text}: {e}"))?;
+    let half_width = finite(half_width).map_err(|e| format!("--prior {text}: {e}"))?;
+    if half_width <= 0.0 {
+        return Err(format!(
+            "--prior {text}: the half-width must be > 0 (--fix holds a parameter exactly)"
+        ));
+    }
+    Ok((parameter, Prior { mean, half_width }))
+}
+
 /// `name=value` (or `name` alone: the base scenario's value), as `--fix` takes it.
 pub fn parse_fixed(text: &str) -> Result<(Parameter, Option<f64>), String> {
     match text.split_once('=') {
@@ -269,6 +313,31 @@ mod tests {
                 .contains("above the upper end")
         );
         assert!(parse_bound("mass").unwrap_err().contains("name=low..high"));
+        let (p, prior) = parse_prior("wheel_inertia=0.2+-0.02").unwrap();
+        assert_eq!(p, Parameter::WheelInertia);
+        assert_eq!(
+            prior,
+            Prior {
+                mean: 0.2,
+                half_width: 0.02
+            }
+        );
+        assert!((prior.variance().sqrt() * 1.96 - 0.02).abs() < 1e-15);
+        assert!(
+            parse_prior("mass=8")
+                .unwrap_err()
+                .contains("mean+-half_width")
+        );
+        assert!(
+            parse_prior("mass=8+-0")
+                .unwrap_err()
+                .contains("must be > 0")
+        );
+        assert!(
+            parse_prior("mass=8+-x")
+                .unwrap_err()
+                .contains("not a finite")
+        );
         assert!(!Parameter::Mass.physical_bound().holds(0.0));
         assert!(Parameter::Friction(0).physical_bound().holds(0.0));
     }
