@@ -30,9 +30,9 @@ pub struct Args {
     #[arg(long, value_delimiter = ',', value_parser = controller_parser())]
     pub controllers: Vec<ControllerId>,
     /// Run every scenario on the robot of this scenario file: its plant,
-    /// its true robot ([robot] scaled by [mismatch]), [friction] and
-    /// drives ([actuator]). Each scenario keeps its controllers, the model
-    /// they assume ([robot]) and its task: a configuration tried on a robot.
+    /// its true robot (`[robot]` scaled by `[mismatch]`), `[friction]` and
+    /// drives (`[actuator]`). Each scenario keeps its controllers, the model
+    /// they assume (`[robot]`) and its task: a configuration tried on a robot.
     #[arg(long)]
     pub robot: Option<PathBuf>,
     /// Changes to every scenario.
