@@ -111,10 +111,6 @@ pub fn execute(args: Args) -> Result<(), CliError> {
             }
         },
     };
-    if kind == Some(PlantKind::Mujoco) {
-        mecanum_sim::simulation::mujoco::availability()
-            .map_err(|e| CliError::Input(format!("--plant mujoco: {e}")))?;
-    }
     if let Some(dt) = args.dt {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(CliError::Input(format!(
@@ -133,8 +129,12 @@ pub fn execute(args: Args) -> Result<(), CliError> {
         dt,
     } = plant_from(&args, kind)?;
     if plant.kind == PlantKind::Mujoco {
+        let whose = match kind {
+            Some(_) => "--plant mujoco",
+            None => "the scenario's plant is mujoco",
+        };
         mecanum_sim::simulation::mujoco::availability()
-            .map_err(|e| CliError::Input(format!("the scenario's plant is mujoco: {e}")))?;
+            .map_err(|e| CliError::Input(format!("{whose}: {e}")))?;
     }
     let log = if is_mcap(&args.torques) {
         let topics = LogTopics {
