@@ -291,11 +291,10 @@ fn plant_from(args: &Args, kind: Option<PlantKind>) -> Result<Replayed, CliError
     if let Some(path) = &args.scenario {
         let s = Scenario::load(path)?;
         // The scenario's plant, its [mismatch] applied, on the --plant model.
-        let plant = s.plant();
-        let plant = match kind {
-            Some(kind) if kind != plant.kind => Plant { kind, ..plant },
-            _ => plant,
-        };
+        let mut plant = s.plant();
+        if let Some(kind) = kind {
+            plant.kind = kind;
+        }
         return Ok(Replayed {
             plant,
             limit: s.actuator.torque_limit,

@@ -87,6 +87,16 @@ pub struct IdentifyOptions {
     pub no_refine: bool,
 }
 
+impl IdentifyOptions {
+    /// The prior given for `parameter`, if one was.
+    pub fn prior(&self, parameter: Parameter) -> Option<Prior> {
+        self.priors
+            .iter()
+            .find(|(q, _)| *q == parameter)
+            .map(|(_, prior)| *prior)
+    }
+}
+
 /// The output-error refinement of a fit to poses ([`output_error`]).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Refinement {
@@ -642,9 +652,8 @@ fn identify_holding(
             parameter,
             Parameter::Mass | Parameter::YawInertia | Parameter::WheelInertia
         );
-        let has_prior = options.priors.iter().any(|(q, _)| *q == parameter);
         if inertia
-            && !has_prior
+            && options.prior(parameter).is_none()
             && !physical.holds(value)
             && physical.holds(value + h.copysign(-value))
         {
@@ -685,11 +694,7 @@ fn identify_holding(
             half_width: held[p.index()].is_none().then(|| half_width(p.index())),
             base: p.value_in(robot, friction),
             held: held[p.index()].clone(),
-            prior: options
-                .priors
-                .iter()
-                .find(|(q, _)| *q == p)
-                .map(|(_, prior)| *prior),
+            prior: options.prior(p),
         })
         .collect();
     let (identified_robot, identified_friction) =
