@@ -25,6 +25,7 @@ use crate::ControlError;
 use crate::RobotModel;
 use crate::kinematics::Heading;
 use crate::math::saturate;
+use crate::real::Real;
 
 /// How the wheel torque limit is applied.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -107,13 +108,15 @@ impl Actuator {
 
     /// The saturated command `sat(tau_cmd)`.
     #[inline]
-    pub fn saturate(&self, command: &Vector4<f64>) -> Vector4<f64> {
+    pub fn saturate<R: Real>(&self, command: &Vector4<R>) -> Vector4<R> {
+        let limit = R::of(self.torque_limit);
         match self.saturation {
-            SaturationMode::PerWheel => command.map(|v| saturate(v, self.torque_limit)),
+            SaturationMode::PerWheel => command.map(|v| saturate(v, limit)),
             SaturationMode::DirectionPreserving => {
-                let largest = command.amax();
-                if largest > self.torque_limit {
-                    command * (self.torque_limit / largest)
+                // The largest |tau_i| (nalgebra's `amax` needs a signed field).
+                let largest = command.iter().fold(R::zero(), |m, v| m.max(v.fabs()));
+                if largest > limit {
+                    command * (limit / largest)
                 } else {
                     *command
                 }
@@ -124,7 +127,10 @@ impl Actuator {
     /// The saturated command, or an error if the command is not finite (the
     /// controller's output cannot be sent to the drives).
     #[inline]
-    pub fn saturate_command(&self, command: &Vector4<f64>) -> Result<Vector4<f64>, ControlError> {
+    pub fn saturate_command<R: Real>(
+        &self,
+        command: &Vector4<R>,
+    ) -> Result<Vector4<R>, ControlError> {
         let saturated = self.saturate(command);
         if saturated.iter().all(|v| v.is_finite()) {
             Ok(saturated)
@@ -158,13 +164,13 @@ impl Actuator {
 
 /// The controller's command on its way to the wheels, before any lag.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DriveCommand {
+pub struct DriveCommand<R: Real = f64> {
     /// `tau = M J+ R^T taubar`, before saturation (17).
-    pub torque_command: Vector4<f64>,
+    pub torque_command: Vector4<R>,
     /// `sat(tau)`, what the drives are asked for.
-    pub saturated: Vector4<f64>,
+    pub saturated: Vector4<R>,
     /// `taubar_applied = R J M^-1 sat(tau)`, what the observer is fed.
-    pub applied_input: Vector3<f64>,
+    pub applied_input: Vector3<R>,
 }
 
 /// The null-space part of the friction torque `Dhat w` at the wheel speeds
@@ -179,15 +185,15 @@ pub struct DriveCommand {
 /// model's input `R J M^-1 tau_N` is zero too, because `M` maps the null
 /// space onto itself). With equal `Dhat_i` it is zero.
 #[inline]
-pub fn null_space_friction_torque(
-    input_model: &RobotModel,
-    heading: &Heading,
-    velocity: &Vector3<f64>,
+pub fn null_space_friction_torque<R: Real>(
+    input_model: &RobotModel<R>,
+    heading: &Heading<R>,
+    velocity: &Vector3<R>,
     friction: &[f64; 4],
-) -> Vector4<f64> {
+) -> Vector4<R> {
     let k = &input_model.kinematics;
     let w = k.wheel_speeds_from_world_at(heading, velocity);
-    let torque = Vector4::from(*friction).component_mul(&w);
+    let torque = Vector4::from(friction.map(R::of)).component_mul(&w);
     torque - k.pseudo_inverse * (k.jacobian * torque)
 }
 
@@ -201,13 +207,13 @@ pub fn null_space_friction_torque(
 // Always inlined: it runs at every RK4 stage, and a call returning the
 // struct costs a copy (measured with callgrind: +1.4 % instructions per run).
 #[inline(always)]
-pub fn drive_command(
-    input_model: &RobotModel,
-    heading: &Heading,
-    command: &Vector3<f64>,
-    velocity: &Vector3<f64>,
+pub fn drive_command<R: Real>(
+    input_model: &RobotModel<R>,
+    heading: &Heading<R>,
+    command: &Vector3<R>,
+    velocity: &Vector3<R>,
     actuator: &Actuator,
-) -> Result<DriveCommand, ControlError> {
+) -> Result<DriveCommand<R>, ControlError> {
     let mut torque_command = input_model.wheel_torques_at(heading, command); // (17)
     if let Some(friction) = &actuator.null_space_friction {
         torque_command += null_space_friction_torque(input_model, heading, velocity, friction);
@@ -233,7 +239,7 @@ mod tests {
             time_constant: 0.0,
             null_space_friction: None,
         };
-        let cmd = Vector4::new(30.0, -6.0, 15.0, -48.0);
+        let cmd = Vector4::new(30.0_f64, -6.0, 15.0, -48.0);
         let tau = a.saturate(&cmd);
         assert!((tau.amax() - 12.0).abs() < 1e-12, "{tau}");
         // Parallel to the command, same sense.

@@ -9,19 +9,28 @@
 
 use nalgebra::Vector3;
 
+use crate::real::Real;
 use crate::{ControlError, ReferenceSample};
 
 /// What the controller measures: pose `q = (x, y, theta)` and velocity `qdot`
 /// in the world frame (m, m, rad; m/s, m/s, rad/s).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Measurement {
+pub struct Measurement<R: Real = f64> {
     /// `q = (x1, x2, x3)`.
-    pub pose: Vector3<f64>,
+    pub pose: Vector3<R>,
     /// `qdot = (x4, x5, x6)`.
-    pub velocity: Vector3<f64>,
+    pub velocity: Vector3<R>,
 }
 
-impl Measurement {
+impl<R: Real> Measurement<R> {
+    /// The same measurement in another float type (rounded to nearest).
+    pub fn cast<S: Real>(&self) -> Measurement<S> {
+        Measurement {
+            pose: self.pose.map(|v| S::of(v.to_f64())),
+            velocity: self.velocity.map(|v| S::of(v.to_f64())),
+        }
+    }
+
     /// Fails if any entry is NaN or infinite.
     pub fn check_finite(&self) -> Result<(), ControlError> {
         if self
@@ -78,16 +87,16 @@ impl core::fmt::Display for StateEntry {
 ///
 /// A small value type (`Copy`): the sampled-data runner holds the latest one
 /// between samples (zero-order hold).
-pub trait ControlEvaluation: Copy {
+pub trait ControlEvaluation<R: Real = f64>: Copy {
     /// The 3-D command `taubar = (taubar_4, taubar_5, taubar_6)` of the design
     /// model (18), m/s^2 and rad/s^2. The runner maps it to wheel torques by (17).
-    fn command(&self) -> Vector3<f64>;
+    fn command(&self) -> Vector3<R>;
     /// The observer's disturbance estimate `dhat`.
-    fn disturbance_estimate(&self) -> Vector3<f64>;
+    fn disturbance_estimate(&self) -> Vector3<R>;
     /// The funnel the controller enforced at this evaluation, beside the one
     /// prescribed, if it can widen its funnel ([`crate::FxafcGs`]). `None`
     /// (the default) for controllers whose funnel, if any, is the prescribed one.
-    fn funnel(&self) -> Option<FunnelSample> {
+    fn funnel(&self) -> Option<FunnelSample<R>> {
         None
     }
     /// The command split into the terms of the control law, which add up
@@ -95,24 +104,24 @@ pub trait ControlEvaluation: Copy {
     /// goes (the noise gains of `mecanum check`). The default is the whole
     /// command as one term.
     fn terms(&self) -> crate::CommandTerms {
-        crate::CommandTerms::whole(self.command())
+        crate::CommandTerms::whole(self.command().map(R::to_f64))
     }
 }
 
 /// The prescribed funnel `eta_i(t)` and the funnel `rho_i(t) >= eta_i(t)` a
 /// controller actually enforced, per axis (m, m, rad).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FunnelSample {
+pub struct FunnelSample<R: Real = f64> {
     /// `eta_i(t)`, the prescribed funnel (8).
-    pub prescribed: Vector3<f64>,
+    pub prescribed: Vector3<R>,
     /// `rho_i(t)`, the funnel enforced (`|e_i| < rho_i`).
-    pub actual: Vector3<f64>,
+    pub actual: Vector3<R>,
 }
 
 /// A trajectory-tracking controller as a dynamic system.
-pub trait Controller {
+pub trait Controller<R: Real = f64> {
     /// Output data reused by [`Controller::state_derivative`].
-    type Evaluation: ControlEvaluation;
+    type Evaluation: ControlEvaluation<R>;
 
     /// Length of the controller's state vector.
     fn state_dimension(&self) -> usize;
@@ -131,18 +140,18 @@ pub trait Controller {
     fn initialize(
         &self,
         t0: f64,
-        reference: &ReferenceSample,
-        measurement: &Measurement,
-        state: &mut [f64],
+        reference: &ReferenceSample<R>,
+        measurement: &Measurement<R>,
+        state: &mut [R],
     ) -> Result<(), ControlError>;
 
     /// The output map: command and cached intermediates at `(t, state)`.
     fn evaluate(
         &self,
         t: f64,
-        state: &[f64],
-        reference: &ReferenceSample,
-        measurement: &Measurement,
+        state: &[R],
+        reference: &ReferenceSample<R>,
+        measurement: &Measurement<R>,
     ) -> Result<Self::Evaluation, ControlError>;
 
     /// The state derivative, given the evaluation at the same `(t, state)` and
@@ -151,18 +160,18 @@ pub trait Controller {
     fn state_derivative(
         &self,
         t: f64,
-        state: &[f64],
+        state: &[R],
         evaluation: &Self::Evaluation,
-        measurement: &Measurement,
-        applied_input: &Vector3<f64>,
-        state_derivative: &mut [f64],
+        measurement: &Measurement<R>,
+        applied_input: &Vector3<R>,
+        state_derivative: &mut [R],
     );
 }
 
 /// A borrowed controller is a controller (the simulator's sampled-data
 /// runner holds its controller by reference in a
 /// [`crate::sampled::SampledController`]).
-impl<T: Controller + ?Sized> Controller for &T {
+impl<R: Real, T: Controller<R> + ?Sized> Controller<R> for &T {
     type Evaluation = T::Evaluation;
 
     #[inline]
@@ -178,9 +187,9 @@ impl<T: Controller + ?Sized> Controller for &T {
     fn initialize(
         &self,
         t0: f64,
-        reference: &ReferenceSample,
-        measurement: &Measurement,
-        state: &mut [f64],
+        reference: &ReferenceSample<R>,
+        measurement: &Measurement<R>,
+        state: &mut [R],
     ) -> Result<(), ControlError> {
         (**self).initialize(t0, reference, measurement, state)
     }
@@ -189,9 +198,9 @@ impl<T: Controller + ?Sized> Controller for &T {
     fn evaluate(
         &self,
         t: f64,
-        state: &[f64],
-        reference: &ReferenceSample,
-        measurement: &Measurement,
+        state: &[R],
+        reference: &ReferenceSample<R>,
+        measurement: &Measurement<R>,
     ) -> Result<Self::Evaluation, ControlError> {
         (**self).evaluate(t, state, reference, measurement)
     }
@@ -200,11 +209,11 @@ impl<T: Controller + ?Sized> Controller for &T {
     fn state_derivative(
         &self,
         t: f64,
-        state: &[f64],
+        state: &[R],
         evaluation: &Self::Evaluation,
-        measurement: &Measurement,
-        applied_input: &Vector3<f64>,
-        state_derivative: &mut [f64],
+        measurement: &Measurement<R>,
+        applied_input: &Vector3<R>,
+        state_derivative: &mut [R],
     ) {
         (**self).state_derivative(
             t,
@@ -223,7 +232,7 @@ impl<T: Controller + ?Sized> Controller for &T {
 ///
 /// The controller registry ([`crate::for_each_controller`]) names a type
 /// implementing this trait for each controller a scenario can run.
-pub trait Configurable: Controller + Sized {
+pub trait Configurable<R: Real = f64>: Controller<R> + Sized {
     /// The parameter table.
     type Parameters: Clone + core::fmt::Debug + PartialEq;
 
@@ -245,26 +254,26 @@ pub trait Configurable: Controller + Sized {
 /// The controller's state equation at one sample, with the measurement and
 /// the evaluation held: what forward Euler advances over `Ts` in a
 /// sampled-data loop (the simulator's, and the C ABI's step).
-pub struct HeldController<'a, C: Controller> {
+pub struct HeldController<'a, C: Controller<R>, R: Real = f64> {
     /// The controller.
     pub controller: &'a C,
     /// Its evaluation at the sample.
     pub evaluation: &'a C::Evaluation,
     /// The measurement it evaluated.
-    pub measurement: &'a Measurement,
+    pub measurement: &'a Measurement<R>,
     /// `taubar_applied` of the command sent at the sample.
-    pub applied_input: &'a Vector3<f64>,
+    pub applied_input: &'a Vector3<R>,
 }
 
-impl<C: Controller> crate::integrate::OdeSystem for HeldController<'_, C> {
+impl<R: Real, C: Controller<R>> crate::integrate::OdeSystem<R> for HeldController<'_, C, R> {
     type Error = core::convert::Infallible;
 
     #[inline]
     fn derivative(
         &mut self,
         t: f64,
-        x: &[f64],
-        dx: &mut [f64],
+        x: &[R],
+        dx: &mut [R],
     ) -> Result<(), core::convert::Infallible> {
         self.controller.state_derivative(
             t,

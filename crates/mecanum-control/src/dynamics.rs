@@ -18,25 +18,26 @@
 use nalgebra::{Matrix3, Matrix3x4, Matrix4, Matrix4x3, Vector3, Vector4};
 
 use crate::kinematics::{Heading, MecanumKinematics};
+use crate::real::Real;
 use crate::{ParameterError, RobotParameters};
 
 /// The robot's dynamic model: parameters, kinematics and the derived inertias.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RobotModel {
+pub struct RobotModel<R: Real = f64> {
     /// The physical parameters (Table 1).
     pub parameters: RobotParameters,
     /// `J` and `J+`.
-    pub kinematics: MecanumKinematics,
+    pub kinematics: MecanumKinematics<R>,
     /// `M = J^T diag(m, m, Iz) J + I_M I4`, kg m^2. Paper: Eq. (15), erratum applied.
-    pub inertia: Matrix4<f64>,
+    pub inertia: Matrix4<R>,
     /// `M^-1`.
-    pub inertia_inverse: Matrix4<f64>,
+    pub inertia_inverse: Matrix4<R>,
     /// Diagonal of the constant world-frame inertia `M_q` (kg, kg, kg m^2).
-    pub world_inertia: Vector3<f64>,
+    pub world_inertia: Vector3<R>,
     /// `J M^-1`, used by the design model and the inverse input map.
-    pub jacobian_inertia_inverse: Matrix3x4<f64>,
+    pub jacobian_inertia_inverse: Matrix3x4<R>,
     /// `M J+`, used by the input map (17).
-    pub inertia_pseudo_inverse: Matrix4x3<f64>,
+    pub inertia_pseudo_inverse: Matrix4x3<R>,
 }
 
 impl RobotModel {
@@ -128,34 +129,47 @@ impl RobotModel {
             d,
         )
     }
+}
+
+impl<R: Real> RobotModel<R> {
+    /// The same model in another float type (every matrix rounded to
+    /// nearest): the model a controller in `f32` computes with.
+    pub fn cast<S: Real>(&self) -> RobotModel<S> {
+        let c = |v: &R| S::of(v.to_f64());
+        RobotModel {
+            parameters: self.parameters,
+            kinematics: self.kinematics.cast(),
+            inertia: self.inertia.map(|v| c(&v)),
+            inertia_inverse: self.inertia_inverse.map(|v| c(&v)),
+            world_inertia: self.world_inertia.map(|v| c(&v)),
+            jacobian_inertia_inverse: self.jacobian_inertia_inverse.map(|v| c(&v)),
+            inertia_pseudo_inverse: self.inertia_pseudo_inverse.map(|v| c(&v)),
+        }
+    }
 
     /// Wheel torques from the 3-D command, `tau = M J+ R(theta)^T taubar`.
     /// Paper: Eq. (17), with `R` read as `R^T` (docs/model.md §2).
     #[inline]
-    pub fn wheel_torques(&self, theta: f64, taubar: &Vector3<f64>) -> Vector4<f64> {
+    pub fn wheel_torques(&self, theta: R, taubar: &Vector3<R>) -> Vector4<R> {
         self.wheel_torques_at(&Heading::new(theta), taubar)
     }
 
     /// [`RobotModel::wheel_torques`] at a precomputed heading. Paper: Eq. (17).
     #[inline]
-    pub fn wheel_torques_at(&self, heading: &Heading, taubar: &Vector3<f64>) -> Vector4<f64> {
+    pub fn wheel_torques_at(&self, heading: &Heading<R>, taubar: &Vector3<R>) -> Vector4<R> {
         self.inertia_pseudo_inverse * heading.rotate_back(taubar) // (17)
     }
 
     /// The input the wheels actually received, seen through the design model:
     /// `taubar_applied = R(theta) J M^-1 tau_sat`. Inverse of (17) on its range.
     #[inline]
-    pub fn applied_input(&self, theta: f64, wheel_torques: &Vector4<f64>) -> Vector3<f64> {
+    pub fn applied_input(&self, theta: R, wheel_torques: &Vector4<R>) -> Vector3<R> {
         self.applied_input_at(&Heading::new(theta), wheel_torques)
     }
 
     /// [`RobotModel::applied_input`] at a precomputed heading.
     #[inline]
-    pub fn applied_input_at(
-        &self,
-        heading: &Heading,
-        wheel_torques: &Vector4<f64>,
-    ) -> Vector3<f64> {
+    pub fn applied_input_at(&self, heading: &Heading<R>, wheel_torques: &Vector4<R>) -> Vector3<R> {
         heading.rotate(&(self.jacobian_inertia_inverse * wheel_torques))
     }
 
@@ -164,10 +178,10 @@ impl RobotModel {
     #[inline]
     pub fn drift(
         &self,
-        theta: f64,
-        friction: &Vector4<f64>,
-        world_velocity: &Vector3<f64>,
-    ) -> Vector3<f64> {
+        theta: R,
+        friction: &Vector4<R>,
+        world_velocity: &Vector3<R>,
+    ) -> Vector3<R> {
         self.drift_at(&Heading::new(theta), friction, world_velocity)
     }
 
@@ -175,17 +189,19 @@ impl RobotModel {
     #[inline]
     pub fn drift_at(
         &self,
-        heading: &Heading,
-        friction: &Vector4<f64>,
-        world_velocity: &Vector3<f64>,
-    ) -> Vector3<f64> {
+        heading: &Heading<R>,
+        friction: &Vector4<R>,
+        world_velocity: &Vector3<R>,
+    ) -> Vector3<R> {
         let w = self
             .kinematics
             .wheel_speeds_from_world_at(heading, world_velocity);
         let friction_torque = friction.component_mul(&w);
         -heading.rotate(&(self.jacobian_inertia_inverse * friction_torque)) // (18)
     }
+}
 
+impl RobotModel {
     /// `F(theta)` as a matrix. Paper: Eq. (18).
     pub fn drift_matrix(&self, theta: f64, friction: &Vector4<f64>) -> Matrix3<f64> {
         let r = crate::kinematics::rotation(theta);

@@ -18,6 +18,7 @@
 //! `thetadot` fastest: `k = ((l1 n2 + l2) n3 + l3) n4 + l4`.
 
 use crate::ParameterError;
+use crate::real::Real;
 
 /// Number of fuzzy inputs: `(theta, xdot, ydot, thetadot)` = `(x3, x4, x5, x6)`.
 pub const FUZZY_INPUTS: usize = 4;
@@ -61,10 +62,10 @@ struct UniformGrid {
 /// Where an input lies on its uniform grid: the nearest set and
 /// `u = (x - c_n) D / s^2`.
 #[derive(Clone, Copy, Debug)]
-struct UniformStep<'a> {
+struct UniformStep<'a, R> {
     grid: &'a UniformGrid,
     nearest: usize,
-    u: f64,
+    u: R,
 }
 
 /// Largest `|u|` the uniform-grid path takes (beyond it, `x` is far outside
@@ -188,16 +189,25 @@ impl MembershipSets {
     /// exponent `u` (docs of [`UniformGrid`]), or `None` when the grid is
     /// not uniform or `x` is far outside it (the direct formula then runs).
     #[inline]
-    fn uniform_step(&self, x: f64) -> Option<UniformStep<'_>> {
+    fn uniform_step<R: Real>(&self, x: R) -> Option<UniformStep<'_, R>> {
         let grid = self.uniform.as_ref()?;
         let n = self.count;
-        let position = (x - self.centres[0]) / grid.spacing;
+        let position = (x - R::of(self.centres[0])) / R::of(grid.spacing);
         if !position.is_finite() {
             return None;
         }
-        let nearest = libm::round(position).clamp(0.0, (n - 1) as f64) as usize;
-        let u = (x - self.centres[nearest]) * grid.rate;
-        if !(libm::fabs(u) <= UNIFORM_MAX_EXPONENT) {
+        // Clamped by max and min: `position` is finite here, where they equal `clamp`.
+        let nearest = position
+            .round()
+            .max(R::zero())
+            .min(R::of((n - 1) as f64))
+            .to_f64() as usize;
+        let u = (x - R::of(self.centres[nearest])) * R::of(grid.rate);
+        // The powers exp(|u|)^k up to k = n - 1 must stay finite: in f64
+        // |u| <= 20 suffices (15 sets: e^280); f32 ends at e^88.
+        if !(u.fabs() <= R::of(UNIFORM_MAX_EXPONENT)
+            && u.fabs() * R::of((n - 1) as f64) <= R::of(0.9 * R::LN_MAX))
+        {
             return None;
         }
         Some(UniformStep { grid, nearest, u })
@@ -209,11 +219,11 @@ impl MembershipSets {
     /// with the count a constant, so its loops unroll; the operations are
     /// the same.
     #[inline]
-    fn uniform_memberships(
+    fn uniform_memberships<R: Real>(
         &self,
-        step: UniformStep<'_>,
-        exponential: f64,
-        out: &mut [f64; MAX_SETS_PER_INPUT],
+        step: UniformStep<'_, R>,
+        exponential: R,
+        out: &mut [R; MAX_SETS_PER_INPUT],
     ) {
         match self.count {
             3 => self.uniform_memberships_of(step, exponential, out, 3),
@@ -222,43 +232,44 @@ impl MembershipSets {
     }
 
     #[inline(always)]
-    fn uniform_memberships_of(
+    fn uniform_memberships_of<R: Real>(
         &self,
-        UniformStep { grid, nearest, .. }: UniformStep<'_>,
-        exponential: f64,
-        out: &mut [f64; MAX_SETS_PER_INPUT],
+        UniformStep { grid, nearest, .. }: UniformStep<'_, R>,
+        exponential: R,
+        out: &mut [R; MAX_SETS_PER_INPUT],
         n: usize,
     ) {
+        let (zero, one) = (R::zero(), R::one());
         let (above, below) = (n - 1 - nearest, nearest);
-        let up = if above > 0 { exponential } else { 0.0 };
+        let up = if above > 0 { exponential } else { zero };
         let down = match (below > 0, above > 0) {
-            (false, _) => 0.0,
-            (true, true) => 1.0 / up,
+            (false, _) => zero,
+            (true, true) => one / up,
             (true, false) => exponential,
         };
         // mu_{n+-k} / mu_n = (up or down)^k exp(-k^2 q), the powers by
         // repeated multiplication. Each membership is formed in a register
         // and stored once: storing them one by one and summing them from
         // memory would stall on store-to-load forwarding.
-        let mut up_power = [1.0; MAX_SETS_PER_INPUT];
-        let mut down_power = [1.0; MAX_SETS_PER_INPUT];
+        let mut up_power = [one; MAX_SETS_PER_INPUT];
+        let mut down_power = [one; MAX_SETS_PER_INPUT];
         for k in 1..n {
             up_power[k] = up_power[k - 1] * up;
             down_power[k] = down_power[k - 1] * down;
         }
-        let mut relative = [0.0; MAX_SETS_PER_INPUT];
-        let mut sum = 0.0;
+        let mut relative = [zero; MAX_SETS_PER_INPUT];
+        let mut sum = zero;
         for l in 0..n {
             relative[l] = if l > nearest {
-                up_power[l - nearest] * grid.falloff[l - nearest]
+                up_power[l - nearest] * R::of(grid.falloff[l - nearest])
             } else if l < nearest {
-                down_power[nearest - l] * grid.falloff[nearest - l]
+                down_power[nearest - l] * R::of(grid.falloff[nearest - l])
             } else {
-                1.0
+                one
             };
             sum += relative[l];
         }
-        let inv = 1.0 / sum;
+        let inv = one / sum;
         for l in 0..n {
             out[l] = relative[l] * inv;
         }
@@ -279,7 +290,7 @@ impl MembershipSets {
 
     /// The argument of the one exponential [`MembershipSets::uniform_memberships`] needs.
     #[inline]
-    fn exponent_argument(&self, step: &UniformStep<'_>) -> f64 {
+    fn exponent_argument<R: Real>(&self, step: &UniformStep<'_, R>) -> R {
         if step.nearest + 1 < self.count {
             step.u
         } else {
@@ -289,31 +300,32 @@ impl MembershipSets {
 
     /// The direct formula, one exponential per set.
     #[inline]
-    fn normalised_direct(&self, x: f64, out: &mut [f64; MAX_SETS_PER_INPUT]) {
+    fn normalised_direct<R: Real>(&self, x: R, out: &mut [R; MAX_SETS_PER_INPUT]) {
         let n = self.count;
-        let mut dist = [0.0; MAX_SETS_PER_INPUT];
-        let mut nearest = f64::INFINITY;
+        let (zero, one) = (R::zero(), R::one());
+        let mut dist = [zero; MAX_SETS_PER_INPUT];
+        let mut nearest = R::INFINITY;
         for l in 0..n {
-            let d = libm::fabs((x - self.centres[l]) / self.spreads[l]);
-            let d = if d.is_nan() { f64::INFINITY } else { d };
+            let d = ((x - R::of(self.centres[l])) / R::of(self.spreads[l])).fabs();
+            let d = if d.is_nan() { R::INFINITY } else { d };
             dist[l] = d;
             if d < nearest {
                 nearest = d;
             }
         }
-        let mut sum = 0.0;
+        let mut sum = zero;
         for l in 0..n {
             // exp(-(d^2 - d_min^2)/2) written so it never forms inf - inf.
             let gap = dist[l] - nearest;
-            let m = if gap == 0.0 || nearest == f64::INFINITY {
-                1.0
+            let m = if gap == zero || nearest == R::INFINITY {
+                one
             } else {
-                libm::exp(-0.5 * gap * (dist[l] + nearest))
+                (-R::of(0.5) * gap * (dist[l] + nearest)).exp()
             };
             out[l] = m;
             sum += m;
         }
-        let inv = 1.0 / sum; // sum >= 1: the nearest set contributes exactly 1
+        let inv = one / sum; // sum >= 1: the nearest set contributes exactly 1
         for v in out.iter_mut().take(n) {
             *v *= inv;
         }
@@ -360,21 +372,21 @@ impl FuzzyBasis {
 
     /// Evaluates the per-input normalised memberships at `x = (theta, xdot, ydot, thetadot)`.
     #[inline]
-    pub fn evaluate(&self, x: &[f64; FUZZY_INPUTS]) -> BasisValues {
+    pub fn evaluate<R: Real>(&self, x: &[R; FUZZY_INPUTS]) -> BasisValues<R> {
         let mut values = BasisValues {
             counts: [0; FUZZY_INPUTS],
-            memberships: [[0.0; MAX_SETS_PER_INPUT]; FUZZY_INPUTS],
+            memberships: [[R::zero(); MAX_SETS_PER_INPUT]; FUZZY_INPUTS],
         };
         // The uniform-grid inputs' exponentials in one call on four lanes
         // (libm's bits, crate::lane_math), then each input's memberships.
-        let steps: [Option<UniformStep<'_>>; FUZZY_INPUTS] =
+        let steps: [Option<UniformStep<'_, R>>; FUZZY_INPUTS] =
             core::array::from_fn(|i| self.inputs[i].uniform_step(x[i]));
-        let arguments: [f64; FUZZY_INPUTS] = core::array::from_fn(|i| {
+        let arguments: [R; FUZZY_INPUTS] = core::array::from_fn(|i| {
             steps[i]
                 .as_ref()
-                .map_or(0.0, |step| self.inputs[i].exponent_argument(step))
+                .map_or(R::zero(), |step| self.inputs[i].exponent_argument(step))
         });
-        let exponentials = crate::lane_math::exp_lanes(arguments);
+        let exponentials = R::exp_lanes(arguments);
         for i in 0..FUZZY_INPUTS {
             let sets = &self.inputs[i];
             values.counts[i] = sets.count;
@@ -391,12 +403,12 @@ impl FuzzyBasis {
 
 /// `xi(x)` in factored form: per-input normalised memberships.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BasisValues {
+pub struct BasisValues<R = f64> {
     counts: [usize; FUZZY_INPUTS],
-    memberships: [[f64; MAX_SETS_PER_INPUT]; FUZZY_INPUTS],
+    memberships: [[R; MAX_SETS_PER_INPUT]; FUZZY_INPUTS],
 }
 
-impl BasisValues {
+impl<R: Real> BasisValues<R> {
     /// Number of rules.
     pub fn len(&self) -> usize {
         self.counts.iter().product()
@@ -409,7 +421,7 @@ impl BasisValues {
 
     /// Calls `f(k, xi_k)` for every rule `k` in index order.
     #[inline]
-    pub fn for_each(&self, mut f: impl FnMut(usize, f64)) {
+    pub fn for_each(&self, mut f: impl FnMut(usize, R)) {
         let [n1, n2, n3, n4] = self.counts;
         let m = &self.memberships;
         let mut k = 0;
@@ -432,7 +444,7 @@ impl BasisValues {
     /// compile-time constant for 1 to 5 sets, so the innermost loop unrolls
     /// into straight multiplies and stores.
     #[inline]
-    pub fn write_to(&self, out: &mut [f64]) {
+    pub fn write_to(&self, out: &mut [R]) {
         match self.counts[3] {
             1 => self.write_with_last::<1>(out),
             2 => self.write_with_last::<2>(out),
@@ -445,10 +457,10 @@ impl BasisValues {
 
     /// [`BasisValues::write_to`] for a last input of `N` sets.
     #[inline(always)]
-    fn write_with_last<const N: usize>(&self, out: &mut [f64]) {
+    fn write_with_last<const N: usize>(&self, out: &mut [R]) {
         let [n1, n2, n3, _] = self.counts;
         let m = &self.memberships;
-        let last: [f64; N] = core::array::from_fn(|d| m[3][d]);
+        let last: [R; N] = core::array::from_fn(|d| m[3][d]);
         let mut blocks = out[..n1 * n2 * n3 * N].chunks_exact_mut(N);
         for &ma in &m[0][..n1] {
             for &mb in &m[1][..n2] {
@@ -467,21 +479,21 @@ impl BasisValues {
     /// 32, 128 or [`EXPANDED_RULES`] entries that holds it (so an 81-rule
     /// basis does not clear 2 KiB per call). `None` above [`EXPANDED_RULES`].
     #[inline]
-    pub fn with_expanded<R>(&self, f: impl FnOnce(&[f64]) -> R) -> Option<R> {
-        fn expanded<const N: usize, R>(
-            b: &BasisValues,
+    pub fn with_expanded<T>(&self, f: impl FnOnce(&[R]) -> T) -> Option<T> {
+        fn expanded<const N: usize, R: Real, T>(
+            b: &BasisValues<R>,
             n: usize,
-            f: impl FnOnce(&[f64]) -> R,
-        ) -> R {
-            let mut xi = [0.0; N];
+            f: impl FnOnce(&[R]) -> T,
+        ) -> T {
+            let mut xi = [R::zero(); N];
             b.write_to(&mut xi[..n]);
             f(&xi[..n])
         }
         let n = self.len();
         Some(match n {
-            0..=32 => expanded::<32, R>(self, n, f),
-            33..=128 => expanded::<128, R>(self, n, f),
-            129..=EXPANDED_RULES => expanded::<EXPANDED_RULES, R>(self, n, f),
+            0..=32 => expanded::<32, R, T>(self, n, f),
+            33..=128 => expanded::<128, R, T>(self, n, f),
+            129..=EXPANDED_RULES => expanded::<EXPANDED_RULES, R, T>(self, n, f),
             _ => return None,
         })
     }
@@ -493,18 +505,18 @@ impl BasisValues {
     /// result equals the rule-by-rule sum to rounding (tested to 1e-14 of
     /// `sum |theta| xi`).
     #[inline]
-    pub fn dot3(&self, w4: &[f64], w5: &[f64], w6: &[f64]) -> [f64; 3] {
+    pub fn dot3(&self, w4: &[R], w5: &[R], w6: &[R]) -> [R; 3] {
         let n = self.len();
         let (w4, w5, w6) = (&w4[..n], &w5[..n], &w6[..n]);
         let expanded = self.with_expanded(|xi| {
-            let mut dots = [0.0; 3];
-            dot3_expanded(xi, w4, w5, w6, &mut dots);
+            let mut dots = [R::zero(); 3];
+            R::dot3_expanded(xi, w4, w5, w6, &mut dots);
             dots
         });
         if let Some(dots) = expanded {
             return dots;
         }
-        let mut s = [0.0; 3];
+        let mut s = [R::zero(); 3];
         self.for_each(|k, v| {
             s[0] += w4[k] * v;
             s[1] += w5[k] * v;
@@ -515,8 +527,8 @@ impl BasisValues {
 
     /// `theta^T xi` for a weight vector of length [`BasisValues::len`]. Paper: Eq. (5).
     #[inline]
-    pub fn dot(&self, theta: &[f64]) -> f64 {
-        let mut s = 0.0;
+    pub fn dot(&self, theta: &[R]) -> R {
+        let mut s = R::zero();
         self.for_each(|k, v| s += theta[k] * v);
         s
     }
@@ -526,11 +538,18 @@ impl BasisValues {
 /// are independent chains, so one loop overlaps their additions (each
 /// axis's sum is formed in the same order as `dot_expanded`'s).
 #[inline(always)]
-fn dot3_expanded_plain(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut [f64; 3]) {
+pub(crate) fn dot3_expanded_plain<R: Real>(
+    xi: &[R],
+    w4: &[R],
+    w5: &[R],
+    w6: &[R],
+    out: &mut [R; 3],
+) {
     let n = xi.len();
     let (w4, w5, w6) = (&w4[..n], &w5[..n], &w6[..n]);
     // One accumulator of 4 lanes per axis; each chunk of xi is loaded once.
-    let (mut a4, mut a5, mut a6) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+    let zero = [R::zero(); 4];
+    let (mut a4, mut a5, mut a6) = (zero, zero, zero);
     let chunks = xi
         .chunks_exact(4)
         .zip(w4.chunks_exact(4))
@@ -548,16 +567,16 @@ fn dot3_expanded_plain(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut
 /// The end of both copies of the three sums: the rules after the last
 /// whole chunk of 4, then `(a0 + a1) + (a2 + a3) + rest` per axis.
 #[inline(always)]
-fn dot3_finish(
-    lanes: [[f64; 4]; 3],
-    xi: &[f64],
-    w4: &[f64],
-    w5: &[f64],
-    w6: &[f64],
-    out: &mut [f64; 3],
+fn dot3_finish<R: Real>(
+    lanes: [[R; 4]; 3],
+    xi: &[R],
+    w4: &[R],
+    w5: &[R],
+    w6: &[R],
+    out: &mut [R; 3],
 ) {
     let n = xi.len();
-    let mut rest = [0.0; 3];
+    let mut rest = [R::zero(); 3];
     for k in n - n % 4..n {
         rest[0] += w4[k] * xi[k];
         rest[1] += w5[k] * xi[k];
@@ -574,7 +593,7 @@ fn dot3_finish(
 /// registers instead). The lanes add the same products in the same order,
 /// so the bits are those of [`dot3_expanded_plain`] (tested).
 #[inline(always)]
-fn dot3_expanded(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut [f64; 3]) {
+pub(crate) fn dot3_expanded(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut [f64; 3]) {
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2.

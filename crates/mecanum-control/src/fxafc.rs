@@ -29,6 +29,7 @@ use crate::error::{LocatedParameterError, require_non_negative, require_positive
 use crate::fuzzy::{BasisValues, FuzzyBasis};
 use crate::math::OddPower;
 use crate::observer::{ExtendedStateObserver, Fxeso, Observer, ObserverInput};
+use crate::real::Real;
 use crate::{ControlError, ParameterError, PrescribedPerformance, ReferenceSample};
 
 /// Gains of FXAFC-G / FXAFC (Table 1).
@@ -146,7 +147,7 @@ pub struct FxafcParameters {
     pub saturation: Option<crate::SaturationAwareness>,
 }
 
-impl Configurable for Fxafc {
+impl<R: Real> Configurable<R> for Fxafc<Observer, R> {
     type Parameters = FxafcParameters;
 
     /// FXAFC-G (with a `funnel`) or FXAFC (without); a `saturation` table is refused.
@@ -169,6 +170,7 @@ impl Configurable for Fxafc {
             p.observer_input,
         )
         .and_then(|c| Ok(c.with_law_inputs(crate::LawInputs::new(p.pose_filter, p.law_velocity)?)))
+        .map(Fxafc::with_precision)
     }
 
     fn prescribed_funnel(p: &FxafcParameters) -> Option<PrescribedPerformance> {
@@ -177,8 +179,11 @@ impl Configurable for Fxafc {
 }
 
 /// FXAFC-G (with a funnel) or FXAFC (without). Paper: Eqs. (24), (30)-(33).
+///
+/// It computes in `R` ([`Real`]: `f64`, the default, or `f32`); its
+/// parameters are `f64` whatever `R` is ([`Fxafc::with_precision`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Fxafc<O: ExtendedStateObserver = Observer> {
+pub struct Fxafc<O: ExtendedStateObserver = Observer, R: Real = f64> {
     gains: FxafcGains,
     funnel: Option<[PrescribedPerformance; 3]>,
     basis: FuzzyBasis,
@@ -186,6 +191,7 @@ pub struct Fxafc<O: ExtendedStateObserver = Observer> {
     observer_input: ObserverInput,
     rules: usize,
     inputs: crate::LawInputs,
+    precision: core::marker::PhantomData<R>,
 }
 
 /// Offsets into the FXAFC state vector.
@@ -196,47 +202,54 @@ const WEIGHTS: usize = 9;
 
 /// The evaluation of FXAFC at one `(t, state)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FxafcEvaluation {
+pub struct FxafcEvaluation<R: Real = f64> {
     /// `taubar` (31).
-    pub command: Vector3<f64>,
+    pub command: Vector3<R>,
     /// `dhat` from the observer state.
-    pub disturbance_estimate: Vector3<f64>,
+    pub disturbance_estimate: Vector3<R>,
     /// `e_1..e_3`.
-    pub tracking_error: Vector3<f64>,
+    pub tracking_error: Vector3<R>,
     /// `e_4..e_6 = x_j - alpha_i`, less FXAFC-GS's anti-windup state if
     /// any: the error that drives the adaptation (32).
-    pub velocity_error: Vector3<f64>,
+    pub velocity_error: Vector3<R>,
     /// `alpha_1..alpha_3` (24).
-    pub virtual_control: Vector3<f64>,
+    pub virtual_control: Vector3<R>,
     /// `alphabar'` = `(alpha - alphabar) / psi` (30).
-    pub filter_rate: Vector3<f64>,
+    pub filter_rate: Vector3<R>,
     /// `thetahat_j^T xi`, the fuzzy estimate of `f_j`.
-    pub fuzzy_estimate: Vector3<f64>,
+    pub fuzzy_estimate: Vector3<R>,
     /// `v_i sigma_i` of (31): the transformed error (20) times its
     /// sensitivity (21) for FXAFC-G, `e_i` for FXAFC.
-    pub transform_term: Vector3<f64>,
+    pub transform_term: Vector3<R>,
     /// `a_j e_j + b_j e_j^(2q-1)` of (31), the velocity loop.
-    pub velocity_loop: Vector3<f64>,
+    pub velocity_loop: Vector3<R>,
     /// `xi` in factored form.
-    pub basis: BasisValues,
+    pub basis: BasisValues<R>,
 }
 
-impl ControlEvaluation for FxafcEvaluation {
-    fn command(&self) -> Vector3<f64> {
+impl<R: Real> ControlEvaluation<R> for FxafcEvaluation<R> {
+    fn command(&self) -> Vector3<R> {
         self.command
     }
-    fn disturbance_estimate(&self) -> Vector3<f64> {
+    fn disturbance_estimate(&self) -> Vector3<R> {
         self.disturbance_estimate
     }
     /// The five terms of (31): `taubar = -v sigma - thetahat^T xi - dhat +
     /// alphabar' - (a_j e_j + b_j e_j^(2q-1))`.
     fn terms(&self) -> crate::CommandTerms {
+        let wide = |v: Vector3<R>| v.map(R::to_f64);
         crate::CommandTerms::new(&[
-            ("funnel transform -v sigma (20)-(21)", -self.transform_term),
-            ("command filter alphabar' (30)", self.filter_rate),
-            ("velocity loop -a e_j - b e_j^(2q-1)", -self.velocity_loop),
-            ("fuzzy estimate -thetahat^T xi", -self.fuzzy_estimate),
-            ("observer -dhat (33)", -self.disturbance_estimate),
+            (
+                "funnel transform -v sigma (20)-(21)",
+                -wide(self.transform_term),
+            ),
+            ("command filter alphabar' (30)", wide(self.filter_rate)),
+            (
+                "velocity loop -a e_j - b e_j^(2q-1)",
+                -wide(self.velocity_loop),
+            ),
+            ("fuzzy estimate -thetahat^T xi", -wide(self.fuzzy_estimate)),
+            ("observer -dhat (33)", -wide(self.disturbance_estimate)),
         ])
     }
 }
@@ -268,32 +281,11 @@ impl Fxafc<Observer> {
 }
 
 impl<O: ExtendedStateObserver> Fxafc<O> {
-    /// The same controller reading `inputs` in place of the raw
-    /// measurements. The pose filter's three states follow the fuzzy
-    /// weights; the rest of the layout is unchanged.
-    pub fn with_law_inputs(self, inputs: crate::LawInputs) -> Self {
-        Fxafc { inputs, ..self }
-    }
-
-    /// The offset of the law inputs' states.
-    fn inputs_offset(&self) -> usize {
-        WEIGHTS + 3 * self.rules
-    }
-
-    /// The measurement the law sees ([`crate::LawInputs::seen`]).
-    #[inline]
-    pub(crate) fn seen(&self, state: &[f64], measurement: &Measurement) -> Measurement {
-        self.inputs.seen(
-            &state[self.inputs_offset()..],
-            &state[XHAT..XHAT + 3],
-            measurement,
-        )
-    }
-
     /// Builds the controller; `funnel = None` gives FXAFC. Checks every
     /// parameter (the checks of docs/model.md §5) and returns the first
     /// problem with the part of the table it is in (`gains`, `funnel`,
-    /// `observer.fxeso`).
+    /// `observer.fxeso`). It computes in `f64`: [`Fxafc::with_precision`]
+    /// gives the same controller in `f32`.
     pub fn new(
         gains: FxafcGains,
         funnel: Option<[PrescribedPerformance; 3]>,
@@ -318,7 +310,53 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
             observer_input,
             rules: basis.rule_count(),
             inputs: crate::LawInputs::RAW,
+            precision: core::marker::PhantomData,
         })
+    }
+}
+
+impl<O: ExtendedStateObserver, R: Real> Fxafc<O, R> {
+    /// The same controller computing in `S` (its parameters, checked once,
+    /// stay as they are; each is rounded to `S` where the law uses it).
+    ///
+    /// ```
+    /// use mecanum_control::Fxafc;
+    /// let single = Fxafc::paper_fxafc_g().with_precision::<f32>();
+    /// assert_eq!(single.rule_count(), 81);
+    /// ```
+    pub fn with_precision<S: Real>(self) -> Fxafc<O, S> {
+        Fxafc {
+            gains: self.gains,
+            funnel: self.funnel,
+            basis: self.basis,
+            observer: self.observer,
+            observer_input: self.observer_input,
+            rules: self.rules,
+            inputs: self.inputs,
+            precision: core::marker::PhantomData,
+        }
+    }
+
+    /// The same controller reading `inputs` in place of the raw
+    /// measurements. The pose filter's three states follow the fuzzy
+    /// weights; the rest of the layout is unchanged.
+    pub fn with_law_inputs(self, inputs: crate::LawInputs) -> Self {
+        Fxafc { inputs, ..self }
+    }
+
+    /// The offset of the law inputs' states.
+    fn inputs_offset(&self) -> usize {
+        WEIGHTS + 3 * self.rules
+    }
+
+    /// The measurement the law sees ([`crate::LawInputs::seen`]).
+    #[inline]
+    pub(crate) fn seen(&self, state: &[R], measurement: &Measurement<R>) -> Measurement<R> {
+        self.inputs.seen(
+            &state[self.inputs_offset()..],
+            &state[XHAT..XHAT + 3],
+            measurement,
+        )
     }
 
     /// The gains.
@@ -342,7 +380,7 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
     }
 
     /// The adaptive weights `thetahat_j` (axis 0..3) inside a state vector.
-    pub fn weights<'a>(&self, state: &'a [f64], axis: usize) -> &'a [f64] {
+    pub fn weights<'a>(&self, state: &'a [R], axis: usize) -> &'a [R] {
         &state[WEIGHTS + axis * self.rules..WEIGHTS + (axis + 1) * self.rules]
     }
 
@@ -350,14 +388,14 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
     /// the transform is on. The three funnels are usually equal: (8) is
     /// evaluated once per distinct funnel.
     #[inline]
-    pub fn prescribed_bounds(&self, t: f64) -> Option<FunnelBounds> {
+    pub fn prescribed_bounds(&self, t: f64) -> Option<FunnelBounds<R>> {
         let f = self.funnel.as_ref()?;
-        let mut bounds = [(0.0, 0.0); 3];
+        let mut bounds = [(R::zero(), R::zero()); 3];
         for i in 0..3 {
             bounds[i] = if i > 0 && f[i] == f[i - 1] {
                 bounds[i - 1]
             } else {
-                f[i].bound(t)
+                f[i].bound_in(t)
             };
         }
         Some(bounds)
@@ -368,11 +406,13 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
     #[inline]
     fn virtual_control(
         &self,
-        e: &Vector3<f64>,
-        reference: &ReferenceSample,
-        bounds: Option<&FunnelBounds>,
-    ) -> Result<(Vector3<f64>, Vector3<f64>), ControlError> {
+        e: &Vector3<R>,
+        reference: &ReferenceSample<R>,
+        bounds: Option<&FunnelBounds<R>>,
+    ) -> Result<(Vector3<R>, Vector3<R>), ControlError> {
         let g = &self.gains;
+        let a_position = g.a_position.map(R::of);
+        let b_position = g.b_position.map(R::of);
         let mut alpha = Vector3::zeros();
         let mut v_sigma = Vector3::zeros();
         let transformed = match bounds {
@@ -389,14 +429,14 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
                     let tr = transformed[i];
                     let v = tr.transformed;
                     alpha[i] = reference.velocity[i] + e[i] * eta_dot / eta
-                        - g.a_position[i] * v
-                        - g.b_position[i] * g.power.apply(v); // (24)
+                        - a_position[i] * v
+                        - b_position[i] * g.power.apply(v); // (24)
                     v_sigma[i] = v * tr.sensitivity;
                 }
                 _ => {
                     alpha[i] = reference.velocity[i]
-                        - g.a_position[i] * e[i]
-                        - g.b_position[i] * g.power.apply(e[i]);
+                        - a_position[i] * e[i]
+                        - b_position[i] * g.power.apply(e[i]);
                     v_sigma[i] = e[i];
                 }
             }
@@ -414,12 +454,12 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
     #[inline]
     pub fn evaluate_with(
         &self,
-        state: &[f64],
-        reference: &ReferenceSample,
-        measurement: &Measurement,
-        bounds: Option<&FunnelBounds>,
-        compensation: &Vector3<f64>,
-    ) -> Result<FxafcEvaluation, ControlError> {
+        state: &[R],
+        reference: &ReferenceSample<R>,
+        measurement: &Measurement<R>,
+        bounds: Option<&FunnelBounds<R>>,
+        compensation: &Vector3<R>,
+    ) -> Result<FxafcEvaluation<R>, ControlError> {
         measurement.check_finite()?;
         let measurement = &self.seen(state, measurement);
         let g = &self.gains;
@@ -436,13 +476,15 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
         let mut fuzzy_estimate = Vector3::zeros();
         let mut dhat = Vector3::zeros();
         let mut velocity_loop = Vector3::zeros();
+        let psi = R::of(g.psi);
+        let (a_velocity, b_velocity) = (g.a_velocity.map(R::of), g.b_velocity.map(R::of));
         for i in 0..3 {
-            filter_rate[i] = (alpha[i] - state[FILTER + i]) / g.psi; // (30)
+            filter_rate[i] = (alpha[i] - state[FILTER + i]) / psi; // (30)
             let ej = v[i] - alpha[i];
             velocity_error[i] = ej - compensation[i];
             fuzzy_estimate[i] = dots[i];
             dhat[i] = state[DHAT + i];
-            let (linear, power) = (g.a_velocity[i] * ej, g.b_velocity[i] * g.power.apply(ej));
+            let (linear, power) = (a_velocity[i] * ej, b_velocity[i] * g.power.apply(ej));
             command[i] =
                 -v_sigma[i] - fuzzy_estimate[i] - dhat[i] + filter_rate[i] - linear - power; // (31)
             velocity_loop[i] = linear + power;
@@ -468,10 +510,10 @@ impl<O: ExtendedStateObserver> Fxafc<O> {
 }
 
 /// `(rho_i, rhodot_i)` per axis: the funnel (24) and (20)-(21) use.
-pub type FunnelBounds = [(f64, f64); 3];
+pub type FunnelBounds<R = f64> = [(R, R); 3];
 
-impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
-    type Evaluation = FxafcEvaluation;
+impl<O: ExtendedStateObserver, R: Real> Controller<R> for Fxafc<O, R> {
+    type Evaluation = FxafcEvaluation<R>;
 
     fn state_dimension(&self) -> usize {
         WEIGHTS + 3 * self.rules + self.inputs.states()
@@ -503,26 +545,26 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
     fn initialize(
         &self,
         t0: f64,
-        reference: &ReferenceSample,
-        measurement: &Measurement,
-        state: &mut [f64],
+        reference: &ReferenceSample<R>,
+        measurement: &Measurement<R>,
+        state: &mut [R],
     ) -> Result<(), ControlError> {
         measurement.check_finite()?;
         let e = measurement.pose - reference.pose;
         if let Some(f) = &self.funnel {
             for (i, axis) in f.iter().enumerate() {
-                let eta = axis.bound(t0).0;
-                if !(e[i].abs() < eta) {
+                let eta = axis.bound_in::<R>(t0).0;
+                if !(e[i].fabs() < eta) {
                     return Err(ControlError::FunnelViolated {
                         axis: i,
-                        z: e[i] / eta,
+                        z: (e[i] / eta).to_f64(),
                     });
                 }
             }
         }
         let bounds = self.prescribed_bounds(t0);
         let (alpha, _) = self.virtual_control(&e, reference, bounds.as_ref())?;
-        state.fill(0.0); // thetahat(0) = 0, dhat(0) = 0
+        state.fill(R::zero()); // thetahat(0) = 0, dhat(0) = 0
         for i in 0..3 {
             state[FILTER + i] = alpha[i]; // alphabar(0) = alpha(0)
             state[XHAT + i] = measurement.velocity[i]; // xhat(0) = measured velocity
@@ -536,10 +578,10 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
     fn evaluate(
         &self,
         t: f64,
-        state: &[f64],
-        reference: &ReferenceSample,
-        measurement: &Measurement,
-    ) -> Result<FxafcEvaluation, ControlError> {
+        state: &[R],
+        reference: &ReferenceSample<R>,
+        measurement: &Measurement<R>,
+    ) -> Result<FxafcEvaluation<R>, ControlError> {
         let bounds = self.prescribed_bounds(t);
         self.evaluate_with(
             state,
@@ -554,11 +596,11 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
     fn state_derivative(
         &self,
         _t: f64,
-        state: &[f64],
-        ev: &FxafcEvaluation,
-        measurement: &Measurement,
-        applied_input: &Vector3<f64>,
-        dstate: &mut [f64],
+        state: &[R],
+        ev: &FxafcEvaluation<R>,
+        measurement: &Measurement<R>,
+        applied_input: &Vector3<R>,
+        dstate: &mut [R],
     ) {
         let g = &self.gains;
         let at = self.inputs_offset();
@@ -586,19 +628,20 @@ impl<O: ExtendedStateObserver> Controller for Fxafc<O> {
         let r = self.rules;
         let weights = &state[WEIGHTS..WEIGHTS + 3 * r];
         let rates = &mut dstate[WEIGHTS..WEIGHTS + 3 * r];
-        let gain = ev.velocity_error * g.lambda_f;
+        let gain = ev.velocity_error * R::of(g.lambda_f);
+        let (gamma_f, kappa_f) = (R::of(g.gamma_f), R::of(g.kappa_f));
         // (32) in one pass per axis over contiguous memory (vectorises).
         let expanded = ev.basis.with_expanded(|xi| {
             for j in 0..3 {
                 let w = &weights[j * r..(j + 1) * r];
                 let d = &mut rates[j * r..(j + 1) * r];
-                weight_rates(w, d, xi, gain[j], g.gamma_f, g.kappa_f, g.power);
+                R::weight_rates(w, d, xi, gain[j], gamma_f, kappa_f, g.power);
             }
         });
         if expanded.is_none() {
             // (32), leakage part, then the adaptation part rule by rule.
             for (d, &w) in rates.iter_mut().zip(weights) {
-                *d = -g.gamma_f * w - g.kappa_f * g.power.apply(w);
+                *d = -gamma_f * w - kappa_f * g.power.apply(w);
             }
             let (d4, rest) = rates.split_at_mut(r);
             let (d5, d6) = rest.split_at_mut(r);
@@ -615,7 +658,7 @@ crate::wide_loops::multiversion!(
     /// `thetahat' = -gamma thetahat - kappa thetahat^(2q-1) + lambda_f e xi`
     /// (32) for one axis, in the widest vectors the CPU has
     /// ([`crate::wide_loops`]; every copy gives the same bits).
-    fn weight_rates(
+    pub(crate) fn weight_rates(
         weights: &[f64],
         rates: &mut [f64],
         xi: &[f64],
@@ -629,20 +672,19 @@ crate::wide_loops::multiversion!(
 /// The loop of [`weight_rates`]; the 5/3 test is hoisted out of it so the
 /// body has no branch.
 #[inline(always)]
-fn weight_rates_portable(
-    weights: &[f64],
-    rates: &mut [f64],
-    xi: &[f64],
-    gain: f64,
-    gamma: f64,
-    kappa: f64,
+pub(crate) fn weight_rates_portable<R: Real>(
+    weights: &[R],
+    rates: &mut [R],
+    xi: &[R],
+    gain: R,
+    gamma: R,
+    kappa: R,
     power: OddPower,
 ) {
     let n = weights.len();
     let (rates, xi) = (&mut rates[..n], &xi[..n]);
     if power == OddPower::PAPER {
-        let rate =
-            |w: f64, xi: f64| (-gamma * w - kappa * crate::math::pow_five_thirds(w)) + gain * xi;
+        let rate = |w: R, xi: R| (-gamma * w - kappa * w.pow_five_thirds()) + gain * xi;
         // Blocks of 8 (one 512-bit vector), the last block overlapping the
         // one before it instead of a scalar tail: each rate is a function of
         // its own weight only, so the overlap writes the same bits again.

@@ -45,6 +45,7 @@ use crate::error::{LocatedParameterError, require_positive};
 use crate::fuzzy::FuzzyBasis;
 use crate::fxafc::{FunnelBounds, Fxafc, FxafcEvaluation, FxafcGains, FxafcParameters};
 use crate::observer::{ExtendedStateObserver, Fxeso, Observer, ObserverInput};
+use crate::real::Real;
 use crate::{ControlError, ParameterError, PrescribedPerformance, ReferenceSample};
 
 /// The parameters of FXAFC-GS's saturation awareness, (S1)-(S6).
@@ -98,11 +99,11 @@ impl SaturationAwareness {
 
     /// The return rate `r(w)` of (S4): 0 at and below `w = 0`.
     #[inline]
-    pub fn return_rate_at(&self, w: f64) -> f64 {
-        if w > 0.0 {
-            -self.return_rate * w - self.return_gain * libm::sqrt(w)
+    pub fn return_rate_at<R: Real>(&self, w: R) -> R {
+        if w > R::zero() {
+            -R::of(self.return_rate) * w - R::of(self.return_gain) * w.sqrt()
         } else {
-            0.0
+            R::zero()
         }
     }
 
@@ -148,41 +149,41 @@ const SATURATION_TOLERANCE: f64 = 1e-9;
 /// assert_eq!(ev.funnel.actual, ev.funnel.prescribed);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FxafcGs<O: ExtendedStateObserver = Observer> {
-    inner: Fxafc<O>,
+pub struct FxafcGs<O: ExtendedStateObserver = Observer, R: Real = f64> {
+    inner: Fxafc<O, R>,
     awareness: SaturationAwareness,
 }
 
 /// The evaluation of FXAFC-GS at one `(t, state)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FxafcGsEvaluation {
+pub struct FxafcGsEvaluation<R: Real = f64> {
     /// FXAFC-G's evaluation against the widened funnel, with the compensated
     /// velocity error (S2).
-    pub inner: FxafcEvaluation,
+    pub inner: FxafcEvaluation<R>,
     /// `eta_i(t)` and `rho_i(t)`.
-    pub funnel: FunnelSample,
+    pub funnel: FunnelSample<R>,
     /// `etadot_i(t)`.
-    pub prescribed_rate: Vector3<f64>,
+    pub prescribed_rate: Vector3<R>,
     /// `z_i = e_i / rho_i`.
-    pub normalised_error: Vector3<f64>,
+    pub normalised_error: Vector3<R>,
     /// `r(w_i)` of (S4).
-    pub return_rate: Vector3<f64>,
+    pub return_rate: Vector3<R>,
     /// True if the saturation memory is on (`s > 1/2`): the funnel is held
     /// at `|e_i| / z_on` at least.
     pub holding: bool,
 }
 
-impl ControlEvaluation for FxafcGsEvaluation {
+impl<R: Real> ControlEvaluation<R> for FxafcGsEvaluation<R> {
     #[inline]
-    fn command(&self) -> Vector3<f64> {
+    fn command(&self) -> Vector3<R> {
         self.inner.command
     }
     #[inline]
-    fn disturbance_estimate(&self) -> Vector3<f64> {
+    fn disturbance_estimate(&self) -> Vector3<R> {
         self.inner.disturbance_estimate
     }
     #[inline]
-    fn funnel(&self) -> Option<FunnelSample> {
+    fn funnel(&self) -> Option<FunnelSample<R>> {
         Some(self.funnel)
     }
     fn terms(&self) -> crate::CommandTerms {
@@ -206,7 +207,7 @@ impl FxafcGs<Observer> {
     }
 }
 
-impl Configurable for FxafcGs {
+impl<R: Real> Configurable<R> for FxafcGs<Observer, R> {
     type Parameters = FxafcParameters;
 
     /// The FXAFC-G of the table with its `saturation` awareness (default
@@ -235,7 +236,8 @@ impl Configurable for FxafcGs {
                 .inner
                 .with_law_inputs(crate::LawInputs::new(p.pose_filter, p.law_velocity)?),
             ..gs
-        })
+        }
+        .with_precision())
     }
 
     fn prescribed_funnel(p: &FxafcParameters) -> Option<PrescribedPerformance> {
@@ -259,9 +261,19 @@ impl<O: ExtendedStateObserver> FxafcGs<O> {
             awareness,
         })
     }
+}
+
+impl<O: ExtendedStateObserver, R: Real> FxafcGs<O, R> {
+    /// The same controller computing in `S` ([`Fxafc::with_precision`]).
+    pub fn with_precision<S: Real>(self) -> FxafcGs<O, S> {
+        FxafcGs {
+            inner: self.inner.with_precision(),
+            awareness: self.awareness,
+        }
+    }
 
     /// The FXAFC-G inside.
-    pub fn inner(&self) -> &Fxafc<O> {
+    pub fn inner(&self) -> &Fxafc<O, R> {
         &self.inner
     }
 
@@ -286,8 +298,8 @@ impl<O: ExtendedStateObserver> FxafcGs<O> {
     }
 }
 
-impl<O: ExtendedStateObserver> Controller for FxafcGs<O> {
-    type Evaluation = FxafcGsEvaluation;
+impl<O: ExtendedStateObserver, R: Real> Controller<R> for FxafcGs<O, R> {
+    type Evaluation = FxafcGsEvaluation<R>;
 
     fn state_dimension(&self) -> usize {
         self.inner.state_dimension() + 7
@@ -315,14 +327,14 @@ impl<O: ExtendedStateObserver> Controller for FxafcGs<O> {
     fn initialize(
         &self,
         t0: f64,
-        reference: &ReferenceSample,
-        measurement: &Measurement,
-        state: &mut [f64],
+        reference: &ReferenceSample<R>,
+        measurement: &Measurement<R>,
+        state: &mut [R],
     ) -> Result<(), ControlError> {
         let n = self.inner.state_dimension();
         self.inner
             .initialize(t0, reference, measurement, &mut state[..n])?;
-        state[n..].fill(0.0); // zeta(0) = 0, w(0) = 0: the prescribed funnel
+        state[n..].fill(R::zero()); // zeta(0) = 0, w(0) = 0: the prescribed funnel
         Ok(())
     }
 
@@ -330,19 +342,20 @@ impl<O: ExtendedStateObserver> Controller for FxafcGs<O> {
     fn evaluate(
         &self,
         t: f64,
-        state: &[f64],
-        reference: &ReferenceSample,
-        measurement: &Measurement,
-    ) -> Result<FxafcGsEvaluation, ControlError> {
+        state: &[R],
+        reference: &ReferenceSample<R>,
+        measurement: &Measurement<R>,
+    ) -> Result<FxafcGsEvaluation<R>, ControlError> {
         let prescribed = self
             .inner
             .prescribed_bounds(t)
             .expect("FxafcGs::new gives the inner controller a funnel");
         let (zo, wo) = (self.zeta_offset(), self.widening_offset());
-        let holding = state[self.memory_offset()] > 0.5;
+        let holding = state[self.memory_offset()] > R::of(0.5);
         // The error the law sees (the pose filter's, if it has one).
         let e = self.inner.seen(&state[..zo], measurement).pose - reference.pose;
-        let mut bounds: FunnelBounds = [(0.0, 0.0); 3];
+        let mut bounds: FunnelBounds<R> = [(R::zero(), R::zero()); 3];
+        let activation = R::of(self.awareness.activation);
         let mut funnel = FunnelSample {
             prescribed: Vector3::zeros(),
             actual: Vector3::zeros(),
@@ -350,11 +363,11 @@ impl<O: ExtendedStateObserver> Controller for FxafcGs<O> {
         let (mut prescribed_rate, mut return_rate) = (Vector3::zeros(), Vector3::zeros());
         for i in 0..3 {
             let (eta, eta_dot) = prescribed[i];
-            let w = state[wo + i].max(0.0);
+            let w = state[wo + i].max(R::zero());
             return_rate[i] = self.awareness.return_rate_at(w);
             let mut rho = eta + w; // (S3)
             if holding {
-                rho = rho.max(libm::fabs(e[i]) / self.awareness.activation); // (S5)
+                rho = rho.max(e[i].fabs() / activation); // (S5)
             }
             bounds[i] = (rho, eta_dot + return_rate[i]); // (S4)
             funnel.prescribed[i] = eta;
@@ -383,11 +396,11 @@ impl<O: ExtendedStateObserver> Controller for FxafcGs<O> {
     fn state_derivative(
         &self,
         t: f64,
-        state: &[f64],
-        ev: &FxafcGsEvaluation,
-        measurement: &Measurement,
-        applied_input: &Vector3<f64>,
-        dstate: &mut [f64],
+        state: &[R],
+        ev: &FxafcGsEvaluation<R>,
+        measurement: &Measurement<R>,
+        applied_input: &Vector3<R>,
+        dstate: &mut [R],
     ) {
         let (zo, wo) = (self.zeta_offset(), self.widening_offset());
         self.inner.state_derivative(
@@ -400,22 +413,26 @@ impl<O: ExtendedStateObserver> Controller for FxafcGs<O> {
         );
         let command = ev.inner.command;
         let excess = applied_input - command;
-        let saturated = (0..3)
-            .any(|i| libm::fabs(excess[i]) > SATURATION_TOLERANCE * (1.0 + libm::fabs(command[i])));
+        // In f32 the round trip through the input map (17) differs from the
+        // command by a few ulp: the tolerance is at least 1000 ulp.
+        let tolerance = R::of(SATURATION_TOLERANCE).max(R::of(1e3) * R::EPSILON);
+        let one = R::one();
+        let saturated = (0..3).any(|i| excess[i].fabs() > tolerance * (one + command[i].fabs()));
         let a = &self.awareness;
+        let (compensation_rate, hold_rate) = (R::of(a.compensation_rate), R::of(a.hold_rate));
         let mo = self.memory_offset();
-        let indicator = if saturated { 1.0 } else { 0.0 };
-        dstate[mo] = a.compensation_rate * (indicator - state[mo]); // (S6)
+        let indicator = if saturated { one } else { R::zero() };
+        dstate[mo] = compensation_rate * (indicator - state[mo]); // (S6)
         for i in 0..3 {
-            let delta = if saturated { excess[i] } else { 0.0 };
-            dstate[zo + i] = -a.compensation_rate * state[zo + i] + delta; // (S1)
+            let delta = if saturated { excess[i] } else { R::zero() };
+            dstate[zo + i] = -compensation_rate * state[zo + i] + delta; // (S1)
             let mut rate = ev.return_rate[i]; // (S4)
-            let w = state[wo + i].max(0.0);
+            let w = state[wo + i].max(R::zero());
             let held = ev.funnel.actual[i] - ev.funnel.prescribed[i];
             if ev.holding && held > w {
                 // (S5): w follows the held funnel, so that it is still there
                 // when the memory lets go.
-                rate = rate.max(a.hold_rate * (held - w));
+                rate = rate.max(hold_rate * (held - w));
             }
             dstate[wo + i] = rate;
         }

@@ -5,14 +5,15 @@
 //! the simulator), so one implementation serves fixed and run-time sizes.
 //! Time is never accumulated: step `k` is at `t_k = t0 + k h` ([`step_time`]).
 
+use crate::real::Real;
 use crate::wide_loops::{rk4_update, stage_point};
 
 /// A system of ODEs `xdot = f(t, x)`.
-pub trait OdeSystem {
+pub trait OdeSystem<R: Real = f64> {
     /// What a derivative evaluation can fail with.
     type Error;
     /// Writes `f(t, x)` into `dxdt` (same length as `x`).
-    fn derivative(&mut self, t: f64, x: &[f64], dxdt: &mut [f64]) -> Result<(), Self::Error>;
+    fn derivative(&mut self, t: f64, x: &[R], dxdt: &mut [R]) -> Result<(), Self::Error>;
 }
 
 /// `t_k = t0 + k h`, the time of step `k` without accumulated rounding.
@@ -120,23 +121,27 @@ pub struct Euler<S> {
     derivative: S,
 }
 
-impl<S: AsMut<[f64]>> Euler<S> {
+impl<S> Euler<S> {
     /// Wraps a scratch buffer at least as long as the state.
     pub fn new(buffer: S) -> Self {
         Euler { derivative: buffer }
     }
 
     /// One Euler step of size `h` from `(t, x)`, in place.
-    pub fn step<O: OdeSystem>(
+    pub fn step<R: Real, O: OdeSystem<R>>(
         &mut self,
         system: &mut O,
         t: f64,
         h: f64,
-        x: &mut [f64],
-    ) -> Result<(), O::Error> {
+        x: &mut [R],
+    ) -> Result<(), O::Error>
+    where
+        S: AsMut<[R]>,
+    {
         let n = x.len();
         let dx = &mut self.derivative.as_mut()[..n];
         system.derivative(t, x, dx)?;
+        let h = R::of(h);
         for i in 0..n {
             x[i] += h * dx[i];
         }

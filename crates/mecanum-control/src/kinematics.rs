@@ -16,6 +16,7 @@
 use nalgebra::{Matrix3, Matrix3x4, Matrix4x3, Vector3, Vector4};
 
 use crate::RobotParameters;
+use crate::real::Real;
 
 /// `R(theta)`, the rotation from the body frame to the world frame.
 ///
@@ -36,33 +37,33 @@ pub fn rotation(theta: f64) -> Matrix3<f64> {
 /// rotates by the same heading several times per evaluation (measurement,
 /// input map (17), applied input, plant), and `sincos` is the costly part.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Heading {
+pub struct Heading<R: Real = f64> {
     /// `theta`, rad.
-    pub theta: f64,
+    pub theta: R,
     /// `sin theta`.
-    pub sin: f64,
+    pub sin: R,
     /// `cos theta`.
-    pub cos: f64,
+    pub cos: R,
 }
 
-impl Heading {
+impl<R: Real> Heading<R> {
     /// The heading `theta`.
     #[inline]
-    pub fn new(theta: f64) -> Self {
-        let (sin, cos) = libm::sincos(theta);
+    pub fn new(theta: R) -> Self {
+        let (sin, cos) = theta.sincos();
         Heading { theta, sin, cos }
     }
 
     /// `R(theta) v` without building the matrix.
     #[inline]
-    pub fn rotate(&self, v: &Vector3<f64>) -> Vector3<f64> {
+    pub fn rotate(&self, v: &Vector3<R>) -> Vector3<R> {
         let (s, c) = (self.sin, self.cos);
         Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
     }
 
     /// `R(theta)^T v`.
     #[inline]
-    pub fn rotate_back(&self, v: &Vector3<f64>) -> Vector3<f64> {
+    pub fn rotate_back(&self, v: &Vector3<R>) -> Vector3<R> {
         let (s, c) = (self.sin, self.cos);
         Vector3::new(c * v.x + s * v.y, -s * v.x + c * v.y, v.z)
     }
@@ -83,11 +84,11 @@ pub fn rotate_back(theta: f64, v: &Vector3<f64>) -> Vector3<f64> {
 
 /// The wheel Jacobian `J` (12) and its right inverse `J+` (13).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MecanumKinematics {
+pub struct MecanumKinematics<R: Real = f64> {
     /// `J`, wheel speeds (rad/s) to body velocity `(xdot_r, ydot_r, thetadot)`. Paper: Eq. (12).
-    pub jacobian: Matrix3x4<f64>,
+    pub jacobian: Matrix3x4<R>,
     /// `J+ = J^T (J J^T)^-1`, body velocity to wheel speeds. Paper: Eq. (13).
-    pub pseudo_inverse: Matrix4x3<f64>,
+    pub pseudo_inverse: Matrix4x3<R>,
 }
 
 impl MecanumKinematics {
@@ -116,42 +117,44 @@ impl MecanumKinematics {
             pseudo_inverse,
         }
     }
+}
+
+impl<R: Real> MecanumKinematics<R> {
+    /// The same matrices in another float type (rounded to nearest).
+    pub fn cast<S: Real>(&self) -> MecanumKinematics<S> {
+        MecanumKinematics {
+            jacobian: self.jacobian.map(|v| S::of(v.to_f64())),
+            pseudo_inverse: self.pseudo_inverse.map(|v| S::of(v.to_f64())),
+        }
+    }
 
     /// Body velocity from wheel speeds, `qdot_r = J w`. Paper: Eq. (11).
     #[inline]
-    pub fn body_velocity(&self, wheel_speeds: &Vector4<f64>) -> Vector3<f64> {
+    pub fn body_velocity(&self, wheel_speeds: &Vector4<R>) -> Vector3<R> {
         self.jacobian * wheel_speeds
     }
 
     /// Wheel speeds from body velocity, `w = J+ qdot_r`. Paper: Eq. (14).
     #[inline]
-    pub fn wheel_speeds_from_body(&self, body_velocity: &Vector3<f64>) -> Vector4<f64> {
+    pub fn wheel_speeds_from_body(&self, body_velocity: &Vector3<R>) -> Vector4<R> {
         self.pseudo_inverse * body_velocity
     }
 
     /// World velocity from wheel speeds, `qdot = R(theta) J w`.
     #[inline]
-    pub fn world_velocity(&self, theta: f64, wheel_speeds: &Vector4<f64>) -> Vector3<f64> {
+    pub fn world_velocity(&self, theta: R, wheel_speeds: &Vector4<R>) -> Vector3<R> {
         self.world_velocity_at(&Heading::new(theta), wheel_speeds)
     }
 
     /// [`MecanumKinematics::world_velocity`] at a precomputed heading.
     #[inline]
-    pub fn world_velocity_at(
-        &self,
-        heading: &Heading,
-        wheel_speeds: &Vector4<f64>,
-    ) -> Vector3<f64> {
+    pub fn world_velocity_at(&self, heading: &Heading<R>, wheel_speeds: &Vector4<R>) -> Vector3<R> {
         heading.rotate(&self.body_velocity(wheel_speeds))
     }
 
     /// Wheel speeds from world velocity, `w = J+ R(theta)^T qdot`. Paper: Eq. (14) with (10) corrected.
     #[inline]
-    pub fn wheel_speeds_from_world(
-        &self,
-        theta: f64,
-        world_velocity: &Vector3<f64>,
-    ) -> Vector4<f64> {
+    pub fn wheel_speeds_from_world(&self, theta: R, world_velocity: &Vector3<R>) -> Vector4<R> {
         self.wheel_speeds_from_world_at(&Heading::new(theta), world_velocity)
     }
 
@@ -159,9 +162,9 @@ impl MecanumKinematics {
     #[inline]
     pub fn wheel_speeds_from_world_at(
         &self,
-        heading: &Heading,
-        world_velocity: &Vector3<f64>,
-    ) -> Vector4<f64> {
+        heading: &Heading<R>,
+        world_velocity: &Vector3<R>,
+    ) -> Vector4<R> {
         self.wheel_speeds_from_body(&heading.rotate_back(world_velocity))
     }
 }

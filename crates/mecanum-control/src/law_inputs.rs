@@ -8,6 +8,7 @@ use nalgebra::Vector3;
 
 use crate::controller::Measurement;
 use crate::error::LocatedParameterError;
+use crate::real::Real;
 use crate::{LawVelocity, PoseFilter};
 
 /// The measurements a law reads: a controller's `pose_filter` table and its
@@ -49,12 +50,12 @@ impl LawInputs {
     /// velocity estimate (`observer_velocity`) in place of the measured one
     /// if chosen; the measurement as it is otherwise.
     #[inline]
-    pub fn seen(
+    pub fn seen<R: Real>(
         &self,
-        filter: &[f64],
-        observer_velocity: &[f64],
-        measured: &Measurement,
-    ) -> Measurement {
+        filter: &[R],
+        observer_velocity: &[R],
+        measured: &Measurement<R>,
+    ) -> Measurement<R> {
         let mut seen = match self.pose_filter {
             None => *measured,
             Some(_) => PoseFilter::measurement(filter, measured),
@@ -70,7 +71,7 @@ impl LawInputs {
     }
 
     /// Their initial states into `filter` (nothing without a filter).
-    pub fn initialize(&self, measured: &Measurement, filter: &mut [f64]) {
+    pub fn initialize<R: Real>(&self, measured: &Measurement<R>, filter: &mut [R]) {
         if self.pose_filter.is_some() {
             PoseFilter::initialize(measured, filter);
         }
@@ -79,12 +80,12 @@ impl LawInputs {
     /// Their state derivative into `rates` (nothing without a filter);
     /// `observer_velocity` is the observer's `xhat`.
     #[inline]
-    pub fn derivative(
+    pub fn derivative<R: Real>(
         &self,
-        filter: &[f64],
-        observer_velocity: &[f64],
-        measured: &Measurement,
-        rates: &mut [f64],
+        filter: &[R],
+        observer_velocity: &[R],
+        measured: &Measurement<R>,
+        rates: &mut [R],
     ) {
         if let Some(f) = &self.pose_filter {
             f.derivative(filter, observer_velocity, measured, rates);

@@ -87,6 +87,7 @@ pub mod observer;
 pub mod params;
 pub mod performance;
 pub mod pose_filter;
+pub mod real;
 pub mod reference;
 pub mod sampled;
 pub mod stsmc;

@@ -1,7 +1,10 @@
 //! Small scalar helpers used across the controllers: `sig`, odd powers, saturation.
 //!
 //! All functions are `#[inline]`, branch-light and use [`libm`] so that std and
-//! no_std builds give the same bits.
+//! no_std builds give the same bits. They are generic over the float type
+//! ([`Real`]); the `f64` results are the same as before they were.
+
+use crate::real::Real;
 
 /// Sign of `x` with `sign(0) = 0` (docs/model.md §7).
 ///
@@ -12,13 +15,13 @@
 /// assert_eq!(sign(2.5), 1.0);
 /// ```
 #[inline]
-pub fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
+pub fn sign<R: Real>(x: R) -> R {
+    if x > R::zero() {
+        R::one()
+    } else if x < R::zero() {
+        -R::one()
     } else {
-        0.0
+        R::zero()
     }
 }
 
@@ -26,15 +29,15 @@ pub fn sign(x: f64) -> f64 {
 ///
 /// ```
 /// use mecanum_control::math::sig;
-/// assert!((sig(-4.0, 0.5) + 2.0).abs() < 1e-15);
+/// assert!((sig(-4.0_f64, 0.5) + 2.0).abs() < 1e-15);
 /// assert_eq!(sig(0.0, 0.8), 0.0);
 /// ```
 #[inline]
-pub fn sig(s: f64, p: f64) -> f64 {
-    if s == 0.0 {
-        0.0
+pub fn sig<R: Real>(s: R, p: R) -> R {
+    if s == R::zero() {
+        R::zero()
     } else {
-        sign(s) * libm::pow(libm::fabs(s), p)
+        sign(s) * s.fabs().pow(p)
     }
 }
 
@@ -49,8 +52,8 @@ pub fn sig(s: f64, p: f64) -> f64 {
 /// ```
 /// use mecanum_control::math::OddPower;
 /// let p = OddPower::PAPER;
-/// assert!((p.apply(8.0) - 32.0).abs() < 1e-12);
-/// assert!((p.apply(-8.0) + 32.0).abs() < 1e-12);
+/// assert!((p.apply(8.0_f64) - 32.0).abs() < 1e-12);
+/// assert!((p.apply(-8.0_f64) + 32.0).abs() < 1e-12);
 /// ```
 ///
 /// In a scenario file it is the pair `[q1, q2]`, e.g. `power = [5, 3]`.
@@ -117,11 +120,11 @@ impl OddPower {
 
     /// `sign(x) |x|^(n/d)`.
     #[inline]
-    pub fn apply(&self, x: f64) -> f64 {
+    pub fn apply<R: Real>(&self, x: R) -> R {
         if self.numerator == 5 && self.denominator == 3 {
-            pow_five_thirds(x)
+            x.pow_five_thirds()
         } else {
-            sig(x, self.exponent())
+            sig(x, R::of(self.exponent()))
         }
     }
 }
@@ -158,9 +161,78 @@ pub fn pow_five_thirds(x: f64) -> f64 {
     (a * (a * y)).copysign(x)
 }
 
+/// `x^(5/3)`, sign-preserving, in `f32`: [`pow_five_thirds`]'s method in
+/// single precision, so that on a Cortex-M4F every operation is one FPU
+/// instruction. The first guess of `|x|^(-1/3)` negates the exponent bits and
+/// divides them by three (`0x54A2_FA8C - bits / 3`, a 32 x 32 -> 64-bit
+/// multiply and a shift), and three Newton steps `y <- y (4/3 - (a/3) y^3)`
+/// refine it. Within 3 ulp of `|x|^(5/3)` for `1e-20 <= |x| <= 1e20`
+/// (tested); 0 maps to 0.
+///
+/// ```
+/// use mecanum_control::math::pow_five_thirds_f32;
+/// assert!((pow_five_thirds_f32(27.0) - 243.0).abs() < 1e-4);
+/// assert!((pow_five_thirds_f32(-8.0) + 32.0).abs() < 1e-5);
+/// ```
+#[inline(always)]
+pub fn pow_five_thirds_f32(x: f32) -> f32 {
+    const FOUR_THIRDS: f32 = 4.0 / 3.0;
+    let a = libm::fabsf(x);
+    let a3 = a * (1.0 / 3.0);
+    let bits = a.to_bits() as u64;
+    // bits / 3 for bits < 2^32, exactly: (bits * ceil(2^33 / 3)) >> 33.
+    let third = ((bits * 0xAAAA_AAAB) >> 33) as u32;
+    let mut y = f32::from_bits(0x54A2_FA8C_u32.wrapping_sub(third));
+    y *= FOUR_THIRDS - (y * y) * (a3 * y);
+    y *= FOUR_THIRDS - (y * y) * (a3 * y);
+    y *= FOUR_THIRDS - (y * y) * (a3 * y);
+    (a * (a * y)).copysign(x)
+}
+
+/// `(sin x, cos x)` in `f32` with `f32` arithmetic only (libm's `sincosf`
+/// evaluates its polynomials in `f64`: on a Cortex-M4F, library calls).
+///
+/// The argument is reduced to `r = |x| - j pi/2` in three parts of `pi/4`
+/// (Cody and Waite, exact for `|x| < 8192`), and `sin r`, `cos r` are the
+/// minimax polynomials of Cephes' `sinf`/`cosf` on `|r| <= pi/4`. Within
+/// 2e-7 of the true values for `|x| < 8192` (tested); larger, infinite or NaN
+/// arguments go to libm's `sincosf`.
+///
+/// ```
+/// use mecanum_control::math::sincos_f32;
+/// let (s, c) = sincos_f32(1.0);
+/// assert!((s - 0.841_470_96).abs() < 2e-7 && (c - 0.540_302_3).abs() < 2e-7);
+/// ```
+#[inline]
+pub fn sincos_f32(x: f32) -> (f32, f32) {
+    const FOUR_OVER_PI: f32 = 1.273_239_5;
+    const PI_4_PARTS: [f32; 3] = [0.785_156_25, 2.418_756_5e-4, 3.774_895e-8];
+    const SIN: [f32; 3] = [-1.666_665_5e-1, 8.332_161e-3, -1.951_529_6e-4];
+    const COS: [f32; 3] = [4.166_664_6e-2, -1.388_731_6e-3, 2.443_315_7e-5];
+    let a = libm::fabsf(x);
+    if !(a < 8192.0) {
+        return libm::sincosf(x);
+    }
+    // The nearest even multiple j of pi/4, so that r = a - j pi/4 is in [-pi/4, pi/4].
+    let mut j = (a * FOUR_OVER_PI) as u32;
+    j += j & 1;
+    let y = j as f32;
+    let r = ((a - y * PI_4_PARTS[0]) - y * PI_4_PARTS[1]) - y * PI_4_PARTS[2];
+    let z = r * r;
+    let sin_r = r + r * z * (SIN[0] + z * (SIN[1] + z * SIN[2]));
+    let cos_r = 1.0 - 0.5 * z + z * z * (COS[0] + z * (COS[1] + z * COS[2]));
+    let (sin_a, cos_a) = match (j >> 1) & 3 {
+        0 => (sin_r, cos_r),
+        1 => (cos_r, -sin_r),
+        2 => (-sin_r, -cos_r),
+        _ => (-cos_r, sin_r),
+    };
+    (if x < 0.0 { -sin_a } else { sin_a }, cos_a)
+}
+
 /// Clamps `x` to `[-limit, limit]`: per-wheel torque saturation.
 #[inline]
-pub fn saturate(x: f64, limit: f64) -> f64 {
+pub fn saturate<R: Real>(x: R, limit: R) -> R {
     if x > limit {
         limit
     } else if x < -limit {
@@ -207,7 +279,7 @@ mod tests {
             numerator: 7,
             denominator: 5,
         };
-        assert!((seven_fifths.apply(-32.0) + 128.0).abs() < 1e-10);
+        assert!((seven_fifths.apply(-32.0_f64) + 128.0).abs() < 1e-10);
     }
 
     #[test]
@@ -237,6 +309,22 @@ mod tests {
             .validate()
             .is_err()
         );
+    }
+
+    #[test]
+    fn f32_sincos_is_within_2e_7_of_the_true_values() {
+        let mut worst: f64 = 0.0;
+        for k in -400_000..=400_000 {
+            let x = k as f32 * 1.0e-3 + 0.000_123;
+            let (s, c) = sincos_f32(x);
+            let exact = (libm::sin(x as f64), libm::cos(x as f64));
+            worst = worst
+                .max((s as f64 - exact.0).abs())
+                .max((c as f64 - exact.1).abs());
+        }
+        assert!(worst < 2e-7, "{worst}");
+        assert!(sincos_f32(f32::NAN).0.is_nan());
+        assert_eq!(sincos_f32(1e6), libm::sincosf(1e6));
     }
 
     #[test]

@@ -15,23 +15,24 @@
 
 use crate::ParameterError;
 use crate::error::require_non_negative;
+use crate::real::Real;
 
 /// An ESO for one scalar channel `xdot = f + u + d`.
 pub trait ExtendedStateObserver {
     /// `(xhat', dhat')` for the estimation error `xt = x - xhat`, the model
     /// term `f`, the input `u` and the current estimate `dhat`.
-    fn derivative(&self, xtilde: f64, model: f64, input: f64, dhat: f64) -> (f64, f64);
+    fn derivative<R: Real>(&self, xtilde: R, model: R, input: R, dhat: R) -> (R, R);
     /// [`ExtendedStateObserver::derivative`] for the three axes at once,
     /// each axis equal to its own call (an observer may compute them in
     /// lanes; the default calls `derivative` per axis).
     #[inline]
-    fn derivative3(
+    fn derivative3<R: Real>(
         &self,
-        xtilde: [f64; 3],
-        model: [f64; 3],
-        input: [f64; 3],
-        dhat: [f64; 3],
-    ) -> [(f64, f64); 3] {
+        xtilde: [R; 3],
+        model: [R; 3],
+        input: [R; 3],
+        dhat: [R; 3],
+    ) -> [(R, R); 3] {
         core::array::from_fn(|i| self.derivative(xtilde[i], model[i], input[i], dhat[i]))
     }
     /// Checks the observer's gains.
@@ -104,58 +105,70 @@ impl Fxeso {
     /// each lane equals the one-axis [`ExtendedStateObserver::derivative`]
     /// (which is this with `N = 1`).
     #[inline]
-    pub fn derivative_lanes<const N: usize>(
+    pub fn derivative_lanes<R: Real, const N: usize>(
         &self,
-        xt: [f64; N],
-        model: [f64; N],
-        input: [f64; N],
-        dhat: [f64; N],
-    ) -> [(f64, f64); N] {
+        xt: [R; N],
+        model: [R; N],
+        input: [R; N],
+        dhat: [R; N],
+    ) -> [(R, R); N] {
         // One logarithm serves the four signed powers of |xt|. With the
         // relations of Lemma 5 (mu2 = 2 mu1 - 1, nu2 = 2 nu1 - 1, to rounding)
         // |xt|^mu2 = (|xt|^mu1)^2 / |xt|, and with mu1 + nu1 = 2 one
         // exponential gives both first powers: one exponential instead of four.
         // A lane with xt = 0 computes with |xt| = 1 and is set to 0 below.
-        let a: [f64; N] =
-            core::array::from_fn(|i| if xt[i] == 0.0 { 1.0 } else { libm::fabs(xt[i]) });
-        let l = crate::lane_math::ln_lanes(a);
+        let zero = R::zero();
+        let a: [R; N] = core::array::from_fn(|i| {
+            if xt[i] == zero {
+                R::one()
+            } else {
+                xt[i].fabs()
+            }
+        });
+        let l = R::ln_lanes(a);
         // The paper's mu1 = 0.8, nu1 = 1.2 are 1 -+ delta: a^(1 -+ delta) = a / r, a r
         // with r = a^delta, one exponential for both.
         let delta = self.nu1 - 1.0;
-        let (a_mu1, a_nu1): ([f64; N], [f64; N]) =
+        let (a_mu1, a_nu1): ([R; N], [R; N]) =
             if libm::fabs((1.0 - self.mu1) - delta) <= 4.0 * f64::EPSILON {
-                let r = crate::lane_math::exp_lanes(l.map(|l| delta * l));
+                let delta = R::of(delta);
+                let r = R::exp_lanes(l.map(|l| delta * l));
                 (
                     core::array::from_fn(|i| a[i] / r[i]),
                     core::array::from_fn(|i| a[i] * r[i]),
                 )
             } else {
+                let (mu1, nu1) = (R::of(self.mu1), R::of(self.nu1));
                 (
-                    crate::lane_math::exp_lanes(l.map(|l| self.mu1 * l)),
-                    crate::lane_math::exp_lanes(l.map(|l| self.nu1 * l)),
+                    R::exp_lanes(l.map(|l| mu1 * l)),
+                    R::exp_lanes(l.map(|l| nu1 * l)),
                 )
             };
-        let a_mu2: [f64; N] = if related(self.mu2, self.mu1) {
+        let a_mu2: [R; N] = if related(self.mu2, self.mu1) {
             core::array::from_fn(|i| a_mu1[i] * a_mu1[i] / a[i])
         } else {
-            crate::lane_math::exp_lanes(l.map(|l| self.mu2 * l))
+            let mu2 = R::of(self.mu2);
+            R::exp_lanes(l.map(|l| mu2 * l))
         };
-        let a_nu2: [f64; N] = if related(self.nu2, self.nu1) {
+        let a_nu2: [R; N] = if related(self.nu2, self.nu1) {
             core::array::from_fn(|i| a_nu1[i] * a_nu1[i] / a[i])
         } else {
-            crate::lane_math::exp_lanes(l.map(|l| self.nu2 * l))
+            let nu2 = R::of(self.nu2);
+            R::exp_lanes(l.map(|l| nu2 * l))
         };
-        let tanh = crate::lane_math::tanh_lanes(xt);
+        let tanh = R::tanh_lanes(xt);
+        let (k_x, h_x) = (R::of(self.k_x), R::of(self.h_x));
+        let (k_d, h_d, w_d) = (R::of(self.k_d), R::of(self.h_d), R::of(self.w_d));
         core::array::from_fn(|i| {
-            let (p_mu1, p_nu1, p_mu2, p_nu2) = if xt[i] == 0.0 {
-                (0.0, 0.0, 0.0, 0.0)
+            let (p_mu1, p_nu1, p_mu2, p_nu2) = if xt[i] == zero {
+                (zero, zero, zero, zero)
             } else {
                 let s = crate::math::sign(xt[i]);
                 (s * a_mu1[i], s * a_nu1[i], s * a_mu2[i], s * a_nu2[i])
             };
             (
-                model[i] + input[i] + dhat[i] + self.k_x * p_mu1 + self.h_x * p_nu1, // (33)
-                self.k_d * p_mu2 + self.h_d * p_nu2 + self.w_d * tanh[i],            // (33)
+                model[i] + input[i] + dhat[i] + k_x * p_mu1 + h_x * p_nu1, // (33)
+                k_d * p_mu2 + h_d * p_nu2 + w_d * tanh[i],                 // (33)
             )
         })
     }
@@ -163,18 +176,18 @@ impl Fxeso {
 
 impl ExtendedStateObserver for Fxeso {
     #[inline]
-    fn derivative(&self, xt: f64, model: f64, input: f64, dhat: f64) -> (f64, f64) {
+    fn derivative<R: Real>(&self, xt: R, model: R, input: R, dhat: R) -> (R, R) {
         self.derivative_lanes([xt], [model], [input], [dhat])[0]
     }
 
     #[inline]
-    fn derivative3(
+    fn derivative3<R: Real>(
         &self,
-        xt: [f64; 3],
-        model: [f64; 3],
-        input: [f64; 3],
-        dhat: [f64; 3],
-    ) -> [(f64, f64); 3] {
+        xt: [R; 3],
+        model: [R; 3],
+        input: [R; 3],
+        dhat: [R; 3],
+    ) -> [(R, R); 3] {
         self.derivative_lanes(xt, model, input, dhat)
     }
 
@@ -271,8 +284,11 @@ impl LinearEso {
 
 impl ExtendedStateObserver for LinearEso {
     #[inline]
-    fn derivative(&self, xt: f64, model: f64, input: f64, dhat: f64) -> (f64, f64) {
-        (model + input + dhat + self.beta1 * xt, self.beta2 * xt)
+    fn derivative<R: Real>(&self, xt: R, model: R, input: R, dhat: R) -> (R, R) {
+        (
+            model + input + dhat + R::of(self.beta1) * xt,
+            R::of(self.beta2) * xt,
+        )
     }
 
     fn table_key(&self) -> &'static str {
@@ -319,7 +335,7 @@ pub enum Observer {
 
 impl ExtendedStateObserver for Observer {
     #[inline]
-    fn derivative(&self, xt: f64, model: f64, input: f64, dhat: f64) -> (f64, f64) {
+    fn derivative<R: Real>(&self, xt: R, model: R, input: R, dhat: R) -> (R, R) {
         match self {
             Observer::FixedTime(o) => o.derivative(xt, model, input, dhat),
             Observer::Linear(o) => o.derivative(xt, model, input, dhat),
@@ -327,13 +343,13 @@ impl ExtendedStateObserver for Observer {
     }
 
     #[inline]
-    fn derivative3(
+    fn derivative3<R: Real>(
         &self,
-        xt: [f64; 3],
-        model: [f64; 3],
-        input: [f64; 3],
-        dhat: [f64; 3],
-    ) -> [(f64, f64); 3] {
+        xt: [R; 3],
+        model: [R; 3],
+        input: [R; 3],
+        dhat: [R; 3],
+    ) -> [(R, R); 3] {
         match self {
             Observer::FixedTime(o) => o.derivative3(xt, model, input, dhat),
             Observer::Linear(o) => o.derivative3(xt, model, input, dhat),
@@ -494,7 +510,8 @@ mod tests {
                     values[(k + 3) % values.len()],
                     values[(k + 7) % values.len()],
                 ];
-                let lanes = o.derivative3(xt, [0.3, -1.0, 2.0], [-0.2, 0.5, 0.0], [0.1, 0.0, -4.0]);
+                let lanes =
+                    o.derivative3(xt, [0.3_f64, -1.0, 2.0], [-0.2, 0.5, 0.0], [0.1, 0.0, -4.0]);
                 for i in 0..3 {
                     let alone = o.derivative(
                         xt[i],

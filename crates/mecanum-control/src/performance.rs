@@ -8,6 +8,7 @@
 //! ```
 
 use crate::error::{ControlError, ParameterError, require_positive};
+use crate::real::Real;
 
 /// A symmetric exponential funnel `|e(t)| < eta(t)`. Paper: Eq. (8).
 ///
@@ -36,13 +37,13 @@ pub struct PrescribedPerformance {
 
 /// The transformed error of one axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TransformedError {
+pub struct TransformedError<R = f64> {
     /// `z = e / eta`, in `(-1, 1)`.
-    pub normalised: f64,
+    pub normalised: R,
     /// `v = atanh z`. Paper: Eq. (20).
-    pub transformed: f64,
+    pub transformed: R,
     /// `sigma = dv/de = 1 / ((1 - z^2) eta)`. Paper: Eq. (21).
-    pub sensitivity: f64,
+    pub sensitivity: R,
 }
 
 impl PrescribedPerformance {
@@ -70,14 +71,26 @@ impl PrescribedPerformance {
     /// `(eta(t), etadot(t))`. Paper: Eq. (8).
     #[inline]
     pub fn bound(&self, t: f64) -> (f64, f64) {
-        let decay = (self.eta0 - self.eta_inf) * libm::exp(-self.decay_rate * t);
-        (decay + self.eta_inf, -self.decay_rate * decay) // (8)
+        self.bound_in(t)
+    }
+
+    /// [`PrescribedPerformance::bound`] computed in `R`: the exponent
+    /// `-a_eta t` is formed in `f64` (time keeps its resolution) and rounded
+    /// once; for `f64` it is the same arithmetic. Paper: Eq. (8).
+    #[inline]
+    pub fn bound_in<R: Real>(&self, t: f64) -> (R, R) {
+        let decay = R::of(self.eta0 - self.eta_inf) * R::of(-self.decay_rate * t).exp();
+        (decay + R::of(self.eta_inf), -R::of(self.decay_rate) * decay) // (8)
     }
 
     /// Transforms an error `e` against the bound `eta`; `axis` names it in the error.
     /// Paper: Eqs. (20), (21).
     #[inline]
-    pub fn transform(e: f64, eta: f64, axis: usize) -> Result<TransformedError, ControlError> {
+    pub fn transform<R: Real>(
+        e: R,
+        eta: R,
+        axis: usize,
+    ) -> Result<TransformedError<R>, ControlError> {
         Self::transform_axes([e], [eta])
             .map_err(|error| match error {
                 ControlError::FunnelViolated { z, .. } => ControlError::FunnelViolated { axis, z },
@@ -91,26 +104,30 @@ impl PrescribedPerformance {
     /// the `atanh` runs on lanes with libm's bits ([`crate::lane_math`]).
     /// Paper: Eqs. (20), (21).
     #[inline]
-    pub fn transform_axes<const N: usize>(
-        e: [f64; N],
-        eta: [f64; N],
-    ) -> Result<[TransformedError; N], ControlError> {
-        let z: [f64; N] = core::array::from_fn(|i| e[i] / eta[i]);
+    pub fn transform_axes<R: Real, const N: usize>(
+        e: [R; N],
+        eta: [R; N],
+    ) -> Result<[TransformedError<R>; N], ControlError> {
+        let z: [R; N] = core::array::from_fn(|i| e[i] / eta[i]);
+        let one = R::one();
         for (axis, &z) in z.iter().enumerate() {
-            if !(z > -1.0 && z < 1.0) {
+            if !(z > -one && z < one) {
                 if z.is_nan() {
                     return Err(ControlError::NonFinite {
                         what: "tracking error",
                     });
                 }
-                return Err(ControlError::FunnelViolated { axis, z });
+                return Err(ControlError::FunnelViolated {
+                    axis,
+                    z: z.to_f64(),
+                });
             }
         }
-        let transformed = crate::lane_math::atanh_lanes(z); // (20)
+        let transformed = R::atanh_lanes(z); // (20)
         Ok(core::array::from_fn(|i| TransformedError {
             normalised: z[i],
             transformed: transformed[i],
-            sensitivity: 1.0 / ((1.0 - z[i] * z[i]) * eta[i]), // (21)
+            sensitivity: one / ((one - z[i] * z[i]) * eta[i]), // (21)
         }))
     }
 

@@ -34,6 +34,7 @@ use nalgebra::Vector3;
 use crate::LawVelocity;
 use crate::controller::Measurement;
 use crate::error::{LocatedParameterError, require_positive};
+use crate::real::Real;
 
 /// `[controllers.<name>.pose_filter]`: the complementary pose filter.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -64,7 +65,7 @@ impl PoseFilter {
     /// The measurement the law sees: the filter's pose `qhat` (the three
     /// entries of `state`), the measured velocity.
     #[inline]
-    pub fn measurement(state: &[f64], measured: &Measurement) -> Measurement {
+    pub fn measurement<R: Real>(state: &[R], measured: &Measurement<R>) -> Measurement<R> {
         Measurement {
             pose: Vector3::new(state[0], state[1], state[2]),
             velocity: measured.velocity,
@@ -74,24 +75,25 @@ impl PoseFilter {
     /// `qhat'` into `rates` (three entries) from `qhat` (`state`);
     /// `observer_velocity` is the observer's `xhat`.
     #[inline]
-    pub fn derivative(
+    pub fn derivative<R: Real>(
         &self,
-        state: &[f64],
-        observer_velocity: &[f64],
-        measured: &Measurement,
-        rates: &mut [f64],
+        state: &[R],
+        observer_velocity: &[R],
+        measured: &Measurement<R>,
+        rates: &mut [R],
     ) {
+        let bandwidth = R::of(self.bandwidth);
         for i in 0..3 {
             let velocity = match self.velocity {
                 LawVelocity::Measured => measured.velocity[i],
                 LawVelocity::Observer => observer_velocity[i],
             };
-            rates[i] = velocity + self.bandwidth * (measured.pose[i] - state[i]);
+            rates[i] = velocity + bandwidth * (measured.pose[i] - state[i]);
         }
     }
 
     /// `qhat(0) = q_m(0)` into `state` (three entries).
-    pub fn initialize(measured: &Measurement, state: &mut [f64]) {
+    pub fn initialize<R: Real>(measured: &Measurement<R>, state: &mut [R]) {
         for i in 0..3 {
             state[i] = measured.pose[i];
         }

@@ -4,13 +4,26 @@ use nalgebra::Vector3;
 
 /// A reference sample: desired pose and its exact first and second time derivatives.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ReferenceSample {
+pub struct ReferenceSample<R: crate::real::Real = f64> {
     /// `q_d = (x_d, y_d, theta_d)`, (m, m, rad).
-    pub pose: Vector3<f64>,
+    pub pose: Vector3<R>,
     /// `qdot_d`, (m/s, m/s, rad/s).
-    pub velocity: Vector3<f64>,
+    pub velocity: Vector3<R>,
     /// `qddot_d`, (m/s^2, m/s^2, rad/s^2).
-    pub acceleration: Vector3<f64>,
+    pub acceleration: Vector3<R>,
+}
+
+impl<R: crate::real::Real> ReferenceSample<R> {
+    /// The same sample in another float type (rounded to nearest): a
+    /// reference computed in `f64` for a controller in `f32`.
+    pub fn cast<S: crate::real::Real>(&self) -> ReferenceSample<S> {
+        let cast = |v: &Vector3<R>| v.map(|x| S::of(x.to_f64()));
+        ReferenceSample {
+            pose: cast(&self.pose),
+            velocity: cast(&self.velocity),
+            acceleration: cast(&self.acceleration),
+        }
+    }
 }
 
 /// A trajectory to track, sampled at any time.

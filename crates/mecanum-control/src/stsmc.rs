@@ -23,6 +23,7 @@ use crate::controller::{
 use crate::error::{LocatedParameterError, require_positive};
 use crate::math::sign;
 use crate::observer::{ExtendedStateObserver, LinearEso, Observer, ObserverInput};
+use crate::real::Real;
 use crate::{ControlError, ParameterError, ReferenceSample, RobotModel};
 
 /// STSMC gains (Table 1).
@@ -94,7 +95,7 @@ pub struct StsmcParameters {
     pub law_velocity: crate::LawVelocity,
 }
 
-impl Configurable for Stsmc {
+impl<R: Real> Configurable<R> for Stsmc<Observer, R> {
     type Parameters = StsmcParameters;
 
     fn from_parameters(
@@ -111,18 +112,20 @@ impl Configurable for Stsmc {
         Ok(Stsmc {
             inputs: crate::LawInputs::new(p.pose_filter, p.law_velocity)?,
             ..stsmc
-        })
+        }
+        .with_precision())
     }
 }
 
-/// The STSMC baseline with its ESO.
+/// The STSMC baseline with its ESO, computing in `R` ([`Real`]; its
+/// nominal model in `R` too, [`Stsmc::with_precision`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Stsmc<O: ExtendedStateObserver = Observer> {
+pub struct Stsmc<O: ExtendedStateObserver = Observer, R: Real = f64> {
     gains: StsmcGains,
     observer: O,
     observer_input: ObserverInput,
-    model: RobotModel,
-    nominal_friction: Vector4<f64>,
+    model: RobotModel<R>,
+    nominal_friction: Vector4<R>,
     inputs: crate::LawInputs,
 }
 
@@ -132,39 +135,40 @@ pub const PAPER_NOMINAL_FRICTION: [f64; 4] = [0.3, 0.4, 0.35, 0.45];
 
 /// The evaluation of STSMC at one `(t, state)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct StsmcEvaluation {
+pub struct StsmcEvaluation<R: Real = f64> {
     /// `taubar`.
-    pub command: Vector3<f64>,
+    pub command: Vector3<R>,
     /// `dhat`.
-    pub disturbance_estimate: Vector3<f64>,
+    pub disturbance_estimate: Vector3<R>,
     /// The sliding variable `s`.
-    pub sliding: Vector3<f64>,
+    pub sliding: Vector3<R>,
     /// The nominal drift `F0(theta) qdot`.
-    pub nominal_drift: Vector3<f64>,
+    pub nominal_drift: Vector3<R>,
     /// `xddot_id - lambda edot_i`, the feedforward and the surface's slope.
-    pub feedforward: Vector3<f64>,
+    pub feedforward: Vector3<R>,
     /// `K1 sig^(1/2)(s_i)`, the super-twisting's proportional part.
-    pub twisting: Vector3<f64>,
+    pub twisting: Vector3<R>,
     /// `nu_i`, its integral.
-    pub integral: Vector3<f64>,
+    pub integral: Vector3<R>,
 }
 
-impl ControlEvaluation for StsmcEvaluation {
-    fn command(&self) -> Vector3<f64> {
+impl<R: Real> ControlEvaluation<R> for StsmcEvaluation<R> {
+    fn command(&self) -> Vector3<R> {
         self.command
     }
-    fn disturbance_estimate(&self) -> Vector3<f64> {
+    fn disturbance_estimate(&self) -> Vector3<R> {
         self.disturbance_estimate
     }
     /// The five terms of the law: `taubar = (xddot_d - lambda edot) -
     /// F0 qdot - dhat - K1 sig^(1/2)(s) + nu`.
     fn terms(&self) -> crate::CommandTerms {
+        let wide = |v: Vector3<R>| v.map(R::to_f64);
         crate::CommandTerms::new(&[
-            ("feedforward xddot_d - lambda edot", self.feedforward),
-            ("nominal drift -F0 qdot", -self.nominal_drift),
-            ("observer -dhat", -self.disturbance_estimate),
-            ("super-twisting -K1 sig^(1/2)(s)", -self.twisting),
-            ("integral nu", self.integral),
+            ("feedforward xddot_d - lambda edot", wide(self.feedforward)),
+            ("nominal drift -F0 qdot", -wide(self.nominal_drift)),
+            ("observer -dhat", -wide(self.disturbance_estimate)),
+            ("super-twisting -K1 sig^(1/2)(s)", -wide(self.twisting)),
+            ("integral nu", wide(self.integral)),
         ])
     }
 }
@@ -212,13 +216,28 @@ impl<O: ExtendedStateObserver> Stsmc<O> {
             inputs: crate::LawInputs::RAW,
         })
     }
+}
+
+impl<O: ExtendedStateObserver, R: Real> Stsmc<O, R> {
+    /// The same controller computing in `S`, its nominal model and friction
+    /// rounded to `S` once.
+    pub fn with_precision<S: Real>(self) -> Stsmc<O, S> {
+        Stsmc {
+            gains: self.gains,
+            observer: self.observer,
+            observer_input: self.observer_input,
+            model: self.model.cast(),
+            nominal_friction: self.nominal_friction.map(|v| S::of(v.to_f64())),
+            inputs: self.inputs,
+        }
+    }
 
     /// The offset of the law inputs' states (after `[nu | xhat | dhat]`).
     const INPUTS: usize = 9;
 
     /// The measurement the law sees ([`crate::LawInputs::seen`]).
     #[inline]
-    fn seen(&self, state: &[f64], measurement: &Measurement) -> Measurement {
+    fn seen(&self, state: &[R], measurement: &Measurement<R>) -> Measurement<R> {
         self.inputs
             .seen(&state[Self::INPUTS..], &state[XHAT..XHAT + 3], measurement)
     }
@@ -229,8 +248,8 @@ impl<O: ExtendedStateObserver> Stsmc<O> {
     }
 }
 
-impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
-    type Evaluation = StsmcEvaluation;
+impl<O: ExtendedStateObserver, R: Real> Controller<R> for Stsmc<O, R> {
+    type Evaluation = StsmcEvaluation<R>;
 
     fn state_dimension(&self) -> usize {
         Self::INPUTS + self.inputs.states()
@@ -252,12 +271,12 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
     fn initialize(
         &self,
         _t0: f64,
-        _reference: &ReferenceSample,
-        measurement: &Measurement,
-        state: &mut [f64],
+        _reference: &ReferenceSample<R>,
+        measurement: &Measurement<R>,
+        state: &mut [R],
     ) -> Result<(), ControlError> {
         measurement.check_finite()?;
-        state.fill(0.0); // nu(0) = 0, dhat(0) = 0
+        state.fill(R::zero()); // nu(0) = 0, dhat(0) = 0
         for i in 0..3 {
             state[XHAT + i] = measurement.velocity[i];
         }
@@ -270,10 +289,10 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
     fn evaluate(
         &self,
         _t: f64,
-        state: &[f64],
-        reference: &ReferenceSample,
-        measurement: &Measurement,
-    ) -> Result<StsmcEvaluation, ControlError> {
+        state: &[R],
+        reference: &ReferenceSample<R>,
+        measurement: &Measurement<R>,
+    ) -> Result<StsmcEvaluation<R>, ControlError> {
         measurement.check_finite()?;
         let measurement = &self.seen(state, measurement);
         let g = &self.gains;
@@ -289,12 +308,13 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
         let mut dhat = Vector3::zeros();
         let (mut feedforward, mut twisting, mut integral) =
             (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        let (lambda, k1) = (R::of(g.lambda), R::of(g.k1));
         for i in 0..3 {
-            let s = edot[i] + g.lambda * e[i];
+            let s = edot[i] + lambda * e[i];
             sliding[i] = s;
             dhat[i] = state[DHAT + i];
-            feedforward[i] = reference.acceleration[i] - g.lambda * edot[i];
-            twisting[i] = g.k1 * sign(s) * libm::sqrt(libm::fabs(s));
+            feedforward[i] = reference.acceleration[i] - lambda * edot[i];
+            twisting[i] = k1 * sign(s) * s.fabs().sqrt();
             integral[i] = state[NU + i];
             command[i] = feedforward[i] - drift[i] - dhat[i] - twisting[i] + integral[i];
         }
@@ -318,11 +338,11 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
     fn state_derivative(
         &self,
         _t: f64,
-        state: &[f64],
-        ev: &StsmcEvaluation,
-        measurement: &Measurement,
-        applied_input: &Vector3<f64>,
-        dstate: &mut [f64],
+        state: &[R],
+        ev: &StsmcEvaluation<R>,
+        measurement: &Measurement<R>,
+        applied_input: &Vector3<R>,
+        dstate: &mut [R],
     ) {
         let input = match self.observer_input {
             ObserverInput::Applied => *applied_input,
@@ -334,8 +354,9 @@ impl<O: ExtendedStateObserver> Controller for Stsmc<O> {
             input.into(),
             core::array::from_fn(|i| state[DHAT + i]),
         );
+        let k2 = R::of(self.gains.k2);
         for i in 0..3 {
-            dstate[NU + i] = -self.gains.k2 * sign(ev.sliding[i]);
+            dstate[NU + i] = -k2 * sign(ev.sliding[i]);
             (dstate[XHAT + i], dstate[DHAT + i]) = observed[i];
         }
         self.inputs.derivative(

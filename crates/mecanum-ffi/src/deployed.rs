@@ -3,7 +3,6 @@
 //! and the ABI's step (the crate docs' three steps).
 
 use mecanum_control::actuator::{Actuator, DriveCommand};
-use mecanum_control::kinematics::Heading;
 use mecanum_control::sampled::SampledController;
 use mecanum_control::{
     ControlError, ControlEvaluation, Controller, Measurement, PrescribedPerformance,
@@ -36,26 +35,15 @@ impl<C: Controller> Deployed<C> {
         applied_torque: Option<&Vector4<f64>>,
         reference: &ReferenceSample,
     ) -> Result<DriveCommand, ControlError> {
-        measurement.check_finite()?;
-        if let Some(last) = self.sampled.last() {
-            let applied_input = match applied_torque {
-                // What the wheels received, at the heading the command was mapped at.
-                Some(tau) => self
-                    .model
-                    .applied_input_at(&Heading::new(last.measurement.pose.z), tau),
-                None => last.command.applied_input,
-            };
-            self.sampled.advance(period, &applied_input);
-            if !self.sampled.state().iter().all(|v| v.is_finite()) {
-                return Err(ControlError::NonFinite {
-                    what: "controller state",
-                });
-            }
-        }
-        let (_, command) =
-            self.sampled
-                .sample(t, reference, measurement, &self.model, &self.actuator)?;
-        Ok(command)
+        self.sampled.step(
+            t,
+            period,
+            reference,
+            measurement,
+            applied_torque,
+            &self.model,
+            &self.actuator,
+        )
     }
 
     /// Forgets the last sample: the next step initialises the state.

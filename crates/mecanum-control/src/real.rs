@@ -1,0 +1,408 @@
+//! The float type a controller computes in: [`f64`], the default and what
+//! every result of the simulator is computed in, or [`f32`], what a
+//! microcontroller's FPU computes in one instruction (a Cortex-M4F has a
+//! single-precision FPU only: there, every `f64` operation is a library call).
+//!
+//! The controllers, observers, the fuzzy basis, the funnel, the pose filter,
+//! the robot model and the sampled controller are generic over `R:` [`Real`]
+//! with `R = f64` by default, so `Fxafc` is `Fxafc<f64>`. A controller in
+//! `f32` is built from the same parameter tables (which stay `f64`: they are
+//! the scenario files' schema and the C ABI's structs) and its coefficients
+//! are rounded to `f32` where they are used. Time stays `f64` everywhere, so
+//! the clock never loses resolution; only products such as `a_eta t` are
+//! rounded, after they are formed.
+//!
+//! Every `f64` function here is the one the code called before it was
+//! generic (`libm`'s, and the lane and wide loops with libm's bits), so the
+//! `f64` results are the same bit for bit. The `f32` functions are `libm`'s
+//! single-precision ports of the same msun code (errors below 1 ulp; docs/model.md
+//! §16 gives what `f32` does to the funnel and the fractional powers).
+//!
+//! ```
+//! use mecanum_control::real::Real;
+//! assert_eq!(<f32 as Real>::of(0.1), 0.1_f32);
+//! assert_eq!(Real::tanh(0.5_f64), libm::tanh(0.5));
+//! assert_eq!(<f32 as Real>::NAME, "f32");
+//! ```
+
+use core::fmt::Debug;
+
+use nalgebra::{ClosedAddAssign, ClosedDivAssign, ClosedMulAssign, ClosedSubAssign, Scalar};
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for f64 {}
+}
+
+/// `f32` or `f64`: the arithmetic, the elementary functions and the loops
+/// over many values a controller needs (sealed: only these two).
+pub trait Real:
+    Scalar
+    + Copy
+    + Default
+    + PartialOrd
+    + Debug
+    + ClosedAddAssign
+    + ClosedSubAssign
+    + ClosedMulAssign
+    + ClosedDivAssign
+    + core::ops::Neg<Output = Self>
+    + num_traits::Zero
+    + num_traits::One
+    + Send
+    + Sync
+    + sealed::Sealed
+    + 'static
+{
+    /// The name in scenario files and messages: `"f64"` or `"f32"`.
+    const NAME: &'static str;
+    /// The largest finite value.
+    const MAX: Self;
+    /// Positive infinity.
+    const INFINITY: Self;
+    /// The smallest positive normal value.
+    const MIN_POSITIVE: Self;
+    /// The distance from 1 to the next value.
+    const EPSILON: Self;
+    /// `ln` of the largest finite value: `exp` overflows above it.
+    const LN_MAX: f64;
+
+    /// `x` rounded to this type (to nearest; the identity for `f64`).
+    fn of(x: f64) -> Self;
+    /// The value as an `f64` (exact).
+    fn to_f64(self) -> f64;
+
+    /// `|x|`.
+    fn fabs(self) -> Self;
+    /// `e^x`.
+    fn exp(self) -> Self;
+    /// The natural logarithm.
+    fn log(self) -> Self;
+    /// `ln(1 + x)`.
+    fn log1p(self) -> Self;
+    /// The hyperbolic tangent.
+    fn tanh(self) -> Self;
+    /// The inverse hyperbolic tangent.
+    fn atanh(self) -> Self;
+    /// `x^y`.
+    fn pow(self, y: Self) -> Self;
+    /// The square root.
+    fn sqrt(self) -> Self;
+    /// The cube root.
+    fn cbrt(self) -> Self;
+    /// The sine.
+    fn sin(self) -> Self;
+    /// The cosine.
+    fn cos(self) -> Self;
+    /// `(sin x, cos x)`.
+    fn sincos(self) -> (Self, Self);
+    /// The nearest integer, half away from zero.
+    fn round(self) -> Self;
+    /// `|self|` with the sign of `sign`.
+    fn copysign(self, sign: Self) -> Self;
+    /// The larger of two values; a NaN loses.
+    fn max(self, other: Self) -> Self;
+    /// The smaller of two values; a NaN loses.
+    fn min(self, other: Self) -> Self;
+    /// Whether the value is neither infinite nor NaN.
+    fn is_finite(self) -> bool;
+    /// Whether the value is NaN.
+    fn is_nan(self) -> bool;
+
+    /// `x^(5/3)`, sign-preserving ([`crate::math::pow_five_thirds`] for `f64`).
+    fn pow_five_thirds(self) -> Self;
+    /// `exp` on `N` values at once ([`crate::lane_math::exp_lanes`] for `f64`).
+    fn exp_lanes<const N: usize>(x: [Self; N]) -> [Self; N];
+    /// `log` on `N` values at once.
+    fn ln_lanes<const N: usize>(x: [Self; N]) -> [Self; N];
+    /// `tanh` on `N` values at once.
+    fn tanh_lanes<const N: usize>(x: [Self; N]) -> [Self; N];
+    /// `atanh` on `N` values at once.
+    fn atanh_lanes<const N: usize>(x: [Self; N]) -> [Self; N];
+    /// The three dot products `xi . w4, xi . w5, xi . w6` of the expanded
+    /// fuzzy basis (5), in the widest vectors the CPU has for `f64`.
+    fn dot3_expanded(xi: &[Self], w4: &[Self], w5: &[Self], w6: &[Self], out: &mut [Self; 3]);
+    /// The weight rates (32) of one axis ([`crate::fxafc`]), in the widest
+    /// vectors the CPU has for `f64`.
+    fn weight_rates(
+        weights: &[Self],
+        rates: &mut [Self],
+        xi: &[Self],
+        gain: Self,
+        gamma: Self,
+        kappa: Self,
+        power: crate::math::OddPower,
+    );
+}
+
+/// The methods both types have under the same names, forwarded.
+macro_rules! forwarded {
+    ($t:ty) => {
+        const MAX: $t = <$t>::MAX;
+        const INFINITY: $t = <$t>::INFINITY;
+        const MIN_POSITIVE: $t = <$t>::MIN_POSITIVE;
+        const EPSILON: $t = <$t>::EPSILON;
+
+        #[inline(always)]
+        fn copysign(self, sign: $t) -> $t {
+            <$t>::copysign(self, sign)
+        }
+        #[inline(always)]
+        fn max(self, other: $t) -> $t {
+            <$t>::max(self, other)
+        }
+        #[inline(always)]
+        fn min(self, other: $t) -> $t {
+            <$t>::min(self, other)
+        }
+        #[inline(always)]
+        fn is_finite(self) -> bool {
+            <$t>::is_finite(self)
+        }
+        #[inline(always)]
+        fn is_nan(self) -> bool {
+            <$t>::is_nan(self)
+        }
+    };
+}
+
+impl Real for f64 {
+    const NAME: &'static str = "f64";
+    const LN_MAX: f64 = 709.782712893384;
+    forwarded!(f64);
+
+    #[inline(always)]
+    fn of(x: f64) -> f64 {
+        x
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn fabs(self) -> f64 {
+        libm::fabs(self)
+    }
+    #[inline(always)]
+    fn exp(self) -> f64 {
+        libm::exp(self)
+    }
+    #[inline(always)]
+    fn log(self) -> f64 {
+        libm::log(self)
+    }
+    #[inline(always)]
+    fn log1p(self) -> f64 {
+        libm::log1p(self)
+    }
+    #[inline(always)]
+    fn tanh(self) -> f64 {
+        libm::tanh(self)
+    }
+    #[inline(always)]
+    fn atanh(self) -> f64 {
+        libm::atanh(self)
+    }
+    #[inline(always)]
+    fn pow(self, y: f64) -> f64 {
+        libm::pow(self, y)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> f64 {
+        libm::sqrt(self)
+    }
+    #[inline(always)]
+    fn cbrt(self) -> f64 {
+        libm::cbrt(self)
+    }
+    #[inline(always)]
+    fn sin(self) -> f64 {
+        libm::sin(self)
+    }
+    #[inline(always)]
+    fn cos(self) -> f64 {
+        libm::cos(self)
+    }
+    #[inline(always)]
+    fn sincos(self) -> (f64, f64) {
+        libm::sincos(self)
+    }
+    #[inline(always)]
+    fn round(self) -> f64 {
+        libm::round(self)
+    }
+    #[inline(always)]
+    fn pow_five_thirds(self) -> f64 {
+        crate::math::pow_five_thirds(self)
+    }
+    #[inline(always)]
+    fn exp_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
+        crate::lane_math::exp_lanes(x)
+    }
+    #[inline(always)]
+    fn ln_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
+        crate::lane_math::ln_lanes(x)
+    }
+    #[inline(always)]
+    fn tanh_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
+        crate::lane_math::tanh_lanes(x)
+    }
+    #[inline(always)]
+    fn atanh_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
+        crate::lane_math::atanh_lanes(x)
+    }
+    #[inline(always)]
+    fn dot3_expanded(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut [f64; 3]) {
+        crate::fuzzy::dot3_expanded(xi, w4, w5, w6, out)
+    }
+    #[inline(always)]
+    fn weight_rates(
+        weights: &[f64],
+        rates: &mut [f64],
+        xi: &[f64],
+        gain: f64,
+        gamma: f64,
+        kappa: f64,
+        power: crate::math::OddPower,
+    ) {
+        crate::fxafc::weight_rates(weights, rates, xi, gain, gamma, kappa, power)
+    }
+}
+
+impl Real for f32 {
+    const NAME: &'static str = "f32";
+    const LN_MAX: f64 = 88.72283905206835;
+    forwarded!(f32);
+
+    #[inline(always)]
+    fn of(x: f64) -> f32 {
+        x as f32
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+    #[inline(always)]
+    fn fabs(self) -> f32 {
+        libm::fabsf(self)
+    }
+    #[inline(always)]
+    fn exp(self) -> f32 {
+        libm::expf(self)
+    }
+    #[inline(always)]
+    fn log(self) -> f32 {
+        libm::logf(self)
+    }
+    #[inline(always)]
+    fn log1p(self) -> f32 {
+        libm::log1pf(self)
+    }
+    #[inline(always)]
+    fn tanh(self) -> f32 {
+        libm::tanhf(self)
+    }
+    #[inline(always)]
+    fn atanh(self) -> f32 {
+        libm::atanhf(self)
+    }
+    #[inline(always)]
+    fn pow(self, y: f32) -> f32 {
+        libm::powf(self, y)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> f32 {
+        libm::sqrtf(self)
+    }
+    #[inline(always)]
+    fn cbrt(self) -> f32 {
+        libm::cbrtf(self)
+    }
+    #[inline(always)]
+    fn sin(self) -> f32 {
+        crate::math::sincos_f32(self).0
+    }
+    #[inline(always)]
+    fn cos(self) -> f32 {
+        crate::math::sincos_f32(self).1
+    }
+    #[inline(always)]
+    fn sincos(self) -> (f32, f32) {
+        crate::math::sincos_f32(self)
+    }
+    #[inline(always)]
+    fn round(self) -> f32 {
+        libm::roundf(self)
+    }
+    /// [`crate::math::pow_five_thirds_f32`]: the `f64` path's Newton steps
+    /// in single precision (libm's `cbrtf` computes in `f64`: on an M4F,
+    /// every step of it is a library call).
+    #[inline(always)]
+    fn pow_five_thirds(self) -> f32 {
+        crate::math::pow_five_thirds_f32(self)
+    }
+    #[inline(always)]
+    fn exp_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
+        x.map(libm::expf)
+    }
+    #[inline(always)]
+    fn ln_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
+        x.map(libm::logf)
+    }
+    #[inline(always)]
+    fn tanh_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
+        x.map(libm::tanhf)
+    }
+    #[inline(always)]
+    fn atanh_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
+        x.map(libm::atanhf)
+    }
+    #[inline(always)]
+    fn dot3_expanded(xi: &[f32], w4: &[f32], w5: &[f32], w6: &[f32], out: &mut [f32; 3]) {
+        crate::fuzzy::dot3_expanded_plain(xi, w4, w5, w6, out)
+    }
+    #[inline(always)]
+    fn weight_rates(
+        weights: &[f32],
+        rates: &mut [f32],
+        xi: &[f32],
+        gain: f32,
+        gamma: f32,
+        kappa: f32,
+        power: crate::math::OddPower,
+    ) {
+        crate::fxafc::weight_rates_portable(weights, rates, xi, gain, gamma, kappa, power)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn f32_five_thirds_is_within_three_ulp_of_the_f64_power() {
+        // Where x^(5/3) is a normal f32 (1e-20^(5/3) = 2e-34).
+        let mut x = 1e-20_f32;
+        while x < 1e20 {
+            for v in [x, -x, x * 1.7] {
+                let exact = crate::math::pow_five_thirds(v as f64);
+                let got = Real::pow_five_thirds(v) as f64;
+                let ulp = f32::EPSILON as f64 * exact.abs();
+                assert!((got - exact).abs() <= 3.0 * ulp, "{v}: {got} vs {exact}");
+            }
+            x *= 3.7;
+        }
+        assert_eq!(Real::pow_five_thirds(0.0_f32), 0.0);
+    }
+
+    #[test]
+    fn f64_functions_are_libm_s() {
+        for i in -50..50 {
+            let x = i as f64 * 0.0371;
+            assert_eq!(Real::exp(x).to_bits(), libm::exp(x).to_bits());
+            assert_eq!(Real::atanh(x).to_bits(), libm::atanh(x).to_bits());
+            assert_eq!(<f64 as Real>::exp_lanes([x; 4]), [libm::exp(x); 4]);
+        }
+    }
+}
