@@ -20,6 +20,7 @@ use core::cell::UnsafeCell;
 
 use mecanum_control::actuator::Actuator;
 use mecanum_control::nalgebra::Vector3;
+#[cfg(feature = "single")]
 use mecanum_control::observer::Observer;
 use mecanum_control::real::Real;
 use mecanum_control::sampled::SampledController;

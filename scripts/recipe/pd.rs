@@ -57,6 +57,8 @@ impl ControlEvaluation for PdEvaluation {
 
 impl Configurable for Pd {
     type Parameters = PdParameters;
+    // Written for f64 alone: no `precision = "f32"` twin (see `Fxafc` for one).
+    type Single = crate::controller::NoSingle;
 
     fn from_parameters(
         p: &PdParameters,

@@ -173,6 +173,18 @@ pub struct DriveCommand<R: Real = f64> {
     pub applied_input: Vector3<R>,
 }
 
+impl<R: Real> DriveCommand<R> {
+    /// The same command in another float type (rounded to nearest; exact from `f32` to `f64`).
+    pub fn cast<S: Real>(&self) -> DriveCommand<S> {
+        let c = |v: R| S::of(v.to_f64());
+        DriveCommand {
+            torque_command: self.torque_command.map(c),
+            saturated: self.saturated.map(c),
+            applied_input: self.applied_input.map(c),
+        }
+    }
+}
+
 /// The null-space part of the friction torque `Dhat w` at the wheel speeds
 /// `w = J+ R(theta)^T qdot` that a measured world velocity `qdot` implies:
 ///

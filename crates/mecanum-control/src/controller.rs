@@ -226,15 +226,101 @@ impl<R: Real, T: Controller<R> + ?Sized> Controller<R> for &T {
     }
 }
 
+/// The [`Configurable::Single`] of a controller written for `f64` alone: a
+/// type without values, so no `f32` twin can be asked of it.
+#[derive(Clone, Copy, Debug)]
+pub enum NoSingle {}
+
+impl ControlEvaluation<f32> for NoSingle {
+    fn command(&self) -> Vector3<f32> {
+        match *self {}
+    }
+    fn disturbance_estimate(&self) -> Vector3<f32> {
+        match *self {}
+    }
+}
+
+impl Controller<f32> for NoSingle {
+    type Evaluation = NoSingle;
+    fn state_dimension(&self) -> usize {
+        match *self {}
+    }
+    fn initialize(
+        &self,
+        _: f64,
+        _: &ReferenceSample<f32>,
+        _: &Measurement<f32>,
+        _: &mut [f32],
+    ) -> Result<(), ControlError> {
+        match *self {}
+    }
+    fn evaluate(
+        &self,
+        _: f64,
+        _: &[f32],
+        _: &ReferenceSample<f32>,
+        _: &Measurement<f32>,
+    ) -> Result<NoSingle, ControlError> {
+        match *self {}
+    }
+    fn state_derivative(
+        &self,
+        _: f64,
+        _: &[f32],
+        _: &NoSingle,
+        _: &Measurement<f32>,
+        _: &Vector3<f32>,
+        _: &mut [f32],
+    ) {
+        match *self {}
+    }
+}
+
+/// An evaluation in `R` seen in `f64`: what a simulator in `f64` records
+/// of a controller computing in `f32` (every `f32` value is exact in `f64`).
+#[derive(Clone, Copy, Debug)]
+pub struct WideEvaluation<E, R>(pub E, core::marker::PhantomData<R>);
+
+impl<E, R> WideEvaluation<E, R> {
+    /// Wraps `evaluation`.
+    pub fn new(evaluation: E) -> Self {
+        WideEvaluation(evaluation, core::marker::PhantomData)
+    }
+}
+
+impl<R: Real, E: ControlEvaluation<R>> ControlEvaluation for WideEvaluation<E, R> {
+    #[inline]
+    fn command(&self) -> Vector3<f64> {
+        self.0.command().map(R::to_f64)
+    }
+    #[inline]
+    fn disturbance_estimate(&self) -> Vector3<f64> {
+        self.0.disturbance_estimate().map(R::to_f64)
+    }
+    #[inline]
+    fn funnel(&self) -> Option<FunnelSample> {
+        self.0.funnel().map(|f| FunnelSample {
+            prescribed: f.prescribed.map(R::to_f64),
+            actual: f.actual.map(R::to_f64),
+        })
+    }
+    fn terms(&self) -> crate::CommandTerms {
+        self.0.terms()
+    }
+}
+
 /// A controller built from one parameter table: the table a scenario file
 /// names `[controllers.<name>]` (with the `serde` feature, the table's type
 /// derives `Deserialize`), and the one place its parameters are checked.
 ///
 /// The controller registry ([`crate::for_each_controller`]) names a type
 /// implementing this trait for each controller a scenario can run.
-pub trait Configurable<R: Real = f64>: Controller<R> + Sized {
+pub trait Configurable: Controller + Sized {
     /// The parameter table.
     type Parameters: Clone + core::fmt::Debug + PartialEq;
+    /// The same controller computing in `f32` ([`crate::real`]), or
+    /// [`NoSingle`] for a controller written for `f64` alone.
+    type Single: Controller<f32>;
 
     /// Builds the controller on the nominal robot `model`, checking every
     /// parameter; an error names the part of the table at fault.
@@ -242,6 +328,19 @@ pub trait Configurable<R: Real = f64>: Controller<R> + Sized {
         parameters: &Self::Parameters,
         model: &crate::RobotModel,
     ) -> Result<Self, crate::error::LocatedParameterError>;
+
+    /// The same controller computing in `f32`, its parameters as checked
+    /// (default none: a controller written for `f64` alone).
+    fn single(&self) -> Option<Self::Single> {
+        None
+    }
+
+    /// What the table asks the controller to compute in (`precision`;
+    /// default `f64`, for a table without the key).
+    fn precision(parameters: &Self::Parameters) -> crate::real::Precision {
+        let _ = parameters;
+        crate::real::Precision::F64
+    }
 
     /// The prescribed funnel (8) the table asks for, if the controller has
     /// one (default none): the funnel that scores every controller of a scenario.

@@ -18,7 +18,7 @@
 //! `thetadot` fastest: `k = ((l1 n2 + l2) n3 + l3) n4 + l4`.
 
 use crate::ParameterError;
-use crate::real::Real;
+use crate::real::{Real, as_f64};
 
 /// Number of fuzzy inputs: `(theta, xdot, ydot, thetadot)` = `(x3, x4, x5, x6)`.
 pub const FUZZY_INPUTS: usize = 4;
@@ -510,7 +510,7 @@ impl<R: Real> BasisValues<R> {
         let (w4, w5, w6) = (&w4[..n], &w5[..n], &w6[..n]);
         let expanded = self.with_expanded(|xi| {
             let mut dots = [R::zero(); 3];
-            R::dot3_expanded(xi, w4, w5, w6, &mut dots);
+            dot3_expanded_in(xi, w4, w5, w6, &mut dots);
             dots
         });
         if let Some(dots) = expanded {
@@ -534,17 +534,26 @@ impl<R: Real> BasisValues<R> {
     }
 }
 
+/// The three sums in `R`: [`dot3_expanded`] (the wide copy) for `f64`,
+/// the plain loop for `f32`.
+#[inline(always)]
+fn dot3_expanded_in<R: Real>(xi: &[R], w4: &[R], w5: &[R], w6: &[R], out: &mut [R; 3]) {
+    if let (Some(xi), Some(w4), Some(w5), Some(w6)) =
+        (as_f64(xi), as_f64(w4), as_f64(w5), as_f64(w6))
+    {
+        let mut wide = [0.0; 3];
+        dot3_expanded(xi, w4, w5, w6, &mut wide);
+        *out = wide.map(R::of); // R is f64: the same values
+        return;
+    }
+    dot3_expanded_plain(xi, w4, w5, w6, out)
+}
+
 /// `dot_expanded` for the three axes, in one pass: the three axes' sums
 /// are independent chains, so one loop overlaps their additions (each
 /// axis's sum is formed in the same order as `dot_expanded`'s).
 #[inline(always)]
-pub(crate) fn dot3_expanded_plain<R: Real>(
-    xi: &[R],
-    w4: &[R],
-    w5: &[R],
-    w6: &[R],
-    out: &mut [R; 3],
-) {
+fn dot3_expanded_plain<R: Real>(xi: &[R], w4: &[R], w5: &[R], w6: &[R], out: &mut [R; 3]) {
     let n = xi.len();
     let (w4, w5, w6) = (&w4[..n], &w5[..n], &w6[..n]);
     // One accumulator of 4 lanes per axis; each chunk of xi is loaded once.
@@ -593,7 +602,7 @@ fn dot3_finish<R: Real>(
 /// registers instead). The lanes add the same products in the same order,
 /// so the bits are those of [`dot3_expanded_plain`] (tested).
 #[inline(always)]
-pub(crate) fn dot3_expanded(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut [f64; 3]) {
+fn dot3_expanded(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut [f64; 3]) {
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2.

@@ -29,7 +29,7 @@ use crate::error::{LocatedParameterError, require_non_negative, require_positive
 use crate::fuzzy::{BasisValues, FuzzyBasis};
 use crate::math::OddPower;
 use crate::observer::{ExtendedStateObserver, Fxeso, Observer, ObserverInput};
-use crate::real::Real;
+use crate::real::{Real, as_f64, as_f64_mut};
 use crate::{ControlError, ParameterError, PrescribedPerformance, ReferenceSample};
 
 /// Gains of FXAFC-G / FXAFC (Table 1).
@@ -138,6 +138,14 @@ pub struct FxafcParameters {
         serde(default, skip_serializing_if = "crate::LawVelocity::is_measured")
     )]
     pub law_velocity: crate::LawVelocity,
+    /// What the controller computes in: `"f64"` (default) or `"f32"`, as a
+    /// microcontroller's FPU would ([`crate::real::Precision`]; needs a
+    /// `[sampling]` table).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "crate::real::Precision::is_default")
+    )]
+    pub precision: crate::real::Precision,
     /// FXAFC-GS only: its saturation awareness (default
     /// [`crate::SaturationAwareness::DEFAULT`]); refused by FXAFC-G and FXAFC.
     #[cfg_attr(
@@ -147,8 +155,9 @@ pub struct FxafcParameters {
     pub saturation: Option<crate::SaturationAwareness>,
 }
 
-impl<R: Real> Configurable<R> for Fxafc<Observer, R> {
+impl Configurable for Fxafc {
     type Parameters = FxafcParameters;
+    type Single = Fxafc<Observer, f32>;
 
     /// FXAFC-G (with a `funnel`) or FXAFC (without); a `saturation` table is refused.
     fn from_parameters(
@@ -170,7 +179,14 @@ impl<R: Real> Configurable<R> for Fxafc<Observer, R> {
             p.observer_input,
         )
         .and_then(|c| Ok(c.with_law_inputs(crate::LawInputs::new(p.pose_filter, p.law_velocity)?)))
-        .map(Fxafc::with_precision)
+    }
+
+    fn single(&self) -> Option<Self::Single> {
+        Some(self.with_precision())
+    }
+
+    fn precision(p: &FxafcParameters) -> crate::real::Precision {
+        p.precision
     }
 
     fn prescribed_funnel(p: &FxafcParameters) -> Option<PrescribedPerformance> {
@@ -635,7 +651,7 @@ impl<O: ExtendedStateObserver, R: Real> Controller<R> for Fxafc<O, R> {
             for j in 0..3 {
                 let w = &weights[j * r..(j + 1) * r];
                 let d = &mut rates[j * r..(j + 1) * r];
-                R::weight_rates(w, d, xi, gain[j], gamma_f, kappa_f, g.power);
+                weight_rates_in(w, d, xi, gain[j], gamma_f, kappa_f, g.power);
             }
         });
         if expanded.is_none() {
@@ -654,11 +670,31 @@ impl<O: ExtendedStateObserver, R: Real> Controller<R> for Fxafc<O, R> {
     }
 }
 
+/// [`weight_rates`] (the wide copies) for `f64`, the plain loop for `f32`.
+#[inline(always)]
+fn weight_rates_in<R: Real>(
+    weights: &[R],
+    rates: &mut [R],
+    xi: &[R],
+    gain: R,
+    gamma: R,
+    kappa: R,
+    power: OddPower,
+) {
+    if let (Some(w), Some(x)) = (as_f64(weights), as_f64(xi)) {
+        if let Some(r) = as_f64_mut(rates) {
+            let (gain, gamma, kappa) = (gain.to_f64(), gamma.to_f64(), kappa.to_f64());
+            return weight_rates(w, r, x, gain, gamma, kappa, power);
+        }
+    }
+    weight_rates_portable(weights, rates, xi, gain, gamma, kappa, power)
+}
+
 crate::wide_loops::multiversion!(
     /// `thetahat' = -gamma thetahat - kappa thetahat^(2q-1) + lambda_f e xi`
     /// (32) for one axis, in the widest vectors the CPU has
     /// ([`crate::wide_loops`]; every copy gives the same bits).
-    pub(crate) fn weight_rates(
+    fn weight_rates(
         weights: &[f64],
         rates: &mut [f64],
         xi: &[f64],
@@ -672,7 +708,7 @@ crate::wide_loops::multiversion!(
 /// The loop of [`weight_rates`]; the 5/3 test is hoisted out of it so the
 /// body has no branch.
 #[inline(always)]
-pub(crate) fn weight_rates_portable<R: Real>(
+fn weight_rates_portable<R: Real>(
     weights: &[R],
     rates: &mut [R],
     xi: &[R],

@@ -207,8 +207,9 @@ impl FxafcGs<Observer> {
     }
 }
 
-impl<R: Real> Configurable<R> for FxafcGs<Observer, R> {
+impl Configurable for FxafcGs {
     type Parameters = FxafcParameters;
+    type Single = FxafcGs<Observer, f32>;
 
     /// The FXAFC-G of the table with its `saturation` awareness (default
     /// [`SaturationAwareness::DEFAULT`]); the `funnel` is required.
@@ -236,8 +237,15 @@ impl<R: Real> Configurable<R> for FxafcGs<Observer, R> {
                 .inner
                 .with_law_inputs(crate::LawInputs::new(p.pose_filter, p.law_velocity)?),
             ..gs
-        }
-        .with_precision())
+        })
+    }
+
+    fn single(&self) -> Option<Self::Single> {
+        Some(self.with_precision())
+    }
+
+    fn precision(p: &FxafcParameters) -> crate::real::Precision {
+        p.precision
     }
 
     fn prescribed_funnel(p: &FxafcParameters) -> Option<PrescribedPerformance> {

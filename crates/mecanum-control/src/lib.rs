@@ -40,6 +40,14 @@
 //! `[f64]`, its output and state derivative are pure functions. Observers
 //! ([`Fxeso`], [`LinearEso`]) share one interface, [`ExtendedStateObserver`].
 //!
+//! ## In f64 or in f32
+//!
+//! Everything above computes in `f64` by default. For a single-precision
+//! FPU (a Cortex-M4F) the same controllers compute in `f32`:
+//! `Fxafc::paper_fxafc_g().with_precision::<f32>()` is a
+//! `Controller<f32>`, with the model of (17) from [`RobotModel::cast`] and
+//! its state in `[f32]`; time stays `f64` ([`real`], docs/model.md §16).
+//!
 //! ## Departures from the paper (docs/model.md §9)
 //!
 //! * Rotation convention corrected: `qdot = R(theta) qdot_r` (the paper prints the inverse).
@@ -72,6 +80,7 @@ pub mod actuator;
 pub mod command_terms;
 pub mod controller;
 pub mod dynamics;
+pub mod elementary;
 pub mod error;
 pub mod fuzzy;
 #[cfg(feature = "serde")]

@@ -145,13 +145,13 @@ impl Fxeso {
                 )
             };
         let a_mu2: [R; N] = if related(self.mu2, self.mu1) {
-            core::array::from_fn(|i| a_mu1[i] * a_mu1[i] / a[i])
+            core::array::from_fn(|i| a_mu1[i].square_over(a[i]))
         } else {
             let mu2 = R::of(self.mu2);
             R::exp_lanes(l.map(|l| mu2 * l))
         };
         let a_nu2: [R; N] = if related(self.nu2, self.nu1) {
-            core::array::from_fn(|i| a_nu1[i] * a_nu1[i] / a[i])
+            core::array::from_fn(|i| a_nu1[i].square_over(a[i]))
         } else {
             let nu2 = R::of(self.nu2);
             R::exp_lanes(l.map(|l| nu2 * l))
@@ -414,6 +414,29 @@ impl LawVelocity {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn f32_fractional_powers_are_close_to_f64_down_to_zero() {
+        // (33)'s sig^mu1, sig^nu1, sig^mu2, sig^nu2 in f32 through one log and
+        // one exp: within 1e-5 relative of the f64 observer on the same
+        // inputs from 1e-30 to 1e3, and exactly 0 at 0.
+        let o = Fxeso::default();
+        let mut x = 1e-30_f64;
+        while x < 1e3 {
+            for xt in [x, -x] {
+                let single = o.derivative(xt as f32, 0.0, 0.0, 0.0);
+                let double = o.derivative(xt as f32 as f64, 0.0, 0.0, 0.0);
+                for (s, d) in [(single.0, double.0), (single.1, double.1)] {
+                    assert!(
+                        (s as f64 - d).abs() <= 1e-5 * d.abs() + 1e-37,
+                        "{xt}: {s} vs {d}"
+                    );
+                }
+            }
+            x *= 3.1;
+        }
+        assert_eq!(o.derivative(0.0_f32, 0.0, 0.0, 0.0), (0.0, 0.0));
+    }
 
     /// Open-loop estimate of `d(t) = 2 + 0.5 sin(3 t)` on `xdot = u + d`.
     fn estimate_error(observer: &impl ExtendedStateObserver) -> f64 {

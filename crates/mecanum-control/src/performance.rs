@@ -127,7 +127,7 @@ impl PrescribedPerformance {
         Ok(core::array::from_fn(|i| TransformedError {
             normalised: z[i],
             transformed: transformed[i],
-            sensitivity: one / ((one - z[i] * z[i]) * eta[i]), // (21)
+            sensitivity: one / (z[i].one_minus_square() * eta[i]), // (21)
         }))
     }
 
@@ -141,6 +141,65 @@ impl PrescribedPerformance {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    /// The relative error, in units of f32's epsilon, of an f32 value
+    /// against the exact value of the same f32 arguments (computed in f64).
+    fn f32_ulps(got: f32, exact: f64) -> f64 {
+        (got as f64 - exact).abs() / (exact.abs() * f32::EPSILON as f64)
+    }
+
+    #[test]
+    fn f32_transform_keeps_its_accuracy_up_to_the_funnel_s_boundary() {
+        // z = 1 - k 2^-24: the last 2^20 f32 values below 1, where 1 - z^2
+        // cancels. atanh and the sensitivity (21) stay within 2 ulp of the
+        // exact values of the same z; the naive 1 - z z would not.
+        let eta = 0.01_f32;
+        let (mut worst_v, mut worst_sigma, mut worst_naive) = (0.0_f64, 0.0_f64, 0.0_f64);
+        let mut k = 1_u32;
+        while k < 1 << 20 {
+            let z = 1.0 - k as f32 * 2f32.powi(-24);
+            let t = PrescribedPerformance::transform(z * eta, eta, 0).unwrap();
+            let zz = (z * eta / eta) as f64; // the z the transform saw
+            worst_v = worst_v.max(f32_ulps(t.transformed, libm::atanh(zz)));
+            let sigma = 1.0 / ((1.0 - zz * zz) * eta as f64);
+            worst_sigma = worst_sigma.max(f32_ulps(t.sensitivity, sigma));
+            let naive = 1.0 / ((1.0 - (zz as f32) * (zz as f32)) * eta);
+            worst_naive = worst_naive.max(f32_ulps(naive, sigma));
+            k = k * 3 / 2 + 1;
+        }
+        assert!(worst_v <= 2.0, "atanh: {worst_v} ulp");
+        assert!(worst_sigma <= 3.0, "sigma: {worst_sigma} ulp");
+        assert!(
+            worst_naive > 100.0,
+            "the naive form should lose accuracy: {worst_naive} ulp"
+        );
+        // At the boundary itself the transform refuses, as in f64.
+        assert!(PrescribedPerformance::transform(eta, eta, 1).is_err());
+    }
+
+    #[test]
+    fn f32_funnel_is_finite_and_ends_at_eta_inf_for_any_time() {
+        // (8) in f32: the exponent -a_eta t is formed in f64 and rounded once,
+        // exp underflows to 0 past t = 104 s, and eta is then eta_inf
+        // exactly: the 1/eta and etadot/eta terms of (24) stay bounded by
+        // 1/eta_inf and a_eta.
+        let f = PrescribedPerformance::PAPER;
+        for t in [0.0, 1e-3, 1.0, 10.0, 50.0, 103.0, 104.0, 1e3, 1e6, 1e9] {
+            let (eta, eta_dot) = f.bound_in::<f32>(t);
+            let (eta64, eta_dot64) = f.bound(t);
+            assert!(
+                eta.is_finite() && eta >= 0.01 && eta_dot <= 0.0,
+                "{t}: {eta}, {eta_dot}"
+            );
+            assert!(f32_ulps(eta, eta64) <= 2.0, "{t}: {eta} vs {eta64}");
+            assert!(
+                (eta_dot as f64 - eta_dot64).abs()
+                    <= 2.0 * f32::EPSILON as f64 * eta64.max(1e-30) * 100.0
+            );
+            assert!((eta_dot / eta).abs() <= 1.0 + 1e-6);
+        }
+        assert_eq!(f.bound_in::<f32>(1e4), (0.01, 0.0));
+    }
 
     #[test]
     fn axes_at_once_equal_each_axis_alone_and_name_the_first_violation() {

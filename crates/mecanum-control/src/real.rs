@@ -15,8 +15,12 @@
 //! Every `f64` function here is the one the code called before it was
 //! generic (`libm`'s, and the lane and wide loops with libm's bits), so the
 //! `f64` results are the same bit for bit. The `f32` functions are `libm`'s
-//! single-precision ports of the same msun code (errors below 1 ulp; docs/model.md
-//! §16 gives what `f32` does to the funnel and the fractional powers).
+//! single-precision ports of the same msun code (errors below 1 ulp), but for
+//! `x^(5/3)` and `sin`/`cos`, whose libm versions compute in `f64` inside
+//! ([`crate::elementary`]).
+//! Two formulas differ between the types where `f32` would lose accuracy
+//! ([`Real::one_minus_square`], [`Real::square_over`]); docs/model.md §16
+//! gives what `f32` does to the funnel and the fractional powers.
 //!
 //! ```
 //! use mecanum_control::real::Real;
@@ -29,14 +33,70 @@ use core::fmt::Debug;
 
 use nalgebra::{ClosedAddAssign, ClosedDivAssign, ClosedMulAssign, ClosedSubAssign, Scalar};
 
+/// What a controller computes in, as a scenario's `[controllers.<name>]`
+/// `precision` names it: `"f64"` (the default) or `"f32"`, the controller
+/// as a microcontroller's single-precision FPU runs it (the simulator then
+/// runs it sampled, with the plant in `f64`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "lowercase")
+)]
+pub enum Precision {
+    /// `f64` throughout (the default; every shipped result).
+    #[default]
+    F64,
+    /// `f32` in the controller: its state, law, observer and input map (17).
+    F32,
+}
+
+impl Precision {
+    /// True for the default, `f64` (a table leaves it out).
+    pub fn is_default(&self) -> bool {
+        *self == Precision::F64
+    }
+
+    /// `"f64"` or `"f32"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Precision::F64 => <f64 as Real>::NAME,
+            Precision::F32 => <f32 as Real>::NAME,
+        }
+    }
+}
+
+/// `values` as `f64`s if `R` is `f64` (the loops with a wide copy for
+/// `f64` take it; `f32` runs the plain loop).
+#[inline(always)]
+pub(crate) fn as_f64<R: Real>(values: &[R]) -> Option<&[f64]> {
+    if core::any::TypeId::of::<R>() == core::any::TypeId::of::<f64>() {
+        // SAFETY: R is f64: the same type, so the same layout and values.
+        Some(unsafe { core::slice::from_raw_parts(values.as_ptr().cast(), values.len()) })
+    } else {
+        None
+    }
+}
+
+/// [`as_f64`] for a slice written to.
+#[inline(always)]
+pub(crate) fn as_f64_mut<R: Real>(values: &mut [R]) -> Option<&mut [f64]> {
+    if core::any::TypeId::of::<R>() == core::any::TypeId::of::<f64>() {
+        // SAFETY: R is f64, as above; the borrow is the caller's.
+        Some(unsafe { core::slice::from_raw_parts_mut(values.as_mut_ptr().cast(), values.len()) })
+    } else {
+        None
+    }
+}
+
 mod sealed {
     pub trait Sealed {}
     impl Sealed for f32 {}
     impl Sealed for f64 {}
 }
 
-/// `f32` or `f64`: the arithmetic, the elementary functions and the loops
-/// over many values a controller needs (sealed: only these two).
+/// `f32` or `f64`: the arithmetic and the elementary functions a
+/// controller needs (sealed: only these two).
 pub trait Real:
     Scalar
     + Copy
@@ -110,7 +170,18 @@ pub trait Real:
     /// Whether the value is NaN.
     fn is_nan(self) -> bool;
 
-    /// `x^(5/3)`, sign-preserving ([`crate::math::pow_five_thirds`] for `f64`).
+    /// `1 - z^2`, the funnel's `1 - z^2` of (21) near `|z| = 1`: `f64` keeps
+    /// its historic `1 - z z`; `f32` takes `(1 - z)(1 + z)`, where `1 - z` is
+    /// exact for `z` in `[1/2, 1]`, so the result keeps its relative accuracy
+    /// (within 1 ulp; `1 - z z` in `f32` is off by up to 724 ulp, 9e-5, on
+    /// the last 2^20 values below 1: docs/model.md §16).
+    fn one_minus_square(self) -> Self;
+    /// `x^2 / a`, the FXESO's `|xt|^mu2 = (|xt|^mu1)^2 / |xt|`: `f64` keeps
+    /// its historic `x x / a`; `f32` takes `x (x / a)`, which does not
+    /// underflow where the result is a normal number (`x x` does for
+    /// `|xt| < 1e-24`, and `sig^mu2` would then be 0).
+    fn square_over(self, a: Self) -> Self;
+    /// `x^(5/3)`, sign-preserving ([`crate::elementary::pow_five_thirds`] for `f64`).
     fn pow_five_thirds(self) -> Self;
     /// `exp` on `N` values at once ([`crate::lane_math::exp_lanes`] for `f64`).
     fn exp_lanes<const N: usize>(x: [Self; N]) -> [Self; N];
@@ -120,20 +191,6 @@ pub trait Real:
     fn tanh_lanes<const N: usize>(x: [Self; N]) -> [Self; N];
     /// `atanh` on `N` values at once.
     fn atanh_lanes<const N: usize>(x: [Self; N]) -> [Self; N];
-    /// The three dot products `xi . w4, xi . w5, xi . w6` of the expanded
-    /// fuzzy basis (5), in the widest vectors the CPU has for `f64`.
-    fn dot3_expanded(xi: &[Self], w4: &[Self], w5: &[Self], w6: &[Self], out: &mut [Self; 3]);
-    /// The weight rates (32) of one axis ([`crate::fxafc`]), in the widest
-    /// vectors the CPU has for `f64`.
-    fn weight_rates(
-        weights: &[Self],
-        rates: &mut [Self],
-        xi: &[Self],
-        gain: Self,
-        gamma: Self,
-        kappa: Self,
-        power: crate::math::OddPower,
-    );
 }
 
 /// The methods both types have under the same names, forwarded.
@@ -233,8 +290,16 @@ impl Real for f64 {
         libm::round(self)
     }
     #[inline(always)]
+    fn one_minus_square(self) -> f64 {
+        1.0 - self * self
+    }
+    #[inline(always)]
+    fn square_over(self, a: f64) -> f64 {
+        self * self / a
+    }
+    #[inline(always)]
     fn pow_five_thirds(self) -> f64 {
-        crate::math::pow_five_thirds(self)
+        crate::elementary::pow_five_thirds(self)
     }
     #[inline(always)]
     fn exp_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
@@ -251,22 +316,6 @@ impl Real for f64 {
     #[inline(always)]
     fn atanh_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
         crate::lane_math::atanh_lanes(x)
-    }
-    #[inline(always)]
-    fn dot3_expanded(xi: &[f64], w4: &[f64], w5: &[f64], w6: &[f64], out: &mut [f64; 3]) {
-        crate::fuzzy::dot3_expanded(xi, w4, w5, w6, out)
-    }
-    #[inline(always)]
-    fn weight_rates(
-        weights: &[f64],
-        rates: &mut [f64],
-        xi: &[f64],
-        gain: f64,
-        gamma: f64,
-        kappa: f64,
-        power: crate::math::OddPower,
-    ) {
-        crate::fxafc::weight_rates(weights, rates, xi, gain, gamma, kappa, power)
     }
 }
 
@@ -321,26 +370,34 @@ impl Real for f32 {
     }
     #[inline(always)]
     fn sin(self) -> f32 {
-        crate::math::sincos_f32(self).0
+        crate::elementary::sincos_f32(self).0
     }
     #[inline(always)]
     fn cos(self) -> f32 {
-        crate::math::sincos_f32(self).1
+        crate::elementary::sincos_f32(self).1
     }
     #[inline(always)]
     fn sincos(self) -> (f32, f32) {
-        crate::math::sincos_f32(self)
+        crate::elementary::sincos_f32(self)
     }
     #[inline(always)]
     fn round(self) -> f32 {
         libm::roundf(self)
     }
-    /// [`crate::math::pow_five_thirds_f32`]: the `f64` path's Newton steps
+    /// [`crate::elementary::pow_five_thirds_f32`]: the `f64` path's Newton steps
     /// in single precision (libm's `cbrtf` computes in `f64`: on an M4F,
     /// every step of it is a library call).
     #[inline(always)]
+    fn one_minus_square(self) -> f32 {
+        (1.0 - self) * (1.0 + self)
+    }
+    #[inline(always)]
+    fn square_over(self, a: f32) -> f32 {
+        self * (self / a)
+    }
+    #[inline(always)]
     fn pow_five_thirds(self) -> f32 {
-        crate::math::pow_five_thirds_f32(self)
+        crate::elementary::pow_five_thirds_f32(self)
     }
     #[inline(always)]
     fn exp_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
@@ -358,22 +415,6 @@ impl Real for f32 {
     fn atanh_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
         x.map(libm::atanhf)
     }
-    #[inline(always)]
-    fn dot3_expanded(xi: &[f32], w4: &[f32], w5: &[f32], w6: &[f32], out: &mut [f32; 3]) {
-        crate::fuzzy::dot3_expanded_plain(xi, w4, w5, w6, out)
-    }
-    #[inline(always)]
-    fn weight_rates(
-        weights: &[f32],
-        rates: &mut [f32],
-        xi: &[f32],
-        gain: f32,
-        gamma: f32,
-        kappa: f32,
-        power: crate::math::OddPower,
-    ) {
-        crate::fxafc::weight_rates_portable(weights, rates, xi, gain, gamma, kappa, power)
-    }
 }
 
 #[cfg(test)]
@@ -386,7 +427,7 @@ mod tests {
         let mut x = 1e-20_f32;
         while x < 1e20 {
             for v in [x, -x, x * 1.7] {
-                let exact = crate::math::pow_five_thirds(v as f64);
+                let exact = crate::elementary::pow_five_thirds(v as f64);
                 let got = Real::pow_five_thirds(v) as f64;
                 let ulp = f32::EPSILON as f64 * exact.abs();
                 assert!((got - exact).abs() <= 3.0 * ulp, "{v}: {got} vs {exact}");

@@ -93,10 +93,19 @@ pub struct StsmcParameters {
         serde(default, skip_serializing_if = "crate::LawVelocity::is_measured")
     )]
     pub law_velocity: crate::LawVelocity,
+    /// What the controller computes in: `"f64"` (default) or `"f32"`, as a
+    /// microcontroller's FPU would ([`crate::real::Precision`]; needs a
+    /// `[sampling]` table).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "crate::real::Precision::is_default")
+    )]
+    pub precision: crate::real::Precision,
 }
 
-impl<R: Real> Configurable<R> for Stsmc<Observer, R> {
+impl Configurable for Stsmc {
     type Parameters = StsmcParameters;
+    type Single = Stsmc<Observer, f32>;
 
     fn from_parameters(
         p: &StsmcParameters,
@@ -112,8 +121,15 @@ impl<R: Real> Configurable<R> for Stsmc<Observer, R> {
         Ok(Stsmc {
             inputs: crate::LawInputs::new(p.pose_filter, p.law_velocity)?,
             ..stsmc
-        }
-        .with_precision())
+        })
+    }
+
+    fn single(&self) -> Option<Self::Single> {
+        Some(self.with_precision())
+    }
+
+    fn precision(p: &StsmcParameters) -> crate::real::Precision {
+        p.precision
     }
 }
 

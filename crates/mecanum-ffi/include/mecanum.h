@@ -145,8 +145,8 @@ typedef struct RobotParameters {
 // ```
 // use mecanum_control::math::OddPower;
 // let p = OddPower::PAPER;
-// assert!((p.apply(8.0) - 32.0).abs() < 1e-12);
-// assert!((p.apply(-8.0) + 32.0).abs() < 1e-12);
+// assert!((p.apply(8.0_f64) - 32.0).abs() < 1e-12);
+// assert!((p.apply(-8.0_f64) + 32.0).abs() < 1e-12);
 // ```
 //
 // In a scenario file it is the pair `[q1, q2]`, e.g. `power = [5, 3]`.

@@ -121,6 +121,7 @@ impl MecanumParameters {
             fuzzy: None,
             pose_filter: None,
             law_velocity: LawVelocity::default(),
+            precision: Default::default(),
             saturation: (self.controller == MECANUM_CONTROLLER_FXAFC_GS).then(Default::default),
         }
     }
@@ -134,6 +135,7 @@ impl MecanumParameters {
             observer_input: ObserverInput::Applied,
             pose_filter: None,
             law_velocity: LawVelocity::default(),
+            precision: Default::default(),
         }
     }
 }

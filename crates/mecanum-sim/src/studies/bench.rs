@@ -3,7 +3,9 @@
 //! real run, so every benchmark times the same work.
 
 use mecanum_control::integrate::Rk4;
-use mecanum_control::{Controller, Measurement, Reference, ReferenceSample, RobotModel};
+use mecanum_control::{
+    Configurable, Controller, Measurement, Reference, ReferenceSample, RobotModel,
+};
 use nalgebra::Vector4;
 
 use crate::simulation::closed_loop::ClosedLoop;
@@ -220,7 +222,7 @@ struct ControllerStep<'a> {
 impl WithController for ControllerStep<'_> {
     type Output = [f64; 3];
     #[inline(always)]
-    fn call<C: Controller>(self, c: &C) -> [f64; 3] {
+    fn call<C: Configurable>(self, c: &C) -> [f64; 3] {
         let (t, m) = (self.t, &self.measurement);
         let ev = c
             .evaluate(t, self.state, &self.reference, m)
@@ -245,7 +247,7 @@ struct Rk4Step<'a> {
 impl WithController for Rk4Step<'_> {
     type Output = ();
     #[inline(always)]
-    fn call<C: Controller>(self, c: &C) {
+    fn call<C: Configurable>(self, c: &C) {
         let mut system = self.fixture.closed_loop(c);
         self.rk4
             .step(&mut system, self.t, self.dt, self.x)

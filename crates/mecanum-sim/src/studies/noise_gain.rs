@@ -5,7 +5,7 @@
 //! The operating point is the steady state on the reference: at
 //! `t0 = simulation.steady_state_from` the robot is exactly on the
 //! reference (`q = q_d`, `qdot = qdot_d`) and the controller is initialised
-//! there ([`Controller::initialize`]). For a channel `c` (the measured `x`,
+//! there ([`mecanum_control::Controller::initialize`]). For a channel `c` (the measured `x`,
 //! `y`, `theta`, `xdot`, `ydot`, `thetadot`) and a step `h` in it:
 //!
 //! ```text
@@ -29,7 +29,7 @@
 //! ([`ControlEvaluation::terms`]) gets its own direct gain, so the report
 //! says which one carries the noise.
 
-use mecanum_control::{ControlEvaluation, Controller, Measurement, Reference};
+use mecanum_control::{Configurable, ControlEvaluation, Measurement, Reference};
 use nalgebra::Vector3;
 
 use crate::simulation::controllers::ControllerId;
@@ -204,7 +204,7 @@ struct Impulse<'a> {
 
 impl WithController for Impulse<'_> {
     type Output = Result<ImpulseResponse, String>;
-    fn call<C: Controller>(self, controller: &C) -> Self::Output {
+    fn call<C: Configurable>(self, controller: &C) -> Self::Output {
         let s = self.scenario;
         let model = s.robot_model();
         let t0 = s.simulation.steady_state_from;

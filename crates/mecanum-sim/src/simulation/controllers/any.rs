@@ -4,7 +4,8 @@
 //! code and [`AnyEvaluation`] for callers that want one type.
 
 use mecanum_control::{
-    ControlError, ControlEvaluation, Controller, FunnelSample, Measurement, ReferenceSample,
+    Configurable, ControlError, ControlEvaluation, Controller, FunnelSample, Measurement,
+    ReferenceSample,
 };
 use nalgebra::Vector3;
 
@@ -16,7 +17,7 @@ pub trait WithController {
     /// What the work returns.
     type Output;
     /// Does the work with the concrete controller.
-    fn call<C: Controller>(self, controller: &C) -> Self::Output;
+    fn call<C: Configurable>(self, controller: &C) -> Self::Output;
 }
 
 macro_rules! define_any_controller {

@@ -70,6 +70,13 @@ macro_rules! define_controller_spec {
                 }
             }
 
+            /// What the table asks the controller to compute in (`precision`).
+            pub fn precision(&self) -> mecanum_control::real::Precision {
+                match self {
+                    $(ControllerSpec::$variant(p) => <$ty as Configurable>::precision(p),)*
+                }
+            }
+
             /// Builds the controller on the nominal robot `model`; a problem is
             /// located by its key path inside the controller's table.
             pub fn build(&self, model: &RobotModel) -> Result<AnyController, LocatedProblem> {
@@ -146,6 +153,7 @@ mod tests {
             fuzzy: None,
             pose_filter: None,
             law_velocity: Default::default(),
+            precision: Default::default(),
             saturation: None,
         }
     }

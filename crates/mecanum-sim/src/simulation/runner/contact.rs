@@ -14,22 +14,23 @@
 //! every plant; then MuJoCo advanced by `dt` with the torques, `D(t_k)` and
 //! `d(t_k)` held.
 
+use mecanum_control::real::Real;
 use mecanum_control::{Controller, Reference};
 use nalgebra::Vector4;
 
 use super::error::{RunError, RunFailure};
 use super::job::Job;
 use super::recording::Recorder;
-use super::sampled::SampledLoop;
+use super::sampled::{Held, SampledLoop};
 use super::settings::Sampling;
-use crate::simulation::closed_loop::{DriveCommand, StageSample};
+use crate::simulation::closed_loop::StageSample;
 use crate::simulation::mujoco::engine::{ContactPlant, VIEW};
 use crate::simulation::response::SimulationResponse;
 use crate::simulation::sensor::SensorSettings;
 use crate::simulation::step::StepSample;
 
 /// Runs the job on the MuJoCo plant.
-pub(crate) fn simulate_contact<C: Controller>(
+pub(crate) fn simulate_contact<R: Real, C: Controller<R>>(
     job: &Job<'_>,
     controller: &C,
     mut recorder: Recorder<'_>,
@@ -50,13 +51,13 @@ pub(crate) fn simulate_contact<C: Controller>(
         period: s.dt,
         sensor: SensorSettings::default(),
     });
-    let mut sampled = SampledLoop::new(controller, &sampling, s.dt);
+    let mut sampled = SampledLoop::new(controller, &sampling, s.dt, job.input_model);
     let substeps = sampled.substeps;
     let mut lag = vec![0.0; s.actuator.dimension()];
     let mut view = [0.0; VIEW];
     let mut rate = [0.0; VIEW];
     let steps = s.steps();
-    let mut held: Option<(C::Evaluation, DriveCommand)> = None;
+    let mut held: Option<Held<C, R>> = None;
     for k in 0..=steps {
         let t = s.time(k);
         contact.view(&mut view);

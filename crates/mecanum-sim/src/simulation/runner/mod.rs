@@ -27,7 +27,8 @@ pub mod recording;
 pub mod sampled;
 pub mod settings;
 
-use mecanum_control::Controller;
+use mecanum_control::real::{Precision, Real};
+use mecanum_control::{Configurable, Controller};
 
 pub use error::{RunError, RunFailure};
 pub use job::Job;
@@ -80,8 +81,16 @@ pub fn run_scenario_into(
     let controller = scenario
         .build_controller(id)
         .expect("scenario validated at load");
+    let precision = scenario
+        .controller_spec(id)
+        .map_or(Precision::F64, |spec| spec.precision());
     let columns = scenario.trace_columns(id);
-    with_columns(controller.dispatch(Simulation { job: &job, sink }), columns)
+    let work = Simulation {
+        job: &job,
+        sink,
+        precision,
+    };
+    with_columns(controller.dispatch(work), columns)
 }
 
 /// `outcome` with its response, finished or partial, naming its trace
@@ -102,16 +111,25 @@ pub fn with_columns(
     }
 }
 
-/// [`simulate_into`] as work on the concrete controller.
+/// [`simulate_into`] as work on the concrete controller, in the precision
+/// its table asks for.
 struct Simulation<'a, 'b> {
     job: &'a Job<'b>,
     sink: &'a mut dyn TraceSink,
+    precision: Precision,
 }
 
 impl WithController for Simulation<'_, '_> {
     type Output = Result<SimulationResponse, Box<RunFailure>>;
-    fn call<C: Controller>(self, controller: &C) -> Self::Output {
-        simulate_into(self.job, controller, self.sink)
+    fn call<C: Configurable>(self, controller: &C) -> Self::Output {
+        match self.precision {
+            Precision::F64 => simulate_into(self.job, controller, self.sink),
+            Precision::F32 => match controller.single() {
+                Some(single) => simulate_single_into(self.job, &single, self.sink),
+                // A table without `precision` (a controller for f64 alone) asks for none.
+                None => simulate_into(self.job, controller, self.sink),
+            },
+        }
     }
 }
 
@@ -131,6 +149,32 @@ pub fn simulate_into<C: Controller>(
     controller: &C,
     sink: &mut dyn TraceSink,
 ) -> Result<SimulationResponse, Box<RunFailure>> {
+    if job.plant.kind.is_analytic() && job.settings.sampling.is_none() {
+        return continuous::simulate_continuous(job, controller, Recorder::new(job, sink));
+    }
+    simulate_sampled_into(job, controller, sink)
+}
+
+/// [`simulate_into`] with a controller computing in `f32`: sampled, as on a
+/// microcontroller, at the scenario's `[sampling]` rate, or at every plant
+/// step without one (a continuous run would integrate the controller's
+/// state with the plant's, in `f64`).
+pub fn simulate_single_into<C: Controller<f32>>(
+    job: &Job<'_>,
+    controller: &C,
+    sink: &mut dyn TraceSink,
+) -> Result<SimulationResponse, Box<RunFailure>> {
+    simulate_sampled_into(job, controller, sink)
+}
+
+/// The sampled strategies, in the controller's precision `R`: MuJoCo's
+/// steps on the MuJoCo plant (`contact`), else the sampled-data loop at
+/// the `[sampling]` rate, or at every plant step without one.
+fn simulate_sampled_into<R: Real, C: Controller<R>>(
+    job: &Job<'_>,
+    controller: &C,
+    sink: &mut dyn TraceSink,
+) -> Result<SimulationResponse, Box<RunFailure>> {
     let recorder = Recorder::new(job, sink);
     if !job.plant.kind.is_analytic() {
         #[cfg(feature = "mujoco")]
@@ -142,8 +186,10 @@ pub fn simulate_into<C: Controller>(
             message: crate::simulation::mujoco::UNAVAILABLE.to_string(),
         }));
     }
-    match &job.settings.sampling {
-        Some(sampling) => sampled::simulate_sampled(job, controller, sampling, recorder),
-        None => continuous::simulate_continuous(job, controller, recorder),
-    }
+    let every_step = settings::Sampling {
+        period: job.settings.dt,
+        sensor: crate::simulation::sensor::SensorSettings::default(),
+    };
+    let sampling = job.settings.sampling.as_ref().unwrap_or(&every_step);
+    sampled::simulate_sampled(job, controller, sampling, recorder)
 }

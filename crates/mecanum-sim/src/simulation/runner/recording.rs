@@ -5,6 +5,7 @@
 
 use web_time::Instant;
 
+use mecanum_control::real::Real;
 use mecanum_control::{ControlError, Controller, PrescribedPerformance};
 
 use super::error::{RunError, RunFailure};
@@ -29,10 +30,10 @@ impl Job<'_> {
     /// A divergence at `t` if some entry of `values` is not finite; `values`
     /// starts at entry `offset` of the joint state `[plant | drive lag |
     /// controller]`, whose plant and drive part has `plant_dimension` entries.
-    pub(crate) fn check_finite<C: Controller>(
+    pub(crate) fn check_finite<V: Real, R: Real, C: Controller<R>>(
         &self,
         controller: &C,
-        values: &[f64],
+        values: &[V],
         offset: usize,
         plant_dimension: usize,
         t: f64,
@@ -227,7 +228,7 @@ impl Recording {
 }
 
 /// Names joint-state entry `i` (`[plant | drive lag | controller]`) for errors.
-fn state_description<C: Controller>(
+fn state_description<R: Real, C: Controller<R>>(
     plant: &Plant,
     controller: &C,
     plant_dimension: usize,

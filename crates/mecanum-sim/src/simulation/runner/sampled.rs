@@ -16,10 +16,17 @@
 //! Metrics are taken at every plant substep from the true pose, so the two
 //! modes are scored alike. The controllers are the same objects as in
 //! continuous mode: only who integrates their state changes.
+//!
+//! A controller may compute in `f32` (`precision = "f32"`): its state, its
+//! law and the input map (17) are then in `f32`, the measurement and the
+//! reference rounded to `f32` at each sample, the torques it sends exact in
+//! the plant's `f64` (docs/model.md §16).
 
+use mecanum_control::controller::WideEvaluation;
 use mecanum_control::integrate::{OdeSystem, Rk4};
+use mecanum_control::real::Real;
 use mecanum_control::sampled::SampledController;
-use mecanum_control::{Controller, Reference};
+use mecanum_control::{Controller, Reference, RobotModel};
 
 use super::error::{RunError, RunFailure};
 use super::job::Job;
@@ -35,22 +42,41 @@ use crate::simulation::step::StepSample;
 /// The controller's side of a sampled-data loop: the core's sampled
 /// controller (its state, forward Euler over the sampling period) and the
 /// sensor it reads.
-pub(super) struct SampledLoop<'a, C: Controller> {
-    pub(super) controller: SampledController<&'a C, Vec<f64>>,
+pub(super) struct SampledLoop<'a, C: Controller<R>, R: Real = f64> {
+    pub(super) controller: SampledController<&'a C, Vec<R>, R>,
     pub(super) sensor: Sensor,
     /// Plant steps per sample: `Ts = substeps dt`.
     pub(super) substeps: u64,
+    /// The controller's model of (17), in its precision.
+    model: RobotModel<R>,
 }
 
-impl<'a, C: Controller> SampledLoop<'a, C> {
+/// What a sample gives the plant's side of the loop: the evaluation (seen
+/// in `f64`) and the command.
+pub(super) type Held<C, R> = (
+    WideEvaluation<<C as Controller<R>>::Evaluation, R>,
+    DriveCommand,
+);
+
+impl<'a, R: Real, C: Controller<R>> SampledLoop<'a, C, R> {
     /// `controller` from a zero state, read through `sampling`'s sensor, on
-    /// plant steps of `dt`.
-    pub(super) fn new(controller: &'a C, sampling: &Sampling, dt: f64) -> Self {
+    /// plant steps of `dt`, mapping its commands through `input_model` (17).
+    pub(super) fn new(
+        controller: &'a C,
+        sampling: &Sampling,
+        dt: f64,
+        input_model: &RobotModel,
+    ) -> Self {
         let nc = controller.state_dimension();
         SampledLoop {
-            controller: SampledController::new(controller, vec![0.0; nc], vec![0.0; nc]),
+            controller: SampledController::new(
+                controller,
+                vec![R::zero(); nc],
+                vec![R::zero(); nc],
+            ),
             sensor: Sensor::new(sampling.sensor, sampling.period),
             substeps: sampling.substeps(dt),
+            model: input_model.cast(),
         }
     }
 
@@ -65,14 +91,14 @@ impl<'a, C: Controller> SampledLoop<'a, C> {
         k: u64,
         t: f64,
         last: bool,
-    ) -> Result<(C::Evaluation, DriveCommand), RunError> {
+    ) -> Result<Held<C, R>, RunError> {
         let s = job.settings;
-        let measured = self.sensor.sample(&job.plant.measure(xp));
-        let reference = job.reference.sample(t);
+        let measured = self.sensor.sample(&job.plant.measure(xp)).cast();
+        let reference = job.reference.sample(t).cast();
         // (17) at the measured heading: the controller knows no other.
         let (evaluation, command) = self
             .controller
-            .sample(t, &reference, &measured, job.input_model, &s.actuator)
+            .sample(t, &reference, &measured, &self.model, &s.actuator)
             .map_err(|e| job.control_error(t, e))?;
         if !last {
             self.controller
@@ -87,12 +113,12 @@ impl<'a, C: Controller> SampledLoop<'a, C> {
                 next,
             )?;
         }
-        Ok((evaluation, command))
+        Ok((WideEvaluation::new(evaluation), command.cast()))
     }
 }
 
 /// Runs the job in sampled-data mode.
-pub(crate) fn simulate_sampled<C: Controller>(
+pub(crate) fn simulate_sampled<R: Real, C: Controller<R>>(
     job: &Job<'_>,
     controller: &C,
     sampling: &Sampling,
@@ -106,7 +132,7 @@ pub(crate) fn simulate_sampled<C: Controller>(
     let mut rk4 = Rk4::new(std::array::from_fn(|_| vec![0.0; np]));
     let mut drive = DrivenPlant::new(plant, s.actuator);
     let steps = s.steps();
-    let mut sampled = SampledLoop::new(controller, sampling, s.dt);
+    let mut sampled = SampledLoop::new(controller, sampling, s.dt, job.input_model);
     let substeps = sampled.substeps;
     // The latest sample, held between samples.
     let mut held = None;
@@ -120,7 +146,7 @@ pub(crate) fn simulate_sampled<C: Controller>(
             drive.hold(command.saturated);
             held = Some((evaluation, command));
         }
-        let (evaluation, command): (C::Evaluation, DriveCommand) = held.expect("sampled at k = 0");
+        let (evaluation, command): Held<C, R> = held.expect("sampled at k = 0");
         let lag = &xp[plant.dimension()..];
         let torque = s.actuator.wheel_torque(lag, drive.held());
         let measurement = plant.measure(&xp);
