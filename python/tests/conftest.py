@@ -4,8 +4,20 @@ from __future__ import annotations
 
 import os
 import pathlib
+import signal
 
 import pytest
+
+
+
+def pytest_configure(config):
+    """Python's Ctrl-C handler, where the test command inherited SIGINT ignored
+    (a shell without job control starts background commands so): Python then
+    installs none, and `_thread.interrupt_main()`, which the Ctrl-C tests
+    use, does nothing."""
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 SCENARIOS = ROOT / "scenarios"
