@@ -9,7 +9,6 @@ import signal
 import pytest
 
 
-
 def pytest_configure(config):
     """Python's Ctrl-C handler, where the test command inherited SIGINT ignored
     (a shell without job control starts background commands so): Python then
