@@ -33,12 +33,13 @@ impl<R: Real> Measurement<R> {
 
     /// Fails if any entry is NaN or infinite.
     pub fn check_finite(&self) -> Result<(), ControlError> {
-        if self
-            .pose
-            .iter()
-            .chain(self.velocity.iter())
-            .all(|v| v.is_finite())
-        {
+        // Without branches or an iterator chain: six tests, one branch
+        // (the chain's `try_fold` stays a call where this is not inlined).
+        let mut finite = true;
+        for i in 0..3 {
+            finite &= self.pose[i].is_finite() & self.velocity[i].is_finite();
+        }
+        if finite {
             Ok(())
         } else {
             Err(ControlError::NonFinite {

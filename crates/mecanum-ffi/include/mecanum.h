@@ -65,6 +65,16 @@
 // The four torques scaled together when one exceeds the limit (keeps the direction).
 #define MECANUM_SATURATION_DIRECTION_PRESERVING 1
 
+// The controller computes in `double` (the simulator's default).
+#define MECANUM_PRECISION_F64 0
+
+// The controller computes in `float`: its state, its law and the input
+// map (17) in single precision, the clock in `double`. The precision of
+// a Cortex-M4F's floating-point unit, where a `double` operation is a
+// library call (about 40 times slower); step it with
+// [`crate::mecanum_controller_step_f32`].
+#define MECANUM_PRECISION_F32 1
+
 // The result of a call.
 typedef enum MecanumStatus {
   // Success.
@@ -224,6 +234,10 @@ typedef struct MecanumParameters {
   double torque_limit;
   // How the limit is applied: a `MECANUM_SATURATION_*` code.
   uint32_t saturation;
+  // What the controller computes in: a `MECANUM_PRECISION_*` code
+  // (default `MECANUM_PRECISION_F64`). It sets the handle's memory size
+  // and arithmetic, not its interface: both steps take either handle.
+  uint32_t precision;
   // The sample period `Ts` that [`crate::mecanum_controller_period`]
   // reports, s (default 1e-3: 1 kHz). Each step advances the state by
   // the `period` it is given, so this is advice for the caller's loop.
@@ -239,15 +253,34 @@ typedef struct MecanumParameters {
 } MecanumParameters;
 
 // A reference sample: the pose to track and its first two derivatives,
-// world frame (m, m, rad; per s; per s^2).
-typedef struct MecanumReference {
+// world frame (m, m, rad; per s; per s^2), in `double`
+// ([`MecanumReference`]) or `float` ([`MecanumReferenceF32`]).
+typedef struct MecanumReferenceOf_f64 {
   // `q_d = (x, y, theta)`.
   double pose[3];
   // `qdot_d`.
   double velocity[3];
   // `qddot_d`.
   double acceleration[3];
-} MecanumReference;
+} MecanumReferenceOf_f64;
+
+// A reference sample in `double`, for [`mecanum_controller_step`].
+typedef struct MecanumReferenceOf_f64 MecanumReference;
+
+// A reference sample: the pose to track and its first two derivatives,
+// world frame (m, m, rad; per s; per s^2), in `double`
+// ([`MecanumReference`]) or `float` ([`MecanumReferenceF32`]).
+typedef struct MecanumReferenceOf_f32 {
+  // `q_d = (x, y, theta)`.
+  float pose[3];
+  // `qdot_d`.
+  float velocity[3];
+  // `qddot_d`.
+  float acceleration[3];
+} MecanumReferenceOf_f32;
+
+// A reference sample in `float`, for [`mecanum_controller_step_f32`].
+typedef struct MecanumReferenceOf_f32 MecanumReferenceF32;
 
 // What the last step computed: the command on its way to the wheels, the
 // observer's estimate and the funnel.
@@ -287,7 +320,8 @@ extern "C" {
 
 // The number of bytes [`mecanum_controller_init`] needs for the
 // controller `parameters` describe, in `*bytes` (about 2.2 kB plus
-// 16 bytes per state entry: 5.6 kB for the paper's FXAFC-G).
+// 16 bytes per state entry in `MECANUM_PRECISION_F64`, 8 in
+// `MECANUM_PRECISION_F32`: 5.6 kB and 3.9 kB for the paper's FXAFC-G).
 //
 // Returns the status of checking `parameters` (as `init` would, with the
 // message in `message`).
@@ -348,7 +382,8 @@ void mecanum_controller_destroy(struct MecanumController *controller);
 // `controller` is NULL or a live handle.
 enum MecanumStatus mecanum_controller_reset(struct MecanumController *controller);
 
-// One control step at time `t` (s): the crate's sampled-data step.
+// One control step at time `t` (s): the crate's sampled-data step, in
+// `double`.
 //
 // * `period`: the time since the last step, s, over which the
 //   controller's state is advanced (ignored at the first step);
@@ -360,6 +395,10 @@ enum MecanumStatus mecanum_controller_reset(struct MecanumController *controller
 //   (controllers from a scenario only);
 // * `torque`: receives the four wheel torques to send, N m, saturated at
 //   the limit (wheel order 1..4 as in `docs/model.md` §2).
+//
+// A handle in `MECANUM_PRECISION_F32` takes it too: the values are
+// rounded to `float` on the way in, as a C cast rounds them, and the
+// torques are exact on the way out.
 //
 // Returns `ControlError` when a measurement, the command or the state is
 // not finite, and `InvalidArgument` for a `t` that is not finite, a
@@ -378,8 +417,30 @@ enum MecanumStatus mecanum_controller_step(struct MecanumController *controller,
                                            const double *pose,
                                            const double *velocity,
                                            const double *applied_torque,
-                                           const struct MecanumReference *reference,
+                                           const MecanumReference *reference,
                                            double *torque);
+
+// [`mecanum_controller_step`] in `float`: the same step and statuses,
+// with the measurements, the applied torque, the reference and the
+// torques in single precision, and the clock (`t`, `period`) in `double`.
+//
+// On a handle in `MECANUM_PRECISION_F32` (a Cortex-M4F's firmware) it
+// converts nothing and does no `double` arithmetic but the clock's; a
+// handle in `MECANUM_PRECISION_F64` takes it too, the values widened
+// exactly.
+//
+// # Safety
+//
+// `controller` is NULL or a live handle; the arrays are NULL or hold the
+// stated number of floats (3, 3, 4, and 4 for `torque`).
+enum MecanumStatus mecanum_controller_step_f32(struct MecanumController *controller,
+                                               double t,
+                                               double period,
+                                               const float *pose,
+                                               const float *velocity,
+                                               const float *applied_torque,
+                                               const MecanumReferenceF32 *reference,
+                                               float *torque);
 
 // Writes what the last step computed to `*output`; `NotAvailable` before
 // the first step (or after a reset or a failed step's reset).
@@ -398,7 +459,7 @@ enum MecanumStatus mecanum_controller_output(const struct MecanumController *con
 // `controller` is NULL or a live handle; `reference` is NULL or writable.
 enum MecanumStatus mecanum_controller_reference(const struct MecanumController *controller,
                                                 double t,
-                                                struct MecanumReference *reference);
+                                                MecanumReference *reference);
 
 // The sample period `Ts` the controller was configured for, s: the
 // scenario's `[sampling]` period (or its `simulation.dt` without one), or
@@ -408,6 +469,15 @@ enum MecanumStatus mecanum_controller_reference(const struct MecanumController *
 //
 // `controller` is NULL or a live handle.
 double mecanum_controller_period(const struct MecanumController *controller);
+
+// What the controller computes in: `MECANUM_PRECISION_F64` or
+// `MECANUM_PRECISION_F32` (its parameters' `precision`, or its scenario
+// table's); `UINT32_MAX` for a NULL handle.
+//
+// # Safety
+//
+// `controller` is NULL or a live handle.
+uint32_t mecanum_controller_precision(const struct MecanumController *controller);
 
 // The length of the controller's state vector (observer, fuzzy weights,
 // filters); 0 for a NULL handle.

@@ -6,6 +6,7 @@ use core::cell::Cell;
 use core::ffi::c_char;
 use core::mem::{align_of, size_of};
 
+use mecanum_control::real::{Precision, Real};
 use mecanum_control::{
     Configurable, ControlError, Controller, Fxafc, FxafcGs, Measurement, ReferenceSample,
     RobotModel, Stsmc,
@@ -19,27 +20,36 @@ use crate::parameters::MecanumParameters;
 use crate::status::write_message;
 
 /// A reference sample: the pose to track and its first two derivatives,
-/// world frame (m, m, rad; per s; per s^2).
+/// world frame (m, m, rad; per s; per s^2), in `double`
+/// ([`MecanumReference`]) or `float` ([`MecanumReferenceF32`]).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct MecanumReference {
+pub struct MecanumReferenceOf<R> {
     /// `q_d = (x, y, theta)`.
-    pub pose: [f64; 3],
+    pub pose: [R; 3],
     /// `qdot_d`.
-    pub velocity: [f64; 3],
+    pub velocity: [R; 3],
     /// `qddot_d`.
-    pub acceleration: [f64; 3],
+    pub acceleration: [R; 3],
 }
 
-impl MecanumReference {
-    pub(crate) fn sample(&self) -> ReferenceSample {
+/// A reference sample in `double`, for [`mecanum_controller_step`].
+pub type MecanumReference = MecanumReferenceOf<f64>;
+
+/// A reference sample in `float`, for [`mecanum_controller_step_f32`].
+pub type MecanumReferenceF32 = MecanumReferenceOf<f32>;
+
+impl<R: Real> MecanumReferenceOf<R> {
+    pub(crate) fn sample(&self) -> ReferenceSample<R> {
         ReferenceSample {
             pose: self.pose.into(),
             velocity: self.velocity.into(),
             acceleration: self.acceleration.into(),
         }
     }
+}
 
+impl MecanumReference {
     pub(crate) fn of(sample: &ReferenceSample) -> Self {
         MecanumReference {
             pose: sample.pose.into(),
@@ -79,58 +89,113 @@ pub struct MecanumOutput {
 
 macro_rules! define_loaded {
     ($($(#[$doc:meta])* $variant:ident = $name:literal: $ty:ty,)*) => {
-        /// A deployed controller of any kind: one variant per registry entry.
+        /// A deployed controller of any kind computing in `f64`: one
+        /// variant per registry entry.
         #[allow(clippy::large_enum_variant)]
-        pub(crate) enum Loaded {
+        pub(crate) enum LoadedDouble {
             $($(#[$doc])* $variant(Deployed<$ty>),)*
         }
 
-        /// Calls `$body` with the `Deployed` inside `$loaded` bound to `$d`.
+        /// A deployed controller of any kind computing in `f32`: each
+        /// registry entry's twin ([`Configurable::Single`]).
+        #[allow(clippy::large_enum_variant)]
+        pub(crate) enum LoadedSingle {
+            $($(#[$doc])* $variant(Deployed<<$ty as Configurable>::Single, f32>),)*
+        }
+
+        /// Calls `$body` with the `Deployed` inside `$loaded` (a
+        /// [`Loaded`], by reference) bound to `$d`, whatever its kind and
+        /// precision.
         macro_rules! with_deployed {
             ($loaded:expr, $d:ident => $body:expr) => {
                 match $loaded {
-                    $(Loaded::$variant($d) => $body,)*
+                    $(Loaded::Double(LoadedDouble::$variant($d)) => $body,)*
+                    $(Loaded::Single(LoadedSingle::$variant($d)) => $body,)*
                 }
             };
         }
 
-        /// A built controller of any kind before it has memory for its state.
+        /// A built controller of any kind in `f64`, as the registry builds
+        /// it, before it has memory for its state.
         #[allow(clippy::large_enum_variant)]
-        pub(crate) enum Unplaced {
+        pub(crate) enum UnplacedDouble {
             $($(#[$doc])* $variant($ty),)*
         }
 
-        impl Unplaced {
+        /// A built controller of any kind in `f32`.
+        #[allow(clippy::large_enum_variant)]
+        pub(crate) enum UnplacedSingle {
+            $($(#[$doc])* $variant(<$ty as Configurable>::Single),)*
+        }
+
+        impl UnplacedDouble {
+            /// The controller in `precision`: itself, or its `f32` twin
+            /// ([`Configurable::single`]); the controller's name if it has
+            /// no twin (one written for `f64` alone).
+            fn in_precision(self, precision: Precision) -> Result<Unplaced, &'static str> {
+                match (self, precision) {
+                    (c, Precision::F64) => Ok(Unplaced::Double(c)),
+                    $((UnplacedDouble::$variant(c), Precision::F32) => match c.single() {
+                        Some(single) => Ok(Unplaced::Single(UnplacedSingle::$variant(single))),
+                        None => Err($name),
+                    },)*
+                }
+            }
+
             /// Its state dimension.
             fn dimension(&self) -> usize {
                 match self {
-                    $(Unplaced::$variant(c) => c.state_dimension(),)*
+                    $(UnplacedDouble::$variant(c) => c.state_dimension(),)*
                 }
             }
 
             /// The controller with its state in `memory`.
             fn deployed(
                 self,
-                memory: Memory,
+                memory: Memory<f64>,
                 model: RobotModel,
                 actuator: mecanum_control::Actuator,
                 funnel: Option<mecanum_control::PrescribedPerformance>,
             ) -> Loaded {
                 match self {
-                    $(Unplaced::$variant(c) => {
-                        Loaded::$variant(memory.deployed(c, model, actuator, funnel))
-                    })*
+                    $(UnplacedDouble::$variant(c) => Loaded::Double(LoadedDouble::$variant(
+                        memory.deployed(c, model, actuator, funnel),
+                    )),)*
+                }
+            }
+        }
+
+        impl UnplacedSingle {
+            /// Its state dimension.
+            fn dimension(&self) -> usize {
+                match self {
+                    $(UnplacedSingle::$variant(c) => c.state_dimension(),)*
+                }
+            }
+
+            /// The controller with its state in `memory`.
+            fn deployed(
+                self,
+                memory: Memory<f32>,
+                model: RobotModel<f32>,
+                actuator: mecanum_control::Actuator,
+                funnel: Option<mecanum_control::PrescribedPerformance>,
+            ) -> Loaded {
+                match self {
+                    $(UnplacedSingle::$variant(c) => Loaded::Single(LoadedSingle::$variant(
+                        memory.deployed(c, model, actuator, funnel),
+                    )),)*
                 }
             }
         }
 
         /// A scenario's controller, unboxed.
         #[cfg(feature = "std")]
-        impl From<mecanum_sim::simulation::controllers::AnyController> for Unplaced {
-            fn from(any: mecanum_sim::simulation::controllers::AnyController) -> Unplaced {
+        impl From<mecanum_sim::simulation::controllers::AnyController> for UnplacedDouble {
+            fn from(any: mecanum_sim::simulation::controllers::AnyController) -> UnplacedDouble {
                 use mecanum_sim::simulation::controllers::AnyController;
                 match any {
-                    $(AnyController::$variant(c) => Unplaced::$variant(*c),)*
+                    $(AnyController::$variant(c) => UnplacedDouble::$variant(*c),)*
                 }
             }
         }
@@ -138,21 +203,54 @@ macro_rules! define_loaded {
 }
 mecanum_control::for_each_controller!(define_loaded);
 
-/// The state storage handed to a [`Deployed`]: two runs of `dimension`
-/// `f64`s (the state and Euler's scratch derivative).
-pub(crate) struct Memory {
-    state: &'static mut [f64],
-    derivative: &'static mut [f64],
+/// A deployed controller of any kind, in the precision it computes in.
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum Loaded {
+    /// In `f64`.
+    Double(LoadedDouble),
+    /// In `f32`.
+    Single(LoadedSingle),
 }
 
-impl Memory {
-    fn deployed<C: Controller>(
+/// A built controller of any kind in its precision, before it has memory
+/// for its state.
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum Unplaced {
+    /// In `f64`.
+    Double(UnplacedDouble),
+    /// In `f32`.
+    Single(UnplacedSingle),
+}
+
+impl Unplaced {
+    /// The bytes of its handle's memory: the handle, then its state and
+    /// Euler's scratch derivative (each `dimension` numbers of its
+    /// precision), rounded up to 8.
+    fn memory_bytes(&self) -> usize {
+        let runs = match self {
+            Unplaced::Double(c) => 2 * c.dimension() * size_of::<f64>(),
+            Unplaced::Single(c) => 2 * c.dimension() * size_of::<f32>(),
+        };
+        8 * HEADER_WORDS + runs.next_multiple_of(8)
+    }
+}
+
+/// The state storage handed to a [`Deployed`]: two runs of `dimension`
+/// numbers of the controller's precision (the state and Euler's scratch
+/// derivative).
+pub(crate) struct Memory<R: Real> {
+    state: &'static mut [R],
+    derivative: &'static mut [R],
+}
+
+impl<R: Real> Memory<R> {
+    fn deployed<C: Controller<R>>(
         self,
         controller: C,
-        model: RobotModel,
+        model: RobotModel<R>,
         actuator: mecanum_control::Actuator,
         funnel: Option<mecanum_control::PrescribedPerformance>,
-    ) -> Deployed<C> {
+    ) -> Deployed<C, R> {
         Deployed {
             sampled: mecanum_control::sampled::SampledController::new(
                 controller,
@@ -219,33 +317,33 @@ impl core::fmt::Display for LastError {
 /// drive, and small enough that the state stays finite.
 pub const MECANUM_MAX_APPLIED_TORQUE: f64 = 1e6;
 
-/// The layout of a handle's memory: the handle, then the state and the
-/// scratch derivative, each `dimension` `f64`s.
+/// The layout of a handle's memory: the handle in `HEADER_WORDS` 8-byte
+/// words, then the state and the scratch derivative
+/// ([`Unplaced::memory_bytes`]).
 const HEADER_WORDS: usize = size_of::<MecanumController>().div_ceil(8);
 const _: () = assert!(align_of::<MecanumController>() <= 8);
 
-/// The bytes a controller of state dimension `dimension` needs.
-fn memory_bytes(dimension: usize) -> usize {
-    8 * (HEADER_WORDS + 2 * dimension)
-}
-
-/// The memory at `base` (8-byte aligned, [`memory_bytes`] long) split into
-/// the handle's place and its state storage.
+/// The memory at `base` (8-byte aligned, at least `8 HEADER_WORDS + 2
+/// dimension size_of::<R>()` bytes long) split into the handle's place and
+/// its state storage.
 ///
 /// # Safety
 ///
-/// `base` is valid for writes of `memory_bytes(dimension)` bytes, aligned
-/// to 8, and used for nothing else until the handle is destroyed.
-unsafe fn split_memory(base: *mut u8, dimension: usize) -> (*mut MecanumController, Memory) {
-    let words = base.cast::<f64>();
+/// `base` is valid for writes of that many bytes, aligned to 8, and used
+/// for nothing else until the handle is destroyed.
+unsafe fn split_memory<R: Real>(
+    base: *mut u8,
+    dimension: usize,
+) -> (*mut MecanumController, Memory<R>) {
     // SAFETY: the caller promises the memory; the runs do not overlap the
-    // handle (HEADER_WORDS covers it) or each other.
+    // handle (HEADER_WORDS covers it) or each other, and are aligned to
+    // 8 >= align_of::<R>().
     unsafe {
-        let state = core::slice::from_raw_parts_mut(words.add(HEADER_WORDS), dimension);
-        state.fill(0.0);
-        let derivative =
-            core::slice::from_raw_parts_mut(words.add(HEADER_WORDS + dimension), dimension);
-        derivative.fill(0.0);
+        let numbers = base.add(8 * HEADER_WORDS).cast::<R>();
+        let state = core::slice::from_raw_parts_mut(numbers, dimension);
+        state.fill(R::zero());
+        let derivative = core::slice::from_raw_parts_mut(numbers.add(dimension), dimension);
+        derivative.fill(R::zero());
         (base.cast(), Memory { state, derivative })
     }
 }
@@ -263,6 +361,7 @@ type Built = (
 fn build(p: &MecanumParameters) -> Result<Built, (MecanumStatus, BuildProblem)> {
     let invalid = |m| (MecanumStatus::InvalidArgument, BuildProblem::Argument(m));
     let actuator = p.actuator().map_err(invalid)?;
+    let precision = p.precision().map_err(invalid)?;
     if p.controller > crate::MECANUM_CONTROLLER_FXAFC_GS {
         return Err(invalid("controller: not a MECANUM_CONTROLLER_* code"));
     }
@@ -271,23 +370,30 @@ fn build(p: &MecanumParameters) -> Result<Built, (MecanumStatus, BuildProblem)> 
     let parameter = |e| (MecanumStatus::ParameterError, BuildProblem::Parameter(e));
     let (controller, funnel) = match p.controller {
         crate::MECANUM_CONTROLLER_STSMC => (
-            Unplaced::Stsmc(Stsmc::from_parameters(&p.stsmc_table(), &model).map_err(parameter)?),
+            UnplacedDouble::Stsmc(
+                Stsmc::from_parameters(&p.stsmc_table(), &model).map_err(parameter)?,
+            ),
             None,
         ),
         kind => {
             let table = p.fxafc_table();
             let controller = match kind {
-                crate::MECANUM_CONTROLLER_FXAFC_GS => {
-                    Unplaced::FxafcGs(FxafcGs::from_parameters(&table, &model).map_err(parameter)?)
-                }
-                crate::MECANUM_CONTROLLER_FXAFC => {
-                    Unplaced::Fxafc(Fxafc::from_parameters(&table, &model).map_err(parameter)?)
-                }
-                _ => Unplaced::FxafcG(Fxafc::from_parameters(&table, &model).map_err(parameter)?),
+                crate::MECANUM_CONTROLLER_FXAFC_GS => UnplacedDouble::FxafcGs(
+                    FxafcGs::from_parameters(&table, &model).map_err(parameter)?,
+                ),
+                crate::MECANUM_CONTROLLER_FXAFC => UnplacedDouble::Fxafc(
+                    Fxafc::from_parameters(&table, &model).map_err(parameter)?,
+                ),
+                _ => UnplacedDouble::FxafcG(
+                    Fxafc::from_parameters(&table, &model).map_err(parameter)?,
+                ),
             };
             (controller, table.funnel)
         }
     };
+    let controller = controller
+        .in_precision(precision)
+        .map_err(|name| (MecanumStatus::ParameterError, BuildProblem::NoSingle(name)))?;
     Ok((controller, funnel, actuator, model))
 }
 
@@ -324,6 +430,8 @@ enum BuildProblem {
     Argument(&'static str),
     Robot(mecanum_control::ParameterError),
     Parameter(mecanum_control::LocatedParameterError),
+    /// `f32` asked of a controller written for `f64` alone.
+    NoSingle(&'static str),
 }
 
 impl core::fmt::Display for BuildProblem {
@@ -332,6 +440,10 @@ impl core::fmt::Display for BuildProblem {
             BuildProblem::Argument(m) => f.write_str(m),
             BuildProblem::Robot(e) => write!(f, "robot: {e}"),
             BuildProblem::Parameter(e) => write!(f, "{e}"),
+            BuildProblem::NoSingle(name) => write!(
+                f,
+                "precision: controller `{name}` has no f32 version (it is written for f64 alone)"
+            ),
         }
     }
 }
@@ -341,17 +453,26 @@ impl core::fmt::Display for BuildProblem {
 ///
 /// # Safety
 ///
-/// As [`split_memory`], for `memory_bytes(controller.dimension())` bytes.
+/// As [`split_memory`], for [`Unplaced::memory_bytes`] bytes.
 unsafe fn place(
     base: *mut u8,
     (controller, funnel, actuator, model): Built,
     period: f64,
     owner: Owner,
 ) -> *mut MecanumController {
-    // SAFETY: forwarded from the caller.
-    let (handle, memory) = unsafe { split_memory(base, controller.dimension()) };
+    // SAFETY (both arms): forwarded from the caller.
+    let (handle, loaded) = match controller {
+        Unplaced::Double(c) => {
+            let (handle, memory) = unsafe { split_memory(base, c.dimension()) };
+            (handle, c.deployed(memory, model, actuator, funnel))
+        }
+        Unplaced::Single(c) => {
+            let (handle, memory) = unsafe { split_memory(base, c.dimension()) };
+            (handle, c.deployed(memory, model.cast(), actuator, funnel))
+        }
+    };
     let controller = MecanumController {
-        loaded: controller.deployed(memory, model, actuator, funnel),
+        loaded,
         #[cfg(feature = "std")]
         reference: None,
         period,
@@ -366,7 +487,7 @@ unsafe fn place(
 /// [`place`]s `built` in a fresh heap block (std).
 #[cfg(feature = "std")]
 fn place_on_heap(built: Built, period: f64) -> *mut MecanumController {
-    let words = memory_bytes(built.0.dimension()) / 8;
+    let words = built.0.memory_bytes() / 8;
     let block = Box::into_raw(vec![0u64; words].into_boxed_slice());
     // SAFETY: a fresh block of the size the layout needs, 8-aligned (u64).
     unsafe { place(block.cast::<u8>(), built, period, Owner::Heap { words }) }
@@ -374,7 +495,8 @@ fn place_on_heap(built: Built, period: f64) -> *mut MecanumController {
 
 /// The number of bytes [`mecanum_controller_init`] needs for the
 /// controller `parameters` describe, in `*bytes` (about 2.2 kB plus
-/// 16 bytes per state entry: 5.6 kB for the paper's FXAFC-G).
+/// 16 bytes per state entry in `MECANUM_PRECISION_F64`, 8 in
+/// `MECANUM_PRECISION_F32`: 5.6 kB and 3.9 kB for the paper's FXAFC-G).
 ///
 /// Returns the status of checking `parameters` (as `init` would, with the
 /// message in `message`).
@@ -398,7 +520,7 @@ pub unsafe extern "C" fn mecanum_controller_memory_size(
         match build_or_report(p, message, capacity) {
             Ok((controller, ..)) => {
                 // SAFETY: checked non-NULL.
-                unsafe { bytes.write(memory_bytes(controller.dimension())) };
+                unsafe { bytes.write(controller.memory_bytes()) };
                 MecanumStatus::Ok
             }
             Err(status) => status,
@@ -439,7 +561,7 @@ pub unsafe extern "C" fn mecanum_controller_init(
             Ok(b) => b,
             Err(status) => return status,
         };
-        let needed = memory_bytes(built.0.dimension());
+        let needed = built.0.memory_bytes();
         if bytes < needed || memory.align_offset(8) != 0 {
             write_message(
                 message,
@@ -493,20 +615,23 @@ pub unsafe extern "C" fn mecanum_controller_new(
     })
 }
 
-/// Places a scenario's controller on the heap (std).
+/// Places a scenario's controller on the heap (std), in `precision`; the
+/// controller's name if it has no `f32` twin.
 #[cfg(feature = "std")]
 pub(crate) fn from_any(
     any: mecanum_sim::simulation::controllers::AnyController,
+    precision: Precision,
     model: RobotModel,
     actuator: mecanum_control::Actuator,
     funnel: Option<mecanum_control::PrescribedPerformance>,
     reference: mecanum_sim::simulation::path_reference::PathReference,
     period: f64,
-) -> *mut MecanumController {
-    let handle = place_on_heap((Unplaced::from(any), funnel, actuator, model), period);
+) -> Result<*mut MecanumController, &'static str> {
+    let controller = UnplacedDouble::from(any).in_precision(precision)?;
+    let handle = place_on_heap((controller, funnel, actuator, model), period);
     // SAFETY: the handle just placed, not yet given out.
     unsafe { (*handle).reference = Some(reference) };
-    handle
+    Ok(handle)
 }
 
 /// Destroys a controller (NULL is ignored): frees its memory if the library
@@ -562,7 +687,8 @@ pub unsafe extern "C" fn mecanum_controller_reset(
     })
 }
 
-/// One control step at time `t` (s): the crate's sampled-data step.
+/// One control step at time `t` (s): the crate's sampled-data step, in
+/// `double`.
 ///
 /// * `period`: the time since the last step, s, over which the
 ///   controller's state is advanced (ignored at the first step);
@@ -574,6 +700,10 @@ pub unsafe extern "C" fn mecanum_controller_reset(
 ///   (controllers from a scenario only);
 /// * `torque`: receives the four wheel torques to send, N m, saturated at
 ///   the limit (wheel order 1..4 as in `docs/model.md` §2).
+///
+/// A handle in `MECANUM_PRECISION_F32` takes it too: the values are
+/// rounded to `float` on the way in, as a C cast rounds them, and the
+/// torques are exact on the way out.
 ///
 /// Returns `ControlError` when a measurement, the command or the state is
 /// not finite, and `InvalidArgument` for a `t` that is not finite, a
@@ -597,6 +727,77 @@ pub unsafe extern "C" fn mecanum_controller_step(
     reference: *const MecanumReference,
     torque: *mut f64,
 ) -> MecanumStatus {
+    // SAFETY: as the caller promises.
+    unsafe {
+        step_in(
+            controller,
+            t,
+            period,
+            pose,
+            velocity,
+            applied_torque,
+            reference,
+            torque,
+        )
+    }
+}
+
+/// [`mecanum_controller_step`] in `float`: the same step and statuses,
+/// with the measurements, the applied torque, the reference and the
+/// torques in single precision, and the clock (`t`, `period`) in `double`.
+///
+/// On a handle in `MECANUM_PRECISION_F32` (a Cortex-M4F's firmware) it
+/// converts nothing and does no `double` arithmetic but the clock's; a
+/// handle in `MECANUM_PRECISION_F64` takes it too, the values widened
+/// exactly.
+///
+/// # Safety
+///
+/// `controller` is NULL or a live handle; the arrays are NULL or hold the
+/// stated number of floats (3, 3, 4, and 4 for `torque`).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mecanum_controller_step_f32(
+    controller: *mut MecanumController,
+    t: f64,
+    period: f64,
+    pose: *const f32,
+    velocity: *const f32,
+    applied_torque: *const f32,
+    reference: *const MecanumReferenceF32,
+    torque: *mut f32,
+) -> MecanumStatus {
+    // SAFETY: as the caller promises.
+    unsafe {
+        step_in(
+            controller,
+            t,
+            period,
+            pose,
+            velocity,
+            applied_torque,
+            reference,
+            torque,
+        )
+    }
+}
+
+/// The two steps, from the caller's arrays of `V`.
+///
+/// # Safety
+///
+/// As [`mecanum_controller_step`], for arrays of `V`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+unsafe fn step_in<V: Real>(
+    controller: *mut MecanumController,
+    t: f64,
+    period: f64,
+    pose: *const V,
+    velocity: *const V,
+    applied_torque: *const V,
+    reference: *const MecanumReferenceOf<V>,
+    torque: *mut V,
+) -> MecanumStatus {
     guarded(|| {
         // SAFETY: NULL or live, as the caller promises.
         let Some(c) = (unsafe { controller.as_mut() }) else {
@@ -618,17 +819,16 @@ pub unsafe extern "C" fn mecanum_controller_step(
                 })));
             return MecanumStatus::InvalidArgument;
         }
-        // SAFETY: 4 readable doubles, as the caller promises.
-        let applied = unsafe { applied_torque.cast::<[f64; 4]>().as_ref() };
+        // SAFETY: 4 readable numbers, as the caller promises.
+        let applied = unsafe { applied_torque.cast::<[V; 4]>().as_ref() };
         // SAFETY: NULL or valid.
         let reference = unsafe { reference.as_ref() };
-        // SAFETY: 3 readable doubles each, as the caller promises.
-        let (pose, velocity) =
-            unsafe { (&*pose.cast::<[f64; 3]>(), &*velocity.cast::<[f64; 3]>()) };
+        // SAFETY: 3 readable numbers each, as the caller promises.
+        let (pose, velocity) = unsafe { (&*pose.cast::<[V; 3]>(), &*velocity.cast::<[V; 3]>()) };
         match rust_step(c, t, period, pose, velocity, applied, reference) {
             Ok(command) => {
-                // SAFETY: 4 writable doubles, as the caller promises.
-                unsafe { torque.cast::<[f64; 4]>().write(command) };
+                // SAFETY: 4 writable numbers, as the caller promises.
+                unsafe { torque.cast::<[V; 4]>().write(command) };
                 MecanumStatus::Ok
             }
             Err(StepError::NoReference) => MecanumStatus::NotAvailable,
@@ -722,6 +922,22 @@ pub unsafe extern "C" fn mecanum_controller_period(controller: *const MecanumCon
     unsafe { controller.as_ref() }.map_or(f64::NAN, |c| c.period)
 }
 
+/// What the controller computes in: `MECANUM_PRECISION_F64` or
+/// `MECANUM_PRECISION_F32` (its parameters' `precision`, or its scenario
+/// table's); `UINT32_MAX` for a NULL handle.
+///
+/// # Safety
+///
+/// `controller` is NULL or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mecanum_controller_precision(controller: *const MecanumController) -> u32 {
+    // SAFETY: NULL or live, as the caller promises.
+    unsafe { controller.as_ref() }.map_or(u32::MAX, |c| match c.loaded {
+        Loaded::Double(_) => crate::MECANUM_PRECISION_F64,
+        Loaded::Single(_) => crate::MECANUM_PRECISION_F32,
+    })
+}
+
 /// The length of the controller's state vector (observer, fuzzy weights,
 /// filters); 0 for a NULL handle.
 ///
@@ -788,21 +1004,22 @@ pub enum StepError {
     Argument,
 }
 
-/// The Rust call that [`mecanum_controller_step`] wraps (the step-cost
-/// benchmark, `examples/step_cost.rs`, compares the two): the sampled-data
-/// step on a handle from the caller's arrays, keeping the reason of a
+/// The Rust call that [`mecanum_controller_step`] and
+/// [`mecanum_controller_step_f32`] wrap (the step-cost benchmark,
+/// `examples/step_cost.rs`, compares the two): the sampled-data step on a
+/// handle from the caller's arrays of `V`, keeping the reason of a
 /// failure for [`mecanum_controller_last_error`].
 #[doc(hidden)]
 #[inline(never)]
-pub fn rust_step(
+pub fn rust_step<V: Real>(
     controller: &mut MecanumController,
     t: f64,
     period: f64,
-    pose: &[f64; 3],
-    velocity: &[f64; 3],
-    applied_torque: Option<&[f64; 4]>,
-    reference: Option<&MecanumReference>,
-) -> Result<[f64; 4], StepError> {
+    pose: &[V; 3],
+    velocity: &[V; 3],
+    applied_torque: Option<&[V; 4]>,
+    reference: Option<&MecanumReferenceOf<V>>,
+) -> Result<[V; 4], StepError> {
     let refuse = |c: &MecanumController, error: LastError, step: StepError| {
         c.last_error.set(Some(error));
         Err(step)
@@ -810,14 +1027,15 @@ pub fn rust_step(
     let sample = match reference.map(|r| r.sample()) {
         Some(r) => r,
         None => match controller.own_reference(t) {
-            Some(r) => r,
+            Some(r) => r.cast(),
             None => return refuse(controller, LastError::NoReference, StepError::NoReference),
         },
     };
     // Checked before the state is advanced with it: a torque that is not
     // finite, or so large that the state overflows, leaves the state as it was.
     if let Some(tau) = applied_torque {
-        if !tau.iter().all(|v| v.abs() <= MECANUM_MAX_APPLIED_TORQUE) {
+        let limit = V::of(MECANUM_MAX_APPLIED_TORQUE);
+        if !tau.iter().all(|v| v.fabs() <= limit) {
             return refuse(
                 controller,
                 LastError::Argument(
@@ -835,9 +1053,9 @@ pub fn rust_step(
     let c = controller;
     match with_deployed!(&mut c.loaded, d => d.step(t, period, &measurement, applied.as_ref(), &sample))
     {
-        Ok(command) => {
+        Ok(torque) => {
             c.last_error.set(None);
-            Ok(command.saturated.into())
+            Ok(torque.into())
         }
         Err(e) => {
             c.last_error.set(Some(LastError::Control(e)));

@@ -34,6 +34,18 @@
 //! C loop against the ABI's plant ([`scenario`], std builds) reproduces
 //! `mecanum run` of the same scenario bit for bit.
 //!
+//! ## Two precisions
+//!
+//! A controller computes in `f64` or in `f32` (`MecanumParameters::precision`,
+//! [`MECANUM_PRECISION_F64`] or [`MECANUM_PRECISION_F32`], or
+//! `precision = "f32"` in a scenario's controller table): in `f32` its state,
+//! its law and the input map (17) are single precision and the clock stays
+//! `f64`, as the simulator runs it (`docs/model.md` §16). Either step takes
+//! either handle: [`mecanum_controller_step`] with doubles (rounded to `f32`
+//! for an `f32` handle, as a C cast rounds), [`mecanum_controller_step_f32`]
+//! with floats (converting nothing on an `f32` handle: a Cortex-M4F's
+//! firmware). [`mecanum_controller_precision`] says which a handle has.
+//!
 //! ## Two builds
 //!
 //! * **std** (default): controllers and plants from scenario files (the

@@ -8,6 +8,7 @@ use core::ffi::c_char;
 
 use mecanum_control::actuator::{Actuator, SaturationMode};
 use mecanum_control::observer::ObserverInput;
+use mecanum_control::real::Precision;
 use mecanum_control::{
     FxafcGains, FxafcParameters, Fxeso, LawVelocity, LinearEso, Observer, PrescribedPerformance,
     RobotParameters, StsmcGains, StsmcParameters,
@@ -36,6 +37,15 @@ pub const MECANUM_SATURATION_PER_WHEEL: u32 = 0;
 /// The four torques scaled together when one exceeds the limit (keeps the direction).
 pub const MECANUM_SATURATION_DIRECTION_PRESERVING: u32 = 1;
 
+/// The controller computes in `double` (the simulator's default).
+pub const MECANUM_PRECISION_F64: u32 = 0;
+/// The controller computes in `float`: its state, its law and the input
+/// map (17) in single precision, the clock in `double`. The precision of
+/// a Cortex-M4F's floating-point unit, where a `double` operation is a
+/// library call (about 40 times slower); step it with
+/// [`crate::mecanum_controller_step_f32`].
+pub const MECANUM_PRECISION_F32: u32 = 1;
+
 /// The parameters of one controller, for [`crate::mecanum_controller_init`]
 /// and [`crate::mecanum_controller_new`]. Fill it with
 /// [`mecanum_parameters_paper`] and change what differs.
@@ -50,6 +60,10 @@ pub struct MecanumParameters {
     pub torque_limit: f64,
     /// How the limit is applied: a `MECANUM_SATURATION_*` code.
     pub saturation: u32,
+    /// What the controller computes in: a `MECANUM_PRECISION_*` code
+    /// (default `MECANUM_PRECISION_F64`). It sets the handle's memory size
+    /// and arithmetic, not its interface: both steps take either handle.
+    pub precision: u32,
     /// The sample period `Ts` that [`crate::mecanum_controller_period`]
     /// reports, s (default 1e-3: 1 kHz). Each step advances the state by
     /// the `period` it is given, so this is advice for the caller's loop.
@@ -79,6 +93,7 @@ impl MecanumParameters {
             robot: RobotParameters::default(),
             torque_limit: 12.0,
             saturation: MECANUM_SATURATION_PER_WHEEL,
+            precision: MECANUM_PRECISION_F64,
             sample_period: 1e-3,
             fxafc_gains,
             funnel: PrescribedPerformance::PAPER,
@@ -108,6 +123,15 @@ impl MecanumParameters {
         })
     }
 
+    /// The precision `precision` asks for, or a message naming the field.
+    pub(crate) fn precision(&self) -> Result<Precision, &'static str> {
+        match self.precision {
+            MECANUM_PRECISION_F64 => Ok(Precision::F64),
+            MECANUM_PRECISION_F32 => Ok(Precision::F32),
+            _ => Err("precision: not a MECANUM_PRECISION_* code"),
+        }
+    }
+
     /// The core's table of FXAFC-G, FXAFC or FXAFC-GS (by `controller`:
     /// the funnel for FXAFC-G and FXAFC-GS, the saturation awareness's
     /// defaults for FXAFC-GS), checked when the controller is built.
@@ -121,7 +145,7 @@ impl MecanumParameters {
             fuzzy: None,
             pose_filter: None,
             law_velocity: LawVelocity::default(),
-            precision: Default::default(),
+            precision: self.precision().unwrap_or_default(),
             saturation: (self.controller == MECANUM_CONTROLLER_FXAFC_GS).then(Default::default),
         }
     }
@@ -135,7 +159,7 @@ impl MecanumParameters {
             observer_input: ObserverInput::Applied,
             pose_filter: None,
             law_velocity: LawVelocity::default(),
-            precision: Default::default(),
+            precision: self.precision().unwrap_or_default(),
         }
     }
 }

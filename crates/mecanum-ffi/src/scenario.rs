@@ -181,14 +181,30 @@ pub unsafe extern "C" fn mecanum_controller_from_scenario(
             }
         };
         let settings = RunSettings::from_scenario(s);
-        let handle = from_any(
+        let spec = s.controller_spec(id);
+        let handle = match from_any(
             any,
+            spec.as_ref()
+                .map(|spec| spec.precision())
+                .unwrap_or_default(),
             s.robot_model(),
             s.actuator,
-            s.controller_spec(id).and_then(|spec| spec.funnel()),
+            spec.and_then(|spec| spec.funnel()),
             s.reference.clone(),
             settings.controller_period(),
-        );
+        ) {
+            Ok(handle) => handle,
+            Err(name) => {
+                write_message(
+                    message,
+                    capacity,
+                    format_args!(
+                        "controllers.{name}.precision: `{name}` has no f32 version (it is written for f64 alone)"
+                    ),
+                );
+                return MecanumStatus::ParameterError;
+            }
+        };
         // SAFETY: checked non-NULL.
         unsafe { controller.write(handle) };
         MecanumStatus::Ok

@@ -4,7 +4,9 @@
 //! * `examples/c/closed_loop.c` closes the loop of paper scenario A at
 //!   dt = 1e-3 (controller at 1 kHz) through the ABI; every recorded row of
 //!   `mecanum run`'s trace of the same scenario (pose, wheel torques,
-//!   command, disturbance estimate) equals the C program's bit for bit;
+//!   command, disturbance estimate) equals the C program's bit for bit,
+//!   with the controllers in double (`scenario-a-1khz.toml`) and in float
+//!   (`scenario-a-1khz-f32.toml`, stepped by `mecanum_controller_step_f32`);
 //! * `examples/cpp/test_tracking_controller.cpp` tests the
 //!   ros2_control-shaped class and exits with its number of failures.
 
@@ -12,6 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
+use mecanum_control::real::Precision;
 use mecanum_sim::{ControllerId, Scenario, run_scenario};
 
 fn crate_dir() -> &'static Path {
@@ -104,7 +107,18 @@ fn c_closed_loop_equals_the_simulator_bit_for_bit() {
         &crate_dir().join("examples/c/closed_loop.c"),
         &program,
     );
-    let scenario_path = crate_dir().join("examples/c/scenario-a-1khz.toml");
+    for (file, precision) in [
+        ("scenario-a-1khz.toml", Precision::F64),
+        ("scenario-a-1khz-f32.toml", Precision::F32),
+    ] {
+        closed_loop_equals_the_simulator(&program, file, precision);
+    }
+}
+
+/// `closed_loop` of the example's scenario `file`, its controllers in
+/// `precision`, row for row against `mecanum run`.
+fn closed_loop_equals_the_simulator(program: &Path, file: &str, precision: Precision) {
+    let scenario_path = crate_dir().join("examples/c").join(file);
     let scenario = Scenario::load(&scenario_path).expect("the example's scenario");
     assert_eq!(
         scenario.controller_ids(),
@@ -115,8 +129,10 @@ fn c_closed_loop_equals_the_simulator_bit_for_bit() {
         ]
     );
     for id in scenario.controller_ids() {
-        let csv = scratch(&format!("closed-loop-{id}.csv"));
-        let output = Command::new(&program)
+        let spec = scenario.controller_spec(id).expect("configured");
+        assert_eq!(spec.precision(), precision, "{file}: {id}");
+        let csv = scratch(&format!("closed-loop-{id}-{precision:?}.csv"));
+        let output = Command::new(program)
             .arg(&scenario_path)
             .arg(id.to_string())
             .arg(&csv)
@@ -155,7 +171,7 @@ fn c_closed_loop_equals_the_simulator_bit_for_bit() {
                 assert_eq!(
                     a.to_bits(),
                     b.to_bits(),
-                    "{id}: column {i} at t = {}: Rust {a:e}, C {b:e}",
+                    "{file}, {id}: column {i} at t = {}: Rust {a:e}, C {b:e}",
                     sample.t
                 );
             }

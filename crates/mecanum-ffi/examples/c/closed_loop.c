@@ -5,6 +5,11 @@
  *   every sample period Ts:  measure -> mecanum_controller_step -> torques
  *   every plant step dt:     mecanum_plant_step with the torques held
  *
+ * A controller that computes in f32 (precision = "f32" in the scenario, as
+ * in scenario-a-1khz-f32.toml) is stepped in floats, as a Cortex-M4F's
+ * firmware steps it: mecanum_controller_step_f32, the measurements cast to
+ * float, the torques widened for the plant.
+ *
  * Usage: closed_loop SCENARIO.toml CONTROLLER [TRACE.csv]
  *
  * It prints the RMS tracking error after 10 s and writes one CSV row per
@@ -58,6 +63,7 @@ int main(int argc, char **argv) {
     const double dt = mecanum_plant_dt(plant);
     const long substeps = lround(period / dt); /* plant steps per sample */
     const uint64_t steps = mecanum_plant_steps(plant);
+    const int in_floats = mecanum_controller_precision(controller) == MECANUM_PRECISION_F32;
     double torque[4] = {0.0, 0.0, 0.0, 0.0};
     double squared_error = 0.0;
     long scored = 0;
@@ -69,7 +75,19 @@ int main(int argc, char **argv) {
             mecanum_plant_measure(plant, pose, velocity); /* a robot reads its sensors here */
             /* NULL applied torque: the drives delivered what the last step asked for.
              * NULL reference: the scenario's lemniscate. */
-            status = mecanum_controller_step(controller, t, period, pose, velocity, NULL, NULL, torque);
+            if (in_floats) {
+                float pose_f[3], velocity_f[3], torque_f[4];
+                for (int i = 0; i < 3; ++i) {
+                    pose_f[i] = (float)pose[i];
+                    velocity_f[i] = (float)velocity[i];
+                }
+                status = mecanum_controller_step_f32(controller, t, period, pose_f, velocity_f, NULL, NULL,
+                                                     torque_f);
+                if (status == MECANUM_STATUS_OK)
+                    for (int w = 0; w < 4; ++w) torque[w] = torque_f[w];
+            } else {
+                status = mecanum_controller_step(controller, t, period, pose, velocity, NULL, NULL, torque);
+            }
             if (status != MECANUM_STATUS_OK) {
                 mecanum_controller_last_error(controller, message, sizeof message);
                 return fail("mecanum_controller_step", status, message);
@@ -92,9 +110,9 @@ int main(int argc, char **argv) {
         status = mecanum_plant_step(plant, torque); /* the drives apply it until the next sample */
         if (status != MECANUM_STATUS_OK) return fail("mecanum_plant_step", status, "the plant diverged");
     }
-    printf("%s: %llu plant steps of %g s, controller every %g s; RMS position error after 10 s: %.3e m\n",
-           mecanum_controller_name(MECANUM_CONTROLLER_FXAFC_G) ? argv[2] : "?",
-           (unsigned long long)steps, dt, period, sqrt(squared_error / (scored > 0 ? scored : 1)));
+    printf("%s (%s): %llu plant steps of %g s, controller every %g s; RMS position error after 10 s: %.3e m\n",
+           argv[2], in_floats ? "float" : "double", (unsigned long long)steps, dt, period,
+           sqrt(squared_error / (scored > 0 ? scored : 1)));
     if (trace) fclose(trace);
     mecanum_plant_destroy(plant);
     mecanum_controller_destroy(controller);
