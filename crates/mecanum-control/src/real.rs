@@ -25,7 +25,7 @@
 //! ```
 //! use mecanum_control::real::Real;
 //! assert_eq!(<f32 as Real>::of(0.1), 0.1_f32);
-//! assert_eq!(Real::tanh(0.5_f64), libm::tanh(0.5));
+//! assert_eq!(Real::exp(0.5_f64), libm::exp(0.5));
 //! assert_eq!(<f32 as Real>::NAME, "f32");
 //! ```
 
@@ -117,12 +117,8 @@ pub trait Real:
 {
     /// The name in scenario files and messages: `"f64"` or `"f32"`.
     const NAME: &'static str;
-    /// The largest finite value.
-    const MAX: Self;
     /// Positive infinity.
     const INFINITY: Self;
-    /// The smallest positive normal value.
-    const MIN_POSITIVE: Self;
     /// The distance from 1 to the next value.
     const EPSILON: Self;
     /// `ln` of the largest finite value: `exp` overflows above it.
@@ -137,30 +133,14 @@ pub trait Real:
     fn fabs(self) -> Self;
     /// `e^x`.
     fn exp(self) -> Self;
-    /// The natural logarithm.
-    fn log(self) -> Self;
-    /// `ln(1 + x)`.
-    fn log1p(self) -> Self;
-    /// The hyperbolic tangent.
-    fn tanh(self) -> Self;
-    /// The inverse hyperbolic tangent.
-    fn atanh(self) -> Self;
     /// `x^y`.
     fn pow(self, y: Self) -> Self;
     /// The square root.
     fn sqrt(self) -> Self;
-    /// The cube root.
-    fn cbrt(self) -> Self;
-    /// The sine.
-    fn sin(self) -> Self;
-    /// The cosine.
-    fn cos(self) -> Self;
     /// `(sin x, cos x)`.
     fn sincos(self) -> (Self, Self);
     /// The nearest integer, half away from zero.
     fn round(self) -> Self;
-    /// `|self|` with the sign of `sign`.
-    fn copysign(self, sign: Self) -> Self;
     /// The larger of two values; a NaN loses.
     fn max(self, other: Self) -> Self;
     /// The smaller of two values; a NaN loses.
@@ -196,15 +176,9 @@ pub trait Real:
 /// The methods both types have under the same names, forwarded.
 macro_rules! forwarded {
     ($t:ty) => {
-        const MAX: $t = <$t>::MAX;
         const INFINITY: $t = <$t>::INFINITY;
-        const MIN_POSITIVE: $t = <$t>::MIN_POSITIVE;
         const EPSILON: $t = <$t>::EPSILON;
 
-        #[inline(always)]
-        fn copysign(self, sign: $t) -> $t {
-            <$t>::copysign(self, sign)
-        }
         #[inline(always)]
         fn max(self, other: $t) -> $t {
             <$t>::max(self, other)
@@ -246,40 +220,12 @@ impl Real for f64 {
         libm::exp(self)
     }
     #[inline(always)]
-    fn log(self) -> f64 {
-        libm::log(self)
-    }
-    #[inline(always)]
-    fn log1p(self) -> f64 {
-        libm::log1p(self)
-    }
-    #[inline(always)]
-    fn tanh(self) -> f64 {
-        libm::tanh(self)
-    }
-    #[inline(always)]
-    fn atanh(self) -> f64 {
-        libm::atanh(self)
-    }
-    #[inline(always)]
     fn pow(self, y: f64) -> f64 {
         libm::pow(self, y)
     }
     #[inline(always)]
     fn sqrt(self) -> f64 {
         libm::sqrt(self)
-    }
-    #[inline(always)]
-    fn cbrt(self) -> f64 {
-        libm::cbrt(self)
-    }
-    #[inline(always)]
-    fn sin(self) -> f64 {
-        libm::sin(self)
-    }
-    #[inline(always)]
-    fn cos(self) -> f64 {
-        libm::cos(self)
     }
     #[inline(always)]
     fn sincos(self) -> (f64, f64) {
@@ -341,40 +287,12 @@ impl Real for f32 {
         libm::expf(self)
     }
     #[inline(always)]
-    fn log(self) -> f32 {
-        libm::logf(self)
-    }
-    #[inline(always)]
-    fn log1p(self) -> f32 {
-        libm::log1pf(self)
-    }
-    #[inline(always)]
-    fn tanh(self) -> f32 {
-        libm::tanhf(self)
-    }
-    #[inline(always)]
-    fn atanh(self) -> f32 {
-        libm::atanhf(self)
-    }
-    #[inline(always)]
     fn pow(self, y: f32) -> f32 {
         libm::powf(self, y)
     }
     #[inline(always)]
     fn sqrt(self) -> f32 {
         libm::sqrtf(self)
-    }
-    #[inline(always)]
-    fn cbrt(self) -> f32 {
-        libm::cbrtf(self)
-    }
-    #[inline(always)]
-    fn sin(self) -> f32 {
-        crate::elementary::sincos_f32(self).0
-    }
-    #[inline(always)]
-    fn cos(self) -> f32 {
-        crate::elementary::sincos_f32(self).1
     }
     #[inline(always)]
     fn sincos(self) -> (f32, f32) {
@@ -384,9 +302,6 @@ impl Real for f32 {
     fn round(self) -> f32 {
         libm::roundf(self)
     }
-    /// [`crate::elementary::pow_five_thirds_f32`]: the `f64` path's Newton steps
-    /// in single precision (libm's `cbrtf` computes in `f64`: on an M4F,
-    /// every step of it is a library call).
     #[inline(always)]
     fn one_minus_square(self) -> f32 {
         (1.0 - self) * (1.0 + self)
@@ -395,6 +310,9 @@ impl Real for f32 {
     fn square_over(self, a: f32) -> f32 {
         self * (self / a)
     }
+    /// [`crate::elementary::pow_five_thirds_f32`]: the `f64` path's Newton steps
+    /// in single precision (libm's `cbrtf` computes in `f64`: on an M4F,
+    /// every step of it is a library call).
     #[inline(always)]
     fn pow_five_thirds(self) -> f32 {
         crate::elementary::pow_five_thirds_f32(self)
@@ -442,7 +360,11 @@ mod tests {
         for i in -50..50 {
             let x = i as f64 * 0.0371;
             assert_eq!(Real::exp(x).to_bits(), libm::exp(x).to_bits());
-            assert_eq!(Real::atanh(x).to_bits(), libm::atanh(x).to_bits());
+            assert_eq!(
+                Real::pow(x.abs(), 0.3).to_bits(),
+                libm::pow(x.abs(), 0.3).to_bits()
+            );
+            assert_eq!(Real::sincos(x), libm::sincos(x));
             assert_eq!(<f64 as Real>::exp_lanes([x; 4]), [libm::exp(x); 4]);
         }
     }
