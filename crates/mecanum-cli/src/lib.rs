@@ -49,6 +49,8 @@ pub enum Command {
     Check(commands::check::Args),
     /// Print a scenario as it runs: the files it extends merged, the changes applied.
     Show(commands::show::Args),
+    /// Write a scenario's controller, or its robot, as an FMI 2.0 Co-Simulation unit (.fmu).
+    Fmu(commands::fmu::Args),
     /// Print the performance figures on this machine (controller step, runs, reproduce, sweep, memory).
     Bench(commands::bench::Args),
     /// Draw trace CSVs as an animated GIF of the robot seen from above.
@@ -73,6 +75,7 @@ pub fn execute(command: Command) -> Result<(), CliError> {
         Command::Bench(args) => commands::bench::execute(args),
         Command::Check(args) => commands::check::execute(args),
         Command::Show(args) => commands::show::execute(args),
+        Command::Fmu(args) => commands::fmu::execute(args),
         Command::Animate(args) => commands::animate::execute(args),
         Command::Web(args) => commands::web::execute(args),
     }

@@ -595,6 +595,16 @@ enum MecanumStatus mecanum_plant_measure(const struct MecanumPlant *plant,
 // `plant` is NULL or a live handle; `torque` is NULL or holds 4 doubles.
 enum MecanumStatus mecanum_plant_step(struct MecanumPlant *plant, const double *torque);
 
+// The plant's wheel speeds `omega_1..4`, rad/s (4 doubles, wheel order
+// as in the torques): the plant's own for a plant with wheel states,
+// else the kinematics' map of its body velocity.
+//
+// # Safety
+//
+// `plant` is NULL or a live handle; `speeds` is NULL or holds 4 writable
+// doubles.
+enum MecanumStatus mecanum_plant_wheel_speeds(const struct MecanumPlant *plant, double *speeds);
+
 // The plant's time `t_k = k dt`, s (NaN for a NULL handle).
 //
 // # Safety

@@ -21,6 +21,17 @@ pub struct MecanumScenario {
     scenario: Scenario,
 }
 
+impl MecanumScenario {
+    /// A scenario read and checked by the Rust API (with changes applied,
+    /// [`Scenario::from_toml_with_overrides`]) as a handle: for Rust
+    /// callers of the ABI such as the FMI units (`mecanum-fmi`). Give it
+    /// to C as `Box::into_raw(Box::new(..))`; the ABI's functions take
+    /// `&MecanumScenario` as `*const`.
+    pub fn new(scenario: Scenario) -> Self {
+        MecanumScenario { scenario }
+    }
+}
+
 /// `text` as UTF-8, or the status for its absence or encoding, with the
 /// message naming the argument `what` written into `message`.
 ///
@@ -364,6 +375,34 @@ pub unsafe extern "C" fn mecanum_plant_step(
         } else {
             MecanumStatus::ControlError
         }
+    })
+}
+
+/// The plant's wheel speeds `omega_1..4`, rad/s (4 doubles, wheel order
+/// as in the torques): the plant's own for a plant with wheel states,
+/// else the kinematics' map of its body velocity.
+///
+/// # Safety
+///
+/// `plant` is NULL or a live handle; `speeds` is NULL or holds 4 writable
+/// doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn mecanum_plant_wheel_speeds(
+    plant: *const MecanumPlant,
+    speeds: *mut f64,
+) -> MecanumStatus {
+    guarded(|| {
+        // SAFETY: NULL or live.
+        let Some(p) = (unsafe { plant.as_ref() }) else {
+            return MecanumStatus::NullArgument;
+        };
+        if speeds.is_null() {
+            return MecanumStatus::NullArgument;
+        }
+        let omega = p.plant.wheel_speeds(&p.state);
+        // SAFETY: 4 writable doubles, as the caller promises.
+        unsafe { core::slice::from_raw_parts_mut(speeds, 4).copy_from_slice(omega.as_slice()) };
+        MecanumStatus::Ok
     })
 }
 

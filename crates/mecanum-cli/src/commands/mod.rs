@@ -7,6 +7,7 @@ pub mod changes;
 pub mod check;
 pub mod compare;
 pub mod excite;
+pub mod fmu;
 pub mod identify;
 pub mod noise_report;
 pub mod replay;
