@@ -70,7 +70,13 @@ def test_fmpy_validates_and_simulates_both_units(tmp_path, cli):
 
 @pytest.mark.parametrize(
     "scenario,controller",
-    [(SCENARIO, "fxafc-g"), (SCENARIO, "stsmc"), (EXAMPLES / "scenario-a-1khz-f32.toml", "fxafc-g")],
+    [
+        (SCENARIO, "fxafc-g"),
+        (SCENARIO, "stsmc"),
+        (EXAMPLES / "scenario-a-1khz-f32.toml", "fxafc-g"),
+        # A noisy sensor at 1 kHz over a plant stepped at 1e-4 s.
+        (ROOT / "scenarios" / "deploy" / "disturbed-1khz.toml", "fxafc-g"),
+    ],
 )
 def test_coupled_units_equal_mecanum_run_bit_for_bit(tmp_path, cli, scenario, controller):
     c = write_fmu(cli, tmp_path, scenario, "--controller", controller)
@@ -92,9 +98,9 @@ def test_coupled_units_equal_mecanum_run_bit_for_bit(tmp_path, cli, scenario, co
         # STSMC has no funnel of its own: the unit's funnel outputs are 0,
         # where `mecanum run` scores it by the scenario's funnel.
         columns = [k for k in columns if not k.startswith(("eta", "rho"))]
-    if "f32" in scenario.name:
-        # The unit's error output is the error the controller sees, in
-        # f32; `mecanum run`'s is the true one, in f64.
+    if "f32" in scenario.name or "deploy" in str(scenario):
+        # The unit's error output is the error the controller sees (in f32,
+        # or from the noisy measurement); `mecanum run`'s is the true one.
         columns = [k for k in columns if k not in ("e1", "e2", "e3")]
     (simulated,) = run.glob("*.csv")
     compared = 0
@@ -103,7 +109,7 @@ def test_coupled_units_equal_mecanum_run_bit_for_bit(tmp_path, cli, scenario, co
         for k in columns:
             assert float(mine[k]) == float(row[k]), f"{controller} at t = {row['t']}: {k} {mine[k]} != {row[k]}"
         compared += 1
-    assert compared == 301
+    assert compared == 301, compared
 
 
 class Logged:

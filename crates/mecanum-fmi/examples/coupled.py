@@ -6,7 +6,8 @@ robot runs, one sample period at a time.
 Both units come from the same scenario (`mecanum fmu SCENARIO --controller
 NAME` and `mecanum fmu SCENARIO --plant`). At every sample t_j = j Ts:
 
-  1. the plant's pose and velocity go to the controller's inputs,
+  1. the plant's measured pose and velocity (its scenario's sensor) go to
+     the controller's inputs,
   2. the controller's torques (computed at once from them: direct
      feedthrough) go to the plant's inputs,
   3. both units step over Ts (the plant in Ts / dt RK4 steps with the
@@ -39,9 +40,10 @@ LOGGED = {
     **{f"eta{i + 1}": f"funnel_prescribed.{a}" for i, a in enumerate(["x", "y", "theta"])},
     **{f"rho{i + 1}": f"funnel_actual.{a}" for i, a in enumerate(["x", "y", "theta"])},
 }
+# The plant's true state, with the names `mecanum run` gives it.
 PLANT_LOGGED = {
-    "x": "pose.x", "y": "pose.y", "theta": "pose.theta",
-    "xdot": "velocity.x", "ydot": "velocity.y", "thetadot": "velocity.theta",
+    "x": "true_pose.x", "y": "true_pose.y", "theta": "true_pose.theta",
+    "xdot": "true_velocity.x", "ydot": "true_velocity.y", "thetadot": "true_velocity.theta",
     **{f"w{i}": f"wheel_speed[{i}]" for i in range(1, 5)},
 }
 
@@ -77,8 +79,11 @@ def couple(controller_path: str, plant_path: str) -> list[dict[str, float]]:
     while True:
         # t_j as `mecanum run` forms it: plant step k = j Ts/dt, at k dt.
         t = (j * substeps) * dt
+        # What the plant's sensor measures (the scenario's [sensor]) ...
+        measured = plant.getReal([p_vr[n] for n in MEASURED])
         state = plant.getReal([p_vr[n] for n in PLANT_LOGGED.values()])
-        controller.setReal([c_vr[n] for n in MEASURED], state[:6])
+        # ... is what the controller is given.
+        controller.setReal([c_vr[n] for n in MEASURED], measured)
         outputs = controller.getReal([c_vr[n] for n in LOGGED.values()])
         row = {"t": t, **dict(zip(PLANT_LOGGED, state)), **dict(zip(LOGGED, outputs))}
         rows.append(row)

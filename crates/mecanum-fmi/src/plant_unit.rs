@@ -3,22 +3,36 @@
 //! each communication step made of whole plant steps with the input
 //! torques held, as `mecanum run`'s sampled-data loop holds them.
 //!
-//! The scenario's `[sensor]` is not applied: the outputs are the true
-//! pose and velocity (the C ABI's plant gives the same).
+//! Its measured outputs are the scenario's `[sensor]` (noise, quantisation,
+//! delay, differenced velocity) sampled as `mecanum run` samples it: at
+//! every plant step `k` that is a sample (`k` a multiple of `Ts / dt`,
+//! `k = 0` included), in order, whether or not the importer reads them
+//! then; they are held between samples. The true pose and velocity are
+//! outputs of their own.
 
 use std::ptr;
 
+use mecanum_control::Measurement;
+use mecanum_control::nalgebra::Vector3;
 use mecanum_ffi::{
     MecanumPlant, MecanumScenario, MecanumStatus, mecanum_plant_destroy, mecanum_plant_dt,
     mecanum_plant_from_scenario, mecanum_plant_measure, mecanum_plant_step, mecanum_plant_time,
     mecanum_plant_wheel_speeds,
 };
-use mecanum_sim::Scenario;
+use mecanum_sim::simulation::sensor::Sensor;
+use mecanum_sim::{RunSettings, Scenario};
 
-/// A plant handle.
+/// A plant handle and its sensor.
 pub struct PlantUnit {
     handle: *mut MecanumPlant,
     dt: f64,
+    /// The sensor, sampled every `substeps` plant steps.
+    sensor: Sensor,
+    substeps: u64,
+    /// Plant steps taken.
+    k: u64,
+    /// The sensor's latest measurement.
+    measured: Measurement,
 }
 
 // SAFETY: the handle is owned by the unit and used by one thread at a time.
@@ -27,15 +41,33 @@ unsafe impl Send for PlantUnit {}
 impl PlantUnit {
     /// The scenario's plant, or why there is none.
     pub fn new(scenario: Scenario) -> Result<PlantUnit, String> {
+        let settings = RunSettings::from_scenario(&scenario);
+        // The sensor as `mecanum run`'s sampled loop makes it (every plant
+        // step, noise-free, without `[sampling]`).
+        let (sensor, substeps) = match &settings.sampling {
+            Some(s) => (Sensor::new(s.sensor, s.period), s.substeps(settings.dt)),
+            None => (Sensor::new(Default::default(), settings.dt), 1),
+        };
         let scenario = MecanumScenario::new(scenario);
         let mut handle = ptr::null_mut();
         // SAFETY: a live scenario, a writable pointer.
         match unsafe { mecanum_plant_from_scenario(&scenario, &mut handle) } {
-            MecanumStatus::Ok => Ok(PlantUnit {
-                handle,
-                // SAFETY: a live handle.
-                dt: unsafe { mecanum_plant_dt(handle) },
-            }),
+            MecanumStatus::Ok => {
+                let mut unit = PlantUnit {
+                    handle,
+                    // SAFETY: a live handle.
+                    dt: unsafe { mecanum_plant_dt(handle) },
+                    sensor,
+                    substeps,
+                    k: 0,
+                    measured: Measurement {
+                        pose: Vector3::zeros(),
+                        velocity: Vector3::zeros(),
+                    },
+                };
+                unit.measured = unit.sensor.sample(&unit.truth());
+                Ok(unit)
+            }
             MecanumStatus::NotAvailable => Err(
                 "the plant is MuJoCo's, which the FMU cannot carry: give a scenario whose [plant] model is one of the analytic ones".into(),
             ),
@@ -68,7 +100,12 @@ impl PlantUnit {
         for _ in 0..n as u64 {
             // SAFETY: a live handle, 4 doubles.
             match unsafe { mecanum_plant_step(self.handle, torque.as_ptr()) } {
-                MecanumStatus::Ok => {}
+                MecanumStatus::Ok => {
+                    self.k += 1;
+                    if self.k % self.substeps == 0 {
+                        self.measured = self.sensor.sample(&self.truth());
+                    }
+                }
                 MecanumStatus::InvalidArgument => {
                     return Err(format!("an input torque is not finite: {torque:?}"));
                 }
@@ -78,16 +115,28 @@ impl PlantUnit {
         Ok(())
     }
 
-    /// The outputs, in [`crate::variables`]' order: pose, velocity, wheel speeds.
-    pub fn outputs(&self) -> [f64; 10] {
-        let mut out = [0.0; 10];
-        let (pose, rest) = out.split_at_mut(3);
-        let (velocity, speeds) = rest.split_at_mut(3);
-        // SAFETY: a live handle, 3, 3 and 4 writable doubles.
-        unsafe {
-            mecanum_plant_measure(self.handle, pose.as_mut_ptr(), velocity.as_mut_ptr());
-            mecanum_plant_wheel_speeds(self.handle, speeds.as_mut_ptr());
+    /// The true pose and velocity.
+    fn truth(&self) -> Measurement {
+        let (mut pose, mut velocity) = ([0.0; 3], [0.0; 3]);
+        // SAFETY: a live handle, 3 and 3 writable doubles.
+        unsafe { mecanum_plant_measure(self.handle, pose.as_mut_ptr(), velocity.as_mut_ptr()) };
+        Measurement {
+            pose: pose.into(),
+            velocity: velocity.into(),
         }
+    }
+
+    /// The outputs, in [`crate::variables`]' order: the measured pose and
+    /// velocity, the wheel speeds, the true pose and velocity.
+    pub fn outputs(&self) -> [f64; 16] {
+        let mut out = [0.0; 16];
+        out[0..3].copy_from_slice(self.measured.pose.as_slice());
+        out[3..6].copy_from_slice(self.measured.velocity.as_slice());
+        // SAFETY: a live handle, 4 writable doubles.
+        unsafe { mecanum_plant_wheel_speeds(self.handle, out[6..10].as_mut_ptr()) };
+        let truth = self.truth();
+        out[10..13].copy_from_slice(truth.pose.as_slice());
+        out[13..16].copy_from_slice(truth.velocity.as_slice());
         out
     }
 }

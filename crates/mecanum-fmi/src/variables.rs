@@ -10,8 +10,9 @@ pub enum UnitKind {
     /// One controller of the scenario: the measurement (and optionally the
     /// reference) in, the wheel torques out, sampled at the scenario's rate.
     Controller,
-    /// The scenario's robot: the wheel torques in, the pose, velocity and
-    /// wheel speeds out.
+    /// The scenario's robot: the wheel torques in, the pose and velocity
+    /// its sensor measures, the wheel speeds and the true pose and
+    /// velocity out.
     Plant,
 }
 
@@ -93,8 +94,8 @@ const fn v(name: &'static str, unit: &'static str, description: &'static str) ->
     }
 }
 
-/// The measured pose and velocity (inputs 0..6 of the controller), the
-/// pose and velocity outputs of the plant.
+/// The measured pose and velocity: inputs 0..6 of the controller (the
+/// plant's first six outputs have the same names and units).
 const MEASURED: [Variable; 6] = [
     v("pose.x", "m", "x of the pose q, world frame"),
     v("pose.y", "m", "y of the pose q, world frame"),
@@ -263,16 +264,30 @@ const PLANT_INPUTS: &[Variable] = &[
 ];
 
 const PLANT_OUTPUTS: &[Variable] = &[
-    MEASURED[0],
-    MEASURED[1],
-    MEASURED[2],
-    MEASURED[3],
-    MEASURED[4],
-    MEASURED[5],
+    v(
+        "pose.x",
+        "m",
+        "x as the scenario's sensor measures it at its samples (held between)",
+    ),
+    v("pose.y", "m", "y as the sensor measures it"),
+    v("pose.theta", "rad", "theta as the sensor measures it"),
+    v("velocity.x", "m/s", "xdot as the sensor measures it"),
+    v("velocity.y", "m/s", "ydot as the sensor measures it"),
+    v(
+        "velocity.theta",
+        "rad/s",
+        "thetadot as the sensor measures it",
+    ),
     v("wheel_speed[1]", "rad/s", "omega_1, wheel 1's speed"),
     v("wheel_speed[2]", "rad/s", "omega_2"),
     v("wheel_speed[3]", "rad/s", "omega_3"),
     v("wheel_speed[4]", "rad/s", "omega_4"),
+    v("true_pose.x", "m", "the true x, world frame"),
+    v("true_pose.y", "m", "the true y"),
+    v("true_pose.theta", "rad", "the true theta"),
+    v("true_velocity.x", "m/s", "the true xdot, world frame"),
+    v("true_velocity.y", "m/s", "the true ydot"),
+    v("true_velocity.theta", "rad/s", "the true thetadot"),
 ];
 
 #[cfg(test)]
@@ -296,7 +311,9 @@ mod tests {
         }
         // The plant's outputs feed the controller's measured inputs, and
         // the controller's torques the plant's inputs, by name.
-        assert_eq!(PLANT_OUTPUTS[..6], CONTROLLER_INPUTS[..6]);
+        for (a, b) in PLANT_OUTPUTS[..6].iter().zip(&CONTROLLER_INPUTS[..6]) {
+            assert_eq!((a.name, a.unit), (b.name, b.unit));
+        }
         for (a, b) in CONTROLLER_OUTPUTS[..4].iter().zip(PLANT_INPUTS) {
             assert_eq!(a.name, b.name);
         }
