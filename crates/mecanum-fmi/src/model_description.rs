@@ -157,7 +157,10 @@ pub fn model_description(unit: &Unit, scenario: &Scenario, guid: &str) -> String
         input_indices.push(index);
         for (i, p) in parameters.iter().enumerate() {
             let element = match p.start {
-                ParameterValue::Real(v) => format!(r#"<Real start="{v:?}"/>"#),
+                ParameterValue::Real(v) => match crate::parameters::unit_of(&p.name) {
+                    Some(unit) => format!(r#"<Real unit="{}" start="{v:?}"/>"#, escaped(unit)),
+                    None => format!(r#"<Real start="{v:?}"/>"#),
+                },
                 ParameterValue::Integer(v) => format!(r#"<Integer start="{v}"/>"#),
             };
             let _ = writeln!(

@@ -77,6 +77,22 @@ fn collect(key: &str, name: &str, table: &toml::Table, out: &mut Vec<Parameter>)
     }
 }
 
+/// The physical unit of parameter `name` where it has one unit: the
+/// funnel's decay rate and STSMC's nominal friction. The gains of the
+/// fractional powers have units that depend on their exponents, and the
+/// funnel's bounds are metres on `x`, `y` and radians on `theta`: those
+/// have none in the model description (their descriptions say what they
+/// are).
+pub fn unit_of(name: &str) -> Option<&'static str> {
+    if name == "funnel.decay_rate" {
+        Some("1/s")
+    } else if name.starts_with("nominal_friction[") {
+        Some("N.m.s/rad")
+    } else {
+        None
+    }
+}
+
 fn number(value: &Value) -> Option<ParameterValue> {
     match value {
         Value::Float(x) => Some(ParameterValue::Real(*x)),
@@ -156,6 +172,20 @@ mod tests {
             "#,
         )
         .unwrap()
+    }
+
+    #[test]
+    fn units_are_given_where_a_parameter_has_one() {
+        assert_eq!(unit_of("funnel.decay_rate"), Some("1/s"));
+        assert_eq!(unit_of("nominal_friction[3]"), Some("N.m.s/rad"));
+        assert_eq!(unit_of("gains.a_position[1]"), None);
+        for unit in [unit_of("funnel.decay_rate"), unit_of("nominal_friction[1]")] {
+            assert!(
+                crate::variables::UNITS
+                    .iter()
+                    .any(|(u, _)| Some(*u) == unit)
+            );
+        }
     }
 
     #[test]

@@ -65,7 +65,7 @@ pub struct Variable {
 
 /// The units the variables use, with their SI base-unit exponents
 /// (kg, m, s, rad) for `UnitDefinitions`.
-pub const UNITS: [(&str, [i8; 4]); 8] = [
+pub const UNITS: [(&str, [i8; 4]); 10] = [
     ("m", [0, 1, 0, 0]),
     ("rad", [0, 0, 0, 1]),
     ("m/s", [0, 1, -1, 0]),
@@ -74,6 +74,8 @@ pub const UNITS: [(&str, [i8; 4]); 8] = [
     ("rad/s2", [0, 0, -2, 1]),
     ("N.m", [1, 2, -2, 0]),
     ("s", [0, 0, 1, 0]),
+    ("1/s", [0, 0, -1, 0]),
+    ("N.m.s/rad", [1, 2, -1, -1]),
 ];
 
 /// The value reference of input 0.
