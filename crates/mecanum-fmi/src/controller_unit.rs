@@ -87,13 +87,14 @@ impl ControllerUnit {
     }
 
     /// Takes the sample due at `t`, if one is, from `inputs` (the unit's
-    /// inputs) with the reference from the inputs or the scenario.
+    /// inputs) with the reference from the inputs or the scenario; whether
+    /// it took one.
     pub fn sample(
         &mut self,
         t: f64,
         inputs: &[f64],
         reference_from_inputs: bool,
-    ) -> Result<(), String> {
+    ) -> Result<bool, String> {
         let tolerance = 1e-9 * self.period;
         // The time of the next sample on the schedule, as `mecanum run` forms it.
         let scheduled = step_time(0.0, self.dt, self.samples * self.substeps);
@@ -108,7 +109,7 @@ impl ControllerUnit {
         let due = on_schedule || t > scheduled;
         let take = if again { self.inputs_changed } else { due };
         if !take {
-            return Ok(());
+            return Ok(false);
         }
         let period = if again {
             // The state is at `t` already.
@@ -168,7 +169,7 @@ impl ControllerUnit {
         }
         self.last = Some(t);
         self.inputs_changed = false;
-        Ok(())
+        Ok(true)
     }
 
     /// The outputs, in [`crate::variables`]' order.

@@ -67,6 +67,9 @@ pub struct Instance {
     values: Vec<ParameterValue>,
     reference_from_inputs: bool,
     inputs: Vec<f64>,
+    /// The outputs, formed where they change (a sample, a plant step), not
+    /// at every value reference read.
+    outputs: Vec<f64>,
     /// The current communication point, s.
     time: f64,
     running: Option<Running>,
@@ -125,6 +128,7 @@ impl Instance {
             inputs[0..3].copy_from_slice(pose.as_slice());
             inputs[3..6].copy_from_slice(velocity.as_slice());
         }
+        let outputs = vec![0.0; unit.kind.outputs().len()];
         Ok(Instance {
             name: CString::new(name.replace('\0', "")).unwrap_or_default(),
             logger,
@@ -134,6 +138,7 @@ impl Instance {
             values,
             reference_from_inputs: false,
             inputs,
+            outputs,
             time: 0.0,
             running: None,
             failed: false,
@@ -182,6 +187,7 @@ impl Instance {
         match running {
             Ok(r) => {
                 self.running = Some(r);
+                self.refresh_outputs();
                 Status::Ok
             }
             Err(e) => self.error(&e),
@@ -191,6 +197,7 @@ impl Instance {
     /// `fmi2Reset`: as instantiated.
     pub fn reset(&mut self) -> Status {
         self.running = None;
+        self.outputs.fill(0.0);
         self.failed = false;
         self.values = self.parameters.iter().map(|p| p.start).collect();
         self.reference_from_inputs = false;
@@ -204,12 +211,25 @@ impl Instance {
             return Status::Error;
         }
         if let Some(Running::Controller(c)) = &mut self.running {
-            if let Err(e) = c.sample(self.time, &self.inputs, self.reference_from_inputs) {
-                self.failed = true;
-                return self.error(&e);
+            match c.sample(self.time, &self.inputs, self.reference_from_inputs) {
+                Ok(true) => self.refresh_outputs(),
+                Ok(false) => {}
+                Err(e) => {
+                    self.failed = true;
+                    return self.error(&e);
+                }
             }
         }
         Status::Ok
+    }
+
+    /// The outputs of the running unit, formed once after what changed them.
+    fn refresh_outputs(&mut self) {
+        match &self.running {
+            Some(Running::Controller(c)) => self.outputs.copy_from_slice(&c.outputs()),
+            Some(Running::Plant(p)) => self.outputs.copy_from_slice(&p.outputs()),
+            None => self.outputs.fill(0.0),
+        }
     }
 
     /// `fmi2GetReal` of one variable.
@@ -224,11 +244,7 @@ impl Instance {
             if self.sample() != Status::Ok {
                 return Err(Status::Error);
             }
-            return Ok(match &self.running {
-                Some(Running::Controller(c)) => c.outputs()[i],
-                Some(Running::Plant(p)) => p.outputs()[i],
-                None => 0.0,
-            });
+            return Ok(self.outputs[i]);
         }
         match self.parameter_index(vr) {
             Some(i) => match self.values[i] {
@@ -358,8 +374,10 @@ impl Instance {
             return Status::Error;
         }
         if let Some(Running::Plant(p)) = &mut self.running {
-            let torque = self.inputs.clone();
-            if let Err(e) = p.step(t, h, &torque) {
+            let stepped = p.step(t, h, &self.inputs);
+            // The plant moved, whole steps of it at least, even on an error.
+            self.refresh_outputs();
+            if let Err(e) = stepped {
                 self.failed = true;
                 return self.error(&e);
             }
