@@ -7,22 +7,14 @@ use std::ptr;
 
 use mecanum_ffi::*;
 
+mod common;
+use common::paper;
+
 fn message_of(buffer: &[c_char]) -> String {
     // SAFETY: the library NUL-terminates what it writes.
     unsafe { CStr::from_ptr(buffer.as_ptr()) }
         .to_string_lossy()
         .into_owned()
-}
-
-fn paper(kind: u32) -> MecanumParameters {
-    let mut p = std::mem::MaybeUninit::uninit();
-    // SAFETY: a writable MecanumParameters.
-    assert_eq!(
-        unsafe { mecanum_parameters_paper(kind, p.as_mut_ptr()) },
-        MecanumStatus::Ok
-    );
-    // SAFETY: written on Ok.
-    unsafe { p.assume_init() }
 }
 
 /// Steps `c` 200 times along a circle of the reference's own making,

@@ -14,17 +14,13 @@ use mecanum_control::{
 use mecanum_ffi::*;
 use nalgebra::{Vector3, Vector4};
 
+mod common;
+
 fn paper(kind: u32, precision: u32) -> MecanumParameters {
-    let mut p = std::mem::MaybeUninit::uninit();
-    // SAFETY: a writable MecanumParameters.
-    assert_eq!(
-        unsafe { mecanum_parameters_paper(kind, p.as_mut_ptr()) },
-        MecanumStatus::Ok
-    );
-    // SAFETY: written on Ok.
-    let mut p = unsafe { p.assume_init() };
-    p.precision = precision;
-    p
+    MecanumParameters {
+        precision,
+        ..common::paper(kind)
+    }
 }
 
 fn memory_size(p: &MecanumParameters) -> Result<usize, String> {
